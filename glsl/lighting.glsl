@@ -1,0 +1,92 @@
+// The lecture's "Complete OpenGL Lighting Formula", written once for both the
+// per-vertex (flat, Gouraud) and the per-fragment (Phong) path:
+//
+//   colour = emission_m + global_ambient * ambient_m
+//          + sum_i att_i * spot_i * [ ambient_l * ambient_m
+//                                   + max(N.L, 0) * diffuse_l * diffuse_m
+//                                   + (N.L > 0 ? max(N.H, 0)^shininess : 0) * specular_l * specular_m ]
+//
+// Everything is in eye space. The CPU reference (src/reference) mirrors this
+// function line for line in f64; change both together.
+//
+// Guards, so that no NaN or Inf reaches a pixel:
+// - safe_normalize(0) is 0: a zero-length normal, or a light at the surface
+//   point, gives N.L = 0, so only the ambient terms remain;
+// - spec_pow(x, 0) = 1 (the GL convention 0^0 = 1) and spec_pow(x <= 0, n > 0) = 0,
+//   so shininess 0 and L = -V (H = 0) are finite;
+// - attenuation: min(1 / denominator, 1), written so a zero denominator gives 1.
+
+#define MAX_LIGHTS 16
+
+// Specialization constants: what a pipeline models is fixed when it is built.
+layout(constant_id = 0) const int LIGHT_COUNT = 1;
+layout(constant_id = 1) const bool SPECULAR_PHONG = false; // false: Blinn-Phong (N.H)
+layout(constant_id = 2) const bool LOCAL_VIEWER = true;
+
+struct Light {
+    vec4 position;    // eye space; w = 0: directional, xyz = unit vector towards the light
+    vec4 ambient;
+    vec4 diffuse;
+    vec4 specular;
+    vec4 spot;        // xyz: eye-space unit cone axis; w: cos(cutoff), or -2 for "not a spot"
+    vec4 attenuation; // kc, kl, kq, spot exponent
+};
+
+layout(std140, set = 0, binding = 0) uniform Frame {
+    vec4 global_ambient;
+    Light lights[MAX_LIGHTS];
+} frame;
+
+// The push-constant material table: one material per draw, 64 of the 128 bytes.
+layout(push_constant) uniform Material {
+    vec4 ambient;  // w: specular exponent (the table's shininess * 128)
+    vec4 diffuse;
+    vec4 specular;
+    vec4 emission;
+} material;
+
+vec3 safe_normalize(vec3 v) {
+    float len2 = dot(v, v);
+    return len2 > 1e-30 ? v * inversesqrt(len2) : vec3(0.0);
+}
+
+float spec_pow(float x, float n) {
+    if (n == 0.0) {
+        return 1.0;
+    }
+    return x > 0.0 ? pow(x, n) : 0.0;
+}
+
+// P: eye-space position; N: eye-space unit normal (or zero).
+vec3 light_model(vec3 P, vec3 N) {
+    vec3 V = LOCAL_VIEWER ? safe_normalize(-P) : vec3(0.0, 0.0, 1.0);
+    vec3 colour = material.emission.rgb + frame.global_ambient.rgb * material.ambient.rgb;
+    for (int i = 0; i < LIGHT_COUNT; ++i) {
+        Light light = frame.lights[i];
+        vec3 L;
+        float att = 1.0;
+        float spot = 1.0;
+        if (light.position.w == 0.0) {
+            L = light.position.xyz;
+        } else {
+            vec3 to_light = light.position.xyz - P;
+            float d = length(to_light);
+            L = safe_normalize(to_light);
+            float denominator = light.attenuation.x + light.attenuation.y * d + light.attenuation.z * d * d;
+            att = denominator > 1.0 ? 1.0 / denominator : 1.0;
+            if (light.spot.w >= -1.0) {
+                float c = dot(-L, light.spot.xyz);
+                spot = c >= light.spot.w ? spec_pow(max(c, 0.0), light.attenuation.w) : 0.0;
+            }
+        }
+        float n_dot_l = dot(N, L);
+        vec3 term = light.ambient.rgb * material.ambient.rgb;
+        if (n_dot_l > 0.0) {
+            term += n_dot_l * light.diffuse.rgb * material.diffuse.rgb;
+            float s = SPECULAR_PHONG ? dot(reflect(-L, N), V) : dot(N, safe_normalize(L + V));
+            term += spec_pow(s, material.ambient.w) * light.specular.rgb * material.specular.rgb;
+        }
+        colour += (att * spot) * term;
+    }
+    return clamp(colour, 0.0, 1.0);
+}

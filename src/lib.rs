@@ -1,0 +1,32 @@
+//! shadelab: an explicit Vulkan renderer of the conventional 3D lighting
+//! pipeline (the lecture's "Complete OpenGL Lighting Formula"; flat, Gouraud
+//! and Phong shading), rendering headless to image files.
+//!
+//! Data flows: scene file -> [`scene::Scene`] -> [`mesh`] -> [`Renderer`]
+//! (upload, one render pass, readback) -> [`output`] image file.
+
+#![deny(unsafe_code)]
+
+pub mod error;
+pub mod light;
+pub mod material;
+pub mod mesh;
+pub mod output;
+pub mod renderer;
+pub mod scene;
+mod shaders;
+#[allow(unsafe_code)]
+pub mod vk;
+
+use std::path::Path;
+
+pub use error::{Error, Result};
+pub use renderer::{RenderedImage, Renderer, RendererOptions};
+pub use scene::Scene;
+
+/// Loads a scene file, builds its meshes and renders it with a new renderer.
+pub fn render_file(path: &Path, options: &RendererOptions) -> Result<RenderedImage> {
+    let scene = Scene::load(path)?;
+    let meshes = mesh::build_all(&scene)?;
+    Renderer::new(options)?.render(&scene, &meshes)
+}

@@ -1,0 +1,169 @@
+//! The `shadelab` command line: parses arguments, calls the library, and maps
+//! errors to exit codes (2 for bad input, 1 for Vulkan and machine failures).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use shadelab::scene::{Shading, SpecularModel};
+use shadelab::vk::Validation;
+use shadelab::{mesh, output, Error, Renderer, RendererOptions, Scene};
+
+#[derive(Parser)]
+#[command(
+    name = "shadelab",
+    version,
+    about = "Renders the classic lighting pipeline with Vulkan, headless to PNG"
+)]
+#[command(arg_required_else_help = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(clap::Args)]
+struct DeviceArgs {
+    /// Enable the Khronos validation layer (with synchronization validation).
+    #[arg(long)]
+    validation: bool,
+    /// Device to use: its index or part of its name (see `shadelab devices`).
+    #[arg(long, value_name = "N|NAME")]
+    device: Option<String>,
+}
+
+impl DeviceArgs {
+    fn options(&self) -> RendererOptions {
+        RendererOptions {
+            validation: if self.validation {
+                Validation::STANDARD
+            } else {
+                Validation::OFF
+            },
+            device: self.device.clone(),
+        }
+    }
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene file to a PNG.
+    Render {
+        scene: PathBuf,
+        #[arg(short, long, value_name = "OUT.png")]
+        output: PathBuf,
+        #[arg(long)]
+        width: Option<u32>,
+        #[arg(long)]
+        height: Option<u32>,
+        /// Override every object's shading.
+        #[arg(long, value_enum)]
+        shading: Option<Shading>,
+        /// Override every object's specular model.
+        #[arg(long, value_enum)]
+        model: Option<SpecularModel>,
+        #[command(flatten)]
+        device: DeviceArgs,
+    },
+    /// List the Vulkan devices, and why any cannot be used.
+    Devices {
+        #[arg(long)]
+        validation: bool,
+    },
+    /// Print the lecture's material table with the exponents used.
+    Materials,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            let input = e.downcast_ref::<Error>().is_some_and(Error::is_input);
+            ExitCode::from(if input { 2 } else { 1 })
+        }
+    }
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Render {
+            scene,
+            output,
+            width,
+            height,
+            shading,
+            model,
+            device,
+        } => {
+            output::check_png_path(&output)?;
+            let mut scene = Scene::load(&scene)?;
+            scene.set_size(width, height)?;
+            if let Some(s) = shading {
+                scene.set_shading(s);
+            }
+            if let Some(m) = model {
+                scene.set_model(m);
+            }
+            let meshes = mesh::build_all(&scene)?;
+            let mut renderer = Renderer::new(&device.options())?;
+            let log = renderer.log();
+            let image = renderer.render(&scene, &meshes)?;
+            drop(renderer);
+            let messages = log.take();
+            for m in &messages {
+                eprintln!("validation: {m}");
+            }
+            if !messages.is_empty() {
+                anyhow::bail!("{} validation message(s); no image written", messages.len());
+            }
+            output::write_png(&output, &image)?;
+        }
+        Command::Devices { validation } => {
+            let v = if validation {
+                Validation::STANDARD
+            } else {
+                Validation::OFF
+            };
+            let instance = shadelab::vk::Instance::new(v)?;
+            let devices = shadelab::vk::enumerate(&instance)?;
+            let chosen = shadelab::vk::choose(&devices, None).ok().map(|d| d.index);
+            for d in &devices {
+                let mark = if Some(d.index) == chosen { "*" } else { " " };
+                println!(
+                    "{mark} {}: {} ({}, Vulkan {}, driver {})",
+                    d.index,
+                    d.name,
+                    d.kind_name(),
+                    shadelab::vk::version_string(d.api_version),
+                    d.driver
+                );
+                for why in &d.unsuitable {
+                    println!("      unsuitable: {why}");
+                }
+            }
+            if devices.is_empty() {
+                println!("no Vulkan devices");
+            }
+        }
+        Command::Materials => {
+            println!(
+                "{:<16} {:>26} {:>26} {:>26} {:>10} {:>9}",
+                "name", "ambient", "diffuse", "specular", "shininess", "exponent"
+            );
+            let rgb = |c: [f64; 3]| format!("{} {} {}", c[0], c[1], c[2]);
+            for e in shadelab::material::TABLE {
+                println!(
+                    "{:<16} {:>26} {:>26} {:>26} {:>10} {:>9}",
+                    e.name,
+                    rgb(e.ambient),
+                    rgb(e.diffuse),
+                    rgb(e.specular),
+                    e.table_shininess,
+                    e.exponent()
+                );
+            }
+        }
+    }
+    Ok(())
+}

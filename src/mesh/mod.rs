@@ -1,0 +1,171 @@
+//! Meshes: built-in primitives and OBJ files become indexed triangles in
+//! object space, are subdivided on request, and get vertex normals as the
+//! lecture derives them ("Vertex Normal Derivation"). Everything is f64 so the
+//! CPU reference uses exactly the triangles the GPU draws; the renderer
+//! converts to f32 vertices for upload next.
+
+mod obj;
+mod primitives;
+
+use std::collections::HashMap;
+
+use glam::DVec3;
+
+use crate::error::Result;
+use crate::scene::{MeshSource, Normals, Object, Scene, Shading};
+
+/// Indexed triangles with one normal per vertex, counter-clockwise seen from
+/// the side the normals point to.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Mesh {
+    pub positions: Vec<DVec3>,
+    pub normals: Vec<DVec3>,
+    pub indices: Vec<u32>,
+}
+
+/// Triangles before normals are chosen: positions, indices and, when the
+/// source has them, its own normals (an OBJ's, or a primitive's exact ones).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Geometry {
+    pub positions: Vec<DVec3>,
+    pub indices: Vec<u32>,
+    pub file_normals: Option<Vec<DVec3>>,
+}
+
+impl Mesh {
+    pub fn triangle_count(&self) -> usize {
+        self.indices.len() / 3
+    }
+
+    pub fn triangles(&self) -> impl Iterator<Item = [usize; 3]> + '_ {
+        self.indices
+            .chunks_exact(3)
+            .map(|t| [t[0] as usize, t[1] as usize, t[2] as usize])
+    }
+}
+
+/// Builds the mesh an object draws, in object space.
+pub fn build(object: &Object) -> Result<Mesh> {
+    let mut geometry = match &object.mesh {
+        MeshSource::Sphere { segments } => primitives::sphere(*segments),
+        MeshSource::Cube => primitives::cube(),
+        MeshSource::Plane { subdivisions } => primitives::plane(*subdivisions),
+        MeshSource::Torus { segments } => primitives::torus(*segments),
+        MeshSource::Obj { path } => obj::load(path)?,
+    };
+    for _ in 0..object.subdivide {
+        geometry = subdivide(&geometry);
+    }
+    let normals = match object.normals {
+        Some(n) => n,
+        None if geometry.file_normals.is_some()
+            && matches!(object.mesh, MeshSource::Obj { .. }) =>
+        {
+            Normals::File
+        }
+        None => Normals::Smooth,
+    };
+    // Flat shading lights each face with its own normal: the provoking
+    // (first) vertex of every triangle must carry it, so faces share no vertex.
+    if object.shading == Shading::Flat || normals == Normals::Flat {
+        return Ok(flat(&geometry));
+    }
+    let normals = match (normals, geometry.file_normals.take()) {
+        (Normals::File, Some(n)) => n,
+        _ => smooth_normals(&geometry.positions, &geometry.indices),
+    };
+    Ok(Mesh {
+        positions: geometry.positions,
+        normals,
+        indices: geometry.indices,
+    })
+}
+
+/// Builds every object's mesh; the first bad mesh file ends it.
+pub fn build_all(scene: &Scene) -> Result<Vec<Mesh>> {
+    scene.objects.iter().map(build).collect()
+}
+
+/// The lecture's face normal N = (P2 - P1) x (P3 - P1), not normalised: its
+/// length is twice the face's area, and zero for a degenerate face.
+pub fn face_normal(p1: DVec3, p2: DVec3, p3: DVec3) -> DVec3 {
+    (p2 - p1).cross(p3 - p1)
+}
+
+/// Normalises, mapping a zero-length vector to zero (a degenerate face or a
+/// vertex whose faces cancel has no direction; the lighting then gives ambient only).
+pub fn normalize_or_zero(v: DVec3) -> DVec3 {
+    let len = v.length();
+    if len > 1e-300 {
+        v / len
+    } else {
+        DVec3::ZERO
+    }
+}
+
+/// Smooth vertex normals: N = N_sum / |N_sum| over the faces sharing the vertex,
+/// with the face normals as the lecture writes them (area-weighted), so a
+/// degenerate face contributes nothing.
+pub fn smooth_normals(positions: &[DVec3], indices: &[u32]) -> Vec<DVec3> {
+    let mut sums = vec![DVec3::ZERO; positions.len()];
+    for t in indices.chunks_exact(3) {
+        let [a, b, c] = [t[0] as usize, t[1] as usize, t[2] as usize];
+        let n = face_normal(positions[a], positions[b], positions[c]);
+        sums[a] += n;
+        sums[b] += n;
+        sums[c] += n;
+    }
+    sums.into_iter().map(normalize_or_zero).collect()
+}
+
+/// Every triangle gets three vertices of its own carrying its unit face normal.
+pub fn flat(g: &Geometry) -> Mesh {
+    let mut mesh = Mesh::default();
+    for t in g.indices.chunks_exact(3) {
+        let p = [0, 1, 2].map(|k| g.positions[t[k] as usize]);
+        let n = normalize_or_zero(face_normal(p[0], p[1], p[2]));
+        for q in p {
+            mesh.indices.push(mesh.positions.len() as u32);
+            mesh.positions.push(q);
+            mesh.normals.push(n);
+        }
+    }
+    mesh
+}
+
+/// One level of midpoint subdivision: each triangle becomes four, and edges
+/// shared by two triangles share their midpoint, so the mesh stays welded.
+/// Positions stay on the original flat faces (the lecture's "subdivide large
+/// polygons into smaller polygons"); file normals are averaged at midpoints.
+pub fn subdivide(g: &Geometry) -> Geometry {
+    let mut out = Geometry {
+        positions: g.positions.clone(),
+        indices: Vec::with_capacity(g.indices.len() * 4),
+        file_normals: g.file_normals.clone(),
+    };
+    let mut midpoints: HashMap<(u32, u32), u32> = HashMap::new();
+    let mut midpoint = |a: u32, b: u32, out: &mut Geometry| -> u32 {
+        let key = (a.min(b), a.max(b));
+        *midpoints.entry(key).or_insert_with(|| {
+            let (pa, pb) = (out.positions[a as usize], out.positions[b as usize]);
+            out.positions.push((pa + pb) * 0.5);
+            if let Some(n) = &mut out.file_normals {
+                let m = normalize_or_zero(n[a as usize] + n[b as usize]);
+                n.push(m);
+            }
+            (out.positions.len() - 1) as u32
+        })
+    };
+    for t in g.indices.chunks_exact(3) {
+        let (a, b, c) = (t[0], t[1], t[2]);
+        let ab = midpoint(a, b, &mut out);
+        let bc = midpoint(b, c, &mut out);
+        let ca = midpoint(c, a, &mut out);
+        out.indices
+            .extend_from_slice(&[a, ab, ca, ab, b, bc, ca, bc, c, ab, bc, ca]);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,140 @@
+//! Built-in primitives, in object space, counter-clockwise seen from outside.
+//! Each carries its exact normals as `file_normals` (used with `normals = "file"`);
+//! by default the lecture's smooth normals are derived from the faces instead.
+//! Vertices are shared wherever the surface is smooth, so that derivation
+//! averages across every face at a vertex (no seam on the sphere).
+
+use std::f64::consts::{PI, TAU};
+
+use glam::DVec3;
+
+use super::Geometry;
+
+/// A unit-radius UV sphere: `segments` slices around Y, `segments / 2` stacks.
+/// Triangles: 2 * segments * (segments / 2 - 1).
+pub fn sphere(segments: u32) -> Geometry {
+    let slices = segments.max(3);
+    let stacks = (segments / 2).max(2);
+    let mut positions = vec![DVec3::Y];
+    for j in 1..stacks {
+        let theta = PI * f64::from(j) / f64::from(stacks);
+        for i in 0..slices {
+            let phi = TAU * f64::from(i) / f64::from(slices);
+            positions.push(DVec3::new(
+                theta.sin() * phi.cos(),
+                theta.cos(),
+                -theta.sin() * phi.sin(),
+            ));
+        }
+    }
+    positions.push(-DVec3::Y);
+    let south = (positions.len() - 1) as u32;
+    let ring = |j: u32, i: u32| 1 + (j - 1) * slices + i % slices;
+    let mut indices = Vec::new();
+    for i in 0..slices {
+        indices.extend_from_slice(&[0, ring(1, i), ring(1, i + 1)]);
+        indices.extend_from_slice(&[south, ring(stacks - 1, i + 1), ring(stacks - 1, i)]);
+    }
+    for j in 1..stacks - 1 {
+        for i in 0..slices {
+            let (a, b, c, d) = (
+                ring(j, i),
+                ring(j, i + 1),
+                ring(j + 1, i),
+                ring(j + 1, i + 1),
+            );
+            indices.extend_from_slice(&[a, c, d, a, d, b]);
+        }
+    }
+    let normals = positions.clone();
+    Geometry {
+        positions,
+        indices,
+        file_normals: Some(normals),
+    }
+}
+
+/// A cube from -1 to 1; each face has its own four vertices (a cube's edges are creases).
+pub fn cube() -> Geometry {
+    let mut g = Geometry {
+        file_normals: Some(Vec::new()),
+        ..Default::default()
+    };
+    for axis in 0..3 {
+        for sign in [1.0, -1.0] {
+            let mut n = DVec3::ZERO;
+            n[axis] = sign;
+            // u, v span the face so that u x v = n.
+            let mut u = DVec3::ZERO;
+            u[(axis + 1) % 3] = 1.0;
+            let v = n.cross(u);
+            let base = g.positions.len() as u32;
+            for (su, sv) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+                g.positions.push(n + u * su + v * sv);
+                g.file_normals.as_mut().unwrap().push(n);
+            }
+            g.indices
+                .extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
+        }
+    }
+    g
+}
+
+/// The square -1..1 in the XZ plane facing +Y, as `subdivisions` x `subdivisions` quads.
+pub fn plane(subdivisions: u32) -> Geometry {
+    let n = subdivisions.max(1);
+    let coord = |k: u32| -1.0 + 2.0 * f64::from(k) / f64::from(n);
+    let mut positions = Vec::new();
+    for j in 0..=n {
+        for i in 0..=n {
+            positions.push(DVec3::new(coord(i), 0.0, coord(j)));
+        }
+    }
+    let at = |i: u32, j: u32| j * (n + 1) + i;
+    let mut indices = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            let (p00, p10, p01, p11) = (at(i, j), at(i + 1, j), at(i, j + 1), at(i + 1, j + 1));
+            indices.extend_from_slice(&[p00, p01, p11, p00, p11, p10]);
+        }
+    }
+    let normals = vec![DVec3::Y; positions.len()];
+    Geometry {
+        positions,
+        indices,
+        file_normals: Some(normals),
+    }
+}
+
+/// A torus about Y: major radius 1, minor radius 0.4; `segments` around the
+/// ring, `segments / 2` around the tube.
+pub fn torus(segments: u32) -> Geometry {
+    let (major, minor) = (1.0, 0.4);
+    let ring = segments.max(3);
+    let tube = (segments / 2).max(3);
+    let mut positions = Vec::new();
+    let mut normals = Vec::new();
+    for i in 0..ring {
+        let phi = TAU * f64::from(i) / f64::from(ring);
+        let radial = DVec3::new(phi.cos(), 0.0, -phi.sin());
+        for j in 0..tube {
+            let theta = TAU * f64::from(j) / f64::from(tube);
+            let n = radial * theta.cos() + DVec3::Y * theta.sin();
+            positions.push(radial * major + n * minor);
+            normals.push(n);
+        }
+    }
+    let at = |i: u32, j: u32| (i % ring) * tube + j % tube;
+    let mut indices = Vec::new();
+    for i in 0..ring {
+        for j in 0..tube {
+            let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i, j + 1), at(i + 1, j + 1));
+            indices.extend_from_slice(&[a, b, d, a, d, c]);
+        }
+    }
+    Geometry {
+        positions,
+        indices,
+        file_normals: Some(normals),
+    }
+}

@@ -1,0 +1,113 @@
+use glam::DVec3;
+
+use super::*;
+
+/// Every face of a closed convex primitive centred at the origin faces outwards.
+fn assert_outward(g: &Geometry, what: &str) {
+    for t in g.indices.chunks_exact(3) {
+        let p = [0, 1, 2].map(|k| g.positions[t[k] as usize]);
+        let centroid = (p[0] + p[1] + p[2]) / 3.0;
+        assert!(
+            face_normal(p[0], p[1], p[2]).dot(centroid) > 0.0,
+            "{what}: inward face {t:?}"
+        );
+    }
+}
+
+#[test]
+fn primitives_wind_counter_clockwise_from_outside() {
+    assert_outward(&primitives::sphere(8), "sphere");
+    assert_outward(&primitives::cube(), "cube");
+    let plane = primitives::plane(3);
+    for t in plane.indices.chunks_exact(3) {
+        let p = [0, 1, 2].map(|k| plane.positions[t[k] as usize]);
+        assert!(face_normal(p[0], p[1], p[2]).y > 0.0);
+    }
+    // The torus is not convex: compare with its exact normals instead.
+    let torus = primitives::torus(12);
+    let normals = torus.file_normals.as_ref().unwrap();
+    for t in torus.indices.chunks_exact(3) {
+        let p = [0, 1, 2].map(|k| torus.positions[t[k] as usize]);
+        assert!(face_normal(p[0], p[1], p[2]).dot(normals[t[0] as usize]) > 0.0);
+    }
+}
+
+#[test]
+fn sphere_counts_and_shared_seam() {
+    let s = primitives::sphere(64);
+    assert_eq!(s.indices.len() / 3, 2 * 64 * 31);
+    assert_eq!(s.positions.len(), 2 + 64 * 31);
+    assert!(s.positions.iter().all(|p| (p.length() - 1.0).abs() < 1e-12));
+}
+
+#[test]
+fn face_normal_is_the_lectures_cross_product() {
+    let n = face_normal(
+        DVec3::ZERO,
+        DVec3::new(2.0, 0.0, 0.0),
+        DVec3::new(0.0, 3.0, 0.0),
+    );
+    assert_eq!(n, DVec3::new(0.0, 0.0, 6.0));
+}
+
+#[test]
+fn smooth_normals_sum_adjacent_faces_and_ignore_degenerate_ones() {
+    // Two faces meeting at a 90 degree crease along the Y axis, plus a degenerate
+    // triangle (repeated vertex) touching vertex 0.
+    let positions = vec![
+        DVec3::ZERO,
+        DVec3::Y,
+        DVec3::X,
+        DVec3::Z,
+        DVec3::new(5.0, 5.0, 5.0),
+    ];
+    // A = (0, 2, 1): (X - 0) x (Y - 0) = +Z. B = (0, 1, 3): Y x Z = +X.
+    let indices = vec![0, 2, 1, 0, 1, 3, 0, 4, 4];
+    let n = smooth_normals(&positions, &indices);
+    let expected = DVec3::new(1.0, 0.0, 1.0).normalize();
+    assert!((n[0] - expected).length() < 1e-15, "{:?}", n[0]);
+    assert!((n[1] - expected).length() < 1e-15);
+    assert_eq!(n[2], DVec3::Z);
+    assert_eq!(n[3], DVec3::X);
+    // Vertex 4 is only in the degenerate face: no direction at all, not NaN.
+    assert_eq!(n[4], DVec3::ZERO);
+}
+
+#[test]
+fn smooth_sphere_normals_approach_the_exact_ones() {
+    let s = primitives::sphere(64);
+    let n = smooth_normals(&s.positions, &s.indices);
+    let worst = n
+        .iter()
+        .zip(&s.positions)
+        .map(|(n, p)| n.dot(*p).clamp(-1.0, 1.0).acos().to_degrees())
+        .fold(0.0, f64::max);
+    assert!(worst < 1.0, "worst smooth-normal error {worst} degrees");
+}
+
+#[test]
+fn flat_meshes_give_each_triangle_its_face_normal() {
+    let m = flat(&primitives::cube());
+    assert_eq!(m.positions.len(), 36);
+    for t in m.triangles() {
+        let n = face_normal(m.positions[t[0]], m.positions[t[1]], m.positions[t[2]]).normalize();
+        for k in t {
+            assert_eq!(m.normals[k], n);
+        }
+    }
+}
+
+#[test]
+fn subdivision_quadruples_triangles_and_keeps_the_mesh_welded() {
+    let plane = primitives::plane(1);
+    let once = subdivide(&plane);
+    assert_eq!(once.indices.len(), 4 * plane.indices.len());
+    // 4 corners + 5 edge midpoints (the diagonal is shared).
+    assert_eq!(once.positions.len(), 9);
+    let twice = subdivide(&once);
+    assert_eq!(twice.indices.len(), 16 * plane.indices.len());
+    assert_eq!(twice.positions.len(), 25);
+    // Midpoints stay on the face, and file normals stay unit.
+    assert!(twice.positions.iter().all(|p| p.y == 0.0));
+    assert!(twice.file_normals.unwrap().iter().all(|n| *n == DVec3::Y));
+}

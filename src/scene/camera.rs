@@ -1,0 +1,149 @@
+//! The camera: view (look-at) and projection matrices in f64, with Vulkan's
+//! clip space (Y down, depth 0..1) folded into the projection so images come
+//! out upright as OpenGL's do. Normals go to eye space by the inverse
+//! transpose of the model-view matrix (lecture: "Normal Transformation").
+
+use glam::{DMat3, DMat4, DVec3, DVec4};
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Lens {
+    /// Vertical field of view in degrees.
+    Perspective { fov_y: f64 },
+    /// Height of the view volume in world units.
+    Orthographic { height: f64 },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Camera {
+    pub eye: DVec3,
+    pub target: DVec3,
+    pub up: DVec3,
+    pub lens: Lens,
+    pub near: f64,
+    pub far: f64,
+    /// Width over height of the image.
+    pub aspect: f64,
+}
+
+/// An object's matrices for one camera.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Transforms {
+    /// Object to clip space (Vulkan conventions).
+    pub mvp: DMat4,
+    /// Object to eye space.
+    pub model_view: DMat4,
+    /// Object-space normals to eye space: (M^-1)^T of the model-view's upper 3x3.
+    pub normal: DMat3,
+}
+
+impl Camera {
+    pub fn view(&self) -> DMat4 {
+        DMat4::look_at_rh(self.eye, self.target, self.up)
+    }
+
+    /// Eye space to Vulkan clip space: right-handed eye space looking down -Z,
+    /// depth mapped to 0..1, and Y negated because Vulkan's framebuffer Y points down.
+    pub fn projection(&self) -> DMat4 {
+        let gl_like = match self.lens {
+            Lens::Perspective { fov_y } => {
+                DMat4::perspective_rh(fov_y.to_radians(), self.aspect, self.near, self.far)
+            }
+            Lens::Orthographic { height } => {
+                let (h, w) = (height / 2.0, height * self.aspect / 2.0);
+                DMat4::orthographic_rh(-w, w, -h, h, self.near, self.far)
+            }
+        };
+        DMat4::from_diagonal(DVec4::new(1.0, -1.0, 1.0, 1.0)) * gl_like
+    }
+
+    pub fn transforms(&self, model: &DMat4) -> Transforms {
+        let model_view = self.view() * *model;
+        Transforms {
+            mvp: self.projection() * model_view,
+            model_view,
+            normal: normal_matrix(&model_view),
+        }
+    }
+}
+
+/// The inverse transpose of the upper 3x3 of `m`: what keeps normals
+/// perpendicular to transformed tangents.
+pub fn normal_matrix(m: &DMat4) -> DMat3 {
+    DMat3::from_mat4(*m).inverse().transpose()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn camera(lens: Lens) -> Camera {
+        Camera {
+            eye: DVec3::new(0.0, 0.0, 5.0),
+            target: DVec3::ZERO,
+            up: DVec3::Y,
+            lens,
+            near: 1.0,
+            far: 10.0,
+            aspect: 1.0,
+        }
+    }
+
+    #[test]
+    fn projection_gives_vulkan_clip_space() {
+        for lens in [
+            Lens::Perspective { fov_y: 90.0 },
+            Lens::Orthographic { height: 4.0 },
+        ] {
+            let c = camera(lens);
+            let vp = c.projection() * c.view();
+            let ndc = |p: DVec3| {
+                let q = vp * p.extend(1.0);
+                q.truncate() / q.w
+            };
+            // Near plane maps to depth 0, far to depth 1.
+            assert!(ndc(DVec3::new(0.0, 0.0, 4.0)).z.abs() < 1e-12, "{lens:?}");
+            assert!(
+                (ndc(DVec3::new(0.0, 0.0, -5.0)).z - 1.0).abs() < 1e-12,
+                "{lens:?}"
+            );
+            // World up is framebuffer up, which is Vulkan's -Y.
+            assert!(ndc(DVec3::new(0.0, 1.0, 0.0)).y < 0.0, "{lens:?}");
+            assert!(ndc(DVec3::new(1.0, 0.0, 0.0)).x > 0.0, "{lens:?}");
+        }
+    }
+
+    /// Lecture, "Normal Transformation": N' = (M^-1)^T N keeps N' . T' = 0; the
+    /// plain model-view matrix does not once the scale is non-uniform.
+    #[test]
+    fn inverse_transpose_keeps_normals_perpendicular_and_plain_matrix_does_not() {
+        let model = DMat4::from_rotation_y(0.4) * DMat4::from_scale(DVec3::new(3.0, 1.0, 0.5));
+        let c = camera(Lens::Perspective { fov_y: 45.0 });
+        let t = c.transforms(&model);
+        let mv3 = DMat3::from_mat4(t.model_view);
+        // A point on the unit sphere, its normal, and two tangents there.
+        let p = DVec3::new(0.48, 0.6, 0.64);
+        let n = p;
+        let t1 = n.cross(DVec3::Z).normalize();
+        let t2 = n.cross(t1);
+        let n_good = (t.normal * n).normalize();
+        let n_bad = (mv3 * n).normalize();
+        let mut worst_bad: f64 = 0.0;
+        for tangent in [t1, t2] {
+            let t_eye = (mv3 * tangent).normalize();
+            assert!(n_good.dot(t_eye).abs() < 1e-12);
+            worst_bad = worst_bad.max(n_bad.dot(t_eye).abs());
+        }
+        // The plain matrix tilts the normal by tens of degrees here.
+        assert!(
+            worst_bad > 0.3,
+            "plain model-view normal off by only {worst_bad}"
+        );
+        // And the good normal is the ellipsoid's analytic one: grad(x^2/a^2 + ...).
+        let world = DMat3::from_mat4(c.view()).transpose() * n_good;
+        let q = DMat3::from_mat4(model) * p; // the surface point in world space
+        let local = DMat3::from_rotation_y(0.4).transpose() * q;
+        let grad = DVec3::new(local.x / 9.0, local.y, local.z / 0.25);
+        let grad_world = (DMat3::from_rotation_y(0.4) * grad).normalize();
+        assert!((world - grad_world).length() < 1e-12);
+    }
+}

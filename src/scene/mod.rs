@@ -1,0 +1,425 @@
+//! The scene model: what a scene file says, parsed, checked and resolved into
+//! f64 camera, lights, materials and objects. The GPU renderer and the CPU
+//! reference both start from a `Scene`; meshes are built from it next
+//! (`crate::mesh`).
+
+pub mod camera;
+pub mod schema;
+
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+use glam::{DMat4, DVec3};
+
+pub use camera::Camera;
+use schema::{v3, MaterialRef, RawMaterial, RawScene};
+pub use schema::{Cull, Interpolation, Normals, Projection, Shading, SpecularModel};
+
+use crate::error::{Error, FileLoc, Result};
+use crate::light::{Light, LightKind, MAX_LIGHTS};
+use crate::material::{self, Material};
+
+/// Largest image side accepted from a scene (a sanity bound); the device's own,
+/// usually smaller, limit is checked when rendering.
+pub const MAX_IMAGE_SIDE: u32 = 65536;
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Output {
+    pub width: u32,
+    pub height: u32,
+    pub background: DVec3,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Lighting {
+    pub global_ambient: DVec3,
+    pub local_viewer: bool,
+}
+
+/// The geometry an object is made of, before tessellation and normals.
+#[derive(Debug, Clone, PartialEq)]
+pub enum MeshSource {
+    Sphere { segments: u32 },
+    Cube,
+    Plane { subdivisions: u32 },
+    Torus { segments: u32 },
+    Obj { path: PathBuf },
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Object {
+    pub mesh: MeshSource,
+    pub subdivide: u32,
+    /// `None`: the OBJ file's normals when it has them, else smooth.
+    pub normals: Option<Normals>,
+    pub material: Material,
+    pub shading: Shading,
+    pub model: SpecularModel,
+    pub interpolation: Interpolation,
+    pub cull: Cull,
+    /// Object to world: translate * rotate(z * y * x) * scale.
+    pub transform: DMat4,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scene {
+    /// The scene file, for messages; meshes have already been resolved against its folder.
+    pub path: PathBuf,
+    pub output: Output,
+    pub camera: Camera,
+    pub lighting: Lighting,
+    pub lights: Vec<Light>,
+    pub objects: Vec<Object>,
+}
+
+impl Scene {
+    /// Reads and checks a scene file.
+    pub fn load(path: &Path) -> Result<Scene> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        Scene::parse(path, &text)
+    }
+
+    /// Parses scene text; `path` names it in messages and anchors relative mesh paths.
+    pub fn parse(path: &Path, text: &str) -> Result<Scene> {
+        let raw: RawScene = toml::from_str(text).map_err(|e| {
+            let loc = match e.span() {
+                Some(span) => FileLoc::at_offset(path, text, span.start),
+                None => FileLoc::file(path),
+            };
+            Error::input(loc, e.message().trim().to_owned())
+        })?;
+        Resolver { path, text }.scene(raw)
+    }
+
+    /// Changes the image size (the `--width` and `--height` options).
+    pub fn set_size(&mut self, width: Option<u32>, height: Option<u32>) -> Result<()> {
+        for (v, what) in [(width, "--width"), (height, "--height")] {
+            if let Some(n) = v {
+                if n == 0 || n > MAX_IMAGE_SIDE {
+                    return Err(Error::Usage(format!(
+                        "{what} must be between 1 and {MAX_IMAGE_SIDE}, found {n}"
+                    )));
+                }
+            }
+        }
+        self.output.width = width.unwrap_or(self.output.width);
+        self.output.height = height.unwrap_or(self.output.height);
+        self.camera.aspect = f64::from(self.output.width) / f64::from(self.output.height);
+        Ok(())
+    }
+
+    /// Applies a shading mode to every object (the `--shading` option).
+    pub fn set_shading(&mut self, shading: Shading) {
+        for o in &mut self.objects {
+            o.shading = shading;
+        }
+    }
+
+    /// Applies a specular model to every object (the `--model` option).
+    pub fn set_model(&mut self, model: SpecularModel) {
+        for o in &mut self.objects {
+            o.model = model;
+        }
+    }
+
+    /// Every light in the camera's eye space.
+    pub fn eye_lights(&self) -> Vec<crate::light::EyeLight> {
+        let view = self.camera.view();
+        self.lights.iter().map(|l| l.to_eye(&view)).collect()
+    }
+}
+
+/// Turns the raw schema into the model, reporting problems at their place in the file.
+struct Resolver<'a> {
+    path: &'a Path,
+    text: &'a str,
+}
+
+impl Resolver<'_> {
+    fn err(&self, span: Range<usize>, message: impl Into<String>) -> Error {
+        Error::input(
+            FileLoc::at_offset(self.path, self.text, span.start),
+            message,
+        )
+    }
+
+    fn scene(&self, raw: RawScene) -> Result<Scene> {
+        let output = Output {
+            width: self.side(&raw.output.width, "width")?,
+            height: self.side(&raw.output.height, "height")?,
+            background: v3(raw.output.background),
+        };
+        let camera = self.camera(&raw.camera, output.width, output.height)?;
+        let lighting = Lighting {
+            global_ambient: v3(raw.lighting.global_ambient),
+            local_viewer: raw.lighting.local_viewer,
+        };
+        if raw.lights.len() > MAX_LIGHTS {
+            let span = raw.lights[MAX_LIGHTS].span();
+            return Err(self.err(span, format!("at most {MAX_LIGHTS} lights are supported")));
+        }
+        let lights = raw
+            .lights
+            .iter()
+            .map(|l| self.light(l))
+            .collect::<Result<_>>()?;
+
+        let mut named = Vec::new();
+        for (name, m) in &raw.materials {
+            named.push((material::canonical_name(name), self.material(m.get_ref())?));
+        }
+        let mut objects = Vec::new();
+        for o in &raw.objects {
+            objects.push(self.object(o, &raw.lighting, &named)?);
+        }
+        Ok(Scene {
+            path: self.path.to_owned(),
+            output,
+            camera,
+            lighting,
+            lights,
+            objects,
+        })
+    }
+
+    fn side(&self, v: &toml::Spanned<u32>, what: &str) -> Result<u32> {
+        let n = *v.get_ref();
+        if n == 0 || n > MAX_IMAGE_SIDE {
+            return Err(self.err(
+                v.span(),
+                format!("{what} must be between 1 and {MAX_IMAGE_SIDE}, found {n}"),
+            ));
+        }
+        Ok(n)
+    }
+
+    fn camera(&self, c: &schema::RawCamera, width: u32, height: u32) -> Result<Camera> {
+        let eye = v3(*c.eye.get_ref());
+        let target = v3(c.target);
+        let up = v3(c.up);
+        let forward = target - eye;
+        if forward.length() < 1e-12 {
+            return Err(self.err(c.eye.span(), "camera eye and target are the same point"));
+        }
+        if forward.normalize().cross(up).length() < 1e-9 {
+            return Err(self.err(
+                c.eye.span(),
+                "camera up is zero or parallel to the viewing direction",
+            ));
+        }
+        let (near, far) = (c.near.get_ref().0, c.far.get_ref().0);
+        if far <= near {
+            return Err(self.err(c.far.span(), "camera far must be greater than near"));
+        }
+        let projection = match c.projection {
+            Projection::Perspective => {
+                let fov = c.fov_y.get_ref().0;
+                if !(fov > 0.0 && fov < 180.0) {
+                    return Err(self.err(c.fov_y.span(), "fov_y must be between 0 and 180 degrees"));
+                }
+                if near <= 0.0 {
+                    return Err(self.err(c.near.span(), "a perspective camera needs near > 0"));
+                }
+                camera::Lens::Perspective { fov_y: fov }
+            }
+            Projection::Orthographic => {
+                let h = c.height.get_ref().0;
+                if h <= 0.0 {
+                    return Err(self.err(c.height.span(), "orthographic height must be positive"));
+                }
+                camera::Lens::Orthographic { height: h }
+            }
+        };
+        Ok(Camera {
+            eye,
+            target,
+            up,
+            lens: projection,
+            near,
+            far,
+            aspect: f64::from(width) / f64::from(height),
+        })
+    }
+
+    fn light(&self, l: &toml::Spanned<schema::RawLight>) -> Result<Light> {
+        let r = l.get_ref();
+        let att = v3(*r.attenuation.get_ref());
+        if att.min_element() < 0.0 || att == DVec3::ZERO {
+            return Err(self.err(
+                r.attenuation.span(),
+                "attenuation [kc, kl, kq] must be non-negative and not all zero",
+            ));
+        }
+        let unit = |v: &toml::Spanned<schema::Vec3>, what: &str| {
+            let d = v3(*v.get_ref());
+            if d.length() < 1e-12 {
+                Err(self.err(v.span(), format!("{what} must not be the zero vector")))
+            } else {
+                Ok(d.normalize())
+            }
+        };
+        let kind = match r.kind {
+            schema::LightType::Directional => LightKind::Directional {
+                to_light: unit(&r.to_light, "to_light")?,
+            },
+            schema::LightType::Point => LightKind::Point {
+                position: v3(r.position),
+            },
+            schema::LightType::Spot => {
+                let cutoff = r.cutoff.get_ref().0;
+                if !((0.0..=90.0).contains(&cutoff) || cutoff == 180.0) {
+                    return Err(self.err(
+                        r.cutoff.span(),
+                        format!("spot cutoff must be in 0..=90 degrees or 180, found {cutoff}"),
+                    ));
+                }
+                let exponent = r.exponent.get_ref().0;
+                if exponent < 0.0 {
+                    return Err(self.err(r.exponent.span(), "spot exponent must be non-negative"));
+                }
+                LightKind::Spot {
+                    position: v3(r.position),
+                    direction: unit(&r.direction, "direction")?,
+                    cutoff,
+                    exponent,
+                }
+            }
+        };
+        Ok(Light {
+            kind,
+            ambient: v3(r.ambient),
+            diffuse: v3(r.diffuse),
+            specular: v3(r.specular),
+            attenuation: att,
+        })
+    }
+
+    fn material(&self, m: &RawMaterial) -> Result<Material> {
+        let shininess = m.shininess.get_ref().0;
+        if shininess < 0.0 {
+            return Err(self.err(m.shininess.span(), "shininess must be non-negative"));
+        }
+        Ok(Material {
+            ambient: v3(m.ambient),
+            diffuse: v3(m.diffuse),
+            specular: v3(m.specular),
+            emission: v3(m.emission),
+            shininess,
+        })
+    }
+
+    fn object(
+        &self,
+        o: &schema::RawObject,
+        lighting: &schema::RawLighting,
+        named: &[(String, Material)],
+    ) -> Result<Object> {
+        let segments = *o.segments.get_ref();
+        let mesh_name = o.mesh.get_ref();
+        let mesh = match mesh_name.as_str() {
+            "sphere" | "torus" if !(3..=4096).contains(&segments) => {
+                return Err(self.err(o.segments.span(), "segments must be between 3 and 4096"));
+            }
+            "sphere" => MeshSource::Sphere { segments },
+            "torus" => MeshSource::Torus { segments },
+            "cube" => MeshSource::Cube,
+            "plane" => {
+                let s = *o.subdivisions.get_ref();
+                if !(1..=4096).contains(&s) {
+                    return Err(self.err(
+                        o.subdivisions.span(),
+                        "subdivisions must be between 1 and 4096",
+                    ));
+                }
+                MeshSource::Plane { subdivisions: s }
+            }
+            other if other.to_ascii_lowercase().ends_with(".obj") => {
+                let dir = self.path.parent().unwrap_or(Path::new(""));
+                let path = dir.join(other);
+                if !path.is_file() {
+                    return Err(self.err(
+                        o.mesh.span(),
+                        format!("mesh file {} not found", path.display()),
+                    ));
+                }
+                MeshSource::Obj { path }
+            }
+            other => {
+                let hint = material::nearest(other, ["sphere", "cube", "plane", "torus"])
+                    .map(|n| format!("; did you mean \"{n}\"?"))
+                    .unwrap_or_default();
+                return Err(self.err(
+                    o.mesh.span(),
+                    format!("unknown mesh \"{other}\": expected sphere, cube, plane, torus or a path to an .obj file{hint}"),
+                ));
+            }
+        };
+        let subdivide = *o.subdivide.get_ref();
+        if subdivide > 8 {
+            return Err(self.err(
+                o.subdivide.span(),
+                "subdivide must be at most 8 (4^8 triangles per triangle)",
+            ));
+        }
+        let scale = v3(*o.scale.get_ref());
+        if scale.abs().min_element() < 1e-12 {
+            return Err(self.err(o.scale.span(), "scale must not be zero on any axis"));
+        }
+        let rotate = v3(o.rotate);
+        let rotation = DMat4::from_rotation_z(rotate.z.to_radians())
+            * DMat4::from_rotation_y(rotate.y.to_radians())
+            * DMat4::from_rotation_x(rotate.x.to_radians());
+        let transform =
+            DMat4::from_translation(v3(o.translate)) * rotation * DMat4::from_scale(scale);
+
+        let material = match o.material.get_ref() {
+            MaterialRef::Default => Material::default(),
+            MaterialRef::Inline(m) => self.material(m)?,
+            MaterialRef::Name(name) => {
+                let wanted = material::canonical_name(name);
+                if let Some((_, m)) = named.iter().find(|(n, _)| *n == wanted) {
+                    *m
+                } else if let Some(entry) = material::lookup(name) {
+                    entry.material()
+                } else {
+                    let candidates = named
+                        .iter()
+                        .map(|(n, _)| n.as_str())
+                        .chain(material::TABLE.iter().map(|e| e.name));
+                    let hint = material::nearest(name, candidates)
+                        .map(|n| format!("; did you mean \"{n}\"?"))
+                        .unwrap_or_default();
+                    return Err(self.err(
+                        o.material.span(),
+                        format!(
+                            "unknown material \"{name}\"{hint} (`shadelab materials` lists them)"
+                        ),
+                    ));
+                }
+            }
+        };
+        let closed = matches!(
+            mesh,
+            MeshSource::Sphere { .. } | MeshSource::Cube | MeshSource::Torus { .. }
+        );
+        Ok(Object {
+            mesh,
+            subdivide,
+            normals: o.normals,
+            material,
+            shading: o.shading.unwrap_or(lighting.shading),
+            model: o.model.unwrap_or(lighting.model),
+            interpolation: o.interpolation.unwrap_or(lighting.interpolation),
+            cull: o
+                .cull
+                .unwrap_or(if closed { Cull::Back } else { Cull::None }),
+            transform,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests;

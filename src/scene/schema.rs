@@ -1,0 +1,328 @@
+//! The scene file's TOML schema as serde types. Every field has a default, and
+//! unknown keys are errors. Values that must be finite are `Num`s, so a NaN or
+//! an inf is rejected by the parser with the value's position.
+
+use std::collections::BTreeMap;
+use std::fmt;
+
+use serde::de::{self, Deserializer, MapAccess, Visitor};
+use serde::Deserialize;
+use toml::Spanned;
+
+/// A finite number (TOML accepts `nan` and `inf`; the scene does not).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Num(pub f64);
+
+impl<'de> Deserialize<'de> for Num {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v = f64::deserialize(d)?;
+        if v.is_finite() {
+            Ok(Num(v))
+        } else {
+            Err(de::Error::custom(format!(
+                "expected a finite number, found {v}"
+            )))
+        }
+    }
+}
+
+pub type Vec3 = [Num; 3];
+
+pub fn v3(v: Vec3) -> glam::DVec3 {
+    glam::DVec3::new(v[0].0, v[1].0, v[2].0)
+}
+
+const fn n3(x: f64, y: f64, z: f64) -> Vec3 {
+    [Num(x), Num(y), Num(z)]
+}
+
+fn spanned<T>(value: T) -> Spanned<T> {
+    // Default values have no place in the file; the empty span maps to 1:1.
+    Spanned::new(0..0, value)
+}
+
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawScene {
+    pub output: RawOutput,
+    pub camera: RawCamera,
+    pub lighting: RawLighting,
+    #[serde(rename = "light")]
+    pub lights: Vec<Spanned<RawLight>>,
+    #[serde(rename = "object")]
+    pub objects: Vec<RawObject>,
+    pub materials: BTreeMap<String, Spanned<RawMaterial>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawOutput {
+    pub width: Spanned<u32>,
+    pub height: Spanned<u32>,
+    pub background: Vec3,
+}
+
+impl Default for RawOutput {
+    fn default() -> Self {
+        Self {
+            width: spanned(800),
+            height: spanned(600),
+            background: n3(0.0, 0.0, 0.0),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Projection {
+    Perspective,
+    Orthographic,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawCamera {
+    pub eye: Spanned<Vec3>,
+    pub target: Vec3,
+    pub up: Vec3,
+    pub projection: Projection,
+    pub fov_y: Spanned<Num>,
+    pub height: Spanned<Num>,
+    pub near: Spanned<Num>,
+    pub far: Spanned<Num>,
+}
+
+impl Default for RawCamera {
+    fn default() -> Self {
+        Self {
+            eye: spanned(n3(0.0, 0.0, 5.0)),
+            target: n3(0.0, 0.0, 0.0),
+            up: n3(0.0, 1.0, 0.0),
+            projection: Projection::Perspective,
+            fov_y: spanned(Num(45.0)),
+            height: spanned(Num(4.0)),
+            near: spanned(Num(0.1)),
+            far: spanned(Num(100.0)),
+        }
+    }
+}
+
+/// Flat, Gouraud or Phong shading (lecture: "Polygon Shading").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Shading {
+    Flat,
+    Gouraud,
+    Phong,
+}
+
+impl Shading {
+    pub const ALL: [Shading; 3] = [Shading::Flat, Shading::Gouraud, Shading::Phong];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Shading::Flat => "flat",
+            Shading::Gouraud => "gouraud",
+            Shading::Phong => "phong",
+        }
+    }
+}
+
+/// The specular term: Phong's (R.V)^n or Blinn's (N.H)^n.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum SpecularModel {
+    BlinnPhong,
+    Phong,
+}
+
+impl SpecularModel {
+    pub fn name(self) -> &'static str {
+        match self {
+            SpecularModel::BlinnPhong => "blinn-phong",
+            SpecularModel::Phong => "phong",
+        }
+    }
+}
+
+/// How attributes are interpolated across a triangle: perspective-correct, or
+/// linearly in screen space (the lecture's scan-line interpolation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Interpolation {
+    Perspective,
+    Screen,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawLighting {
+    pub shading: Shading,
+    pub model: SpecularModel,
+    pub global_ambient: Vec3,
+    pub local_viewer: bool,
+    pub interpolation: Interpolation,
+}
+
+impl Default for RawLighting {
+    fn default() -> Self {
+        Self {
+            shading: Shading::Phong,
+            model: SpecularModel::BlinnPhong,
+            global_ambient: n3(0.2, 0.2, 0.2),
+            local_viewer: true,
+            interpolation: Interpolation::Perspective,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LightType {
+    Directional,
+    Point,
+    Spot,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawLight {
+    #[serde(rename = "type")]
+    pub kind: LightType,
+    pub position: Vec3,
+    pub to_light: Spanned<Vec3>,
+    pub direction: Spanned<Vec3>,
+    pub cutoff: Spanned<Num>,
+    pub exponent: Spanned<Num>,
+    pub ambient: Vec3,
+    pub diffuse: Vec3,
+    pub specular: Vec3,
+    pub attenuation: Spanned<Vec3>,
+}
+
+impl Default for RawLight {
+    fn default() -> Self {
+        Self {
+            kind: LightType::Point,
+            position: n3(2.0, 3.0, 4.0),
+            to_light: spanned(n3(0.0, 0.0, 1.0)),
+            direction: spanned(n3(0.0, -1.0, 0.0)),
+            cutoff: spanned(Num(30.0)),
+            exponent: spanned(Num(10.0)),
+            ambient: n3(0.0, 0.0, 0.0),
+            diffuse: n3(1.0, 1.0, 1.0),
+            specular: n3(1.0, 1.0, 1.0),
+            attenuation: spanned(n3(1.0, 0.0, 0.0)),
+        }
+    }
+}
+
+/// Where vertex normals come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Normals {
+    /// The normalised sum of the adjacent faces' normals.
+    Smooth,
+    /// Each face's own normal.
+    Flat,
+    /// The OBJ file's normals, or a built-in primitive's exact ones.
+    File,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Cull {
+    None,
+    Back,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawObject {
+    pub mesh: Spanned<String>,
+    pub segments: Spanned<u32>,
+    pub subdivisions: Spanned<u32>,
+    pub subdivide: Spanned<u32>,
+    pub normals: Option<Normals>,
+    pub material: Spanned<MaterialRef>,
+    pub shading: Option<Shading>,
+    pub model: Option<SpecularModel>,
+    pub interpolation: Option<Interpolation>,
+    pub cull: Option<Cull>,
+    pub translate: Vec3,
+    pub rotate: Vec3,
+    pub scale: Spanned<Vec3>,
+}
+
+impl Default for RawObject {
+    fn default() -> Self {
+        Self {
+            mesh: spanned("sphere".into()),
+            segments: spanned(64),
+            subdivisions: spanned(1),
+            subdivide: spanned(0),
+            normals: None,
+            material: spanned(MaterialRef::Default),
+            shading: None,
+            model: None,
+            interpolation: None,
+            cull: None,
+            translate: n3(0.0, 0.0, 0.0),
+            rotate: n3(0.0, 0.0, 0.0),
+            scale: spanned(n3(1.0, 1.0, 1.0)),
+        }
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawMaterial {
+    pub ambient: Vec3,
+    pub diffuse: Vec3,
+    pub specular: Vec3,
+    pub emission: Vec3,
+    /// The specular exponent (as in GL's `GL_SHININESS`, 0..128 and beyond).
+    pub shininess: Spanned<Num>,
+}
+
+impl Default for RawMaterial {
+    fn default() -> Self {
+        let m = crate::material::Material::default();
+        let n = |v: glam::DVec3| n3(v.x, v.y, v.z);
+        Self {
+            ambient: n(m.ambient),
+            diffuse: n(m.diffuse),
+            specular: n(m.specular),
+            emission: n(m.emission),
+            shininess: spanned(Num(m.shininess)),
+        }
+    }
+}
+
+/// `material = "ruby"` or `material = { diffuse = [...], ... }`.
+#[derive(Debug)]
+pub enum MaterialRef {
+    Default,
+    Name(String),
+    Inline(RawMaterial),
+}
+
+impl<'de> Deserialize<'de> for MaterialRef {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct RefVisitor;
+        impl<'de> Visitor<'de> for RefVisitor {
+            type Value = MaterialRef;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a material name or a table of material properties")
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<MaterialRef, E> {
+                Ok(MaterialRef::Name(v.to_owned()))
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<MaterialRef, A::Error> {
+                RawMaterial::deserialize(de::value::MapAccessDeserializer::new(map))
+                    .map(MaterialRef::Inline)
+            }
+        }
+        d.deserialize_any(RefVisitor)
+    }
+}

@@ -1,0 +1,306 @@
+//! Physical-device choice and the logical device. Choice prefers discrete >
+//! integrated > virtual > CPU, and every device that is passed over gets the
+//! reason (vk-bootstrap's "unsuitability reasons"). The device owns the memory
+//! allocator, which it drops before it is destroyed.
+
+use std::ffi::CStr;
+use std::mem::ManuallyDrop;
+use std::sync::{Arc, Mutex};
+
+use ash::vk;
+use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
+
+use super::instance::Instance;
+use crate::error::{Error, Result, VkCheck};
+
+/// Depth formats in order of preference.
+const DEPTH_FORMATS: [vk::Format; 3] = [
+    vk::Format::D32_SFLOAT,
+    vk::Format::X8_D24_UNORM_PACK32,
+    vk::Format::D16_UNORM,
+];
+
+/// One physical device and whether it can run shadelab.
+#[derive(Debug, Clone)]
+pub struct DeviceInfo {
+    pub index: usize,
+    pub name: String,
+    pub kind: vk::PhysicalDeviceType,
+    pub api_version: u32,
+    pub driver: String,
+    /// Why the device cannot be used; empty when it can.
+    pub unsuitable: Vec<String>,
+    pub(crate) raw: vk::PhysicalDevice,
+    pub(crate) queue_family: u32,
+    pub(crate) depth_format: vk::Format,
+}
+
+impl DeviceInfo {
+    pub fn kind_name(&self) -> &'static str {
+        match self.kind {
+            vk::PhysicalDeviceType::DISCRETE_GPU => "discrete GPU",
+            vk::PhysicalDeviceType::INTEGRATED_GPU => "integrated GPU",
+            vk::PhysicalDeviceType::VIRTUAL_GPU => "virtual GPU",
+            vk::PhysicalDeviceType::CPU => "CPU",
+            _ => "other",
+        }
+    }
+
+    fn rank(&self) -> u32 {
+        match self.kind {
+            vk::PhysicalDeviceType::DISCRETE_GPU => 0,
+            vk::PhysicalDeviceType::INTEGRATED_GPU => 1,
+            vk::PhysicalDeviceType::VIRTUAL_GPU => 2,
+            vk::PhysicalDeviceType::CPU => 3,
+            _ => 4,
+        }
+    }
+}
+
+/// Every physical device, with the reasons any is unsuitable.
+pub fn enumerate(instance: &Instance) -> Result<Vec<DeviceInfo>> {
+    // SAFETY: the instance is live; the queries write only to returned values.
+    let physicals =
+        unsafe { instance.raw.enumerate_physical_devices() }.check("vkEnumeratePhysicalDevices")?;
+    let mut out = Vec::new();
+    for (index, &raw) in physicals.iter().enumerate() {
+        // SAFETY: `raw` came from this instance; `driver` outlives the query
+        // that writes through the p_next chain, and is read only after it.
+        let (props, driver_info, families) = unsafe {
+            let mut driver = vk::PhysicalDeviceDriverProperties::default();
+            let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
+            instance
+                .raw
+                .get_physical_device_properties2(raw, &mut props2);
+            let props = props2.properties;
+            let info = driver
+                .driver_info_as_c_str()
+                .map(|s: &CStr| s.to_string_lossy().into_owned());
+            (
+                props,
+                info,
+                instance
+                    .raw
+                    .get_physical_device_queue_family_properties(raw),
+            )
+        };
+        let name = props
+            .device_name_as_c_str()
+            .unwrap_or(c"?")
+            .to_string_lossy()
+            .into_owned();
+        let driver = driver_info
+            .ok()
+            .filter(|s| !s.is_empty())
+            .unwrap_or_else(|| version_string(props.driver_version));
+
+        let mut unsuitable = Vec::new();
+        if props.api_version < vk::API_VERSION_1_1 {
+            unsuitable.push(format!(
+                "supports Vulkan {} only; 1.1 is needed",
+                version_string(props.api_version)
+            ));
+        }
+        let queue_family = families
+            .iter()
+            .position(|f| {
+                f.queue_flags.contains(vk::QueueFlags::GRAPHICS) && f.timestamp_valid_bits > 0
+            })
+            .or_else(|| {
+                families
+                    .iter()
+                    .position(|f| f.queue_flags.contains(vk::QueueFlags::GRAPHICS))
+            });
+        if queue_family.is_none() {
+            unsuitable.push("has no graphics queue".into());
+        }
+        let supports = |format: vk::Format, feature: vk::FormatFeatureFlags| {
+            // SAFETY: a query on a device of this instance.
+            let p = unsafe {
+                instance
+                    .raw
+                    .get_physical_device_format_properties(raw, format)
+            };
+            p.optimal_tiling_features.contains(feature)
+        };
+        if !supports(
+            vk::Format::R8G8B8A8_UNORM,
+            vk::FormatFeatureFlags::COLOR_ATTACHMENT | vk::FormatFeatureFlags::TRANSFER_SRC,
+        ) {
+            unsuitable.push("cannot render to R8G8B8A8_UNORM".into());
+        }
+        let depth_format = DEPTH_FORMATS
+            .into_iter()
+            .find(|&f| supports(f, vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT));
+        if depth_format.is_none() {
+            unsuitable.push("has no usable depth format".into());
+        }
+        out.push(DeviceInfo {
+            index,
+            name,
+            kind: props.device_type,
+            api_version: props.api_version,
+            driver,
+            unsuitable,
+            raw,
+            queue_family: queue_family.unwrap_or(0) as u32,
+            depth_format: depth_format.unwrap_or(vk::Format::UNDEFINED),
+        });
+    }
+    Ok(out)
+}
+
+pub fn version_string(v: u32) -> String {
+    format!(
+        "{}.{}.{}",
+        vk::api_version_major(v),
+        vk::api_version_minor(v),
+        vk::api_version_patch(v)
+    )
+}
+
+/// Picks a device: by `--device N|NAME` when given, else the best suitable one.
+pub fn choose(devices: &[DeviceInfo], wanted: Option<&str>) -> Result<DeviceInfo> {
+    let list = || {
+        devices
+            .iter()
+            .map(|d| {
+                let why = if d.unsuitable.is_empty() {
+                    "suitable".to_string()
+                } else {
+                    d.unsuitable.join("; ")
+                };
+                format!("  {}: {} ({}): {why}", d.index, d.name, d.kind_name())
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    if devices.is_empty() {
+        return Err(Error::NoDevice(format!(
+            "no Vulkan device found; {} (lavapipe runs on the CPU)",
+            super::instance::INSTALL_HINT
+        )));
+    }
+    let chosen = match wanted {
+        Some(w) => {
+            let found = match w.parse::<usize>() {
+                Ok(i) => devices.get(i),
+                Err(_) => {
+                    let w = w.to_lowercase();
+                    devices.iter().find(|d| d.name.to_lowercase().contains(&w))
+                }
+            };
+            let Some(d) = found else {
+                return Err(Error::Usage(format!(
+                    "no device matches --device {w}; devices:\n{}",
+                    list()
+                )));
+            };
+            if !d.unsuitable.is_empty() {
+                return Err(Error::NoDevice(format!(
+                    "device {} ({}) cannot be used: {}",
+                    d.index,
+                    d.name,
+                    d.unsuitable.join("; ")
+                )));
+            }
+            d
+        }
+        None => devices
+            .iter()
+            .filter(|d| d.unsuitable.is_empty())
+            .min_by_key(|d| (d.rank(), d.index))
+            .ok_or_else(|| Error::NoDevice(format!("no suitable Vulkan device:\n{}", list())))?,
+    };
+    Ok(chosen.clone())
+}
+
+pub struct Device {
+    pub(crate) raw: ash::Device,
+    pub(crate) info: DeviceInfo,
+    pub(crate) queue: vk::Queue,
+    pub(crate) limits: vk::PhysicalDeviceLimits,
+    pub(crate) allocator: ManuallyDrop<Mutex<Allocator>>,
+    pub(crate) instance: Arc<Instance>,
+}
+
+impl Device {
+    pub fn new(instance: Arc<Instance>, info: DeviceInfo) -> Result<Arc<Device>> {
+        let priorities = [1.0];
+        let queues = [vk::DeviceQueueCreateInfo::default()
+            .queue_family_index(info.queue_family)
+            .queue_priorities(&priorities)];
+        let info_create = vk::DeviceCreateInfo::default().queue_create_infos(&queues);
+        // SAFETY: the physical device belongs to `instance`; the create info
+        // points only at locals.
+        let raw = unsafe { instance.raw.create_device(info.raw, &info_create, None) }
+            .check("vkCreateDevice")?;
+        // SAFETY: queue 0 of the family was requested above.
+        let queue = unsafe { raw.get_device_queue(info.queue_family, 0) };
+        // SAFETY: a plain query.
+        let limits = unsafe { instance.raw.get_physical_device_properties(info.raw) }.limits;
+        let allocator = Allocator::new(&AllocatorCreateDesc {
+            instance: instance.raw.clone(),
+            device: raw.clone(),
+            physical_device: info.raw,
+            debug_settings: Default::default(),
+            buffer_device_address: false,
+            allocation_sizes: gpu_allocator::AllocationSizes::new(16 << 20, 16 << 20),
+        });
+        let allocator = match allocator {
+            Ok(a) => a,
+            Err(e) => {
+                // SAFETY: nothing else was created from the device.
+                unsafe { raw.destroy_device(None) };
+                return Err(Error::NoDevice(format!(
+                    "cannot set up the memory allocator: {e}"
+                )));
+            }
+        };
+        Ok(Arc::new(Device {
+            raw,
+            info,
+            queue,
+            limits,
+            allocator: ManuallyDrop::new(Mutex::new(allocator)),
+            instance,
+        }))
+    }
+
+    pub fn info(&self) -> &DeviceInfo {
+        &self.info
+    }
+
+    pub fn max_image_side(&self) -> u32 {
+        self.limits
+            .max_image_dimension2_d
+            .min(self.limits.max_framebuffer_width)
+            .min(self.limits.max_framebuffer_height)
+    }
+
+    /// Nanoseconds per timestamp tick.
+    pub fn timestamp_period(&self) -> f64 {
+        f64::from(self.limits.timestamp_period)
+    }
+
+    pub fn depth_format(&self) -> vk::Format {
+        self.info.depth_format
+    }
+
+    pub fn instance(&self) -> &Arc<Instance> {
+        &self.instance
+    }
+}
+
+impl Drop for Device {
+    fn drop(&mut self) {
+        // SAFETY: every object made from this device holds an Arc of it, so all
+        // are gone; waiting idle first makes destruction legal even if a
+        // submission is somehow still running.
+        unsafe {
+            let _ = self.raw.device_wait_idle();
+            ManuallyDrop::drop(&mut self.allocator);
+            self.raw.destroy_device(None);
+        }
+    }
+}

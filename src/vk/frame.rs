@@ -1,0 +1,485 @@
+//! One frame: upload through staging into device-local buffers, one render
+//! pass with one draw per object, a timestamp pair around the pass, and the
+//! copy of the colour target to a host buffer, read back row by row at the
+//! buffer's row pitch. `Gpu` owns everything that lives across frames.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::device::Device;
+use super::memory::{Buffer, Image, MemoryLocation};
+use super::objects::{
+    CommandPool, DescriptorPool, DescriptorSetLayout, Fence, Framebuffer, Pipeline, PipelineLayout,
+    QueryPool, RenderPass,
+};
+use super::pipeline::{self, PipelineKey, COLOR_FORMAT};
+use crate::error::{Result, VkCheck};
+use crate::material::GpuMaterial;
+
+/// One draw call: a range of the frame's indices with its pipeline and material.
+#[derive(Debug, Clone, Copy)]
+pub struct Draw {
+    pub key: PipelineKey,
+    pub first_index: u32,
+    pub index_count: u32,
+    pub vertex_offset: i32,
+    /// Index into the objects buffer, passed as firstInstance.
+    pub object: u32,
+    pub material: GpuMaterial,
+}
+
+/// What a frame draws, already laid out for the GPU.
+pub struct FrameInput<'a> {
+    pub width: u32,
+    pub height: u32,
+    pub clear: [f32; 4],
+    pub vertices: &'a [u8],
+    pub indices: &'a [u32],
+    /// The `Frame` uniform block.
+    pub frame: &'a [u8],
+    /// The `Objects` storage buffer.
+    pub objects: &'a [u8],
+    pub draws: &'a [Draw],
+}
+
+pub struct FrameOutput {
+    /// RGBA8, rows top to bottom, tightly packed.
+    pub rgba: Vec<u8>,
+    /// Time between the timestamps around the render pass.
+    pub gpu_ns: Option<f64>,
+}
+
+struct Targets {
+    extent: vk::Extent2D,
+    framebuffer: Framebuffer,
+    colour: Image,
+    _depth: Image,
+}
+
+pub struct Gpu {
+    pipelines: HashMap<PipelineKey, Pipeline>,
+    targets: Option<Targets>,
+    queries: QueryPool,
+    fence: Fence,
+    command_buffer: vk::CommandBuffer,
+    /// Owns `command_buffer`.
+    _command_pool: CommandPool,
+    pipeline_layout: PipelineLayout,
+    set_layout: DescriptorSetLayout,
+    render_pass: RenderPass,
+    pub(crate) device: Arc<Device>,
+}
+
+impl Gpu {
+    pub fn new(device: Arc<Device>) -> Result<Gpu> {
+        let render_pass = pipeline::render_pass(&device, device.depth_format())?;
+        let (set_layout, pipeline_layout) = pipeline::layouts(&device)?;
+        let command_pool = CommandPool::new(&device)?;
+        let command_buffer = command_pool.allocate()?;
+        Ok(Gpu {
+            pipelines: HashMap::new(),
+            targets: None,
+            queries: QueryPool::timestamps(&device, 2)?,
+            fence: Fence::new(&device)?,
+            command_buffer,
+            _command_pool: command_pool,
+            pipeline_layout,
+            set_layout,
+            render_pass,
+            device,
+        })
+    }
+
+    pub fn device(&self) -> &Arc<Device> {
+        &self.device
+    }
+
+    fn targets(&mut self, extent: vk::Extent2D) -> Result<&Targets> {
+        if self.targets.as_ref().is_none_or(|t| t.extent != extent) {
+            self.targets = None;
+            let d = &self.device;
+            let colour = Image::new(
+                d,
+                "colour target",
+                COLOR_FORMAT,
+                extent,
+                vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+                vk::ImageAspectFlags::COLOR,
+            )?;
+            let depth = Image::new(
+                d,
+                "depth target",
+                d.depth_format(),
+                extent,
+                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+                vk::ImageAspectFlags::DEPTH,
+            )?;
+            let views = [colour.view, depth.view];
+            let info = vk::FramebufferCreateInfo::default()
+                .render_pass(self.render_pass.raw)
+                .attachments(&views)
+                .width(extent.width)
+                .height(extent.height)
+                .layers(1);
+            // SAFETY: the views match the render pass's attachments and extent.
+            let raw =
+                unsafe { d.raw.create_framebuffer(&info, None) }.check("vkCreateFramebuffer")?;
+            self.targets = Some(Targets {
+                extent,
+                framebuffer: Framebuffer::from_raw(d, raw),
+                colour,
+                _depth: depth,
+            });
+        }
+        Ok(self.targets.as_ref().unwrap())
+    }
+
+    fn ensure_pipelines(&mut self, draws: &[Draw]) -> Result<()> {
+        for d in draws {
+            if !self.pipelines.contains_key(&d.key) {
+                let p = pipeline::graphics_pipeline(
+                    &self.device,
+                    &self.pipeline_layout,
+                    &self.render_pass,
+                    &d.key,
+                )?;
+                self.pipelines.insert(d.key, p);
+            }
+        }
+        Ok(())
+    }
+
+    /// Renders one frame and reads it back. Blocks until the GPU is done.
+    pub fn render(&mut self, input: &FrameInput) -> Result<FrameOutput> {
+        self.ensure_pipelines(input.draws)?;
+        let extent = vk::Extent2D {
+            width: input.width,
+            height: input.height,
+        };
+        self.targets(extent)?;
+        let device = self.device.clone();
+        let d = &device.raw;
+
+        // Mesh data: host staging, copied to device-local buffers below.
+        let staging_vertices = Buffer::with_data(
+            &device,
+            "vertex staging",
+            input.vertices,
+            vk::BufferUsageFlags::TRANSFER_SRC,
+        )?;
+        let staging_indices = Buffer::with_data(
+            &device,
+            "index staging",
+            bytemuck::cast_slice(input.indices),
+            vk::BufferUsageFlags::TRANSFER_SRC,
+        )?;
+        let vertices = Buffer::new(
+            &device,
+            "vertices",
+            input.vertices.len() as u64,
+            vk::BufferUsageFlags::VERTEX_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuOnly,
+        )?;
+        let indices = Buffer::new(
+            &device,
+            "indices",
+            staging_indices.size,
+            vk::BufferUsageFlags::INDEX_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuOnly,
+        )?;
+        // Per-frame uniforms are small and written once: host-visible is right.
+        let frame_ubo = Buffer::with_data(
+            &device,
+            "frame uniforms",
+            input.frame,
+            vk::BufferUsageFlags::UNIFORM_BUFFER,
+        )?;
+        let objects = Buffer::with_data(
+            &device,
+            "objects",
+            input.objects,
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+        )?;
+
+        // The readback buffer's rows are padded to the device's preferred pitch.
+        let align = device.limits.optimal_buffer_copy_row_pitch_alignment.max(4);
+        let row_pitch = (u64::from(input.width) * 4).div_ceil(align) * align;
+        let mut readback = Buffer::new(
+            &device,
+            "readback",
+            row_pitch * u64::from(input.height),
+            vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuToCpu,
+        )?;
+
+        let pool_sizes = [
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::UNIFORM_BUFFER,
+                descriptor_count: 1,
+            },
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::STORAGE_BUFFER,
+                descriptor_count: 1,
+            },
+        ];
+        let pool_info = vk::DescriptorPoolCreateInfo::default()
+            .max_sets(1)
+            .pool_sizes(&pool_sizes);
+        // SAFETY: a valid create info on a live device.
+        let pool = DescriptorPool::from_raw(
+            &device,
+            unsafe { d.create_descriptor_pool(&pool_info, None) }
+                .check("vkCreateDescriptorPool")?,
+        );
+        let set_layouts = [self.set_layout.raw];
+        let alloc = vk::DescriptorSetAllocateInfo::default()
+            .descriptor_pool(pool.raw)
+            .set_layouts(&set_layouts);
+        // SAFETY: the pool has room for exactly this set.
+        let set =
+            unsafe { d.allocate_descriptor_sets(&alloc) }.check("vkAllocateDescriptorSets")?[0];
+        let ubo_info = [vk::DescriptorBufferInfo {
+            buffer: frame_ubo.raw,
+            offset: 0,
+            range: vk::WHOLE_SIZE,
+        }];
+        let ssbo_info = [vk::DescriptorBufferInfo {
+            buffer: objects.raw,
+            offset: 0,
+            range: vk::WHOLE_SIZE,
+        }];
+        let writes = [
+            vk::WriteDescriptorSet::default()
+                .dst_set(set)
+                .dst_binding(0)
+                .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+                .buffer_info(&ubo_info),
+            vk::WriteDescriptorSet::default()
+                .dst_set(set)
+                .dst_binding(1)
+                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                .buffer_info(&ssbo_info),
+        ];
+        // SAFETY: the set and buffers are live and not in use by the GPU.
+        unsafe { d.update_descriptor_sets(&writes, &[]) };
+
+        let targets = self.targets.as_ref().unwrap();
+        let cmd = self.command_buffer;
+        let begin = vk::CommandBufferBeginInfo::default()
+            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+        // SAFETY: recording into our one command buffer, which is not pending
+        // (every submission is waited for); every object used stays alive until
+        // the fence wait below.
+        unsafe {
+            d.begin_command_buffer(cmd, &begin)
+                .check("vkBeginCommandBuffer")?;
+            d.cmd_reset_query_pool(cmd, self.queries.raw, 0, 2);
+            let has_geometry = !input.indices.is_empty();
+            if has_geometry {
+                let copy = |src: &Buffer, dst: &Buffer| {
+                    let region = [vk::BufferCopy {
+                        src_offset: 0,
+                        dst_offset: 0,
+                        size: src.size,
+                    }];
+                    d.cmd_copy_buffer(cmd, src.raw, dst.raw, &region);
+                };
+                copy(&staging_vertices, &vertices);
+                copy(&staging_indices, &indices);
+                let barriers = [
+                    (&vertices, vk::AccessFlags::VERTEX_ATTRIBUTE_READ),
+                    (&indices, vk::AccessFlags::INDEX_READ),
+                ]
+                .map(|(b, access)| {
+                    vk::BufferMemoryBarrier::default()
+                        .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+                        .dst_access_mask(access)
+                        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                        .buffer(b.raw)
+                        .offset(0)
+                        .size(vk::WHOLE_SIZE)
+                });
+                d.cmd_pipeline_barrier(
+                    cmd,
+                    vk::PipelineStageFlags::TRANSFER,
+                    vk::PipelineStageFlags::VERTEX_INPUT,
+                    vk::DependencyFlags::empty(),
+                    &[],
+                    &barriers,
+                    &[],
+                );
+            }
+
+            d.cmd_write_timestamp(
+                cmd,
+                vk::PipelineStageFlags::TOP_OF_PIPE,
+                self.queries.raw,
+                0,
+            );
+            let clear = [
+                vk::ClearValue {
+                    color: vk::ClearColorValue {
+                        float32: input.clear,
+                    },
+                },
+                vk::ClearValue {
+                    depth_stencil: vk::ClearDepthStencilValue {
+                        depth: 1.0,
+                        stencil: 0,
+                    },
+                },
+            ];
+            let area = vk::Rect2D {
+                offset: vk::Offset2D { x: 0, y: 0 },
+                extent,
+            };
+            let pass = vk::RenderPassBeginInfo::default()
+                .render_pass(self.render_pass.raw)
+                .framebuffer(targets.framebuffer.raw)
+                .render_area(area)
+                .clear_values(&clear);
+            d.cmd_begin_render_pass(cmd, &pass, vk::SubpassContents::INLINE);
+            if has_geometry {
+                let viewport = vk::Viewport {
+                    x: 0.0,
+                    y: 0.0,
+                    width: input.width as f32,
+                    height: input.height as f32,
+                    min_depth: 0.0,
+                    max_depth: 1.0,
+                };
+                d.cmd_set_viewport(cmd, 0, &[viewport]);
+                d.cmd_set_scissor(cmd, 0, &[area]);
+                d.cmd_bind_vertex_buffers(cmd, 0, &[vertices.raw], &[0]);
+                d.cmd_bind_index_buffer(cmd, indices.raw, 0, vk::IndexType::UINT32);
+                d.cmd_bind_descriptor_sets(
+                    cmd,
+                    vk::PipelineBindPoint::GRAPHICS,
+                    self.pipeline_layout.raw,
+                    0,
+                    &[set],
+                    &[],
+                );
+                let mut bound = None;
+                for draw in input.draws {
+                    if bound != Some(draw.key) {
+                        d.cmd_bind_pipeline(
+                            cmd,
+                            vk::PipelineBindPoint::GRAPHICS,
+                            self.pipelines[&draw.key].raw,
+                        );
+                        bound = Some(draw.key);
+                    }
+                    d.cmd_push_constants(
+                        cmd,
+                        self.pipeline_layout.raw,
+                        vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+                        0,
+                        bytemuck::bytes_of(&draw.material),
+                    );
+                    d.cmd_draw_indexed(
+                        cmd,
+                        draw.index_count,
+                        1,
+                        draw.first_index,
+                        draw.vertex_offset,
+                        draw.object,
+                    );
+                }
+            }
+            d.cmd_end_render_pass(cmd);
+            d.cmd_write_timestamp(
+                cmd,
+                vk::PipelineStageFlags::BOTTOM_OF_PIPE,
+                self.queries.raw,
+                1,
+            );
+
+            let region = [vk::BufferImageCopy {
+                buffer_offset: 0,
+                buffer_row_length: (row_pitch / 4) as u32,
+                buffer_image_height: 0,
+                image_subresource: vk::ImageSubresourceLayers {
+                    aspect_mask: vk::ImageAspectFlags::COLOR,
+                    mip_level: 0,
+                    base_array_layer: 0,
+                    layer_count: 1,
+                },
+                image_offset: vk::Offset3D::default(),
+                image_extent: vk::Extent3D {
+                    width: input.width,
+                    height: input.height,
+                    depth: 1,
+                },
+            }];
+            d.cmd_copy_image_to_buffer(
+                cmd,
+                targets.colour.raw,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                readback.raw,
+                &region,
+            );
+            let to_host = [vk::BufferMemoryBarrier::default()
+                .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+                .dst_access_mask(vk::AccessFlags::HOST_READ)
+                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .buffer(readback.raw)
+                .offset(0)
+                .size(vk::WHOLE_SIZE)];
+            d.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::PipelineStageFlags::HOST,
+                vk::DependencyFlags::empty(),
+                &[],
+                &to_host,
+                &[],
+            );
+            d.end_command_buffer(cmd).check("vkEndCommandBuffer")?;
+
+            let cmds = [cmd];
+            let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
+            d.queue_submit(device.queue, &submit, self.fence.raw)
+                .check("vkQueueSubmit")?;
+            d.wait_for_fences(&[self.fence.raw], true, u64::MAX)
+                .check("vkWaitForFences")?;
+            d.reset_fences(&[self.fence.raw]).check("vkResetFences")?;
+        }
+
+        let mut stamps = [0u64; 2];
+        // SAFETY: both queries were written by the completed submission.
+        let gpu_ns = unsafe {
+            d.get_query_pool_results(
+                self.queries.raw,
+                0,
+                &mut stamps,
+                vk::QueryResultFlags::TYPE_64,
+            )
+        }
+        .ok()
+        .map(|_| stamps[1].saturating_sub(stamps[0]) as f64 * device.timestamp_period());
+
+        let bytes = readback.mapped_mut();
+        let row = input.width as usize * 4;
+        let mut rgba = Vec::with_capacity(row * input.height as usize);
+        for y in 0..input.height as usize {
+            let start = y * row_pitch as usize;
+            rgba.extend_from_slice(&bytes[start..start + row]);
+        }
+        drop(pool);
+        Ok(FrameOutput { rgba, gpu_ns })
+    }
+}
+
+impl Drop for Gpu {
+    fn drop(&mut self) {
+        // SAFETY: waiting for the queue so nothing dropped below is in use.
+        unsafe {
+            let _ = self.device.raw.queue_wait_idle(self.device.queue);
+        }
+    }
+}

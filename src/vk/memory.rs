@@ -1,0 +1,210 @@
+//! Buffers and images with their memory (sub-allocated by gpu-allocator), and
+//! the image views made of them. Each wrapper owns its handle and allocation
+//! and frees both in `Drop`.
+
+use std::sync::Arc;
+
+use ash::vk;
+use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+pub use gpu_allocator::MemoryLocation;
+
+use super::device::Device;
+use crate::error::{Error, Result, VkCheck};
+
+fn allocate(
+    device: &Device,
+    name: &str,
+    requirements: vk::MemoryRequirements,
+    location: MemoryLocation,
+    linear: bool,
+) -> Result<Allocation> {
+    let mut allocator = device.allocator.lock().unwrap_or_else(|e| e.into_inner());
+    allocator
+        .allocate(&AllocationCreateDesc {
+            name,
+            requirements,
+            location,
+            linear,
+            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+        })
+        .map_err(|e| match e {
+            gpu_allocator::AllocationError::OutOfMemory => Error::Vulkan {
+                call: "vkAllocateMemory",
+                result: vk::Result::ERROR_OUT_OF_DEVICE_MEMORY,
+            },
+            other => Error::NoDevice(format!("memory allocation for {name} failed: {other}")),
+        })
+}
+
+fn free(device: &Device, allocation: Allocation) {
+    let mut allocator = device.allocator.lock().unwrap_or_else(|e| e.into_inner());
+    // Freeing only fails for an allocation of another allocator.
+    let _ = allocator.free(allocation);
+}
+
+pub struct Buffer {
+    pub(crate) raw: vk::Buffer,
+    allocation: Option<Allocation>,
+    pub size: vk::DeviceSize,
+    device: Arc<Device>,
+}
+
+impl Buffer {
+    pub fn new(
+        device: &Arc<Device>,
+        name: &str,
+        size: vk::DeviceSize,
+        usage: vk::BufferUsageFlags,
+        location: MemoryLocation,
+    ) -> Result<Buffer> {
+        let info = vk::BufferCreateInfo::default()
+            .size(size.max(4))
+            .usage(usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE);
+        // SAFETY: a valid create info on a live device.
+        let raw = unsafe { device.raw.create_buffer(&info, None) }.check("vkCreateBuffer")?;
+        // SAFETY: `raw` is a buffer of this device.
+        let requirements = unsafe { device.raw.get_buffer_memory_requirements(raw) };
+        let allocation = match allocate(device, name, requirements, location, true) {
+            Ok(a) => a,
+            Err(e) => {
+                // SAFETY: the buffer is unused and unbound.
+                unsafe { device.raw.destroy_buffer(raw, None) };
+                return Err(e);
+            }
+        };
+        let buffer = Buffer {
+            raw,
+            allocation: Some(allocation),
+            size,
+            device: device.clone(),
+        };
+        let a = buffer.allocation.as_ref().unwrap();
+        // SAFETY: the allocation satisfies the buffer's requirements and is
+        // bound once, before any use.
+        unsafe { device.raw.bind_buffer_memory(raw, a.memory(), a.offset()) }
+            .check("vkBindBufferMemory")?;
+        Ok(buffer)
+    }
+
+    /// A host-visible buffer holding `data`.
+    pub fn with_data(
+        device: &Arc<Device>,
+        name: &str,
+        data: &[u8],
+        usage: vk::BufferUsageFlags,
+    ) -> Result<Buffer> {
+        let mut b = Buffer::new(
+            device,
+            name,
+            data.len() as u64,
+            usage,
+            MemoryLocation::CpuToGpu,
+        )?;
+        b.mapped_mut()[..data.len()].copy_from_slice(data);
+        Ok(b)
+    }
+
+    /// The mapped bytes of a host-visible (and, with gpu-allocator, coherent) buffer.
+    pub fn mapped_mut(&mut self) -> &mut [u8] {
+        let size = self.size as usize;
+        let a = self.allocation.as_mut().unwrap();
+        &mut a.mapped_slice_mut().expect("buffer is host-visible")[..size]
+    }
+}
+
+impl Drop for Buffer {
+    fn drop(&mut self) {
+        // SAFETY: the owner waits for the GPU before dropping what it used.
+        unsafe { self.device.raw.destroy_buffer(self.raw, None) };
+        if let Some(a) = self.allocation.take() {
+            free(&self.device, a);
+        }
+    }
+}
+
+/// A 2D image in device memory with one view of all of it.
+pub struct Image {
+    pub(crate) raw: vk::Image,
+    pub(crate) view: vk::ImageView,
+    allocation: Option<Allocation>,
+    device: Arc<Device>,
+}
+
+impl Image {
+    pub fn new(
+        device: &Arc<Device>,
+        name: &str,
+        format: vk::Format,
+        extent: vk::Extent2D,
+        usage: vk::ImageUsageFlags,
+        aspect: vk::ImageAspectFlags,
+    ) -> Result<Image> {
+        let info = vk::ImageCreateInfo::default()
+            .image_type(vk::ImageType::TYPE_2D)
+            .format(format)
+            .extent(vk::Extent3D {
+                width: extent.width,
+                height: extent.height,
+                depth: 1,
+            })
+            .mip_levels(1)
+            .array_layers(1)
+            .samples(vk::SampleCountFlags::TYPE_1)
+            .tiling(vk::ImageTiling::OPTIMAL)
+            .usage(usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE)
+            .initial_layout(vk::ImageLayout::UNDEFINED);
+        // SAFETY: a valid create info on a live device.
+        let raw = unsafe { device.raw.create_image(&info, None) }.check("vkCreateImage")?;
+        let mut image = Image {
+            raw,
+            view: vk::ImageView::null(),
+            allocation: None,
+            device: device.clone(),
+        };
+        // SAFETY: `raw` is an image of this device.
+        let requirements = unsafe { device.raw.get_image_memory_requirements(raw) };
+        let allocation = allocate(device, name, requirements, MemoryLocation::GpuOnly, false)?;
+        // SAFETY: the allocation satisfies the image's requirements; bound once.
+        unsafe {
+            device
+                .raw
+                .bind_image_memory(raw, allocation.memory(), allocation.offset())
+        }
+        .check("vkBindImageMemory")?;
+        image.allocation = Some(allocation);
+        let view_info = vk::ImageViewCreateInfo::default()
+            .image(raw)
+            .view_type(vk::ImageViewType::TYPE_2D)
+            .format(format)
+            .subresource_range(subresource_range(aspect));
+        // SAFETY: the image is bound to memory and the view matches its format.
+        image.view =
+            unsafe { device.raw.create_image_view(&view_info, None) }.check("vkCreateImageView")?;
+        Ok(image)
+    }
+}
+
+pub fn subresource_range(aspect: vk::ImageAspectFlags) -> vk::ImageSubresourceRange {
+    vk::ImageSubresourceRange {
+        aspect_mask: aspect,
+        base_mip_level: 0,
+        level_count: 1,
+        base_array_layer: 0,
+        layer_count: 1,
+    }
+}
+
+impl Drop for Image {
+    fn drop(&mut self) {
+        // SAFETY: the owner waits for the GPU before dropping; null handles are ignored.
+        unsafe {
+            self.device.raw.destroy_image_view(self.view, None);
+            self.device.raw.destroy_image(self.raw, None);
+        }
+        if let Some(a) = self.allocation.take() {
+            free(&self.device, a);
+        }
+    }
+}

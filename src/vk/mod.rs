@@ -1,0 +1,15 @@
+//! Everything that touches Vulkan, and the one place `unsafe` is allowed.
+//! Split as the spec's chapters are: instance and debug messenger, device
+//! choice, memory, pipelines, and frame recording with readback.
+
+mod device;
+mod frame;
+mod instance;
+mod memory;
+mod objects;
+mod pipeline;
+
+pub use device::{choose, enumerate, version_string, Device, DeviceInfo};
+pub use frame::{Draw, FrameInput, FrameOutput, Gpu};
+pub use instance::{Instance, Message, MessageLog, Severity, Validation};
+pub use pipeline::PipelineKey;
