@@ -89,7 +89,9 @@ impl Scene {
                 Some(span) => FileLoc::at_offset(path, text, span.start),
                 None => FileLoc::file(path),
             };
-            Error::input(loc, e.message().trim().to_owned())
+            // One line: toml's messages sometimes add an "expected ..." line.
+            let message = e.message().trim().lines().collect::<Vec<_>>().join("; ");
+            Error::input(loc, message)
         })?;
         Resolver { path, text }.scene(raw)
     }

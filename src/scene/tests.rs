@@ -1,1 +1,197 @@
+use std::path::Path;
 
+use super::*;
+
+fn parse(text: &str) -> Result<Scene> {
+    Scene::parse(Path::new("scenes/test.toml"), text)
+}
+
+fn error(text: &str) -> String {
+    parse(text)
+        .expect_err("scene should be rejected")
+        .to_string()
+}
+
+#[test]
+fn an_empty_scene_takes_every_default() {
+    let s = parse("").unwrap();
+    assert_eq!((s.output.width, s.output.height), (800, 600));
+    assert_eq!(s.camera.eye, DVec3::new(0.0, 0.0, 5.0));
+    assert!(s.lights.is_empty() && s.objects.is_empty());
+    assert_eq!(s.lighting.global_ambient, DVec3::splat(0.2));
+}
+
+#[test]
+fn the_issue_schema_parses() {
+    let s = parse(
+        r#"
+[output]
+width = 64
+height = 32
+background = [0.1, 0.2, 0.3]
+[camera]
+projection = "orthographic"
+height = 3.0
+[lighting]
+shading = "gouraud"
+model = "phong"
+local_viewer = false
+[[light]]
+type = "spot"
+position = [0.0, 3.0, 0.0]
+direction = [0.0, -1.0, 0.0]
+cutoff = 30.0
+exponent = 10.0
+attenuation = [1.0, 0.1, 0.01]
+[[light]]
+type = "directional"
+to_light = [0.0, 0.0, 2.0]
+[[object]]
+mesh = "sphere"
+segments = 16
+material = "White_Plastic"
+[[object]]
+mesh = "plane"
+material = "my_gold"
+shading = "flat"
+[[object]]
+material = { diffuse = [0.4, 0.4, 0.4], shininess = 5.0 }
+[materials.my_gold]
+ambient = [0.25, 0.2, 0.07]
+diffuse = [0.75, 0.61, 0.23]
+specular = [0.63, 0.56, 0.37]
+shininess = 51.2
+"#,
+    )
+    .unwrap();
+    assert_eq!(s.objects.len(), 3);
+    assert_eq!(s.objects[0].shading, Shading::Gouraud);
+    assert_eq!(s.objects[0].model, SpecularModel::Phong);
+    assert_eq!(
+        s.objects[0].material,
+        material::lookup("white plastic").unwrap().material()
+    );
+    assert_eq!(s.objects[1].shading, Shading::Flat);
+    assert_eq!(s.objects[1].material.shininess, 51.2);
+    assert_eq!(s.objects[2].material.diffuse, DVec3::splat(0.4));
+    assert_eq!(
+        s.objects[2].material.ambient,
+        DVec3::splat(0.2),
+        "unset fields keep GL's defaults"
+    );
+    match s.lights[1].kind {
+        LightKind::Directional { to_light } => assert_eq!(to_light, DVec3::Z),
+        ref k => panic!("{k:?}"),
+    }
+    assert!(!s.lighting.local_viewer);
+}
+
+#[test]
+fn syntax_errors_name_line_and_column() {
+    let e = error("[output]\nwidth = = 3\n");
+    assert!(e.starts_with("scenes/test.toml:2:"), "{e}");
+}
+
+#[test]
+fn unknown_keys_are_rejected_where_they_stand() {
+    let e = error("[output]\nwidth = 10\ncolour = 3\n");
+    assert!(
+        e.starts_with("scenes/test.toml:3:1: unknown field `colour`"),
+        "{e}"
+    );
+    let e = error("[[object]]\nmesh = \"sphere\"\nsegmnts = 3\n");
+    assert!(
+        e.starts_with("scenes/test.toml:3:1:") && e.contains("segmnts"),
+        "{e}"
+    );
+}
+
+#[test]
+fn wrong_types_and_non_finite_numbers_are_rejected() {
+    let e = error("[output]\nwidth = \"wide\"\n");
+    assert!(e.starts_with("scenes/test.toml:2:9:"), "{e}");
+    let e = error("[camera]\neye = [0.0, nan, 5.0]\n");
+    assert!(
+        e.starts_with("scenes/test.toml:2:") && e.contains("finite"),
+        "{e}"
+    );
+    let e = error("[[light]]\ndiffuse = [inf, 1.0, 1.0]\n");
+    assert!(
+        e.starts_with("scenes/test.toml:2:") && e.contains("finite"),
+        "{e}"
+    );
+}
+
+#[test]
+fn negative_and_zero_sizes_are_rejected() {
+    let e = error("[output]\nwidth = -5\n");
+    assert!(e.starts_with("scenes/test.toml:2:9:"), "{e}");
+    let e = error("[output]\nheight = 0\n");
+    assert!(
+        e.starts_with("scenes/test.toml:2:10: height must be between 1"),
+        "{e}"
+    );
+}
+
+#[test]
+fn unknown_materials_suggest_the_nearest_name() {
+    let e = error("[[object]]\nmaterial = \"rubyy\"\n");
+    assert!(
+        e.starts_with("scenes/test.toml:2:12: unknown material \"rubyy\"; did you mean \"ruby\"?"),
+        "{e}"
+    );
+    let e = error(
+        "[materials.my_gold]\ndiffuse = [1.0, 1.0, 0.0]\n[[object]]\nmaterial = \"my_golf\"\n",
+    );
+    assert!(e.contains("did you mean \"my gold\"?"), "{e}");
+    // Custom names are found with the same spelling rules as the table's.
+    assert!(parse("[materials.my_gold]\n[[object]]\nmaterial = \"My-Gold\"\n").is_ok());
+}
+
+#[test]
+fn all_zero_attenuation_is_rejected() {
+    let e = error("[[light]]\nattenuation = [0.0, 0.0, 0.0]\n");
+    assert!(e.starts_with("scenes/test.toml:2:15: attenuation"), "{e}");
+    assert!(error("[[light]]\nattenuation = [1.0, -1.0, 0.0]\n").contains("non-negative"));
+}
+
+#[test]
+fn other_bad_values_are_rejected() {
+    assert!(error("[[object]]\nmesh = \"sphre\"\n").contains("did you mean \"sphere\"?"));
+    assert!(error("[[object]]\nmesh = \"missing.obj\"\n").contains("not found"));
+    assert!(error("[[object]]\nscale = [1.0, 0.0, 1.0]\n").contains("scale"));
+    assert!(error("[[object]]\nsegments = 2\n").contains("segments"));
+    assert!(error("[[light]]\ntype = \"spot\"\ncutoff = 120.0\n").contains("cutoff"));
+    assert!(
+        error("[[light]]\ntype = \"directional\"\nto_light = [0.0, 0.0, 0.0]\n")
+            .contains("zero vector")
+    );
+    assert!(error("[camera]\neye = [0.0, 0.0, 0.0]\n").contains("same point"));
+    assert!(error("[camera]\nnear = 2.0\nfar = 1.0\n").contains("far"));
+    assert!(error("[lighting]\nshading = \"toon\"\n").contains("unknown variant"));
+    let many = "[[light]]\n".repeat(MAX_LIGHTS + 1);
+    assert!(error(&many).contains("at most 16 lights"));
+}
+
+#[test]
+fn obj_paths_resolve_against_the_scene_folder() {
+    let dir = std::env::temp_dir().join(format!("shadelab-scene-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("meshes")).unwrap();
+    std::fs::write(
+        dir.join("meshes/tri.obj"),
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+    )
+    .unwrap();
+    let s = Scene::parse(
+        &dir.join("s.toml"),
+        "[[object]]\nmesh = \"meshes/tri.obj\"\n",
+    )
+    .unwrap();
+    assert_eq!(
+        s.objects[0].mesh,
+        MeshSource::Obj {
+            path: dir.join("meshes/tri.obj")
+        }
+    );
+    assert_eq!(s.objects[0].cull, Cull::None);
+}

@@ -1,0 +1,304 @@
+//! The `shadelab` binary end to end: bad input ends with exit status 2 and one
+//! `error:` line naming the file and line:column, no panic and no output file;
+//! a missing Vulkan driver ends with exit status 1 and says what to install.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn shadelab(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_shadelab"))
+        .args(args)
+        .output()
+        .expect("run shadelab")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("shadelab-cli-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Renders `scene_text` (written to a scene file in its own folder) and checks it is
+/// rejected as bad input with `expected` in its one error line.
+#[track_caller]
+fn assert_rejected(name: &str, scene_text: &str, extra: &[&str], expected: &str) {
+    let dir = temp_dir(name);
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, scene_text).unwrap();
+    let out = dir.join("out.png");
+    assert_bad_input(&scene, &out, extra, expected);
+}
+
+#[track_caller]
+fn assert_bad_input(scene: &Path, out: &Path, extra: &[&str], expected: &str) {
+    let mut args = vec![
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let o = shadelab(&args);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "stderr: {stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    let lines: Vec<&str> = stderr.lines().collect();
+    assert_eq!(lines.len(), 1, "one error line expected: {stderr}");
+    assert!(lines[0].starts_with("error: "), "{stderr}");
+    assert!(
+        lines[0].contains(expected),
+        "expected {expected:?} in {stderr}"
+    );
+    assert!(!out.exists(), "no output file on error");
+    let leftovers: Vec<_> = std::fs::read_dir(out.parent().unwrap())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
+}
+
+#[test]
+fn no_arguments_prints_help() {
+    let o = shadelab(&[]);
+    let all = String::from_utf8_lossy(&o.stdout).to_string() + &String::from_utf8_lossy(&o.stderr);
+    assert!(all.contains("Usage: shadelab"), "{all}");
+    assert!(all.contains("render"), "{all}");
+}
+
+#[test]
+fn a_missing_scene_file() {
+    let dir = temp_dir("missing");
+    assert_bad_input(
+        &dir.join("nope.toml"),
+        &dir.join("out.png"),
+        &[],
+        "nope.toml: No such file",
+    );
+}
+
+#[test]
+fn a_toml_syntax_error() {
+    assert_rejected(
+        "syntax",
+        "[output]\nwidth = 10\nheight = 5 5\n",
+        &[],
+        "scene.toml:3:12:",
+    );
+}
+
+#[test]
+fn an_unknown_key() {
+    assert_rejected(
+        "key",
+        "[camera]\nfov = 30.0\n",
+        &[],
+        "scene.toml:2:1: unknown field `fov`",
+    );
+}
+
+#[test]
+fn an_unknown_material_suggests_the_nearest() {
+    assert_rejected(
+        "material",
+        "[[object]]\nmaterial = \"white plastik\"\n",
+        &[],
+        "scene.toml:2:12: unknown material \"white plastik\"; did you mean \"white plastic\"?",
+    );
+}
+
+#[test]
+fn a_wrong_type() {
+    assert_rejected(
+        "type",
+        "[lighting]\nlocal_viewer = \"yes\"\n",
+        &[],
+        "scene.toml:2:16:",
+    );
+}
+
+#[test]
+fn nan_and_inf() {
+    assert_rejected(
+        "nan",
+        "[[object]]\ntranslate = [nan, 0.0, 0.0]\n",
+        &[],
+        "scene.toml:2:13: expected a finite number",
+    );
+    assert_rejected(
+        "inf",
+        "[[light]]\nposition = [0.0, -inf, 0.0]\n",
+        &[],
+        "scene.toml:2:12: expected a finite number",
+    );
+}
+
+#[test]
+fn a_negative_size() {
+    assert_rejected(
+        "negative",
+        "[output]\nwidth = -640\n",
+        &[],
+        "scene.toml:2:9:",
+    );
+    assert_rejected(
+        "zero-option",
+        "",
+        &["--width", "0"],
+        "--width must be between 1",
+    );
+    assert_rejected(
+        "negative-option",
+        "",
+        &["--height=-3"],
+        "invalid value '-3' for '--height",
+    );
+}
+
+#[test]
+fn zero_attenuation() {
+    assert_rejected(
+        "att",
+        "[[light]]\nattenuation = [0, 0, 0]\n",
+        &[],
+        "scene.toml:2:15: attenuation",
+    );
+}
+
+#[test]
+fn an_obj_index_out_of_range() {
+    let dir = temp_dir("obj");
+    std::fs::write(
+        dir.join("bad.obj"),
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 4\n",
+    )
+    .unwrap();
+    std::fs::write(dir.join("scene.toml"), "[[object]]\nmesh = \"bad.obj\"\n").unwrap();
+    assert_bad_input(
+        &dir.join("scene.toml"),
+        &dir.join("out.png"),
+        &[],
+        "bad.obj:5:7: face vertex index 4 is out of range",
+    );
+}
+
+#[test]
+fn an_output_that_is_not_png() {
+    let dir = temp_dir("ext2");
+    std::fs::write(dir.join("scene.toml"), "").unwrap();
+    assert_bad_input(
+        &dir.join("scene.toml"),
+        &dir.join("out.jpg"),
+        &[],
+        "output must be a .png file",
+    );
+}
+
+#[test]
+fn a_size_beyond_the_device_limit() {
+    // Beyond the scene's own bound: rejected before any device is needed.
+    assert_rejected(
+        "huge",
+        "[output]\nwidth = 100000\n",
+        &[],
+        "scene.toml:2:9: width must be between 1 and 65536",
+    );
+    // Within it but beyond lavapipe's 16384 (and most GPUs' 32768): the device says no.
+    if Command::new(env!("CARGO_BIN_EXE_shadelab"))
+        .arg("devices")
+        .output()
+        .is_ok_and(|o| o.status.success())
+    {
+        assert_rejected(
+            "device-limit",
+            "[output]\nwidth = 65536\nheight = 1\n",
+            &[],
+            "exceeds this device's limit",
+        );
+    }
+}
+
+#[test]
+fn no_vulkan_driver_exits_1_and_says_what_to_install() {
+    let dir = temp_dir("no-driver");
+    std::fs::write(dir.join("scene.toml"), "[output]\nwidth = 8\nheight = 8\n").unwrap();
+    let out = dir.join("out.png");
+    let o = Command::new(env!("CARGO_BIN_EXE_shadelab"))
+        .args([
+            "render",
+            dir.join("scene.toml").to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ])
+        .env("VK_ICD_FILENAMES", dir.join("no-such-icd.json"))
+        .env("VK_DRIVER_FILES", dir.join("no-such-icd.json"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(stderr.starts_with("error: "), "{stderr}");
+    assert!(
+        stderr.contains("apt-get install mesa-vulkan-drivers"),
+        "{stderr}"
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn a_bundled_scene_renders_under_validation() {
+    let dir = temp_dir("ok");
+    let out = dir.join("out.png");
+    let o = shadelab(&[
+        "render",
+        "scenes/flat-gouraud-phong.toml",
+        "-o",
+        out.to_str().unwrap(),
+        "--width",
+        "90",
+        "--height",
+        "40",
+        "--validation",
+    ]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    if o.status.code() == Some(1) && !common::require_gpu() {
+        eprintln!("skipped: no device ({stderr})");
+        return;
+    }
+    assert!(o.status.success(), "{stderr}");
+    assert!(
+        stderr.is_empty(),
+        "no validation messages expected: {stderr}"
+    );
+    let img = image::open(&out).unwrap();
+    assert_eq!((img.width(), img.height()), (90, 40));
+}
+
+#[test]
+fn materials_prints_the_table_with_exponents() {
+    let o = shadelab(&["materials"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success());
+    assert_eq!(text.lines().count(), 25);
+    let emerald = text.lines().nth(1).unwrap();
+    assert!(
+        emerald.starts_with("emerald") && emerald.trim_end().ends_with("76.8"),
+        "{emerald}"
+    );
+    assert!(text.lines().last().unwrap().starts_with("yellow rubber"));
+}
+
+#[test]
+fn devices_lists_lavapipe() {
+    let o = shadelab(&["devices"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    if !o.status.success() && !common::require_gpu() {
+        return;
+    }
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        text.lines().any(|l| l.starts_with('*')),
+        "one device is marked as chosen: {text}"
+    );
+}

@@ -1,0 +1,111 @@
+//! The one way GPU tests get a renderer: validation on (synchronization
+//! validation included), and when the renderer is dropped, every message the
+//! instance received (its own destruction and leak reports included) fails
+//! the test. Without a device the test is skipped with a note, unless
+//! SHADELAB_REQUIRE_GPU=1 (set in .ci/run) asks for one: then it fails.
+
+#![allow(dead_code)]
+
+use std::ops::{Deref, DerefMut};
+use std::path::Path;
+use std::sync::Arc;
+
+use shadelab::vk::{MessageLog, Validation};
+use shadelab::{mesh, RenderedImage, Renderer, RendererOptions, Scene};
+
+pub fn require_gpu() -> bool {
+    std::env::var("SHADELAB_REQUIRE_GPU").is_ok_and(|v| v == "1")
+}
+
+/// A renderer whose validation messages fail the test.
+pub struct Checked {
+    renderer: Option<Renderer>,
+    log: Arc<MessageLog>,
+}
+
+/// A validated renderer, or `None` (test skipped) when there is no device and none is required.
+pub fn renderer() -> Option<Checked> {
+    renderer_with(Validation::STANDARD)
+}
+
+pub fn renderer_with(validation: Validation) -> Option<Checked> {
+    let options = RendererOptions {
+        validation,
+        device: std::env::var("SHADELAB_DEVICE").ok(),
+    };
+    match Renderer::new(&options) {
+        Ok(renderer) => {
+            let log = renderer.log();
+            Some(Checked {
+                renderer: Some(renderer),
+                log,
+            })
+        }
+        Err(e) if require_gpu() => {
+            panic!("SHADELAB_REQUIRE_GPU=1 but no validated Vulkan device: {e}")
+        }
+        Err(e) => {
+            eprintln!("skipped: no validated Vulkan device ({e}); set SHADELAB_REQUIRE_GPU=1 to fail instead");
+            None
+        }
+    }
+}
+
+impl Checked {
+    /// Renders scene text (`name` names it in messages) and returns the image.
+    pub fn render_text(&mut self, name: &str, text: &str) -> RenderedImage {
+        let scene = Scene::parse(Path::new(name), text).unwrap_or_else(|e| panic!("{e}"));
+        self.render_scene(&scene)
+    }
+
+    pub fn render_scene(&mut self, scene: &Scene) -> RenderedImage {
+        let meshes = mesh::build_all(scene).unwrap_or_else(|e| panic!("{e}"));
+        self.render(scene, &meshes)
+            .unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// Drops the renderer now and returns every message it produced.
+    pub fn finish(mut self) -> Vec<shadelab::vk::Message> {
+        drop(self.renderer.take());
+        self.log.take()
+    }
+}
+
+impl Deref for Checked {
+    type Target = Renderer;
+    fn deref(&self) -> &Renderer {
+        self.renderer.as_ref().unwrap()
+    }
+}
+
+impl DerefMut for Checked {
+    fn deref_mut(&mut self) -> &mut Renderer {
+        self.renderer.as_mut().unwrap()
+    }
+}
+
+impl Drop for Checked {
+    fn drop(&mut self) {
+        drop(self.renderer.take());
+        let messages = self.log.take();
+        if !messages.is_empty() && !std::thread::panicking() {
+            let list: Vec<String> = messages.iter().map(|m| m.to_string()).collect();
+            panic!("{} validation message(s):\n{}", list.len(), list.join("\n"));
+        }
+    }
+}
+
+/// Asserts a pixel's RGB is within `tol` (0..255 units) of `expected` (0..1).
+#[track_caller]
+pub fn assert_rgb(image: &RenderedImage, x: u32, y: u32, expected: [f64; 3], tol: f64) {
+    let p = image.pixel(x, y);
+    for c in 0..3 {
+        let want = expected[c] * 255.0;
+        let got = f64::from(p[c]);
+        assert!(
+            (got - want).abs() <= tol,
+            "pixel ({x}, {y}) channel {c}: got {got}, expected {want:.3} (from {:?}), tolerance {tol}",
+            expected
+        );
+    }
+}

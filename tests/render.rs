@@ -1,0 +1,187 @@
+//! Whole-frame behaviour on the GPU, with validation on: normal
+//! transformation under non-uniform scale, the numerical guards, flat faces,
+//! determinism and device limits.
+
+mod common;
+
+use common::{assert_rgb, renderer};
+use glam::DVec3;
+
+const SIZE: u32 = 65;
+
+fn pixel_to_world(i: u32, j: u32) -> (f64, f64) {
+    let step = 4.0 / f64::from(SIZE);
+    (
+        (f64::from(i) + 0.5) * step - 2.0,
+        2.0 - (f64::from(j) + 0.5) * step,
+    )
+}
+
+fn ortho(body: &str) -> String {
+    format!(
+        "[output]\nwidth = {SIZE}\nheight = {SIZE}\n[camera]\nprojection = \"orthographic\"\nheight = 4.0\n\
+         [lighting]\nglobal_ambient = [0.0, 0.0, 0.0]\n{body}"
+    )
+}
+
+/// Lecture, "Normal Transformation": a sphere scaled by (2, 0.5, 1) is an ellipsoid
+/// whose true normal at (x, y, z) is (x / 4, y / 0.25, z) normalised. Rendered with
+/// the inverse transpose it matches; the plain model-view matrix would be far off.
+#[test]
+fn non_uniformly_scaled_sphere_shades_with_the_inverse_transpose() {
+    let Some(mut r) = renderer() else { return };
+    let img = r.render_text(
+        "ellipsoid.toml",
+        &ortho(
+            "[[light]]\ntype = \"directional\"\nto_light = [0.0, 0.0, 1.0]\nspecular = [0.0, 0.0, 0.0]\n\
+             [[object]]\nmesh = \"sphere\"\nsegments = 256\nnormals = \"file\"\nshading = \"phong\"\n\
+             scale = [2.0, 0.5, 1.0]\nmaterial = { ambient = [0.0, 0.0, 0.0], diffuse = [1.0, 1.0, 1.0] }\n",
+        ),
+    );
+    let (a, b) = (2.0, 0.5);
+    let mut checked = 0;
+    for (i, j) in [(52, 29), (40, 30), (20, 36), (56, 32), (33, 27)] {
+        let (x, y) = pixel_to_world(i, j);
+        let z2 = 1.0 - (x / a).powi(2) - (y / b).powi(2);
+        assert!(
+            z2 > 0.05,
+            "pixel ({i}, {j}) is not well inside the ellipsoid"
+        );
+        let z = z2.sqrt();
+        let exact = DVec3::new(x / (a * a), y / (b * b), z).normalize();
+        // The plain matrix maps the unit-sphere normal p = (x / a, y / b, z) to (x, y, z).
+        let plain = DVec3::new(x, y, z).normalize();
+        assert_rgb(&img, i, j, [exact.z; 3], 2.0);
+        if (exact.z - plain.z).abs() * 255.0 > 10.0 {
+            checked += 1;
+        }
+    }
+    assert!(
+        checked >= 3,
+        "the chosen pixels should tell the two matrices apart"
+    );
+}
+
+#[test]
+fn shininess_zero_gives_full_specular_where_lit() {
+    let Some(mut r) = renderer() else { return };
+    let img = r.render_text(
+        "shininess0.toml",
+        &ortho(
+            "[[light]]\ntype = \"directional\"\nto_light = [0.0, 0.6, 0.8]\ndiffuse = [0.0, 0.0, 0.0]\nspecular = [0.5, 0.25, 0.1]\n\
+             [[object]]\nmesh = \"plane\"\nrotate = [90.0, 0.0, 0.0]\nscale = [3.0, 3.0, 3.0]\n\
+             material = { ambient = [0.0, 0.0, 0.0], diffuse = [0.0, 0.0, 0.0], specular = [1.0, 1.0, 1.0], shininess = 0.0 }\n",
+        ),
+    );
+    // x^0 = 1 (GL's convention) wherever N.L > 0.
+    assert_rgb(&img, 32, 32, [0.5, 0.25, 0.1], 1.0);
+    assert_rgb(&img, 3, 60, [0.5, 0.25, 0.1], 1.0);
+}
+
+#[test]
+fn light_opposite_the_viewer_gives_no_highlight_and_no_nan() {
+    let Some(mut r) = renderer() else { return };
+    // Seen from behind (rotate -90 makes the plane face -Z) and lit from behind with
+    // an infinite viewer: L = -V, so H = L + V = 0. The guard gives N.H = 0.
+    let img = r.render_text(
+        "l-minus-v.toml",
+        &ortho(
+            "local_viewer = false\n[[light]]\ntype = \"directional\"\nto_light = [0.0, 0.0, -1.0]\n\
+             diffuse = [0.5, 0.5, 0.5]\nspecular = [1.0, 1.0, 1.0]\n\
+             [[object]]\nmesh = \"plane\"\nrotate = [-90.0, 0.0, 0.0]\nscale = [3.0, 3.0, 3.0]\n\
+             material = { ambient = [0.0, 0.0, 0.0], diffuse = [1.0, 0.5, 0.0], specular = [1.0, 1.0, 1.0], shininess = 10.0 }\n",
+        ),
+    );
+    assert_rgb(&img, 32, 32, [0.5, 0.25, 0.0], 1.0);
+}
+
+#[test]
+fn zero_length_normals_give_ambient_only() {
+    let dir = std::env::temp_dir().join(format!("shadelab-zero-normals-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("quad.obj"),
+        "v -3 -3 0\nv 3 -3 0\nv 3 3 0\nv -3 3 0\nvn 0 0 0\nf 1//1 2//1 3//1 4//1\n",
+    )
+    .unwrap();
+    let Some(mut r) = renderer() else { return };
+    for shading in ["gouraud", "phong"] {
+        let text = ortho(&format!(
+            "[[light]]\ntype = \"point\"\nposition = [0.0, 0.0, 2.0]\nambient = [0.2, 0.2, 0.2]\n\
+             [[object]]\nmesh = \"quad.obj\"\nnormals = \"file\"\nshading = \"{shading}\"\n\
+             material = {{ ambient = [1.0, 0.5, 0.0], diffuse = [1.0, 1.0, 1.0], specular = [1.0, 1.0, 1.0], shininess = 0.0 }}\n"
+        ));
+        let scene = shadelab::Scene::parse(&dir.join("zero.toml"), &text).unwrap();
+        let img = r.render_scene(&scene);
+        assert_rgb(&img, 32, 32, [0.2, 0.1, 0.0], 1.0);
+        assert_rgb(&img, 5, 50, [0.2, 0.1, 0.0], 1.0);
+    }
+}
+
+#[test]
+fn a_light_on_the_surface_stays_finite_and_bounded() {
+    let Some(mut r) = renderer() else { return };
+    for shading in ["flat", "gouraud", "phong"] {
+        let img = r.render_text(
+            "light-on-surface.toml",
+            &ortho(&format!(
+                "[[light]]\ntype = \"point\"\nposition = [0.0, 0.0, 0.0]\nambient = [0.2, 0.2, 0.2]\n\
+                 [[object]]\nmesh = \"plane\"\nsubdivisions = 2\nrotate = [90.0, 0.0, 0.0]\nshading = \"{shading}\"\n\
+                 material = {{ ambient = [1.0, 1.0, 1.0], diffuse = [0.5, 0.5, 0.5], specular = [0.0, 0.0, 0.0] }}\n"
+            )),
+        );
+        // Ambient 0.2 everywhere, plus at most the full diffuse 0.5 (N.L <= 1, att <= 1).
+        for (x, y) in [(32, 32), (31, 31), (33, 32), (20, 40)] {
+            let v = img.pixel(x, y)[0];
+            assert!((50..=180).contains(&v), "{shading} ({x}, {y}): {v}");
+        }
+    }
+}
+
+#[test]
+fn flat_shading_gives_each_face_one_colour() {
+    let Some(mut r) = renderer() else { return };
+    let img = r.render_text(
+        "flat-cube.toml",
+        "[output]\nwidth = 96\nheight = 96\n[lighting]\nshading = \"flat\"\n\
+         [[light]]\ntype = \"point\"\nposition = [1.0, 2.0, 3.0]\nattenuation = [1.0, 0.2, 0.0]\n\
+         [[object]]\nmesh = \"cube\"\nrotate = [20.0, 30.0, 0.0]\nmaterial = \"gold\"\n",
+    );
+    // Sample a small block at the centre of the front-right face: one colour.
+    let p = img.pixel(52, 52);
+    for (x, y) in [(50, 50), (54, 54), (50, 55), (55, 50)] {
+        assert_eq!(img.pixel(x, y), p, "({x}, {y})");
+    }
+}
+
+#[test]
+fn two_renders_of_one_scene_are_byte_identical() {
+    let text = std::fs::read_to_string("scenes/several-lights.toml").unwrap();
+    let Some(mut r) = renderer() else { return };
+    let a = r.render_text("scenes/several-lights.toml", &text);
+    let b = r.render_text("scenes/several-lights.toml", &text);
+    assert!(
+        a.rgba == b.rgba,
+        "same renderer, same scene, different bytes"
+    );
+    drop(r);
+    let Some(mut r2) = renderer() else { return };
+    let c = r2.render_text("scenes/several-lights.toml", &text);
+    assert!(a.rgba == c.rgba, "a new renderer gave different bytes");
+}
+
+#[test]
+fn sizes_beyond_the_device_limit_are_input_errors() {
+    let Some(mut r) = renderer() else { return };
+    let limit = shadelab::scene::MAX_IMAGE_SIDE;
+    let scene = shadelab::Scene::parse(
+        std::path::Path::new("big.toml"),
+        &format!("[output]\nwidth = {limit}\nheight = 1\n"),
+    )
+    .unwrap();
+    let err = r
+        .render(&scene, &[])
+        .expect_err("wider than any device allows");
+    assert!(err.is_input(), "{err}");
+    assert!(err.to_string().starts_with("big.toml: image size"), "{err}");
+}
