@@ -15,6 +15,7 @@ pub mod output;
 pub mod renderer;
 pub mod scene;
 mod shaders;
+pub mod validate;
 #[allow(unsafe_code)]
 pub mod vk;
 

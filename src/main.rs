@@ -71,6 +71,24 @@ enum Command {
     },
     /// Print the lecture's material table with the exponents used.
     Materials,
+    /// Render scenes in every shading mode under the validation layers and
+    /// count the messages; exit status 0 only when there are none.
+    Validate {
+        /// Scene files or folders of them (default: scenes/).
+        #[arg(value_name = "SCENE_OR_DIR")]
+        paths: Vec<PathBuf>,
+        /// Also run the best-practices checks.
+        #[arg(long)]
+        best_practices: bool,
+        /// Also run GPU-assisted validation (shader instrumentation).
+        #[arg(long)]
+        gpu_assisted: bool,
+        #[arg(long, value_name = "N|NAME")]
+        device: Option<String>,
+        /// Print one JSON object instead of the table.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 fn main() -> ExitCode {
@@ -165,6 +183,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 println!("no Vulkan devices");
             }
         }
+        Command::Validate {
+            paths,
+            best_practices,
+            gpu_assisted,
+            device,
+            json,
+        } => return validate(paths, best_practices, gpu_assisted, device, json),
         Command::Materials => {
             println!(
                 "{:<16} {:>26} {:>26} {:>26} {:>10} {:>9}",
@@ -183,6 +208,75 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 );
             }
         }
+    }
+    Ok(())
+}
+
+fn validate(
+    paths: Vec<PathBuf>,
+    best_practices: bool,
+    gpu_assisted: bool,
+    device: Option<String>,
+    json: bool,
+) -> anyhow::Result<()> {
+    use shadelab::validate;
+    let paths = if paths.is_empty() {
+        vec![PathBuf::from("scenes")]
+    } else {
+        paths
+    };
+    let paths = validate::scene_paths(&paths)?;
+    let validation = Validation {
+        best_practices,
+        gpu_assisted,
+        ..Validation::STANDARD
+    };
+    if !json {
+        println!(
+            "{:<44} {:<9} {:>6} {:>8} {:>11} {:>9}",
+            "scene", "mode", "errors", "warnings", "performance", "time ms"
+        );
+    }
+    let rows = validate::run(&paths, validation, device.as_deref(), |row| {
+        if !json {
+            println!(
+                "{:<44} {:<9} {:>6} {:>8} {:>11} {:>9.1}",
+                row.scene, row.mode, row.errors, row.warnings, row.performance_warnings, row.ms
+            );
+        }
+    })?;
+    let clean = rows.iter().all(validate::Row::clean);
+    if json {
+        let out = serde_json::json!({
+            "best_practices": best_practices,
+            "gpu_assisted": gpu_assisted,
+            "synchronization": true,
+            "clean": clean,
+            "rows": rows,
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        let mut allowed = 0;
+        for row in &rows {
+            for m in &row.messages {
+                if validate::allowed_reason(m).is_some() {
+                    allowed += 1;
+                } else {
+                    eprintln!("{} [{}]: {m}", row.scene, row.mode);
+                }
+            }
+        }
+        let counted: usize = rows
+            .iter()
+            .map(|r| r.errors + r.warnings + r.performance_warnings)
+            .sum();
+        println!(
+            "{} runs, {counted} messages ({allowed} allowed: see README, Validation)",
+            rows.len()
+        );
+    }
+    if !clean {
+        anyhow::bail!("validation messages were reported");
     }
     Ok(())
 }

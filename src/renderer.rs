@@ -94,6 +94,12 @@ impl Renderer {
         self.gpu.device().info()
     }
 
+    /// Makes an API mistake on purpose (for the tests of the validation net).
+    #[doc(hidden)]
+    pub fn inject_fault(&mut self, fault: vk::Fault) -> Result<()> {
+        self.gpu.inject_fault(fault)
+    }
+
     /// Renders `scene`, whose objects' meshes are `meshes` (from `mesh::build_all`).
     pub fn render(&mut self, scene: &Scene, meshes: &[Mesh]) -> Result<RenderedImage> {
         assert_eq!(scene.objects.len(), meshes.len(), "one mesh per object");

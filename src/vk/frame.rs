@@ -64,8 +64,8 @@ pub struct Gpu {
     queries: QueryPool,
     fence: Fence,
     command_buffer: vk::CommandBuffer,
-    /// Owns `command_buffer`.
-    _command_pool: CommandPool,
+    /// Owns `command_buffer`; reset whole before each frame.
+    command_pool: CommandPool,
     pipeline_layout: PipelineLayout,
     set_layout: DescriptorSetLayout,
     render_pass: RenderPass,
@@ -84,7 +84,7 @@ impl Gpu {
             queries: QueryPool::timestamps(&device, 2)?,
             fence: Fence::new(&device)?,
             command_buffer,
-            _command_pool: command_pool,
+            command_pool,
             pipeline_layout,
             set_layout,
             render_pass,
@@ -266,15 +266,10 @@ impl Gpu {
         unsafe { d.update_descriptor_sets(&writes, &[]) };
 
         let targets = self.targets.as_ref().unwrap();
-        let cmd = self.command_buffer;
-        let begin = vk::CommandBufferBeginInfo::default()
-            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
-        // SAFETY: recording into our one command buffer, which is not pending
-        // (every submission is waited for); every object used stays alive until
-        // the fence wait below.
-        unsafe {
-            d.begin_command_buffer(cmd, &begin)
-                .check("vkBeginCommandBuffer")?;
+        // SAFETY: every object recorded stays alive until submit_once has
+        // waited for the GPU; the commands are valid for the render pass,
+        // pipelines and buffers created above.
+        self.submit_once(|cmd| unsafe {
             d.cmd_reset_query_pool(cmd, self.queries.raw, 0, 2);
             let has_geometry = !input.indices.is_empty();
             if has_geometry {
@@ -439,16 +434,7 @@ impl Gpu {
                 &to_host,
                 &[],
             );
-            d.end_command_buffer(cmd).check("vkEndCommandBuffer")?;
-
-            let cmds = [cmd];
-            let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
-            d.queue_submit(device.queue, &submit, self.fence.raw)
-                .check("vkQueueSubmit")?;
-            d.wait_for_fences(&[self.fence.raw], true, u64::MAX)
-                .check("vkWaitForFences")?;
-            d.reset_fences(&[self.fence.raw]).check("vkResetFences")?;
-        }
+        })?;
 
         let mut stamps = [0u64; 2];
         // SAFETY: both queries were written by the completed submission.
@@ -472,6 +458,44 @@ impl Gpu {
         }
         drop(pool);
         Ok(FrameOutput { rgba, gpu_ns })
+    }
+}
+
+impl Gpu {
+    /// Submits the recorded command buffer and waits for it to finish.
+    fn submit_and_wait(&self) -> Result<()> {
+        let d = &self.device.raw;
+        let cmds = [self.command_buffer];
+        let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
+        // SAFETY: the command buffer is fully recorded and not pending; the
+        // fence is unsignalled (reset after every wait).
+        unsafe {
+            d.queue_submit(self.device.queue, &submit, self.fence.raw)
+                .check("vkQueueSubmit")?;
+            d.wait_for_fences(&[self.fence.raw], true, u64::MAX)
+                .check("vkWaitForFences")?;
+            d.reset_fences(&[self.fence.raw]).check("vkResetFences")
+        }
+    }
+
+    /// Records `record` into the command buffer, submits it and waits.
+    pub(crate) fn submit_once(&self, record: impl FnOnce(vk::CommandBuffer)) -> Result<()> {
+        self.command_pool.reset()?;
+        let begin = vk::CommandBufferBeginInfo::default()
+            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+        // SAFETY: no submission is pending (each is waited for), so the buffer
+        // may be begun; `record` only records commands.
+        unsafe {
+            self.device
+                .raw
+                .begin_command_buffer(self.command_buffer, &begin)
+        }
+        .check("vkBeginCommandBuffer")?;
+        record(self.command_buffer);
+        // SAFETY: the buffer is in the recording state.
+        unsafe { self.device.raw.end_command_buffer(self.command_buffer) }
+            .check("vkEndCommandBuffer")?;
+        self.submit_and_wait()
     }
 }
 

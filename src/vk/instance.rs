@@ -40,7 +40,8 @@ impl Validation {
     };
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Severity {
     Verbose,
     Info,
@@ -49,7 +50,7 @@ pub enum Severity {
 }
 
 /// One message from the validation layers (or the loader).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Message {
     pub severity: Severity,
     /// The message was about performance (VK_DEBUG_UTILS_MESSAGE_TYPE_PERFORMANCE).

@@ -3,6 +3,7 @@
 //! choice, memory, pipelines, and frame recording with readback.
 
 mod device;
+mod fault;
 mod frame;
 mod instance;
 mod memory;
@@ -10,6 +11,8 @@ mod objects;
 mod pipeline;
 
 pub use device::{choose, enumerate, version_string, Device, DeviceInfo};
+#[doc(hidden)]
+pub use fault::Fault;
 pub use frame::{Draw, FrameInput, FrameOutput, Gpu};
 pub use instance::{Instance, Message, MessageLog, Severity, Validation};
 pub use pipeline::PipelineKey;

@@ -73,13 +73,24 @@ impl ShaderModule {
 
 impl CommandPool {
     pub fn new(device: &Arc<Device>) -> Result<CommandPool> {
-        let info = vk::CommandPoolCreateInfo::default()
-            .queue_family_index(device.info.queue_family)
-            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
+        // Buffers are not reset one by one: the whole pool is reset per frame.
+        let info =
+            vk::CommandPoolCreateInfo::default().queue_family_index(device.info.queue_family);
         // SAFETY: the queue family exists on this device.
         let raw =
             unsafe { device.raw.create_command_pool(&info, None) }.check("vkCreateCommandPool")?;
         Ok(CommandPool::from_raw(device, raw))
+    }
+
+    /// Resets every command buffer of the pool; none may be pending.
+    pub fn reset(&self) -> Result<()> {
+        // SAFETY: callers wait for each submission before the next reset.
+        unsafe {
+            self.device
+                .raw
+                .reset_command_pool(self.raw, vk::CommandPoolResetFlags::empty())
+        }
+        .check("vkResetCommandPool")
     }
 
     pub fn allocate(&self) -> Result<vk::CommandBuffer> {

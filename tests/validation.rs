@@ -1,0 +1,207 @@
+//! The validation net itself: deliberate misuse is caught (and would pass
+//! unnoticed without the net), leaks are reported when the device is
+//! destroyed, synchronization validation is really on, a missing layer gives a
+//! clear message, and every bundled scene validates clean in every mode with
+//! best practices on.
+
+mod common;
+
+use std::process::Command;
+
+use shadelab::vk::{Fault, Message, Severity, Validation};
+
+fn ids(messages: &[Message]) -> Vec<&str> {
+    messages.iter().map(|m| m.id_name.as_str()).collect()
+}
+
+#[test]
+fn a_wrong_image_layout_is_caught() {
+    let Some(mut r) = common::renderer() else {
+        return;
+    };
+    r.inject_fault(Fault::WrongImageLayout).unwrap();
+    let messages = r.finish();
+    assert!(
+        messages
+            .iter()
+            .any(|m| m.severity == Severity::Error && m.text.contains("VK_IMAGE_LAYOUT_UNDEFINED")),
+        "expected an image-layout error, got {:?}",
+        ids(&messages)
+    );
+}
+
+#[test]
+#[should_panic(expected = "validation message")]
+fn the_test_harness_fails_a_test_on_any_message() {
+    let Some(mut r) = common::renderer() else {
+        panic!("no device: the net cannot be shown (validation message check skipped)");
+    };
+    r.inject_fault(Fault::WrongImageLayout).unwrap();
+    // Dropping `r` here must panic: that is what fails a GPU test.
+}
+
+#[test]
+fn without_the_net_the_same_misuse_goes_unseen() {
+    // The same mistake with validation off reports nothing: only the net catches it.
+    let Some(mut r) = common::renderer_with(Validation::OFF) else {
+        return;
+    };
+    r.inject_fault(Fault::WrongImageLayout).unwrap();
+    assert!(r.finish().is_empty());
+}
+
+#[test]
+fn write_after_write_hazards_need_synchronization_validation() {
+    let Some(mut r) = common::renderer() else {
+        return;
+    };
+    r.inject_fault(Fault::UnsynchronizedWrites).unwrap();
+    let messages = r.finish();
+    assert!(
+        ids(&messages)
+            .iter()
+            .any(|id| id.starts_with("SYNC-HAZARD-WRITE-AFTER-WRITE")),
+        "{:?}",
+        ids(&messages)
+    );
+    // With core validation only, the hazard is invisible: the tests' default
+    // (Validation::STANDARD) is what turns synchronization validation on.
+    let core_only = Validation {
+        synchronization: false,
+        ..Validation::STANDARD
+    };
+    let Some(mut r) = common::renderer_with(core_only) else {
+        return;
+    };
+    r.inject_fault(Fault::UnsynchronizedWrites).unwrap();
+    assert!(r.finish().is_empty());
+}
+
+#[test]
+fn objects_leaked_at_device_destruction_are_reported() {
+    let Some(mut r) = common::renderer() else {
+        return;
+    };
+    r.inject_fault(Fault::LeakBuffer).unwrap();
+    // Nothing is wrong until the device is destroyed.
+    assert!(r.log().snapshot().is_empty());
+    let messages = r.finish();
+    assert!(
+        messages
+            .iter()
+            .any(|m| m.id_name == "VUID-vkDestroyDevice-device-00378"
+                && m.objects.iter().any(|o| o.starts_with("BUFFER"))),
+        "{:?}",
+        ids(&messages)
+    );
+}
+
+#[test]
+fn a_missing_validation_layer_says_what_to_install() {
+    let dir = std::env::temp_dir().join(format!("shadelab-no-layers-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("out.png");
+    let o = Command::new(env!("CARGO_BIN_EXE_shadelab"))
+        .args([
+            "render",
+            "scenes/ambient-only.toml",
+            "-o",
+            out.to_str().unwrap(),
+            "--validation",
+        ])
+        .env("VK_LAYER_PATH", &dir)
+        .env_remove("VK_ADD_LAYER_PATH")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("apt-get install vulkan-validationlayers"),
+        "{stderr}"
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn every_scene_validates_clean_with_best_practices() {
+    let paths = shadelab::validate::scene_paths(&["scenes".into()]).unwrap();
+    let validation = Validation {
+        best_practices: true,
+        ..Validation::STANDARD
+    };
+    let rows = match shadelab::validate::run(&paths, validation, None, |row| {
+        eprintln!(
+            "{} {}: {} errors, {} warnings, {} performance, {} allowed, {:.1} ms",
+            row.scene,
+            row.mode,
+            row.errors,
+            row.warnings,
+            row.performance_warnings,
+            row.allowed,
+            row.ms
+        )
+    }) {
+        Ok(rows) => rows,
+        Err(e) if !common::require_gpu() => return eprintln!("skipped: {e}"),
+        Err(e) => panic!("{e}"),
+    };
+    assert_eq!(
+        rows.len(),
+        paths.len() * 3,
+        "no teardown rows: nothing reported at destruction"
+    );
+    for row in &rows {
+        let unexpected: Vec<String> = row
+            .messages
+            .iter()
+            .filter(|m| shadelab::validate::allowed_reason(m).is_none())
+            .map(|m| m.to_string())
+            .collect();
+        assert!(row.clean(), "{} {}: {unexpected:#?}", row.scene, row.mode);
+    }
+}
+
+#[test]
+fn validate_exits_zero_and_prints_json_when_clean() {
+    let o = Command::new(env!("CARGO_BIN_EXE_shadelab"))
+        .args(["validate", "scenes/flat-gouraud-phong.toml", "--json"])
+        .output()
+        .unwrap();
+    if o.status.code() == Some(1) && !common::require_gpu() {
+        return;
+    }
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(v["clean"], true);
+    assert_eq!(v["synchronization"], true);
+    let modes: Vec<&str> = v["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["mode"].as_str().unwrap())
+        .collect();
+    assert_eq!(modes, ["flat", "gouraud", "phong"]);
+}
+
+#[test]
+fn validate_rejects_a_bad_scene_with_status_2() {
+    let dir = std::env::temp_dir().join(format!("shadelab-validate-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("bad.toml"), "[[object]]\nmaterial = \"rubyy\"\n").unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_shadelab"))
+        .arg("validate")
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("bad.toml:2:12: unknown material \"rubyy\"; did you mean \"ruby\"?"),
+        "{stderr}"
+    );
+}
