@@ -12,6 +12,7 @@ pub mod light;
 pub mod material;
 pub mod mesh;
 pub mod output;
+pub mod reference;
 pub mod renderer;
 pub mod scene;
 mod shaders;

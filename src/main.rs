@@ -44,6 +44,41 @@ impl DeviceArgs {
     }
 }
 
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Against {
+    Cpu,
+    Analytic,
+}
+
+/// Changes to a loaded scene.
+#[derive(clap::Args)]
+struct Overrides {
+    #[arg(long)]
+    width: Option<u32>,
+    #[arg(long)]
+    height: Option<u32>,
+    /// Override every object's shading.
+    #[arg(long, value_enum)]
+    shading: Option<Shading>,
+    /// Override every object's specular model.
+    #[arg(long, value_enum)]
+    model: Option<SpecularModel>,
+}
+
+impl Overrides {
+    fn load(&self, path: &std::path::Path) -> shadelab::Result<Scene> {
+        let mut scene = Scene::load(path)?;
+        scene.set_size(self.width, self.height)?;
+        if let Some(s) = self.shading {
+            scene.set_shading(s);
+        }
+        if let Some(m) = self.model {
+            scene.set_model(m);
+        }
+        Ok(scene)
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Render a scene file to a PNG.
@@ -51,16 +86,28 @@ enum Command {
         scene: PathBuf,
         #[arg(short, long, value_name = "OUT.png")]
         output: PathBuf,
+        #[command(flatten)]
+        overrides: Overrides,
+        #[command(flatten)]
+        device: DeviceArgs,
+    },
+    /// Render a scene on the GPU and with a reference, and print how far apart they are.
+    Compare {
+        scene: PathBuf,
+        /// cpu: the f64 CPU reference of the same pipeline; analytic: exact spheres and planes.
+        #[arg(long, value_enum, default_value = "cpu")]
+        against: Against,
+        /// Write |GPU - reference| x 8 here (pixels not compared are dark blue).
+        #[arg(long, value_name = "OUT.png")]
+        diff: Option<PathBuf>,
+        /// Print one JSON object.
         #[arg(long)]
-        width: Option<u32>,
-        #[arg(long)]
-        height: Option<u32>,
-        /// Override every object's shading.
-        #[arg(long, value_enum)]
-        shading: Option<Shading>,
-        /// Override every object's specular model.
-        #[arg(long, value_enum)]
-        model: Option<SpecularModel>,
+        json: bool,
+        /// A pixel is "over" when a channel differs by more than this (0..255).
+        #[arg(long, default_value_t = 2.0)]
+        threshold: f64,
+        #[command(flatten)]
+        overrides: Overrides,
         #[command(flatten)]
         device: DeviceArgs,
     },
@@ -127,21 +174,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Render {
             scene,
             output,
-            width,
-            height,
-            shading,
-            model,
+            overrides,
             device,
         } => {
             output::check_png_path(&output)?;
-            let mut scene = Scene::load(&scene)?;
-            scene.set_size(width, height)?;
-            if let Some(s) = shading {
-                scene.set_shading(s);
-            }
-            if let Some(m) = model {
-                scene.set_model(m);
-            }
+            let scene = overrides.load(&scene)?;
             let meshes = mesh::build_all(&scene)?;
             let mut renderer = Renderer::new(&device.options())?;
             let log = renderer.log();
@@ -181,6 +218,47 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             if devices.is_empty() {
                 println!("no Vulkan devices");
+            }
+        }
+        Command::Compare {
+            scene,
+            against,
+            diff,
+            json,
+            threshold,
+            overrides,
+            device,
+        } => {
+            use shadelab::reference::{analytic, compare, raster};
+            if let Some(d) = &diff {
+                output::check_png_path(d)?;
+            }
+            let path = scene;
+            let scene = overrides.load(&path)?;
+            let meshes = mesh::build_all(&scene)?;
+            let reference = match against {
+                Against::Cpu => raster::render(&scene, &meshes),
+                Against::Analytic => analytic::render(&scene)?,
+            };
+            let mut renderer = Renderer::new(&device.options())?;
+            let gpu = renderer.render_with_depth(&scene, &meshes)?;
+            let covered = gpu.coverage().expect("depth was read back");
+            let mask = compare::interior_mask(gpu.width, gpu.height, &covered, &reference.object);
+            let metrics = compare::compare(&gpu, &reference.image, &mask, threshold);
+            if let Some(d) = &diff {
+                output::write_png(d, &compare::diff_image(&gpu, &reference.image, &mask))?;
+            }
+            let against_name = match against {
+                Against::Cpu => "cpu",
+                Against::Analytic => "analytic",
+            };
+            if json {
+                let mut v = serde_json::to_value(metrics)?;
+                v["scene"] = path.display().to_string().into();
+                v["against"] = against_name.into();
+                println!("{v}");
+            } else {
+                println!("{} against {against_name}: {metrics}", path.display());
             }
         }
         Command::Validate {

@@ -57,9 +57,18 @@ pub struct RenderedImage {
     /// GPU time of the render pass, from the timestamp pair around it.
     pub gpu_ms: Option<f64>,
     pub triangles: usize,
+    /// Depth per pixel (1.0: nothing drawn), when asked for (`render_with_depth`).
+    pub depth: Option<Vec<f32>>,
 }
 
 impl RenderedImage {
+    /// Which pixels geometry covers, from the depth buffer.
+    pub fn coverage(&self) -> Option<Vec<bool>> {
+        self.depth
+            .as_ref()
+            .map(|d| d.iter().map(|z| *z < 1.0).collect())
+    }
+
     pub fn pixel(&self, x: u32, y: u32) -> [u8; 4] {
         let i = (y as usize * self.width as usize + x as usize) * 4;
         self.rgba[i..i + 4].try_into().unwrap()
@@ -102,6 +111,20 @@ impl Renderer {
 
     /// Renders `scene`, whose objects' meshes are `meshes` (from `mesh::build_all`).
     pub fn render(&mut self, scene: &Scene, meshes: &[Mesh]) -> Result<RenderedImage> {
+        self.render_frame(scene, meshes, false)
+    }
+
+    /// Like `render`, and also reads back the depth buffer (for coverage).
+    pub fn render_with_depth(&mut self, scene: &Scene, meshes: &[Mesh]) -> Result<RenderedImage> {
+        self.render_frame(scene, meshes, true)
+    }
+
+    fn render_frame(
+        &mut self,
+        scene: &Scene,
+        meshes: &[Mesh],
+        read_depth: bool,
+    ) -> Result<RenderedImage> {
         assert_eq!(scene.objects.len(), meshes.len(), "one mesh per object");
         let (width, height) = (scene.output.width, scene.output.height);
         let limit = self.gpu.device().max_image_side();
@@ -152,6 +175,7 @@ impl Renderer {
             frame: bytemuck::bytes_of(&frame),
             objects: bytemuck::cast_slice(&objects),
             draws: &draws,
+            read_depth,
         };
         let out = self.gpu.render(&input)?;
         Ok(RenderedImage {
@@ -160,6 +184,7 @@ impl Renderer {
             rgba: out.rgba,
             gpu_ms: out.gpu_ns.map(|ns| ns / 1e6),
             triangles: indices.len() / 3,
+            depth: out.depth,
         })
     }
 }

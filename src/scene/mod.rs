@@ -46,6 +46,19 @@ pub enum MeshSource {
     Obj { path: PathBuf },
 }
 
+impl MeshSource {
+    /// "a sphere", "an OBJ mesh", ...: for messages.
+    pub fn describe(&self) -> String {
+        match self {
+            MeshSource::Sphere { .. } => "a sphere".into(),
+            MeshSource::Cube => "a cube".into(),
+            MeshSource::Plane { .. } => "a plane".into(),
+            MeshSource::Torus { .. } => "a torus".into(),
+            MeshSource::Obj { path } => format!("the OBJ mesh {}", path.display()),
+        }
+    }
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct Object {
     pub mesh: MeshSource,

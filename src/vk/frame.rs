@@ -42,6 +42,8 @@ pub struct FrameInput<'a> {
     /// The `Objects` storage buffer.
     pub objects: &'a [u8],
     pub draws: &'a [Draw],
+    /// Also read back the depth buffer (the coverage image comparisons need).
+    pub read_depth: bool,
 }
 
 pub struct FrameOutput {
@@ -49,13 +51,122 @@ pub struct FrameOutput {
     pub rgba: Vec<u8>,
     /// Time between the timestamps around the render pass.
     pub gpu_ns: Option<f64>,
+    /// Depth per pixel, 1.0 where nothing was drawn, when asked for.
+    pub depth: Option<Vec<f32>>,
+}
+
+/// A host buffer an image is copied into, rows padded to the device's
+/// preferred pitch, and read back row by row at that pitch.
+struct Readback {
+    buffer: Buffer,
+    texel: u64,
+    row_pitch: u64,
+    width: u32,
+    height: u32,
+}
+
+impl Readback {
+    fn new(
+        device: &Arc<Device>,
+        name: &str,
+        texel: u64,
+        (width, height): (u32, u32),
+    ) -> Result<Readback> {
+        let align = device
+            .limits
+            .optimal_buffer_copy_row_pitch_alignment
+            .max(texel);
+        let row_pitch = (u64::from(width) * texel).div_ceil(align) * align;
+        let buffer = Buffer::new(
+            device,
+            name,
+            row_pitch * u64::from(height),
+            vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuToCpu,
+        )?;
+        Ok(Readback {
+            buffer,
+            texel,
+            row_pitch,
+            width,
+            height,
+        })
+    }
+
+    /// Records the copy of `image` (in TRANSFER_SRC_OPTIMAL) and the barrier
+    /// that makes it visible to the host.
+    ///
+    /// # Safety
+    /// `cmd` is recording, outside a render pass, and `image` matches this readback's extent.
+    unsafe fn record(
+        &self,
+        d: &ash::Device,
+        cmd: vk::CommandBuffer,
+        image: vk::Image,
+        aspect: vk::ImageAspectFlags,
+    ) {
+        let region = [vk::BufferImageCopy {
+            buffer_offset: 0,
+            buffer_row_length: (self.row_pitch / self.texel) as u32,
+            buffer_image_height: 0,
+            image_subresource: vk::ImageSubresourceLayers {
+                aspect_mask: aspect,
+                mip_level: 0,
+                base_array_layer: 0,
+                layer_count: 1,
+            },
+            image_offset: vk::Offset3D::default(),
+            image_extent: vk::Extent3D {
+                width: self.width,
+                height: self.height,
+                depth: 1,
+            },
+        }];
+        let to_host = [vk::BufferMemoryBarrier::default()
+            .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+            .dst_access_mask(vk::AccessFlags::HOST_READ)
+            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .buffer(self.buffer.raw)
+            .offset(0)
+            .size(vk::WHOLE_SIZE)];
+        // SAFETY: per this function's contract.
+        unsafe {
+            d.cmd_copy_image_to_buffer(
+                cmd,
+                image,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                self.buffer.raw,
+                &region,
+            );
+            d.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::PipelineStageFlags::HOST,
+                vk::DependencyFlags::empty(),
+                &[],
+                &to_host,
+                &[],
+            );
+        }
+    }
+
+    /// The copied rows, tightly packed (after the submission has completed).
+    fn rows(&mut self) -> Vec<u8> {
+        let row = (u64::from(self.width) * self.texel) as usize;
+        let pitch = self.row_pitch as usize;
+        let bytes = self.buffer.mapped_mut();
+        (0..self.height as usize)
+            .flat_map(|y| bytes[y * pitch..y * pitch + row].iter().copied())
+            .collect()
+    }
 }
 
 struct Targets {
     extent: vk::Extent2D,
     framebuffer: Framebuffer,
     colour: Image,
-    _depth: Image,
+    depth: Image,
 }
 
 pub struct Gpu {
@@ -113,7 +224,7 @@ impl Gpu {
                 "depth target",
                 d.depth_format(),
                 extent,
-                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
                 vk::ImageAspectFlags::DEPTH,
             )?;
             let views = [colour.view, depth.view];
@@ -130,7 +241,7 @@ impl Gpu {
                 extent,
                 framebuffer: Framebuffer::from_raw(d, raw),
                 colour,
-                _depth: depth,
+                depth,
             });
         }
         Ok(self.targets.as_ref().unwrap())
@@ -203,16 +314,17 @@ impl Gpu {
             vk::BufferUsageFlags::STORAGE_BUFFER,
         )?;
 
-        // The readback buffer's rows are padded to the device's preferred pitch.
-        let align = device.limits.optimal_buffer_copy_row_pitch_alignment.max(4);
-        let row_pitch = (u64::from(input.width) * 4).div_ceil(align) * align;
-        let mut readback = Buffer::new(
-            &device,
-            "readback",
-            row_pitch * u64::from(input.height),
-            vk::BufferUsageFlags::TRANSFER_DST,
-            MemoryLocation::GpuToCpu,
-        )?;
+        let size = (input.width, input.height);
+        let mut colour_readback = Readback::new(&device, "colour readback", 4, size)?;
+        let depth_texel = if device.depth_format() == vk::Format::D16_UNORM {
+            2
+        } else {
+            4
+        };
+        let mut depth_readback = match input.read_depth {
+            true => Some(Readback::new(&device, "depth readback", depth_texel, size)?),
+            false => None,
+        };
 
         let pool_sizes = [
             vk::DescriptorPoolSize {
@@ -393,47 +505,10 @@ impl Gpu {
                 1,
             );
 
-            let region = [vk::BufferImageCopy {
-                buffer_offset: 0,
-                buffer_row_length: (row_pitch / 4) as u32,
-                buffer_image_height: 0,
-                image_subresource: vk::ImageSubresourceLayers {
-                    aspect_mask: vk::ImageAspectFlags::COLOR,
-                    mip_level: 0,
-                    base_array_layer: 0,
-                    layer_count: 1,
-                },
-                image_offset: vk::Offset3D::default(),
-                image_extent: vk::Extent3D {
-                    width: input.width,
-                    height: input.height,
-                    depth: 1,
-                },
-            }];
-            d.cmd_copy_image_to_buffer(
-                cmd,
-                targets.colour.raw,
-                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                readback.raw,
-                &region,
-            );
-            let to_host = [vk::BufferMemoryBarrier::default()
-                .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
-                .dst_access_mask(vk::AccessFlags::HOST_READ)
-                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                .buffer(readback.raw)
-                .offset(0)
-                .size(vk::WHOLE_SIZE)];
-            d.cmd_pipeline_barrier(
-                cmd,
-                vk::PipelineStageFlags::TRANSFER,
-                vk::PipelineStageFlags::HOST,
-                vk::DependencyFlags::empty(),
-                &[],
-                &to_host,
-                &[],
-            );
+            colour_readback.record(d, cmd, targets.colour.raw, vk::ImageAspectFlags::COLOR);
+            if let Some(r) = &depth_readback {
+                r.record(d, cmd, targets.depth.raw, vk::ImageAspectFlags::DEPTH);
+            }
         })?;
 
         let mut stamps = [0u64; 2];
@@ -449,15 +524,33 @@ impl Gpu {
         .ok()
         .map(|_| stamps[1].saturating_sub(stamps[0]) as f64 * device.timestamp_period());
 
-        let bytes = readback.mapped_mut();
-        let row = input.width as usize * 4;
-        let mut rgba = Vec::with_capacity(row * input.height as usize);
-        for y in 0..input.height as usize {
-            let start = y * row_pitch as usize;
-            rgba.extend_from_slice(&bytes[start..start + row]);
-        }
+        let rgba = colour_readback.rows();
+        let depth = depth_readback.as_mut().map(|r| {
+            let bytes = r.rows();
+            match depth_texel {
+                2 => bytes
+                    .chunks_exact(2)
+                    .map(|b| f32::from(u16::from_le_bytes([b[0], b[1]])) / 65535.0)
+                    .collect(),
+                _ if device.depth_format() == vk::Format::D32_SFLOAT => bytes
+                    .chunks_exact(4)
+                    .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+                    .collect(),
+                _ => bytes
+                    .chunks_exact(4)
+                    .map(|b| {
+                        (u32::from_le_bytes([b[0], b[1], b[2], b[3]]) & 0xFF_FFFF) as f32
+                            / 16_777_215.0
+                    })
+                    .collect(),
+            }
+        });
         drop(pool);
-        Ok(FrameOutput { rgba, gpu_ns })
+        Ok(FrameOutput {
+            rgba,
+            depth,
+            gpu_ns,
+        })
     }
 }
 

@@ -27,8 +27,8 @@ pub struct PipelineKey {
     pub cull_back: bool,
 }
 
-/// Colour (cleared, kept, left ready for the copy to the host) and depth
-/// (cleared, discarded), one subpass.
+/// Colour and depth, both cleared, kept and left ready for the copy to the
+/// host (depth gives the coverage the image comparisons need); one subpass.
 pub fn render_pass(device: &Arc<Device>, depth_format: vk::Format) -> Result<RenderPass> {
     let attachments = [
         vk::AttachmentDescription::default()
@@ -44,11 +44,11 @@ pub fn render_pass(device: &Arc<Device>, depth_format: vk::Format) -> Result<Ren
             .format(depth_format)
             .samples(vk::SampleCountFlags::TYPE_1)
             .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::DONT_CARE)
+            .store_op(vk::AttachmentStoreOp::STORE)
             .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
             .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
             .initial_layout(vk::ImageLayout::UNDEFINED)
-            .final_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL),
+            .final_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
     ];
     let colour_ref = [vk::AttachmentReference {
         attachment: 0,
@@ -83,13 +83,16 @@ pub fn render_pass(device: &Arc<Device>, depth_format: vk::Format) -> Result<Ren
                     | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE
                     | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ,
             ),
-        // The colour is written before it is copied to the host buffer.
+        // Colour and depth are written before they are copied to host buffers.
         vk::SubpassDependency::default()
             .src_subpass(0)
             .dst_subpass(vk::SUBPASS_EXTERNAL)
-            .src_stage_mask(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)
+            .src_stage_mask(attachment_stages)
             .dst_stage_mask(vk::PipelineStageFlags::TRANSFER)
-            .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
+            .src_access_mask(
+                vk::AccessFlags::COLOR_ATTACHMENT_WRITE
+                    | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
+            )
             .dst_access_mask(vk::AccessFlags::TRANSFER_READ),
     ];
     let info = vk::RenderPassCreateInfo::default()

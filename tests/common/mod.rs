@@ -109,3 +109,39 @@ pub fn assert_rgb(image: &RenderedImage, x: u32, y: u32, expected: [f64; 3], tol
         );
     }
 }
+
+/// Compares a GPU image (rendered with depth) against a reference over the
+/// interior mask; on failure writes -actual, -expected and -diff PNGs under
+/// target/ and panics with the figures. Returns the metrics.
+#[track_caller]
+pub fn assert_close(
+    name: &str,
+    gpu: &RenderedImage,
+    reference: &shadelab::reference::Reference,
+    threshold: f64,
+    max_frac_over: f64,
+) -> shadelab::reference::compare::Metrics {
+    use shadelab::reference::compare;
+    let covered = gpu.coverage().expect("render_with_depth gives coverage");
+    let mask = compare::interior_mask(gpu.width, gpu.height, &covered, &reference.object);
+    let m = compare::compare(gpu, &reference.image, &mask, threshold);
+    eprintln!("{name}: {m}");
+    if m.frac_over > max_frac_over || m.pixels_compared == 0 {
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("failures");
+        let files = compare::write_failure_images(
+            &dir,
+            &name.replace(['/', ' '], "_"),
+            gpu,
+            &reference.image,
+            &mask,
+        )
+        .expect("write failure images");
+        panic!(
+            "{name}: {:.4}% of {} pixels differ by more than {threshold}/255 (allowed {:.4}%); see {files:?}",
+            m.frac_over * 100.0,
+            m.pixels_compared,
+            max_frac_over * 100.0
+        );
+    }
+    m
+}

@@ -1,0 +1,142 @@
+//! The analytic reference: for built-in spheres and planes, each pixel's ray
+//! meets the exact surface, whose exact normal is lit per pixel by the same
+//! formula. It answers "how far is this shading method, on this mesh, from
+//! the ideal surface?", whatever the scene's shading mode or tessellation.
+
+use glam::{DMat3, DMat4, DVec3, DVec4};
+
+use super::lighting::{safe_normalize, shade, LightModel};
+use super::Reference;
+use crate::error::{Error, Result};
+use crate::scene::{camera, Cull, MeshSource, Scene};
+
+enum Surface {
+    /// The unit sphere of the object's space.
+    Sphere { cull_back: bool },
+    /// The square -1..1 in the object's XZ plane.
+    Plane,
+}
+
+struct Object {
+    surface: Surface,
+    model_view: DMat4,
+    inverse: DMat4,
+    normal: DMat3,
+}
+
+/// Renders `scene` exactly. Every object must be a built-in sphere or plane.
+pub fn render(scene: &Scene) -> Result<Reference> {
+    let objects = scene
+        .objects
+        .iter()
+        .enumerate()
+        .map(|(i, o)| {
+            let surface = match o.mesh {
+                MeshSource::Sphere { .. } => Surface::Sphere {
+                    cull_back: o.cull == Cull::Back,
+                },
+                MeshSource::Plane { .. } => Surface::Plane,
+                ref other => return Err(Error::Usage(format!(
+                    "{}: the analytic reference models spheres and planes only; object {} is {}",
+                    scene.path.display(),
+                    i + 1,
+                    other.describe()
+                ))),
+            };
+            let model_view = scene.camera.view() * o.transform;
+            Ok(Object {
+                surface,
+                model_view,
+                inverse: model_view.inverse(),
+                normal: camera::normal_matrix(&model_view),
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+
+    let (width, height) = (scene.output.width as usize, scene.output.height as usize);
+    let unproject = scene.camera.projection().inverse();
+    let model = LightModel::of(scene);
+    let background = scene.output.background.clamp(DVec3::ZERO, DVec3::ONE);
+    let mut colour = vec![background; width * height];
+    let mut ids = vec![-1; width * height];
+    for y in 0..height {
+        for x in 0..width {
+            let ndc_x = (x as f64 + 0.5) / width as f64 * 2.0 - 1.0;
+            let ndc_y = (y as f64 + 0.5) / height as f64 * 2.0 - 1.0;
+            let at = |z: f64| {
+                let p: DVec4 = unproject * DVec4::new(ndc_x, ndc_y, z, 1.0);
+                p.truncate() / p.w
+            };
+            // The pixel's ray in eye space from the near plane (t = 0) to the far plane (t = 1).
+            let (near, far) = (at(0.0), at(1.0));
+            let dir = far - near;
+            let mut best: Option<(f64, usize, DVec3)> = None;
+            for (i, o) in objects.iter().enumerate() {
+                let origin = o.inverse.transform_point3(near);
+                let d = o.inverse.transform_vector3(dir);
+                if let Some((t, n)) = intersect(&o.surface, origin, d, o, dir) {
+                    if best.is_none_or(|(bt, _, _)| t < bt) {
+                        best = Some((t, i, n));
+                    }
+                }
+            }
+            if let Some((t, i, n_obj)) = best {
+                let o = &objects[i];
+                let p_obj = o.inverse.transform_point3(near + dir * t);
+                let p_eye = o.model_view.transform_point3(p_obj);
+                let n_eye = safe_normalize(o.normal * n_obj);
+                let obj = &scene.objects[i];
+                colour[y * width + x] = shade(&model, &obj.material, obj.model, p_eye, n_eye);
+                ids[y * width + x] = i as i32;
+            }
+        }
+    }
+    Ok(Reference::from_linear(
+        scene.output.width,
+        scene.output.height,
+        &colour,
+        ids,
+    ))
+}
+
+/// The nearest hit in 0 <= t <= 1 and the object-space normal there.
+fn intersect(
+    surface: &Surface,
+    origin: DVec3,
+    d: DVec3,
+    o: &Object,
+    eye_dir: DVec3,
+) -> Option<(f64, DVec3)> {
+    match surface {
+        Surface::Sphere { cull_back } => {
+            let (a, b, c) = (d.dot(d), 2.0 * origin.dot(d), origin.dot(origin) - 1.0);
+            let disc = b * b - 4.0 * a * c;
+            if disc < 0.0 {
+                return None;
+            }
+            let sq = disc.sqrt();
+            for t in [(-b - sq) / (2.0 * a), (-b + sq) / (2.0 * a)] {
+                if !(0.0..=1.0).contains(&t) {
+                    continue;
+                }
+                let n = origin + d * t;
+                // A back-facing hit (the camera inside a culled sphere) is not drawn.
+                let facing = (o.normal * n).dot(-eye_dir) > 0.0;
+                if *cull_back && !facing {
+                    continue;
+                }
+                return Some((t, n));
+            }
+            None
+        }
+        Surface::Plane => {
+            if d.y == 0.0 {
+                return None;
+            }
+            let t = -origin.y / d.y;
+            let p = origin + d * t;
+            ((0.0..=1.0).contains(&t) && p.x.abs() <= 1.0 && p.z.abs() <= 1.0)
+                .then_some((t, DVec3::Y))
+        }
+    }
+}

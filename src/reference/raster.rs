@@ -1,0 +1,235 @@
+//! The CPU reference rasteriser, in f64: the GPU's pipeline step by step on
+//! the same triangles and matrices. Vertices go to clip space; triangles are
+//! clipped to the near and far planes (0 <= z <= w, Vulkan's depth range),
+//! culled by the sign of their framebuffer area like the GPU's
+//! counter-clockwise front face, and sampled at pixel centres with a top-left
+//! fill rule; attributes are interpolated perspective-correctly (or linearly
+//! in screen space), depth-tested with LESS, and lit by the same formula.
+
+use glam::{DVec3, DVec4};
+
+use super::lighting::{safe_normalize, shade, LightModel};
+use super::Reference;
+use crate::mesh::Mesh;
+use crate::scene::{Cull, Interpolation, Scene, Shading};
+
+/// A vertex in clip space with what the fragment stage interpolates:
+/// the colour (flat, Gouraud) or the eye-space position and normal (Phong).
+#[derive(Debug, Clone, Copy)]
+struct ClipVertex {
+    clip: DVec4,
+    attrs: [DVec3; 2],
+}
+
+impl ClipVertex {
+    fn lerp(&self, other: &ClipVertex, t: f64) -> ClipVertex {
+        ClipVertex {
+            clip: self.clip + (other.clip - self.clip) * t,
+            attrs: [0, 1].map(|k| self.attrs[k] + (other.attrs[k] - self.attrs[k]) * t),
+        }
+    }
+}
+
+/// Clips a polygon to the half-space `distance(v) >= 0` (Sutherland-Hodgman).
+fn clip_polygon(poly: &[ClipVertex], distance: impl Fn(&DVec4) -> f64) -> Vec<ClipVertex> {
+    let mut out = Vec::with_capacity(poly.len() + 2);
+    for (i, a) in poly.iter().enumerate() {
+        let b = &poly[(i + 1) % poly.len()];
+        let (da, db) = (distance(&a.clip), distance(&b.clip));
+        if da >= 0.0 {
+            out.push(*a);
+        }
+        if (da >= 0.0) != (db >= 0.0) {
+            out.push(a.lerp(b, da / (da - db)));
+        }
+    }
+    out
+}
+
+struct Target<'a> {
+    width: usize,
+    height: usize,
+    colour: &'a mut [DVec3],
+    depth: &'a mut [f64],
+    object: &'a mut [i32],
+}
+
+/// How one object's fragments are coloured.
+struct Fragments<'a> {
+    shading: Shading,
+    interpolation: Interpolation,
+    cull_back: bool,
+    object: i32,
+    /// Phong shading lights each fragment.
+    light: &'a dyn Fn(DVec3, DVec3) -> DVec3,
+}
+
+/// The top-left rule for an edge from `a` to `b` of a triangle with positive
+/// area in (x right, y down) coordinates: a sample exactly on the edge belongs
+/// to the triangle if the edge is a top edge or a left edge.
+fn owns_edge(a: [f64; 2], b: [f64; 2]) -> bool {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    (dy == 0.0 && dx > 0.0) || dy < 0.0
+}
+
+fn rasterise(target: &mut Target, v: [&ClipVertex; 3], provoking: DVec3, f: &Fragments) {
+    let (w, h) = (target.width as f64, target.height as f64);
+    let screen = v.map(|p| {
+        let inv_w = 1.0 / p.clip.w;
+        [
+            (p.clip.x * inv_w + 1.0) * 0.5 * w,
+            (p.clip.y * inv_w + 1.0) * 0.5 * h,
+            p.clip.z * inv_w,
+            inv_w,
+        ]
+    });
+    let edge = |a: &[f64; 4], b: &[f64; 4], x: f64, y: f64| {
+        (b[0] - a[0]) * (y - a[1]) - (b[1] - a[1]) * (x - a[0])
+    };
+    let area = edge(&screen[0], &screen[1], screen[2][0], screen[2][1]);
+    if area == 0.0 || !area.is_finite() {
+        return;
+    }
+    // Front faces are counter-clockwise as Vulkan defines it, which in these
+    // (y down) coordinates is a negative area.
+    let front = area < 0.0;
+    if f.cull_back && !front {
+        return;
+    }
+    // Work with positive orientation: swap two vertices of negative triangles.
+    let order = if area > 0.0 { [0, 1, 2] } else { [0, 2, 1] };
+    let s = order.map(|i| screen[i]);
+    let vv = order.map(|i| v[i]);
+    let area = area.abs();
+    let min_x = s
+        .iter()
+        .map(|p| p[0])
+        .fold(f64::INFINITY, f64::min)
+        .floor()
+        .max(0.0) as usize;
+    let max_x = s
+        .iter()
+        .map(|p| p[0])
+        .fold(f64::NEG_INFINITY, f64::max)
+        .ceil()
+        .min(w) as usize;
+    let min_y = s
+        .iter()
+        .map(|p| p[1])
+        .fold(f64::INFINITY, f64::min)
+        .floor()
+        .max(0.0) as usize;
+    let max_y = s
+        .iter()
+        .map(|p| p[1])
+        .fold(f64::NEG_INFINITY, f64::max)
+        .ceil()
+        .min(h) as usize;
+    let owns = [
+        owns_edge([s[1][0], s[1][1]], [s[2][0], s[2][1]]),
+        owns_edge([s[2][0], s[2][1]], [s[0][0], s[0][1]]),
+        owns_edge([s[0][0], s[0][1]], [s[1][0], s[1][1]]),
+    ];
+    for y in min_y..max_y {
+        let py = y as f64 + 0.5;
+        for x in min_x..max_x {
+            let px = x as f64 + 0.5;
+            let e = [
+                edge(&s[1], &s[2], px, py),
+                edge(&s[2], &s[0], px, py),
+                edge(&s[0], &s[1], px, py),
+            ];
+            // With positive area the inside has e > 0 (this edge function's sign
+            // convention), edges go to their owners.
+            let inside = (0..3).all(|k| e[k] > 0.0 || (e[k] == 0.0 && owns[k]));
+            if !inside {
+                continue;
+            }
+            let l = e.map(|ek| ek / area);
+            let z = l[0] * s[0][2] + l[1] * s[1][2] + l[2] * s[2][2];
+            let i = y * target.width + x;
+            if !(0.0..=1.0).contains(&z) || z >= target.depth[i] {
+                continue;
+            }
+            let b = match f.interpolation {
+                Interpolation::Screen => l,
+                Interpolation::Perspective => {
+                    let q = [l[0] * s[0][3], l[1] * s[1][3], l[2] * s[2][3]];
+                    let sum = q[0] + q[1] + q[2];
+                    q.map(|qk| qk / sum)
+                }
+            };
+            let attr =
+                |k: usize| vv[0].attrs[k] * b[0] + vv[1].attrs[k] * b[1] + vv[2].attrs[k] * b[2];
+            let colour = match f.shading {
+                Shading::Flat => provoking,
+                Shading::Gouraud => attr(0),
+                Shading::Phong => (f.light)(attr(0), safe_normalize(attr(1))),
+            };
+            target.depth[i] = z;
+            target.colour[i] = colour;
+            target.object[i] = f.object;
+        }
+    }
+}
+
+/// Renders `scene` on the CPU; `meshes` are its objects' meshes (`mesh::build_all`).
+pub fn render(scene: &Scene, meshes: &[Mesh]) -> Reference {
+    let (width, height) = (scene.output.width as usize, scene.output.height as usize);
+    let mut colour = vec![scene.output.background.clamp(DVec3::ZERO, DVec3::ONE); width * height];
+    let mut depth = vec![1.0; width * height];
+    let mut object = vec![-1; width * height];
+    let mut target = Target {
+        width,
+        height,
+        colour: &mut colour,
+        depth: &mut depth,
+        object: &mut object,
+    };
+    let model = LightModel::of(scene);
+    for (index, (o, mesh)) in scene.objects.iter().zip(meshes).enumerate() {
+        let t = scene.camera.transforms(&o.transform);
+        let light = |p: DVec3, n: DVec3| shade(&model, &o.material, o.model, p, n);
+        // The vertex stage.
+        let vertices: Vec<ClipVertex> = mesh
+            .positions
+            .iter()
+            .zip(&mesh.normals)
+            .map(|(p, n)| {
+                let eye = t.model_view.transform_point3(*p);
+                let normal = safe_normalize(t.normal * *n);
+                let attrs = match o.shading {
+                    Shading::Phong => [eye, normal],
+                    _ => [light(eye, normal), DVec3::ZERO],
+                };
+                ClipVertex {
+                    clip: t.mvp * p.extend(1.0),
+                    attrs,
+                }
+            })
+            .collect();
+        let fragments = Fragments {
+            shading: o.shading,
+            interpolation: o.interpolation,
+            cull_back: o.cull == Cull::Back,
+            object: index as i32,
+            light: &light,
+        };
+        for tri in mesh.triangles() {
+            let poly = tri.map(|k| vertices[k]);
+            // The provoking vertex is the triangle's first, before and after clipping.
+            let provoking = poly[0].attrs[0];
+            let near = clip_polygon(&poly, |c| c.z);
+            let clipped = clip_polygon(&near, |c| c.w - c.z);
+            for k in 1..clipped.len().saturating_sub(1) {
+                rasterise(
+                    &mut target,
+                    [&clipped[0], &clipped[k], &clipped[k + 1]],
+                    provoking,
+                    &fragments,
+                );
+            }
+        }
+    }
+    Reference::from_linear(scene.output.width, scene.output.height, &colour, object)
+}
