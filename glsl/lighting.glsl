@@ -37,13 +37,16 @@ layout(std140, set = 0, binding = 0) uniform Frame {
     Light lights[MAX_LIGHTS];
 } frame;
 
-// The push-constant material table: one material per draw, 64 of the 128 bytes.
-layout(push_constant) uniform Material {
+// Per-draw push constants, 80 of the 128 bytes every device offers: the
+// material (the "push-constant material table") and which of the frame's
+// lights the draw uses (frame.lights[first_light .. first_light + LIGHT_COUNT]).
+layout(push_constant) uniform Draw {
     vec4 ambient;  // w: specular exponent (the table's shininess * 128)
     vec4 diffuse;
     vec4 specular;
     vec4 emission;
-} material;
+    uvec4 lights;  // x: first_light
+} draw;
 
 vec3 safe_normalize(vec3 v) {
     float len2 = dot(v, v);
@@ -60,9 +63,9 @@ float spec_pow(float x, float n) {
 // P: eye-space position; N: eye-space unit normal (or zero).
 vec3 light_model(vec3 P, vec3 N) {
     vec3 V = LOCAL_VIEWER ? safe_normalize(-P) : vec3(0.0, 0.0, 1.0);
-    vec3 colour = material.emission.rgb + frame.global_ambient.rgb * material.ambient.rgb;
+    vec3 colour = draw.emission.rgb + frame.global_ambient.rgb * draw.ambient.rgb;
     for (int i = 0; i < LIGHT_COUNT; ++i) {
-        Light light = frame.lights[i];
+        Light light = frame.lights[draw.lights.x + uint(i)];
         vec3 L;
         float att = 1.0;
         float spot = 1.0;
@@ -80,11 +83,11 @@ vec3 light_model(vec3 P, vec3 N) {
             }
         }
         float n_dot_l = dot(N, L);
-        vec3 term = light.ambient.rgb * material.ambient.rgb;
+        vec3 term = light.ambient.rgb * draw.ambient.rgb;
         if (n_dot_l > 0.0) {
-            term += n_dot_l * light.diffuse.rgb * material.diffuse.rgb;
+            term += n_dot_l * light.diffuse.rgb * draw.diffuse.rgb;
             float s = SPECULAR_PHONG ? dot(reflect(-L, N), V) : dot(N, safe_normalize(L + V));
-            term += spec_pow(s, material.ambient.w) * light.specular.rgb * material.specular.rgb;
+            term += spec_pow(s, draw.ambient.w) * light.specular.rgb * draw.specular.rgb;
         }
         colour += (att * spot) * term;
     }

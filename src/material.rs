@@ -121,8 +121,7 @@ pub fn nearest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) ->
 }
 
 /// The material as the shaders' push constants hold it (`glsl/lighting.glsl`,
-/// `Material`): four vec4s, the exponent in `ambient.w`. 64 bytes, half the
-/// 128 bytes every Vulkan device guarantees.
+/// `Draw`): four vec4s, the exponent in `ambient.w`; 64 bytes.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct GpuMaterial {
@@ -130,6 +129,15 @@ pub struct GpuMaterial {
     pub diffuse: [f32; 4],
     pub specular: [f32; 4],
     pub emission: [f32; 4],
+}
+
+/// `Draw` in `glsl/lighting.glsl`: a draw's push constants.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct GpuDraw {
+    pub material: GpuMaterial,
+    /// x: the index of the draw's first light in the frame's lights.
+    pub lights: [u32; 4],
 }
 
 impl From<&Material> for GpuMaterial {
@@ -195,6 +203,8 @@ mod tests {
         assert_eq!(std::mem::size_of::<GpuMaterial>(), 64);
         assert_eq!(std::mem::offset_of!(GpuMaterial, diffuse), 16);
         assert_eq!(std::mem::offset_of!(GpuMaterial, emission), 48);
+        assert_eq!(std::mem::size_of::<GpuDraw>(), 80, "within the 128 bytes every device offers");
+        assert_eq!(std::mem::offset_of!(GpuDraw, lights), 64);
         let g = GpuMaterial::from(&lookup("emerald").unwrap().material());
         assert_eq!(g.ambient[3], 76.8);
     }

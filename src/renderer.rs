@@ -9,7 +9,7 @@ use glam::{DMat3, DMat4};
 
 use crate::error::{Error, FileLoc, Result};
 use crate::light::GpuFrame;
-use crate::material::GpuMaterial;
+use crate::material::{GpuDraw, GpuMaterial};
 use crate::mesh::Mesh;
 use crate::scene::{Cull, Scene, SpecularModel};
 use crate::vk::{self, Draw, FrameInput, Gpu, MessageLog, PipelineKey, Validation};
@@ -139,7 +139,7 @@ impl Renderer {
         let mut indices: Vec<u32> = Vec::new();
         let mut objects = Vec::with_capacity(meshes.len());
         let mut draws = Vec::with_capacity(meshes.len());
-        let light_count = scene.lights.len() as u32;
+
         for (index, (object, mesh)) in scene.objects.iter().zip(meshes).enumerate() {
             let base_vertex = (vertices.len() / 6) as i32;
             for (p, n) in mesh.positions.iter().zip(&mesh.normals) {
@@ -148,20 +148,25 @@ impl Renderer {
             let first_index = indices.len() as u32;
             indices.extend_from_slice(&mesh.indices);
             objects.push(GpuObject::new(&scene.camera.transforms(&object.transform)));
+            let lights = object.light_range(scene.lights.len());
             draws.push(Draw {
                 key: PipelineKey {
                     shading: object.shading,
                     interpolation: object.interpolation,
                     specular_phong: object.model == SpecularModel::Phong,
                     local_viewer: scene.lighting.local_viewer,
-                    light_count,
+                    light_count: lights.len() as u32,
                     cull_back: object.cull == Cull::Back,
                 },
                 first_index,
                 index_count: mesh.indices.len() as u32,
                 vertex_offset: base_vertex,
                 object: index as u32,
-                material: GpuMaterial::from(&object.material),
+                constants: GpuDraw {
+                    material: GpuMaterial::from(&object.material),
+                    lights: [lights.start as u32, 0, 0, 0],
+                },
+                viewport: object.viewport_in(width, height),
             });
         }
         let frame = GpuFrame::new(scene.lighting.global_ambient, &scene.eye_lights());

@@ -19,13 +19,15 @@ enum Surface {
 
 struct Object {
     surface: Surface,
-    model_view: DMat4,
+    viewport: [u32; 4],
+    lights: LightModel,
     inverse: DMat4,
     normal: DMat3,
 }
 
 /// Renders `scene` exactly. Every object must be a built-in sphere or plane.
 pub fn render(scene: &Scene) -> Result<Reference> {
+    let all = LightModel::of(scene);
     let objects = scene
         .objects
         .iter()
@@ -46,7 +48,11 @@ pub fn render(scene: &Scene) -> Result<Reference> {
             let model_view = scene.camera.view() * o.transform;
             Ok(Object {
                 surface,
-                model_view,
+                viewport: o.viewport_in(scene.output.width, scene.output.height),
+                lights: LightModel {
+                    lights: all.lights[o.light_range(all.lights.len())].to_vec(),
+                    ..all.clone()
+                },
                 inverse: model_view.inverse(),
                 normal: camera::normal_matrix(&model_view),
             })
@@ -55,38 +61,39 @@ pub fn render(scene: &Scene) -> Result<Reference> {
 
     let (width, height) = (scene.output.width as usize, scene.output.height as usize);
     let unproject = scene.camera.projection().inverse();
-    let model = LightModel::of(scene);
     let background = scene.output.background.clamp(DVec3::ZERO, DVec3::ONE);
     let mut colour = vec![background; width * height];
     let mut ids = vec![-1; width * height];
     for y in 0..height {
         for x in 0..width {
-            let ndc_x = (x as f64 + 0.5) / width as f64 * 2.0 - 1.0;
-            let ndc_y = (y as f64 + 0.5) / height as f64 * 2.0 - 1.0;
-            let at = |z: f64| {
-                let p: DVec4 = unproject * DVec4::new(ndc_x, ndc_y, z, 1.0);
-                p.truncate() / p.w
-            };
-            // The pixel's ray in eye space from the near plane (t = 0) to the far plane (t = 1).
-            let (near, far) = (at(0.0), at(1.0));
-            let dir = far - near;
-            let mut best: Option<(f64, usize, DVec3)> = None;
+            // The nearest hit: ray parameter, object, eye-space point and normal.
+            let mut best: Option<(f64, usize, DVec3, DVec3)> = None;
             for (i, o) in objects.iter().enumerate() {
+                let [vx, vy, vw, vh] = o.viewport.map(|v| v as usize);
+                if x < vx || y < vy || x >= vx + vw || y >= vy + vh {
+                    continue;
+                }
+                let ndc_x = ((x - vx) as f64 + 0.5) / vw as f64 * 2.0 - 1.0;
+                let ndc_y = ((y - vy) as f64 + 0.5) / vh as f64 * 2.0 - 1.0;
+                let at = |z: f64| {
+                    let p: DVec4 = unproject * DVec4::new(ndc_x, ndc_y, z, 1.0);
+                    p.truncate() / p.w
+                };
+                // The pixel's ray in eye space from the near plane (t = 0) to the far plane (t = 1).
+                let (near, far) = (at(0.0), at(1.0));
+                let dir = far - near;
                 let origin = o.inverse.transform_point3(near);
                 let d = o.inverse.transform_vector3(dir);
-                if let Some((t, n)) = intersect(&o.surface, origin, d, o, dir) {
-                    if best.is_none_or(|(bt, _, _)| t < bt) {
-                        best = Some((t, i, n));
+                if let Some((t, n_obj)) = intersect(&o.surface, origin, d, o, dir) {
+                    if best.is_none_or(|(bt, ..)| t < bt) {
+                        let p_eye = near + dir * t;
+                        best = Some((t, i, p_eye, safe_normalize(o.normal * n_obj)));
                     }
                 }
             }
-            if let Some((t, i, n_obj)) = best {
-                let o = &objects[i];
-                let p_obj = o.inverse.transform_point3(near + dir * t);
-                let p_eye = o.model_view.transform_point3(p_obj);
-                let n_eye = safe_normalize(o.normal * n_obj);
+            if let Some((_, i, p_eye, n_eye)) = best {
                 let obj = &scene.objects[i];
-                colour[y * width + x] = shade(&model, &obj.material, obj.model, p_eye, n_eye);
+                colour[y * width + x] = shade(&objects[i].lights, &obj.material, obj.model, p_eye, n_eye);
                 ids[y * width + x] = i as i32;
             }
         }

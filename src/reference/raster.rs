@@ -1,6 +1,6 @@
 //! The CPU reference rasteriser, in f64: the GPU's pipeline step by step on
 //! the same triangles and matrices. Vertices go to clip space; triangles are
-//! clipped to the near and far planes (0 <= z <= w, Vulkan's depth range),
+//! clipped to the near and far planes (and to the object's viewport) (0 <= z <= w, Vulkan's depth range),
 //! culled by the sign of their framebuffer area like the GPU's
 //! counter-clockwise front face, and sampled at pixel centres with a top-left
 //! fill rule; attributes are interpolated perspective-correctly (or linearly
@@ -48,7 +48,6 @@ fn clip_polygon(poly: &[ClipVertex], distance: impl Fn(&DVec4) -> f64) -> Vec<Cl
 
 struct Target<'a> {
     width: usize,
-    height: usize,
     colour: &'a mut [DVec3],
     depth: &'a mut [f64],
     object: &'a mut [i32],
@@ -60,6 +59,8 @@ struct Fragments<'a> {
     interpolation: Interpolation,
     cull_back: bool,
     object: i32,
+    /// x, y, width, height in pixels; also the scissor.
+    viewport: [f64; 4],
     /// Phong shading lights each fragment.
     light: &'a dyn Fn(DVec3, DVec3) -> DVec3,
 }
@@ -73,12 +74,12 @@ fn owns_edge(a: [f64; 2], b: [f64; 2]) -> bool {
 }
 
 fn rasterise(target: &mut Target, v: [&ClipVertex; 3], provoking: DVec3, f: &Fragments) {
-    let (w, h) = (target.width as f64, target.height as f64);
+    let [vx, vy, vw, vh] = f.viewport;
     let screen = v.map(|p| {
         let inv_w = 1.0 / p.clip.w;
         [
-            (p.clip.x * inv_w + 1.0) * 0.5 * w,
-            (p.clip.y * inv_w + 1.0) * 0.5 * h,
+            vx + (p.clip.x * inv_w + 1.0) * 0.5 * vw,
+            vy + (p.clip.y * inv_w + 1.0) * 0.5 * vh,
             p.clip.z * inv_w,
             inv_w,
         ]
@@ -101,30 +102,14 @@ fn rasterise(target: &mut Target, v: [&ClipVertex; 3], provoking: DVec3, f: &Fra
     let s = order.map(|i| screen[i]);
     let vv = order.map(|i| v[i]);
     let area = area.abs();
-    let min_x = s
-        .iter()
-        .map(|p| p[0])
-        .fold(f64::INFINITY, f64::min)
-        .floor()
-        .max(0.0) as usize;
-    let max_x = s
-        .iter()
-        .map(|p| p[0])
-        .fold(f64::NEG_INFINITY, f64::max)
-        .ceil()
-        .min(w) as usize;
-    let min_y = s
-        .iter()
-        .map(|p| p[1])
-        .fold(f64::INFINITY, f64::min)
-        .floor()
-        .max(0.0) as usize;
-    let max_y = s
-        .iter()
-        .map(|p| p[1])
-        .fold(f64::NEG_INFINITY, f64::max)
-        .ceil()
-        .min(h) as usize;
+    // The bounding box, clipped to the viewport (the scissor).
+    let span = |k: usize, lo: f64, len: f64| {
+        let min = s.iter().map(|p| p[k]).fold(f64::INFINITY, f64::min);
+        let max = s.iter().map(|p| p[k]).fold(f64::NEG_INFINITY, f64::max);
+        (min.floor().max(lo) as usize, max.ceil().min(lo + len) as usize)
+    };
+    let (min_x, max_x) = span(0, vx, vw);
+    let (min_y, max_y) = span(1, vy, vh);
     let owns = [
         owns_edge([s[1][0], s[1][1]], [s[2][0], s[2][1]]),
         owns_edge([s[2][0], s[2][1]], [s[0][0], s[0][1]]),
@@ -181,14 +166,17 @@ pub fn render(scene: &Scene, meshes: &[Mesh]) -> Reference {
     let mut object = vec![-1; width * height];
     let mut target = Target {
         width,
-        height,
         colour: &mut colour,
         depth: &mut depth,
         object: &mut object,
     };
-    let model = LightModel::of(scene);
+    let all = LightModel::of(scene);
     for (index, (o, mesh)) in scene.objects.iter().zip(meshes).enumerate() {
         let t = scene.camera.transforms(&o.transform);
+        let model = LightModel {
+            lights: all.lights[o.light_range(all.lights.len())].to_vec(),
+            ..all.clone()
+        };
         let light = |p: DVec3, n: DVec3| shade(&model, &o.material, o.model, p, n);
         // The vertex stage.
         let vertices: Vec<ClipVertex> = mesh
@@ -213,6 +201,7 @@ pub fn render(scene: &Scene, meshes: &[Mesh]) -> Reference {
             interpolation: o.interpolation,
             cull_back: o.cull == Cull::Back,
             object: index as i32,
+            viewport: o.viewport_in(scene.output.width, scene.output.height).map(f64::from),
             light: &light,
         };
         for tri in mesh.triangles() {

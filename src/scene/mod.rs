@@ -72,6 +72,23 @@ pub struct Object {
     pub cull: Cull,
     /// Object to world: translate * rotate(z * y * x) * scale.
     pub transform: DMat4,
+    /// Where in the image the object is drawn (x, y, width, height); `None`:
+    /// the whole image. Set by programs (the gallery), not by scene files.
+    pub viewport: Option<[u32; 4]>,
+    /// Which of the scene's lights light it; `None`: all. Set by programs.
+    pub lights: Option<Range<usize>>,
+}
+
+impl Object {
+    /// The viewport in an image of `width` x `height`.
+    pub fn viewport_in(&self, width: u32, height: u32) -> [u32; 4] {
+        self.viewport.unwrap_or([0, 0, width, height])
+    }
+
+    /// The range of the scene's lights this object uses.
+    pub fn light_range(&self, light_count: usize) -> Range<usize> {
+        self.lights.clone().unwrap_or(0..light_count)
+    }
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -432,6 +449,8 @@ impl Resolver<'_> {
                 .cull
                 .unwrap_or(if closed { Cull::Back } else { Cull::None }),
             transform,
+            viewport: None,
+            lights: None,
         })
     }
 }

@@ -16,7 +16,7 @@ use super::objects::{
 };
 use super::pipeline::{self, PipelineKey, COLOR_FORMAT};
 use crate::error::{Result, VkCheck};
-use crate::material::GpuMaterial;
+use crate::material::GpuDraw;
 
 /// One draw call: a range of the frame's indices with its pipeline and material.
 #[derive(Debug, Clone, Copy)]
@@ -27,7 +27,9 @@ pub struct Draw {
     pub vertex_offset: i32,
     /// Index into the objects buffer, passed as firstInstance.
     pub object: u32,
-    pub material: GpuMaterial,
+    pub constants: GpuDraw,
+    /// The viewport (and scissor) x, y, width, height in pixels.
+    pub viewport: [u32; 4],
 }
 
 /// What a frame draws, already laid out for the GPU.
@@ -450,16 +452,6 @@ impl Gpu {
                 .clear_values(&clear);
             d.cmd_begin_render_pass(cmd, &pass, vk::SubpassContents::INLINE);
             if has_geometry {
-                let viewport = vk::Viewport {
-                    x: 0.0,
-                    y: 0.0,
-                    width: input.width as f32,
-                    height: input.height as f32,
-                    min_depth: 0.0,
-                    max_depth: 1.0,
-                };
-                d.cmd_set_viewport(cmd, 0, &[viewport]);
-                d.cmd_set_scissor(cmd, 0, &[area]);
                 d.cmd_bind_vertex_buffers(cmd, 0, &[vertices.raw], &[0]);
                 d.cmd_bind_index_buffer(cmd, indices.raw, 0, vk::IndexType::UINT32);
                 d.cmd_bind_descriptor_sets(
@@ -471,7 +463,26 @@ impl Gpu {
                     &[],
                 );
                 let mut bound = None;
+                let mut bound_viewport = None;
                 for draw in input.draws {
+                    if bound_viewport != Some(draw.viewport) {
+                        let [x, y, w, h] = draw.viewport;
+                        let viewport = vk::Viewport {
+                            x: x as f32,
+                            y: y as f32,
+                            width: w as f32,
+                            height: h as f32,
+                            min_depth: 0.0,
+                            max_depth: 1.0,
+                        };
+                        let scissor = vk::Rect2D {
+                            offset: vk::Offset2D { x: x as i32, y: y as i32 },
+                            extent: vk::Extent2D { width: w, height: h },
+                        };
+                        d.cmd_set_viewport(cmd, 0, &[viewport]);
+                        d.cmd_set_scissor(cmd, 0, &[scissor]);
+                        bound_viewport = Some(draw.viewport);
+                    }
                     if bound != Some(draw.key) {
                         d.cmd_bind_pipeline(
                             cmd,
@@ -485,7 +496,7 @@ impl Gpu {
                         self.pipeline_layout.raw,
                         vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
                         0,
-                        bytemuck::bytes_of(&draw.material),
+                        bytemuck::bytes_of(&draw.constants),
                     );
                     d.cmd_draw_indexed(
                         cmd,

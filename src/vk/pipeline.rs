@@ -11,7 +11,7 @@ use ash::vk;
 use super::device::Device;
 use super::objects::{DescriptorSetLayout, Pipeline, PipelineLayout, RenderPass, ShaderModule};
 use crate::error::{Result, VkCheck};
-use crate::material::GpuMaterial;
+use crate::material::GpuDraw;
 use crate::scene::{Interpolation, Shading};
 
 pub const COLOR_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
@@ -105,7 +105,7 @@ pub fn render_pass(device: &Arc<Device>, depth_format: vk::Format) -> Result<Ren
 }
 
 /// Set 0: binding 0 the frame's lights (uniform), binding 1 the objects'
-/// matrices (storage, indexed by firstInstance). Push constants: the material.
+/// matrices (storage, indexed by firstInstance). Push constants: `GpuDraw`.
 pub fn layouts(device: &Arc<Device>) -> Result<(DescriptorSetLayout, PipelineLayout)> {
     let bindings = [
         vk::DescriptorSetLayoutBinding::default()
@@ -127,7 +127,7 @@ pub fn layouts(device: &Arc<Device>) -> Result<(DescriptorSetLayout, PipelineLay
     let push = [vk::PushConstantRange {
         stage_flags: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
         offset: 0,
-        size: std::mem::size_of::<GpuMaterial>() as u32,
+        size: std::mem::size_of::<GpuDraw>() as u32,
     }];
     let set_layouts = [set_layout.raw];
     let info = vk::PipelineLayoutCreateInfo::default()
