@@ -7,15 +7,19 @@
 
 #![deny(unsafe_code)]
 
+pub mod color;
 pub mod error;
+pub mod gallery;
 pub mod light;
 pub mod material;
+pub mod material_file;
 pub mod mesh;
 pub mod output;
 pub mod reference;
 pub mod renderer;
 pub mod scene;
 mod shaders;
+pub mod text;
 pub mod validate;
 #[allow(unsafe_code)]
 pub mod vk;

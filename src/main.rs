@@ -111,6 +111,45 @@ enum Command {
         #[command(flatten)]
         device: DeviceArgs,
     },
+    /// Render the lecture's materials as a labelled grid of lit spheres.
+    Gallery {
+        #[arg(short, long, value_name = "OUT.png", default_value = "gallery.png")]
+        output: PathBuf,
+        /// Table names separated by commas, or a .toml or .mtl file of materials.
+        #[arg(long, value_name = "LIST|FILE")]
+        materials: Option<String>,
+        #[arg(long, value_enum, default_value = "phong")]
+        shading: Shading,
+        #[arg(long, value_enum, default_value = "blinn-phong")]
+        model: SpecularModel,
+        #[arg(long, value_enum, default_value = "point")]
+        light: shadelab::scene::LightType,
+        /// The light's position (directional: the direction towards it), as X,Y,Z.
+        #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, default_value = "2,3,4", allow_hyphen_values = true)]
+        light_position: glam::DVec3,
+        /// Cell size in pixels (the width is then cell x columns).
+        #[arg(long, value_name = "PIXELS", conflicts_with = "width")]
+        cell: Option<u32>,
+        /// Image width in pixels.
+        #[arg(long, default_value_t = 1024)]
+        width: u32,
+        #[arg(long, default_value_t = 6)]
+        columns: u32,
+        /// Background colour: R,G,B in 0..1 or #rrggbb.
+        #[arg(long, value_name = "COLOUR", value_parser = parse_colour, default_value = "0,0,0")]
+        background: glam::DVec3,
+        /// Leave out the names, exponents and headings.
+        #[arg(long)]
+        no_labels: bool,
+        /// One row per material, one column per variant.
+        #[arg(long, value_enum)]
+        compare: Option<shadelab::gallery::Axis>,
+        /// Also write one PNG per cell into this folder.
+        #[arg(long, value_name = "DIR")]
+        each: Option<PathBuf>,
+        #[command(flatten)]
+        device: DeviceArgs,
+    },
     /// List the Vulkan devices, and why any cannot be used.
     Devices {
         #[arg(long)]
@@ -218,6 +257,83 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             if devices.is_empty() {
                 println!("no Vulkan devices");
+            }
+        }
+        Command::Gallery {
+            output,
+            materials,
+            shading,
+            model,
+            light,
+            light_position,
+            cell,
+            width,
+            columns,
+            background,
+            no_labels,
+            compare,
+            each,
+            device,
+        } => {
+            use shadelab::gallery;
+            output::check_png_path(&output)?;
+            let materials = match materials {
+                None => gallery::table_materials(),
+                Some(m) if m.ends_with(".toml") || m.ends_with(".mtl") => {
+                    shadelab::material_file::load(m.as_ref())?
+                }
+                Some(list) => gallery::named_materials(&list)?,
+            };
+            let variant_count = match compare {
+                Some(shadelab::gallery::Axis::Model) => 2,
+                Some(_) => 3,
+                None => columns,
+            };
+            let options = gallery::Options {
+                materials,
+                shading,
+                model,
+                light,
+                light_position,
+                width: cell.map_or(width, |c| c * variant_count),
+                columns,
+                background,
+                labels: !no_labels,
+                compare,
+                ..gallery::Options::default()
+            };
+            if light_position.length() < 1e-12 {
+                return Err(Error::Usage("--light-position must not be the origin".into()).into());
+            }
+            let mut renderer = Renderer::new(&device.options())?;
+            let log = renderer.log();
+            let (image, layout) = gallery::render(&mut renderer, &options)?;
+            let mut singles = Vec::new();
+            if let Some(dir) = &each {
+                std::fs::create_dir_all(dir).map_err(|source| Error::Io {
+                    path: dir.clone(),
+                    source,
+                })?;
+                let bar = progress_bar(layout.cells.len() as u64, "cells");
+                for cell in &layout.cells {
+                    let m = &options
+                        .materials
+                        .iter()
+                        .find(|(n, _)| *n == cell.material)
+                        .unwrap()
+                        .1;
+                    let scene = gallery::cell_scene(&options, m, &cell.variant, layout.cell)?;
+                    let single = renderer.render(&scene, &mesh::build_all(&scene)?)?;
+                    singles.push((dir.join(gallery::cell_file_name(cell)), single));
+                    bar.inc(1);
+                }
+                bar.finish_and_clear();
+            }
+            drop(renderer);
+            check_log(&log)?;
+            output::write_png(&output, &image)?;
+            for (path, single) in &singles {
+                output::write_png(path, single)?;
             }
         }
         Command::Compare {
@@ -357,4 +473,54 @@ fn validate(
         anyhow::bail!("validation messages were reported");
     }
     Ok(())
+}
+
+/// Fails, after printing them, if the validation layers said anything.
+fn check_log(log: &shadelab::vk::MessageLog) -> anyhow::Result<()> {
+    let messages = log.take();
+    for m in &messages {
+        eprintln!("validation: {m}");
+    }
+    if !messages.is_empty() {
+        anyhow::bail!("{} validation message(s); no image written", messages.len());
+    }
+    Ok(())
+}
+
+/// A progress bar on stderr, drawn only when stderr is a terminal.
+fn progress_bar(len: u64, what: &str) -> indicatif::ProgressBar {
+    use std::io::IsTerminal;
+    if !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(len);
+    let style = indicatif::ProgressStyle::with_template(&format!(
+        "{{bar:40}} {{pos}}/{{len}} {what} {{elapsed}}"
+    ))
+    .expect("valid template");
+    bar.set_style(style);
+    bar
+}
+
+fn parse_vec3(s: &str) -> Result<glam::DVec3, String> {
+    let parts: Vec<f64> = s
+        .split(',')
+        .map(|p| {
+            p.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("\"{p}\" is not a number"))
+        })
+        .collect::<Result<_, _>>()?;
+    match parts.as_slice() {
+        [x, y, z] if parts.iter().all(|v| v.is_finite()) => Ok(glam::DVec3::new(*x, *y, *z)),
+        [_, _, _] => Err("components must be finite".into()),
+        _ => Err(format!(
+            "expected X,Y,Z, found {} component(s)",
+            parts.len()
+        )),
+    }
+}
+
+fn parse_colour(s: &str) -> Result<glam::DVec3, String> {
+    shadelab::color::parse(s).map_err(|e| e.to_string())
 }

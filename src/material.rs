@@ -203,7 +203,11 @@ mod tests {
         assert_eq!(std::mem::size_of::<GpuMaterial>(), 64);
         assert_eq!(std::mem::offset_of!(GpuMaterial, diffuse), 16);
         assert_eq!(std::mem::offset_of!(GpuMaterial, emission), 48);
-        assert_eq!(std::mem::size_of::<GpuDraw>(), 80, "within the 128 bytes every device offers");
+        assert_eq!(
+            std::mem::size_of::<GpuDraw>(),
+            80,
+            "within the 128 bytes every device offers"
+        );
         assert_eq!(std::mem::offset_of!(GpuDraw, lights), 64);
         let g = GpuMaterial::from(&lookup("emerald").unwrap().material());
         assert_eq!(g.ambient[3], 76.8);

@@ -57,6 +57,8 @@ pub struct RenderedImage {
     /// GPU time of the render pass, from the timestamp pair around it.
     pub gpu_ms: Option<f64>,
     pub triangles: usize,
+    /// Draw calls recorded (all in one command buffer and one render pass).
+    pub draws: usize,
     /// Depth per pixel (1.0: nothing drawn), when asked for (`render_with_depth`).
     pub depth: Option<Vec<f32>>,
 }
@@ -189,6 +191,7 @@ impl Renderer {
             rgba: out.rgba,
             gpu_ms: out.gpu_ns.map(|ns| ns / 1e6),
             triangles: indices.len() / 3,
+            draws: draws.len(),
             depth: out.depth,
         })
     }

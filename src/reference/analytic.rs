@@ -38,12 +38,14 @@ pub fn render(scene: &Scene) -> Result<Reference> {
                     cull_back: o.cull == Cull::Back,
                 },
                 MeshSource::Plane { .. } => Surface::Plane,
-                ref other => return Err(Error::Usage(format!(
+                ref other => {
+                    return Err(Error::Usage(format!(
                     "{}: the analytic reference models spheres and planes only; object {} is {}",
                     scene.path.display(),
                     i + 1,
                     other.describe()
-                ))),
+                )))
+                }
             };
             let model_view = scene.camera.view() * o.transform;
             Ok(Object {
@@ -93,7 +95,8 @@ pub fn render(scene: &Scene) -> Result<Reference> {
             }
             if let Some((_, i, p_eye, n_eye)) = best {
                 let obj = &scene.objects[i];
-                colour[y * width + x] = shade(&objects[i].lights, &obj.material, obj.model, p_eye, n_eye);
+                colour[y * width + x] =
+                    shade(&objects[i].lights, &obj.material, obj.model, p_eye, n_eye);
                 ids[y * width + x] = i as i32;
             }
         }

@@ -224,6 +224,7 @@ mod tests {
             rgba,
             gpu_ms: None,
             triangles: 0,
+            draws: 0,
             depth: None,
         }
     }

@@ -36,6 +36,7 @@ impl Reference {
                 rgba,
                 gpu_ms: None,
                 triangles: 0,
+                draws: 0,
                 depth: None,
             },
             object,

@@ -106,7 +106,10 @@ fn rasterise(target: &mut Target, v: [&ClipVertex; 3], provoking: DVec3, f: &Fra
     let span = |k: usize, lo: f64, len: f64| {
         let min = s.iter().map(|p| p[k]).fold(f64::INFINITY, f64::min);
         let max = s.iter().map(|p| p[k]).fold(f64::NEG_INFINITY, f64::max);
-        (min.floor().max(lo) as usize, max.ceil().min(lo + len) as usize)
+        (
+            min.floor().max(lo) as usize,
+            max.ceil().min(lo + len) as usize,
+        )
     };
     let (min_x, max_x) = span(0, vx, vw);
     let (min_y, max_y) = span(1, vy, vh);
@@ -201,7 +204,9 @@ pub fn render(scene: &Scene, meshes: &[Mesh]) -> Reference {
             interpolation: o.interpolation,
             cull_back: o.cull == Cull::Back,
             object: index as i32,
-            viewport: o.viewport_in(scene.output.width, scene.output.height).map(f64::from),
+            viewport: o
+                .viewport_in(scene.output.width, scene.output.height)
+                .map(f64::from),
             light: &light,
         };
         for tri in mesh.triangles() {

@@ -13,7 +13,7 @@ use glam::{DMat4, DVec3};
 
 pub use camera::Camera;
 use schema::{v3, MaterialRef, RawMaterial, RawScene};
-pub use schema::{Cull, Interpolation, Normals, Projection, Shading, SpecularModel};
+pub use schema::{Cull, Interpolation, LightType, Normals, Projection, Shading, SpecularModel};
 
 use crate::error::{Error, FileLoc, Result};
 use crate::light::{Light, LightKind, MAX_LIGHTS};

@@ -176,7 +176,7 @@ impl Default for RawLighting {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum LightType {
     Directional,
@@ -213,6 +213,16 @@ impl Default for RawLight {
             diffuse: n3(1.0, 1.0, 1.0),
             specular: n3(1.0, 1.0, 1.0),
             attenuation: spanned(n3(1.0, 0.0, 0.0)),
+        }
+    }
+}
+
+impl LightType {
+    pub fn name(self) -> &'static str {
+        match self {
+            LightType::Directional => "directional",
+            LightType::Point => "point",
+            LightType::Spot => "spot",
         }
     }
 }

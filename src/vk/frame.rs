@@ -476,8 +476,14 @@ impl Gpu {
                             max_depth: 1.0,
                         };
                         let scissor = vk::Rect2D {
-                            offset: vk::Offset2D { x: x as i32, y: y as i32 },
-                            extent: vk::Extent2D { width: w, height: h },
+                            offset: vk::Offset2D {
+                                x: x as i32,
+                                y: y as i32,
+                            },
+                            extent: vk::Extent2D {
+                                width: w,
+                                height: h,
+                            },
                         };
                         d.cmd_set_viewport(cmd, 0, &[viewport]);
                         d.cmd_set_scissor(cmd, 0, &[scissor]);

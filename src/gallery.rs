@@ -1,0 +1,429 @@
+//! The material gallery: the lecture's "Example of Materials" slide as a
+//! labelled grid of lit spheres, in table order. Every cell is the same
+//! single-sphere scene (`cell_scene`) drawn into its own viewport, so the
+//! whole grid is one render pass with one draw per sphere, each sphere's
+//! material in its push constants; labels are drawn on the CPU afterwards.
+
+use std::path::Path;
+
+use glam::DVec3;
+
+use crate::error::{Error, Result};
+use crate::material::{self, Material};
+use crate::renderer::{RenderedImage, Renderer};
+use crate::scene::{LightType, Scene, Shading, SpecularModel};
+use crate::{mesh, text};
+
+/// What `--compare` puts side by side, one column per variant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Axis {
+    /// Flat | Gouraud | Phong shading.
+    Shading,
+    /// Phong | Blinn-Phong specular.
+    Model,
+    /// Directional | point | spot light.
+    Light,
+}
+
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// (label, material) in gallery order.
+    pub materials: Vec<(String, Material)>,
+    pub shading: Shading,
+    pub model: SpecularModel,
+    pub light: LightType,
+    /// Where the light is (point, spot), or the direction towards it (directional).
+    pub light_position: DVec3,
+    /// Image width in pixels; each cell is width / columns wide.
+    pub width: u32,
+    pub columns: u32,
+    pub background: DVec3,
+    pub labels: bool,
+    pub compare: Option<Axis>,
+    pub segments: u32,
+}
+
+impl Default for Options {
+    /// The embedded default: the 24 materials, 6 x 4, 1024 pixels wide, labelled.
+    fn default() -> Self {
+        Options {
+            materials: table_materials(),
+            shading: Shading::Phong,
+            model: SpecularModel::BlinnPhong,
+            light: LightType::Point,
+            light_position: DVec3::new(2.0, 3.0, 4.0),
+            width: 1024,
+            columns: 6,
+            background: DVec3::ZERO,
+            labels: true,
+            compare: None,
+            segments: 64,
+        }
+    }
+}
+
+/// The lecture's table, in its order.
+pub fn table_materials() -> Vec<(String, Material)> {
+    material::TABLE
+        .iter()
+        .map(|e| (e.name.to_owned(), e.material()))
+        .collect()
+}
+
+/// Materials named in a comma-separated list (table names, as in scenes).
+pub fn named_materials(list: &str) -> Result<Vec<(String, Material)>> {
+    list.split(',')
+        .map(str::trim)
+        .filter(|n| !n.is_empty())
+        .map(|name| match material::lookup(name) {
+            Some(e) => Ok((e.name.to_owned(), e.material())),
+            None => {
+                let hint = material::nearest(name, material::TABLE.iter().map(|e| e.name))
+                    .map(|n| format!("; did you mean \"{n}\"?"))
+                    .unwrap_or_default();
+                Err(Error::Usage(format!(
+                    "--materials: unknown material \"{name}\"{hint} (`shadelab materials` lists them)"
+                )))
+            }
+        })
+        .collect::<Result<Vec<_>>>()
+        .and_then(|m| {
+            if m.is_empty() {
+                Err(Error::Usage("--materials: no material named".into()))
+            } else {
+                Ok(m)
+            }
+        })
+}
+
+/// One column of a comparison (or the single column of a plain gallery).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Variant {
+    pub heading: String,
+    pub shading: Shading,
+    pub model: SpecularModel,
+    pub light: LightType,
+}
+
+pub fn variants(o: &Options) -> Vec<Variant> {
+    let base = Variant {
+        heading: String::new(),
+        shading: o.shading,
+        model: o.model,
+        light: o.light,
+    };
+    let with = |heading: &str, f: &dyn Fn(&mut Variant)| {
+        let mut v = base.clone();
+        v.heading = heading.to_owned();
+        f(&mut v);
+        v
+    };
+    match o.compare {
+        None => vec![base.clone()],
+        Some(Axis::Shading) => vec![
+            with("flat", &|v| v.shading = Shading::Flat),
+            with("Gouraud", &|v| v.shading = Shading::Gouraud),
+            with("Phong", &|v| v.shading = Shading::Phong),
+        ],
+        Some(Axis::Model) => vec![
+            with("Phong (R.V)^n", &|v| v.model = SpecularModel::Phong),
+            with("Blinn-Phong (N.H)^n", &|v| {
+                v.model = SpecularModel::BlinnPhong
+            }),
+        ],
+        Some(Axis::Light) => vec![
+            with("directional", &|v| v.light = LightType::Directional),
+            with("point", &|v| v.light = LightType::Point),
+            with("spot", &|v| v.light = LightType::Spot),
+        ],
+    }
+}
+
+fn toml_vec(v: DVec3) -> String {
+    format!("[{:?}, {:?}, {:?}]", v.x, v.y, v.z)
+}
+
+/// The single-sphere scene of one cell, `size` pixels square: what
+/// `shadelab render` of that material gives, and what the gallery draws in
+/// the cell's viewport.
+pub fn cell_scene(o: &Options, m: &Material, v: &Variant, size: u32) -> Result<Scene> {
+    Scene::parse(Path::new("gallery cell"), &cell_scene_text(o, m, v, size))
+}
+
+/// `cell_scene` as scene-file text.
+pub fn cell_scene_text(o: &Options, m: &Material, v: &Variant, size: u32) -> String {
+    let p = o.light_position;
+    let light = match v.light {
+        LightType::Directional => format!("type = \"directional\"\nto_light = {}", toml_vec(p)),
+        LightType::Point => format!("type = \"point\"\nposition = {}", toml_vec(p)),
+        LightType::Spot => format!(
+            "type = \"spot\"\nposition = {}\ndirection = {}\ncutoff = 10.0\nexponent = 2.0",
+            toml_vec(p),
+            toml_vec(-p)
+        ),
+    };
+    format!(
+        "[output]\nwidth = {size}\nheight = {size}\nbackground = {bg}\n\
+         [camera]\nprojection = \"orthographic\"\nheight = 2.4\n\
+         [lighting]\nshading = \"{shading}\"\nmodel = \"{model}\"\n\
+         [[light]]\n{light}\n\
+         [[object]]\nsegments = {segments}\n\
+         material = {{ ambient = {a}, diffuse = {d}, specular = {s}, emission = {e}, shininess = {n:?} }}\n",
+        bg = toml_vec(o.background),
+        shading = v.shading.name(),
+        model = v.model.name(),
+        segments = o.segments,
+        a = toml_vec(m.ambient),
+        d = toml_vec(m.diffuse),
+        s = toml_vec(m.specular),
+        e = toml_vec(m.emission),
+        n = m.shininess,
+    )
+}
+
+/// Where one cell's sphere and label are.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cell {
+    pub material: String,
+    pub variant: Variant,
+    /// The sphere's viewport: x, y, width, height.
+    pub viewport: [u32; 4],
+}
+
+pub struct Layout {
+    pub width: u32,
+    pub height: u32,
+    pub cell: u32,
+    pub label: u32,
+    pub heading: u32,
+    pub cells: Vec<Cell>,
+    pub columns: Vec<Variant>,
+}
+
+pub fn layout(o: &Options) -> Result<Layout> {
+    if o.materials.is_empty() {
+        return Err(Error::Usage(
+            "the gallery needs at least one material".into(),
+        ));
+    }
+    let variants = variants(o);
+    let columns = if o.compare.is_some() {
+        variants.len() as u32
+    } else {
+        o.columns.max(1)
+    };
+    let cell = o.width / columns;
+    if cell < 16 {
+        return Err(Error::Usage(format!(
+            "cells of {cell} pixels are too small: give a larger --width or --cell, or fewer --columns"
+        )));
+    }
+    let label = if o.labels { (cell / 5).max(24) } else { 0 };
+    let heading = if o.labels && o.compare.is_some() {
+        label
+    } else {
+        0
+    };
+    let margin = (o.width - cell * columns) / 2;
+    let mut cells = Vec::new();
+    let mut k = 0;
+    for (name, _) in &o.materials {
+        for v in &variants {
+            let (row, col) = if o.compare.is_some() {
+                (k / variants.len() as u32, k % variants.len() as u32)
+            } else {
+                (k / columns, k % columns)
+            };
+            cells.push(Cell {
+                material: name.clone(),
+                variant: v.clone(),
+                viewport: [
+                    margin + col * cell,
+                    heading + row * (cell + label),
+                    cell,
+                    cell,
+                ],
+            });
+            k += 1;
+        }
+    }
+    let rows = (cells.len() as u32).div_ceil(columns);
+    Ok(Layout {
+        width: o.width,
+        height: heading + rows * (cell + label),
+        cell,
+        label,
+        heading,
+        cells,
+        columns: variants,
+    })
+}
+
+/// The whole grid as one scene: every cell's sphere at the origin, in its own
+/// viewport, lit by its variant's light alone.
+pub fn gallery_scene(o: &Options, layout: &Layout) -> Result<Scene> {
+    let mut scene: Option<Scene> = None;
+    for cell in &layout.cells {
+        let m = &o
+            .materials
+            .iter()
+            .find(|(n, _)| *n == cell.material)
+            .expect("layout names its materials")
+            .1;
+        let mut single = cell_scene(o, m, &cell.variant, layout.cell)?;
+        let s = scene.get_or_insert_with(|| {
+            let mut s = single.clone();
+            s.objects.clear();
+            s.lights.clear();
+            s.output.width = layout.width;
+            s.output.height = layout.height;
+            // The camera keeps the cell's square aspect: each viewport is a cell.
+            s
+        });
+        let light = single.lights[0];
+        let index = match s.lights.iter().position(|l| *l == light) {
+            Some(i) => i,
+            None => {
+                s.lights.push(light);
+                s.lights.len() - 1
+            }
+        };
+        let mut object = single.objects.remove(0);
+        object.viewport = Some(cell.viewport);
+        object.lights = Some(index..index + 1);
+        s.objects.push(object);
+    }
+    Ok(scene.expect("at least one cell"))
+}
+
+fn exponent_label(n: f64) -> String {
+    let s = format!("{n:.3}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    format!("n = {s}")
+}
+
+/// Renders the gallery: one frame, then the labels and headings.
+pub fn render(renderer: &mut Renderer, o: &Options) -> Result<(RenderedImage, Layout)> {
+    let layout = layout(o)?;
+    let scene = gallery_scene(o, &layout)?;
+    let meshes = mesh::build_all(&scene)?;
+    let mut image = renderer.render(&scene, &meshes)?;
+    if o.labels {
+        let luminance = o.background.dot(DVec3::new(0.2126, 0.7152, 0.0722));
+        let ink = if luminance > 0.5 {
+            [20, 20, 20]
+        } else {
+            [225, 225, 225]
+        };
+        let label = layout.label as f32;
+        for cell in &layout.cells {
+            let [x, y, w, h] = cell.viewport.map(|v| v as f32);
+            let centre = x + w / 2.0;
+            let m = &o
+                .materials
+                .iter()
+                .find(|(n, _)| *n == cell.material)
+                .unwrap()
+                .1;
+            text::draw_centred(&mut image, &cell.material, centre, y + h, label * 0.42, ink);
+            text::draw_centred(
+                &mut image,
+                &exponent_label(m.shininess),
+                centre,
+                y + h + label * 0.5,
+                label * 0.36,
+                ink,
+            );
+        }
+        for (k, v) in layout
+            .columns
+            .iter()
+            .enumerate()
+            .filter(|_| layout.heading > 0)
+        {
+            let x = layout.cells[k].viewport[0] as f32 + layout.cell as f32 / 2.0;
+            text::draw_centred(
+                &mut image,
+                &v.heading,
+                x,
+                layout.heading as f32 * 0.2,
+                layout.heading as f32 * 0.5,
+                ink,
+            );
+        }
+    }
+    Ok((image, layout))
+}
+
+/// A file name for a cell's own image: the material (and variant), spaces as dashes.
+pub fn cell_file_name(cell: &Cell) -> String {
+    let mut name = cell.material.replace([' ', '/', '\\'], "-");
+    if !cell.variant.heading.is_empty() {
+        let v: String = cell
+            .variant
+            .heading
+            .chars()
+            .take_while(|c| *c != ' ')
+            .collect();
+        name = format!("{name}-{}", v.to_lowercase());
+    }
+    format!("{name}.png")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_default_layout_is_six_by_four_in_table_order() {
+        let o = Options::default();
+        let l = layout(&o).unwrap();
+        assert_eq!(l.cells.len(), 24);
+        assert_eq!((l.width, l.cell), (1024, 170));
+        assert_eq!(l.cells[0].material, "emerald");
+        assert_eq!(l.cells[5].viewport[1], 0, "first row");
+        assert_eq!(l.cells[6].material, "brass");
+        assert_eq!(
+            l.cells[6].viewport[0], l.cells[0].viewport[0],
+            "second row starts below the first"
+        );
+        assert_eq!(l.cells[23].material, "yellow rubber");
+        assert_eq!(l.height, 4 * (170 + l.label));
+    }
+
+    #[test]
+    fn comparisons_are_one_row_per_material() {
+        let o = Options {
+            materials: named_materials("ruby, gold").unwrap(),
+            compare: Some(Axis::Light),
+            ..Options::default()
+        };
+        let l = layout(&o).unwrap();
+        assert_eq!(l.cells.len(), 6);
+        assert_eq!(l.cells[2].variant.light, LightType::Spot);
+        assert_eq!(l.cells[3].material, "gold");
+        let scene = gallery_scene(&o, &l).unwrap();
+        assert_eq!(
+            scene.lights.len(),
+            3,
+            "one light per variant, shared by the rows"
+        );
+        assert_eq!(scene.objects[4].lights, Some(1..2));
+    }
+
+    #[test]
+    fn unknown_names_suggest_the_nearest() {
+        let e = named_materials("ruby,emrald").unwrap_err().to_string();
+        assert!(
+            e.contains("unknown material \"emrald\"; did you mean \"emerald\"?"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn exponents_are_labelled_as_used() {
+        assert_eq!(exponent_label(76.8), "n = 76.8");
+        assert_eq!(exponent_label(0.21794872 * 128.0), "n = 27.897");
+        assert_eq!(exponent_label(10.0), "n = 10");
+    }
+}

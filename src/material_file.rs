@@ -1,0 +1,242 @@
+//! Lists of custom materials from a file, for the gallery: TOML (a table per
+//! material, with the fields of a scene's `[materials.NAME]`) or MTL (read by
+//! tobj: Ka, Kd, Ks, Ke and Ns of each `newmtl`). Errors name the file, line
+//! and column; materials keep the file's order.
+
+use std::path::Path;
+
+use glam::DVec3;
+use indexmap::IndexMap;
+
+use crate::error::{Error, FileLoc, Result};
+use crate::material::Material;
+use crate::scene::schema::{v3, RawMaterial};
+
+/// Reads a `.toml` or `.mtl` file of materials, in file order.
+pub fn load(path: &Path) -> Result<Vec<(String, Material)>> {
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        path: path.to_owned(),
+        source,
+    })?;
+    match path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+    {
+        Some("toml") => parse_toml(path, &text),
+        Some("mtl") => parse_mtl(path, &text),
+        _ => Err(Error::Usage(format!(
+            "{}: a materials file must be .toml or .mtl",
+            path.display()
+        ))),
+    }
+}
+
+fn parse_toml(path: &Path, text: &str) -> Result<Vec<(String, Material)>> {
+    let table: IndexMap<String, toml::Spanned<RawMaterial>> =
+        toml::from_str(text).map_err(|e| {
+            let loc = match e.span() {
+                Some(span) => FileLoc::at_offset(path, text, span.start),
+                None => FileLoc::file(path),
+            };
+            Error::input(
+                loc,
+                e.message().trim().lines().collect::<Vec<_>>().join("; "),
+            )
+        })?;
+    let mut out = Vec::new();
+    for (name, m) in table {
+        let span = m.span();
+        let m = m.into_inner();
+        let shininess = m.shininess.get_ref().0;
+        if shininess < 0.0 {
+            return Err(Error::input(
+                FileLoc::at_offset(path, text, m.shininess.span().start.max(span.start)),
+                "shininess must be non-negative",
+            ));
+        }
+        out.push((
+            name,
+            Material {
+                ambient: v3(m.ambient),
+                diffuse: v3(m.diffuse),
+                specular: v3(m.specular),
+                emission: v3(m.emission),
+                shininess,
+            },
+        ));
+    }
+    if out.is_empty() {
+        return Err(Error::input(
+            FileLoc::file(path),
+            "no materials in the file",
+        ));
+    }
+    Ok(out)
+}
+
+/// MTL colour statements take three numbers (one is read as grey); Ns one.
+fn check_mtl(path: &Path, text: &str) -> Result<()> {
+    let mut offset = 0;
+    let mut in_material = false;
+    for line in text.split_inclusive('\n') {
+        let start = offset;
+        offset += line.len();
+        let body = line.split('#').next().unwrap_or("");
+        let mut words = body.split_whitespace();
+        let Some(keyword) = words.next() else {
+            continue;
+        };
+        let at = |word: &str| {
+            FileLoc::at_offset(
+                path,
+                text,
+                start + (word.as_ptr() as usize - line.as_ptr() as usize),
+            )
+        };
+        let args: Vec<&str> = words.collect();
+        match keyword {
+            "newmtl" => {
+                if args.is_empty() {
+                    return Err(Error::input(at(keyword), "newmtl needs a name"));
+                }
+                in_material = true;
+            }
+            "Ka" | "Kd" | "Ks" | "Ke" | "Ns" => {
+                if !in_material {
+                    return Err(Error::input(
+                        at(keyword),
+                        format!("{keyword} before any newmtl"),
+                    ));
+                }
+                let wanted: &[usize] = if keyword == "Ns" { &[1] } else { &[1, 3] };
+                if !wanted.contains(&args.len()) {
+                    return Err(Error::input(
+                        at(keyword),
+                        format!(
+                            "{keyword} takes {} number(s), found {}",
+                            if keyword == "Ns" { "1" } else { "3" },
+                            args.len()
+                        ),
+                    ));
+                }
+                for a in &args {
+                    match a.parse::<f64>() {
+                        Ok(v) if v.is_finite() && v >= 0.0 => {}
+                        _ => {
+                            return Err(Error::input(
+                                at(a),
+                                format!("{keyword}: \"{a}\" is not a non-negative number"),
+                            ))
+                        }
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+fn parse_mtl(path: &Path, text: &str) -> Result<Vec<(String, Material)>> {
+    check_mtl(path, text)?;
+    let (materials, _) = tobj::load_mtl_buf(&mut std::io::BufReader::new(text.as_bytes()))
+        .map_err(|e| Error::input(FileLoc::file(path), format!("cannot read MTL: {e}")))?;
+    if materials.is_empty() {
+        return Err(Error::input(
+            FileLoc::file(path),
+            "no materials (newmtl) in the file",
+        ));
+    }
+    let rgb = |c: Option<[f32; 3]>, default: DVec3| {
+        c.map_or(default, |c| {
+            DVec3::new(f64::from(c[0]), f64::from(c[1]), f64::from(c[2]))
+        })
+    };
+    let default = Material::default();
+    Ok(materials
+        .into_iter()
+        .map(|m| {
+            let emission = m.unknown_param.get("Ke").map_or(DVec3::ZERO, |s| {
+                let v: Vec<f64> = s
+                    .split_whitespace()
+                    .filter_map(|x| x.parse().ok())
+                    .collect();
+                match v.as_slice() {
+                    [g] => DVec3::splat(*g),
+                    [r, g, b] => DVec3::new(*r, *g, *b),
+                    _ => DVec3::ZERO,
+                }
+            });
+            let material = Material {
+                ambient: rgb(m.ambient, default.ambient),
+                diffuse: rgb(m.diffuse, default.diffuse),
+                specular: rgb(m.specular, default.specular),
+                emission,
+                // MTL's Ns is the specular exponent itself.
+                shininess: m.shininess.map_or(default.shininess, f64::from),
+            };
+            (m.name, material)
+        })
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn write(name: &str, text: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("shadelab-matfile-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+
+    #[test]
+    fn mtl_materials_keep_order_and_fields() {
+        let p = write(
+            "two.mtl",
+            "# two materials\nnewmtl shiny_red\nKa 0.1 0 0\nKd 0.8 0.1 0.1\nKs 1 1 1\nNs 96\n\nnewmtl glow\nKd 0.2 0.2 0.2\nKe 0.5 0.4 0.3\nillum 2\n",
+        );
+        let m = load(&p).unwrap();
+        assert_eq!(
+            m.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>(),
+            ["shiny_red", "glow"]
+        );
+        assert_eq!(m[0].1.shininess, 96.0);
+        assert!((m[0].1.diffuse - DVec3::new(0.8, 0.1, 0.1)).length() < 1e-6);
+        assert!((m[1].1.emission - DVec3::new(0.5, 0.4, 0.3)).length() < 1e-6);
+    }
+
+    #[test]
+    fn toml_materials_keep_order() {
+        let p = write("m.toml", "[zinc]\ndiffuse = [0.5, 0.5, 0.5]\n[amber]\ndiffuse = [1.0, 0.7, 0.0]\nshininess = 20.0\n");
+        let m = load(&p).unwrap();
+        assert_eq!(m[0].0, "zinc");
+        assert_eq!(m[1].1.shininess, 20.0);
+    }
+
+    #[test]
+    fn malformed_files_name_file_line_and_column() {
+        let p = write("bad.mtl", "newmtl a\nKd 0.5 0.5\n");
+        let e = load(&p).unwrap_err().to_string();
+        assert!(
+            e.ends_with("bad.mtl:2:1: Kd takes 3 number(s), found 2"),
+            "{e}"
+        );
+        let p = write("bad2.mtl", "newmtl a\nKs 1 x 1\n");
+        let e = load(&p).unwrap_err().to_string();
+        assert!(
+            e.ends_with("bad2.mtl:2:6: Ks: \"x\" is not a non-negative number"),
+            "{e}"
+        );
+        let p = write("bad.toml", "[a]\ndiffuse = [1.0, 1.0]\n");
+        let e = load(&p).unwrap_err().to_string();
+        assert!(e.contains("bad.toml:2:11:"), "{e}");
+        let p = write("bad2.toml", "[a]\ndifuse = [1.0, 1.0, 1.0]\n");
+        let e = load(&p).unwrap_err().to_string();
+        assert!(e.contains("bad2.toml:2:1: unknown field `difuse`"), "{e}");
+    }
+}

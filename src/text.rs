@@ -1,0 +1,96 @@
+//! Text drawn into images (gallery labels and headings) with ab_glyph and a
+//! font that ships inside a crate (Ubuntu Light, from epaint_default_fonts),
+//! so no system font is needed.
+
+use ab_glyph::{Font, FontRef, PxScale, ScaleFont};
+
+use crate::renderer::RenderedImage;
+
+fn font() -> FontRef<'static> {
+    FontRef::try_from_slice(epaint_default_fonts::UBUNTU_LIGHT).expect("the bundled font parses")
+}
+
+/// The advance width of `text` at `px` pixels.
+pub fn width(text: &str, px: f32) -> f32 {
+    let font = font();
+    let scaled = font.as_scaled(PxScale::from(px));
+    let mut w = 0.0;
+    let mut previous = None;
+    for c in text.chars() {
+        let id = scaled.glyph_id(c);
+        if let Some(p) = previous {
+            w += scaled.kern(p, id);
+        }
+        w += scaled.h_advance(id);
+        previous = Some(id);
+    }
+    w
+}
+
+/// Draws `text` centred on `centre_x`, its top at `top`, blending `colour` by coverage.
+pub fn draw_centred(
+    image: &mut RenderedImage,
+    text: &str,
+    centre_x: f32,
+    top: f32,
+    px: f32,
+    colour: [u8; 3],
+) {
+    let font = font();
+    let scaled = font.as_scaled(PxScale::from(px));
+    let mut x = centre_x - width(text, px) / 2.0;
+    let baseline = top + scaled.ascent();
+    let mut previous = None;
+    for c in text.chars() {
+        let id = scaled.glyph_id(c);
+        if let Some(p) = previous {
+            x += scaled.kern(p, id);
+        }
+        let glyph = id.with_scale_and_position(PxScale::from(px), ab_glyph::point(x, baseline));
+        x += scaled.h_advance(id);
+        previous = Some(id);
+        let Some(outline) = font.outline_glyph(glyph) else {
+            continue;
+        };
+        let bounds = outline.px_bounds();
+        outline.draw(|gx, gy, coverage| {
+            let px = bounds.min.x as i64 + i64::from(gx);
+            let py = bounds.min.y as i64 + i64::from(gy);
+            if px < 0 || py < 0 || px >= i64::from(image.width) || py >= i64::from(image.height) {
+                return;
+            }
+            let i = (py as usize * image.width as usize + px as usize) * 4;
+            for (channel, &ink) in image.rgba[i..i + 3].iter_mut().zip(&colour) {
+                let (under, over) = (f32::from(*channel), f32::from(ink));
+                *channel = (under + (over - under) * coverage.clamp(0.0, 1.0)).round() as u8;
+            }
+        });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn text_is_drawn_and_measured() {
+        let mut image = RenderedImage {
+            width: 80,
+            height: 20,
+            rgba: vec![0; 80 * 20 * 4],
+            gpu_ms: None,
+            triangles: 0,
+            draws: 0,
+            depth: None,
+        };
+        assert!(width("emerald", 14.0) > width("jade", 14.0));
+        draw_centred(&mut image, "emerald", 40.0, 2.0, 14.0, [255, 255, 255]);
+        let lit: Vec<u32> = (0..80 * 20)
+            .filter(|i| image.rgba[*i as usize * 4] > 128)
+            .collect();
+        assert!(lit.len() > 20, "some pixels are inked");
+        // Centred: the inked columns straddle x = 40.
+        let xs: Vec<u32> = lit.iter().map(|i| i % 80).collect();
+        assert!(*xs.iter().min().unwrap() < 30 && *xs.iter().max().unwrap() > 50);
+    }
+}

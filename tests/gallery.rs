@@ -1,0 +1,285 @@
+//! `shadelab gallery`: the default grid in table order with labels, each
+//! cell equal to a single-sphere render of its material, one render pass, and
+//! the options and their errors.
+
+mod common;
+
+use std::path::PathBuf;
+use std::process::Command;
+
+use shadelab::gallery::{self, Axis, Options};
+use shadelab::material::TABLE;
+use shadelab::{mesh, RenderedImage};
+
+fn crop(image: &RenderedImage, [x, y, w, h]: [u32; 4]) -> Vec<u8> {
+    let mut out = Vec::new();
+    for row in y..y + h {
+        let start = ((row * image.width + x) * 4) as usize;
+        out.extend_from_slice(&image.rgba[start..start + (w * 4) as usize]);
+    }
+    out
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("shadelab-gallery-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn shadelab(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_shadelab"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn default_gallery_cells_match_single_sphere_renders() {
+    let Some(mut r) = common::renderer() else {
+        return;
+    };
+    let options = Options::default();
+    let (image, layout) = gallery::render(&mut r, &options).unwrap();
+    assert_eq!((image.width, image.height), (1024, layout.height));
+    assert_eq!(image.draws, 24, "one draw per sphere, in one render pass");
+    let names: Vec<&str> = layout.cells.iter().map(|c| c.material.as_str()).collect();
+    assert_eq!(
+        names,
+        TABLE.iter().map(|e| e.name).collect::<Vec<_>>(),
+        "table order"
+    );
+    for (k, cell) in layout.cells.iter().enumerate() {
+        // Row-major 6 x 4.
+        assert_eq!(cell.viewport[0], layout.cells[k % 6].viewport[0]);
+        assert_eq!(cell.viewport[1], layout.cells[(k / 6) * 6].viewport[1]);
+        let m = &options.materials[k].1;
+        let scene = gallery::cell_scene(&options, m, &cell.variant, layout.cell).unwrap();
+        let single = r.render(&scene, &mesh::build_all(&scene).unwrap()).unwrap();
+        let got = crop(&image, cell.viewport);
+        let worst = got
+            .iter()
+            .zip(&single.rgba)
+            .map(|(a, b)| a.abs_diff(*b))
+            .max()
+            .unwrap();
+        assert!(
+            worst <= 1,
+            "{}: the cell differs from its single render by {worst}/255",
+            cell.material
+        );
+        // The label strip under the sphere is inked (the name and the exponent).
+        let [x, y, w, _] = cell.viewport;
+        let strip = crop(&image, [x, y + layout.cell, w, layout.label]);
+        let inked = strip.chunks(4).filter(|p| p[0] > 100).count();
+        assert!(inked > 30, "{}: no label under the sphere", cell.material);
+    }
+}
+
+#[test]
+fn a_cell_matches_the_cli_render_of_its_scene_file() {
+    let dir = temp_dir("cli-cell");
+    let options = Options::default();
+    let layout = gallery::layout(&options).unwrap();
+    let k = 4; // ruby
+    let text = gallery::cell_scene_text(
+        &options,
+        &options.materials[k].1,
+        &layout.cells[k].variant,
+        layout.cell,
+    );
+    std::fs::write(dir.join("ruby.toml"), text).unwrap();
+    let single = dir.join("ruby.png");
+    let grid = dir.join("gallery.png");
+    let a = shadelab(&[
+        "render",
+        dir.join("ruby.toml").to_str().unwrap(),
+        "-o",
+        single.to_str().unwrap(),
+        "--validation",
+    ]);
+    if a.status.code() == Some(1) && !common::require_gpu() {
+        return;
+    }
+    assert!(a.status.success(), "{}", String::from_utf8_lossy(&a.stderr));
+    let b = shadelab(&["gallery", "-o", grid.to_str().unwrap(), "--validation"]);
+    assert!(b.status.success(), "{}", String::from_utf8_lossy(&b.stderr));
+    let single = image::open(&single).unwrap().to_rgb8();
+    let grid = image::open(&grid).unwrap().to_rgb8();
+    let [x, y, w, h] = layout.cells[k].viewport;
+    let mut worst = 0;
+    for j in 0..h {
+        for i in 0..w {
+            let (p, q) = (single.get_pixel(i, j), grid.get_pixel(x + i, y + j));
+            worst = worst.max((0..3).map(|c| p[c].abs_diff(q[c])).max().unwrap());
+        }
+    }
+    assert!(
+        worst <= 1,
+        "ruby cell differs by {worst}/255 from `shadelab render`"
+    );
+}
+
+#[test]
+fn comparisons_have_headings_and_one_column_per_variant() {
+    let Some(mut r) = common::renderer() else {
+        return;
+    };
+    for (axis, columns) in [(Axis::Shading, 3), (Axis::Model, 2), (Axis::Light, 3)] {
+        let options = Options {
+            materials: gallery::named_materials("gold,jade").unwrap(),
+            compare: Some(axis),
+            width: 96 * columns,
+            ..Options::default()
+        };
+        let (image, layout) = gallery::render(&mut r, &options).unwrap();
+        assert_eq!(layout.cells.len(), 2 * columns as usize);
+        assert_eq!(image.draws, 2 * columns as usize);
+        assert!(layout.heading > 0);
+        let heading = crop(&image, [0, 0, image.width, layout.heading]);
+        assert!(
+            heading.chunks(4).filter(|p| p[0] > 100).count() > 30,
+            "{axis:?}: no headings"
+        );
+        // Variants differ: the first row's cells are not all the same picture.
+        let a = crop(&image, layout.cells[0].viewport);
+        let b = crop(&image, layout.cells[1].viewport);
+        assert_ne!(a, b, "{axis:?}");
+    }
+}
+
+#[test]
+fn without_labels_the_strips_are_background() {
+    let Some(mut r) = common::renderer() else {
+        return;
+    };
+    let options = Options {
+        materials: gallery::named_materials("pearl").unwrap(),
+        labels: false,
+        columns: 1,
+        width: 64,
+        background: glam::DVec3::new(0.0, 0.0, 1.0),
+        ..Options::default()
+    };
+    let (image, layout) = gallery::render(&mut r, &options).unwrap();
+    assert_eq!((layout.label, image.height), (0, 64));
+    assert_eq!(image.pixel(0, 0), [0, 0, 255, 255]);
+}
+
+#[test]
+fn each_writes_one_png_per_cell() {
+    let dir = temp_dir("each");
+    let out = dir.join("g.png");
+    let o = shadelab(&[
+        "gallery",
+        "-o",
+        out.to_str().unwrap(),
+        "--materials",
+        "emerald,white_plastic",
+        "--cell",
+        "48",
+        "--each",
+        dir.join("cells").to_str().unwrap(),
+    ]);
+    if o.status.code() == Some(1) && !common::require_gpu() {
+        return;
+    }
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.stderr.is_empty(),
+        "no progress bar when stderr is not a terminal"
+    );
+    for name in ["emerald.png", "white-plastic.png"] {
+        let img = image::open(dir.join("cells").join(name)).unwrap();
+        assert_eq!((img.width(), img.height()), (48, 48));
+    }
+    assert_eq!(image::open(&out).unwrap().width(), 48 * 6);
+}
+
+#[test]
+fn custom_materials_from_mtl_and_toml_files() {
+    let dir = temp_dir("files");
+    std::fs::write(
+        dir.join("m.mtl"),
+        "newmtl glowing\nKd 0.2 0.2 0.2\nKe 0.3 0.1 0.0\nNs 20\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("m.toml"),
+        "[teal]\ndiffuse = [0.0, 0.5, 0.5]\nshininess = 30.0\n",
+    )
+    .unwrap();
+    for file in ["m.mtl", "m.toml"] {
+        let out = dir.join(format!("{file}.png"));
+        let o = shadelab(&[
+            "gallery",
+            "-o",
+            out.to_str().unwrap(),
+            "--materials",
+            dir.join(file).to_str().unwrap(),
+            "--cell",
+            "40",
+        ]);
+        if o.status.code() == Some(1) && !common::require_gpu() {
+            return;
+        }
+        assert!(
+            o.status.success(),
+            "{file}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert!(out.exists());
+    }
+}
+
+#[track_caller]
+fn assert_rejected(args: &[&str], expected: &str) {
+    let dir = temp_dir("rejected");
+    let out = dir.join("never.png");
+    let mut all = vec!["gallery", "-o", out.to_str().unwrap()];
+    all.extend_from_slice(args);
+    let o = shadelab(&all);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(
+        stderr.starts_with("error: ") && stderr.contains(expected),
+        "expected {expected:?}: {stderr}"
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn bad_options_exit_2_with_a_clear_message() {
+    assert_rejected(
+        &["--materials", "ruby,rubby"],
+        "unknown material \"rubby\"; did you mean \"ruby\"?",
+    );
+    assert_rejected(&["--materials", "turqoise"], "did you mean \"turquoise\"?");
+    let dir = temp_dir("bad-files");
+    std::fs::write(dir.join("bad.mtl"), "newmtl x\nKd 1 1\n").unwrap();
+    assert_rejected(
+        &["--materials", dir.join("bad.mtl").to_str().unwrap()],
+        "bad.mtl:2:1: Kd takes 3 number(s)",
+    );
+    std::fs::write(
+        dir.join("bad.toml"),
+        "[x]\ndiffuse = [1.0, 2.0, \"three\"]\n",
+    )
+    .unwrap();
+    assert_rejected(
+        &["--materials", dir.join("bad.toml").to_str().unwrap()],
+        "bad.toml:2:",
+    );
+    assert_rejected(
+        &["--materials", dir.join("missing.mtl").to_str().unwrap()],
+        "missing.mtl",
+    );
+    assert_rejected(&["--background", "2,0,0"], "components must be in 0..1");
+    assert_rejected(&["--background", "#12345"], "not a #rrggbb colour");
+    assert_rejected(&["--light-position", "1,2"], "expected X,Y,Z");
+    assert_rejected(&["--width", "40"], "too small");
+    assert_rejected(&["--shading", "toon"], "invalid value 'toon'");
+    let o = shadelab(&["gallery", "-o", "x.jpg"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("output must be a .png file"));
+}
