@@ -1,28 +1,350 @@
-//! Colours as the user writes them.
+//! Colour models and spaces (the lecture's first half): RGB <-> HSV, HSL and
+//! CMYK; sRGB's transfer curve (IEC 61966-2-1); linear sRGB <-> CIE XYZ (D65);
+//! hex; and the colour syntaxes scenes and options accept.
+//!
+//! RGB, HSV, HSL and CMYK values are in 0..1, hue in degrees 0..360.
 
-use glam::DVec3;
+use glam::{DMat3, DVec3};
 
-/// Parses `R,G,B` (each 0..1) or `#rrggbb`.
+/// RGB -> (hue degrees, saturation, value) (Smith's hexcone).
+pub fn rgb_to_hsv(c: DVec3) -> DVec3 {
+    let (max, min) = (c.max_element(), c.min_element());
+    let chroma = max - min;
+    let s = if max > 0.0 { chroma / max } else { 0.0 };
+    DVec3::new(hue(c, max, chroma), s, max)
+}
+
+pub fn hsv_to_rgb(hsv: DVec3) -> DVec3 {
+    let (h, s, v) = (hsv.x, hsv.y, hsv.z);
+    let chroma = v * s;
+    from_hue(h, chroma) + DVec3::splat(v - chroma)
+}
+
+/// RGB -> (hue degrees, saturation, lightness).
+pub fn rgb_to_hsl(c: DVec3) -> DVec3 {
+    let (max, min) = (c.max_element(), c.min_element());
+    let chroma = max - min;
+    let l = (max + min) / 2.0;
+    let s = if chroma == 0.0 {
+        0.0
+    } else {
+        chroma / (1.0 - (2.0 * l - 1.0).abs())
+    };
+    DVec3::new(hue(c, max, chroma), s, l)
+}
+
+pub fn hsl_to_rgb(hsl: DVec3) -> DVec3 {
+    let (h, s, l) = (hsl.x, hsl.y, hsl.z);
+    let chroma = (1.0 - (2.0 * l - 1.0).abs()) * s;
+    from_hue(h, chroma) + DVec3::splat(l - chroma / 2.0)
+}
+
+fn hue(c: DVec3, max: f64, chroma: f64) -> f64 {
+    if chroma == 0.0 {
+        return 0.0;
+    }
+    let h = if max == c.x {
+        ((c.y - c.z) / chroma).rem_euclid(6.0)
+    } else if max == c.y {
+        (c.z - c.x) / chroma + 2.0
+    } else {
+        (c.x - c.y) / chroma + 4.0
+    };
+    h * 60.0
+}
+
+/// The RGB of a hue with the given chroma and zero minimum.
+fn from_hue(h: f64, chroma: f64) -> DVec3 {
+    let h = h.rem_euclid(360.0) / 60.0;
+    let x = chroma * (1.0 - (h.rem_euclid(2.0) - 1.0).abs());
+    match h as u32 {
+        0 => DVec3::new(chroma, x, 0.0),
+        1 => DVec3::new(x, chroma, 0.0),
+        2 => DVec3::new(0.0, chroma, x),
+        3 => DVec3::new(0.0, x, chroma),
+        4 => DVec3::new(x, 0.0, chroma),
+        _ => DVec3::new(chroma, 0.0, x),
+    }
+}
+
+/// RGB -> CMYK, the subtractive model: K = 1 - max(R, G, B).
+pub fn rgb_to_cmyk(c: DVec3) -> [f64; 4] {
+    let k = 1.0 - c.max_element();
+    if k >= 1.0 {
+        return [0.0, 0.0, 0.0, 1.0];
+    }
+    let cmy = (DVec3::ONE - c - DVec3::splat(k)) / (1.0 - k);
+    [cmy.x, cmy.y, cmy.z, k]
+}
+
+pub fn cmyk_to_rgb([c, m, y, k]: [f64; 4]) -> DVec3 {
+    (DVec3::ONE - DVec3::new(c, m, y)) * (1.0 - k)
+}
+
+/// The sRGB transfer function (IEC 61966-2-1): linear -> encoded, per channel.
+pub fn srgb_encode(linear: f64) -> f64 {
+    if linear <= 0.003_130_8 {
+        12.92 * linear
+    } else {
+        1.055 * linear.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+pub fn srgb_decode(encoded: f64) -> f64 {
+    if encoded <= 0.040_45 {
+        encoded / 12.92
+    } else {
+        ((encoded + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+pub fn srgb_to_linear(c: DVec3) -> DVec3 {
+    DVec3::new(srgb_decode(c.x), srgb_decode(c.y), srgb_decode(c.z))
+}
+
+pub fn linear_to_srgb(c: DVec3) -> DVec3 {
+    DVec3::new(srgb_encode(c.x), srgb_encode(c.y), srgb_encode(c.z))
+}
+
+/// Linear sRGB -> CIE XYZ with the D65 white point (IEC 61966-2-1's matrix).
+pub fn linear_srgb_to_xyz(c: DVec3) -> DVec3 {
+    SRGB_TO_XYZ * c
+}
+
+pub fn xyz_to_linear_srgb(xyz: DVec3) -> DVec3 {
+    SRGB_TO_XYZ.inverse() * xyz
+}
+
+/// Columns are the XYZ of the linear sRGB primaries red, green and blue.
+const SRGB_TO_XYZ: DMat3 = DMat3::from_cols(
+    DVec3::new(0.4124, 0.2126, 0.0193),
+    DVec3::new(0.3576, 0.7152, 0.1192),
+    DVec3::new(0.1805, 0.0722, 0.9505),
+);
+
+pub fn to_hex(c: DVec3) -> String {
+    let b = |v: f64| (v.clamp(0.0, 1.0) * 255.0).round() as u8;
+    format!("#{:02x}{:02x}{:02x}", b(c.x), b(c.y), b(c.z))
+}
+
+pub fn parse_hex(s: &str) -> Result<DVec3, String> {
+    let hex = s
+        .strip_prefix('#')
+        .ok_or_else(|| format!("\"{s}\" is not a #rrggbb colour"))?;
+    if hex.len() != 6 || !hex.chars().all(|c| c.is_ascii_hexdigit()) {
+        return Err(format!("\"{s}\" is not a #rrggbb colour"));
+    }
+    let byte = |i: usize| {
+        f64::from(u8::from_str_radix(&hex[i..i + 2], 16).expect("checked hex digits")) / 255.0
+    };
+    Ok(DVec3::new(byte(0), byte(2), byte(4)))
+}
+
+/// A colour model a value can be given in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Model {
+    Rgb,
+    Hsv,
+    Hsl,
+    Cmyk,
+}
+
+/// Converts components in `model` to RGB, checking their ranges.
+pub fn from_model(model: Model, v: &[f64]) -> Result<DVec3, String> {
+    let (name, n) = match model {
+        Model::Rgb => ("rgb", 3),
+        Model::Hsv => ("hsv", 3),
+        Model::Hsl => ("hsl", 3),
+        Model::Cmyk => ("cmyk", 4),
+    };
+    if v.len() != n {
+        return Err(format!("{name} takes {n} components, found {}", v.len()));
+    }
+    if let Some(bad) = v.iter().find(|x| !x.is_finite()) {
+        return Err(format!("{name} component {bad} is not finite"));
+    }
+    let unit = |x: &f64| (0.0..=1.0).contains(x);
+    match model {
+        Model::Hsv | Model::Hsl => {
+            if !(0.0..=360.0).contains(&v[0]) {
+                return Err(format!(
+                    "{name} hue must be in 0..360 degrees, found {}",
+                    v[0]
+                ));
+            }
+            if !v[1..].iter().all(unit) {
+                return Err(format!(
+                    "{name} saturation and {} must be in 0..1",
+                    if model == Model::Hsv {
+                        "value"
+                    } else {
+                        "lightness"
+                    }
+                ));
+            }
+        }
+        _ => {
+            if !v.iter().all(unit) {
+                return Err(format!("{name} components must be in 0..1"));
+            }
+        }
+    }
+    Ok(match model {
+        Model::Rgb => DVec3::new(v[0], v[1], v[2]),
+        Model::Hsv => hsv_to_rgb(DVec3::new(v[0], v[1], v[2])),
+        Model::Hsl => hsl_to_rgb(DVec3::new(v[0], v[1], v[2])),
+        Model::Cmyk => cmyk_to_rgb([v[0], v[1], v[2], v[3]]),
+    })
+}
+
+/// Parses a colour option: `R,G,B` (0..1), `#rrggbb`, `hsv(H,S,V)`, `hsl(H,S,L)` or `cmyk(C,M,Y,K)`.
 pub fn parse(s: &str) -> Result<DVec3, String> {
     let s = s.trim();
-    if let Some(hex) = s.strip_prefix('#') {
-        if hex.len() != 6 || !hex.chars().all(|c| c.is_ascii_hexdigit()) {
-            return Err(format!("\"{s}\" is not a #rrggbb colour"));
-        }
-        let byte = |i: usize| f64::from(u8::from_str_radix(&hex[i..i + 2], 16).unwrap()) / 255.0;
-        return Ok(DVec3::new(byte(0), byte(2), byte(4)));
+    if s.starts_with('#') {
+        return parse_hex(s);
     }
-    let parts: Vec<f64> = s
+    let (model, body) = match s.split_once('(') {
+        Some((name, rest)) => {
+            let body = rest
+                .strip_suffix(')')
+                .ok_or_else(|| format!("\"{s}\": missing ')'"))?;
+            let model = match name.trim().to_ascii_lowercase().as_str() {
+                "rgb" => Model::Rgb,
+                "hsv" => Model::Hsv,
+                "hsl" => Model::Hsl,
+                "cmyk" => Model::Cmyk,
+                other => {
+                    return Err(format!(
+                        "\"{s}\": unknown colour model \"{other}\" (rgb, hsv, hsl, cmyk)"
+                    ))
+                }
+            };
+            (model, body)
+        }
+        None => (Model::Rgb, s),
+    };
+    let v: Vec<f64> = body
         .split(',')
         .map(|p| {
             p.trim()
                 .parse::<f64>()
-                .map_err(|_| format!("\"{p}\" is not a number"))
+                .map_err(|_| format!("\"{s}\": \"{}\" is not a number", p.trim()))
         })
         .collect::<Result<_, _>>()?;
-    match parts.as_slice() {
-        [r, g, b] if parts.iter().all(|c| (0.0..=1.0).contains(c)) => Ok(DVec3::new(*r, *g, *b)),
-        [_, _, _] => Err(format!("\"{s}\": components must be in 0..1")),
-        _ => Err(format!("\"{s}\": expected R,G,B or #rrggbb")),
+    from_model(model, &v).map_err(|e| format!("\"{s}\": {e}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn close(a: DVec3, b: DVec3, tol: f64) -> bool {
+        (a - b).abs().max_element() <= tol
+    }
+
+    /// Published values: the HSV/HSL definitions' standard examples, and
+    /// IEC 61966-2-1's primaries and white point.
+    #[test]
+    fn conversions_match_published_values() {
+        let orange = DVec3::new(1.0, 0.5, 0.0);
+        assert!(close(rgb_to_hsv(orange), DVec3::new(30.0, 1.0, 1.0), 1e-12));
+        assert!(close(rgb_to_hsl(orange), DVec3::new(30.0, 1.0, 0.5), 1e-12));
+        // Wikipedia's HSL/HSV table: #BFBF00 (0.75, 0.75, 0): H 60, S_V 1, V 0.75, S_L 1, L 0.375.
+        let olive = DVec3::new(0.75, 0.75, 0.0);
+        assert!(close(rgb_to_hsv(olive), DVec3::new(60.0, 1.0, 0.75), 1e-12));
+        assert!(close(
+            rgb_to_hsl(olive),
+            DVec3::new(60.0, 1.0, 0.375),
+            1e-12
+        ));
+        // The same table's blue-violet (0.255, 0.104, 0.918): H 251.1, S_V 0.887.
+        let hsv = rgb_to_hsv(DVec3::new(0.255, 0.104, 0.918));
+        assert!(
+            (hsv.x - 251.1).abs() < 0.05 && (hsv.y - 0.887).abs() < 0.0005,
+            "{hsv}"
+        );
+        assert_eq!(rgb_to_cmyk(DVec3::new(1.0, 0.0, 0.0)), [0.0, 1.0, 1.0, 0.0]);
+        assert_eq!(rgb_to_cmyk(DVec3::ZERO), [0.0, 0.0, 0.0, 1.0]);
+        let c = rgb_to_cmyk(DVec3::new(0.2, 0.4, 0.4));
+        assert!((c[0] - 0.5).abs() < 1e-12 && c[1].abs() < 1e-12 && (c[3] - 0.6).abs() < 1e-12);
+        // sRGB: 0.5 encoded is 0.2140 linear; 0.0031308 is the joint; 1 is 1.
+        assert!((srgb_decode(0.5) - 0.214_041).abs() < 1e-6);
+        assert!((srgb_encode(0.214_041_140_5) - 0.5).abs() < 1e-9);
+        assert!((srgb_encode(0.003_130_8) - 0.040_45).abs() < 1e-6);
+        assert!((srgb_encode(1.0) - 1.0).abs() < 1e-15);
+        // D65 white is XYZ (0.9505, 1.0000, 1.0890); red is (0.4124, 0.2126, 0.0193).
+        assert!(close(
+            linear_srgb_to_xyz(DVec3::ONE),
+            DVec3::new(0.9505, 1.0, 1.089),
+            1e-4
+        ));
+        assert!(close(
+            linear_srgb_to_xyz(DVec3::X),
+            DVec3::new(0.4124, 0.2126, 0.0193),
+            1e-12
+        ));
+        assert_eq!(to_hex(DVec3::new(1.0, 0.5, 0.0)), "#ff8000");
+        assert!(close(
+            parse_hex("#FF8000").unwrap(),
+            DVec3::new(1.0, 128.0 / 255.0, 0.0),
+            1e-12
+        ));
+    }
+
+    #[test]
+    fn options_parse_every_syntax_and_reject_bad_ones() {
+        assert_eq!(parse("0.5, 0, 1").unwrap(), DVec3::new(0.5, 0.0, 1.0));
+        assert!(close(parse("hsv(120, 1, 1)").unwrap(), DVec3::Y, 1e-12));
+        assert!(close(parse("hsl(240, 1, 0.5)").unwrap(), DVec3::Z, 1e-12));
+        assert!(close(parse("cmyk(0, 1, 1, 0)").unwrap(), DVec3::X, 1e-12));
+        assert!(close(parse("#00ff00").unwrap(), DVec3::Y, 1e-12));
+        for (bad, why) in [
+            ("1.5,0,0", "in 0..1"),
+            ("1,0", "takes 3 components"),
+            ("hsv(400, 1, 1)", "hue must be in 0..360"),
+            ("cmyk(0, 0, 0)", "takes 4 components"),
+            ("lab(1, 2, 3)", "unknown colour model"),
+            ("#12g456", "#rrggbb"),
+            ("1,x,0", "not a number"),
+        ] {
+            let e = parse(bad).unwrap_err();
+            assert!(e.contains(why), "{bad}: {e}");
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn hsv_round_trips(r in 0.0..=1.0f64, g in 0.0..=1.0f64, b in 0.0..=1.0f64) {
+            let c = DVec3::new(r, g, b);
+            prop_assert!(close(hsv_to_rgb(rgb_to_hsv(c)), c, 1e-12));
+        }
+
+        #[test]
+        fn hsl_round_trips(r in 0.0..=1.0f64, g in 0.0..=1.0f64, b in 0.0..=1.0f64) {
+            let c = DVec3::new(r, g, b);
+            prop_assert!(close(hsl_to_rgb(rgb_to_hsl(c)), c, 1e-12));
+        }
+
+        #[test]
+        fn cmyk_round_trips_and_k_is_one_minus_max(r in 0.0..=1.0f64, g in 0.0..=1.0f64, b in 0.0..=1.0f64) {
+            let c = DVec3::new(r, g, b);
+            let cmyk = rgb_to_cmyk(c);
+            prop_assert!((cmyk[3] - (1.0 - c.max_element())).abs() < 1e-15);
+            prop_assert!(close(cmyk_to_rgb(cmyk), c, 1e-12));
+        }
+
+        #[test]
+        fn srgb_and_xyz_round_trip(r in 0.0..=1.0f64, g in 0.0..=1.0f64, b in 0.0..=1.0f64) {
+            let c = DVec3::new(r, g, b);
+            prop_assert!(close(linear_to_srgb(srgb_to_linear(c)), c, 1e-12));
+            prop_assert!(close(xyz_to_linear_srgb(linear_srgb_to_xyz(c)), c, 1e-12));
+        }
+
+        #[test]
+        fn hex_round_trips_bytes(r in 0u8.., g in 0u8.., b in 0u8..) {
+            let hex = format!("#{r:02x}{g:02x}{b:02x}");
+            prop_assert_eq!(to_hex(parse_hex(&hex).unwrap()), hex);
+        }
     }
 }

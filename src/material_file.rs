@@ -10,7 +10,7 @@ use indexmap::IndexMap;
 
 use crate::error::{Error, FileLoc, Result};
 use crate::material::Material;
-use crate::scene::schema::{v3, RawMaterial};
+use crate::scene::schema::RawMaterial;
 
 /// Reads a `.toml` or `.mtl` file of materials, in file order.
 pub fn load(path: &Path) -> Result<Vec<(String, Material)>> {
@@ -59,10 +59,10 @@ fn parse_toml(path: &Path, text: &str) -> Result<Vec<(String, Material)>> {
         out.push((
             name,
             Material {
-                ambient: v3(m.ambient),
-                diffuse: v3(m.diffuse),
-                specular: v3(m.specular),
-                emission: v3(m.emission),
+                ambient: m.ambient.0,
+                diffuse: m.diffuse.0,
+                specular: m.specular.0,
+                emission: m.emission.0,
                 shininess,
             },
         ));
@@ -76,7 +76,7 @@ fn parse_toml(path: &Path, text: &str) -> Result<Vec<(String, Material)>> {
     Ok(out)
 }
 
-/// MTL colour statements take three numbers (one is read as grey); Ns one.
+/// MTL colour statements (Ka, Kd, Ks, Ke) take three numbers, Ns one.
 fn check_mtl(path: &Path, text: &str) -> Result<()> {
     let mut offset = 0;
     let mut in_material = false;
@@ -110,8 +110,8 @@ fn check_mtl(path: &Path, text: &str) -> Result<()> {
                         format!("{keyword} before any newmtl"),
                     ));
                 }
-                let wanted: &[usize] = if keyword == "Ns" { &[1] } else { &[1, 3] };
-                if !wanted.contains(&args.len()) {
+                let wanted = if keyword == "Ns" { 1 } else { 3 };
+                if args.len() != wanted {
                     return Err(Error::input(
                         at(keyword),
                         format!(
@@ -158,22 +158,11 @@ fn parse_mtl(path: &Path, text: &str) -> Result<Vec<(String, Material)>> {
     Ok(materials
         .into_iter()
         .map(|m| {
-            let emission = m.unknown_param.get("Ke").map_or(DVec3::ZERO, |s| {
-                let v: Vec<f64> = s
-                    .split_whitespace()
-                    .filter_map(|x| x.parse().ok())
-                    .collect();
-                match v.as_slice() {
-                    [g] => DVec3::splat(*g),
-                    [r, g, b] => DVec3::new(*r, *g, *b),
-                    _ => DVec3::ZERO,
-                }
-            });
             let material = Material {
                 ambient: rgb(m.ambient, default.ambient),
                 diffuse: rgb(m.diffuse, default.diffuse),
                 specular: rgb(m.specular, default.specular),
-                emission,
+                emission: rgb(m.emissive, DVec3::ZERO),
                 // MTL's Ns is the specular exponent itself.
                 shininess: m.shininess.map_or(default.shininess, f64::from),
             };

@@ -226,12 +226,13 @@ fn eight_lights_of_mixed_kinds_add_up() {
 #[test]
 fn results_clamp_to_one() {
     let Some(mut r) = renderer() else { return };
+    // A light brighter than 1: 4 * 0.5 = 2 clamps to 1; 1 * 0.5 stays 0.5.
     let img = r.render_text(
         "clamp.toml",
         &scene(
-            "",
-            "",
-            "{ emission = [2.0, 0.5, -1.0], ambient = [0.0, 0.0, 0.0] }",
+            "global_ambient = [0.0, 0.0, 0.0]",
+            "[[light]]\ntype = \"directional\"\nto_light = [0.0, 0.0, 1.0]\ndiffuse = [4.0, 1.0, 0.0]\nspecular = [0.0, 0.0, 0.0]",
+            "{ ambient = [0.0, 0.0, 0.0], diffuse = [0.5, 0.5, 0.5] }",
         ),
     );
     assert_rgb(&img, C, C, [1.0, 0.5, 0.0], TOL);

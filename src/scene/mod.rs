@@ -182,11 +182,11 @@ impl Resolver<'_> {
         let output = Output {
             width: self.side(&raw.output.width, "width")?,
             height: self.side(&raw.output.height, "height")?,
-            background: v3(raw.output.background),
+            background: raw.output.background.0,
         };
         let camera = self.camera(&raw.camera, output.width, output.height)?;
         let lighting = Lighting {
-            global_ambient: v3(raw.lighting.global_ambient),
+            global_ambient: raw.lighting.global_ambient.0,
             local_viewer: raw.lighting.local_viewer,
         };
         if raw.lights.len() > MAX_LIGHTS {
@@ -322,9 +322,9 @@ impl Resolver<'_> {
         };
         Ok(Light {
             kind,
-            ambient: v3(r.ambient),
-            diffuse: v3(r.diffuse),
-            specular: v3(r.specular),
+            ambient: r.ambient.0,
+            diffuse: r.diffuse.0,
+            specular: r.specular.0,
             attenuation: att,
         })
     }
@@ -335,10 +335,10 @@ impl Resolver<'_> {
             return Err(self.err(m.shininess.span(), "shininess must be non-negative"));
         }
         Ok(Material {
-            ambient: v3(m.ambient),
-            diffuse: v3(m.diffuse),
-            specular: v3(m.specular),
-            emission: v3(m.emission),
+            ambient: m.ambient.0,
+            diffuse: m.diffuse.0,
+            specular: m.specular.0,
+            emission: m.emission.0,
             shininess,
         })
     }

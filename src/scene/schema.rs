@@ -59,7 +59,7 @@ pub struct RawScene {
 pub struct RawOutput {
     pub width: Spanned<u32>,
     pub height: Spanned<u32>,
-    pub background: Vec3,
+    pub background: Colour,
 }
 
 impl Default for RawOutput {
@@ -67,7 +67,7 @@ impl Default for RawOutput {
         Self {
             width: spanned(800),
             height: spanned(600),
-            background: n3(0.0, 0.0, 0.0),
+            background: ColourOf(glam::DVec3::ZERO),
         }
     }
 }
@@ -159,7 +159,7 @@ pub enum Interpolation {
 pub struct RawLighting {
     pub shading: Shading,
     pub model: SpecularModel,
-    pub global_ambient: Vec3,
+    pub global_ambient: Intensity,
     pub local_viewer: bool,
     pub interpolation: Interpolation,
 }
@@ -169,7 +169,7 @@ impl Default for RawLighting {
         Self {
             shading: Shading::Phong,
             model: SpecularModel::BlinnPhong,
-            global_ambient: n3(0.2, 0.2, 0.2),
+            global_ambient: ColourOf(glam::DVec3::splat(0.2)),
             local_viewer: true,
             interpolation: Interpolation::Perspective,
         }
@@ -194,9 +194,9 @@ pub struct RawLight {
     pub direction: Spanned<Vec3>,
     pub cutoff: Spanned<Num>,
     pub exponent: Spanned<Num>,
-    pub ambient: Vec3,
-    pub diffuse: Vec3,
-    pub specular: Vec3,
+    pub ambient: Intensity,
+    pub diffuse: Intensity,
+    pub specular: Intensity,
     pub attenuation: Spanned<Vec3>,
 }
 
@@ -209,9 +209,9 @@ impl Default for RawLight {
             direction: spanned(n3(0.0, -1.0, 0.0)),
             cutoff: spanned(Num(30.0)),
             exponent: spanned(Num(10.0)),
-            ambient: n3(0.0, 0.0, 0.0),
-            diffuse: n3(1.0, 1.0, 1.0),
-            specular: n3(1.0, 1.0, 1.0),
+            ambient: ColourOf(glam::DVec3::ZERO),
+            diffuse: ColourOf(glam::DVec3::ONE),
+            specular: ColourOf(glam::DVec3::ONE),
             attenuation: spanned(n3(1.0, 0.0, 0.0)),
         }
     }
@@ -287,10 +287,10 @@ impl Default for RawObject {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RawMaterial {
-    pub ambient: Vec3,
-    pub diffuse: Vec3,
-    pub specular: Vec3,
-    pub emission: Vec3,
+    pub ambient: Colour,
+    pub diffuse: Colour,
+    pub specular: Colour,
+    pub emission: Colour,
     /// The specular exponent (as in GL's `GL_SHININESS`, 0..128 and beyond).
     pub shininess: Spanned<Num>,
 }
@@ -298,14 +298,98 @@ pub struct RawMaterial {
 impl Default for RawMaterial {
     fn default() -> Self {
         let m = crate::material::Material::default();
-        let n = |v: glam::DVec3| n3(v.x, v.y, v.z);
         Self {
-            ambient: n(m.ambient),
-            diffuse: n(m.diffuse),
-            specular: n(m.specular),
-            emission: n(m.emission),
+            ambient: ColourOf(m.ambient),
+            diffuse: ColourOf(m.diffuse),
+            specular: ColourOf(m.specular),
+            emission: ColourOf(m.emission),
             shininess: spanned(Num(m.shininess)),
         }
+    }
+}
+
+/// A colour as a scene gives it: `[r, g, b]`, `"#rrggbb"`, `{ hsv = [h, s, v] }`,
+/// `{ hsl = [h, s, l] }` or `{ cmyk = [c, m, y, k] }` (hue in degrees, the rest
+/// in 0..1). `HDR` colours (light intensities and the global ambient) may
+/// exceed 1 when given as `[r, g, b]`; they are never negative.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ColourOf<const HDR: bool>(pub glam::DVec3);
+
+/// Reflectances and the background: every component in 0..1.
+pub type Colour = ColourOf<false>;
+/// Light colours: non-negative, and may exceed 1.
+pub type Intensity = ColourOf<true>;
+
+impl<'de, const HDR: bool> Deserialize<'de> for ColourOf<HDR> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use crate::color::{self, Model};
+        struct ColourVisitor<const HDR: bool>;
+        impl<'de, const HDR: bool> Visitor<'de> for ColourVisitor<HDR> {
+            type Value = ColourOf<HDR>;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a colour: [r, g, b], \"#rrggbb\", { hsv = [h, s, v] }, { hsl = [h, s, l] } or { cmyk = [c, m, y, k] }")
+            }
+            fn visit_seq<A: de::SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
+                let mut v = Vec::new();
+                while let Some(x) = seq.next_element::<f64>()? {
+                    v.push(x);
+                }
+                if v.len() != 3 {
+                    return Err(de::Error::custom(format!(
+                        "a colour has 3 components [r, g, b], found {}",
+                        v.len()
+                    )));
+                }
+                if let Some(bad) = v.iter().find(|x| !x.is_finite()) {
+                    return Err(de::Error::custom(format!(
+                        "colour component {bad} is not finite"
+                    )));
+                }
+                let ok = |x: &f64| {
+                    if HDR {
+                        *x >= 0.0
+                    } else {
+                        (0.0..=1.0).contains(x)
+                    }
+                };
+                if !v.iter().all(ok) {
+                    let range = if HDR { "non-negative" } else { "in 0..1" };
+                    return Err(de::Error::custom(format!(
+                        "colour components must be {range}, found {v:?}"
+                    )));
+                }
+                Ok(ColourOf(glam::DVec3::new(v[0], v[1], v[2])))
+            }
+            fn visit_str<E: de::Error>(self, s: &str) -> Result<Self::Value, E> {
+                color::parse_hex(s).map(ColourOf).map_err(E::custom)
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
+                let Some(key) = map.next_key::<String>()? else {
+                    return Err(de::Error::custom("an empty table is not a colour"));
+                };
+                let model = match key.as_str() {
+                    "rgb" => Model::Rgb,
+                    "hsv" => Model::Hsv,
+                    "hsl" => Model::Hsl,
+                    "cmyk" => Model::Cmyk,
+                    other => {
+                        return Err(de::Error::custom(format!(
+                            "unknown colour model `{other}`: expected rgb, hsv, hsl or cmyk"
+                        )))
+                    }
+                };
+                let v: Vec<f64> = map.next_value()?;
+                if map.next_key::<String>()?.is_some() {
+                    return Err(de::Error::custom(
+                        "a colour table has one key: rgb, hsv, hsl or cmyk",
+                    ));
+                }
+                color::from_model(model, &v)
+                    .map(ColourOf)
+                    .map_err(de::Error::custom)
+            }
+        }
+        d.deserialize_any(ColourVisitor::<HDR>)
     }
 }
 
