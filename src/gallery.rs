@@ -11,8 +11,8 @@ use glam::DVec3;
 use crate::error::{Error, Result};
 use crate::material::{self, Material};
 use crate::renderer::{RenderedImage, Renderer};
-use crate::scene::{LightType, Scene, Shading, SpecularModel};
-use crate::{mesh, text};
+use crate::scene::{LightType, OutputFormat, Scene, Shading, SpecularModel};
+use crate::{mesh, quantize, text};
 
 /// What `--compare` puts side by side, one column per variant.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -23,6 +23,8 @@ pub enum Axis {
     Model,
     /// Directional | point | spot light.
     Light,
+    /// Colour depths: rgba8 | rgb565 | rgb5a1 | rgba16.
+    Depth,
 }
 
 #[derive(Debug, Clone)]
@@ -41,6 +43,8 @@ pub struct Options {
     pub labels: bool,
     pub compare: Option<Axis>,
     pub segments: u32,
+    pub format: OutputFormat,
+    pub dither: bool,
 }
 
 impl Default for Options {
@@ -58,6 +62,8 @@ impl Default for Options {
             labels: true,
             compare: None,
             segments: 64,
+            format: OutputFormat::Rgba8,
+            dither: false,
         }
     }
 }
@@ -103,6 +109,7 @@ pub struct Variant {
     pub shading: Shading,
     pub model: SpecularModel,
     pub light: LightType,
+    pub format: OutputFormat,
 }
 
 pub fn variants(o: &Options) -> Vec<Variant> {
@@ -111,6 +118,7 @@ pub fn variants(o: &Options) -> Vec<Variant> {
         shading: o.shading,
         model: o.model,
         light: o.light,
+        format: o.format,
     };
     let with = |heading: &str, f: &dyn Fn(&mut Variant)| {
         let mut v = base.clone();
@@ -136,6 +144,13 @@ pub fn variants(o: &Options) -> Vec<Variant> {
             with("point", &|v| v.light = LightType::Point),
             with("spot", &|v| v.light = LightType::Spot),
         ],
+        Some(Axis::Depth) => OutputFormat::ALL
+            .iter()
+            .map(|&f| {
+                let heading = format!("{} ({} bits)", f.name(), f.bits().iter().sum::<u32>());
+                with(&heading, &|v| v.format = f)
+            })
+            .collect(),
     }
 }
 
@@ -163,13 +178,15 @@ pub fn cell_scene_text(o: &Options, m: &Material, v: &Variant, size: u32) -> Str
         ),
     };
     format!(
-        "[output]\nwidth = {size}\nheight = {size}\nbackground = {bg}\n\
+        "[output]\nwidth = {size}\nheight = {size}\nbackground = {bg}\nformat = \"{format}\"\ndither = {dither}\n\
          [camera]\nprojection = \"orthographic\"\nheight = 2.4\n\
          [lighting]\nshading = \"{shading}\"\nmodel = \"{model}\"\n\
          [[light]]\n{light}\n\
          [[object]]\nsegments = {segments}\n\
          material = {{ ambient = {a}, diffuse = {d}, specular = {s}, emission = {e}, shininess = {n:?} }}\n",
         bg = toml_vec(o.background),
+        format = v.format.name(),
+        dither = o.dither,
         shading = v.shading.name(),
         model = v.model.name(),
         segments = o.segments,
@@ -293,7 +310,44 @@ pub fn gallery_scene(o: &Options, layout: &Layout) -> Result<Scene> {
         object.lights = Some(index..index + 1);
         s.objects.push(object);
     }
-    Ok(scene.expect("at least one cell"))
+    let mut scene = scene.expect("at least one cell");
+    if o.compare == Some(Axis::Depth) {
+        // Formats differ per column, but a render pass has one target: render
+        // 16 bits a channel, and quantise each cell to its format on the host.
+        scene.output.format = OutputFormat::Rgba16;
+        scene.output.dither = false;
+    }
+    Ok(scene)
+}
+
+/// Quantises each cell of a 16-bit gallery image to its variant's format, by
+/// the rule the GPU path uses, and drops the 16-bit values.
+fn quantise_cells(image: &mut RenderedImage, layout: &Layout, dither: bool) {
+    let Some(wide) = image.rgba16.take() else {
+        return;
+    };
+    let width = image.width as usize;
+    for cell in &layout.cells {
+        let [x0, y0, w, h] = cell.viewport.map(|v| v as usize);
+        let format = cell.variant.format;
+        let bits = format.bits();
+        for y in y0..y0 + h {
+            for x in x0..x0 + w {
+                let i = (y * width + x) * 4;
+                let c = DVec3::new(
+                    f64::from(wide[i]),
+                    f64::from(wide[i + 1]),
+                    f64::from(wide[i + 2]),
+                ) / 65535.0;
+                let covered = image.depth.as_ref().is_some_and(|d| d[y * width + x] < 1.0);
+                let levels = quantize::quantize(c, x, y, format, dither && covered);
+                for k in 0..3 {
+                    image.rgba[i + k] = quantize::expand_to_8(levels[k], bits[k]);
+                }
+            }
+        }
+    }
+    image.format = OutputFormat::Rgba8;
 }
 
 fn exponent_label(n: f64) -> String {
@@ -307,7 +361,13 @@ pub fn render(renderer: &mut Renderer, o: &Options) -> Result<(RenderedImage, La
     let layout = layout(o)?;
     let scene = gallery_scene(o, &layout)?;
     let meshes = mesh::build_all(&scene)?;
-    let mut image = renderer.render(&scene, &meshes)?;
+    let mut image = if o.compare == Some(Axis::Depth) {
+        let mut image = renderer.render_with_depth(&scene, &meshes)?;
+        quantise_cells(&mut image, &layout, o.dither);
+        image
+    } else {
+        renderer.render(&scene, &meshes)?
+    };
     if o.labels {
         let luminance = o.background.dot(DVec3::new(0.2126, 0.7152, 0.0722));
         let ink = if luminance > 0.5 {

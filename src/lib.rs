@@ -15,6 +15,7 @@ pub mod material;
 pub mod material_file;
 pub mod mesh;
 pub mod output;
+pub mod quantize;
 pub mod reference;
 pub mod renderer;
 pub mod scene;

@@ -45,6 +45,17 @@ impl DeviceArgs {
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum ColourTo {
+    Rgb,
+    Hex,
+    Hsv,
+    Hsl,
+    Cmyk,
+    Xyz,
+    All,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 enum Against {
     Cpu,
     Analytic,
@@ -63,6 +74,15 @@ struct Overrides {
     /// Override every object's specular model.
     #[arg(long, value_enum)]
     model: Option<SpecularModel>,
+    /// Colour depth of the image.
+    #[arg(long, value_enum)]
+    format: Option<shadelab::scene::OutputFormat>,
+    /// Ordered dithering before quantisation.
+    #[arg(long)]
+    dither: bool,
+    /// linear: the lighting result stored as is (legacy OpenGL); srgb: encoded as sRGB.
+    #[arg(long, value_enum)]
+    color_space: Option<shadelab::scene::ColorSpace>,
 }
 
 impl Overrides {
@@ -74,6 +94,13 @@ impl Overrides {
         }
         if let Some(m) = self.model {
             scene.set_model(m);
+        }
+        if let Some(f) = self.format {
+            scene.output.format = f;
+        }
+        scene.output.dither |= self.dither;
+        if let Some(c) = self.color_space {
+            scene.output.color_space = c;
         }
         Ok(scene)
     }
@@ -144,11 +171,26 @@ enum Command {
         /// One row per material, one column per variant.
         #[arg(long, value_enum)]
         compare: Option<shadelab::gallery::Axis>,
+        /// Colour depth of the image.
+        #[arg(long, value_enum, default_value = "rgba8")]
+        format: shadelab::scene::OutputFormat,
+        /// Ordered dithering before quantisation.
+        #[arg(long)]
+        dither: bool,
         /// Also write one PNG per cell into this folder.
         #[arg(long, value_name = "DIR")]
         each: Option<PathBuf>,
         #[command(flatten)]
         device: DeviceArgs,
+    },
+    /// Convert a colour between models: R,G,B (0..1), #rrggbb, hsv(H,S,V), hsl(H,S,L), cmyk(C,M,Y,K).
+    Color {
+        #[arg(allow_hyphen_values = true)]
+        colour: String,
+        #[arg(long, value_enum, default_value = "all")]
+        to: ColourTo,
+        #[arg(long)]
+        json: bool,
     },
     /// List the Vulkan devices, and why any cannot be used.
     Devices {
@@ -272,6 +314,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             background,
             no_labels,
             compare,
+            format,
+            dither,
             each,
             device,
         } => {
@@ -286,6 +330,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             };
             let variant_count = match compare {
                 Some(shadelab::gallery::Axis::Model) => 2,
+                Some(shadelab::gallery::Axis::Depth) => 4,
                 Some(_) => 3,
                 None => columns,
             };
@@ -300,6 +345,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 background,
                 labels: !no_labels,
                 compare,
+                format,
+                dither,
                 ..gallery::Options::default()
             };
             if light_position.length() < 1e-12 {
@@ -384,6 +431,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             device,
             json,
         } => return validate(paths, best_practices, gpu_assisted, device, json),
+        Command::Color { colour, to, json } => {
+            let rgb = shadelab::color::parse(&colour).map_err(Error::Usage)?;
+            print_colour(rgb, to, json)?;
+        }
         Command::Materials => {
             println!(
                 "{:<16} {:>26} {:>26} {:>26} {:>10} {:>9}",
@@ -523,4 +574,62 @@ fn parse_vec3(s: &str) -> Result<glam::DVec3, String> {
 
 fn parse_colour(s: &str) -> Result<glam::DVec3, String> {
     shadelab::color::parse(s).map_err(|e| e.to_string())
+}
+
+/// Prints `rgb` in the requested models, components separated by spaces.
+fn print_colour(rgb: glam::DVec3, to: ColourTo, json: bool) -> anyhow::Result<()> {
+    use shadelab::color;
+    let v3 = |v: glam::DVec3| vec![v.x, v.y, v.z];
+    let all: Vec<(&str, ColourTo, Option<Vec<f64>>)> = vec![
+        ("rgb", ColourTo::Rgb, Some(v3(rgb))),
+        ("hex", ColourTo::Hex, None),
+        ("hsv", ColourTo::Hsv, Some(v3(color::rgb_to_hsv(rgb)))),
+        ("hsl", ColourTo::Hsl, Some(v3(color::rgb_to_hsl(rgb)))),
+        (
+            "cmyk",
+            ColourTo::Cmyk,
+            Some(color::rgb_to_cmyk(rgb).to_vec()),
+        ),
+        // The input is sRGB-encoded, as colour pickers and hex codes are.
+        (
+            "xyz",
+            ColourTo::Xyz,
+            Some(v3(color::linear_srgb_to_xyz(color::srgb_to_linear(rgb)))),
+        ),
+    ];
+    let wanted: Vec<_> = all
+        .into_iter()
+        .filter(|(_, k, _)| to == ColourTo::All || *k == to)
+        .collect();
+    let number = |x: f64| {
+        let s = format!("{:.6}", x + 0.0);
+        s.trim_end_matches('0').trim_end_matches('.').to_owned()
+    };
+    if json {
+        let mut out = serde_json::Map::new();
+        for (name, _, values) in &wanted {
+            let v = match values {
+                Some(v) => serde_json::json!(v
+                    .iter()
+                    .map(|x| (x * 1e6).round() / 1e6)
+                    .collect::<Vec<_>>()),
+                None => serde_json::json!(color::to_hex(rgb)),
+            };
+            out.insert((*name).to_owned(), v);
+        }
+        println!("{}", serde_json::Value::Object(out));
+        return Ok(());
+    }
+    for (name, _, values) in &wanted {
+        let text = match values {
+            Some(v) => v.iter().map(|x| number(*x)).collect::<Vec<_>>().join(" "),
+            None => color::to_hex(rgb),
+        };
+        if to == ColourTo::All {
+            println!("{name:<5}{text}");
+        } else {
+            println!("{text}");
+        }
+    }
+    Ok(())
 }

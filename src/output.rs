@@ -25,21 +25,32 @@ pub fn check_png_path(path: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Writes an RGB PNG (the alpha channel is always 1) atomically.
+/// Writes an RGB PNG (the alpha channel is always 1) atomically: 16 bits a
+/// channel for 16-bit output, else 8 (low depths already expanded by bit replication).
 pub fn write_png(path: &Path, image: &RenderedImage) -> Result<()> {
-    let rgb: Vec<u8> = image
-        .rgba
-        .chunks_exact(4)
-        .flat_map(|p| [p[0], p[1], p[2]])
-        .collect();
+    let (bytes, colour_type) = match &image.rgba16 {
+        Some(wide) => {
+            let rgb: Vec<u16> = wide
+                .chunks_exact(4)
+                .flat_map(|p| [p[0], p[1], p[2]])
+                .collect();
+            (
+                bytemuck::cast_slice(&rgb).to_vec(),
+                image::ExtendedColorType::Rgb16,
+            )
+        }
+        None => {
+            let rgb: Vec<u8> = image
+                .rgba
+                .chunks_exact(4)
+                .flat_map(|p| [p[0], p[1], p[2]])
+                .collect();
+            (rgb, image::ExtendedColorType::Rgb8)
+        }
+    };
     let mut encoded = Vec::new();
     image::codecs::png::PngEncoder::new(&mut encoded)
-        .write_image(
-            &rgb,
-            image.width,
-            image.height,
-            image::ExtendedColorType::Rgb8,
-        )
+        .write_image(&bytes, image.width, image.height, colour_type)
         .map_err(|e| Error::Usage(format!("{}: cannot encode PNG: {e}", path.display())))?;
     write_atomically(path, &encoded)
 }

@@ -5,13 +5,14 @@
 use std::sync::Arc;
 
 use bytemuck::{Pod, Zeroable};
-use glam::{DMat3, DMat4};
+use glam::{DMat3, DMat4, DVec3};
 
 use crate::error::{Error, FileLoc, Result};
 use crate::light::GpuFrame;
 use crate::material::{GpuDraw, GpuMaterial};
 use crate::mesh::Mesh;
-use crate::scene::{Cull, Scene, SpecularModel};
+use crate::quantize::{self, expand_to_8};
+use crate::scene::{ColorSpace, Cull, OutputFormat, Scene, SpecularModel};
 use crate::vk::{self, Draw, FrameInput, Gpu, MessageLog, PipelineKey, Validation};
 
 /// `Object` in `glsl/mesh.vert`, std430: column-major matrices.
@@ -61,9 +62,32 @@ pub struct RenderedImage {
     pub draws: usize,
     /// Depth per pixel (1.0: nothing drawn), when asked for (`render_with_depth`).
     pub depth: Option<Vec<f32>>,
+    /// The colour depth `rgba` was quantised to.
+    pub format: OutputFormat,
+    /// The 16-bit values, for `OutputFormat::Rgba16`.
+    pub rgba16: Option<Vec<u16>>,
+    /// The device could not render to `format`: a 16-bit target was quantised on the host.
+    pub quantized_on_host: bool,
 }
 
 impl RenderedImage {
+    /// An 8-bit image of `rgba` (tightly packed, top row first) with no frame statistics.
+    pub fn from_rgba(width: u32, height: u32, rgba: Vec<u8>) -> Self {
+        assert_eq!(rgba.len(), width as usize * height as usize * 4);
+        RenderedImage {
+            width,
+            height,
+            rgba,
+            gpu_ms: None,
+            triangles: 0,
+            draws: 0,
+            depth: None,
+            format: OutputFormat::Rgba8,
+            rgba16: None,
+            quantized_on_host: false,
+        }
+    }
+
     /// Which pixels geometry covers, from the depth buffer.
     pub fn coverage(&self) -> Option<Vec<bool>> {
         self.depth
@@ -137,6 +161,19 @@ impl Renderer {
             ));
         }
 
+        // The target: the scene's format where the device renders to it, else
+        // 16 bits a channel, quantised on the host by the same rule.
+        let format = scene.output.format;
+        let native = vk_format(format);
+        let on_device = self.gpu.device().supports_colour_target(native);
+        let target = if on_device {
+            native
+        } else {
+            vk::Format::R16G16B16A16_UNORM
+        };
+        let dither_on_host = scene.output.dither && !on_device;
+        let read_depth = read_depth || dither_on_host;
+
         let mut vertices: Vec<f32> = Vec::new();
         let mut indices: Vec<u32> = Vec::new();
         let mut objects = Vec::with_capacity(meshes.len());
@@ -159,6 +196,10 @@ impl Renderer {
                     local_viewer: scene.lighting.local_viewer,
                     light_count: lights.len() as u32,
                     cull_back: object.cull == Cull::Back,
+                    format: target,
+                    encode_srgb: scene.output.color_space == ColorSpace::Srgb,
+                    dither: scene.output.dither && on_device,
+                    levels: format.levels(),
                 },
                 first_index,
                 index_count: mesh.indices.len() as u32,
@@ -172,11 +213,15 @@ impl Renderer {
             });
         }
         let frame = GpuFrame::new(scene.lighting.global_ambient, &scene.eye_lights());
-        let bg = scene.output.background;
+        let bg = quantize::encode(
+            scene.output.background.clamp(DVec3::ZERO, DVec3::ONE),
+            scene.output.color_space,
+        );
         let input = FrameInput {
             width,
             height,
             clear: [bg.x as f32, bg.y as f32, bg.z as f32, 1.0],
+            format: target,
             vertices: bytemuck::cast_slice(&vertices),
             indices: &indices,
             frame: bytemuck::bytes_of(&frame),
@@ -185,14 +230,134 @@ impl Renderer {
             read_depth,
         };
         let out = self.gpu.render(&input)?;
-        Ok(RenderedImage {
+        let mut image = RenderedImage {
             width,
             height,
-            rgba: out.rgba,
+            rgba: Vec::new(),
             gpu_ms: out.gpu_ns.map(|ns| ns / 1e6),
             triangles: indices.len() / 3,
             draws: draws.len(),
             depth: out.depth,
-        })
+            format,
+            rgba16: None,
+            quantized_on_host: !on_device,
+        };
+        decode(&mut image, target, &out.colour, scene.output.dither);
+        Ok(image)
+    }
+}
+
+/// The Vulkan format each output format renders to.
+pub fn vk_format(format: OutputFormat) -> vk::Format {
+    use vk::Format;
+    match format {
+        OutputFormat::Rgba8 => Format::R8G8B8A8_UNORM,
+        OutputFormat::Rgb565 => Format::R5G6B5_UNORM_PACK16,
+        OutputFormat::Rgb5a1 => Format::R5G5B5A1_UNORM_PACK16,
+        OutputFormat::Rgba16 => Format::R16G16B16A16_UNORM,
+    }
+}
+
+/// Fills `image.rgba` (8 bits, low depths expanded by bit replication) and,
+/// for 16-bit output, `image.rgba16`, from the target's texels. A 16-bit
+/// target standing in for an unsupported format is quantised here, dithering
+/// covered pixels as the shader would.
+fn decode(image: &mut RenderedImage, target: vk::Format, texels: &[u8], dither: bool) {
+    use vk::Format;
+    let bits = image.format.bits();
+    let pixel = |levels: [u32; 3]| {
+        [
+            expand_to_8(levels[0], bits[0]),
+            expand_to_8(levels[1], bits[1]),
+            expand_to_8(levels[2], bits[2]),
+            255,
+        ]
+    };
+    let halves = || {
+        texels
+            .chunks_exact(2)
+            .map(|b| u32::from(u16::from_le_bytes([b[0], b[1]])))
+    };
+    image.rgba = match target {
+        Format::R8G8B8A8_UNORM => texels.to_vec(),
+        Format::R5G6B5_UNORM_PACK16 => halves()
+            .flat_map(|v| pixel([v >> 11, (v >> 5) & 63, v & 31]))
+            .collect(),
+        Format::R5G5B5A1_UNORM_PACK16 => halves()
+            .flat_map(|v| pixel([v >> 11, (v >> 6) & 31, (v >> 1) & 31]))
+            .collect(),
+        _ => {
+            let wide: Vec<u16> = halves().map(|v| v as u16).collect();
+            let width = image.width as usize;
+            let covered = image.coverage();
+            let out = wide
+                .chunks_exact(4)
+                .enumerate()
+                .flat_map(|(i, p)| {
+                    if image.format == OutputFormat::Rgba16 {
+                        return pixel([p[0], p[1], p[2]].map(u32::from));
+                    }
+                    let c = DVec3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])) / 65535.0;
+                    let d = dither && covered.as_ref().is_some_and(|c| c[i]);
+                    pixel(quantize::quantize(c, i % width, i / width, image.format, d))
+                })
+                .collect();
+            if image.format == OutputFormat::Rgba16 {
+                image.rgba16 = Some(wide);
+            }
+            out
+        }
+    };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A device that cannot render rgb565 renders 16 bits a channel; the host
+    /// quantises by the shader's rule, so both paths agree.
+    #[test]
+    fn the_host_fallback_quantises_like_the_shader() {
+        let values = [0.0, 0.1234, 0.5, 0.77, 1.0];
+        let mut texels = Vec::new();
+        for v in values {
+            for _ in 0..3 {
+                texels.extend_from_slice(&((v * 65535.0f64).round() as u16).to_le_bytes());
+            }
+            texels.extend_from_slice(&u16::MAX.to_le_bytes());
+        }
+        let mut image = RenderedImage::from_rgba(5, 1, vec![0; 20]);
+        image.format = OutputFormat::Rgb565;
+        decode(&mut image, vk::Format::R16G16B16A16_UNORM, &texels, false);
+        for (i, v) in values.iter().enumerate() {
+            let levels = quantize::quantize(DVec3::splat(*v), i, 0, OutputFormat::Rgb565, false);
+            assert_eq!(image.rgba[i * 4], expand_to_8(levels[0], 5), "{v}");
+            assert_eq!(image.rgba[i * 4 + 1], expand_to_8(levels[1], 6), "{v}");
+        }
+        assert!(image.rgba16.is_none(), "only rgba16 output keeps 16 bits");
+    }
+
+    #[test]
+    fn packed_texels_decode_by_their_bit_layouts() {
+        // R5G6B5: r = 31, g = 0, b = 16; R5G5B5A1: r = 0, g = 31, b = 1, a = 1.
+        let r565: u16 = (31 << 11) | 16;
+        let r5551: u16 = (31 << 6) | (1 << 1) | 1;
+        let mut image = RenderedImage::from_rgba(1, 1, vec![0; 4]);
+        image.format = OutputFormat::Rgb565;
+        decode(
+            &mut image,
+            vk::Format::R5G6B5_UNORM_PACK16,
+            &r565.to_le_bytes(),
+            false,
+        );
+        assert_eq!(image.rgba, [255, 0, expand_to_8(16, 5), 255]);
+        image.format = OutputFormat::Rgb5a1;
+        decode(
+            &mut image,
+            vk::Format::R5G5B5A1_UNORM_PACK16,
+            &r5551.to_le_bytes(),
+            false,
+        );
+        assert_eq!(image.rgba, [0, 255, expand_to_8(1, 5), 255]);
     }
 }

@@ -74,15 +74,7 @@ mod tests {
 
     #[test]
     fn text_is_drawn_and_measured() {
-        let mut image = RenderedImage {
-            width: 80,
-            height: 20,
-            rgba: vec![0; 80 * 20 * 4],
-            gpu_ms: None,
-            triangles: 0,
-            draws: 0,
-            depth: None,
-        };
+        let mut image = RenderedImage::from_rgba(80, 20, vec![0; 80 * 20 * 4]);
         assert!(width("emerald", 14.0) > width("jade", 14.0));
         draw_centred(&mut image, "emerald", 40.0, 2.0, 14.0, [255, 255, 255]);
         let lit: Vec<u32> = (0..80 * 20)

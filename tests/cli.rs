@@ -302,3 +302,101 @@ fn devices_lists_lavapipe() {
         "one device is marked as chosen: {text}"
     );
 }
+
+#[test]
+fn color_converts_between_models() {
+    let out = |args: &[&str]| {
+        let o = shadelab(args);
+        assert!(
+            o.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        String::from_utf8_lossy(&o.stdout).trim().to_owned()
+    };
+    assert_eq!(out(&["color", "#ff8000", "--to", "hex"]), "#ff8000");
+    assert_eq!(out(&["color", "1,0,0", "--to", "hsv"]), "0 1 1");
+    assert_eq!(out(&["color", "hsl(240, 1, 0.5)", "--to", "rgb"]), "0 0 1");
+    assert_eq!(
+        out(&["color", "cmyk(0, 1, 1, 0.5)", "--to", "rgb"]),
+        "0.5 0 0"
+    );
+    assert_eq!(out(&["color", "0,1,1", "--to", "cmyk"]), "1 0 0 0");
+    // sRGB white is D65: X 0.9505, Y 1, Z 1.089.
+    assert_eq!(out(&["color", "#ffffff", "--to", "xyz"]), "0.9505 1 1.089");
+    let all = out(&["color", "hsv(30, 1, 1)"]);
+    assert_eq!(all.lines().count(), 6, "{all}");
+    assert!(
+        all.lines()
+            .any(|l| l.starts_with("hex") && l.ends_with("#ff8000")),
+        "{all}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&out(&["color", "#00ff00", "--json"])).unwrap();
+    assert_eq!(json["hsv"], serde_json::json!([120.0, 1.0, 1.0]));
+    assert_eq!(json["hex"], "#00ff00");
+    for bad in ["1,0", "hsv(361, 1, 1)", "#ggg000", "2,0,0"] {
+        let o = shadelab(&["color", bad]);
+        assert_eq!(o.status.code(), Some(2), "{bad}");
+        assert!(String::from_utf8_lossy(&o.stderr).starts_with("error: "));
+    }
+}
+
+#[test]
+fn bad_colours_in_a_scene_name_file_and_line() {
+    assert_rejected(
+        "colour-range",
+        "[[object]]\nmaterial = { diffuse = [1.2, 0.0, 0.0] }\n",
+        &[],
+        "scene.toml:2:24: colour components must be in 0..1",
+    );
+    assert_rejected(
+        "colour-count",
+        "[output]\nbackground = [0.1, 0.2]\n",
+        &[],
+        "scene.toml:2:14: a colour has 3 components",
+    );
+    assert_rejected(
+        "colour-hsv",
+        "[[light]]\nspecular = { hsv = [0.0, 1.5, 1.0] }\n",
+        &[],
+        "scene.toml:2:12: hsv saturation and value must be in 0..1",
+    );
+}
+
+#[test]
+fn formats_reach_the_png() {
+    let dir = temp_dir("formats");
+    for (format, colour) in [
+        ("rgba16", image::ColorType::Rgb16),
+        ("rgb565", image::ColorType::Rgb8),
+        ("rgb5a1", image::ColorType::Rgb8),
+    ] {
+        let out = dir.join(format!("{format}.png"));
+        let o = shadelab(&[
+            "render",
+            "scenes/phong-vs-blinn-phong.toml",
+            "-o",
+            out.to_str().unwrap(),
+            "--width",
+            "64",
+            "--height",
+            "32",
+            "--format",
+            format,
+            "--dither",
+            "--color-space",
+            "srgb",
+            "--validation",
+        ]);
+        if o.status.code() == Some(1) && !common::require_gpu() {
+            return;
+        }
+        assert!(
+            o.status.success(),
+            "{format}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert_eq!(image::open(&out).unwrap().color(), colour, "{format}");
+    }
+}

@@ -101,12 +101,7 @@ pub fn render(scene: &Scene) -> Result<Reference> {
             }
         }
     }
-    Ok(Reference::from_linear(
-        scene.output.width,
-        scene.output.height,
-        &colour,
-        ids,
-    ))
+    Ok(Reference::from_linear(&scene.output, &colour, ids))
 }
 
 /// The nearest hit in 0 <= t <= 1 and the object-space normal there.

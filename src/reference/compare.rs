@@ -218,15 +218,7 @@ mod tests {
                 rgba.extend_from_slice(&[r, g, b, 255]);
             }
         }
-        RenderedImage {
-            width: w,
-            height: h,
-            rgba,
-            gpu_ms: None,
-            triangles: 0,
-            draws: 0,
-            depth: None,
-        }
+        RenderedImage::from_rgba(w, h, rgba)
     }
 
     #[test]

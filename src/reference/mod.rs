@@ -12,7 +12,9 @@ pub mod raster;
 
 use glam::DVec3;
 
+use crate::quantize;
 use crate::renderer::RenderedImage;
+use crate::scene::{Output, OutputFormat};
 
 /// A reference image, with which object (or -1, none) covers each pixel.
 #[derive(Debug, Clone)]
@@ -22,24 +24,36 @@ pub struct Reference {
 }
 
 impl Reference {
-    /// Quantises [0, 1] colours to RGBA8 the way UNORM conversion does: round to nearest.
-    pub(crate) fn from_linear(width: u32, height: u32, colour: &[DVec3], object: Vec<i32>) -> Self {
-        let q = |c: f64| (c.clamp(0.0, 1.0) * 255.0).round() as u8;
-        let rgba = colour
-            .iter()
-            .flat_map(|c| [q(c.x), q(c.y), q(c.z), 255])
-            .collect();
-        Reference {
-            image: RenderedImage {
-                width,
-                height,
-                rgba,
-                gpu_ms: None,
-                triangles: 0,
-                draws: 0,
-                depth: None,
-            },
-            object,
+    /// Stores [0, 1] colours as the output says: encoded (sRGB or as is),
+    /// dithered where covered if asked, rounded to the format's levels, and
+    /// expanded to 8 bits by bit replication, as the GPU path does.
+    pub(crate) fn from_linear(output: &Output, colour: &[DVec3], object: Vec<i32>) -> Self {
+        let (w, h) = (output.width, output.height);
+        let bits = output.format.bits();
+        let mut rgba = Vec::with_capacity(colour.len() * 4);
+        let mut wide = Vec::new();
+        for (i, c) in colour.iter().enumerate() {
+            let encoded = quantize::encode(c.clamp(DVec3::ZERO, DVec3::ONE), output.color_space);
+            let dither = output.dither && object[i] >= 0;
+            let levels = quantize::quantize(
+                encoded,
+                i % w as usize,
+                i / w as usize,
+                output.format,
+                dither,
+            );
+            for k in 0..3 {
+                rgba.push(quantize::expand_to_8(levels[k], bits[k]));
+            }
+            rgba.push(255);
+            if output.format == OutputFormat::Rgba16 {
+                wide.extend(levels.map(|l| l as u16));
+                wide.push(u16::MAX);
+            }
         }
+        let mut image = RenderedImage::from_rgba(w, h, rgba);
+        image.format = output.format;
+        image.rgba16 = (output.format == OutputFormat::Rgba16).then_some(wide);
+        Reference { image, object }
     }
 }

@@ -164,7 +164,7 @@ fn rasterise(target: &mut Target, v: [&ClipVertex; 3], provoking: DVec3, f: &Fra
 /// Renders `scene` on the CPU; `meshes` are its objects' meshes (`mesh::build_all`).
 pub fn render(scene: &Scene, meshes: &[Mesh]) -> Reference {
     let (width, height) = (scene.output.width as usize, scene.output.height as usize);
-    let mut colour = vec![scene.output.background.clamp(DVec3::ZERO, DVec3::ONE); width * height];
+    let mut colour = vec![scene.output.background; width * height];
     let mut depth = vec![1.0; width * height];
     let mut object = vec![-1; width * height];
     let mut target = Target {
@@ -225,5 +225,5 @@ pub fn render(scene: &Scene, meshes: &[Mesh]) -> Reference {
             }
         }
     }
-    Reference::from_linear(scene.output.width, scene.output.height, &colour, object)
+    Reference::from_linear(&scene.output, &colour, object)
 }

@@ -13,7 +13,10 @@ use glam::{DMat4, DVec3};
 
 pub use camera::Camera;
 use schema::{v3, MaterialRef, RawMaterial, RawScene};
-pub use schema::{Cull, Interpolation, LightType, Normals, Projection, Shading, SpecularModel};
+pub use schema::{
+    ColorSpace, Cull, Interpolation, LightType, Normals, OutputFormat, Projection, Shading,
+    SpecularModel,
+};
 
 use crate::error::{Error, FileLoc, Result};
 use crate::light::{Light, LightKind, MAX_LIGHTS};
@@ -28,6 +31,10 @@ pub struct Output {
     pub width: u32,
     pub height: u32,
     pub background: DVec3,
+    pub format: OutputFormat,
+    /// Ordered (Bayer 4x4) dithering before quantisation to `format`.
+    pub dither: bool,
+    pub color_space: ColorSpace,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -183,6 +190,9 @@ impl Resolver<'_> {
             width: self.side(&raw.output.width, "width")?,
             height: self.side(&raw.output.height, "height")?,
             background: raw.output.background.0,
+            format: raw.output.format,
+            dither: raw.output.dither,
+            color_space: raw.output.color_space,
         };
         let camera = self.camera(&raw.camera, output.width, output.height)?;
         let lighting = Lighting {

@@ -60,6 +60,9 @@ pub struct RawOutput {
     pub width: Spanned<u32>,
     pub height: Spanned<u32>,
     pub background: Colour,
+    pub format: OutputFormat,
+    pub dither: bool,
+    pub color_space: ColorSpace,
 }
 
 impl Default for RawOutput {
@@ -68,8 +71,67 @@ impl Default for RawOutput {
             width: spanned(800),
             height: spanned(600),
             background: ColourOf(glam::DVec3::ZERO),
+            format: OutputFormat::Rgba8,
+            dither: false,
+            color_space: ColorSpace::Linear,
         }
     }
+}
+
+/// The colour depth of the image (lecture: "Color Depth").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum OutputFormat {
+    /// 8 bits a channel: 24-bit colour in 32 bits (the default).
+    Rgba8,
+    /// 5, 6 and 5 bits: 16-bit colour.
+    Rgb565,
+    /// 5 bits a channel and 1 of alpha: 15-bit colour.
+    Rgb5a1,
+    /// 16 bits a channel, written as a 16-bit PNG.
+    Rgba16,
+}
+
+impl OutputFormat {
+    pub const ALL: [OutputFormat; 4] = [
+        OutputFormat::Rgba8,
+        OutputFormat::Rgb565,
+        OutputFormat::Rgb5a1,
+        OutputFormat::Rgba16,
+    ];
+
+    /// Bits of R, G and B.
+    pub fn bits(self) -> [u32; 3] {
+        match self {
+            OutputFormat::Rgba8 => [8, 8, 8],
+            OutputFormat::Rgb565 => [5, 6, 5],
+            OutputFormat::Rgb5a1 => [5, 5, 5],
+            OutputFormat::Rgba16 => [16, 16, 16],
+        }
+    }
+
+    /// The largest value of each of R, G and B: 2^bits - 1.
+    pub fn levels(self) -> [u32; 3] {
+        self.bits().map(|b| (1u32 << b) - 1)
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            OutputFormat::Rgba8 => "rgba8",
+            OutputFormat::Rgb565 => "rgb565",
+            OutputFormat::Rgb5a1 => "rgb5a1",
+            OutputFormat::Rgba16 => "rgba16",
+        }
+    }
+}
+
+/// How the lighting result is stored: as is (legacy OpenGL, for which the
+/// material table was made), or taken as linear light and encoded as sRGB.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum ColorSpace {
+    Linear,
+    Srgb,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]

@@ -195,3 +195,92 @@ fn obj_paths_resolve_against_the_scene_folder() {
     );
     assert_eq!(s.objects[0].cull, Cull::None);
 }
+
+#[test]
+fn colours_take_every_syntax() {
+    let s = parse(
+        "[output]\nbackground = \"#ff8000\"\n\
+         [lighting]\nglobal_ambient = { hsl = [0.0, 0.0, 0.5] }\n\
+         [[light]]\ndiffuse = { hsv = [120.0, 1.0, 1.0] }\nspecular = [2.0, 2.0, 2.0]\n\
+         [[object]]\nmaterial = { diffuse = { cmyk = [0.0, 1.0, 1.0, 0.5] }, ambient = [0.1, 0.2, 0.3] }\n",
+    )
+    .unwrap();
+    assert!((s.output.background - DVec3::new(1.0, 128.0 / 255.0, 0.0)).length() < 1e-12);
+    assert!((s.lighting.global_ambient - DVec3::splat(0.5)).length() < 1e-12);
+    assert!((s.lights[0].diffuse - DVec3::Y).length() < 1e-12);
+    assert_eq!(
+        s.lights[0].specular,
+        DVec3::splat(2.0),
+        "light colours may exceed 1"
+    );
+    assert!((s.objects[0].material.diffuse - DVec3::new(0.5, 0.0, 0.0)).length() < 1e-12);
+}
+
+#[test]
+fn bad_colours_are_rejected_at_their_place() {
+    for (text, place, why) in [
+        (
+            "[output]\nbackground = [1.5, 0.0, 0.0]\n",
+            "2:14",
+            "must be in 0..1",
+        ),
+        (
+            "[output]\nbackground = [1.0, 0.0]\n",
+            "2:14",
+            "3 components",
+        ),
+        (
+            "[output]\nbackground = [1.0, 0.0, 0.0, 0.0]\n",
+            "2:14",
+            "3 components",
+        ),
+        ("[output]\nbackground = \"#ff80\"\n", "2:14", "#rrggbb"),
+        (
+            "[[light]]\ndiffuse = [-1.0, 0.0, 0.0]\n",
+            "2:11",
+            "non-negative",
+        ),
+        (
+            "[[light]]\ndiffuse = { hsv = [400.0, 1.0, 1.0] }\n",
+            "2:11",
+            "hue must be in 0..360",
+        ),
+        (
+            "[[light]]\ndiffuse = { hsl = [10.0, 2.0, 0.5] }\n",
+            "2:11",
+            "saturation and lightness must be in 0..1",
+        ),
+        (
+            "[[object]]\nmaterial = { diffuse = { cmyk = [0.0, 0.0, 0.0] } }\n",
+            "2:24",
+            "cmyk takes 4 components",
+        ),
+        (
+            "[[object]]\nmaterial = { diffuse = { lab = [0.0, 0.0, 0.0] } }\n",
+            "2:24",
+            "unknown colour model `lab`",
+        ),
+        (
+            "[[object]]\nmaterial = { specular = 0.5 }\n",
+            "2:25",
+            "a colour",
+        ),
+    ] {
+        let e = error(text);
+        assert!(
+            e.starts_with(&format!("scenes/test.toml:{place}:")),
+            "{text:?}: {e}"
+        );
+        assert!(e.contains(why), "{text:?}: {e}");
+    }
+}
+
+#[test]
+fn output_formats_parse() {
+    let s =
+        parse("[output]\nformat = \"rgb565\"\ndither = true\ncolor_space = \"srgb\"\n").unwrap();
+    assert_eq!(s.output.format, OutputFormat::Rgb565);
+    assert!(s.output.dither);
+    assert_eq!(s.output.color_space, ColorSpace::Srgb);
+    assert!(error("[output]\nformat = \"rgb332\"\n").contains("unknown variant `rgb332`"));
+}

@@ -283,6 +283,19 @@ impl Device {
         f64::from(self.limits.timestamp_period)
     }
 
+    /// Whether `format` can be rendered to and copied from.
+    pub fn supports_colour_target(&self, format: vk::Format) -> bool {
+        // SAFETY: a plain query on this device's physical device.
+        let p = unsafe {
+            self.instance
+                .raw
+                .get_physical_device_format_properties(self.info.raw, format)
+        };
+        p.optimal_tiling_features.contains(
+            vk::FormatFeatureFlags::COLOR_ATTACHMENT | vk::FormatFeatureFlags::TRANSFER_SRC,
+        )
+    }
+
     pub fn depth_format(&self) -> vk::Format {
         self.info.depth_format
     }

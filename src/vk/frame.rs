@@ -14,7 +14,7 @@ use super::objects::{
     CommandPool, DescriptorPool, DescriptorSetLayout, Fence, Framebuffer, Pipeline, PipelineLayout,
     QueryPool, RenderPass,
 };
-use super::pipeline::{self, PipelineKey, COLOR_FORMAT};
+use super::pipeline::{self, PipelineKey};
 use crate::error::{Result, VkCheck};
 use crate::material::GpuDraw;
 
@@ -46,11 +46,22 @@ pub struct FrameInput<'a> {
     pub draws: &'a [Draw],
     /// Also read back the depth buffer (the coverage image comparisons need).
     pub read_depth: bool,
+    /// The colour target's format; every draw's key names the same.
+    pub format: vk::Format,
+}
+
+/// Bytes per texel of the colour formats shadelab renders to.
+pub fn texel_size(format: vk::Format) -> u64 {
+    match format {
+        vk::Format::R5G6B5_UNORM_PACK16 | vk::Format::R5G5B5A1_UNORM_PACK16 => 2,
+        vk::Format::R16G16B16A16_UNORM => 8,
+        _ => 4,
+    }
 }
 
 pub struct FrameOutput {
-    /// RGBA8, rows top to bottom, tightly packed.
-    pub rgba: Vec<u8>,
+    /// The colour target's texels in its format, rows top to bottom, tightly packed.
+    pub colour: Vec<u8>,
     /// Time between the timestamps around the render pass.
     pub gpu_ns: Option<f64>,
     /// Depth per pixel, 1.0 where nothing was drawn, when asked for.
@@ -166,6 +177,7 @@ impl Readback {
 
 struct Targets {
     extent: vk::Extent2D,
+    format: vk::Format,
     framebuffer: Framebuffer,
     colour: Image,
     depth: Image,
@@ -181,13 +193,13 @@ pub struct Gpu {
     command_pool: CommandPool,
     pipeline_layout: PipelineLayout,
     set_layout: DescriptorSetLayout,
-    render_pass: RenderPass,
+    /// One render pass per colour format.
+    render_passes: HashMap<vk::Format, RenderPass>,
     pub(crate) device: Arc<Device>,
 }
 
 impl Gpu {
     pub fn new(device: Arc<Device>) -> Result<Gpu> {
-        let render_pass = pipeline::render_pass(&device, device.depth_format())?;
         let (set_layout, pipeline_layout) = pipeline::layouts(&device)?;
         let command_pool = CommandPool::new(&device)?;
         let command_buffer = command_pool.allocate()?;
@@ -200,23 +212,36 @@ impl Gpu {
             command_pool,
             pipeline_layout,
             set_layout,
-            render_pass,
+            render_passes: HashMap::new(),
             device,
         })
+    }
+
+    fn render_pass(&mut self, format: vk::Format) -> Result<vk::RenderPass> {
+        if !self.render_passes.contains_key(&format) {
+            let pass = pipeline::render_pass(&self.device, format, self.device.depth_format())?;
+            self.render_passes.insert(format, pass);
+        }
+        Ok(self.render_passes[&format].raw)
     }
 
     pub fn device(&self) -> &Arc<Device> {
         &self.device
     }
 
-    fn targets(&mut self, extent: vk::Extent2D) -> Result<&Targets> {
-        if self.targets.as_ref().is_none_or(|t| t.extent != extent) {
+    fn targets(&mut self, extent: vk::Extent2D, format: vk::Format) -> Result<&Targets> {
+        if self
+            .targets
+            .as_ref()
+            .is_none_or(|t| t.extent != extent || t.format != format)
+        {
             self.targets = None;
+            let render_pass = self.render_pass(format)?;
             let d = &self.device;
             let colour = Image::new(
                 d,
                 "colour target",
-                COLOR_FORMAT,
+                format,
                 extent,
                 vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
                 vk::ImageAspectFlags::COLOR,
@@ -231,7 +256,7 @@ impl Gpu {
             )?;
             let views = [colour.view, depth.view];
             let info = vk::FramebufferCreateInfo::default()
-                .render_pass(self.render_pass.raw)
+                .render_pass(render_pass)
                 .attachments(&views)
                 .width(extent.width)
                 .height(extent.height)
@@ -241,6 +266,7 @@ impl Gpu {
                 unsafe { d.raw.create_framebuffer(&info, None) }.check("vkCreateFramebuffer")?;
             self.targets = Some(Targets {
                 extent,
+                format,
                 framebuffer: Framebuffer::from_raw(d, raw),
                 colour,
                 depth,
@@ -252,10 +278,11 @@ impl Gpu {
     fn ensure_pipelines(&mut self, draws: &[Draw]) -> Result<()> {
         for d in draws {
             if !self.pipelines.contains_key(&d.key) {
+                let render_pass = self.render_pass(d.key.format)?;
                 let p = pipeline::graphics_pipeline(
                     &self.device,
                     &self.pipeline_layout,
-                    &self.render_pass,
+                    render_pass,
                     &d.key,
                 )?;
                 self.pipelines.insert(d.key, p);
@@ -271,7 +298,8 @@ impl Gpu {
             width: input.width,
             height: input.height,
         };
-        self.targets(extent)?;
+        self.targets(extent, input.format)?;
+        let render_pass = self.render_pass(input.format)?;
         let device = self.device.clone();
         let d = &device.raw;
 
@@ -317,7 +345,8 @@ impl Gpu {
         )?;
 
         let size = (input.width, input.height);
-        let mut colour_readback = Readback::new(&device, "colour readback", 4, size)?;
+        let mut colour_readback =
+            Readback::new(&device, "colour readback", texel_size(input.format), size)?;
         let depth_texel = if device.depth_format() == vk::Format::D16_UNORM {
             2
         } else {
@@ -446,7 +475,7 @@ impl Gpu {
                 extent,
             };
             let pass = vk::RenderPassBeginInfo::default()
-                .render_pass(self.render_pass.raw)
+                .render_pass(render_pass)
                 .framebuffer(targets.framebuffer.raw)
                 .render_area(area)
                 .clear_values(&clear);
@@ -541,7 +570,7 @@ impl Gpu {
         .ok()
         .map(|_| stamps[1].saturating_sub(stamps[0]) as f64 * device.timestamp_period());
 
-        let rgba = colour_readback.rows();
+        let colour = colour_readback.rows();
         let depth = depth_readback.as_mut().map(|r| {
             let bytes = r.rows();
             match depth_texel {
@@ -564,7 +593,7 @@ impl Gpu {
         });
         drop(pool);
         Ok(FrameOutput {
-            rgba,
+            colour,
             depth,
             gpu_ns,
         })

@@ -10,6 +10,8 @@ mod memory;
 mod objects;
 mod pipeline;
 
+/// Colour formats are chosen outside `vk` (by the output's colour depth).
+pub use ash::vk::Format;
 pub use device::{choose, enumerate, version_string, Device, DeviceInfo};
 #[doc(hidden)]
 pub use fault::Fault;

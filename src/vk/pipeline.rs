@@ -14,8 +14,6 @@ use crate::error::{Result, VkCheck};
 use crate::material::GpuDraw;
 use crate::scene::{Interpolation, Shading};
 
-pub const COLOR_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
-
 /// Everything that selects a distinct pipeline.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct PipelineKey {
@@ -25,14 +23,24 @@ pub struct PipelineKey {
     pub local_viewer: bool,
     pub light_count: u32,
     pub cull_back: bool,
+    /// The colour target's format (the render pass it is made for).
+    pub format: vk::Format,
+    pub encode_srgb: bool,
+    /// Dither to `levels` (R, G, B) in the shader.
+    pub dither: bool,
+    pub levels: [u32; 3],
 }
 
 /// Colour and depth, both cleared, kept and left ready for the copy to the
 /// host (depth gives the coverage the image comparisons need); one subpass.
-pub fn render_pass(device: &Arc<Device>, depth_format: vk::Format) -> Result<RenderPass> {
+pub fn render_pass(
+    device: &Arc<Device>,
+    colour_format: vk::Format,
+    depth_format: vk::Format,
+) -> Result<RenderPass> {
     let attachments = [
         vk::AttachmentDescription::default()
-            .format(COLOR_FORMAT)
+            .format(colour_format)
             .samples(vk::SampleCountFlags::TYPE_1)
             .load_op(vk::AttachmentLoadOp::CLEAR)
             .store_op(vk::AttachmentStoreOp::STORE)
@@ -145,19 +153,25 @@ pub const VERTEX_STRIDE: u32 = 24;
 pub fn graphics_pipeline(
     device: &Arc<Device>,
     layout: &PipelineLayout,
-    render_pass: &RenderPass,
+    render_pass: vk::RenderPass,
     key: &PipelineKey,
 ) -> Result<Pipeline> {
     let (vert_spv, frag_spv) = crate::shaders::mesh(key.shading, key.interpolation);
     let vert = ShaderModule::new(device, vert_spv)?;
     let frag = ShaderModule::new(device, frag_spv)?;
 
-    let constants: [u32; 3] = [
+    // Ids 0-2 are glsl/lighting.glsl's, 3-7 glsl/output.glsl's (floats for the levels).
+    let constants: [u32; 8] = [
         key.light_count,
         u32::from(key.specular_phong),
         u32::from(key.local_viewer),
+        u32::from(key.encode_srgb),
+        u32::from(key.dither),
+        (key.levels[0] as f32).to_bits(),
+        (key.levels[1] as f32).to_bits(),
+        (key.levels[2] as f32).to_bits(),
     ];
-    let entries = [0u32, 1, 2].map(|id| vk::SpecializationMapEntry {
+    let entries = [0u32, 1, 2, 3, 4, 5, 6, 7].map(|id| vk::SpecializationMapEntry {
         constant_id: id,
         offset: id * 4,
         size: 4,
@@ -238,7 +252,7 @@ pub fn graphics_pipeline(
         .color_blend_state(&blend)
         .dynamic_state(&dynamic)
         .layout(layout.raw)
-        .render_pass(render_pass.raw)
+        .render_pass(render_pass)
         .subpass(0);
     // SAFETY: every referenced object is live for the call; the shader
     // modules may be destroyed once the pipeline exists.
