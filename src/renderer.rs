@@ -145,12 +145,40 @@ impl Renderer {
         self.render_frame(scene, meshes, true)
     }
 
-    fn render_frame(
-        &mut self,
-        scene: &Scene,
-        meshes: &[Mesh],
-        read_depth: bool,
-    ) -> Result<RenderedImage> {
+    fn render_frame(&mut self, scene: &Scene, meshes: &[Mesh], read_depth: bool) -> Result<RenderedImage> {
+        let prepared = self.prepare(scene, meshes)?;
+        self.read(&prepared, read_depth)
+    }
+
+    /// Draws a prepared frame and reads it back (with depth, if asked).
+    pub fn read(&mut self, p: &Prepared, read_depth: bool) -> Result<RenderedImage> {
+        let read_depth = read_depth || p.dither_on_host;
+        let out = self.gpu.draw(&p.resident, true, read_depth)?;
+        let mut image = RenderedImage {
+            width: p.width,
+            height: p.height,
+            rgba: Vec::new(),
+            gpu_ms: out.gpu_ns.map(|ns| ns / 1e6),
+            triangles: p.triangles,
+            draws: p.draws,
+            depth: out.depth,
+            format: p.format,
+            rgba16: None,
+            quantized_on_host: p.target != vk_format(p.format),
+        };
+        decode(&mut image, p.target, &out.colour, p.dither);
+        Ok(image)
+    }
+
+    /// Draws a prepared frame without reading it back: for benchmarks.
+    /// Returns the GPU time of the render pass in ms.
+    pub fn draw(&mut self, p: &Prepared) -> Result<Option<f64>> {
+        Ok(self.gpu.draw(&p.resident, false, false)?.gpu_ns.map(|ns| ns / 1e6))
+    }
+
+    /// Uploads a scene's meshes, matrices, lights and materials to the device
+    /// and builds its pipelines, ready to be drawn any number of times.
+    pub fn prepare(&mut self, scene: &Scene, meshes: &[Mesh]) -> Result<Prepared> {
         assert_eq!(scene.objects.len(), meshes.len(), "one mesh per object");
         let (width, height) = (scene.output.width, scene.output.height);
         let limit = self.gpu.device().max_image_side();
@@ -172,7 +200,6 @@ impl Renderer {
             vk::Format::R16G16B16A16_UNORM
         };
         let dither_on_host = scene.output.dither && !on_device;
-        let read_depth = read_depth || dither_on_host;
 
         let mut vertices: Vec<f32> = Vec::new();
         let mut indices: Vec<u32> = Vec::new();
@@ -227,24 +254,32 @@ impl Renderer {
             frame: bytemuck::bytes_of(&frame),
             objects: bytemuck::cast_slice(&objects),
             draws: &draws,
-            read_depth,
         };
-        let out = self.gpu.render(&input)?;
-        let mut image = RenderedImage {
+        Ok(Prepared {
+            resident: self.gpu.upload(&input)?,
             width,
             height,
-            rgba: Vec::new(),
-            gpu_ms: out.gpu_ns.map(|ns| ns / 1e6),
+            format,
+            target,
+            dither: scene.output.dither,
+            dither_on_host,
             triangles: indices.len() / 3,
             draws: draws.len(),
-            depth: out.depth,
-            format,
-            rgba16: None,
-            quantized_on_host: !on_device,
-        };
-        decode(&mut image, target, &out.colour, scene.output.dither);
-        Ok(image)
+        })
     }
+}
+
+/// A scene resident on the device (`Renderer::prepare`), to be drawn or read.
+pub struct Prepared {
+    resident: vk::Resident,
+    pub width: u32,
+    pub height: u32,
+    pub format: OutputFormat,
+    target: vk::Format,
+    dither: bool,
+    dither_on_host: bool,
+    pub triangles: usize,
+    pub draws: usize,
 }
 
 /// The Vulkan format each output format renders to.

@@ -44,8 +44,6 @@ pub struct FrameInput<'a> {
     /// The `Objects` storage buffer.
     pub objects: &'a [u8],
     pub draws: &'a [Draw],
-    /// Also read back the depth buffer (the coverage image comparisons need).
-    pub read_depth: bool,
     /// The colour target's format; every draw's key names the same.
     pub format: vk::Format,
 }
@@ -175,6 +173,23 @@ impl Readback {
     }
 }
 
+/// A frame's data resident on the device, ready to be drawn (again).
+pub struct Resident {
+    width: u32,
+    height: u32,
+    format: vk::Format,
+    clear: [f32; 4],
+    draws: Vec<Draw>,
+    has_geometry: bool,
+    set: vk::DescriptorSet,
+    /// Owns `set`.
+    _pool: DescriptorPool,
+    vertices: Buffer,
+    indices: Buffer,
+    _frame_ubo: Buffer,
+    _objects: Buffer,
+}
+
 struct Targets {
     extent: vk::Extent2D,
     format: vk::Format,
@@ -291,31 +306,21 @@ impl Gpu {
         Ok(())
     }
 
-    /// Renders one frame and reads it back. Blocks until the GPU is done.
-    pub fn render(&mut self, input: &FrameInput) -> Result<FrameOutput> {
+    /// Uploads a frame's data (through staging into device-local buffers) and
+    /// makes its pipelines and targets, so it can be drawn again and again.
+    pub fn upload(&mut self, input: &FrameInput) -> Result<Resident> {
         self.ensure_pipelines(input.draws)?;
         let extent = vk::Extent2D {
             width: input.width,
             height: input.height,
         };
         self.targets(extent, input.format)?;
-        let render_pass = self.render_pass(input.format)?;
         let device = self.device.clone();
         let d = &device.raw;
 
-        // Mesh data: host staging, copied to device-local buffers below.
-        let staging_vertices = Buffer::with_data(
-            &device,
-            "vertex staging",
-            input.vertices,
-            vk::BufferUsageFlags::TRANSFER_SRC,
-        )?;
-        let staging_indices = Buffer::with_data(
-            &device,
-            "index staging",
-            bytemuck::cast_slice(input.indices),
-            vk::BufferUsageFlags::TRANSFER_SRC,
-        )?;
+        let staging_vertices = Buffer::with_data(&device, "vertex staging", input.vertices, vk::BufferUsageFlags::TRANSFER_SRC)?;
+        let staging_indices =
+            Buffer::with_data(&device, "index staging", bytemuck::cast_slice(input.indices), vk::BufferUsageFlags::TRANSFER_SRC)?;
         let vertices = Buffer::new(
             &device,
             "vertices",
@@ -330,32 +335,9 @@ impl Gpu {
             vk::BufferUsageFlags::INDEX_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
             MemoryLocation::GpuOnly,
         )?;
-        // Per-frame uniforms are small and written once: host-visible is right.
-        let frame_ubo = Buffer::with_data(
-            &device,
-            "frame uniforms",
-            input.frame,
-            vk::BufferUsageFlags::UNIFORM_BUFFER,
-        )?;
-        let objects = Buffer::with_data(
-            &device,
-            "objects",
-            input.objects,
-            vk::BufferUsageFlags::STORAGE_BUFFER,
-        )?;
-
-        let size = (input.width, input.height);
-        let mut colour_readback =
-            Readback::new(&device, "colour readback", texel_size(input.format), size)?;
-        let depth_texel = if device.depth_format() == vk::Format::D16_UNORM {
-            2
-        } else {
-            4
-        };
-        let mut depth_readback = match input.read_depth {
-            true => Some(Readback::new(&device, "depth readback", depth_texel, size)?),
-            false => None,
-        };
+        // Uniforms are small and written once: host-visible is right.
+        let frame_ubo = Buffer::with_data(&device, "frame uniforms", input.frame, vk::BufferUsageFlags::UNIFORM_BUFFER)?;
+        let objects = Buffer::with_data(&device, "objects", input.objects, vk::BufferUsageFlags::STORAGE_BUFFER)?;
 
         let pool_sizes = [
             vk::DescriptorPoolSize {
@@ -367,22 +349,18 @@ impl Gpu {
                 descriptor_count: 1,
             },
         ];
-        let pool_info = vk::DescriptorPoolCreateInfo::default()
-            .max_sets(1)
-            .pool_sizes(&pool_sizes);
+        let pool_info = vk::DescriptorPoolCreateInfo::default().max_sets(1).pool_sizes(&pool_sizes);
         // SAFETY: a valid create info on a live device.
         let pool = DescriptorPool::from_raw(
             &device,
-            unsafe { d.create_descriptor_pool(&pool_info, None) }
-                .check("vkCreateDescriptorPool")?,
+            unsafe { d.create_descriptor_pool(&pool_info, None) }.check("vkCreateDescriptorPool")?,
         );
         let set_layouts = [self.set_layout.raw];
         let alloc = vk::DescriptorSetAllocateInfo::default()
             .descriptor_pool(pool.raw)
             .set_layouts(&set_layouts);
         // SAFETY: the pool has room for exactly this set.
-        let set =
-            unsafe { d.allocate_descriptor_sets(&alloc) }.check("vkAllocateDescriptorSets")?[0];
+        let set = unsafe { d.allocate_descriptor_sets(&alloc) }.check("vkAllocateDescriptorSets")?[0];
         let ubo_info = [vk::DescriptorBufferInfo {
             buffer: frame_ubo.raw,
             offset: 0,
@@ -408,14 +386,10 @@ impl Gpu {
         // SAFETY: the set and buffers are live and not in use by the GPU.
         unsafe { d.update_descriptor_sets(&writes, &[]) };
 
-        let targets = self.targets.as_ref().unwrap();
-        // SAFETY: every object recorded stays alive until submit_once has
-        // waited for the GPU; the commands are valid for the render pass,
-        // pipelines and buffers created above.
-        self.submit_once(|cmd| unsafe {
-            d.cmd_reset_query_pool(cmd, self.queries.raw, 0, 2);
-            let has_geometry = !input.indices.is_empty();
-            if has_geometry {
+        if !input.indices.is_empty() {
+            // SAFETY: both copies fit their buffers; the barrier makes the
+            // copies visible to vertex input before any draw.
+            self.submit_once(|cmd| unsafe {
                 let copy = |src: &Buffer, dst: &Buffer| {
                     let region = [vk::BufferCopy {
                         src_offset: 0,
@@ -449,25 +423,59 @@ impl Gpu {
                     &barriers,
                     &[],
                 );
-            }
+            })?;
+        }
+        Ok(Resident {
+            width: input.width,
+            height: input.height,
+            format: input.format,
+            clear: input.clear,
+            draws: input.draws.to_vec(),
+            has_geometry: !input.indices.is_empty(),
+            set,
+            _pool: pool,
+            vertices,
+            indices,
+            _frame_ubo: frame_ubo,
+            _objects: objects,
+        })
+    }
 
-            d.cmd_write_timestamp(
-                cmd,
-                vk::PipelineStageFlags::TOP_OF_PIPE,
-                self.queries.raw,
-                0,
-            );
+    /// Renders an uploaded frame: one render pass between a timestamp pair,
+    /// then, if asked, the copies of colour (and depth) to the host. Blocks
+    /// until the GPU is done.
+    pub fn draw(&mut self, r: &Resident, read_back: bool, read_depth: bool) -> Result<FrameOutput> {
+        let extent = vk::Extent2D {
+            width: r.width,
+            height: r.height,
+        };
+        self.targets(extent, r.format)?;
+        let render_pass = self.render_pass(r.format)?;
+        let device = self.device.clone();
+        let d = &device.raw;
+        let size = (r.width, r.height);
+        let mut colour_readback = match read_back {
+            true => Some(Readback::new(&device, "colour readback", texel_size(r.format), size)?),
+            false => None,
+        };
+        let depth_texel = if device.depth_format() == vk::Format::D16_UNORM { 2 } else { 4 };
+        let mut depth_readback = match read_depth {
+            true => Some(Readback::new(&device, "depth readback", depth_texel, size)?),
+            false => None,
+        };
+        let targets = self.targets.as_ref().unwrap();
+        // SAFETY: every object recorded stays alive until submit_once has
+        // waited for the GPU; the commands are valid for the render pass,
+        // pipelines and buffers made by `upload`.
+        self.submit_once(|cmd| unsafe {
+            d.cmd_reset_query_pool(cmd, self.queries.raw, 0, 2);
+            d.cmd_write_timestamp(cmd, vk::PipelineStageFlags::TOP_OF_PIPE, self.queries.raw, 0);
             let clear = [
                 vk::ClearValue {
-                    color: vk::ClearColorValue {
-                        float32: input.clear,
-                    },
+                    color: vk::ClearColorValue { float32: r.clear },
                 },
                 vk::ClearValue {
-                    depth_stencil: vk::ClearDepthStencilValue {
-                        depth: 1.0,
-                        stencil: 0,
-                    },
+                    depth_stencil: vk::ClearDepthStencilValue { depth: 1.0, stencil: 0 },
                 },
             ];
             let area = vk::Rect2D {
@@ -480,20 +488,13 @@ impl Gpu {
                 .render_area(area)
                 .clear_values(&clear);
             d.cmd_begin_render_pass(cmd, &pass, vk::SubpassContents::INLINE);
-            if has_geometry {
-                d.cmd_bind_vertex_buffers(cmd, 0, &[vertices.raw], &[0]);
-                d.cmd_bind_index_buffer(cmd, indices.raw, 0, vk::IndexType::UINT32);
-                d.cmd_bind_descriptor_sets(
-                    cmd,
-                    vk::PipelineBindPoint::GRAPHICS,
-                    self.pipeline_layout.raw,
-                    0,
-                    &[set],
-                    &[],
-                );
+            if r.has_geometry {
+                d.cmd_bind_vertex_buffers(cmd, 0, &[r.vertices.raw], &[0]);
+                d.cmd_bind_index_buffer(cmd, r.indices.raw, 0, vk::IndexType::UINT32);
+                d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline_layout.raw, 0, &[r.set], &[]);
                 let mut bound = None;
                 let mut bound_viewport = None;
-                for draw in input.draws {
+                for draw in &r.draws {
                     if bound_viewport != Some(draw.viewport) {
                         let [x, y, w, h] = draw.viewport;
                         let viewport = vk::Viewport {
@@ -505,25 +506,15 @@ impl Gpu {
                             max_depth: 1.0,
                         };
                         let scissor = vk::Rect2D {
-                            offset: vk::Offset2D {
-                                x: x as i32,
-                                y: y as i32,
-                            },
-                            extent: vk::Extent2D {
-                                width: w,
-                                height: h,
-                            },
+                            offset: vk::Offset2D { x: x as i32, y: y as i32 },
+                            extent: vk::Extent2D { width: w, height: h },
                         };
                         d.cmd_set_viewport(cmd, 0, &[viewport]);
                         d.cmd_set_scissor(cmd, 0, &[scissor]);
                         bound_viewport = Some(draw.viewport);
                     }
                     if bound != Some(draw.key) {
-                        d.cmd_bind_pipeline(
-                            cmd,
-                            vk::PipelineBindPoint::GRAPHICS,
-                            self.pipelines[&draw.key].raw,
-                        );
+                        d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipelines[&draw.key].raw);
                         bound = Some(draw.key);
                     }
                     d.cmd_push_constants(
@@ -533,71 +524,41 @@ impl Gpu {
                         0,
                         bytemuck::bytes_of(&draw.constants),
                     );
-                    d.cmd_draw_indexed(
-                        cmd,
-                        draw.index_count,
-                        1,
-                        draw.first_index,
-                        draw.vertex_offset,
-                        draw.object,
-                    );
+                    d.cmd_draw_indexed(cmd, draw.index_count, 1, draw.first_index, draw.vertex_offset, draw.object);
                 }
             }
             d.cmd_end_render_pass(cmd);
-            d.cmd_write_timestamp(
-                cmd,
-                vk::PipelineStageFlags::BOTTOM_OF_PIPE,
-                self.queries.raw,
-                1,
-            );
-
-            colour_readback.record(d, cmd, targets.colour.raw, vk::ImageAspectFlags::COLOR);
-            if let Some(r) = &depth_readback {
-                r.record(d, cmd, targets.depth.raw, vk::ImageAspectFlags::DEPTH);
+            d.cmd_write_timestamp(cmd, vk::PipelineStageFlags::BOTTOM_OF_PIPE, self.queries.raw, 1);
+            if let Some(rb) = &colour_readback {
+                rb.record(d, cmd, targets.colour.raw, vk::ImageAspectFlags::COLOR);
+            }
+            if let Some(rb) = &depth_readback {
+                rb.record(d, cmd, targets.depth.raw, vk::ImageAspectFlags::DEPTH);
             }
         })?;
 
         let mut stamps = [0u64; 2];
         // SAFETY: both queries were written by the completed submission.
-        let gpu_ns = unsafe {
-            d.get_query_pool_results(
-                self.queries.raw,
-                0,
-                &mut stamps,
-                vk::QueryResultFlags::TYPE_64,
-            )
-        }
-        .ok()
-        .map(|_| stamps[1].saturating_sub(stamps[0]) as f64 * device.timestamp_period());
-
-        let colour = colour_readback.rows();
-        let depth = depth_readback.as_mut().map(|r| {
-            let bytes = r.rows();
+        let gpu_ns = unsafe { d.get_query_pool_results(self.queries.raw, 0, &mut stamps, vk::QueryResultFlags::TYPE_64) }
+            .ok()
+            .map(|_| stamps[1].saturating_sub(stamps[0]) as f64 * device.timestamp_period());
+        let colour = colour_readback.as_mut().map(Readback::rows).unwrap_or_default();
+        let depth = depth_readback.as_mut().map(|rb| {
+            let bytes = rb.rows();
             match depth_texel {
-                2 => bytes
-                    .chunks_exact(2)
-                    .map(|b| f32::from(u16::from_le_bytes([b[0], b[1]])) / 65535.0)
-                    .collect(),
-                _ if device.depth_format() == vk::Format::D32_SFLOAT => bytes
-                    .chunks_exact(4)
-                    .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-                    .collect(),
+                2 => bytes.chunks_exact(2).map(|b| f32::from(u16::from_le_bytes([b[0], b[1]])) / 65535.0).collect(),
+                _ if device.depth_format() == vk::Format::D32_SFLOAT => {
+                    bytes.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect()
+                }
                 _ => bytes
                     .chunks_exact(4)
-                    .map(|b| {
-                        (u32::from_le_bytes([b[0], b[1], b[2], b[3]]) & 0xFF_FFFF) as f32
-                            / 16_777_215.0
-                    })
+                    .map(|b| (u32::from_le_bytes([b[0], b[1], b[2], b[3]]) & 0xFF_FFFF) as f32 / 16_777_215.0)
                     .collect(),
             }
         });
-        drop(pool);
-        Ok(FrameOutput {
-            colour,
-            depth,
-            gpu_ns,
-        })
+        Ok(FrameOutput { colour, depth, gpu_ns })
     }
+
 }
 
 impl Gpu {

@@ -15,6 +15,6 @@ pub use ash::vk::Format;
 pub use device::{choose, enumerate, version_string, Device, DeviceInfo};
 #[doc(hidden)]
 pub use fault::Fault;
-pub use frame::{Draw, FrameInput, FrameOutput, Gpu};
+pub use frame::{Draw, FrameInput, FrameOutput, Gpu, Resident};
 pub use instance::{Instance, Message, MessageLog, Severity, Validation};
 pub use pipeline::PipelineKey;
