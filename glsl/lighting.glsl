@@ -22,6 +22,14 @@
 layout(constant_id = 0) const int LIGHT_COUNT = 1;
 layout(constant_id = 1) const bool SPECULAR_PHONG = false; // false: Blinn-Phong (N.H)
 layout(constant_id = 2) const bool LOCAL_VIEWER = true;
+// The general (unspecialised) pipeline reads its light count from the push
+// constants and handles every kind of light; a specialised one has the count
+// as LIGHT_COUNT and compiles out the kinds the scene does not use.
+layout(constant_id = 8) const bool GENERAL = false;
+layout(constant_id = 9) const bool ANY_POSITIONAL = true;
+layout(constant_id = 10) const bool ANY_SPOT = true;
+// The draw's first light: a constant, so that lights are read at fixed offsets.
+layout(constant_id = 11) const int FIRST_LIGHT = 0;
 
 struct Light {
     vec4 position;    // eye space; w = 0: directional, xyz = unit vector towards the light
@@ -45,7 +53,7 @@ layout(push_constant) uniform Draw {
     vec4 diffuse;
     vec4 specular;
     vec4 emission;
-    uvec4 lights;  // x: first_light
+    uvec4 lights;  // x: first light, y: light count (read by the general pipeline), z: object
 } draw;
 
 vec3 safe_normalize(vec3 v) {
@@ -64,12 +72,13 @@ float spec_pow(float x, float n) {
 vec3 light_model(vec3 P, vec3 N) {
     vec3 V = LOCAL_VIEWER ? safe_normalize(-P) : vec3(0.0, 0.0, 1.0);
     vec3 colour = draw.emission.rgb + frame.global_ambient.rgb * draw.ambient.rgb;
-    for (int i = 0; i < LIGHT_COUNT; ++i) {
-        Light light = frame.lights[draw.lights.x + uint(i)];
+    int count = GENERAL ? int(draw.lights.y) : LIGHT_COUNT;
+    for (int i = 0; i < count; ++i) {
+        Light light = frame.lights[GENERAL ? int(draw.lights.x) + i : FIRST_LIGHT + i];
         vec3 L;
         float att = 1.0;
         float spot = 1.0;
-        if (light.position.w == 0.0) {
+        if ((!GENERAL && !ANY_POSITIONAL) || light.position.w == 0.0) {
             L = light.position.xyz;
         } else {
             vec3 to_light = light.position.xyz - P;
@@ -77,7 +86,7 @@ vec3 light_model(vec3 P, vec3 N) {
             L = safe_normalize(to_light);
             float denominator = light.attenuation.x + light.attenuation.y * d + light.attenuation.z * d * d;
             att = denominator > 1.0 ? 1.0 / denominator : 1.0;
-            if (light.spot.w >= -1.0) {
+            if ((GENERAL || ANY_SPOT) && light.spot.w >= -1.0) {
                 float c = dot(-L, light.spot.xyz);
                 spot = c >= light.spot.w ? spec_pow(max(c, 0.0), light.attenuation.w) : 0.0;
             }

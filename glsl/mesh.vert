@@ -21,12 +21,13 @@ layout(std430, set = 0, binding = 1) readonly buffer Objects {
 };
 
 void main() {
-    // Each draw's firstInstance is its object's index.
-    Object o = objects[gl_InstanceIndex];
+    // The index comes from push constants, so it is the same for the whole
+    // draw and a software rasteriser loads the matrices once, not per vertex.
+    Object object = objects[draw.lights.z];
     vec4 p = vec4(in_position, 1.0);
-    gl_Position = o.mvp * p;
-    vec3 P = (o.model_view * p).xyz;
-    vec3 N = safe_normalize(mat3(o.normal_matrix) * in_normal);
+    gl_Position = object.mvp * p;
+    vec3 P = (object.model_view * p).xyz;
+    vec3 N = safe_normalize(mat3(object.normal_matrix) * in_normal);
 #if defined(SHADING_PHONG)
     v_position = P;
     v_normal = N;

@@ -34,5 +34,9 @@ vec3 finish(vec3 c) {
     // Round to the format's levels here: Vulkan lets the UNORM conversion take
     // either of the two nearest levels (lavapipe does not always round to
     // nearest for packed formats), but an exact level converts to itself.
-    return round(clamp(c, 0.0, 1.0) * levels) / levels;
+    // 8 bits undithered need no help: that conversion rounds to nearest.
+    if (DITHER || levels != vec3(255.0)) {
+        c = round(clamp(c, 0.0, 1.0) * levels) / levels;
+    }
+    return c;
 }

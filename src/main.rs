@@ -192,6 +192,26 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Time a scene's frames: median, min and max GPU and wall ms per frame.
+    Bench {
+        scene: PathBuf,
+        #[arg(long, default_value_t = 20)]
+        frames: usize,
+        #[arg(long, default_value_t = 3)]
+        warmup: usize,
+        /// Set every sphere's and torus's segments.
+        #[arg(long)]
+        segments: Option<u32>,
+        /// Use the general pipeline (light count and kinds read at run time).
+        #[arg(long)]
+        general: bool,
+        #[arg(long)]
+        json: bool,
+        #[command(flatten)]
+        overrides: Overrides,
+        #[command(flatten)]
+        device: DeviceArgs,
+    },
     /// List the Vulkan devices, and why any cannot be used.
     Devices {
         #[arg(long)]
@@ -422,6 +442,55 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 println!("{v}");
             } else {
                 println!("{} against {against_name}: {metrics}", path.display());
+            }
+        }
+        Command::Bench {
+            scene,
+            frames,
+            warmup,
+            segments,
+            general,
+            json,
+            overrides,
+            device,
+        } => {
+            let path = scene;
+            let mut scene = overrides.load(&path)?;
+            if let Some(s) = segments {
+                scene.set_segments(s)?;
+            }
+            if general {
+                scene.lighting.specialize = false;
+            }
+            let meshes = mesh::build_all(&scene)?;
+            let mut renderer = Renderer::new(&device.options())?;
+            let b = shadelab::bench::run(&mut renderer, &scene, &meshes, frames, warmup)?;
+            let device_name = renderer.device_info().name.clone();
+            if json {
+                let mut v = serde_json::to_value(&b)?;
+                v["scene"] = path.display().to_string().into();
+                v["device"] = device_name.into();
+                println!("{v}");
+            } else {
+                println!(
+                    "{}: {} frames on {device_name}, {} triangles, {} pixels",
+                    path.display(),
+                    b.frames,
+                    b.triangles,
+                    b.pixels
+                );
+                println!(
+                    "  gpu ms   median {:8.3}  min {:8.3}  max {:8.3}",
+                    b.gpu_ms.median, b.gpu_ms.min, b.gpu_ms.max
+                );
+                println!(
+                    "  wall ms  median {:8.3}  min {:8.3}  max {:8.3}",
+                    b.wall_ms.median, b.wall_ms.min, b.wall_ms.max
+                );
+                println!(
+                    "  prepare  {:8.3} ms (upload and pipelines, once)",
+                    b.prepare_ms
+                );
             }
         }
         Command::Validate {

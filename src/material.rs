@@ -136,7 +136,7 @@ pub struct GpuMaterial {
 #[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct GpuDraw {
     pub material: GpuMaterial,
-    /// x: the index of the draw's first light in the frame's lights.
+    /// x: the draw's first light in the frame's lights, y: its light count, z: its object.
     pub lights: [u32; 4],
 }
 

@@ -9,6 +9,7 @@ use glam::{DMat3, DMat4, DVec3};
 
 use crate::error::{Error, FileLoc, Result};
 use crate::light::GpuFrame;
+use crate::light::LightKind;
 use crate::material::{GpuDraw, GpuMaterial};
 use crate::mesh::Mesh;
 use crate::quantize::{self, expand_to_8};
@@ -145,7 +146,12 @@ impl Renderer {
         self.render_frame(scene, meshes, true)
     }
 
-    fn render_frame(&mut self, scene: &Scene, meshes: &[Mesh], read_depth: bool) -> Result<RenderedImage> {
+    fn render_frame(
+        &mut self,
+        scene: &Scene,
+        meshes: &[Mesh],
+        read_depth: bool,
+    ) -> Result<RenderedImage> {
         let prepared = self.prepare(scene, meshes)?;
         self.read(&prepared, read_depth)
     }
@@ -173,7 +179,11 @@ impl Renderer {
     /// Draws a prepared frame without reading it back: for benchmarks.
     /// Returns the GPU time of the render pass in ms.
     pub fn draw(&mut self, p: &Prepared) -> Result<Option<f64>> {
-        Ok(self.gpu.draw(&p.resident, false, false)?.gpu_ns.map(|ns| ns / 1e6))
+        Ok(self
+            .gpu
+            .draw(&p.resident, false, false)?
+            .gpu_ns
+            .map(|ns| ns / 1e6))
     }
 
     /// Uploads a scene's meshes, matrices, lights and materials to the device
@@ -215,18 +225,30 @@ impl Renderer {
             indices.extend_from_slice(&mesh.indices);
             objects.push(GpuObject::new(&scene.camera.transforms(&object.transform)));
             let lights = object.light_range(scene.lights.len());
+            let kinds = &scene.lights[lights.clone()];
+            let general = !scene.lighting.specialize;
             draws.push(Draw {
                 key: PipelineKey {
                     shading: object.shading,
                     interpolation: object.interpolation,
                     specular_phong: object.model == SpecularModel::Phong,
                     local_viewer: scene.lighting.local_viewer,
-                    light_count: lights.len() as u32,
+                    light_count: if general { 0 } else { lights.len() as u32 },
                     cull_back: object.cull == Cull::Back,
                     format: target,
                     encode_srgb: scene.output.color_space == ColorSpace::Srgb,
                     dither: scene.output.dither && on_device,
                     levels: format.levels(),
+                    general,
+                    any_positional: general
+                        || kinds
+                            .iter()
+                            .any(|l| !matches!(l.kind, LightKind::Directional { .. })),
+                    any_spot: general
+                        || kinds
+                            .iter()
+                            .any(|l| matches!(l.kind, LightKind::Spot { .. })),
+                    first_light: if general { 0 } else { lights.start as u32 },
                 },
                 first_index,
                 index_count: mesh.indices.len() as u32,
@@ -234,7 +256,7 @@ impl Renderer {
                 object: index as u32,
                 constants: GpuDraw {
                     material: GpuMaterial::from(&object.material),
-                    lights: [lights.start as u32, 0, 0, 0],
+                    lights: [lights.start as u32, lights.len() as u32, index as u32, 0],
                 },
                 viewport: object.viewport_in(width, height),
             });

@@ -41,6 +41,8 @@ pub struct Output {
 pub struct Lighting {
     pub global_ambient: DVec3,
     pub local_viewer: bool,
+    /// Pipelines specialised to the lights the scene has (false: the general one).
+    pub specialize: bool,
 }
 
 /// The geometry an object is made of, before tessellation and normals.
@@ -150,6 +152,24 @@ impl Scene {
         Ok(())
     }
 
+    /// Sets the tessellation of every sphere and torus (the `--segments` option).
+    pub fn set_segments(&mut self, segments: u32) -> Result<()> {
+        if !(3..=4096).contains(&segments) {
+            return Err(Error::Usage(format!(
+                "--segments must be between 3 and 4096, found {segments}"
+            )));
+        }
+        for o in &mut self.objects {
+            match &mut o.mesh {
+                MeshSource::Sphere { segments: s } | MeshSource::Torus { segments: s } => {
+                    *s = segments
+                }
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+
     /// Applies a shading mode to every object (the `--shading` option).
     pub fn set_shading(&mut self, shading: Shading) {
         for o in &mut self.objects {
@@ -198,6 +218,7 @@ impl Resolver<'_> {
         let lighting = Lighting {
             global_ambient: raw.lighting.global_ambient.0,
             local_viewer: raw.lighting.local_viewer,
+            specialize: raw.lighting.specialize,
         };
         if raw.lights.len() > MAX_LIGHTS {
             let span = raw.lights[MAX_LIGHTS].span();

@@ -224,6 +224,7 @@ pub struct RawLighting {
     pub global_ambient: Intensity,
     pub local_viewer: bool,
     pub interpolation: Interpolation,
+    pub specialize: bool,
 }
 
 impl Default for RawLighting {
@@ -234,6 +235,7 @@ impl Default for RawLighting {
             global_ambient: ColourOf(glam::DVec3::splat(0.2)),
             local_viewer: true,
             interpolation: Interpolation::Perspective,
+            specialize: true,
         }
     }
 }

@@ -25,7 +25,7 @@ pub struct Draw {
     pub first_index: u32,
     pub index_count: u32,
     pub vertex_offset: i32,
-    /// Index into the objects buffer, passed as firstInstance.
+    /// Index into the objects buffer (also in the push constants).
     pub object: u32,
     pub constants: GpuDraw,
     /// The viewport (and scissor) x, y, width, height in pixels.
@@ -181,6 +181,7 @@ pub struct Resident {
     clear: [f32; 4],
     draws: Vec<Draw>,
     has_geometry: bool,
+    index_type: vk::IndexType,
     set: vk::DescriptorSet,
     /// Owns `set`.
     _pool: DescriptorPool,
@@ -318,9 +319,30 @@ impl Gpu {
         let device = self.device.clone();
         let d = &device.raw;
 
-        let staging_vertices = Buffer::with_data(&device, "vertex staging", input.vertices, vk::BufferUsageFlags::TRANSFER_SRC)?;
-        let staging_indices =
-            Buffer::with_data(&device, "index staging", bytemuck::cast_slice(input.indices), vk::BufferUsageFlags::TRANSFER_SRC)?;
+        let staging_vertices = Buffer::with_data(
+            &device,
+            "vertex staging",
+            input.vertices,
+            vk::BufferUsageFlags::TRANSFER_SRC,
+        )?;
+        // Indices are local to each draw (its vertex offset is separate), so
+        // 16 bits do whenever no mesh has more than 65536 vertices: less to fetch.
+        let short = input.indices.iter().all(|&i| i <= u32::from(u16::MAX));
+        let index_bytes: Vec<u8> = if short {
+            input
+                .indices
+                .iter()
+                .flat_map(|&i| (i as u16).to_ne_bytes())
+                .collect()
+        } else {
+            bytemuck::cast_slice(input.indices).to_vec()
+        };
+        let staging_indices = Buffer::with_data(
+            &device,
+            "index staging",
+            &index_bytes,
+            vk::BufferUsageFlags::TRANSFER_SRC,
+        )?;
         let vertices = Buffer::new(
             &device,
             "vertices",
@@ -336,8 +358,18 @@ impl Gpu {
             MemoryLocation::GpuOnly,
         )?;
         // Uniforms are small and written once: host-visible is right.
-        let frame_ubo = Buffer::with_data(&device, "frame uniforms", input.frame, vk::BufferUsageFlags::UNIFORM_BUFFER)?;
-        let objects = Buffer::with_data(&device, "objects", input.objects, vk::BufferUsageFlags::STORAGE_BUFFER)?;
+        let frame_ubo = Buffer::with_data(
+            &device,
+            "frame uniforms",
+            input.frame,
+            vk::BufferUsageFlags::UNIFORM_BUFFER,
+        )?;
+        let objects = Buffer::with_data(
+            &device,
+            "objects",
+            input.objects,
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+        )?;
 
         let pool_sizes = [
             vk::DescriptorPoolSize {
@@ -349,24 +381,28 @@ impl Gpu {
                 descriptor_count: 1,
             },
         ];
-        let pool_info = vk::DescriptorPoolCreateInfo::default().max_sets(1).pool_sizes(&pool_sizes);
+        let pool_info = vk::DescriptorPoolCreateInfo::default()
+            .max_sets(1)
+            .pool_sizes(&pool_sizes);
         // SAFETY: a valid create info on a live device.
         let pool = DescriptorPool::from_raw(
             &device,
-            unsafe { d.create_descriptor_pool(&pool_info, None) }.check("vkCreateDescriptorPool")?,
+            unsafe { d.create_descriptor_pool(&pool_info, None) }
+                .check("vkCreateDescriptorPool")?,
         );
         let set_layouts = [self.set_layout.raw];
         let alloc = vk::DescriptorSetAllocateInfo::default()
             .descriptor_pool(pool.raw)
             .set_layouts(&set_layouts);
         // SAFETY: the pool has room for exactly this set.
-        let set = unsafe { d.allocate_descriptor_sets(&alloc) }.check("vkAllocateDescriptorSets")?[0];
+        let set =
+            unsafe { d.allocate_descriptor_sets(&alloc) }.check("vkAllocateDescriptorSets")?[0];
         let ubo_info = [vk::DescriptorBufferInfo {
             buffer: frame_ubo.raw,
             offset: 0,
             range: vk::WHOLE_SIZE,
         }];
-        let ssbo_info = [vk::DescriptorBufferInfo {
+        let object_info = [vk::DescriptorBufferInfo {
             buffer: objects.raw,
             offset: 0,
             range: vk::WHOLE_SIZE,
@@ -381,7 +417,7 @@ impl Gpu {
                 .dst_set(set)
                 .dst_binding(1)
                 .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
-                .buffer_info(&ssbo_info),
+                .buffer_info(&object_info),
         ];
         // SAFETY: the set and buffers are live and not in use by the GPU.
         unsafe { d.update_descriptor_sets(&writes, &[]) };
@@ -432,6 +468,11 @@ impl Gpu {
             clear: input.clear,
             draws: input.draws.to_vec(),
             has_geometry: !input.indices.is_empty(),
+            index_type: if short {
+                vk::IndexType::UINT16
+            } else {
+                vk::IndexType::UINT32
+            },
             set,
             _pool: pool,
             vertices,
@@ -455,10 +496,19 @@ impl Gpu {
         let d = &device.raw;
         let size = (r.width, r.height);
         let mut colour_readback = match read_back {
-            true => Some(Readback::new(&device, "colour readback", texel_size(r.format), size)?),
+            true => Some(Readback::new(
+                &device,
+                "colour readback",
+                texel_size(r.format),
+                size,
+            )?),
             false => None,
         };
-        let depth_texel = if device.depth_format() == vk::Format::D16_UNORM { 2 } else { 4 };
+        let depth_texel = if device.depth_format() == vk::Format::D16_UNORM {
+            2
+        } else {
+            4
+        };
         let mut depth_readback = match read_depth {
             true => Some(Readback::new(&device, "depth readback", depth_texel, size)?),
             false => None,
@@ -469,13 +519,21 @@ impl Gpu {
         // pipelines and buffers made by `upload`.
         self.submit_once(|cmd| unsafe {
             d.cmd_reset_query_pool(cmd, self.queries.raw, 0, 2);
-            d.cmd_write_timestamp(cmd, vk::PipelineStageFlags::TOP_OF_PIPE, self.queries.raw, 0);
+            d.cmd_write_timestamp(
+                cmd,
+                vk::PipelineStageFlags::TOP_OF_PIPE,
+                self.queries.raw,
+                0,
+            );
             let clear = [
                 vk::ClearValue {
                     color: vk::ClearColorValue { float32: r.clear },
                 },
                 vk::ClearValue {
-                    depth_stencil: vk::ClearDepthStencilValue { depth: 1.0, stencil: 0 },
+                    depth_stencil: vk::ClearDepthStencilValue {
+                        depth: 1.0,
+                        stencil: 0,
+                    },
                 },
             ];
             let area = vk::Rect2D {
@@ -490,8 +548,15 @@ impl Gpu {
             d.cmd_begin_render_pass(cmd, &pass, vk::SubpassContents::INLINE);
             if r.has_geometry {
                 d.cmd_bind_vertex_buffers(cmd, 0, &[r.vertices.raw], &[0]);
-                d.cmd_bind_index_buffer(cmd, r.indices.raw, 0, vk::IndexType::UINT32);
-                d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline_layout.raw, 0, &[r.set], &[]);
+                d.cmd_bind_index_buffer(cmd, r.indices.raw, 0, r.index_type);
+                d.cmd_bind_descriptor_sets(
+                    cmd,
+                    vk::PipelineBindPoint::GRAPHICS,
+                    self.pipeline_layout.raw,
+                    0,
+                    &[r.set],
+                    &[],
+                );
                 let mut bound = None;
                 let mut bound_viewport = None;
                 for draw in &r.draws {
@@ -506,15 +571,25 @@ impl Gpu {
                             max_depth: 1.0,
                         };
                         let scissor = vk::Rect2D {
-                            offset: vk::Offset2D { x: x as i32, y: y as i32 },
-                            extent: vk::Extent2D { width: w, height: h },
+                            offset: vk::Offset2D {
+                                x: x as i32,
+                                y: y as i32,
+                            },
+                            extent: vk::Extent2D {
+                                width: w,
+                                height: h,
+                            },
                         };
                         d.cmd_set_viewport(cmd, 0, &[viewport]);
                         d.cmd_set_scissor(cmd, 0, &[scissor]);
                         bound_viewport = Some(draw.viewport);
                     }
                     if bound != Some(draw.key) {
-                        d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipelines[&draw.key].raw);
+                        d.cmd_bind_pipeline(
+                            cmd,
+                            vk::PipelineBindPoint::GRAPHICS,
+                            self.pipelines[&draw.key].raw,
+                        );
                         bound = Some(draw.key);
                     }
                     d.cmd_push_constants(
@@ -524,11 +599,23 @@ impl Gpu {
                         0,
                         bytemuck::bytes_of(&draw.constants),
                     );
-                    d.cmd_draw_indexed(cmd, draw.index_count, 1, draw.first_index, draw.vertex_offset, draw.object);
+                    d.cmd_draw_indexed(
+                        cmd,
+                        draw.index_count,
+                        1,
+                        draw.first_index,
+                        draw.vertex_offset,
+                        0,
+                    );
                 }
             }
             d.cmd_end_render_pass(cmd);
-            d.cmd_write_timestamp(cmd, vk::PipelineStageFlags::BOTTOM_OF_PIPE, self.queries.raw, 1);
+            d.cmd_write_timestamp(
+                cmd,
+                vk::PipelineStageFlags::BOTTOM_OF_PIPE,
+                self.queries.raw,
+                1,
+            );
             if let Some(rb) = &colour_readback {
                 rb.record(d, cmd, targets.colour.raw, vk::ImageAspectFlags::COLOR);
             }
@@ -539,26 +626,46 @@ impl Gpu {
 
         let mut stamps = [0u64; 2];
         // SAFETY: both queries were written by the completed submission.
-        let gpu_ns = unsafe { d.get_query_pool_results(self.queries.raw, 0, &mut stamps, vk::QueryResultFlags::TYPE_64) }
-            .ok()
-            .map(|_| stamps[1].saturating_sub(stamps[0]) as f64 * device.timestamp_period());
-        let colour = colour_readback.as_mut().map(Readback::rows).unwrap_or_default();
+        let gpu_ns = unsafe {
+            d.get_query_pool_results(
+                self.queries.raw,
+                0,
+                &mut stamps,
+                vk::QueryResultFlags::TYPE_64,
+            )
+        }
+        .ok()
+        .map(|_| stamps[1].saturating_sub(stamps[0]) as f64 * device.timestamp_period());
+        let colour = colour_readback
+            .as_mut()
+            .map(Readback::rows)
+            .unwrap_or_default();
         let depth = depth_readback.as_mut().map(|rb| {
             let bytes = rb.rows();
             match depth_texel {
-                2 => bytes.chunks_exact(2).map(|b| f32::from(u16::from_le_bytes([b[0], b[1]])) / 65535.0).collect(),
-                _ if device.depth_format() == vk::Format::D32_SFLOAT => {
-                    bytes.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect()
-                }
+                2 => bytes
+                    .chunks_exact(2)
+                    .map(|b| f32::from(u16::from_le_bytes([b[0], b[1]])) / 65535.0)
+                    .collect(),
+                _ if device.depth_format() == vk::Format::D32_SFLOAT => bytes
+                    .chunks_exact(4)
+                    .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+                    .collect(),
                 _ => bytes
                     .chunks_exact(4)
-                    .map(|b| (u32::from_le_bytes([b[0], b[1], b[2], b[3]]) & 0xFF_FFFF) as f32 / 16_777_215.0)
+                    .map(|b| {
+                        (u32::from_le_bytes([b[0], b[1], b[2], b[3]]) & 0xFF_FFFF) as f32
+                            / 16_777_215.0
+                    })
                     .collect(),
             }
         });
-        Ok(FrameOutput { colour, depth, gpu_ns })
+        Ok(FrameOutput {
+            colour,
+            depth,
+            gpu_ns,
+        })
     }
-
 }
 
 impl Gpu {

@@ -29,6 +29,12 @@ pub struct PipelineKey {
     /// Dither to `levels` (R, G, B) in the shader.
     pub dither: bool,
     pub levels: [u32; 3],
+    /// The unspecialised pipeline: light count from push constants, every kind handled.
+    pub general: bool,
+    pub any_positional: bool,
+    pub any_spot: bool,
+    /// The draw's first light in the frame's (specialised pipelines only).
+    pub first_light: u32,
 }
 
 /// Colour and depth, both cleared, kept and left ready for the copy to the
@@ -113,7 +119,7 @@ pub fn render_pass(
 }
 
 /// Set 0: binding 0 the frame's lights (uniform), binding 1 the objects'
-/// matrices (storage, indexed by firstInstance). Push constants: `GpuDraw`.
+/// matrices (storage, indexed by the push constants). Push constants: `GpuDraw`.
 pub fn layouts(device: &Arc<Device>) -> Result<(DescriptorSetLayout, PipelineLayout)> {
     let bindings = [
         vk::DescriptorSetLayoutBinding::default()
@@ -160,8 +166,8 @@ pub fn graphics_pipeline(
     let vert = ShaderModule::new(device, vert_spv)?;
     let frag = ShaderModule::new(device, frag_spv)?;
 
-    // Ids 0-2 are glsl/lighting.glsl's, 3-7 glsl/output.glsl's (floats for the levels).
-    let constants: [u32; 8] = [
+    // Ids 0-2 and 8-10 are glsl/lighting.glsl's, 3-7 glsl/output.glsl's (floats for the levels).
+    let constants: [u32; 12] = [
         key.light_count,
         u32::from(key.specular_phong),
         u32::from(key.local_viewer),
@@ -170,12 +176,17 @@ pub fn graphics_pipeline(
         (key.levels[0] as f32).to_bits(),
         (key.levels[1] as f32).to_bits(),
         (key.levels[2] as f32).to_bits(),
+        u32::from(key.general),
+        u32::from(key.any_positional),
+        u32::from(key.any_spot),
+        key.first_light,
     ];
-    let entries = [0u32, 1, 2, 3, 4, 5, 6, 7].map(|id| vk::SpecializationMapEntry {
-        constant_id: id,
-        offset: id * 4,
-        size: 4,
-    });
+    let entries =
+        std::array::from_fn::<_, 12, _>(|id| id as u32).map(|id| vk::SpecializationMapEntry {
+            constant_id: id,
+            offset: id * 4,
+            size: 4,
+        });
     let spec = vk::SpecializationInfo::default()
         .map_entries(&entries)
         .data(bytemuck::cast_slice(&constants));
