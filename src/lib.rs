@@ -8,6 +8,7 @@
 #![deny(unsafe_code)]
 
 pub mod bench;
+pub mod chart;
 pub mod color;
 pub mod error;
 pub mod gallery;
@@ -21,6 +22,7 @@ pub mod reference;
 pub mod renderer;
 pub mod scene;
 mod shaders;
+pub mod study;
 pub mod text;
 pub mod validate;
 #[allow(unsafe_code)]

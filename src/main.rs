@@ -212,6 +212,20 @@ enum Command {
         #[command(flatten)]
         device: DeviceArgs,
     },
+    /// Sweep the methods for time and error against the analytic reference;
+    /// write study.csv and charts.
+    Study {
+        #[arg(short, long, value_name = "DIR", default_value = "study")]
+        output: PathBuf,
+        /// Frames timed per point.
+        #[arg(long, default_value_t = 7)]
+        frames: usize,
+        /// A small sweep (a few points of each kind).
+        #[arg(long)]
+        quick: bool,
+        #[command(flatten)]
+        device: DeviceArgs,
+    },
     /// List the Vulkan devices, and why any cannot be used.
     Devices {
         #[arg(long)]
@@ -491,6 +505,62 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     "  prepare  {:8.3} ms (upload and pipelines, once)",
                     b.prepare_ms
                 );
+            }
+        }
+        Command::Study {
+            output,
+            frames,
+            quick,
+            device,
+        } => {
+            use shadelab::{chart, study};
+            let dir = study::output_dir(&output)?;
+            let mut renderer = Renderer::new(&device.options())?;
+            let log = renderer.log();
+            let mut bar: Option<indicatif::ProgressBar> = None;
+            let points = study::run(
+                &mut renderer,
+                &study::Options { frames, quick },
+                |what, total| {
+                    let b = bar.get_or_insert_with(|| progress_bar(total as u64, "points"));
+                    b.set_message(what.to_owned());
+                    b.inc(1);
+                },
+            )?;
+            if let Some(b) = bar {
+                b.finish_and_clear();
+            }
+            let device_name = renderer.device_info().name.clone();
+            drop(renderer);
+            check_log(&log)?;
+            study::write_csv(&points, &dir.join("study.csv"))?;
+            let charts = chart::all(&points, &dir)?;
+            println!(
+                "{} points on {device_name}: {}",
+                points.len(),
+                dir.join("study.csv").display()
+            );
+            for c in &charts {
+                println!("  {}", c.display());
+            }
+            for (sweep, title) in [
+                ("tessellation", "sphere"),
+                ("subdivision", "square under a close light"),
+            ] {
+                let of: Vec<&study::Point> = points.iter().filter(|p| p.sweep == sweep).collect();
+                println!("Pareto front, {title} (GPU ms, mean |d|, P99):");
+                for i in study::pareto(&of) {
+                    let p = of[i];
+                    println!(
+                        "  {:<28} segments {:>3} subdivide {} : {:8.3} ms  {:7.3}  {:4}",
+                        p.method(),
+                        p.segments,
+                        p.subdivide,
+                        p.gpu_ms,
+                        p.mean_abs,
+                        p.p99
+                    );
+                }
             }
         }
         Command::Validate {

@@ -1,0 +1,272 @@
+//! The study's charts (plotters, PNG): error against GPU time on log axes
+//! with the Pareto front marked, and time against triangles, pixels and
+//! lights. Text uses the font bundled in epaint_default_fonts.
+
+use std::path::{Path, PathBuf};
+use std::sync::Once;
+
+use plotters::prelude::*;
+
+use crate::error::{Error, Result};
+use crate::study::{pareto, Point};
+
+const SIZE: (u32, u32) = (960, 640);
+
+fn register_font() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            epaint_default_fonts::UBUNTU_LIGHT,
+        )
+        .unwrap_or_else(|_| panic!("the bundled font parses"));
+    });
+}
+
+fn plot_err(path: &Path, e: impl std::fmt::Display) -> Error {
+    Error::Usage(format!("{}: cannot draw the chart: {e}", path.display()))
+}
+
+/// A colour for series `k`.
+fn colour(k: usize) -> RGBColor {
+    const C: [RGBColor; 8] = [
+        RGBColor(31, 119, 180),
+        RGBColor(255, 127, 14),
+        RGBColor(44, 160, 44),
+        RGBColor(214, 39, 40),
+        RGBColor(148, 103, 189),
+        RGBColor(140, 86, 75),
+        RGBColor(227, 119, 194),
+        RGBColor(127, 127, 127),
+    ];
+    C[k % C.len()]
+}
+
+/// Error floor for log axes: a method that matches exactly sits on it.
+const FLOOR: f64 = 1e-3;
+
+fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+        (lo.min(v), hi.max(v))
+    });
+    (lo / 1.5, hi * 1.5)
+}
+
+/// Mean |d| against the analytic reference over GPU time, one series per method.
+pub fn error_vs_time(points: &[&Point], title: &str, path: &Path) -> Result<()> {
+    register_font();
+    let e = |x| plot_err(path, x);
+    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+    root.fill(&WHITE).map_err(e)?;
+    let (x0, x1) = range(points.iter().map(|p| p.gpu_ms));
+    let (y0, y1) = range(points.iter().map(|p| p.mean_abs.max(FLOOR)));
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 26))
+        .margin(16)
+        .x_label_area_size(50)
+        .y_label_area_size(70)
+        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("GPU time per frame (ms, log)")
+        .y_desc("mean |error| vs analytic (0..255, log)")
+        .label_style(("sans-serif", 16))
+        .draw()
+        .map_err(e)?;
+    let mut methods: Vec<String> = points.iter().map(|p| p.method()).collect();
+    methods.dedup();
+    methods.sort();
+    methods.dedup();
+    for (k, m) in methods.iter().enumerate() {
+        let c = colour(k);
+        // Joined in order of tessellation, so each line reads as "more triangles".
+        let mut of: Vec<&&Point> = points.iter().filter(|p| p.method() == *m).collect();
+        of.sort_by_key(|p| (p.segments, p.subdivide));
+        let series: Vec<(f64, f64)> = of
+            .iter()
+            .map(|p| (p.gpu_ms, p.mean_abs.max(FLOOR)))
+            .collect();
+        chart
+            .draw_series(LineSeries::new(series.clone(), c.stroke_width(1)))
+            .map_err(e)?
+            .label(m.as_str())
+            .legend(move |(x, y)| Circle::new((x + 10, y), 5, c.filled()));
+        chart
+            .draw_series(series.iter().map(|&p| Circle::new(p, 5, c.filled())))
+            .map_err(e)?;
+    }
+    let front: Vec<(f64, f64)> = pareto(points)
+        .into_iter()
+        .map(|i| (points[i].gpu_ms, points[i].mean_abs.max(FLOOR)))
+        .collect();
+    chart
+        .draw_series(LineSeries::new(front.clone(), BLACK.stroke_width(2)))
+        .map_err(e)?
+        .label("Pareto front")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+    chart
+        .draw_series(
+            front
+                .iter()
+                .map(|&p| Circle::new(p, 9, BLACK.stroke_width(2))),
+        )
+        .map_err(e)?;
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 16))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(e)?;
+    root.present().map_err(e)?;
+    Ok(())
+}
+
+/// GPU time against `x`, one series per `series` key.
+pub fn scaling(
+    points: &[&Point],
+    x: impl Fn(&Point) -> f64,
+    series: impl Fn(&Point) -> String,
+    log_x: bool,
+    title: &str,
+    x_desc: &str,
+    path: &Path,
+) -> Result<()> {
+    register_font();
+    let e = |err| plot_err(path, err);
+    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+    root.fill(&WHITE).map_err(e)?;
+    let (x0, x1) = range(points.iter().map(|p| x(p)));
+    let (y0, y1) = range(points.iter().map(|p| p.gpu_ms));
+    let mut names: Vec<String> = points.iter().map(|p| series(p)).collect();
+    names.sort();
+    names.dedup();
+    macro_rules! draw {
+        ($chart:expr) => {{
+            let mut chart = $chart;
+            chart
+                .configure_mesh()
+                .x_desc(x_desc)
+                .y_desc("GPU time per frame (ms, log)")
+                .label_style(("sans-serif", 16))
+                .draw()
+                .map_err(e)?;
+            for (k, name) in names.iter().enumerate() {
+                let c = colour(k);
+                let mut s: Vec<(f64, f64)> = points
+                    .iter()
+                    .filter(|p| series(p) == *name)
+                    .map(|p| (x(p), p.gpu_ms))
+                    .collect();
+                s.sort_by(|a, b| a.0.total_cmp(&b.0));
+                chart
+                    .draw_series(LineSeries::new(s.clone(), c.stroke_width(2)))
+                    .map_err(e)?
+                    .label(name.as_str())
+                    .legend(move |(x, y)| Circle::new((x + 10, y), 5, c.filled()));
+                chart
+                    .draw_series(s.iter().map(|&p| Circle::new(p, 5, c.filled())))
+                    .map_err(e)?;
+            }
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 16))
+                .position(SeriesLabelPosition::UpperLeft)
+                .draw()
+                .map_err(e)?;
+        }};
+    }
+    let builder = || {
+        let mut b = ChartBuilder::on(&root);
+        b.caption(title, ("sans-serif", 26))
+            .margin(16)
+            .x_label_area_size(50)
+            .y_label_area_size(70);
+        b
+    };
+    if log_x {
+        draw!(builder()
+            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+            .map_err(e)?);
+    } else {
+        draw!(builder()
+            .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
+            .map_err(e)?);
+    }
+    root.present().map_err(e)?;
+    Ok(())
+}
+
+/// Every chart of the study, into `dir`.
+pub fn all(points: &[Point], dir: &Path) -> Result<Vec<PathBuf>> {
+    let of = |sweep: &str| {
+        points
+            .iter()
+            .filter(|p| p.sweep == sweep)
+            .collect::<Vec<_>>()
+    };
+    let mut written = Vec::new();
+    let mut out = |name: &str| {
+        let p = dir.join(name);
+        written.push(p.clone());
+        p
+    };
+    let tess = of("tessellation");
+    error_vs_time(
+        &tess,
+        "Sphere with a sharp highlight: error against time (tessellation 8..256)",
+        &out("error_vs_time_sphere.png"),
+    )?;
+    let sub = of("subdivision");
+    error_vs_time(
+        &sub,
+        "Large square under a close light: error against time (subdivide 0..6)",
+        &out("error_vs_time_plane.png"),
+    )?;
+    let tris: Vec<&Point> = tess
+        .iter()
+        .copied()
+        .filter(|p| p.model == "blinn-phong")
+        .collect();
+    scaling(
+        &tris,
+        |p| p.triangles as f64,
+        |p| p.shading.clone(),
+        true,
+        "Time against triangles (sphere, 256x256)",
+        "triangles (log)",
+        &out("scaling_triangles.png"),
+    )?;
+    let px = of("pixels");
+    scaling(
+        &px,
+        |p| f64::from(p.width * p.height),
+        |p| p.shading.clone(),
+        true,
+        "Time against pixels (64-segment sphere)",
+        "pixels (log)",
+        &out("scaling_pixels.png"),
+    )?;
+    let lights = of("lights");
+    scaling(
+        &lights,
+        |p| p.lights as f64,
+        |p| {
+            if p.specialized {
+                "specialised pipeline".into()
+            } else {
+                "general pipeline".into()
+            }
+        },
+        false,
+        "Time against lights (Phong shading, 64-segment sphere, 256x256)",
+        "point lights",
+        &out("scaling_lights.png"),
+    )?;
+    Ok(written)
+}

@@ -1,0 +1,376 @@
+//! The speed/accuracy study: each method (flat, Gouraud, Phong shading;
+//! Phong and Blinn-Phong specular; sphere tessellation and plane subdivision)
+//! timed on the GPU (median of N frames) and measured against the analytic
+//! reference, on a sphere with a small sharp highlight and on a large flat
+//! polygon under a close light; plus scaling sweeps over pixels and lights
+//! (with and without specialised pipelines), and the calibration of the
+//! `quality = "auto"` error model over the lecture's 24 materials.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+use crate::reference::{analytic, compare, Reference};
+use crate::renderer::Renderer;
+use crate::scene::{MeshSource, Scene, Shading, SpecularModel};
+use crate::{bench, material, mesh};
+
+/// A sphere with a small, sharp highlight (exponent 100) under a point light.
+pub const SPHERE: &str = "[output]\nwidth = 256\nheight = 256\n\
+    [camera]\nprojection = \"orthographic\"\nheight = 2.4\n\
+    [[light]]\ntype = \"point\"\nposition = [2.0, 3.0, 4.0]\n\
+    [[object]]\nsegments = 64\n\
+    material = { ambient = [0.1, 0.02, 0.02], diffuse = [0.6, 0.1, 0.1], specular = [1.0, 1.0, 1.0], shininess = 100.0 }\n";
+
+/// A large square of two triangles under a close light: Gouraud's failure case.
+pub const PLANE: &str = "[output]\nwidth = 256\nheight = 256\n\
+    [camera]\neye = [0.0, 4.0, 4.0]\nfov_y = 45.0\n\
+    [lighting]\nglobal_ambient = [0.1, 0.1, 0.1]\n\
+    [[light]]\ntype = \"point\"\nposition = [0.0, 0.8, 0.0]\nattenuation = [1.0, 0.0, 0.3]\n\
+    [[object]]\nmesh = \"plane\"\nsubdivisions = 1\nscale = [2.0, 1.0, 2.0]\nmaterial = \"white plastic\"\n";
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Point {
+    /// tessellation | subdivision | pixels | lights | calibration
+    pub sweep: String,
+    pub scene: String,
+    pub material: String,
+    pub shading: String,
+    pub model: String,
+    pub segments: u32,
+    pub subdivide: u32,
+    pub lights: usize,
+    pub specialized: bool,
+    pub width: u32,
+    pub height: u32,
+    pub triangles: usize,
+    pub gpu_ms: f64,
+    pub wall_ms: f64,
+    pub mean_abs: f64,
+    pub p99: f64,
+    pub max_abs: f64,
+    pub flip_mean: f64,
+    pub pixels_compared: usize,
+}
+
+impl Point {
+    /// "Phong shading, Blinn-Phong": one series in the charts.
+    pub fn method(&self) -> String {
+        format!("{} / {}", self.shading, self.model)
+    }
+}
+
+pub struct Options {
+    /// Frames timed per point (after 2 warm-up frames).
+    pub frames: usize,
+    /// Fewer points (for tests).
+    pub quick: bool,
+}
+
+fn parse(name: &str, text: &str) -> Scene {
+    Scene::parse(Path::new(name), text).expect("the study's scenes are valid")
+}
+
+struct Study<'a> {
+    renderer: &'a mut Renderer,
+    frames: usize,
+    references: HashMap<String, Reference>,
+    points: Vec<Point>,
+}
+
+impl Study<'_> {
+    /// Times and measures one configuration.
+    fn measure(
+        &mut self,
+        sweep: &str,
+        name: &str,
+        material_name: &str,
+        scene: &Scene,
+        timed: bool,
+    ) -> Result<()> {
+        let o = &scene.objects[0];
+        let key = format!(
+            "{name} {material_name} {:?} {}x{} {} {}",
+            o.model,
+            scene.output.width,
+            scene.output.height,
+            scene.lights.len(),
+            o.material.shininess
+        );
+        if !self.references.contains_key(&key) {
+            self.references
+                .insert(key.clone(), analytic::render(scene)?);
+        }
+        let reference = &self.references[&key];
+        let meshes = mesh::build_all(scene)?;
+        let (gpu_ms, wall_ms) = if timed {
+            let b = bench::run(self.renderer, scene, &meshes, self.frames, 2)?;
+            (b.gpu_ms.median, b.wall_ms.median)
+        } else {
+            (f64::NAN, f64::NAN)
+        };
+        let image = self.renderer.render_with_depth(scene, &meshes)?;
+        let covered = image.coverage().expect("depth was read");
+        let mask = compare::interior_mask(image.width, image.height, &covered, &reference.object);
+        let m = compare::compare(&image, &reference.image, &mask, 2.0);
+        let (segments, subdivide) = match o.mesh {
+            MeshSource::Sphere { segments } => (segments, o.subdivide),
+            _ => (0, o.subdivide),
+        };
+        self.points.push(Point {
+            sweep: sweep.into(),
+            scene: name.into(),
+            material: material_name.into(),
+            shading: o.shading.name().into(),
+            model: o.model.name().into(),
+            segments,
+            subdivide,
+            lights: scene.lights.len(),
+            specialized: scene.lighting.specialize,
+            width: scene.output.width,
+            height: scene.output.height,
+            triangles: image.triangles,
+            gpu_ms,
+            wall_ms,
+            mean_abs: m.mean_abs,
+            p99: m.p99,
+            max_abs: m.max_abs,
+            flip_mean: m.flip_mean,
+            pixels_compared: m.pixels_compared,
+        });
+        Ok(())
+    }
+}
+
+/// Sphere segments used by the calibration (and so by `quality = "auto"`).
+pub const CALIBRATION_SEGMENTS: [u32; 11] = [8, 12, 16, 24, 32, 48, 64, 96, 128, 192, 256];
+
+/// Runs every sweep; `progress` is told each point's description and the total.
+pub fn run(
+    renderer: &mut Renderer,
+    options: &Options,
+    mut progress: impl FnMut(&str, usize),
+) -> Result<Vec<Point>> {
+    let segments: &[u32] = if options.quick {
+        &[8, 32, 128]
+    } else {
+        &[8, 16, 32, 64, 128, 256]
+    };
+    let levels: &[u32] = if options.quick {
+        &[0, 3]
+    } else {
+        &[0, 1, 2, 3, 4, 5, 6]
+    };
+    let sizes: &[u32] = if options.quick {
+        &[128, 256]
+    } else {
+        &[128, 256, 512, 1024]
+    };
+    let light_counts: &[usize] = if options.quick {
+        &[1, 4]
+    } else {
+        &[1, 2, 4, 8, 16]
+    };
+    let materials: Vec<&material::TableEntry> = if options.quick {
+        material::TABLE.iter().step_by(8).collect()
+    } else {
+        material::TABLE.iter().collect()
+    };
+    let calibration_segments: &[u32] = if options.quick {
+        &[8, 64]
+    } else {
+        &CALIBRATION_SEGMENTS
+    };
+    let models = [SpecularModel::BlinnPhong, SpecularModel::Phong];
+    let total = Shading::ALL.len() * models.len() * (segments.len() + levels.len())
+        + sizes.len() * Shading::ALL.len()
+        + light_counts.len() * 2
+        + materials.len() * Shading::ALL.len() * calibration_segments.len();
+    let mut study = Study {
+        renderer,
+        frames: options.frames,
+        references: HashMap::new(),
+        points: Vec::new(),
+    };
+    let mut step = |what: String| progress(&what, total);
+
+    for shading in Shading::ALL {
+        for model in models {
+            for &s in segments {
+                let mut scene = parse("sphere", SPHERE);
+                scene.set_shading(shading);
+                scene.set_model(model);
+                scene.set_segments(s)?;
+                step(format!(
+                    "sphere {} {} {s} segments",
+                    shading.name(),
+                    model.name()
+                ));
+                study.measure("tessellation", "sphere", "sharp highlight", &scene, true)?;
+            }
+            for &level in levels {
+                let mut scene = parse("plane", PLANE);
+                scene.set_shading(shading);
+                scene.set_model(model);
+                scene.objects[0].subdivide = level;
+                step(format!(
+                    "plane {} {} subdivide {level}",
+                    shading.name(),
+                    model.name()
+                ));
+                study.measure("subdivision", "plane", "white plastic", &scene, true)?;
+            }
+        }
+    }
+    for &size in sizes {
+        for shading in Shading::ALL {
+            let mut scene = parse("sphere", SPHERE);
+            scene.set_shading(shading);
+            scene.set_size(Some(size), Some(size))?;
+            step(format!("sphere {} at {size}x{size}", shading.name()));
+            study.measure("pixels", "sphere", "sharp highlight", &scene, true)?;
+        }
+    }
+    for &n in light_counts {
+        for specialize in [true, false] {
+            let mut scene = parse("sphere", SPHERE);
+            scene.set_shading(Shading::Phong);
+            let light = scene.lights[0];
+            scene.lights = (0..n)
+                .map(|k| {
+                    let mut l = light;
+                    let a = k as f64 / n as f64 * std::f64::consts::TAU;
+                    l.kind = crate::light::LightKind::Point {
+                        position: glam::DVec3::new(3.0 * a.cos(), 3.0 * a.sin(), 4.0),
+                    };
+                    l.diffuse = glam::DVec3::splat(1.0 / n as f64);
+                    l.specular = l.diffuse;
+                    l
+                })
+                .collect();
+            scene.lighting.specialize = specialize;
+            step(format!("sphere with {n} lights, specialised {specialize}"));
+            study.measure("lights", "sphere", "sharp highlight", &scene, true)?;
+        }
+    }
+    for entry in &materials {
+        for shading in Shading::ALL {
+            for &s in calibration_segments {
+                let mut scene = parse("sphere", SPHERE);
+                scene.set_size(Some(128), Some(128))?;
+                scene.objects[0].material = entry.material();
+                scene.set_shading(shading);
+                scene.set_segments(s)?;
+                step(format!("calibration {} {} {s}", entry.name, shading.name()));
+                study.measure("calibration", "sphere", entry.name, &scene, false)?;
+            }
+        }
+    }
+    Ok(study.points)
+}
+
+/// Writes the points as CSV, one row each.
+pub fn write_csv(points: &[Point], path: &Path) -> Result<()> {
+    let mut out = String::from(
+        "sweep,scene,material,shading,model,segments,subdivide,lights,specialized,width,height,triangles,gpu_ms,wall_ms,mean_abs,p99,max_abs,flip_mean,pixels_compared\n",
+    );
+    for p in points {
+        out += &format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{},{},{:.5},{}\n",
+            p.sweep,
+            p.scene,
+            p.material,
+            p.shading,
+            p.model,
+            p.segments,
+            p.subdivide,
+            p.lights,
+            p.specialized,
+            p.width,
+            p.height,
+            p.triangles,
+            p.gpu_ms,
+            p.wall_ms,
+            p.mean_abs,
+            p.p99,
+            p.max_abs,
+            p.flip_mean,
+            p.pixels_compared
+        );
+    }
+    crate::output::write_atomically(path, out.as_bytes())
+}
+
+/// The points on the Pareto front of (time, error): no other point is both
+/// faster and more accurate. Sorted by time.
+pub fn pareto(points: &[&Point]) -> Vec<usize> {
+    let mut idx: Vec<usize> = (0..points.len()).collect();
+    idx.sort_by(|&a, &b| {
+        points[a]
+            .gpu_ms
+            .total_cmp(&points[b].gpu_ms)
+            .then(points[a].mean_abs.total_cmp(&points[b].mean_abs))
+    });
+    let mut front = Vec::new();
+    let mut best = f64::INFINITY;
+    for i in idx {
+        if points[i].mean_abs < best {
+            best = points[i].mean_abs;
+            front.push(i);
+        }
+    }
+    front
+}
+
+pub fn output_dir(dir: &Path) -> Result<PathBuf> {
+    std::fs::create_dir_all(dir).map_err(|source| Error::Io {
+        path: dir.to_owned(),
+        source,
+    })?;
+    Ok(dir.to_owned())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn point(gpu_ms: f64, mean_abs: f64) -> Point {
+        Point {
+            sweep: String::new(),
+            scene: String::new(),
+            material: String::new(),
+            shading: String::new(),
+            model: String::new(),
+            segments: 0,
+            subdivide: 0,
+            lights: 1,
+            specialized: true,
+            width: 1,
+            height: 1,
+            triangles: 0,
+            gpu_ms,
+            wall_ms: gpu_ms,
+            mean_abs,
+            p99: 0.0,
+            max_abs: 0.0,
+            flip_mean: 0.0,
+            pixels_compared: 1,
+        }
+    }
+
+    #[test]
+    fn pareto_front_by_hand() {
+        let p = [
+            point(1.0, 5.0),
+            point(2.0, 6.0),
+            point(3.0, 1.0),
+            point(0.5, 9.0),
+            point(4.0, 1.0),
+        ];
+        let refs: Vec<&Point> = p.iter().collect();
+        // (0.5, 9) fastest; (1, 5) better; (2, 6) dominated; (3, 1) best error; (4, 1) dominated.
+        assert_eq!(pareto(&refs), vec![3, 0, 2]);
+    }
+}
