@@ -17,6 +17,7 @@ pub mod material;
 pub mod material_file;
 pub mod mesh;
 pub mod output;
+pub mod quality;
 pub mod quantize;
 pub mod reference;
 pub mod renderer;

@@ -83,6 +83,13 @@ struct Overrides {
     /// linear: the lighting result stored as is (legacy OpenGL); srgb: encoded as sRGB.
     #[arg(long, value_enum)]
     color_space: Option<shadelab::scene::ColorSpace>,
+    /// Choose every object's shading and tessellation to keep the P99 error
+    /// against the analytic reference within T (a fraction, or N/255).
+    #[arg(long, value_name = "T", value_parser = parse_tolerance)]
+    tolerance: Option<f64>,
+    /// Print what quality = "auto" chose for each object, and why.
+    #[arg(long)]
+    explain: bool,
 }
 
 impl Overrides {
@@ -101,6 +108,17 @@ impl Overrides {
         scene.output.dither |= self.dither;
         if let Some(c) = self.color_space {
             scene.output.color_space = c;
+        }
+        if let Some(t) = self.tolerance {
+            scene.set_auto_quality(t)?;
+        }
+        if self.explain {
+            if scene.quality_choices.is_empty() {
+                eprintln!("quality: no object is auto (set quality = \"auto\" or --tolerance)");
+            }
+            for c in &scene.quality_choices {
+                eprintln!("quality: {c}");
+            }
         }
         Ok(scene)
     }
@@ -771,4 +789,28 @@ fn print_colour(rgb: glam::DVec3, to: ColourTo, json: bool) -> anyhow::Result<()
         }
     }
     Ok(())
+}
+
+fn parse_tolerance(s: &str) -> Result<f64, String> {
+    let value = match s.split_once('/') {
+        Some((n, d)) => {
+            let n: f64 = n
+                .trim()
+                .parse()
+                .map_err(|_| format!("\"{s}\" is not a number or N/D"))?;
+            let d: f64 = d
+                .trim()
+                .parse()
+                .map_err(|_| format!("\"{s}\" is not a number or N/D"))?;
+            n / d
+        }
+        None => s
+            .parse()
+            .map_err(|_| format!("\"{s}\" is not a number or N/D"))?,
+    };
+    if value.is_finite() && value > 0.0 && value <= 1.0 {
+        Ok(value)
+    } else {
+        Err(format!("{s}: the tolerance must be in (0, 1]"))
+    }
 }

@@ -223,7 +223,7 @@ impl Renderer {
             }
             let first_index = indices.len() as u32;
             indices.extend_from_slice(&mesh.indices);
-            objects.push(GpuObject::new(&scene.camera.transforms(&object.transform)));
+            objects.push(GpuObject::new(&scene.transforms(object)));
             let lights = object.light_range(scene.lights.len());
             let kinds = &scene.lights[lights.clone()];
             let general = !scene.lighting.specialize;

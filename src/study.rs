@@ -91,13 +91,10 @@ impl Study<'_> {
         timed: bool,
     ) -> Result<()> {
         let o = &scene.objects[0];
+        // The analytic image depends on all but the shading and tessellation.
         let key = format!(
-            "{name} {material_name} {:?} {}x{} {} {}",
-            o.model,
-            scene.output.width,
-            scene.output.height,
-            scene.lights.len(),
-            o.material.shininess
+            "{name} {:?} {:?} {}x{} {:?}",
+            o.model, o.material, scene.output.width, scene.output.height, scene.lights
         );
         if !self.references.contains_key(&key) {
             self.references

@@ -175,7 +175,7 @@ pub fn render(scene: &Scene, meshes: &[Mesh]) -> Reference {
     };
     let all = LightModel::of(scene);
     for (index, (o, mesh)) in scene.objects.iter().zip(meshes).enumerate() {
-        let t = scene.camera.transforms(&o.transform);
+        let t = scene.transforms(o);
         let model = LightModel {
             lights: all.lights[o.light_range(all.lights.len())].to_vec(),
             ..all.clone()

@@ -43,6 +43,8 @@ pub struct Lighting {
     pub local_viewer: bool,
     /// Pipelines specialised to the lights the scene has (false: the general one).
     pub specialize: bool,
+    /// The tolerance of `quality = "auto"` (a fraction of full scale).
+    pub tolerance: f64,
 }
 
 /// The geometry an object is made of, before tessellation and normals.
@@ -86,6 +88,9 @@ pub struct Object {
     pub viewport: Option<[u32; 4]>,
     /// Which of the scene's lights light it; `None`: all. Set by programs.
     pub lights: Option<Range<usize>>,
+    /// `quality = "auto"`: shading and tessellation are chosen by `quality::apply`.
+    pub auto_quality: bool,
+    pub normal_matrix: schema::NormalMatrix,
 }
 
 impl Object {
@@ -109,6 +114,8 @@ pub struct Scene {
     pub lighting: Lighting,
     pub lights: Vec<Light>,
     pub objects: Vec<Object>,
+    /// What `quality = "auto"` chose for each auto object, and why.
+    pub quality_choices: Vec<crate::quality::Choice>,
 }
 
 impl Scene {
@@ -132,7 +139,25 @@ impl Scene {
             let message = e.message().trim().lines().collect::<Vec<_>>().join("; ");
             Error::input(loc, message)
         })?;
-        Resolver { path, text }.scene(raw)
+        let mut scene = Resolver { path, text }.scene(raw)?;
+        let tolerance = scene.lighting.tolerance;
+        scene.quality_choices = crate::quality::apply(&mut scene, tolerance, false);
+        Ok(scene)
+    }
+
+    /// `--tolerance T`: every object gets `quality = "auto"` with tolerance `t`.
+    pub fn set_auto_quality(&mut self, t: f64) -> Result<()> {
+        if !(t > 0.0 && t <= 1.0) {
+            return Err(Error::Usage(format!(
+                "--tolerance must be in (0, 1] (1/255 is one 8-bit level), found {t}"
+            )));
+        }
+        self.lighting.tolerance = t;
+        for o in &mut self.objects {
+            o.auto_quality = true;
+        }
+        self.quality_choices = crate::quality::apply(self, t, true);
+        Ok(())
     }
 
     /// Changes the image size (the `--width` and `--height` options).
@@ -184,6 +209,15 @@ impl Scene {
         }
     }
 
+    /// An object's matrices for this scene's camera, its normal matrix as the object asks.
+    pub fn transforms(&self, o: &Object) -> camera::Transforms {
+        let mut t = self.camera.transforms(&o.transform);
+        if o.normal_matrix == schema::NormalMatrix::ModelView {
+            t.normal = glam::DMat3::from_mat4(t.model_view);
+        }
+        t
+    }
+
     /// Every light in the camera's eye space.
     pub fn eye_lights(&self) -> Vec<crate::light::EyeLight> {
         let view = self.camera.view();
@@ -219,6 +253,16 @@ impl Resolver<'_> {
             global_ambient: raw.lighting.global_ambient.0,
             local_viewer: raw.lighting.local_viewer,
             specialize: raw.lighting.specialize,
+            tolerance: {
+                let t = raw.lighting.tolerance.get_ref().0;
+                if !(t > 0.0 && t <= 1.0) {
+                    return Err(self.err(
+                        raw.lighting.tolerance.span(),
+                        "tolerance must be in (0, 1] (1/255 is one 8-bit level)",
+                    ));
+                }
+                t
+            },
         };
         if raw.lights.len() > MAX_LIGHTS {
             let span = raw.lights[MAX_LIGHTS].span();
@@ -245,6 +289,7 @@ impl Resolver<'_> {
             lighting,
             lights,
             objects,
+            quality_choices: Vec::new(),
         })
     }
 
@@ -482,6 +527,8 @@ impl Resolver<'_> {
             transform,
             viewport: None,
             lights: None,
+            auto_quality: o.quality.unwrap_or(lighting.quality) == schema::Quality::Auto,
+            normal_matrix: o.normal_matrix,
         })
     }
 }

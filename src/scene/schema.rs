@@ -225,6 +225,30 @@ pub struct RawLighting {
     pub local_viewer: bool,
     pub interpolation: Interpolation,
     pub specialize: bool,
+    pub quality: Quality,
+    /// For `quality = "auto"`: the P99 error allowed against the analytic
+    /// reference, as a fraction of full scale (default 1/255).
+    pub tolerance: Spanned<Num>,
+}
+
+/// How normals reach eye space: the inverse transpose of the model-view
+/// matrix (right), or the model-view matrix itself, which the lecture's
+/// "Normal Transformation" shows is wrong under non-uniform scale (kept to
+/// demonstrate and measure that failure).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum NormalMatrix {
+    InverseTranspose,
+    ModelView,
+}
+
+/// `fixed`: shading and tessellation as given; `auto`: the cheapest that
+/// keeps the estimated error within the tolerance (`crate::quality`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Quality {
+    Fixed,
+    Auto,
 }
 
 impl Default for RawLighting {
@@ -236,6 +260,8 @@ impl Default for RawLighting {
             local_viewer: true,
             interpolation: Interpolation::Perspective,
             specialize: true,
+            quality: Quality::Fixed,
+            tolerance: spanned(Num(1.0 / 255.0)),
         }
     }
 }
@@ -323,6 +349,8 @@ pub struct RawObject {
     pub model: Option<SpecularModel>,
     pub interpolation: Option<Interpolation>,
     pub cull: Option<Cull>,
+    pub quality: Option<Quality>,
+    pub normal_matrix: NormalMatrix,
     pub translate: Vec3,
     pub rotate: Vec3,
     pub scale: Spanned<Vec3>,
@@ -341,6 +369,8 @@ impl Default for RawObject {
             model: None,
             interpolation: None,
             cull: None,
+            quality: None,
+            normal_matrix: NormalMatrix::InverseTranspose,
             translate: n3(0.0, 0.0, 0.0),
             rotate: n3(0.0, 0.0, 0.0),
             scale: spanned(n3(1.0, 1.0, 1.0)),

@@ -1,0 +1,280 @@
+//! `quality = "auto"`: model no more than a scene needs. For each object,
+//! pick the cheapest shading method and tessellation whose estimated P99
+//! error against the analytic reference stays within the tolerance, from a
+//! model calibrated by `shadelab study`:
+//!
+//! - error: the worst P99 |d| (0..255) over the lecture's 24 materials, by
+//!   exponent bucket, shading method and sphere segments (the study's
+//!   "calibration" sweep, 128x128, one point light; `CALIBRATION` below);
+//! - cost: GPU ms = 0.22 us per triangle + a per-pixel cost of 8.6 ns (flat),
+//!   8.1 ns (Gouraud) or 27.3 ns (Phong), fitted to the study's tessellation
+//!   and pixel sweeps on lavapipe.
+//!
+//! A plane is exact under Phong shading with no subdivision (its normal is
+//! constant and positions interpolate exactly), so that is its choice. Other
+//! meshes have no analytic model: they get Phong shading and keep their
+//! tessellation.
+
+use std::fmt;
+
+use crate::scene::camera::Lens;
+use crate::scene::{MeshSource, Object, Scene, Shading};
+use crate::study::CALIBRATION_SEGMENTS;
+
+/// The default tolerance: one level of 8-bit output.
+pub const DEFAULT_TOLERANCE: f64 = 1.0 / 255.0;
+
+/// Upper bounds of the exponent buckets; beyond the last, the last bucket's
+/// figures are used (no lecture material is sharper than 76.8).
+const BUCKETS: [f64; 3] = [16.0, 40.0, 80.0];
+
+/// Worst P99 |d| (0..255) by bucket, then flat, Gouraud, Phong, then
+/// `CALIBRATION_SEGMENTS` (8 ... 256). From `shadelab study`'s study.csv.
+const CALIBRATION: [[[f64; 11]; 3]; 3] = [
+    [
+        [
+            125.0, 90.0, 76.0, 57.0, 43.0, 29.0, 22.0, 15.0, 11.0, 7.0, 6.0,
+        ],
+        [117.0, 79.0, 47.0, 28.0, 17.0, 8.0, 6.0, 3.0, 2.0, 1.0, 1.0],
+        [60.0, 31.0, 15.0, 7.0, 4.0, 2.0, 1.0, 1.0, 1.0, 1.0, 1.0],
+    ],
+    [
+        [
+            122.0, 177.0, 131.0, 84.0, 67.0, 46.0, 36.0, 23.0, 18.0, 12.0, 9.0,
+        ],
+        [
+            167.0, 143.0, 102.0, 48.0, 37.0, 21.0, 14.0, 7.0, 5.0, 2.0, 1.0,
+        ],
+        [57.0, 28.0, 13.0, 6.0, 4.0, 2.0, 1.0, 1.0, 1.0, 1.0, 1.0],
+    ],
+    [
+        [
+            90.0, 163.0, 136.0, 77.0, 62.0, 41.0, 31.0, 21.0, 16.0, 10.0, 8.0,
+        ],
+        [
+            127.0, 116.0, 101.0, 46.0, 38.0, 20.0, 12.0, 7.0, 4.0, 2.0, 1.0,
+        ],
+        [49.0, 24.0, 13.0, 6.0, 3.0, 2.0, 1.0, 1.0, 1.0, 1.0, 1.0],
+    ],
+];
+
+const TRIANGLE_MS: f64 = 0.22e-3;
+
+fn pixel_ms(shading: Shading) -> f64 {
+    match shading {
+        Shading::Flat => 8.6e-6,
+        Shading::Gouraud => 8.1e-6,
+        Shading::Phong => 27.3e-6,
+    }
+}
+
+/// The estimated P99 |d| (0..255) of a sphere of this exponent.
+pub fn sphere_error(shininess: f64, shading: Shading, segments: u32) -> Option<f64> {
+    let bucket = BUCKETS
+        .iter()
+        .position(|&b| shininess <= b)
+        .unwrap_or(BUCKETS.len() - 1);
+    let s = CALIBRATION_SEGMENTS.iter().position(|&c| c == segments)?;
+    let m = Shading::ALL
+        .iter()
+        .position(|&x| x == shading)
+        .expect("three methods");
+    Some(CALIBRATION[bucket][m][s])
+}
+
+/// Triangles of a UV sphere of `segments` (see `mesh::primitives::sphere`).
+pub fn sphere_triangles(segments: u32) -> f64 {
+    let stacks = (segments / 2).max(2);
+    f64::from(2 * segments * (stacks - 1))
+}
+
+/// The area in pixels an object's unit bounding sphere covers, roughly.
+fn covered_pixels(scene: &Scene, o: &Object) -> f64 {
+    let scale = o
+        .transform
+        .x_axis
+        .truncate()
+        .length()
+        .max(o.transform.y_axis.truncate().length())
+        .max(o.transform.z_axis.truncate().length());
+    let height = f64::from(o.viewport_in(scene.output.width, scene.output.height)[3]);
+    let radius = match scene.camera.lens {
+        Lens::Orthographic { height: h } => scale * height / h,
+        Lens::Perspective { fov_y } => {
+            let centre = o.transform.w_axis.truncate();
+            let d = (centre - scene.camera.eye).length().max(1e-9);
+            scale * height / 2.0 / (d * (fov_y.to_radians() / 2.0).tan())
+        }
+    };
+    std::f64::consts::PI * radius * radius
+}
+
+/// What was chosen for one object, and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Choice {
+    pub object: usize,
+    pub shading: Shading,
+    pub segments: Option<u32>,
+    /// Estimated P99 |d| (0..255); `None` where there is no model.
+    pub error: Option<f64>,
+    pub cost_ms: Option<f64>,
+    pub why: String,
+}
+
+impl fmt::Display for Choice {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "object {}: {}", self.object + 1, self.shading.name())?;
+        if let Some(s) = self.segments {
+            write!(f, ", {s} segments")?;
+        }
+        if let (Some(e), Some(c)) = (self.error, self.cost_ms) {
+            write!(f, " (estimated P99 {e}/255, {c:.2} ms)")?;
+        }
+        write!(f, ": {}", self.why)
+    }
+}
+
+/// Chooses shading and tessellation for every object marked auto (or all,
+/// with `all`), within `tolerance` (a fraction of full scale), and applies it.
+pub fn apply(scene: &mut Scene, tolerance: f64, all: bool) -> Vec<Choice> {
+    let budget = tolerance * 255.0;
+    let mut choices = Vec::new();
+    for i in 0..scene.objects.len() {
+        if !(all || scene.objects[i].auto_quality) {
+            continue;
+        }
+        let choice = choose(scene, i, budget);
+        let o = &mut scene.objects[i];
+        o.shading = choice.shading;
+        if let (Some(s), MeshSource::Sphere { segments }) = (choice.segments, &mut o.mesh) {
+            *segments = s;
+        }
+        if matches!(o.mesh, MeshSource::Plane { .. }) {
+            o.subdivide = 0;
+        }
+        choices.push(choice);
+    }
+    choices
+}
+
+fn choose(scene: &Scene, i: usize, budget: f64) -> Choice {
+    let o = &scene.objects[i];
+    match o.mesh {
+        MeshSource::Sphere { .. } => {
+            let pixels = covered_pixels(scene, o);
+            let mut best: Option<(f64, Shading, u32, f64)> = None;
+            let mut per_method = Vec::new();
+            for shading in Shading::ALL {
+                let fit = CALIBRATION_SEGMENTS.iter().copied().find(|&s| {
+                    sphere_error(o.material.shininess, shading, s).is_some_and(|e| e <= budget)
+                });
+                match fit {
+                    Some(s) => {
+                        let cost = sphere_triangles(s) * TRIANGLE_MS + pixels * pixel_ms(shading);
+                        let error = sphere_error(o.material.shininess, shading, s).unwrap();
+                        per_method.push(format!(
+                            "{} needs {s} segments ({cost:.2} ms)",
+                            shading.name()
+                        ));
+                        if best.is_none_or(|b| cost < b.0) {
+                            best = Some((cost, shading, s, error));
+                        }
+                    }
+                    None => per_method.push(format!("{} cannot meet it", shading.name())),
+                }
+            }
+            match best {
+                Some((cost, shading, s, error)) => Choice {
+                    object: i,
+                    shading,
+                    segments: Some(s),
+                    error: Some(error),
+                    cost_ms: Some(cost),
+                    why: format!(
+                        "the cheapest within {budget:.2}/255 for exponent {}: {}",
+                        o.material.shininess,
+                        per_method.join("; ")
+                    ),
+                },
+                None => {
+                    let s = *CALIBRATION_SEGMENTS.last().unwrap();
+                    Choice {
+                        object: i,
+                        shading: Shading::Phong,
+                        segments: Some(s),
+                        error: sphere_error(o.material.shininess, Shading::Phong, s),
+                        cost_ms: Some(
+                            sphere_triangles(s) * TRIANGLE_MS + pixels * pixel_ms(Shading::Phong),
+                        ),
+                        why: format!(
+                            "no method meets {budget:.2}/255; the most accurate one modelled"
+                        ),
+                    }
+                }
+            }
+        }
+        MeshSource::Plane { .. } => Choice {
+            object: i,
+            shading: Shading::Phong,
+            segments: None,
+            error: Some(0.0),
+            cost_ms: None,
+            why: "a plane is exact under Phong shading with no subdivision".into(),
+        },
+        ref other => Choice {
+            object: i,
+            shading: Shading::Phong,
+            segments: None,
+            error: None,
+            cost_ms: None,
+            why: format!(
+                "{} has no error model: Phong shading, its own tessellation",
+                other.describe()
+            ),
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    #[test]
+    fn the_default_tolerance_picks_phong_at_64_segments_for_the_lecture_materials() {
+        let mut s = Scene::parse(Path::new("t.toml"), "[[object]]\nmaterial = \"chrome\"\n[[object]]\nmaterial = \"black rubber\"\n[[object]]\nmesh = \"plane\"\nsubdivide = 3\nshading = \"gouraud\"\n").unwrap();
+        let choices = apply(&mut s, DEFAULT_TOLERANCE, true);
+        assert_eq!(choices.len(), 3);
+        assert_eq!(
+            (choices[0].shading, choices[0].segments),
+            (Shading::Phong, Some(64)),
+            "{}",
+            choices[0]
+        );
+        assert_eq!(s.objects[0].mesh, MeshSource::Sphere { segments: 64 });
+        assert_eq!(choices[2].shading, Shading::Phong);
+        assert_eq!(s.objects[2].subdivide, 0);
+    }
+
+    #[test]
+    fn a_looser_tolerance_buys_cheaper_methods() {
+        let mut s = Scene::parse(Path::new("t.toml"), "[[object]]\nmaterial = \"jade\"\n").unwrap();
+        let strict = apply(&mut s.clone(), DEFAULT_TOLERANCE, true)[0]
+            .cost_ms
+            .unwrap();
+        let loose = apply(&mut s, 20.0 / 255.0, true)[0].clone();
+        assert!(loose.cost_ms.unwrap() < strict, "{loose}");
+        assert!(loose.error.unwrap() <= 20.0);
+    }
+
+    #[test]
+    fn error_estimates_fall_with_tessellation() {
+        for shading in Shading::ALL {
+            let e: Vec<f64> = CALIBRATION_SEGMENTS
+                .iter()
+                .map(|&s| sphere_error(76.8, shading, s).unwrap())
+                .collect();
+            assert!(e.last() < e.first(), "{shading:?}: {e:?}");
+        }
+    }
+}
