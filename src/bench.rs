@@ -58,28 +58,53 @@ pub fn run(
     frames: usize,
     warmup: usize,
 ) -> Result<Bench> {
-    let start = Instant::now();
-    let prepared = renderer.prepare(scene, meshes)?;
-    let prepare_ms = start.elapsed().as_secs_f64() * 1e3;
-    for _ in 0..warmup {
-        renderer.draw(&prepared)?;
+    Ok(interleaved(renderer, &[(scene, meshes)], frames, warmup)?.remove(0))
+}
+
+/// Times several scenes side by side: frame k of every scene is drawn before
+/// frame k + 1 of any, so a noisy machine slows them all alike and their
+/// medians compare fairly.
+pub fn interleaved(
+    renderer: &mut Renderer,
+    scenes: &[(&Scene, &[Mesh])],
+    frames: usize,
+    warmup: usize,
+) -> Result<Vec<Bench>> {
+    let frames = frames.max(1);
+    let mut prepared = Vec::new();
+    let mut prepare_ms = Vec::new();
+    for (scene, meshes) in scenes {
+        let start = Instant::now();
+        prepared.push(renderer.prepare(scene, meshes)?);
+        prepare_ms.push(start.elapsed().as_secs_f64() * 1e3);
     }
-    let mut gpu = Vec::with_capacity(frames);
-    let mut wall = Vec::with_capacity(frames);
-    for _ in 0..frames.max(1) {
-        let t = Instant::now();
-        let g = renderer.draw(&prepared)?;
-        wall.push(t.elapsed().as_secs_f64() * 1e3);
-        gpu.push(g.unwrap_or(f64::NAN));
+    for p in &prepared {
+        for _ in 0..warmup {
+            renderer.draw(p)?;
+        }
     }
-    Ok(Bench {
-        gpu_ms: Stats::of(&gpu),
-        wall_ms: Stats::of(&wall),
-        frames: frames.max(1),
-        triangles: prepared.triangles,
-        pixels: u64::from(prepared.width) * u64::from(prepared.height),
-        prepare_ms,
-    })
+    let mut gpu = vec![Vec::with_capacity(frames); scenes.len()];
+    let mut wall = vec![Vec::with_capacity(frames); scenes.len()];
+    for _ in 0..frames {
+        for (k, p) in prepared.iter().enumerate() {
+            let t = Instant::now();
+            let g = renderer.draw(p)?;
+            wall[k].push(t.elapsed().as_secs_f64() * 1e3);
+            gpu[k].push(g.unwrap_or(f64::NAN));
+        }
+    }
+    Ok(prepared
+        .iter()
+        .enumerate()
+        .map(|(k, p)| Bench {
+            gpu_ms: Stats::of(&gpu[k]),
+            wall_ms: Stats::of(&wall[k]),
+            frames,
+            triangles: p.triangles,
+            pixels: u64::from(p.width) * u64::from(p.height),
+            prepare_ms: prepare_ms[k],
+        })
+        .collect())
 }
 
 #[cfg(test)]

@@ -223,6 +223,9 @@ enum Command {
         /// Use the general pipeline (light count and kinds read at run time).
         #[arg(long)]
         general: bool,
+        /// Time the specialised and the general pipeline side by side.
+        #[arg(long, conflicts_with = "general")]
+        against_general: bool,
         #[arg(long)]
         json: bool,
         #[command(flatten)]
@@ -482,6 +485,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             warmup,
             segments,
             general,
+            against_general,
             json,
             overrides,
             device,
@@ -496,8 +500,42 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             let meshes = mesh::build_all(&scene)?;
             let mut renderer = Renderer::new(&device.options())?;
-            let b = shadelab::bench::run(&mut renderer, &scene, &meshes, frames, warmup)?;
             let device_name = renderer.device_info().name.clone();
+            if against_general {
+                let mut general = scene.clone();
+                general.lighting.specialize = false;
+                let both = shadelab::bench::interleaved(
+                    &mut renderer,
+                    &[(&scene, &meshes[..]), (&general, &meshes[..])],
+                    frames,
+                    warmup,
+                )?;
+                let ratio = both[1].gpu_ms.median / both[0].gpu_ms.median;
+                if json {
+                    println!(
+                        "{}",
+                        serde_json::json!({"scene": path.display().to_string(), "device": device_name,
+                            "specialised": both[0], "general": both[1], "speedup": ratio})
+                    );
+                } else {
+                    println!(
+                        "{}: {} frames each, interleaved, on {device_name}",
+                        path.display(),
+                        frames
+                    );
+                    for (name, b) in [("specialised", &both[0]), ("general", &both[1])] {
+                        println!(
+                            "  {name:<12} gpu ms median {:8.3}  min {:8.3}  max {:8.3}",
+                            b.gpu_ms.median, b.gpu_ms.min, b.gpu_ms.max
+                        );
+                    }
+                    println!(
+                        "  speed-up of the specialised pipeline: {ratio:.3}x (median GPU time)"
+                    );
+                }
+                return Ok(());
+            }
+            let b = shadelab::bench::run(&mut renderer, &scene, &meshes, frames, warmup)?;
             if json {
                 let mut v = serde_json::to_value(&b)?;
                 v["scene"] = path.display().to_string().into();

@@ -1,0 +1,161 @@
+//! `shadelab bench`, `shadelab study` and `quality = "auto"` end to end.
+//! These check shapes and accuracy, never speed: speed is for benchmarks.
+
+mod common;
+
+use std::path::Path;
+use std::process::Command;
+
+use shadelab::reference::{analytic, compare};
+use shadelab::scene::Shading;
+use shadelab::{mesh, Scene};
+
+fn shadelab(args: &[&str]) -> Option<std::process::Output> {
+    let o = Command::new(env!("CARGO_BIN_EXE_shadelab"))
+        .args(args)
+        .output()
+        .unwrap();
+    if o.status.code() == Some(1) && !common::require_gpu() {
+        eprintln!("skipped: {}", String::from_utf8_lossy(&o.stderr));
+        return None;
+    }
+    Some(o)
+}
+
+#[test]
+fn bench_prints_the_documented_json() {
+    let Some(o) = shadelab(&[
+        "bench",
+        "scenes/flat-gouraud-phong.toml",
+        "--frames",
+        "3",
+        "--warmup",
+        "1",
+        "--json",
+        "--width",
+        "90",
+        "--height",
+        "30",
+    ]) else {
+        return;
+    };
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for key in ["gpu_ms", "wall_ms"] {
+        for stat in ["median", "min", "max"] {
+            assert!(
+                v[key][stat].as_f64().is_some_and(|x| x >= 0.0),
+                "{key}.{stat} in {v}"
+            );
+        }
+        assert!(v[key]["min"].as_f64() <= v[key]["median"].as_f64());
+    }
+    assert_eq!(v["frames"], 3);
+    assert_eq!(v["pixels"], 90 * 30);
+    assert_eq!(
+        v["triangles"],
+        3 * (2 * 16 * 7),
+        "three 16-segment spheres (flat's own vertices, same triangles)"
+    );
+    let both = shadelab(&[
+        "bench",
+        "scenes/ambient-only.toml",
+        "--frames",
+        "2",
+        "--against-general",
+        "--json",
+        "--width",
+        "32",
+        "--height",
+        "16",
+    ])
+    .unwrap();
+    assert!(both.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&both.stdout).unwrap();
+    assert!(v["speedup"].as_f64().is_some() && v["general"]["gpu_ms"]["median"].is_number());
+}
+
+#[test]
+fn study_writes_its_csv_and_charts() {
+    let dir = std::env::temp_dir().join(format!("shadelab-study-{}", std::process::id()));
+    let Some(o) = shadelab(&[
+        "study",
+        "--quick",
+        "--frames",
+        "1",
+        "-o",
+        dir.to_str().unwrap(),
+    ]) else {
+        return;
+    };
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(dir.join("study.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(header.starts_with("sweep,scene,material,shading,model,segments,subdivide,lights"));
+    for sweep in [
+        "tessellation",
+        "subdivision",
+        "pixels",
+        "lights",
+        "calibration",
+    ] {
+        assert!(csv.lines().any(|l| l.starts_with(sweep)), "no {sweep} rows");
+    }
+    for chart in [
+        "error_vs_time_sphere.png",
+        "error_vs_time_plane.png",
+        "scaling_triangles.png",
+        "scaling_pixels.png",
+        "scaling_lights.png",
+    ] {
+        let img = image::open(dir.join(chart)).unwrap_or_else(|e| panic!("{chart}: {e}"));
+        assert_eq!((img.width(), img.height()), (960, 640));
+    }
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("Pareto front"), "{stdout}");
+}
+
+/// The performance bar's scene with `--tolerance 1/255`: P99 within one
+/// level of the analytic spheres, with far fewer triangles than brute
+/// tessellation, which is also less accurate.
+#[test]
+fn auto_quality_meets_its_tolerance_with_less_than_brute_tessellation() {
+    let Some(mut r) = common::renderer() else {
+        return;
+    };
+    let measure = |r: &mut shadelab::Renderer, s: &Scene| {
+        let exact = analytic::render(s).unwrap();
+        let gpu = r
+            .render_with_depth(s, &mesh::build_all(s).unwrap())
+            .unwrap();
+        let mask = compare::interior_mask(
+            gpu.width,
+            gpu.height,
+            &gpu.coverage().unwrap(),
+            &exact.object,
+        );
+        (
+            compare::compare(&gpu, &exact.image, &mask, 2.0),
+            gpu.triangles,
+        )
+    };
+    let mut auto = Scene::load(Path::new("scenes/materials-grid.toml")).unwrap();
+    auto.set_size(Some(512), Some(512)).unwrap();
+    let mut brute = auto.clone();
+    auto.set_auto_quality(1.0 / 255.0).unwrap();
+    for c in &auto.quality_choices {
+        eprintln!("{c}");
+    }
+    let (a, a_tris) = measure(&mut r, &auto);
+    brute.set_shading(Shading::Gouraud);
+    brute.set_segments(256).unwrap();
+    let (b, b_tris) = measure(&mut r, &brute);
+    eprintln!(
+        "auto:  {a_tris} triangles, {a}\nbrute: {b_tris} triangles (Gouraud, 256 segments), {b}"
+    );
+    assert!(a.p99 <= 1.0, "auto misses its tolerance: {a}");
+    assert!(
+        a_tris * 10 < b_tris && a.p99 <= b.p99,
+        "auto should beat brute tessellation on both axes"
+    );
+}
