@@ -460,9 +460,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             };
             let mut renderer = Renderer::new(&device.options())?;
             let gpu = renderer.render_with_depth(&scene, &meshes)?;
-            let covered = gpu.coverage().expect("depth was read back");
-            let mask = compare::interior_mask(gpu.width, gpu.height, &covered, &reference.object);
-            let metrics = compare::compare(&gpu, &reference.image, &mask, threshold);
+            let (metrics, mask) = compare::against(&gpu, &reference, threshold);
             if let Some(d) = &diff {
                 output::write_png(d, &compare::diff_image(&gpu, &reference.image, &mask))?;
             }

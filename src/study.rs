@@ -109,9 +109,7 @@ impl Study<'_> {
             (f64::NAN, f64::NAN)
         };
         let image = self.renderer.render_with_depth(scene, &meshes)?;
-        let covered = image.coverage().expect("depth was read");
-        let mask = compare::interior_mask(image.width, image.height, &covered, &reference.object);
-        let m = compare::compare(&image, &reference.image, &mask, 2.0);
+        let m = compare::against(&image, reference, 2.0).0;
         let (segments, subdivide) = match o.mesh {
             MeshSource::Sphere { segments } => (segments, o.subdivide),
             _ => (0, o.subdivide),

@@ -6,7 +6,7 @@ mod common;
 
 use std::path::Path;
 
-use shadelab::reference::{analytic, compare, raster};
+use shadelab::reference::{compare, raster};
 use shadelab::{mesh, RenderedImage, Scene};
 
 fn scene(name: &str, text: &str) -> Scene {
@@ -14,17 +14,7 @@ fn scene(name: &str, text: &str) -> Scene {
 }
 
 fn against_analytic(r: &mut shadelab::Renderer, s: &Scene) -> compare::Metrics {
-    let exact = analytic::render(s).unwrap();
-    let gpu = r
-        .render_with_depth(s, &mesh::build_all(s).unwrap())
-        .unwrap();
-    let mask = compare::interior_mask(
-        gpu.width,
-        gpu.height,
-        &gpu.coverage().unwrap(),
-        &exact.object,
-    );
-    compare::compare(&gpu, &exact.image, &mask, 2.0)
+    shadelab::reference::gpu_against_analytic(r, s).unwrap().0
 }
 
 fn pixel(img: &RenderedImage, x: u32, y: u32) -> [u8; 3] {

@@ -6,9 +6,8 @@ mod common;
 use std::path::Path;
 use std::process::Command;
 
-use shadelab::reference::{analytic, compare};
 use shadelab::scene::Shading;
-use shadelab::{mesh, Scene};
+use shadelab::Scene;
 
 fn shadelab(args: &[&str]) -> Option<std::process::Output> {
     let o = Command::new(env!("CARGO_BIN_EXE_shadelab"))
@@ -124,20 +123,8 @@ fn auto_quality_meets_its_tolerance_with_less_than_brute_tessellation() {
         return;
     };
     let measure = |r: &mut shadelab::Renderer, s: &Scene| {
-        let exact = analytic::render(s).unwrap();
-        let gpu = r
-            .render_with_depth(s, &mesh::build_all(s).unwrap())
-            .unwrap();
-        let mask = compare::interior_mask(
-            gpu.width,
-            gpu.height,
-            &gpu.coverage().unwrap(),
-            &exact.object,
-        );
-        (
-            compare::compare(&gpu, &exact.image, &mask, 2.0),
-            gpu.triangles,
-        )
+        let (metrics, gpu) = shadelab::reference::gpu_against_analytic(r, s).unwrap();
+        (metrics, gpu.triangles)
     };
     let mut auto = Scene::load(Path::new("scenes/materials-grid.toml")).unwrap();
     auto.set_size(Some(512), Some(512)).unwrap();

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
+use super::Reference;
 use crate::error::Result;
 use crate::output;
 use crate::renderer::RenderedImage;
@@ -78,6 +79,16 @@ pub fn interior_mask(
         }
     }
     mask
+}
+
+/// Compares a GPU image rendered with depth (`Renderer::render_with_depth`)
+/// with a reference over their interior mask; returns the metrics and the mask.
+pub fn against(gpu: &RenderedImage, reference: &Reference, threshold: f64) -> (Metrics, Vec<bool>) {
+    let covered = gpu
+        .coverage()
+        .expect("the GPU image was rendered with depth");
+    let mask = interior_mask(gpu.width, gpu.height, &covered, &reference.object);
+    (compare(gpu, &reference.image, &mask, threshold), mask)
 }
 
 /// Every pixel (for images with no coverage information).

@@ -12,7 +12,6 @@
 
 use std::path::Path;
 
-use shadelab::reference::{analytic, compare};
 use shadelab::scene::Shading;
 use shadelab::{bench, mesh, Renderer, RendererOptions, Scene};
 
@@ -74,16 +73,8 @@ fn main() {
         "{:<24} {:>10} {:>10} {:>10} {:>10} {:>8} {:>6}",
         "case", "triangles", "gpu ms", "wall ms", "bar ms", "P99", "met"
     );
-    for (((name, scene, bar), m), b) in cases.iter().zip(&meshes).zip(&results) {
-        let exact = analytic::render(scene).unwrap();
-        let image = renderer.render_with_depth(scene, m).unwrap();
-        let mask = compare::interior_mask(
-            image.width,
-            image.height,
-            &image.coverage().unwrap(),
-            &exact.object,
-        );
-        let metrics = compare::compare(&image, &exact.image, &mask, 2.0);
+    for ((name, scene, bar), b) in cases.iter().zip(&results) {
+        let (metrics, _) = shadelab::reference::gpu_against_analytic(&mut renderer, scene).unwrap();
         let met = b.gpu_ms.median <= *bar && (!name.starts_with("quality") || metrics.p99 <= 1.0);
         println!(
             "{name:<24} {:>10} {:>10.2} {:>10.2} {:>10.1} {:>8} {:>6}",

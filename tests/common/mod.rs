@@ -122,9 +122,7 @@ pub fn assert_close(
     max_frac_over: f64,
 ) -> shadelab::reference::compare::Metrics {
     use shadelab::reference::compare;
-    let covered = gpu.coverage().expect("render_with_depth gives coverage");
-    let mask = compare::interior_mask(gpu.width, gpu.height, &covered, &reference.object);
-    let m = compare::compare(gpu, &reference.image, &mask, threshold);
+    let (m, mask) = compare::against(gpu, reference, threshold);
     eprintln!("{name}: {m}");
     if m.frac_over > max_frac_over || m.pixels_compared == 0 {
         let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("failures");
