@@ -43,6 +43,20 @@ fn colour(k: usize) -> RGBColor {
     C[k % C.len()]
 }
 
+/// The legend, in one style for every chart.
+fn legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 16))
+        .position(position)
+        .draw()
+}
+
 /// Error floor for log axes: a method that matches exactly sits on it.
 const FLOOR: f64 = 1e-3;
 
@@ -113,14 +127,7 @@ pub fn error_vs_time(points: &[&Point], title: &str, path: &Path) -> Result<()> 
                 .map(|&p| Circle::new(p, 9, BLACK.stroke_width(2))),
         )
         .map_err(e)?;
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 16))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(e)?;
+    legend(&mut chart, SeriesLabelPosition::UpperRight).map_err(e)?;
     root.present().map_err(e)?;
     Ok(())
 }
@@ -171,14 +178,7 @@ pub fn scaling(
                     .draw_series(s.iter().map(|&p| Circle::new(p, 5, c.filled())))
                     .map_err(e)?;
             }
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 16))
-                .position(SeriesLabelPosition::UpperLeft)
-                .draw()
-                .map_err(e)?;
+            legend(&mut chart, SeriesLabelPosition::UpperLeft).map_err(e)?;
         }};
     }
     let builder = || {

@@ -41,3 +41,18 @@ pub fn render_file(path: &Path, options: &RendererOptions) -> Result<RenderedIma
     let meshes = mesh::build_all(&scene)?;
     Renderer::new(options)?.render(&scene, &meshes)
 }
+
+/// Helpers for the unit tests.
+#[cfg(test)]
+pub(crate) mod testing {
+    use std::path::PathBuf;
+
+    /// Writes `text` to `name` in a temporary folder of this process's own.
+    pub fn temp_file(name: &str, text: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("shadelab-unit-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+}

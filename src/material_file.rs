@@ -175,13 +175,7 @@ fn parse_mtl(path: &Path, text: &str) -> Result<Vec<(String, Material)>> {
 mod tests {
     use super::*;
 
-    fn write(name: &str, text: &str) -> std::path::PathBuf {
-        let dir = std::env::temp_dir().join(format!("shadelab-matfile-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let p = dir.join(name);
-        std::fs::write(&p, text).unwrap();
-        p
-    }
+    use crate::testing::temp_file as write;
 
     #[test]
     fn mtl_materials_keep_order_and_fields() {

@@ -122,13 +122,7 @@ fn substr_offset(haystack: &str, needle: &str) -> usize {
 mod tests {
     use super::*;
 
-    fn write(name: &str, text: &str) -> std::path::PathBuf {
-        let dir = std::env::temp_dir().join(format!("shadelab-obj-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let p = dir.join(name);
-        std::fs::write(&p, text).unwrap();
-        p
-    }
+    use crate::testing::temp_file as write;
 
     #[test]
     fn quads_are_triangulated_and_normals_kept() {
