@@ -115,8 +115,29 @@ pub struct Instance {
 pub const INSTALL_HINT: &str =
     "install a Vulkan driver and loader (Debian: apt-get install mesa-vulkan-drivers libvulkan1)";
 
+/// Software Vulkan (lavapipe) allocates each frame's geometry bins with
+/// malloc and frees them after; with glibc's defaults those large blocks are
+/// mapped and unmapped every frame, and the page faults cost about a quarter
+/// of a frame (measured with perf on the 24-sphere benchmark). Keep them in the
+/// heap instead. Harmless for GPU drivers; done once per process.
+fn keep_large_allocations() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        static ONCE: std::sync::Once = std::sync::Once::new();
+        ONCE.call_once(|| {
+            // SAFETY: mallopt only changes glibc's allocation thresholds; it is
+            // called before any Vulkan allocation, from one thread (Once).
+            unsafe {
+                libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
+                libc::mallopt(libc::M_TRIM_THRESHOLD, 512 << 20);
+            }
+        });
+    }
+}
+
 impl Instance {
     pub fn new(validation: Validation) -> Result<Arc<Instance>> {
+        keep_large_allocations();
         // SAFETY: loading the system Vulkan loader runs its initialisers; the
         // library is kept loaded by `entry` for as long as the instance lives.
         let entry = unsafe { ash::Entry::load() }.map_err(|e| {
