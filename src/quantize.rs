@@ -28,13 +28,11 @@ pub fn encode(c: DVec3, space: ColorSpace) -> DVec3 {
 pub fn quantize(c: DVec3, x: usize, y: usize, format: OutputFormat, dither: bool) -> [u32; 3] {
     let offset = if dither { bayer4(x, y) - 0.5 } else { 0.0 };
     let levels = format.levels();
-    [c.x, c.y, c.z]
-        .iter()
-        .zip(levels)
-        .map(|(v, l)| ((v + offset / f64::from(l)).clamp(0.0, 1.0) * f64::from(l)).round() as u32)
-        .collect::<Vec<_>>()
-        .try_into()
-        .expect("three channels")
+    let v = [c.x, c.y, c.z];
+    std::array::from_fn(|k| {
+        let l = f64::from(levels[k]);
+        ((v[k] + offset / l).clamp(0.0, 1.0) * l).round() as u32
+    })
 }
 
 /// A `bits`-bit level as 8 bits: bit replication for fewer than 8 bits
