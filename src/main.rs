@@ -74,6 +74,9 @@ struct Overrides {
     /// Override every object's specular model.
     #[arg(long, value_enum)]
     model: Option<SpecularModel>,
+    /// Set every sphere's and torus's segments.
+    #[arg(long)]
+    segments: Option<u32>,
     /// Colour depth of the image.
     #[arg(long, value_enum)]
     format: Option<shadelab::scene::OutputFormat>,
@@ -101,6 +104,9 @@ impl Overrides {
         }
         if let Some(m) = self.model {
             scene.set_model(m);
+        }
+        if let Some(s) = self.segments {
+            scene.set_segments(s)?;
         }
         if let Some(f) = self.format {
             scene.output.format = f;
@@ -217,9 +223,6 @@ enum Command {
         frames: usize,
         #[arg(long, default_value_t = 3)]
         warmup: usize,
-        /// Set every sphere's and torus's segments.
-        #[arg(long)]
-        segments: Option<u32>,
         /// Use the general pipeline (light count and kinds read at run time).
         #[arg(long)]
         general: bool,
@@ -481,7 +484,6 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             scene,
             frames,
             warmup,
-            segments,
             general,
             against_general,
             json,
@@ -490,9 +492,6 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         } => {
             let path = scene;
             let mut scene = overrides.load(&path)?;
-            if let Some(s) = segments {
-                scene.set_segments(s)?;
-            }
             if general {
                 scene.lighting.specialize = false;
             }
