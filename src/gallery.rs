@@ -202,6 +202,8 @@ pub fn cell_scene_text(o: &Options, m: &Material, v: &Variant, size: u32) -> Str
 #[derive(Debug, Clone, PartialEq)]
 pub struct Cell {
     pub material: String,
+    /// Index into `Options::materials` (names may repeat in a material file).
+    pub index: usize,
     pub variant: Variant,
     /// The sphere's viewport: x, y, width, height.
     pub viewport: [u32; 4],
@@ -244,7 +246,7 @@ pub fn layout(o: &Options) -> Result<Layout> {
     let margin = (o.width - cell * columns) / 2;
     let mut cells = Vec::new();
     let mut k = 0;
-    for (name, _) in &o.materials {
+    for (index, (name, _)) in o.materials.iter().enumerate() {
         for v in &variants {
             let (row, col) = if o.compare.is_some() {
                 (k / variants.len() as u32, k % variants.len() as u32)
@@ -253,6 +255,7 @@ pub fn layout(o: &Options) -> Result<Layout> {
             };
             cells.push(Cell {
                 material: name.clone(),
+                index,
                 variant: v.clone(),
                 viewport: [
                     margin + col * cell,
@@ -281,12 +284,7 @@ pub fn layout(o: &Options) -> Result<Layout> {
 pub fn gallery_scene(o: &Options, layout: &Layout) -> Result<Scene> {
     let mut scene: Option<Scene> = None;
     for cell in &layout.cells {
-        let m = &o
-            .materials
-            .iter()
-            .find(|(n, _)| *n == cell.material)
-            .expect("layout names its materials")
-            .1;
+        let m = &o.materials[cell.index].1;
         let mut single = cell_scene(o, m, &cell.variant, layout.cell)?;
         let s = scene.get_or_insert_with(|| {
             let mut s = single.clone();
@@ -379,12 +377,7 @@ pub fn render(renderer: &mut Renderer, o: &Options) -> Result<(RenderedImage, La
         for cell in &layout.cells {
             let [x, y, w, h] = cell.viewport.map(|v| v as f32);
             let centre = x + w / 2.0;
-            let m = &o
-                .materials
-                .iter()
-                .find(|(n, _)| *n == cell.material)
-                .unwrap()
-                .1;
+            let m = &o.materials[cell.index].1;
             text::draw_centred(&mut image, &cell.material, centre, y + h, label * 0.42, ink);
             text::draw_centred(
                 &mut image,

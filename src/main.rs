@@ -421,12 +421,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 })?;
                 let bar = progress_bar(layout.cells.len() as u64, "cells");
                 for cell in &layout.cells {
-                    let m = &options
-                        .materials
-                        .iter()
-                        .find(|(n, _)| *n == cell.material)
-                        .unwrap()
-                        .1;
+                    let m = &options.materials[cell.index].1;
                     let scene = gallery::cell_scene(&options, m, &cell.variant, layout.cell)?;
                     let single = renderer.render(&scene, &mesh::build_all(&scene)?)?;
                     singles.push((dir.join(gallery::cell_file_name(cell)), single));
