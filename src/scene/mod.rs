@@ -249,6 +249,12 @@ impl Resolver<'_> {
             color_space: raw.output.color_space,
         };
         let camera = self.camera(&raw.camera, output.width, output.height)?;
+        if !(camera.view().is_finite() && camera.projection().is_finite()) {
+            return Err(self.err(
+                raw.camera.eye.span(),
+                "the camera's matrices overflow: its values are too large",
+            ));
+        }
         let lighting = Lighting {
             global_ambient: raw.lighting.global_ambient.0,
             local_viewer: raw.lighting.local_viewer,
@@ -280,7 +286,16 @@ impl Resolver<'_> {
         }
         let mut objects = Vec::new();
         for o in &raw.objects {
-            objects.push(self.object(o, &raw.lighting, &named)?);
+            let object = self.object(o, &raw.lighting, &named)?;
+            // No NaN or Inf may reach a pixel: every matrix must be finite.
+            let t = camera.transforms(&object.transform);
+            if !(t.mvp.is_finite() && t.model_view.is_finite() && t.normal.is_finite()) {
+                return Err(self.err(
+                    o.scale.span(),
+                    "this object's matrices overflow or are singular: translate, rotate or scale is too extreme",
+                ));
+            }
+            objects.push(object);
         }
         Ok(Scene {
             path: self.path.to_owned(),

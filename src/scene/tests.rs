@@ -284,3 +284,12 @@ fn output_formats_parse() {
     assert_eq!(s.output.color_space, ColorSpace::Srgb);
     assert!(error("[output]\nformat = \"rgb332\"\n").contains("unknown variant `rgb332`"));
 }
+
+#[test]
+fn extreme_transforms_are_rejected_rather_than_reaching_a_pixel() {
+    assert!(error("[[object]]\nscale = [1e300, 1e300, 1e300]\n").contains("matrices overflow"));
+    assert!(error("[[object]]\nscale = [1e-200, 1.0, 1.0]\n").contains("scale"));
+    assert!(error("[camera]\neye = [1e308, 1e308, 1e308]\n").starts_with("scenes/test.toml:2:7:"));
+    assert!(error("[camera]\neye = [1e200, 0.0, 1e200]\nfar = 1e300\n")
+        .starts_with("scenes/test.toml:"));
+}
