@@ -287,9 +287,14 @@ impl Resolver<'_> {
         let mut objects = Vec::new();
         for o in &raw.objects {
             let object = self.object(o, &raw.lighting, &named)?;
-            // No NaN or Inf may reach a pixel: every matrix must be finite.
+            // No NaN or Inf may reach a pixel: every matrix must be finite, in
+            // the f32 the GPU gets as well as in f64.
             let t = camera.transforms(&object.transform);
-            if !(t.mvp.is_finite() && t.model_view.is_finite() && t.normal.is_finite()) {
+            let fits = |v: &[f64]| v.iter().all(|x| (*x as f32).is_finite());
+            if !(fits(&t.mvp.to_cols_array())
+                && fits(&t.model_view.to_cols_array())
+                && fits(&t.normal.to_cols_array()))
+            {
                 return Err(self.err(
                     o.scale.span(),
                     "this object's matrices overflow or are singular: translate, rotate or scale is too extreme",
