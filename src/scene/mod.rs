@@ -274,11 +274,31 @@ impl Resolver<'_> {
             let span = raw.lights[MAX_LIGHTS].span();
             return Err(self.err(span, format!("at most {MAX_LIGHTS} lights are supported")));
         }
-        let lights = raw
+        let lights: Vec<Light> = raw
             .lights
             .iter()
             .map(|l| self.light(l))
             .collect::<Result<_>>()?;
+        for (light, raw_light) in lights.iter().zip(&raw.lights) {
+            let eye = light.to_eye(&camera.view());
+            let values = [
+                eye.position,
+                eye.ambient,
+                eye.diffuse,
+                eye.specular,
+                eye.spot_direction,
+                eye.attenuation,
+            ];
+            if !values
+                .iter()
+                .all(|v| v.to_array().iter().all(|x| (*x as f32).is_finite()))
+            {
+                return Err(self.err(
+                    raw_light.span(),
+                    "this light's values overflow the GPU's 32-bit floats",
+                ));
+            }
+        }
 
         let mut named = Vec::new();
         for (name, m) in &raw.materials {

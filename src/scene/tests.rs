@@ -288,6 +288,7 @@ fn output_formats_parse() {
 #[test]
 fn extreme_transforms_are_rejected_rather_than_reaching_a_pixel() {
     assert!(error("[[object]]\nscale = [1e300, 1e300, 1e300]\n").contains("matrices overflow"));
+    assert!(error("[[light]]\nposition = [1e39, 0.0, 0.0]\n").contains("overflow"));
     // Finite in f64 but not in the f32 the GPU receives.
     assert!(error("[[object]]\ntranslate = [1e39, 0.0, 0.0]\n").contains("matrices overflow"));
     assert!(error("[[object]]\nscale = [1e-200, 1.0, 1.0]\n").contains("scale"));
