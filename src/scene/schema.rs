@@ -409,6 +409,9 @@ impl Default for RawMaterial {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ColourOf<const HDR: bool>(pub glam::DVec3);
 
+/// The largest light intensity component accepted.
+pub const MAX_INTENSITY: f64 = 1e6;
+
 /// Reflectances and the background: every component in 0..1.
 pub type Colour = ColourOf<false>;
 /// Light colours: non-negative, and may exceed 1.
@@ -439,15 +442,17 @@ impl<'de, const HDR: bool> Deserialize<'de> for ColourOf<HDR> {
                         "colour component {bad} is not finite"
                     )));
                 }
+                // Intensities are capped so that no sum of terms can overflow
+                // the GPU's f32 (16 lights of at most 1e6 stay far below it).
                 let ok = |x: &f64| {
                     if HDR {
-                        *x >= 0.0
+                        (0.0..=MAX_INTENSITY).contains(x)
                     } else {
                         (0.0..=1.0).contains(x)
                     }
                 };
                 if !v.iter().all(ok) {
-                    let range = if HDR { "non-negative" } else { "in 0..1" };
+                    let range = if HDR { "in 0..1e6" } else { "in 0..1" };
                     return Err(de::Error::custom(format!(
                         "colour components must be {range}, found {v:?}"
                     )));

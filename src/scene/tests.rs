@@ -238,7 +238,12 @@ fn bad_colours_are_rejected_at_their_place() {
         (
             "[[light]]\ndiffuse = [-1.0, 0.0, 0.0]\n",
             "2:11",
-            "non-negative",
+            "in 0..1e6",
+        ),
+        (
+            "[[light]]\ndiffuse = [1e7, 0.0, 0.0]\n",
+            "2:11",
+            "in 0..1e6",
         ),
         (
             "[[light]]\ndiffuse = { hsv = [400.0, 1.0, 1.0] }\n",
