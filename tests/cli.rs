@@ -5,14 +5,9 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 
-fn shadelab(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_shadelab"))
-        .args(args)
-        .output()
-        .expect("run shadelab")
-}
+use common::{shadelab, shadelab_gpu};
 
 fn temp_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("shadelab-cli-{}-{name}", std::process::id()));
@@ -250,7 +245,7 @@ fn no_vulkan_driver_exits_1_and_says_what_to_install() {
 fn a_bundled_scene_renders_under_validation() {
     let dir = temp_dir("ok");
     let out = dir.join("out.png");
-    let o = shadelab(&[
+    let Some(o) = shadelab_gpu(&[
         "render",
         "scenes/flat-gouraud-phong.toml",
         "-o",
@@ -260,12 +255,10 @@ fn a_bundled_scene_renders_under_validation() {
         "--height",
         "40",
         "--validation",
-    ]);
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    if o.status.code() == Some(1) && !common::require_gpu() {
-        eprintln!("skipped: no device ({stderr})");
+    ]) else {
         return;
-    }
+    };
+    let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{stderr}");
     assert!(
         stderr.is_empty(),
@@ -373,7 +366,7 @@ fn formats_reach_the_png() {
         ("rgb5a1", image::ColorType::Rgb8),
     ] {
         let out = dir.join(format!("{format}.png"));
-        let o = shadelab(&[
+        let Some(o) = shadelab_gpu(&[
             "render",
             "scenes/phong-vs-blinn-phong.toml",
             "-o",
@@ -388,10 +381,9 @@ fn formats_reach_the_png() {
             "--color-space",
             "srgb",
             "--validation",
-        ]);
-        if o.status.code() == Some(1) && !common::require_gpu() {
+        ]) else {
             return;
-        }
+        };
         assert!(
             o.status.success(),
             "{format}: {}",

@@ -5,7 +5,6 @@
 mod common;
 
 use std::path::PathBuf;
-use std::process::Command;
 
 use shadelab::gallery::{self, Axis, Options};
 use shadelab::material::TABLE;
@@ -26,12 +25,7 @@ fn temp_dir(name: &str) -> PathBuf {
     dir
 }
 
-fn shadelab(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_shadelab"))
-        .args(args)
-        .output()
-        .unwrap()
-}
+use common::{shadelab, shadelab_gpu};
 
 #[test]
 fn default_gallery_cells_match_single_sphere_renders() {
@@ -90,16 +84,15 @@ fn a_cell_matches_the_cli_render_of_its_scene_file() {
     std::fs::write(dir.join("ruby.toml"), text).unwrap();
     let single = dir.join("ruby.png");
     let grid = dir.join("gallery.png");
-    let a = shadelab(&[
+    let Some(a) = shadelab_gpu(&[
         "render",
         dir.join("ruby.toml").to_str().unwrap(),
         "-o",
         single.to_str().unwrap(),
         "--validation",
-    ]);
-    if a.status.code() == Some(1) && !common::require_gpu() {
+    ]) else {
         return;
-    }
+    };
     assert!(a.status.success(), "{}", String::from_utf8_lossy(&a.stderr));
     let b = shadelab(&["gallery", "-o", grid.to_str().unwrap(), "--validation"]);
     assert!(b.status.success(), "{}", String::from_utf8_lossy(&b.stderr));
@@ -169,7 +162,7 @@ fn without_labels_the_strips_are_background() {
 fn each_writes_one_png_per_cell() {
     let dir = temp_dir("each");
     let out = dir.join("g.png");
-    let o = shadelab(&[
+    let Some(o) = shadelab_gpu(&[
         "gallery",
         "-o",
         out.to_str().unwrap(),
@@ -179,10 +172,9 @@ fn each_writes_one_png_per_cell() {
         "48",
         "--each",
         dir.join("cells").to_str().unwrap(),
-    ]);
-    if o.status.code() == Some(1) && !common::require_gpu() {
+    ]) else {
         return;
-    }
+    };
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(
         o.stderr.is_empty(),
@@ -210,7 +202,7 @@ fn custom_materials_from_mtl_and_toml_files() {
     .unwrap();
     for file in ["m.mtl", "m.toml"] {
         let out = dir.join(format!("{file}.png"));
-        let o = shadelab(&[
+        let Some(o) = shadelab_gpu(&[
             "gallery",
             "-o",
             out.to_str().unwrap(),
@@ -218,10 +210,9 @@ fn custom_materials_from_mtl_and_toml_files() {
             dir.join(file).to_str().unwrap(),
             "--cell",
             "40",
-        ]);
-        if o.status.code() == Some(1) && !common::require_gpu() {
+        ]) else {
             return;
-        }
+        };
         assert!(
             o.status.success(),
             "{file}: {}",

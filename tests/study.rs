@@ -4,22 +4,11 @@
 mod common;
 
 use std::path::Path;
-use std::process::Command;
 
 use shadelab::scene::Shading;
 use shadelab::Scene;
 
-fn shadelab(args: &[&str]) -> Option<std::process::Output> {
-    let o = Command::new(env!("CARGO_BIN_EXE_shadelab"))
-        .args(args)
-        .output()
-        .unwrap();
-    if o.status.code() == Some(1) && !common::require_gpu() {
-        eprintln!("skipped: {}", String::from_utf8_lossy(&o.stderr));
-        return None;
-    }
-    Some(o)
-}
+use common::shadelab_gpu as shadelab;
 
 #[test]
 fn bench_prints_the_documented_json() {

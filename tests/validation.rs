@@ -163,13 +163,10 @@ fn every_scene_validates_clean_with_best_practices() {
 
 #[test]
 fn validate_exits_zero_and_prints_json_when_clean() {
-    let o = Command::new(env!("CARGO_BIN_EXE_shadelab"))
-        .args(["validate", "scenes/flat-gouraud-phong.toml", "--json"])
-        .output()
-        .unwrap();
-    if o.status.code() == Some(1) && !common::require_gpu() {
+    let Some(o) = common::shadelab_gpu(&["validate", "scenes/flat-gouraud-phong.toml", "--json"])
+    else {
         return;
-    }
+    };
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(
         o.status.success(),

@@ -13,6 +13,25 @@ use std::sync::Arc;
 use shadelab::vk::{MessageLog, Validation};
 use shadelab::{mesh, RenderedImage, Renderer, RendererOptions, Scene};
 
+/// Runs the `shadelab` binary.
+pub fn shadelab(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_shadelab"))
+        .args(args)
+        .output()
+        .expect("run shadelab")
+}
+
+/// Runs a `shadelab` command that needs a device: `None` (the test is
+/// skipped, with a note) when it exits 1 for want of one and none is required.
+pub fn shadelab_gpu(args: &[&str]) -> Option<std::process::Output> {
+    let o = shadelab(args);
+    if o.status.code() == Some(1) && !require_gpu() {
+        eprintln!("skipped: {}", String::from_utf8_lossy(&o.stderr).trim());
+        return None;
+    }
+    Some(o)
+}
+
 pub fn require_gpu() -> bool {
     std::env::var("SHADELAB_REQUIRE_GPU").is_ok_and(|v| v == "1")
 }
