@@ -410,6 +410,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             if light_position.length() < 1e-12 {
                 return Err(Error::Usage("--light-position must not be the origin".into()).into());
             }
+            // Bad options are found before any device is needed.
+            gallery::layout(&options)?;
             let mut renderer = Renderer::new(&device.options())?;
             let log = renderer.log();
             let (image, layout) = gallery::render(&mut renderer, &options)?;
