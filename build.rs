@@ -19,6 +19,7 @@ const MESH_VARIANTS: &[(&str, &[&str])] = &[
     ("flat_screen", &["SHADING_FLAT", "INTERP_SCREEN"]),
     ("gouraud_screen", &["SHADING_GOURAUD", "INTERP_SCREEN"]),
     ("phong_screen", &["SHADING_PHONG", "INTERP_SCREEN"]),
+    ("phong_ray_cast", &["SHADING_PHONG", "RAY_CAST"]),
 ];
 
 fn main() {

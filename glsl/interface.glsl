@@ -22,7 +22,19 @@ layout(location = 0) flat IO vec3 v_colour;
 layout(location = 0) INTERP IO vec3 v_colour;
 #elif defined(SHADING_PHONG)
 layout(location = 0) INTERP IO vec3 v_position;
+#if !defined(RAY_CAST)
 layout(location = 1) INTERP IO vec3 v_normal;
+#else
+// The pixel's ray r(t) in object space (origin, direction), and what the
+// normal (normal matrix * r) and clip z, w (mvp * r) are along it. Each is an
+// affine function of the eye-space point, so perspective-correct
+// interpolation gives it exactly, and the fragment shader needs no matrices.
+layout(location = 2) INTERP IO vec3 v_ray_origin;
+layout(location = 3) INTERP IO vec3 v_ray_direction;
+layout(location = 4) INTERP IO vec3 v_normal_origin;
+layout(location = 5) INTERP IO vec3 v_normal_direction;
+layout(location = 6) INTERP IO vec4 v_clip_zw; // origin's z, w, then direction's
+#endif
 #else
 #error "one of SHADING_FLAT, SHADING_GOURAUD, SHADING_PHONG must be defined"
 #endif

@@ -10,15 +10,7 @@
 layout(location = 0) in vec3 in_position;
 layout(location = 1) in vec3 in_normal;
 
-struct Object {
-    mat4 mvp;
-    mat4 model_view;
-    mat4 normal_matrix; // upper 3x3 used
-};
-
-layout(std430, set = 0, binding = 1) readonly buffer Objects {
-    Object objects[];
-};
+#include "objects.glsl"
 
 void main() {
     // The index comes from push constants, so it is the same for the whole
@@ -30,7 +22,20 @@ void main() {
     vec3 N = safe_normalize(mat3(object.normal_matrix) * in_normal);
 #if defined(SHADING_PHONG)
     v_position = P;
+#if !defined(RAY_CAST)
     v_normal = N;
+#else
+    // The ray through P: from the eye (perspective), or along -Z (orthographic).
+    vec3 origin = ORTHOGRAPHIC ? P : vec3(0.0);
+    vec3 direction = ORTHOGRAPHIC ? vec3(0.0, 0.0, -1.0) : P;
+    vec3 o = (object.inverse_model_view * vec4(origin, 1.0)).xyz;
+    vec3 d = mat3(object.inverse_model_view) * direction;
+    v_ray_origin = o;
+    v_ray_direction = d;
+    v_normal_origin = mat3(object.normal_matrix) * o;
+    v_normal_direction = mat3(object.normal_matrix) * d;
+    v_clip_zw = vec4((object.mvp * vec4(o, 1.0)).zw, (object.mvp * vec4(d, 0.0)).zw);
+#endif
 #else
     v_colour = light_model(P, N);
 #endif

@@ -454,6 +454,18 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let path = scene;
             let scene = overrides.load(&path)?;
             let meshes = mesh::build_all(&scene)?;
+            let ray_cast = scene
+                .objects
+                .iter()
+                .any(|o| o.surface == shadelab::scene::Surface::RayCast);
+            if against == Against::Cpu && ray_cast {
+                return Err(shadelab::Error::Usage(format!(
+                    "{}: ray-cast spheres have no triangles for the CPU rasteriser to mirror; \
+                     compare them with --against analytic",
+                    path.display()
+                ))
+                .into());
+            }
             let reference = match against {
                 Against::Cpu => raster::render(&scene, &meshes),
                 Against::Analytic => analytic::render(&scene)?,

@@ -13,7 +13,8 @@ use crate::light::LightKind;
 use crate::material::{GpuDraw, GpuMaterial};
 use crate::mesh::Mesh;
 use crate::quantize::{self, expand_to_8};
-use crate::scene::{ColorSpace, Cull, OutputFormat, Scene, SpecularModel};
+use crate::scene::camera::Lens;
+use crate::scene::{ColorSpace, Cull, Interpolation, OutputFormat, Scene, SpecularModel, Surface};
 use crate::vk::{self, Draw, FrameInput, Gpu, MessageLog, PipelineKey, Validation};
 
 /// `Object` in `glsl/mesh.vert`, std430: column-major matrices.
@@ -24,6 +25,8 @@ pub struct GpuObject {
     pub model_view: [[f32; 4]; 4],
     /// The normal matrix in the upper-left 3x3.
     pub normal: [[f32; 4]; 4],
+    /// Eye to object space (ray-cast spheres).
+    pub inverse_model_view: [[f32; 4]; 4],
 }
 
 fn to_f32(m: &DMat4) -> [[f32; 4]; 4] {
@@ -37,6 +40,7 @@ impl GpuObject {
             mvp: to_f32(&t.mvp),
             model_view: to_f32(&t.model_view),
             normal: to_f32(&DMat4::from_mat3(n)),
+            inverse_model_view: to_f32(&t.model_view.inverse()),
         }
     }
 }
@@ -230,7 +234,10 @@ impl Renderer {
             draws.push(Draw {
                 key: PipelineKey {
                     shading: object.shading,
-                    interpolation: object.interpolation,
+                    interpolation: match object.surface {
+                        Surface::RayCast => Interpolation::Perspective,
+                        Surface::Mesh => object.interpolation,
+                    },
                     specular_phong: object.model == SpecularModel::Phong,
                     local_viewer: scene.lighting.local_viewer,
                     light_count: if general { 0 } else { lights.len() as u32 },
@@ -249,6 +256,8 @@ impl Renderer {
                             .iter()
                             .any(|l| matches!(l.kind, LightKind::Spot { .. })),
                     first_light: if general { 0 } else { lights.start as u32 },
+                    ray_cast: object.surface == Surface::RayCast,
+                    orthographic: matches!(scene.camera.lens, Lens::Orthographic { .. }),
                 },
                 first_index,
                 index_count: mesh.indices.len() as u32,

@@ -8,6 +8,15 @@ macro_rules! spv {
     };
 }
 
+/// The (vertex, fragment) SPIR-V of a ray-cast sphere: Phong shading's vertex
+/// shader, and a fragment shader that finds the sphere under each pixel.
+pub fn ray_cast_sphere() -> (&'static [u8], &'static [u8]) {
+    (
+        spv!("mesh_phong_ray_cast.vert"),
+        spv!("mesh_phong_ray_cast.frag"),
+    )
+}
+
 /// The (vertex, fragment) SPIR-V of the mesh shaders for one variant.
 pub fn mesh(shading: Shading, interpolation: Interpolation) -> (&'static [u8], &'static [u8]) {
     use Interpolation::{Perspective as P, Screen as S};

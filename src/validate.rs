@@ -10,7 +10,7 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::scene::{Scene, Shading};
+use crate::scene::{Scene, Shading, Surface};
 use crate::vk::{Message, Severity, Validation};
 use crate::{mesh, Renderer, RendererOptions};
 
@@ -129,16 +129,30 @@ pub fn run(
         device: device.map(str::to_owned),
     };
     let mut rows = Vec::new();
-    for (path, mut scene) in paths.iter().zip(scenes) {
+    for (path, scene) in paths.iter().zip(scenes) {
         let mut renderer = Renderer::new(&options)?;
         let log = renderer.log();
-        for shading in Shading::ALL {
-            scene.set_shading(shading);
+        // Every shading mode, then, where the scene ray-casts spheres, the
+        // scene as written (the modes draw its spheres tessellated).
+        let ray_cast = scene
+            .objects
+            .iter()
+            .any(|o| o.surface == Surface::RayCast)
+            .then(|| scene.clone());
+        let modes = Shading::ALL
+            .iter()
+            .map(|&shading| {
+                let mut s = scene.clone();
+                s.set_shading(shading);
+                (shading.name(), s)
+            })
+            .chain(ray_cast.map(|s| ("ray-cast", s)));
+        for (mode, scene) in modes {
             let meshes = mesh::build_all(&scene)?;
             let start = Instant::now();
             renderer.render(&scene, &meshes)?;
             let ms = start.elapsed().as_secs_f64() * 1e3;
-            let row = Row::new(path, shading.name(), ms, log.take());
+            let row = Row::new(path, mode, ms, log.take());
             on_row(&row);
             rows.push(row);
         }

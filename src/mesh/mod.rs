@@ -12,7 +12,7 @@ use std::collections::HashMap;
 use glam::DVec3;
 
 use crate::error::Result;
-use crate::scene::{MeshSource, Normals, Object, Scene, Shading};
+use crate::scene::{MeshSource, Normals, Object, Scene, Shading, Surface};
 
 /// Indexed triangles with one normal per vertex, counter-clockwise seen from
 /// the side the normals point to.
@@ -46,6 +46,14 @@ impl Mesh {
 
 /// Builds the mesh an object draws, in object space.
 pub fn build(object: &Object) -> Result<Mesh> {
+    if object.surface == Surface::RayCast {
+        let (g, _) = primitives::sphere_bound();
+        return Ok(Mesh {
+            normals: g.file_normals.unwrap_or_default(),
+            positions: g.positions,
+            indices: g.indices,
+        });
+    }
     let mut geometry = match &object.mesh {
         MeshSource::Sphere { segments } => primitives::sphere(*segments),
         MeshSource::Cube => primitives::cube(),
@@ -79,6 +87,11 @@ pub fn build(object: &Object) -> Result<Mesh> {
         normals,
         indices: geometry.indices,
     })
+}
+
+/// The circumradius of a ray-cast sphere's bounding polyhedron (unit sphere).
+pub fn sphere_bound_radius() -> f64 {
+    primitives::sphere_bound().1
 }
 
 /// Builds every object's mesh; the first bad mesh file ends it.

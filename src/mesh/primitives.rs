@@ -54,6 +54,63 @@ pub fn sphere(segments: u32) -> Geometry {
     }
 }
 
+/// The bounding polyhedron of a ray-cast unit sphere: an icosahedron split once
+/// (80 faces), its vertices on the unit sphere, then scaled until every face
+/// is at least tangent to the sphere, so it encloses it. Seen from any side its
+/// outline covers the sphere's with about 5-10% to spare; the fragment shader
+/// finds the sphere inside it. Returns the geometry and its circumradius.
+pub fn sphere_bound() -> (Geometry, f64) {
+    let phi = (1.0 + 5f64.sqrt()) / 2.0;
+    let mut positions = Vec::new();
+    for a in [-1.0, 1.0] {
+        for b in [-phi, phi] {
+            positions.push(DVec3::new(0.0, a, b));
+            positions.push(DVec3::new(a, b, 0.0));
+            positions.push(DVec3::new(b, 0.0, a));
+        }
+    }
+    // The faces are the triples of vertices 2 apart (the edge length), turned
+    // counter-clockwise seen from outside.
+    let mut indices = Vec::new();
+    let n = positions.len();
+    let edge = |i: usize, j: usize| ((positions[i] - positions[j]).length() - 2.0).abs() < 1e-9;
+    for i in 0..n {
+        for j in i + 1..n {
+            for k in j + 1..n {
+                if edge(i, j) && edge(j, k) && edge(i, k) {
+                    let (a, b, c) = (positions[i], positions[j], positions[k]);
+                    let outward = (b - a).cross(c - a).dot(a + b + c) > 0.0;
+                    let [i, j, k] = [i, j, k].map(|x| x as u32);
+                    indices.extend_from_slice(&if outward { [i, j, k] } else { [i, k, j] });
+                }
+            }
+        }
+    }
+    let mut g = super::subdivide(&Geometry {
+        positions,
+        indices,
+        file_normals: None,
+    });
+    for p in &mut g.positions {
+        *p = p.normalize();
+    }
+    let inradius = g
+        .indices
+        .chunks_exact(3)
+        .map(|t| {
+            let [a, b, c] = [t[0], t[1], t[2]].map(|i| g.positions[i as usize]);
+            (b - a).cross(c - a).normalize().dot(a)
+        })
+        .fold(f64::INFINITY, f64::min);
+    // A hair more than tangent, so rounding cannot put a face inside the sphere.
+    let scale = (1.0 + 1e-6) / inradius;
+    for p in &mut g.positions {
+        *p *= scale;
+    }
+    g.file_normals = Some(g.positions.iter().map(|p| p.normalize()).collect());
+    (g, scale)
+}
+
 /// A cube from -1 to 1; each face has its own four vertices (a cube's edges are creases).
 pub fn cube() -> Geometry {
     let mut g = Geometry {

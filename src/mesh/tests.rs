@@ -111,3 +111,37 @@ fn subdivision_quadruples_triangles_and_keeps_the_mesh_welded() {
     assert!(twice.positions.iter().all(|p| p.y == 0.0));
     assert!(twice.file_normals.unwrap().iter().all(|n| *n == DVec3::Y));
 }
+
+#[test]
+fn sphere_bound_encloses_the_sphere_tightly() {
+    let (g, radius) = primitives::sphere_bound();
+    assert_eq!(g.indices.len() / 3, 80);
+    let mut nearest = f64::INFINITY;
+    for t in g.indices.chunks_exact(3) {
+        let [a, b, c] = [t[0], t[1], t[2]].map(|i| g.positions[i as usize]);
+        let n = face_normal(a, b, c).normalize();
+        // Outward, and no nearer the centre than the sphere's surface.
+        assert!(n.dot(a + b + c) > 0.0);
+        let distance = n.dot(a);
+        assert!((1.0..1.02).contains(&distance), "face at {distance}");
+        nearest = nearest.min(distance);
+    }
+    // The nearest faces touch the sphere.
+    assert!(nearest < 1.0 + 1e-5, "nearest face at {nearest}");
+    for p in &g.positions {
+        assert!((p.length() - radius).abs() < 1e-12);
+    }
+    // Mean outline area over views is a quarter of the surface area (Cauchy):
+    // how much more than the sphere's pi the fragment shader must visit.
+    let area: f64 = g
+        .indices
+        .chunks_exact(3)
+        .map(|t| {
+            let [a, b, c] = [t[0], t[1], t[2]].map(|i| g.positions[i as usize]);
+            face_normal(a, b, c).length() / 2.0
+        })
+        .sum();
+    let overdraw = area / 4.0 / std::f64::consts::PI;
+    println!("bound: circumradius {radius:.4}, mean outline {overdraw:.3} x the sphere's");
+    assert!(overdraw < 1.1, "{overdraw}");
+}

@@ -15,7 +15,7 @@ pub use camera::Camera;
 use schema::{v3, MaterialRef, RawMaterial, RawScene};
 pub use schema::{
     ColorSpace, Cull, Interpolation, LightType, Normals, OutputFormat, Projection, Shading,
-    SpecularModel,
+    SpecularModel, Surface,
 };
 
 use crate::error::{Error, FileLoc, Result};
@@ -91,6 +91,9 @@ pub struct Object {
     /// `quality = "auto"`: shading and tessellation are chosen by `quality::apply`.
     pub auto_quality: bool,
     pub normal_matrix: schema::NormalMatrix,
+    /// `surface = "ray-cast"` (spheres only): lit per fragment at the exact
+    /// sphere, inside a bounding polyhedron (`mesh::primitives::sphere_bound`).
+    pub surface: Surface,
 }
 
 impl Object {
@@ -196,9 +199,12 @@ impl Scene {
     }
 
     /// Applies a shading mode to every object (the `--shading` option).
+    /// Applies a shading mode to every object (the `--shading` option); a
+    /// ray-cast sphere is drawn as a tessellated one, so the mode applies.
     pub fn set_shading(&mut self, shading: Shading) {
         for o in &mut self.objects {
             o.shading = shading;
+            o.surface = Surface::Mesh;
         }
     }
 
@@ -549,6 +555,30 @@ impl Resolver<'_> {
                 }
             }
         };
+        let surface = match &o.surface {
+            None => Surface::Mesh,
+            Some(s) => {
+                let surface = *s.get_ref();
+                if surface == Surface::RayCast {
+                    if !matches!(mesh, MeshSource::Sphere { .. }) {
+                        return Err(self.err(
+                            s.span(),
+                            format!(
+                                "surface = \"ray-cast\" is for spheres only; this object is {}",
+                                mesh.describe()
+                            ),
+                        ));
+                    }
+                    if o.shading.is_some_and(|sh| sh != Shading::Phong) {
+                        return Err(self.err(
+                            s.span(),
+                            "a ray-cast sphere is lit per fragment: its shading is phong",
+                        ));
+                    }
+                }
+                surface
+            }
+        };
         let closed = matches!(
             mesh,
             MeshSource::Sphere { .. } | MeshSource::Cube | MeshSource::Torus { .. }
@@ -558,7 +588,11 @@ impl Resolver<'_> {
             subdivide,
             normals: o.normals,
             material,
-            shading: o.shading.unwrap_or(lighting.shading),
+            shading: if surface == Surface::RayCast {
+                Shading::Phong
+            } else {
+                o.shading.unwrap_or(lighting.shading)
+            },
             model: o.model.unwrap_or(lighting.model),
             interpolation: o.interpolation.unwrap_or(lighting.interpolation),
             cull: o
@@ -569,6 +603,7 @@ impl Resolver<'_> {
             lights: None,
             auto_quality: o.quality.unwrap_or(lighting.quality) == schema::Quality::Auto,
             normal_matrix: o.normal_matrix,
+            surface,
         })
     }
 }

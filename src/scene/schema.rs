@@ -244,6 +244,26 @@ pub enum NormalMatrix {
 
 /// `fixed`: shading and tessellation as given; `auto`: the cheapest that
 /// keeps the estimated error within the tolerance (`crate::quality`).
+/// How an object's surface is drawn: as its triangles, or (built-in spheres
+/// only) ray-cast per fragment inside a bounding polyhedron, so that every
+/// pixel is lit at the exact surface point with the exact normal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Surface {
+    #[default]
+    Mesh,
+    RayCast,
+}
+
+impl Surface {
+    pub fn name(self) -> &'static str {
+        match self {
+            Surface::Mesh => "mesh",
+            Surface::RayCast => "ray-cast",
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Quality {
@@ -350,6 +370,7 @@ pub struct RawObject {
     pub interpolation: Option<Interpolation>,
     pub cull: Option<Cull>,
     pub quality: Option<Quality>,
+    pub surface: Option<Spanned<Surface>>,
     pub normal_matrix: NormalMatrix,
     pub translate: Vec3,
     pub rotate: Vec3,
@@ -370,6 +391,7 @@ impl Default for RawObject {
             interpolation: None,
             cull: None,
             quality: None,
+            surface: None,
             normal_matrix: NormalMatrix::InverseTranspose,
             translate: n3(0.0, 0.0, 0.0),
             rotate: n3(0.0, 0.0, 0.0),

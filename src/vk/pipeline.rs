@@ -35,6 +35,11 @@ pub struct PipelineKey {
     pub any_spot: bool,
     /// The draw's first light in the frame's (specialised pipelines only).
     pub first_light: u32,
+    /// A ray-cast sphere (`Surface::RayCast`): Phong shading, perspective-correct
+    /// interpolation of the bounding polyhedron's points, depth from the shader.
+    pub ray_cast: bool,
+    /// The camera is orthographic (sets the ray-cast rays' origin and direction).
+    pub orthographic: bool,
 }
 
 /// Colour and depth, both cleared, kept and left ready for the copy to the
@@ -131,7 +136,7 @@ pub fn layouts(device: &Arc<Device>) -> Result<(DescriptorSetLayout, PipelineLay
             .binding(1)
             .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
             .descriptor_count(1)
-            .stage_flags(vk::ShaderStageFlags::VERTEX),
+            .stage_flags(vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT),
     ];
     let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
     // SAFETY: the create info points only at locals.
@@ -162,12 +167,17 @@ pub fn graphics_pipeline(
     render_pass: vk::RenderPass,
     key: &PipelineKey,
 ) -> Result<Pipeline> {
-    let (vert_spv, frag_spv) = crate::shaders::mesh(key.shading, key.interpolation);
+    let (vert_spv, frag_spv) = if key.ray_cast {
+        crate::shaders::ray_cast_sphere()
+    } else {
+        crate::shaders::mesh(key.shading, key.interpolation)
+    };
     let vert = ShaderModule::new(device, vert_spv)?;
     let frag = ShaderModule::new(device, frag_spv)?;
 
-    // Ids 0-2 and 8-10 are glsl/lighting.glsl's, 3-7 glsl/output.glsl's (floats for the levels).
-    let constants: [u32; 12] = [
+    // Ids 0-2 and 8-11 are glsl/lighting.glsl's, 3-7 glsl/output.glsl's
+    // (floats for the levels), 12 glsl/mesh.frag's.
+    let constants: [u32; 13] = [
         key.light_count,
         u32::from(key.specular_phong),
         u32::from(key.local_viewer),
@@ -180,9 +190,10 @@ pub fn graphics_pipeline(
         u32::from(key.any_positional),
         u32::from(key.any_spot),
         key.first_light,
+        u32::from(key.orthographic),
     ];
     let entries =
-        std::array::from_fn::<_, 12, _>(|id| id as u32).map(|id| vk::SpecializationMapEntry {
+        std::array::from_fn::<_, 13, _>(|id| id as u32).map(|id| vk::SpecializationMapEntry {
             constant_id: id,
             offset: id * 4,
             size: 4,
@@ -221,9 +232,11 @@ pub fn graphics_pipeline(
             offset: 12,
         },
     ];
+    // A ray-cast sphere finds its normals per pixel: its shader reads positions only.
+    let used = if key.ray_cast { 1 } else { 2 };
     let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
         .vertex_binding_descriptions(&bindings)
-        .vertex_attribute_descriptions(&attributes);
+        .vertex_attribute_descriptions(&attributes[..used]);
     let input_assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
         .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
     let viewport = vk::PipelineViewportStateCreateInfo::default()

@@ -1,0 +1,16 @@
+// The per-object matrices (src/renderer.rs GpuObject), indexed by the push
+// constant draw.lights.z; read by mesh.vert, and by mesh.frag for ray casting.
+
+struct Object {
+    mat4 mvp;
+    mat4 model_view;
+    mat4 normal_matrix; // upper 3x3 used
+    mat4 inverse_model_view;
+};
+
+layout(std430, set = 0, binding = 1) readonly buffer Objects {
+    Object objects[];
+};
+
+// The camera's kind decides a ray-cast sphere's rays (set with the pipeline).
+layout(constant_id = 12) const bool ORTHOGRAPHIC = false;
