@@ -18,7 +18,8 @@
 use std::fmt;
 
 use crate::scene::camera::Lens;
-use crate::scene::{MeshSource, Object, Scene, Shading};
+use crate::mesh;
+use crate::scene::{MeshSource, Object, Scene, Shading, Surface};
 use crate::study::CALIBRATION_SEGMENTS;
 
 /// The default tolerance: one level of 8-bit output.
@@ -59,6 +60,18 @@ const CALIBRATION: [[[f64; 11]; 3]; 3] = [
 ];
 
 const TRIANGLE_MS: f64 = 0.22e-3;
+
+/// Worst P99 |d| (0..255) of a ray-cast sphere over the lecture's materials
+/// (the study's calibration sweep): it is exact up to f32 rounding.
+const RAY_CAST_P99: f64 = 0.0;
+
+/// A ray-cast sphere's cost per pixel the sphere covers, as a multiple of
+/// Phong shading's: its bounding polyhedron covers 6.4% more, the ray costs
+/// a little, and writing depth from the shader ends early depth tests.
+/// Measured side by side on the 24-sphere grid at 1024x1024 (lavapipe):
+/// 12.5 ms ray-cast against 9.5 ms for Phong on 8-segment spheres, whose
+/// outline covers 0.9 of the sphere's, so 1.32 x 0.9 = 1.19.
+const RAY_CAST_PIXEL_FACTOR: f64 = 1.19;
 
 fn pixel_ms(shading: Shading) -> f64 {
     match shading {
@@ -109,11 +122,28 @@ fn covered_pixels(scene: &Scene, o: &Object) -> f64 {
     std::f64::consts::PI * radius * radius
 }
 
+/// Whether a sphere can be ray-cast: its bounding polyhedron must lie wholly
+/// between the near and far planes, or clipping would cut holes in it (and
+/// the eye must be outside it, which that implies).
+fn ray_cast_fits(scene: &Scene, o: &Object) -> bool {
+    let view = scene.camera.view() * o.transform;
+    let scale = view
+        .x_axis
+        .truncate()
+        .length()
+        .max(view.y_axis.truncate().length())
+        .max(view.z_axis.truncate().length());
+    let radius = scale * mesh::sphere_bound_radius();
+    let depth = -view.w_axis.z;
+    depth - radius > scene.camera.near && depth + radius < scene.camera.far
+}
+
 /// What was chosen for one object, and why.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Choice {
     pub object: usize,
     pub shading: Shading,
+    pub surface: Surface,
     pub segments: Option<u32>,
     /// Estimated P99 |d| (0..255); `None` where there is no model.
     pub error: Option<f64>,
@@ -123,7 +153,10 @@ pub struct Choice {
 
 impl fmt::Display for Choice {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "object {}: {}", self.object + 1, self.shading.name())?;
+        match self.surface {
+            Surface::RayCast => write!(f, "object {}: ray-cast", self.object + 1)?,
+            Surface::Mesh => write!(f, "object {}: {}", self.object + 1, self.shading.name())?,
+        }
         if let Some(s) = self.segments {
             write!(f, ", {s} segments")?;
         }
@@ -146,6 +179,7 @@ pub fn apply(scene: &mut Scene, tolerance: f64, all: bool) -> Vec<Choice> {
         let choice = choose(scene, i, budget);
         let o = &mut scene.objects[i];
         o.shading = choice.shading;
+        o.surface = choice.surface;
         if let (Some(s), MeshSource::Sphere { segments }) = (choice.segments, &mut o.mesh) {
             *segments = s;
         }
@@ -183,10 +217,35 @@ fn choose(scene: &Scene, i: usize, budget: f64) -> Choice {
                     None => per_method.push(format!("{} cannot meet it", shading.name())),
                 }
             }
+            if ray_cast_fits(scene, o) {
+                let cost = mesh::sphere_bound_triangles() * TRIANGLE_MS
+                    + pixels * pixel_ms(Shading::Phong) * RAY_CAST_PIXEL_FACTOR;
+                per_method.push(format!("ray-cast is exact ({cost:.2} ms)"));
+                if RAY_CAST_P99 <= budget && best.is_none_or(|b| cost < b.0) {
+                    return Choice {
+                        object: i,
+                        shading: Shading::Phong,
+                        surface: Surface::RayCast,
+                        segments: None,
+                        error: Some(RAY_CAST_P99),
+                        cost_ms: Some(cost),
+                        why: format!(
+                            "the cheapest within {budget:.2}/255 for exponent {}: {}",
+                            o.material.shininess,
+                            per_method.join("; ")
+                        ),
+                    };
+                }
+            } else {
+                per_method.push(
+                    "ray-cast does not fit (its bound is not wholly between near and far)".into(),
+                );
+            }
             match best {
                 Some((cost, shading, s, error)) => Choice {
                     object: i,
                     shading,
+                    surface: Surface::Mesh,
                     segments: Some(s),
                     error: Some(error),
                     cost_ms: Some(cost),
@@ -201,6 +260,7 @@ fn choose(scene: &Scene, i: usize, budget: f64) -> Choice {
                     Choice {
                         object: i,
                         shading: Shading::Phong,
+                        surface: Surface::Mesh,
                         segments: Some(s),
                         error: sphere_error(o.material.shininess, Shading::Phong, s),
                         cost_ms: Some(
@@ -216,6 +276,7 @@ fn choose(scene: &Scene, i: usize, budget: f64) -> Choice {
         MeshSource::Plane { .. } => Choice {
             object: i,
             shading: Shading::Phong,
+            surface: Surface::Mesh,
             segments: None,
             error: Some(0.0),
             cost_ms: None,
@@ -224,6 +285,7 @@ fn choose(scene: &Scene, i: usize, budget: f64) -> Choice {
         ref other => Choice {
             object: i,
             shading: Shading::Phong,
+            surface: Surface::Mesh,
             segments: None,
             error: None,
             cost_ms: None,
@@ -241,19 +303,47 @@ mod tests {
     use std::path::Path;
 
     #[test]
-    fn the_default_tolerance_picks_phong_at_64_segments_for_the_lecture_materials() {
+    fn the_default_tolerance_ray_casts_spheres_and_lights_planes_per_pixel() {
         let mut s = Scene::parse(Path::new("t.toml"), "[[object]]\nmaterial = \"chrome\"\n[[object]]\nmaterial = \"black rubber\"\n[[object]]\nmesh = \"plane\"\nsubdivide = 3\nshading = \"gouraud\"\n").unwrap();
         let choices = apply(&mut s, DEFAULT_TOLERANCE, true);
         assert_eq!(choices.len(), 3);
-        assert_eq!(
-            (choices[0].shading, choices[0].segments),
-            (Shading::Phong, Some(64)),
-            "{}",
-            choices[0]
-        );
-        assert_eq!(s.objects[0].mesh, MeshSource::Sphere { segments: 64 });
+        for k in 0..2 {
+            assert_eq!(choices[k].surface, Surface::RayCast, "{}", choices[k]);
+            assert_eq!(s.objects[k].surface, Surface::RayCast);
+            assert_eq!(s.objects[k].shading, Shading::Phong);
+        }
         assert_eq!(choices[2].shading, Shading::Phong);
+        assert_eq!(choices[2].surface, Surface::Mesh);
         assert_eq!(s.objects[2].subdivide, 0);
+    }
+
+    #[test]
+    fn a_sphere_whose_bound_crosses_the_near_plane_is_tessellated() {
+        // The eye (z = 5) is inside the sphere's bound (centre z = 4.5), so
+        // the bound cannot be ray-cast whole.
+        let mut s = Scene::parse(
+            Path::new("t.toml"),
+            "[camera]\neye = [0.0, 0.0, 5.0]\n[[object]]\nmaterial = \"chrome\"\ntranslate = [0.0, 0.0, 4.5]\n",
+        )
+        .unwrap();
+        let choice = apply(&mut s, DEFAULT_TOLERANCE, true)[0].clone();
+        assert_eq!(choice.surface, Surface::Mesh, "{choice}");
+        assert_eq!(s.objects[0].surface, Surface::Mesh);
+        assert!(choice.why.contains("ray-cast does not fit"), "{choice}");
+    }
+
+    #[test]
+    fn a_very_large_sphere_is_cheaper_tessellated_than_ray_cast() {
+        // Filling a 4096-pixel-square image, the bound's extra pixels cost
+        // more than 64-segment Phong's triangles.
+        let mut s = Scene::parse(
+            Path::new("t.toml"),
+            "[output]\nwidth = 4096\nheight = 4096\n[camera]\nprojection = \"orthographic\"\nheight = 2.2\n[[object]]\nmaterial = \"chrome\"\n",
+        )
+        .unwrap();
+        let choice = apply(&mut s, DEFAULT_TOLERANCE, true)[0].clone();
+        assert_eq!(choice.surface, Surface::Mesh, "{choice}");
+        assert!(choice.why.contains("ray-cast is exact"), "{choice}");
     }
 
     #[test]

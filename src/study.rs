@@ -14,7 +14,7 @@ use serde::Serialize;
 use crate::error::{Error, Result};
 use crate::reference::{analytic, compare, Reference};
 use crate::renderer::Renderer;
-use crate::scene::{MeshSource, Scene, Shading, SpecularModel};
+use crate::scene::{MeshSource, Scene, Shading, SpecularModel, Surface};
 use crate::{bench, material, mesh};
 
 /// A sphere with a small, sharp highlight (exponent 100) under a point light.
@@ -111,6 +111,8 @@ impl Study<'_> {
         let image = self.renderer.render_with_depth(scene, &meshes)?;
         let m = compare::against(&image, reference, 2.0).0;
         let (segments, subdivide) = match o.mesh {
+            // A ray-cast sphere has no tessellation.
+            _ if o.surface == Surface::RayCast => (0, 0),
             MeshSource::Sphere { segments } => (segments, o.subdivide),
             _ => (0, o.subdivide),
         };
@@ -118,7 +120,10 @@ impl Study<'_> {
             sweep: sweep.into(),
             scene: name.into(),
             material: material_name.into(),
-            shading: o.shading.name().into(),
+            shading: match o.surface {
+                Surface::RayCast => Surface::RayCast.name().into(),
+                Surface::Mesh => o.shading.name().into(),
+            },
             model: o.model.name().into(),
             segments,
             subdivide,
@@ -182,7 +187,11 @@ pub fn run(
     let total = Shading::ALL.len() * models.len() * (segments.len() + levels.len())
         + sizes.len() * Shading::ALL.len()
         + light_counts.len() * 2
-        + materials.len() * Shading::ALL.len() * calibration_segments.len();
+        + materials.len() * Shading::ALL.len() * calibration_segments.len()
+        // The ray-cast sphere: per model, per size, per material.
+        + models.len()
+        + sizes.len()
+        + materials.len();
     let mut study = Study {
         renderer,
         frames: options.frames,
@@ -203,6 +212,13 @@ pub fn run(
                     shading.name(),
                     model.name()
                 ));
+                study.measure("tessellation", "sphere", "sharp highlight", &scene, true)?;
+            }
+            if shading == Shading::Phong {
+                let mut scene = parse("sphere", SPHERE);
+                scene.set_model(model);
+                scene.objects[0].surface = Surface::RayCast;
+                step(format!("sphere ray-cast {}", model.name()));
                 study.measure("tessellation", "sphere", "sharp highlight", &scene, true)?;
             }
             for &level in levels {
@@ -227,6 +243,11 @@ pub fn run(
             step(format!("sphere {} at {size}x{size}", shading.name()));
             study.measure("pixels", "sphere", "sharp highlight", &scene, true)?;
         }
+        let mut scene = parse("sphere", SPHERE);
+        scene.objects[0].surface = Surface::RayCast;
+        scene.set_size(Some(size), Some(size))?;
+        step(format!("sphere ray-cast at {size}x{size}"));
+        study.measure("pixels", "sphere", "sharp highlight", &scene, true)?;
     }
     for &n in light_counts {
         for specialize in [true, false] {
@@ -262,6 +283,12 @@ pub fn run(
                 study.measure("calibration", "sphere", entry.name, &scene, false)?;
             }
         }
+        let mut scene = parse("sphere", SPHERE);
+        scene.set_size(Some(128), Some(128))?;
+        scene.objects[0].material = entry.material();
+        scene.objects[0].surface = Surface::RayCast;
+        step(format!("calibration {} ray-cast", entry.name));
+        study.measure("calibration", "sphere", entry.name, &scene, false)?;
     }
     Ok(study.points)
 }

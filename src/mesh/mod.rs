@@ -94,6 +94,11 @@ pub fn sphere_bound_radius() -> f64 {
     primitives::sphere_bound().1
 }
 
+/// The triangles of a ray-cast sphere's bounding polyhedron.
+pub fn sphere_bound_triangles() -> f64 {
+    (primitives::sphere_bound().0.indices.len() / 3) as f64
+}
+
 /// Builds every object's mesh; the first bad mesh file ends it.
 pub fn build_all(scene: &Scene) -> Result<Vec<Mesh>> {
     scene.objects.iter().map(build).collect()
