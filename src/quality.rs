@@ -17,8 +17,8 @@
 
 use std::fmt;
 
-use crate::scene::camera::Lens;
 use crate::mesh;
+use crate::scene::camera::Lens;
 use crate::scene::{MeshSource, Object, Scene, Shading, Surface};
 use crate::study::CALIBRATION_SEGMENTS;
 
@@ -307,10 +307,10 @@ mod tests {
         let mut s = Scene::parse(Path::new("t.toml"), "[[object]]\nmaterial = \"chrome\"\n[[object]]\nmaterial = \"black rubber\"\n[[object]]\nmesh = \"plane\"\nsubdivide = 3\nshading = \"gouraud\"\n").unwrap();
         let choices = apply(&mut s, DEFAULT_TOLERANCE, true);
         assert_eq!(choices.len(), 3);
-        for k in 0..2 {
-            assert_eq!(choices[k].surface, Surface::RayCast, "{}", choices[k]);
-            assert_eq!(s.objects[k].surface, Surface::RayCast);
-            assert_eq!(s.objects[k].shading, Shading::Phong);
+        for (choice, object) in choices.iter().zip(&s.objects).take(2) {
+            assert_eq!(choice.surface, Surface::RayCast, "{choice}");
+            assert_eq!(object.surface, Surface::RayCast);
+            assert_eq!(object.shading, Shading::Phong);
         }
         assert_eq!(choices[2].shading, Shading::Phong);
         assert_eq!(choices[2].surface, Surface::Mesh);

@@ -145,9 +145,12 @@ fn every_scene_validates_clean_with_best_practices() {
         Err(e) if !common::require_gpu() => return eprintln!("skipped: {e}"),
         Err(e) => panic!("{e}"),
     };
+    // Three shading modes each, and the scene as written where it ray-casts.
+    let ray_cast = rows.iter().filter(|r| r.mode == "ray-cast").count();
+    assert!(ray_cast >= 1, "scenes/ray-cast.toml runs as written");
     assert_eq!(
         rows.len(),
-        paths.len() * 3,
+        paths.len() * 3 + ray_cast,
         "no teardown rows: nothing reported at destruction"
     );
     for row in &rows {
