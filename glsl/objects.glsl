@@ -1,5 +1,6 @@
 // The per-object matrices (src/renderer.rs GpuObject), indexed by the push
-// constant draw.lights.z; read by mesh.vert, and by mesh.frag for ray casting.
+// constant draw.lights.z and read by mesh.vert; and the camera's kind, which
+// both stages of a ray-cast sphere need.
 
 struct Object {
     mat4 mvp;

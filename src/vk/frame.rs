@@ -222,7 +222,7 @@ impl Gpu {
         Ok(Gpu {
             pipelines: HashMap::new(),
             targets: None,
-            queries: QueryPool::timestamps(&device, 66)?,
+            queries: QueryPool::timestamps(&device, 2)?,
             fence: Fence::new(&device)?,
             command_buffer,
             command_pool,
@@ -518,11 +518,7 @@ impl Gpu {
         // waited for the GPU; the commands are valid for the render pass,
         // pipelines and buffers made by `upload`.
         self.submit_once(|cmd| unsafe {
-            d.cmd_reset_query_pool(cmd, self.queries.raw, 0, 66);
-            let every: usize = std::env::var("FLUSH_EVERY")
-                .ok()
-                .and_then(|v| v.parse().ok())
-                .unwrap_or(0);
+            d.cmd_reset_query_pool(cmd, self.queries.raw, 0, 2);
             d.cmd_write_timestamp(
                 cmd,
                 vk::PipelineStageFlags::TOP_OF_PIPE,
@@ -563,15 +559,7 @@ impl Gpu {
                 );
                 let mut bound = None;
                 let mut bound_viewport = None;
-                for (i, draw) in r.draws.iter().enumerate() {
-                    if every > 0 && i > 0 && i % every == 0 {
-                        d.cmd_write_timestamp(
-                            cmd,
-                            vk::PipelineStageFlags::BOTTOM_OF_PIPE,
-                            self.queries.raw,
-                            2 + (i / every) as u32,
-                        );
-                    }
+                for draw in &r.draws {
                     if bound_viewport != Some(draw.viewport) {
                         let [x, y, w, h] = draw.viewport;
                         let viewport = vk::Viewport {

@@ -176,7 +176,7 @@ pub fn graphics_pipeline(
     let frag = ShaderModule::new(device, frag_spv)?;
 
     // Ids 0-2 and 8-11 are glsl/lighting.glsl's, 3-7 glsl/output.glsl's
-    // (floats for the levels), 12 glsl/mesh.frag's.
+    // (floats for the levels), 12 glsl/objects.glsl's.
     let constants: [u32; 13] = [
         key.light_count,
         u32::from(key.specular_phong),
