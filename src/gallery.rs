@@ -10,7 +10,8 @@ use glam::DVec3;
 
 use crate::error::{Error, Result};
 use crate::material::{self, Material};
-use crate::renderer::{RenderedImage, Renderer};
+use crate::rendered::RenderedImage;
+use crate::renderer::Renderer;
 use crate::scene::{LightType, OutputFormat, Scene, Shading, SpecularModel};
 use crate::{mesh, quantize, text};
 

@@ -20,6 +20,7 @@ pub mod output;
 pub mod quality;
 pub mod quantize;
 pub mod reference;
+pub mod rendered;
 pub mod renderer;
 pub mod scene;
 mod shaders;
@@ -32,12 +33,15 @@ pub mod vk;
 use std::path::Path;
 
 pub use error::{Error, Result};
-pub use renderer::{RenderedImage, Renderer, RendererOptions};
+pub use rendered::RenderedImage;
+pub use renderer::{Renderer, RendererOptions};
 pub use scene::Scene;
 
-/// Loads a scene file, builds its meshes and renders it with a new renderer.
+/// Loads a scene file, runs the quality pass on it (`quality = "auto"`),
+/// builds its meshes and renders it with a new renderer.
 pub fn render_file(path: &Path, options: &RendererOptions) -> Result<RenderedImage> {
-    let scene = Scene::load(path)?;
+    let mut scene = Scene::load(path)?;
+    quality::resolve(&mut scene);
     let meshes = mesh::build_all(&scene)?;
     Renderer::new(options)?.render(&scene, &meshes)
 }

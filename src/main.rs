@@ -118,11 +118,12 @@ impl Overrides {
         if let Some(t) = self.tolerance {
             scene.set_auto_quality(t)?;
         }
+        let choices = shadelab::quality::resolve(&mut scene);
         if self.explain {
-            if scene.quality_choices.is_empty() {
+            if choices.is_empty() {
                 eprintln!("quality: no object is auto (set quality = \"auto\" or --tolerance)");
             }
-            for c in &scene.quality_choices {
+            for c in &choices {
                 eprintln!("quality: {c}");
             }
         }
@@ -852,9 +853,5 @@ fn parse_tolerance(s: &str) -> Result<f64, String> {
             .parse()
             .map_err(|_| format!("\"{s}\" is not a number or N/D"))?,
     };
-    if value.is_finite() && value > 0.0 && value <= 1.0 {
-        Ok(value)
-    } else {
-        Err(format!("{s}: the tolerance must be in (0, 1]"))
-    }
+    shadelab::scene::check_tolerance(value).map_err(|e| format!("{s}: the tolerance {e}"))
 }

@@ -8,7 +8,7 @@ use image::ImageEncoder;
 use std::path::Path;
 
 use crate::error::{Error, Result};
-use crate::renderer::RenderedImage;
+use crate::rendered::RenderedImage;
 
 /// Checks that `path` names a PNG file, before any rendering is done.
 pub fn check_png_path(path: &Path) -> Result<()> {

@@ -20,7 +20,10 @@ use std::fmt;
 use crate::mesh;
 use crate::scene::camera::Lens;
 use crate::scene::{MeshSource, Object, Scene, Shading, Surface};
-use crate::study::CALIBRATION_SEGMENTS;
+
+/// Sphere segments the study's calibration sweep measures, and so the
+/// tessellations `quality = "auto"` chooses among.
+pub const CALIBRATION_SEGMENTS: [u32; 11] = [8, 12, 16, 24, 32, 48, 64, 96, 128, 192, 256];
 
 /// The default tolerance: one level of 8-bit output.
 pub const DEFAULT_TOLERANCE: f64 = 1.0 / 255.0;
@@ -165,6 +168,14 @@ impl fmt::Display for Choice {
         }
         write!(f, ": {}", self.why)
     }
+}
+
+/// The quality pass a command runs on a parsed scene: chooses for every
+/// object marked `quality = "auto"` (or given `--tolerance`) within the
+/// scene's tolerance, applies the choice, and says what it chose and why.
+pub fn resolve(scene: &mut Scene) -> Vec<Choice> {
+    let tolerance = scene.lighting.tolerance;
+    apply(scene, tolerance, false)
 }
 
 /// Chooses shading and tessellation for every object marked auto (or all,

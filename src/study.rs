@@ -12,7 +12,9 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use crate::error::{Error, Result};
+use crate::quality::CALIBRATION_SEGMENTS;
 use crate::reference::{analytic, compare, Reference};
+use crate::rendered::RenderedImage;
 use crate::renderer::Renderer;
 use crate::scene::{MeshSource, Scene, Shading, SpecularModel, Surface};
 use crate::{bench, material, mesh};
@@ -144,8 +146,16 @@ impl Study<'_> {
     }
 }
 
-/// Sphere segments used by the calibration (and so by `quality = "auto"`).
-pub const CALIBRATION_SEGMENTS: [u32; 11] = [8, 12, 16, 24, 32, 48, 64, 96, 128, 192, 256];
+/// Renders `scene` on the GPU and measures it against the analytic reference
+/// (threshold 2/255 for `frac_over`); returns the metrics and the GPU image.
+pub fn gpu_against_analytic(
+    renderer: &mut Renderer,
+    scene: &Scene,
+) -> Result<(compare::Metrics, RenderedImage)> {
+    let exact = analytic::render(scene)?;
+    let gpu = renderer.render_with_depth(scene, &mesh::build_all(scene)?)?;
+    Ok((compare::against(&gpu, &exact, 2.0).0, gpu))
+}
 
 /// Runs every sweep; `progress` is told each point's description and the total.
 pub fn run(

@@ -119,7 +119,11 @@ pub fn run(
     // Every scene is read and checked before any device is touched.
     let scenes = paths
         .iter()
-        .map(|p| Scene::load(p))
+        .map(|p| {
+            let mut scene = Scene::load(p)?;
+            crate::quality::resolve(&mut scene);
+            Ok(scene)
+        })
         .collect::<Result<Vec<_>>>()?;
     let options = RendererOptions {
         validation: Validation {

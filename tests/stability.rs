@@ -14,7 +14,7 @@ fn scene(name: &str, text: &str) -> Scene {
 }
 
 fn against_analytic(r: &mut shadelab::Renderer, s: &Scene) -> compare::Metrics {
-    shadelab::reference::gpu_against_analytic(r, s).unwrap().0
+    shadelab::study::gpu_against_analytic(r, s).unwrap().0
 }
 
 fn pixel(img: &RenderedImage, x: u32, y: u32) -> [u8; 3] {

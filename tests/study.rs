@@ -112,14 +112,14 @@ fn auto_quality_meets_its_tolerance_with_less_than_brute_tessellation() {
         return;
     };
     let measure = |r: &mut shadelab::Renderer, s: &Scene| {
-        let (metrics, gpu) = shadelab::reference::gpu_against_analytic(r, s).unwrap();
+        let (metrics, gpu) = shadelab::study::gpu_against_analytic(r, s).unwrap();
         (metrics, gpu.triangles)
     };
     let mut auto = Scene::load(Path::new("scenes/materials-grid.toml")).unwrap();
     auto.set_size(Some(512), Some(512)).unwrap();
     let mut brute = auto.clone();
     auto.set_auto_quality(1.0 / 255.0).unwrap();
-    for c in &auto.quality_choices {
+    for c in &shadelab::quality::resolve(&mut auto) {
         eprintln!("{c}");
     }
     let (a, a_tris) = measure(&mut r, &auto);

@@ -10,7 +10,7 @@ use serde::Serialize;
 use super::Reference;
 use crate::error::Result;
 use crate::output;
-use crate::renderer::RenderedImage;
+use crate::rendered::RenderedImage;
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Metrics {

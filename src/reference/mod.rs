@@ -12,21 +12,9 @@ pub mod raster;
 
 use glam::DVec3;
 
-use crate::error::Result;
 use crate::quantize;
-use crate::renderer::{RenderedImage, Renderer};
-use crate::scene::{Output, OutputFormat, Scene};
-
-/// Renders `scene` on the GPU and measures it against the analytic reference
-/// (threshold 2/255 for `frac_over`); returns the metrics and the GPU image.
-pub fn gpu_against_analytic(
-    renderer: &mut Renderer,
-    scene: &Scene,
-) -> Result<(compare::Metrics, RenderedImage)> {
-    let exact = analytic::render(scene)?;
-    let gpu = renderer.render_with_depth(scene, &crate::mesh::build_all(scene)?)?;
-    Ok((compare::against(&gpu, &exact, 2.0).0, gpu))
-}
+use crate::rendered::RenderedImage;
+use crate::scene::{Output, OutputFormat};
 
 /// A reference image, with which object (or -1, none) covers each pixel.
 #[derive(Debug, Clone)]

@@ -6,7 +6,7 @@
 pub mod camera;
 pub mod schema;
 
-use std::ops::Range;
+use std::ops::{Range, RangeInclusive};
 use std::path::{Path, PathBuf};
 
 use glam::{DMat4, DVec3};
@@ -25,6 +25,27 @@ use crate::material::{self, Material};
 /// Largest image side accepted from a scene (a sanity bound); the device's own,
 /// usually smaller, limit is checked when rendering.
 pub const MAX_IMAGE_SIDE: u32 = 65536;
+
+/// The sphere and torus segments a scene or `--segments` may ask for.
+pub const SEGMENTS: RangeInclusive<u32> = 3..=4096;
+
+fn segments_rule() -> String {
+    format!(
+        "must be between {} and {}",
+        SEGMENTS.start(),
+        SEGMENTS.end()
+    )
+}
+
+/// Checks a `quality = "auto"` tolerance (a fraction of full scale), as the
+/// scene key and `--tolerance` both take it; the error completes "tolerance ...".
+pub fn check_tolerance(t: f64) -> std::result::Result<f64, String> {
+    if t > 0.0 && t <= 1.0 {
+        Ok(t)
+    } else {
+        Err("must be in (0, 1] (1/255 is one 8-bit level)".into())
+    }
+}
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct Output {
@@ -117,8 +138,6 @@ pub struct Scene {
     pub lighting: Lighting,
     pub lights: Vec<Light>,
     pub objects: Vec<Object>,
-    /// What `quality = "auto"` chose for each auto object, and why.
-    pub quality_choices: Vec<crate::quality::Choice>,
 }
 
 impl Scene {
@@ -142,24 +161,17 @@ impl Scene {
             let message = e.message().trim().lines().collect::<Vec<_>>().join("; ");
             Error::input(loc, message)
         })?;
-        let mut scene = Resolver { path, text }.scene(raw)?;
-        let tolerance = scene.lighting.tolerance;
-        scene.quality_choices = crate::quality::apply(&mut scene, tolerance, false);
-        Ok(scene)
+        Resolver { path, text }.scene(raw)
     }
 
-    /// `--tolerance T`: every object gets `quality = "auto"` with tolerance `t`.
+    /// `--tolerance T`: every object gets `quality = "auto"` with tolerance
+    /// `t`. The choice itself is made afterwards, by `quality::resolve`.
     pub fn set_auto_quality(&mut self, t: f64) -> Result<()> {
-        if !(t > 0.0 && t <= 1.0) {
-            return Err(Error::Usage(format!(
-                "--tolerance must be in (0, 1] (1/255 is one 8-bit level), found {t}"
-            )));
-        }
+        check_tolerance(t).map_err(|e| Error::Usage(format!("--tolerance {e}, found {t}")))?;
         self.lighting.tolerance = t;
         for o in &mut self.objects {
             o.auto_quality = true;
         }
-        self.quality_choices = crate::quality::apply(self, t, true);
         Ok(())
     }
 
@@ -182,9 +194,10 @@ impl Scene {
 
     /// Sets the tessellation of every sphere and torus (the `--segments` option).
     pub fn set_segments(&mut self, segments: u32) -> Result<()> {
-        if !(3..=4096).contains(&segments) {
+        if !SEGMENTS.contains(&segments) {
             return Err(Error::Usage(format!(
-                "--segments must be between 3 and 4096, found {segments}"
+                "--segments {}, found {segments}",
+                segments_rule()
             )));
         }
         for o in &mut self.objects {
@@ -267,13 +280,9 @@ impl Resolver<'_> {
             specialize: raw.lighting.specialize,
             tolerance: {
                 let t = raw.lighting.tolerance.get_ref().0;
-                if !(t > 0.0 && t <= 1.0) {
-                    return Err(self.err(
-                        raw.lighting.tolerance.span(),
-                        "tolerance must be in (0, 1] (1/255 is one 8-bit level)",
-                    ));
-                }
-                t
+                check_tolerance(t).map_err(|e| {
+                    self.err(raw.lighting.tolerance.span(), format!("tolerance {e}"))
+                })?
             },
         };
         if raw.lights.len() > MAX_LIGHTS {
@@ -335,7 +344,6 @@ impl Resolver<'_> {
             lighting,
             lights,
             objects,
-            quality_choices: Vec::new(),
         })
     }
 
@@ -474,8 +482,8 @@ impl Resolver<'_> {
         let segments = *o.segments.get_ref();
         let mesh_name = o.mesh.get_ref();
         let mesh = match mesh_name.as_str() {
-            "sphere" | "torus" if !(3..=4096).contains(&segments) => {
-                return Err(self.err(o.segments.span(), "segments must be between 3 and 4096"));
+            "sphere" | "torus" if !SEGMENTS.contains(&segments) => {
+                return Err(self.err(o.segments.span(), format!("segments {}", segments_rule())));
             }
             "sphere" => MeshSource::Sphere { segments },
             "torus" => MeshSource::Torus { segments },

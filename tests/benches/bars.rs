@@ -32,6 +32,7 @@ fn main() {
         if auto {
             s.set_auto_quality(shadelab::quality::DEFAULT_TOLERANCE)
                 .unwrap();
+            shadelab::quality::resolve(&mut s);
         }
         s
     };
@@ -74,7 +75,7 @@ fn main() {
         "case", "triangles", "gpu ms", "wall ms", "bar ms", "P99", "met"
     );
     for ((name, scene, bar), b) in cases.iter().zip(&results) {
-        let (metrics, _) = shadelab::reference::gpu_against_analytic(&mut renderer, scene).unwrap();
+        let (metrics, _) = shadelab::study::gpu_against_analytic(&mut renderer, scene).unwrap();
         let met = b.gpu_ms.median <= *bar && (!name.starts_with("quality") || metrics.p99 <= 1.0);
         println!(
             "{name:<24} {:>10} {:>10.2} {:>10.2} {:>10.1} {:>8} {:>6}",

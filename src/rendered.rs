@@ -1,0 +1,59 @@
+//! The image a frame produces (`RenderedImage`): 8-bit RGBA pixels, top row
+//! first, with the 16-bit values, depth and frame statistics where they were
+//! asked for. The GPU renderer and the CPU references both produce one;
+//! `output` writes it to a file and `reference::compare` measures two.
+
+use crate::scene::OutputFormat;
+
+/// A rendered image with what it cost.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RenderedImage {
+    pub width: u32,
+    pub height: u32,
+    /// RGBA8, top row first.
+    pub rgba: Vec<u8>,
+    /// GPU time of the render pass, from the timestamp pair around it.
+    pub gpu_ms: Option<f64>,
+    pub triangles: usize,
+    /// Draw calls recorded (all in one command buffer and one render pass).
+    pub draws: usize,
+    /// Depth per pixel (1.0: nothing drawn), when asked for (`render_with_depth`).
+    pub depth: Option<Vec<f32>>,
+    /// The colour depth `rgba` was quantised to.
+    pub format: OutputFormat,
+    /// The 16-bit values, for `OutputFormat::Rgba16`.
+    pub rgba16: Option<Vec<u16>>,
+    /// The device could not render to `format`: a 16-bit target was quantised on the host.
+    pub quantized_on_host: bool,
+}
+
+impl RenderedImage {
+    /// An 8-bit image of `rgba` (tightly packed, top row first) with no frame statistics.
+    pub fn from_rgba(width: u32, height: u32, rgba: Vec<u8>) -> Self {
+        assert_eq!(rgba.len(), width as usize * height as usize * 4);
+        RenderedImage {
+            width,
+            height,
+            rgba,
+            gpu_ms: None,
+            triangles: 0,
+            draws: 0,
+            depth: None,
+            format: OutputFormat::Rgba8,
+            rgba16: None,
+            quantized_on_host: false,
+        }
+    }
+
+    /// Which pixels geometry covers, from the depth buffer.
+    pub fn coverage(&self) -> Option<Vec<bool>> {
+        self.depth
+            .as_ref()
+            .map(|d| d.iter().map(|z| *z < 1.0).collect())
+    }
+
+    pub fn pixel(&self, x: u32, y: u32) -> [u8; 4] {
+        let i = (y as usize * self.width as usize + x as usize) * 4;
+        self.rgba[i..i + 4].try_into().unwrap()
+    }
+}
