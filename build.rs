@@ -11,21 +11,14 @@
 use std::fs;
 use std::path::{Path, PathBuf};
 
-/// (file stem suffix, macros) for each compiled variant of the mesh shaders.
-const MESH_VARIANTS: &[(&str, &[&str])] = &[
-    ("flat", &["SHADING_FLAT"]),
-    ("gouraud", &["SHADING_GOURAUD"]),
-    ("phong", &["SHADING_PHONG"]),
-    ("flat_screen", &["SHADING_FLAT", "INTERP_SCREEN"]),
-    ("gouraud_screen", &["SHADING_GOURAUD", "INTERP_SCREEN"]),
-    ("phong_screen", &["SHADING_PHONG", "INTERP_SCREEN"]),
-    ("phong_ray_cast", &["SHADING_PHONG", "RAY_CAST"]),
-];
+// The one list of mesh shader variants, shared with `src/shaders`.
+include!("src/shaders/variants.rs");
 
 fn main() {
     let glsl = Path::new("glsl");
     let out_dir = PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets OUT_DIR"));
     println!("cargo:rerun-if-changed=glsl");
+    println!("cargo:rerun-if-changed=src/shaders/variants.rs");
 
     let compiler = shaderc::Compiler::new().expect("shaderc compiler");
     let mut failures = Vec::new();
@@ -43,16 +36,16 @@ fn main() {
         let source = fs::read_to_string(path).expect("read shader");
         let stem = path.file_stem().unwrap().to_string_lossy().into_owned();
         let ext = path.extension().unwrap().to_string_lossy().into_owned();
-        let variants: Vec<(String, &[&str])> = if stem == "mesh" {
+        let variants: Vec<(String, Vec<&str>)> = if stem == "mesh" {
             MESH_VARIANTS
                 .iter()
-                .map(|(name, macros)| (format!("{stem}_{name}"), *macros))
+                .map(|v| (format!("{stem}_{}", v.name), v.macros()))
                 .collect()
         } else {
-            vec![(stem.clone(), &[][..])]
+            vec![(stem.clone(), Vec::new())]
         };
         for (name, macros) in variants {
-            let options = compile_options(macros);
+            let options = compile_options(&macros);
             // The crate-relative path is the input name, so errors read `glsl/FILE:LINE: ...`.
             let input_name = format!("glsl/{}", path.file_name().unwrap().to_string_lossy());
             match compiler.compile_into_spirv(&source, kind, &input_name, "main", Some(&options)) {
@@ -65,6 +58,8 @@ fn main() {
         }
     }
 
+    write_spirv_table(&out_dir);
+
     if !failures.is_empty() {
         for failure in &failures {
             eprintln!("{failure}");
@@ -75,6 +70,21 @@ fn main() {
             failures.join("\n")
         );
     }
+}
+
+/// `MESH_SPIRV`: each variant's (vertex, fragment) SPIR-V, in `MESH_VARIANTS` order.
+fn write_spirv_table(out_dir: &Path) {
+    let mut table =
+        String::from("pub const MESH_SPIRV: [(&[u8], &[u8]); MESH_VARIANTS.len()] = [\n");
+    for v in MESH_VARIANTS {
+        let spv = |ext: &str| {
+            let path = out_dir.join(format!("mesh_{}.{ext}.spv", v.name));
+            format!("include_bytes!({:?})", path.display().to_string())
+        };
+        table.push_str(&format!("    ({}, {}),\n", spv("vert"), spv("frag")));
+    }
+    table.push_str("];\n");
+    fs::write(out_dir.join("mesh_spirv.rs"), table).expect("write mesh_spirv.rs");
 }
 
 fn stage_kind(path: &Path) -> Option<shaderc::ShaderKind> {

@@ -12,11 +12,12 @@ use crate::light::GpuFrame;
 use crate::light::LightKind;
 use crate::material::{GpuDraw, GpuMaterial};
 use crate::mesh::Mesh;
-use crate::quantize::{self, expand_to_8};
+use crate::quantize;
 use crate::rendered::RenderedImage;
 use crate::scene::camera::Lens;
 use crate::scene::{ColorSpace, Cull, Interpolation, OutputFormat, Scene, SpecularModel, Surface};
-use crate::vk::{self, Draw, FrameInput, Gpu, MessageLog, PipelineKey, Validation};
+use crate::vk::conv::{decode, vk_format};
+use crate::vk::{self, Draw, FrameInput, Gpu, MessageLog, PipelineKey, Validation, Vertex};
 
 /// `Object` in `glsl/mesh.vert`, std430: column-major matrices.
 #[repr(C)]
@@ -84,6 +85,7 @@ impl Renderer {
 
     /// Makes an API mistake on purpose (for the tests of the validation net).
     #[doc(hidden)]
+    #[cfg(feature = "fault-injection")]
     pub fn inject_fault(&mut self, fault: vk::Fault) -> Result<()> {
         self.gpu.inject_fault(fault)
     }
@@ -163,16 +165,22 @@ impl Renderer {
         };
         let dither_on_host = scene.output.dither && !on_device;
 
-        let mut vertices: Vec<f32> = Vec::new();
+        let mut vertices: Vec<Vertex> = Vec::new();
         let mut indices: Vec<u32> = Vec::new();
         let mut objects = Vec::with_capacity(meshes.len());
         let mut draws = Vec::with_capacity(meshes.len());
 
         for (index, (object, mesh)) in scene.objects.iter().zip(meshes).enumerate() {
-            let base_vertex = (vertices.len() / 6) as i32;
-            for (p, n) in mesh.positions.iter().zip(&mesh.normals) {
-                vertices.extend([p.x, p.y, p.z, n.x, n.y, n.z].map(|x| x as f32));
-            }
+            let base_vertex = vertices.len() as i32;
+            vertices.extend(
+                mesh.positions
+                    .iter()
+                    .zip(&mesh.normals)
+                    .map(|(p, n)| Vertex {
+                        position: p.as_vec3().to_array(),
+                        normal: n.as_vec3().to_array(),
+                    }),
+            );
             let first_index = indices.len() as u32;
             indices.extend_from_slice(&mesh.indices);
             objects.push(GpuObject::new(&scene.transforms(object)));
@@ -210,7 +218,6 @@ impl Renderer {
                 first_index,
                 index_count: mesh.indices.len() as u32,
                 vertex_offset: base_vertex,
-                object: index as u32,
                 constants: GpuDraw {
                     material: GpuMaterial::from(&object.material),
                     lights: [lights.start as u32, lights.len() as u32, index as u32, 0],
@@ -259,119 +266,4 @@ pub struct Prepared {
     dither_on_host: bool,
     pub triangles: usize,
     pub draws: usize,
-}
-
-/// The Vulkan format each output format renders to.
-pub fn vk_format(format: OutputFormat) -> vk::Format {
-    use vk::Format;
-    match format {
-        OutputFormat::Rgba8 => Format::R8G8B8A8_UNORM,
-        OutputFormat::Rgb565 => Format::R5G6B5_UNORM_PACK16,
-        OutputFormat::Rgb5a1 => Format::R5G5B5A1_UNORM_PACK16,
-        OutputFormat::Rgba16 => Format::R16G16B16A16_UNORM,
-    }
-}
-
-/// Fills `image.rgba` (8 bits, low depths expanded by bit replication) and,
-/// for 16-bit output, `image.rgba16`, from the target's texels. A 16-bit
-/// target standing in for an unsupported format is quantised here, dithering
-/// covered pixels as the shader would.
-fn decode(image: &mut RenderedImage, target: vk::Format, texels: &[u8], dither: bool) {
-    use vk::Format;
-    let bits = image.format.bits();
-    let pixel = |levels: [u32; 3]| {
-        [
-            expand_to_8(levels[0], bits[0]),
-            expand_to_8(levels[1], bits[1]),
-            expand_to_8(levels[2], bits[2]),
-            255,
-        ]
-    };
-    let halves = || {
-        texels
-            .chunks_exact(2)
-            .map(|b| u32::from(u16::from_le_bytes([b[0], b[1]])))
-    };
-    image.rgba = match target {
-        Format::R8G8B8A8_UNORM => texels.to_vec(),
-        Format::R5G6B5_UNORM_PACK16 => halves()
-            .flat_map(|v| pixel([v >> 11, (v >> 5) & 63, v & 31]))
-            .collect(),
-        Format::R5G5B5A1_UNORM_PACK16 => halves()
-            .flat_map(|v| pixel([v >> 11, (v >> 6) & 31, (v >> 1) & 31]))
-            .collect(),
-        _ => {
-            let wide: Vec<u16> = halves().map(|v| v as u16).collect();
-            let width = image.width as usize;
-            let covered = image.coverage();
-            let out = wide
-                .chunks_exact(4)
-                .enumerate()
-                .flat_map(|(i, p)| {
-                    if image.format == OutputFormat::Rgba16 {
-                        return pixel([p[0], p[1], p[2]].map(u32::from));
-                    }
-                    let c = DVec3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])) / 65535.0;
-                    let d = dither && covered.as_ref().is_some_and(|c| c[i]);
-                    pixel(quantize::quantize(c, i % width, i / width, image.format, d))
-                })
-                .collect();
-            if image.format == OutputFormat::Rgba16 {
-                image.rgba16 = Some(wide);
-            }
-            out
-        }
-    };
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// A device that cannot render rgb565 renders 16 bits a channel; the host
-    /// quantises by the shader's rule, so both paths agree.
-    #[test]
-    fn the_host_fallback_quantises_like_the_shader() {
-        let values = [0.0, 0.1234, 0.5, 0.77, 1.0];
-        let mut texels = Vec::new();
-        for v in values {
-            for _ in 0..3 {
-                texels.extend_from_slice(&((v * 65535.0f64).round() as u16).to_le_bytes());
-            }
-            texels.extend_from_slice(&u16::MAX.to_le_bytes());
-        }
-        let mut image = RenderedImage::from_rgba(5, 1, vec![0; 20]);
-        image.format = OutputFormat::Rgb565;
-        decode(&mut image, vk::Format::R16G16B16A16_UNORM, &texels, false);
-        for (i, v) in values.iter().enumerate() {
-            let levels = quantize::quantize(DVec3::splat(*v), i, 0, OutputFormat::Rgb565, false);
-            assert_eq!(image.rgba[i * 4], expand_to_8(levels[0], 5), "{v}");
-            assert_eq!(image.rgba[i * 4 + 1], expand_to_8(levels[1], 6), "{v}");
-        }
-        assert!(image.rgba16.is_none(), "only rgba16 output keeps 16 bits");
-    }
-
-    #[test]
-    fn packed_texels_decode_by_their_bit_layouts() {
-        // R5G6B5: r = 31, g = 0, b = 16; R5G5B5A1: r = 0, g = 31, b = 1, a = 1.
-        let r565: u16 = (31 << 11) | 16;
-        let r5551: u16 = (31 << 6) | (1 << 1) | 1;
-        let mut image = RenderedImage::from_rgba(1, 1, vec![0; 4]);
-        image.format = OutputFormat::Rgb565;
-        decode(
-            &mut image,
-            vk::Format::R5G6B5_UNORM_PACK16,
-            &r565.to_le_bytes(),
-            false,
-        );
-        assert_eq!(image.rgba, [255, 0, expand_to_8(16, 5), 255]);
-        image.format = OutputFormat::Rgb5a1;
-        decode(
-            &mut image,
-            vk::Format::R5G5B5A1_UNORM_PACK16,
-            &r5551.to_le_bytes(),
-            false,
-        );
-        assert_eq!(image.rgba, [0, 255, expand_to_8(1, 5), 255]);
-    }
 }

@@ -26,7 +26,10 @@ fn module_path(file: &Path) -> Vec<String> {
         .iter()
         .map(|p| p.to_string_lossy().trim_end_matches(".rs").to_owned())
         .collect();
-    if matches!(parts.last().map(String::as_str), Some("mod" | "lib" | "main")) {
+    if matches!(
+        parts.last().map(String::as_str),
+        Some("mod" | "lib" | "main")
+    ) {
         parts.pop();
     }
     parts
@@ -213,7 +216,10 @@ fn modules_depend_on_each_other_one_way() {
             }
         }
         if k == 0 {
-            assert!(!edges.is_empty(), "no module references were found in the library");
+            assert!(
+                !edges.is_empty(),
+                "no module references were found in the library"
+            );
         }
     }
 }
@@ -253,7 +259,11 @@ fn find_cycle(graph: &BTreeMap<String, BTreeMap<String, String>>) -> Option<Vec<
 #[test]
 fn the_cycle_finder_finds_a_planted_cycle() {
     let mut graph: BTreeMap<String, BTreeMap<String, String>> = BTreeMap::new();
-    for (a, b) in [("scene", "quality"), ("quality", "study"), ("study", "scene")] {
+    for (a, b) in [
+        ("scene", "quality"),
+        ("quality", "study"),
+        ("study", "scene"),
+    ] {
         graph
             .entry(a.into())
             .or_default()
@@ -310,5 +320,9 @@ fn no_function_is_longer_than_150_lines() {
             }
         }
     }
-    assert!(long.is_empty(), "functions over 150 lines:\n{}", long.join("\n"));
+    assert!(
+        long.is_empty(),
+        "functions over 150 lines:\n{}",
+        long.join("\n")
+    );
 }

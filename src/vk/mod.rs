@@ -1,20 +1,38 @@
 //! Everything that touches Vulkan, and the one place `unsafe` is allowed.
-//! Split as the spec's chapters are: instance and debug messenger, device
-//! choice, memory, pipelines, and frame recording with readback.
+//! One file per phase, as wgpu-hal splits its Vulkan backend:
+//!
+//! - `instance`: the instance and its debug messenger (the validation log);
+//! - `device`: device choice (with the reason each device was rejected) and
+//!   the logical device;
+//! - `memory`: buffers and images with their allocations; `objects`: the
+//!   RAII wrappers of the other handles;
+//! - `pipeline`: render pass, layouts, the vertex layout, the
+//!   specialization constants and the graphics pipelines;
+//! - `command`: submission and the barrier helpers;
+//! - `upload`: staging and the buffers a frame keeps resident;
+//! - `target`: render targets and readback;
+//! - `conv`: format conversion and texel decoding;
+//! - `frame`: the recording of one frame.
 
+mod command;
+pub(crate) mod conv;
 mod device;
+#[cfg(feature = "fault-injection")]
 mod fault;
 mod frame;
 mod instance;
 mod memory;
 mod objects;
 mod pipeline;
+mod target;
+mod upload;
 
 /// Colour formats are chosen outside `vk` (by the output's colour depth).
 pub use ash::vk::Format;
 pub use device::{choose, enumerate, version_string, Device, DeviceInfo};
-#[doc(hidden)]
+#[cfg(feature = "fault-injection")]
 pub use fault::Fault;
-pub use frame::{Draw, FrameInput, FrameOutput, Gpu, Resident};
+pub(crate) use frame::Gpu;
 pub use instance::{Instance, Message, MessageLog, Severity, Validation};
-pub use pipeline::PipelineKey;
+pub(crate) use pipeline::{PipelineKey, Vertex};
+pub(crate) use upload::{Draw, FrameInput, Resident};

@@ -158,8 +158,121 @@ pub fn layouts(device: &Arc<Device>) -> Result<(DescriptorSetLayout, PipelineLay
     Ok((set_layout, PipelineLayout::from_raw(device, raw)))
 }
 
-/// Position and normal, f32 each; what `renderer` uploads.
-pub const VERTEX_STRIDE: u32 = 24;
+/// One vertex as `renderer` uploads it and `glsl/mesh.vert` reads it.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct Vertex {
+    pub position: [f32; 3],
+    pub normal: [f32; 3],
+}
+
+impl Vertex {
+    /// (location, the GLSL input's name, format, offset) of each field.
+    pub const FIELDS: [(u32, &'static str, vk::Format, usize); 2] = [
+        (
+            0,
+            "in_position",
+            vk::Format::R32G32B32_SFLOAT,
+            std::mem::offset_of!(Vertex, position),
+        ),
+        (
+            1,
+            "in_normal",
+            vk::Format::R32G32B32_SFLOAT,
+            std::mem::offset_of!(Vertex, normal),
+        ),
+    ];
+
+    fn attributes() -> [vk::VertexInputAttributeDescription; 2] {
+        Self::FIELDS.map(
+            |(location, _, format, offset)| vk::VertexInputAttributeDescription {
+                location,
+                binding: 0,
+                format,
+                offset: offset as u32,
+            },
+        )
+    }
+}
+
+/// The specialization constants of the mesh shaders, in `constant_id`
+/// order, 4 bytes each (booleans as VkBool32): ids 0-2 and 8-11 are
+/// `glsl/lighting.glsl`'s, 3-7 `glsl/output.glsl`'s, 12 `glsl/objects.glsl`'s.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct SpecConstants {
+    pub light_count: u32,
+    pub specular_phong: u32,
+    pub local_viewer: u32,
+    pub encode_srgb: u32,
+    pub dither: u32,
+    pub levels_r: f32,
+    pub levels_g: f32,
+    pub levels_b: f32,
+    pub general: u32,
+    pub any_positional: u32,
+    pub any_spot: u32,
+    pub first_light: u32,
+    pub orthographic: u32,
+}
+
+impl SpecConstants {
+    /// (constant_id, the GLSL constant's name and type, offset) of each field.
+    pub const FIELDS: [(u32, &'static str, &'static str, usize); 13] = {
+        use std::mem::offset_of;
+        [
+            (0, "LIGHT_COUNT", "int", offset_of!(Self, light_count)),
+            (
+                1,
+                "SPECULAR_PHONG",
+                "bool",
+                offset_of!(Self, specular_phong),
+            ),
+            (2, "LOCAL_VIEWER", "bool", offset_of!(Self, local_viewer)),
+            (3, "ENCODE_SRGB", "bool", offset_of!(Self, encode_srgb)),
+            (4, "DITHER", "bool", offset_of!(Self, dither)),
+            (5, "LEVELS_R", "float", offset_of!(Self, levels_r)),
+            (6, "LEVELS_G", "float", offset_of!(Self, levels_g)),
+            (7, "LEVELS_B", "float", offset_of!(Self, levels_b)),
+            (8, "GENERAL", "bool", offset_of!(Self, general)),
+            (
+                9,
+                "ANY_POSITIONAL",
+                "bool",
+                offset_of!(Self, any_positional),
+            ),
+            (10, "ANY_SPOT", "bool", offset_of!(Self, any_spot)),
+            (11, "FIRST_LIGHT", "int", offset_of!(Self, first_light)),
+            (12, "ORTHOGRAPHIC", "bool", offset_of!(Self, orthographic)),
+        ]
+    };
+
+    pub fn of(key: &PipelineKey) -> Self {
+        SpecConstants {
+            light_count: key.light_count,
+            specular_phong: key.specular_phong.into(),
+            local_viewer: key.local_viewer.into(),
+            encode_srgb: key.encode_srgb.into(),
+            dither: key.dither.into(),
+            levels_r: key.levels[0] as f32,
+            levels_g: key.levels[1] as f32,
+            levels_b: key.levels[2] as f32,
+            general: key.general.into(),
+            any_positional: key.any_positional.into(),
+            any_spot: key.any_spot.into(),
+            first_light: key.first_light,
+            orthographic: key.orthographic.into(),
+        }
+    }
+
+    fn map_entries() -> [vk::SpecializationMapEntry; 13] {
+        Self::FIELDS.map(|(constant_id, _, _, offset)| vk::SpecializationMapEntry {
+            constant_id,
+            offset: offset as u32,
+            size: 4,
+        })
+    }
+}
 
 pub fn graphics_pipeline(
     device: &Arc<Device>,
@@ -168,39 +281,18 @@ pub fn graphics_pipeline(
     key: &PipelineKey,
 ) -> Result<Pipeline> {
     let (vert_spv, frag_spv) = if key.ray_cast {
-        crate::shaders::ray_cast_sphere()
+        crate::shaders::mesh(key.shading, key.interpolation, true)
     } else {
-        crate::shaders::mesh(key.shading, key.interpolation)
+        crate::shaders::mesh(key.shading, key.interpolation, false)
     };
     let vert = ShaderModule::new(device, vert_spv)?;
     let frag = ShaderModule::new(device, frag_spv)?;
 
-    // Ids 0-2 and 8-11 are glsl/lighting.glsl's, 3-7 glsl/output.glsl's
-    // (floats for the levels), 12 glsl/objects.glsl's.
-    let constants: [u32; 13] = [
-        key.light_count,
-        u32::from(key.specular_phong),
-        u32::from(key.local_viewer),
-        u32::from(key.encode_srgb),
-        u32::from(key.dither),
-        (key.levels[0] as f32).to_bits(),
-        (key.levels[1] as f32).to_bits(),
-        (key.levels[2] as f32).to_bits(),
-        u32::from(key.general),
-        u32::from(key.any_positional),
-        u32::from(key.any_spot),
-        key.first_light,
-        u32::from(key.orthographic),
-    ];
-    let entries =
-        std::array::from_fn::<_, 13, _>(|id| id as u32).map(|id| vk::SpecializationMapEntry {
-            constant_id: id,
-            offset: id * 4,
-            size: 4,
-        });
+    let constants = SpecConstants::of(key);
+    let entries = SpecConstants::map_entries();
     let spec = vk::SpecializationInfo::default()
         .map_entries(&entries)
-        .data(bytemuck::cast_slice(&constants));
+        .data(bytemuck::bytes_of(&constants));
     let stages = [
         vk::PipelineShaderStageCreateInfo::default()
             .stage(vk::ShaderStageFlags::VERTEX)
@@ -215,23 +307,10 @@ pub fn graphics_pipeline(
     ];
     let bindings = [vk::VertexInputBindingDescription {
         binding: 0,
-        stride: VERTEX_STRIDE,
+        stride: std::mem::size_of::<Vertex>() as u32,
         input_rate: vk::VertexInputRate::VERTEX,
     }];
-    let attributes = [
-        vk::VertexInputAttributeDescription {
-            location: 0,
-            binding: 0,
-            format: vk::Format::R32G32B32_SFLOAT,
-            offset: 0,
-        },
-        vk::VertexInputAttributeDescription {
-            location: 1,
-            binding: 0,
-            format: vk::Format::R32G32B32_SFLOAT,
-            offset: 12,
-        },
-    ];
+    let attributes = Vertex::attributes();
     // A ray-cast sphere finds its normals per pixel: its shader reads positions only.
     let used = if key.ray_cast { 1 } else { 2 };
     let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
@@ -288,4 +367,74 @@ pub fn graphics_pipeline(
     .map_err(|(_, r)| r)
     .check("vkCreateGraphicsPipelines")?[0];
     Ok(Pipeline::from_raw(device, raw))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The GLSL declarations matching `pattern` ("constant_id" or
+    /// "location"): (number, type, name), from every file in `glsl/`.
+    fn declarations(file_filter: &str, pattern: &str) -> Vec<(u32, String, String)> {
+        let mut found = Vec::new();
+        for entry in std::fs::read_dir("glsl").unwrap() {
+            let path = entry.unwrap().path();
+            if !path.to_string_lossy().contains(file_filter) {
+                continue;
+            }
+            for line in std::fs::read_to_string(&path).unwrap().lines() {
+                let Some(rest) = line.trim().strip_prefix(&format!("layout({pattern} = ")) else {
+                    continue;
+                };
+                let (number, decl) = rest.split_once(')').unwrap();
+                let words: Vec<&str> = decl
+                    .split(|c: char| c.is_whitespace() || c == ';' || c == '=')
+                    .filter(|w| !w.is_empty())
+                    .collect();
+                // `const TYPE NAME ...` or `in TYPE NAME`.
+                let (ty, name) = (words[1], words[2]);
+                found.push((
+                    number.trim().parse().unwrap(),
+                    ty.to_owned(),
+                    name.to_owned(),
+                ));
+            }
+        }
+        found.sort();
+        found
+    }
+
+    #[test]
+    fn the_vertex_layout_matches_the_vertex_shader() {
+        let inputs = declarations("mesh.vert", "location");
+        let ours: Vec<(u32, String, String)> = Vertex::FIELDS
+            .iter()
+            .map(|(location, name, format, _)| {
+                assert_eq!(*format, vk::Format::R32G32B32_SFLOAT);
+                (*location, "vec3".to_owned(), (*name).to_owned())
+            })
+            .collect();
+        assert_eq!(ours, inputs);
+        assert_eq!(std::mem::size_of::<Vertex>(), 24);
+        assert_eq!(Vertex::FIELDS[1].3, 12);
+    }
+
+    #[test]
+    fn the_specialization_constants_match_the_shaders() {
+        let declared = declarations(".glsl", "constant_id");
+        let ours: Vec<(u32, String, String)> = SpecConstants::FIELDS
+            .iter()
+            .map(|(id, name, ty, _)| (*id, (*ty).to_owned(), (*name).to_owned()))
+            .collect();
+        assert_eq!(ours, declared);
+        for (i, (id, _, _, offset)) in SpecConstants::FIELDS.iter().enumerate() {
+            assert_eq!(*id as usize, i);
+            assert_eq!(
+                *offset,
+                i * 4,
+                "constant {id} is 4 bytes after the one before"
+            );
+        }
+        assert_eq!(std::mem::size_of::<SpecConstants>(), 13 * 4);
+    }
 }

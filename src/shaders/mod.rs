@@ -1,0 +1,66 @@
+//! The SPIR-V build.rs compiled from `glsl/`, embedded in the binary. The
+//! variants are listed once, in `variants.rs`; build.rs writes the table of
+//! their SPIR-V (`mesh_spirv.rs`, in the same order) next to the modules.
+
+// Also read by build.rs, which alone calls `MeshVariant::macros`.
+#[allow(dead_code)]
+#[rustfmt::skip]
+mod variants;
+
+use crate::scene::{Interpolation, Shading};
+use variants::MESH_VARIANTS;
+
+// `MESH_SPIRV[i]`: the (vertex, fragment) SPIR-V of `MESH_VARIANTS[i]`.
+include!(concat!(env!("OUT_DIR"), "/mesh_spirv.rs"));
+
+fn shading_macro(shading: Shading) -> &'static str {
+    match shading {
+        Shading::Flat => "SHADING_FLAT",
+        Shading::Gouraud => "SHADING_GOURAUD",
+        Shading::Phong => "SHADING_PHONG",
+    }
+}
+
+/// The (vertex, fragment) SPIR-V of the mesh shaders for one variant; a
+/// ray-cast sphere is Phong-shaded with perspective-correct interpolation.
+pub fn mesh(
+    shading: Shading,
+    interpolation: Interpolation,
+    ray_cast: bool,
+) -> (&'static [u8], &'static [u8]) {
+    MESH_SPIRV[variant(shading, interpolation, ray_cast)]
+}
+
+fn variant(shading: Shading, interpolation: Interpolation, ray_cast: bool) -> usize {
+    let screen = interpolation == Interpolation::Screen;
+    MESH_VARIANTS
+        .iter()
+        .position(|v| {
+            v.shading == shading_macro(shading) && v.screen == screen && v.ray_cast == ray_cast
+        })
+        .unwrap_or_else(|| {
+            panic!("no shader variant for {shading:?} {interpolation:?}, ray cast {ray_cast}")
+        })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_pipeline_key_finds_its_variant_and_every_variant_is_used() {
+        let mut used = vec![false; MESH_VARIANTS.len()];
+        for shading in Shading::ALL {
+            for interpolation in [Interpolation::Perspective, Interpolation::Screen] {
+                used[variant(shading, interpolation, false)] = true;
+            }
+        }
+        used[variant(Shading::Phong, Interpolation::Perspective, true)] = true;
+        assert!(used.iter().all(|u| *u), "{used:?}");
+        for (vert, frag) in MESH_SPIRV {
+            // SPIR-V's magic number, little-endian.
+            assert_eq!(vert[..4], [0x03, 0x02, 0x23, 0x07]);
+            assert_eq!(frag[..4], [0x03, 0x02, 0x23, 0x07]);
+        }
+    }
+}

@@ -1,0 +1,39 @@
+// The compiled variants of glsl/mesh.{vert,frag}, listed once: build.rs
+// `include!`s this file to compile each, and `shaders` to find each one's
+// SPIR-V. Plain data, no imports, so both can read it.
+
+/// One variant: the macros it is compiled with, and the SPIR-V file stem.
+pub struct MeshVariant {
+    /// `mesh_NAME.{vert,frag}.spv` in OUT_DIR.
+    pub name: &'static str,
+    /// SHADING_FLAT | SHADING_GOURAUD | SHADING_PHONG.
+    pub shading: &'static str,
+    /// INTERP_SCREEN: screen-linear (the lecture's scan-line) interpolation.
+    pub screen: bool,
+    /// RAY_CAST: a sphere found per pixel inside its bounding polyhedron.
+    pub ray_cast: bool,
+}
+
+impl MeshVariant {
+    /// The preprocessor macros build.rs defines for this variant.
+    pub fn macros(&self) -> Vec<&'static str> {
+        let mut m = vec![self.shading];
+        if self.screen {
+            m.push("INTERP_SCREEN");
+        }
+        if self.ray_cast {
+            m.push("RAY_CAST");
+        }
+        m
+    }
+}
+
+pub const MESH_VARIANTS: &[MeshVariant] = &[
+    MeshVariant { name: "flat", shading: "SHADING_FLAT", screen: false, ray_cast: false },
+    MeshVariant { name: "gouraud", shading: "SHADING_GOURAUD", screen: false, ray_cast: false },
+    MeshVariant { name: "phong", shading: "SHADING_PHONG", screen: false, ray_cast: false },
+    MeshVariant { name: "flat_screen", shading: "SHADING_FLAT", screen: true, ray_cast: false },
+    MeshVariant { name: "gouraud_screen", shading: "SHADING_GOURAUD", screen: true, ray_cast: false },
+    MeshVariant { name: "phong_screen", shading: "SHADING_PHONG", screen: true, ray_cast: false },
+    MeshVariant { name: "phong_ray_cast", shading: "SHADING_PHONG", screen: false, ray_cast: true },
+];

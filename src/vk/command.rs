@@ -1,0 +1,117 @@
+//! Submission and synchronisation: one command buffer recorded, submitted and
+//! waited for at a time (`Commands`), and one small helper per barrier shape
+//! the frame needs, so no barrier is spelled out by hand at its use.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::device::Device;
+use super::objects::{CommandPool, Fence};
+use crate::error::{Result, VkCheck};
+
+/// A command pool with its one primary buffer and the fence a submission
+/// signals. Every submission is waited for before the next one is recorded.
+pub(crate) struct Commands {
+    buffer: vk::CommandBuffer,
+    fence: Fence,
+    /// Owns `buffer`; reset whole before each recording.
+    pool: CommandPool,
+    device: Arc<Device>,
+}
+
+impl Commands {
+    pub(crate) fn new(device: &Arc<Device>) -> Result<Commands> {
+        let pool = CommandPool::new(device)?;
+        Ok(Commands {
+            buffer: pool.allocate()?,
+            fence: Fence::new(device)?,
+            pool,
+            device: device.clone(),
+        })
+    }
+
+    /// Records `record` into the command buffer, submits it and waits.
+    pub(crate) fn submit_once(&self, record: impl FnOnce(vk::CommandBuffer)) -> Result<()> {
+        self.pool.reset()?;
+        let d = &self.device.raw;
+        let begin = vk::CommandBufferBeginInfo::default()
+            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+        // SAFETY: no submission is pending (each is waited for), so the buffer
+        // may be begun; `record` only records commands.
+        unsafe { d.begin_command_buffer(self.buffer, &begin) }.check("vkBeginCommandBuffer")?;
+        record(self.buffer);
+        // SAFETY: the buffer is in the recording state.
+        unsafe { d.end_command_buffer(self.buffer) }.check("vkEndCommandBuffer")?;
+        let cmds = [self.buffer];
+        let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
+        // SAFETY: the command buffer is fully recorded and not pending; the
+        // fence is unsignalled (reset after every wait).
+        unsafe {
+            d.queue_submit(self.device.queue, &submit, self.fence.raw)
+                .check("vkQueueSubmit")?;
+            d.wait_for_fences(&[self.fence.raw], true, u64::MAX)
+                .check("vkWaitForFences")?;
+            d.reset_fences(&[self.fence.raw]).check("vkResetFences")
+        }
+    }
+}
+
+/// Makes `access`-writes of `src` stages to whole buffers visible to
+/// `dst_access` in `dst` stages: one `vkCmdPipelineBarrier` for all of them.
+///
+/// # Safety
+/// `cmd` is recording, outside a render pass, and every buffer is live.
+pub(crate) unsafe fn buffer_barrier(
+    d: &ash::Device,
+    cmd: vk::CommandBuffer,
+    (src_stage, src_access): (vk::PipelineStageFlags, vk::AccessFlags),
+    dst_stage: vk::PipelineStageFlags,
+    buffers: &[(vk::Buffer, vk::AccessFlags)],
+) {
+    let barriers: Vec<vk::BufferMemoryBarrier> = buffers
+        .iter()
+        .map(|&(buffer, dst_access)| {
+            vk::BufferMemoryBarrier::default()
+                .src_access_mask(src_access)
+                .dst_access_mask(dst_access)
+                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .buffer(buffer)
+                .offset(0)
+                .size(vk::WHOLE_SIZE)
+        })
+        .collect();
+    // SAFETY: per this function's contract.
+    unsafe {
+        d.cmd_pipeline_barrier(
+            cmd,
+            src_stage,
+            dst_stage,
+            vk::DependencyFlags::empty(),
+            &[],
+            &barriers,
+            &[],
+        );
+    }
+}
+
+/// Transfer writes to `buffers` made visible to the host's reads (readback).
+///
+/// # Safety
+/// As for [`buffer_barrier`].
+pub(crate) unsafe fn transfer_to_host(d: &ash::Device, cmd: vk::CommandBuffer, buffer: vk::Buffer) {
+    // SAFETY: per this function's contract.
+    unsafe {
+        buffer_barrier(
+            d,
+            cmd,
+            (
+                vk::PipelineStageFlags::TRANSFER,
+                vk::AccessFlags::TRANSFER_WRITE,
+            ),
+            vk::PipelineStageFlags::HOST,
+            &[(buffer, vk::AccessFlags::HOST_READ)],
+        );
+    }
+}

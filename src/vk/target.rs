@@ -1,0 +1,200 @@
+//! Render targets and readback: the colour and depth images a frame draws
+//! into (with their framebuffer, remade only when the size or format
+//! changes), the render pass per colour format, and the host buffers the
+//! images are copied into and read back from, row by row at the device's
+//! preferred pitch.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::command;
+use super::device::Device;
+use super::memory::{Buffer, Image, MemoryLocation};
+use super::objects::{Framebuffer, RenderPass};
+use super::pipeline;
+use crate::error::{Result, VkCheck};
+
+/// The images one frame renders into.
+pub(crate) struct Targets {
+    pub(crate) extent: vk::Extent2D,
+    pub(crate) format: vk::Format,
+    pub(crate) framebuffer: Framebuffer,
+    pub(crate) colour: Image,
+    pub(crate) depth: Image,
+}
+
+impl Targets {
+    fn new(
+        d: &Arc<Device>,
+        render_pass: vk::RenderPass,
+        extent: vk::Extent2D,
+        format: vk::Format,
+    ) -> Result<Targets> {
+        let colour = Image::new(
+            d,
+            "colour target",
+            format,
+            extent,
+            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+            vk::ImageAspectFlags::COLOR,
+        )?;
+        let depth = Image::new(
+            d,
+            "depth target",
+            d.depth_format(),
+            extent,
+            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+            vk::ImageAspectFlags::DEPTH,
+        )?;
+        let views = [colour.view, depth.view];
+        let info = vk::FramebufferCreateInfo::default()
+            .render_pass(render_pass)
+            .attachments(&views)
+            .width(extent.width)
+            .height(extent.height)
+            .layers(1);
+        // SAFETY: the views match the render pass's attachments and extent.
+        let raw = unsafe { d.raw.create_framebuffer(&info, None) }.check("vkCreateFramebuffer")?;
+        Ok(Targets {
+            extent,
+            format,
+            framebuffer: Framebuffer::from_raw(d, raw),
+            colour,
+            depth,
+        })
+    }
+}
+
+/// The render pass per colour format and the current targets, remade only
+/// when a frame's size or format differs from the last one's.
+pub(crate) struct TargetCache {
+    current: Option<Targets>,
+    render_passes: HashMap<vk::Format, RenderPass>,
+    device: Arc<Device>,
+}
+
+impl TargetCache {
+    pub(crate) fn new(device: &Arc<Device>) -> TargetCache {
+        TargetCache {
+            current: None,
+            render_passes: HashMap::new(),
+            device: device.clone(),
+        }
+    }
+
+    /// The render pass for a colour format, made on first use.
+    pub(crate) fn render_pass(&mut self, format: vk::Format) -> Result<vk::RenderPass> {
+        if !self.render_passes.contains_key(&format) {
+            let pass = pipeline::render_pass(&self.device, format, self.device.depth_format())?;
+            self.render_passes.insert(format, pass);
+        }
+        Ok(self.render_passes[&format].raw)
+    }
+
+    /// Targets of this extent and format, made (or remade) when they differ.
+    pub(crate) fn get(&mut self, extent: vk::Extent2D, format: vk::Format) -> Result<&Targets> {
+        let stale = self
+            .current
+            .as_ref()
+            .is_none_or(|t| t.extent != extent || t.format != format);
+        if stale {
+            self.current = None;
+            let render_pass = self.render_pass(format)?;
+            self.current = Some(Targets::new(&self.device, render_pass, extent, format)?);
+        }
+        Ok(self.current.as_ref().expect("made above"))
+    }
+}
+
+/// A host buffer an image is copied into, rows padded to the device's
+/// preferred pitch, and read back row by row at that pitch.
+pub(crate) struct Readback {
+    buffer: Buffer,
+    texel: u64,
+    row_pitch: u64,
+    width: u32,
+    height: u32,
+}
+
+impl Readback {
+    pub(crate) fn new(
+        device: &Arc<Device>,
+        name: &str,
+        texel: u64,
+        (width, height): (u32, u32),
+    ) -> Result<Readback> {
+        let align = device
+            .limits
+            .optimal_buffer_copy_row_pitch_alignment
+            .max(texel);
+        let row_pitch = (u64::from(width) * texel).div_ceil(align) * align;
+        let buffer = Buffer::new(
+            device,
+            name,
+            row_pitch * u64::from(height),
+            vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuToCpu,
+        )?;
+        Ok(Readback {
+            buffer,
+            texel,
+            row_pitch,
+            width,
+            height,
+        })
+    }
+
+    /// Records the copy of `image` (in TRANSFER_SRC_OPTIMAL) and the barrier
+    /// that makes it visible to the host.
+    ///
+    /// # Safety
+    /// `cmd` is recording, outside a render pass, and `image` matches this readback's extent.
+    pub(crate) unsafe fn record(
+        &self,
+        d: &ash::Device,
+        cmd: vk::CommandBuffer,
+        image: vk::Image,
+        aspect: vk::ImageAspectFlags,
+    ) {
+        let region = [vk::BufferImageCopy {
+            buffer_offset: 0,
+            buffer_row_length: (self.row_pitch / self.texel) as u32,
+            buffer_image_height: 0,
+            image_subresource: vk::ImageSubresourceLayers {
+                aspect_mask: aspect,
+                mip_level: 0,
+                base_array_layer: 0,
+                layer_count: 1,
+            },
+            image_offset: vk::Offset3D::default(),
+            image_extent: vk::Extent3D {
+                width: self.width,
+                height: self.height,
+                depth: 1,
+            },
+        }];
+        // SAFETY: per this function's contract.
+        unsafe {
+            d.cmd_copy_image_to_buffer(
+                cmd,
+                image,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                self.buffer.raw,
+                &region,
+            );
+            command::transfer_to_host(d, cmd, self.buffer.raw);
+        }
+    }
+
+    /// The copied rows, tightly packed (after the submission has completed).
+    pub(crate) fn rows(&mut self) -> Vec<u8> {
+        let row = (u64::from(self.width) * self.texel) as usize;
+        let pitch = self.row_pitch as usize;
+        let bytes = self.buffer.mapped_mut();
+        (0..self.height as usize)
+            .flat_map(|y| bytes[y * pitch..y * pitch + row].iter().copied())
+            .collect()
+    }
+}

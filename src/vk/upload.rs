@@ -1,0 +1,235 @@
+//! Uploads and resident buffers: a frame's vertices and indices go through
+//! staging into device-local buffers, its uniforms and per-object matrices
+//! into host-visible ones, bound by one descriptor set. What stays on the
+//! device (`Resident`) can be drawn any number of times.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::command;
+use super::command::Commands;
+use super::device::Device;
+use super::memory::{Buffer, MemoryLocation};
+use super::objects::{DescriptorPool, DescriptorSetLayout};
+use super::pipeline::PipelineKey;
+use crate::error::{Result, VkCheck};
+use crate::material::GpuDraw;
+
+/// A frame's data resident on the device, ready to be drawn (again).
+pub struct Resident {
+    pub(crate) width: u32,
+    pub(crate) height: u32,
+    pub(crate) format: vk::Format,
+    pub(crate) clear: [f32; 4],
+    pub(crate) draws: Vec<Draw>,
+    pub(crate) has_geometry: bool,
+    pub(crate) index_type: vk::IndexType,
+    pub(crate) set: vk::DescriptorSet,
+    /// Owns `set`.
+    _pool: DescriptorPool,
+    pub(crate) vertices: Buffer,
+    pub(crate) indices: Buffer,
+    _frame_ubo: Buffer,
+    _objects: Buffer,
+}
+
+/// Indices are local to each draw (its vertex offset is separate), so 16
+/// bits do whenever no mesh has more than 65536 vertices: less to fetch.
+fn index_bytes(indices: &[u32]) -> (Vec<u8>, vk::IndexType) {
+    if indices.iter().all(|&i| i <= u32::from(u16::MAX)) {
+        let bytes = indices.iter().flat_map(|&i| (i as u16).to_ne_bytes());
+        (bytes.collect(), vk::IndexType::UINT16)
+    } else {
+        (
+            bytemuck::cast_slice(indices).to_vec(),
+            vk::IndexType::UINT32,
+        )
+    }
+}
+
+/// A device-local buffer of `usage` and the staging buffer holding `data` for it.
+fn staged(
+    device: &Arc<Device>,
+    name: &str,
+    data: &[u8],
+    usage: vk::BufferUsageFlags,
+) -> Result<(Buffer, Buffer)> {
+    let staging = Buffer::with_data(device, name, data, vk::BufferUsageFlags::TRANSFER_SRC)?;
+    let local = Buffer::new(
+        device,
+        name,
+        staging.size,
+        usage | vk::BufferUsageFlags::TRANSFER_DST,
+        MemoryLocation::GpuOnly,
+    )?;
+    Ok((staging, local))
+}
+
+/// One descriptor set from its own pool: binding 0 the frame uniforms,
+/// binding 1 the objects' storage buffer (see `pipeline::layouts`).
+fn descriptor_set(
+    device: &Arc<Device>,
+    layout: &DescriptorSetLayout,
+    frame_ubo: &Buffer,
+    objects: &Buffer,
+) -> Result<(DescriptorPool, vk::DescriptorSet)> {
+    let d = &device.raw;
+    let pool_sizes = [
+        vk::DescriptorPoolSize {
+            ty: vk::DescriptorType::UNIFORM_BUFFER,
+            descriptor_count: 1,
+        },
+        vk::DescriptorPoolSize {
+            ty: vk::DescriptorType::STORAGE_BUFFER,
+            descriptor_count: 1,
+        },
+    ];
+    let pool_info = vk::DescriptorPoolCreateInfo::default()
+        .max_sets(1)
+        .pool_sizes(&pool_sizes);
+    // SAFETY: a valid create info on a live device.
+    let pool = DescriptorPool::from_raw(
+        device,
+        unsafe { d.create_descriptor_pool(&pool_info, None) }.check("vkCreateDescriptorPool")?,
+    );
+    let set_layouts = [layout.raw];
+    let alloc = vk::DescriptorSetAllocateInfo::default()
+        .descriptor_pool(pool.raw)
+        .set_layouts(&set_layouts);
+    // SAFETY: the pool has room for exactly this set.
+    let set = unsafe { d.allocate_descriptor_sets(&alloc) }.check("vkAllocateDescriptorSets")?[0];
+    let whole = |b: &Buffer| {
+        [vk::DescriptorBufferInfo {
+            buffer: b.raw,
+            offset: 0,
+            range: vk::WHOLE_SIZE,
+        }]
+    };
+    let (ubo_info, object_info) = (whole(frame_ubo), whole(objects));
+    let writes = [
+        vk::WriteDescriptorSet::default()
+            .dst_set(set)
+            .dst_binding(0)
+            .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+            .buffer_info(&ubo_info),
+        vk::WriteDescriptorSet::default()
+            .dst_set(set)
+            .dst_binding(1)
+            .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+            .buffer_info(&object_info),
+    ];
+    // SAFETY: the set and buffers are live and not in use by the GPU.
+    unsafe { d.update_descriptor_sets(&writes, &[]) };
+    Ok((pool, set))
+}
+
+/// One draw call: a range of the frame's indices with its pipeline and material.
+#[derive(Debug, Clone, Copy)]
+pub struct Draw {
+    pub key: PipelineKey,
+    pub first_index: u32,
+    pub index_count: u32,
+    pub vertex_offset: i32,
+    pub constants: GpuDraw,
+    /// The viewport (and scissor) x, y, width, height in pixels.
+    pub viewport: [u32; 4],
+}
+
+/// What a frame draws, already laid out for the GPU.
+pub struct FrameInput<'a> {
+    pub width: u32,
+    pub height: u32,
+    pub clear: [f32; 4],
+    pub vertices: &'a [u8],
+    pub indices: &'a [u32],
+    /// The `Frame` uniform block.
+    pub frame: &'a [u8],
+    /// The `Objects` storage buffer.
+    pub objects: &'a [u8],
+    pub draws: &'a [Draw],
+    /// The colour target's format; every draw's key names the same.
+    pub format: vk::Format,
+}
+
+/// Uploads a frame's data: vertices and indices through staging into
+/// device-local buffers (waiting for the copies), uniforms and matrices into
+/// host-visible ones, and the descriptor set that binds them.
+pub(crate) fn upload(
+    device: &Arc<Device>,
+    commands: &Commands,
+    set_layout: &DescriptorSetLayout,
+    input: &FrameInput,
+) -> Result<Resident> {
+    let (index_bytes, index_type) = index_bytes(input.indices);
+    let (staging_vertices, vertices) = staged(
+        device,
+        "vertices",
+        input.vertices,
+        vk::BufferUsageFlags::VERTEX_BUFFER,
+    )?;
+    let (staging_indices, indices) = staged(
+        device,
+        "indices",
+        &index_bytes,
+        vk::BufferUsageFlags::INDEX_BUFFER,
+    )?;
+    // Uniforms are small and written once: host-visible is right.
+    let frame_ubo = Buffer::with_data(
+        device,
+        "frame uniforms",
+        input.frame,
+        vk::BufferUsageFlags::UNIFORM_BUFFER,
+    )?;
+    let objects = Buffer::with_data(
+        device,
+        "objects",
+        input.objects,
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+    )?;
+    let (pool, set) = descriptor_set(device, set_layout, &frame_ubo, &objects)?;
+
+    if !input.indices.is_empty() {
+        let d = &device.raw;
+        // SAFETY: both copies fit their buffers; the barrier makes the
+        // copies visible to vertex input before any draw.
+        commands.submit_once(|cmd| unsafe {
+            for (src, dst) in [(&staging_vertices, &vertices), (&staging_indices, &indices)] {
+                let region = [vk::BufferCopy {
+                    src_offset: 0,
+                    dst_offset: 0,
+                    size: src.size,
+                }];
+                d.cmd_copy_buffer(cmd, src.raw, dst.raw, &region);
+            }
+            command::buffer_barrier(
+                d,
+                cmd,
+                (
+                    vk::PipelineStageFlags::TRANSFER,
+                    vk::AccessFlags::TRANSFER_WRITE,
+                ),
+                vk::PipelineStageFlags::VERTEX_INPUT,
+                &[
+                    (vertices.raw, vk::AccessFlags::VERTEX_ATTRIBUTE_READ),
+                    (indices.raw, vk::AccessFlags::INDEX_READ),
+                ],
+            );
+        })?;
+    }
+    Ok(Resident {
+        width: input.width,
+        height: input.height,
+        format: input.format,
+        clear: input.clear,
+        draws: input.draws.to_vec(),
+        has_geometry: !input.indices.is_empty(),
+        index_type,
+        set,
+        _pool: pool,
+        vertices,
+        indices,
+        _frame_ubo: frame_ubo,
+        _objects: objects,
+    })
+}
