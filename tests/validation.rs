@@ -6,6 +6,7 @@
 
 mod common;
 
+use std::path::Path;
 use std::process::Command;
 
 use shadelab::vk::{Fault, Message, Severity, Validation};
@@ -204,4 +205,83 @@ fn validate_rejects_a_bad_scene_with_status_2() {
         stderr.contains("bad.toml:2:12: unknown material \"rubyy\"; did you mean \"ruby\"?"),
         "{stderr}"
     );
+}
+
+/// Every command that renders gets its renderer one way, which drains the
+/// validation log after the work and fails the command on any message, so
+/// `compare` and `bench` report what they see, as `render` and `gallery` do,
+/// and write nothing. The misuse is injected into the binary's renderer
+/// (`SHADELAB_INJECT_FAULT`, in builds with the `fault-injection` feature).
+#[test]
+fn every_rendering_command_reports_validation_messages() {
+    let dir = std::env::temp_dir().join(format!("shadelab-cli-log-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("out.png");
+    let out = out.to_str().unwrap();
+    let scene = "scenes/light-point.toml";
+    let small = ["--width", "32", "--height", "32"];
+    let commands: [Vec<&str>; 5] = [
+        [&["render", scene, "-o", out][..], &small].concat(),
+        [&["compare", scene, "--diff", out][..], &small].concat(),
+        [
+            &["bench", scene, "--frames", "2", "--warmup", "0"][..],
+            &small,
+        ]
+        .concat(),
+        [
+            &[
+                "bench",
+                scene,
+                "--frames",
+                "2",
+                "--warmup",
+                "0",
+                "--against-general",
+            ][..],
+            &small,
+        ]
+        .concat(),
+        vec!["gallery", "-o", out, "--cell", "16", "--no-labels"],
+    ];
+    for args in &commands {
+        let run = |validation: bool| {
+            let mut all = args.clone();
+            if validation {
+                all.push("--validation");
+            }
+            Command::new(env!("CARGO_BIN_EXE_shadelab"))
+                .args(&all)
+                .env("SHADELAB_INJECT_FAULT", "wrong-image-layout")
+                .output()
+                .unwrap()
+        };
+        let o = run(true);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        if o.status.code() == Some(1) && stderr.contains("no Vulkan") && !common::require_gpu() {
+            eprintln!("skipped: {stderr}");
+            return;
+        }
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {stderr}");
+        assert!(
+            stderr.contains("validation: ") && stderr.contains("VK_IMAGE_LAYOUT_UNDEFINED"),
+            "{args:?} must print the message: {stderr}"
+        );
+        assert!(
+            stderr.contains("validation message(s)"),
+            "{args:?}: {stderr}"
+        );
+        assert!(
+            !Path::new(out).exists(),
+            "{args:?} wrote {out} despite the message"
+        );
+        // Without the net the same misuse goes unseen: the command succeeds.
+        let o = run(false);
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let _ = std::fs::remove_file(out);
+    }
 }

@@ -120,7 +120,11 @@ pub const INSTALL_HINT: &str =
 /// mapped and unmapped every frame, and the page faults cost about a quarter
 /// of a frame (measured with perf on the 24-sphere benchmark). Keep them in the
 /// heap instead. Harmless for GPU drivers; done once per process.
-fn keep_large_allocations() {
+///
+/// This changes glibc's malloc for the whole host process, so the library
+/// never calls it by itself: a program opts in (the `shadelab` binary does,
+/// first thing in `main`).
+pub fn keep_large_allocations() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     {
         static ONCE: std::sync::Once = std::sync::Once::new();
@@ -137,7 +141,6 @@ fn keep_large_allocations() {
 
 impl Instance {
     pub fn new(validation: Validation) -> Result<Arc<Instance>> {
-        keep_large_allocations();
         // SAFETY: loading the system Vulkan loader runs its initialisers; the
         // library is kept loaded by `entry` for as long as the instance lives.
         let entry = unsafe { ash::Entry::load() }.map_err(|e| {

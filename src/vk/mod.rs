@@ -33,6 +33,6 @@ pub use device::{choose, enumerate, version_string, Device, DeviceInfo};
 #[cfg(feature = "fault-injection")]
 pub use fault::Fault;
 pub(crate) use frame::Gpu;
-pub use instance::{Instance, Message, MessageLog, Severity, Validation};
+pub use instance::{keep_large_allocations, Instance, Message, MessageLog, Severity, Validation};
 pub(crate) use pipeline::{PipelineKey, Vertex};
 pub(crate) use upload::{Draw, FrameInput, Resident};

@@ -1,0 +1,216 @@
+//! The command line, one file per command; this module holds what several
+//! share: the device options, the scene overrides, the one way a command
+//! gets a renderer (`with_renderer`, which always drains and reports the
+//! validation log), progress bars and the option value parsers.
+
+pub mod bench;
+pub mod color;
+pub mod compare;
+pub mod devices;
+pub mod gallery;
+pub mod materials;
+pub mod render;
+pub mod study;
+pub mod validate;
+
+use std::path::Path;
+
+use shadelab::scene::{ColorSpace, OutputFormat, Shading, SpecularModel};
+use shadelab::vk::{MessageLog, Validation};
+use shadelab::{Renderer, RendererOptions, Scene};
+
+#[derive(clap::Args)]
+pub struct DeviceArgs {
+    /// Enable the Khronos validation layer (with synchronization validation).
+    #[arg(long)]
+    validation: bool,
+    /// Device to use: its index or part of its name (see `shadelab devices`).
+    #[arg(long, value_name = "N|NAME")]
+    device: Option<String>,
+}
+
+impl DeviceArgs {
+    fn options(&self) -> RendererOptions {
+        RendererOptions {
+            validation: if self.validation {
+                Validation::STANDARD
+            } else {
+                Validation::OFF
+            },
+            device: self.device.clone(),
+        }
+    }
+}
+
+/// Creates the renderer `device` asks for, runs `work` with it, then drops
+/// it and reports every validation message it produced (those of its own
+/// destruction included). Any message fails the command, so a command
+/// writes its files after this returns, from what `work` gave back.
+pub fn with_renderer<T>(
+    device: &DeviceArgs,
+    work: impl FnOnce(&mut Renderer) -> anyhow::Result<T>,
+) -> anyhow::Result<T> {
+    let mut renderer = Renderer::new(&device.options())?;
+    let log = renderer.log();
+    inject_fault(&mut renderer)?;
+    let result = work(&mut renderer);
+    drop(renderer);
+    let reported = check_log(&log);
+    let value = result?;
+    reported?;
+    Ok(value)
+}
+
+/// Fails, after printing them, if the validation layers said anything.
+pub fn check_log(log: &MessageLog) -> anyhow::Result<()> {
+    let messages = log.take();
+    for m in &messages {
+        eprintln!("validation: {m}");
+    }
+    if !messages.is_empty() {
+        anyhow::bail!("{} validation message(s); no image written", messages.len());
+    }
+    Ok(())
+}
+
+/// `SHADELAB_INJECT_FAULT=wrong-image-layout` makes a deliberate API mistake
+/// in every renderer, so the tests can see each command report it. Only in
+/// builds with the `fault-injection` feature (the test builds).
+#[cfg(feature = "fault-injection")]
+fn inject_fault(renderer: &mut Renderer) -> anyhow::Result<()> {
+    use shadelab::vk::Fault;
+    let fault = match std::env::var("SHADELAB_INJECT_FAULT").as_deref() {
+        Ok("wrong-image-layout") => Fault::WrongImageLayout,
+        Ok("unsynchronized-writes") => Fault::UnsynchronizedWrites,
+        Ok("leak-buffer") => Fault::LeakBuffer,
+        _ => return Ok(()),
+    };
+    Ok(renderer.inject_fault(fault)?)
+}
+
+#[cfg(not(feature = "fault-injection"))]
+fn inject_fault(_: &mut Renderer) -> anyhow::Result<()> {
+    Ok(())
+}
+
+/// Changes to a loaded scene.
+#[derive(clap::Args)]
+pub struct Overrides {
+    #[arg(long)]
+    width: Option<u32>,
+    #[arg(long)]
+    height: Option<u32>,
+    /// Override every object's shading.
+    #[arg(long, value_enum)]
+    shading: Option<Shading>,
+    /// Override every object's specular model.
+    #[arg(long, value_enum)]
+    model: Option<SpecularModel>,
+    /// Set every sphere's and torus's segments.
+    #[arg(long)]
+    segments: Option<u32>,
+    /// Colour depth of the image.
+    #[arg(long, value_enum)]
+    format: Option<OutputFormat>,
+    /// Ordered dithering before quantisation.
+    #[arg(long)]
+    dither: bool,
+    /// linear: the lighting result stored as is (legacy OpenGL); srgb: encoded as sRGB.
+    #[arg(long, value_enum)]
+    color_space: Option<ColorSpace>,
+    /// Choose every object's shading and tessellation to keep the P99 error
+    /// against the analytic reference within T (a fraction, or N/255).
+    #[arg(long, value_name = "T", value_parser = parse_tolerance)]
+    tolerance: Option<f64>,
+    /// Print what quality = "auto" chose for each object, and why.
+    #[arg(long)]
+    explain: bool,
+}
+
+impl Overrides {
+    /// Loads a scene, applies the overrides, then runs the quality pass.
+    pub fn load(&self, path: &Path) -> shadelab::Result<Scene> {
+        let mut scene = Scene::load(path)?;
+        scene.set_size(self.width, self.height)?;
+        if let Some(s) = self.shading {
+            scene.set_shading(s);
+        }
+        if let Some(m) = self.model {
+            scene.set_model(m);
+        }
+        if let Some(s) = self.segments {
+            scene.set_segments(s)?;
+        }
+        if let Some(f) = self.format {
+            scene.output.format = f;
+        }
+        scene.output.dither |= self.dither;
+        if let Some(c) = self.color_space {
+            scene.output.color_space = c;
+        }
+        if let Some(t) = self.tolerance {
+            scene.set_auto_quality(t)?;
+        }
+        let choices = shadelab::quality::resolve(&mut scene);
+        if self.explain {
+            if choices.is_empty() {
+                eprintln!("quality: no object is auto (set quality = \"auto\" or --tolerance)");
+            }
+            for c in &choices {
+                eprintln!("quality: {c}");
+            }
+        }
+        Ok(scene)
+    }
+}
+
+/// A progress bar on stderr, drawn only when stderr is a terminal.
+pub fn progress_bar(len: u64, what: &str) -> indicatif::ProgressBar {
+    use std::io::IsTerminal;
+    if !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(len);
+    let style = indicatif::ProgressStyle::with_template(&format!(
+        "{{bar:40}} {{pos}}/{{len}} {what} {{elapsed}}"
+    ))
+    .expect("valid template");
+    bar.set_style(style);
+    bar
+}
+
+pub fn parse_vec3(s: &str) -> Result<glam::DVec3, String> {
+    let parts: Vec<f64> = s
+        .split(',')
+        .map(|p| {
+            p.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("\"{p}\" is not a number"))
+        })
+        .collect::<Result<_, _>>()?;
+    match parts.as_slice() {
+        [x, y, z] if parts.iter().all(|v| v.is_finite()) => Ok(glam::DVec3::new(*x, *y, *z)),
+        [_, _, _] => Err("components must be finite".into()),
+        _ => Err(format!(
+            "expected X,Y,Z, found {} component(s)",
+            parts.len()
+        )),
+    }
+}
+
+pub fn parse_color(s: &str) -> Result<glam::DVec3, String> {
+    shadelab::color::parse(s).map_err(|e| e.to_string())
+}
+
+fn parse_tolerance(s: &str) -> Result<f64, String> {
+    let number = |t: &str| {
+        t.trim()
+            .parse::<f64>()
+            .map_err(|_| format!("\"{s}\" is not a number or N/D"))
+    };
+    let value = match s.split_once('/') {
+        Some((n, d)) => number(n)? / number(d)?,
+        None => number(s)?,
+    };
+    shadelab::scene::check_tolerance(value).map_err(|e| format!("{s}: the tolerance {e}"))
+}

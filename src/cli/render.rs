@@ -1,0 +1,27 @@
+//! `shadelab render`: one scene file to one PNG.
+
+use std::path::PathBuf;
+
+use shadelab::{mesh, output};
+
+use super::{with_renderer, DeviceArgs, Overrides};
+
+#[derive(clap::Args)]
+pub struct Args {
+    scene: PathBuf,
+    #[arg(short, long, value_name = "OUT.png")]
+    output: PathBuf,
+    #[command(flatten)]
+    overrides: Overrides,
+    #[command(flatten)]
+    device: DeviceArgs,
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    output::check_png_path(&args.output)?;
+    let scene = args.overrides.load(&args.scene)?;
+    let meshes = mesh::build_all(&scene)?;
+    let image = with_renderer(&args.device, |r| Ok(r.render(&scene, &meshes)?))?;
+    output::write_png(&args.output, &image)?;
+    Ok(())
+}

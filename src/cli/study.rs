@@ -1,0 +1,72 @@
+//! `shadelab study`: the methods swept for time and error against the
+//! analytic reference; writes study.csv and the charts.
+
+use std::path::PathBuf;
+
+use shadelab::{chart, study};
+
+use super::{progress_bar, with_renderer, DeviceArgs};
+
+#[derive(clap::Args)]
+pub struct Args {
+    #[arg(short, long, value_name = "DIR", default_value = "study")]
+    output: PathBuf,
+    /// Frames timed per point.
+    #[arg(long, default_value_t = 7)]
+    frames: usize,
+    /// A small sweep (a few points of each kind).
+    #[arg(long)]
+    quick: bool,
+    #[command(flatten)]
+    device: DeviceArgs,
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let dir = study::output_dir(&args.output)?;
+    let options = study::Options {
+        frames: args.frames,
+        quick: args.quick,
+    };
+    let (device, points) = with_renderer(&args.device, |renderer| {
+        let mut bar: Option<indicatif::ProgressBar> = None;
+        let points = study::run(renderer, &options, |what, total| {
+            let b = bar.get_or_insert_with(|| progress_bar(total as u64, "points"));
+            b.set_message(what.to_owned());
+            b.inc(1);
+        })?;
+        if let Some(b) = bar {
+            b.finish_and_clear();
+        }
+        Ok((renderer.device_info().name.clone(), points))
+    })?;
+    study::write_csv(&points, &dir.join("study.csv"))?;
+    let charts = chart::all(&points, &dir)?;
+    println!(
+        "{} points on {device}: {}",
+        points.len(),
+        dir.join("study.csv").display()
+    );
+    for c in &charts {
+        println!("  {}", c.display());
+    }
+    for (sweep, title) in [
+        ("tessellation", "sphere"),
+        ("subdivision", "square under a close light"),
+    ] {
+        let of: Vec<&study::Point> = points.iter().filter(|p| p.sweep == sweep).collect();
+        println!("Pareto front, {title} (GPU ms, mean |d|, P99):");
+        for i in study::pareto(&of) {
+            let p = of[i];
+            println!(
+                "  {:<28} segments {:>3} subdivide {} : {:8.3} ms  {:7.3}  {:4}",
+                p.method(),
+                p.segments,
+                p.subdivide,
+                p.gpu_ms,
+                p.mean_abs,
+                p.p99
+            );
+        }
+    }
+    Ok(())
+}
