@@ -79,6 +79,11 @@ pub enum Error {
     /// No suitable device; lists why each one was rejected.
     #[error("{0}")]
     NoDevice(String),
+
+    /// A library call that cannot be right whatever the input: a program's
+    /// mistake, such as drawing one renderer's prepared frame with another.
+    #[error("{0}")]
+    Misuse(String),
 }
 
 impl Error {

@@ -16,7 +16,8 @@ use crate::scene::{LightType, OutputFormat, Scene, Shading, SpecularModel};
 use crate::{mesh, quantize, text};
 
 /// What `--compare` puts side by side, one column per variant.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Axis {
     /// Flat | Gouraud | Phong shading.
     Shading,

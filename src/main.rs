@@ -48,7 +48,7 @@ enum Command {
 fn main() -> ExitCode {
     // Process-wide: the binary owns the process, so it tunes glibc's malloc
     // for lavapipe's per-frame allocations (see the function's docs).
-    shadelab::vk::keep_large_allocations();
+    shadelab::keep_large_allocations();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e)

@@ -2,6 +2,7 @@
 //! frame's eye-space lights, each object's matrices (computed in f64), and
 //! one draw per object with its material as push constants.
 
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
 use bytemuck::{Pod, Zeroable};
@@ -58,7 +59,13 @@ pub struct RendererOptions {
 pub struct Renderer {
     gpu: Gpu,
     log: Arc<MessageLog>,
+    /// Unique to this renderer, and stamped on what it prepares: a prepared
+    /// frame holds this device's handles and must not reach another.
+    id: u64,
 }
+
+/// The next `Renderer::id`.
+static NEXT_RENDERER: AtomicU64 = AtomicU64::new(0);
 
 impl Renderer {
     pub fn new(options: &RendererOptions) -> Result<Renderer> {
@@ -70,6 +77,7 @@ impl Renderer {
         Ok(Renderer {
             gpu: Gpu::new(device)?,
             log,
+            id: NEXT_RENDERER.fetch_add(1, Ordering::Relaxed),
         })
     }
 
@@ -110,8 +118,21 @@ impl Renderer {
         self.read(&prepared, read_depth)
     }
 
+    /// Refuses a frame another renderer prepared: its buffers and descriptor
+    /// set belong to that renderer's device.
+    fn check_owner(&self, p: &Prepared) -> Result<()> {
+        if p.renderer != self.id {
+            return Err(Error::Misuse(
+                "this frame was prepared by another Renderer; draw it with the renderer that prepared it"
+                    .into(),
+            ));
+        }
+        Ok(())
+    }
+
     /// Draws a prepared frame and reads it back (with depth, if asked).
     pub fn read(&mut self, p: &Prepared, read_depth: bool) -> Result<RenderedImage> {
+        self.check_owner(p)?;
         let read_depth = read_depth || p.dither_on_host;
         let out = self.gpu.draw(&p.resident, true, read_depth)?;
         let mut image = RenderedImage {
@@ -133,6 +154,7 @@ impl Renderer {
     /// Draws a prepared frame without reading it back: for benchmarks.
     /// Returns the GPU time of the render pass in ms.
     pub fn draw(&mut self, p: &Prepared) -> Result<Option<f64>> {
+        self.check_owner(p)?;
         Ok(self
             .gpu
             .draw(&p.resident, false, false)?
@@ -242,6 +264,7 @@ impl Renderer {
             draws: &draws,
         };
         Ok(Prepared {
+            renderer: self.id,
             resident: self.gpu.upload(&input)?,
             width,
             height,
@@ -257,6 +280,8 @@ impl Renderer {
 
 /// A scene resident on the device (`Renderer::prepare`), to be drawn or read.
 pub struct Prepared {
+    /// The `Renderer::id` of the renderer that made it.
+    renderer: u64,
     resident: vk::Resident,
     pub width: u32,
     pub height: u32,

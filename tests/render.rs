@@ -185,3 +185,23 @@ fn sizes_beyond_the_device_limit_are_input_errors() {
     assert!(err.is_input(), "{err}");
     assert!(err.to_string().starts_with("big.toml: image size"), "{err}");
 }
+
+/// A prepared frame holds its renderer's device handles: another renderer
+/// refuses it (no validation message, no wrong image), its own draws it.
+#[test]
+fn a_frame_prepared_by_one_renderer_is_refused_by_another() {
+    let text = std::fs::read_to_string("scenes/light-point.toml").unwrap();
+    let scene = shadelab::Scene::parse(std::path::Path::new("light-point.toml"), &text).unwrap();
+    let meshes = shadelab::mesh::build_all(&scene).unwrap();
+    let Some(mut a) = renderer() else { return };
+    let Some(mut b) = renderer() else { return };
+    let prepared = a.prepare(&scene, &meshes).unwrap();
+    let err = b
+        .read(&prepared, false)
+        .expect_err("another renderer's frame");
+    assert!(matches!(err, shadelab::Error::Misuse(_)), "{err}");
+    assert!(err.to_string().contains("another Renderer"), "{err}");
+    assert!(b.draw(&prepared).is_err());
+    let own = a.read(&prepared, false).unwrap();
+    assert!(own.rgba == a.render(&scene, &meshes).unwrap().rgba);
+}

@@ -9,7 +9,7 @@ mod common;
 use std::path::Path;
 use std::process::Command;
 
-use shadelab::vk::{Fault, Message, Severity, Validation};
+use shadelab::{Fault, Message, Severity, Validation};
 
 fn ids(messages: &[Message]) -> Vec<&str> {
     messages.iter().map(|m| m.id_name.as_str()).collect()

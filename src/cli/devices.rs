@@ -1,7 +1,7 @@
 //! `shadelab devices`: the Vulkan devices, the one chosen, and why any
 //! cannot be used.
 
-use shadelab::vk::{self, Validation};
+use shadelab::{version_string, Validation};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -15,9 +15,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     } else {
         Validation::OFF
     };
-    let instance = vk::Instance::new(v)?;
-    let devices = vk::enumerate(&instance)?;
-    let chosen = vk::choose(&devices, None).ok().map(|d| d.index);
+    let (devices, chosen) = shadelab::devices(v)?;
     for d in &devices {
         let mark = if Some(d.index) == chosen { "*" } else { " " };
         println!(
@@ -25,7 +23,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             d.index,
             d.name,
             d.kind_name(),
-            vk::version_string(d.api_version),
+            version_string(d.api_version),
             d.driver
         );
         for why in &d.unsuitable {

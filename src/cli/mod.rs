@@ -16,7 +16,7 @@ pub mod validate;
 use std::path::Path;
 
 use shadelab::scene::{ColorSpace, OutputFormat, Shading, SpecularModel};
-use shadelab::vk::{MessageLog, Validation};
+use shadelab::{MessageLog, Validation};
 use shadelab::{Renderer, RendererOptions, Scene};
 
 #[derive(clap::Args)]
@@ -78,7 +78,7 @@ pub fn check_log(log: &MessageLog) -> anyhow::Result<()> {
 /// builds with the `fault-injection` feature (the test builds).
 #[cfg(feature = "fault-injection")]
 fn inject_fault(renderer: &mut Renderer) -> anyhow::Result<()> {
-    use shadelab::vk::Fault;
+    use shadelab::Fault;
     let fault = match std::env::var("SHADELAB_INJECT_FAULT").as_deref() {
         Ok("wrong-image-layout") => Fault::WrongImageLayout,
         Ok("unsynchronized-writes") => Fault::UnsynchronizedWrites,

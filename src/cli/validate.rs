@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use shadelab::validate::{self, Row};
-use shadelab::vk::Validation;
+use shadelab::Validation;
 
 #[derive(clap::Args)]
 pub struct Args {

@@ -79,7 +79,8 @@ impl Default for RawOutput {
 }
 
 /// The colour depth of the image (lecture: "Color Depth").
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum OutputFormat {
     /// 8 bits a channel: 24-bit colour in 32 bits (the default).
@@ -127,7 +128,8 @@ impl OutputFormat {
 
 /// How the lighting result is stored: as is (legacy OpenGL, for which the
 /// material table was made), or taken as linear light and encoded as sRGB.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum ColorSpace {
     Linear,
@@ -170,7 +172,8 @@ impl Default for RawCamera {
 }
 
 /// Flat, Gouraud or Phong shading (lecture: "Polygon Shading").
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Shading {
     Flat,
@@ -191,7 +194,8 @@ impl Shading {
 }
 
 /// The specular term: Phong's (R.V)^n or Blinn's (N.H)^n.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "kebab-case")]
 pub enum SpecularModel {
     BlinnPhong,
@@ -286,7 +290,8 @@ impl Default for RawLighting {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum LightType {
     Directional,

@@ -25,7 +25,7 @@ const DEPTH_FORMATS: [vk::Format; 3] = [
 pub struct DeviceInfo {
     pub index: usize,
     pub name: String,
-    pub kind: vk::PhysicalDeviceType,
+    pub(crate) kind: vk::PhysicalDeviceType,
     pub api_version: u32,
     pub driver: String,
     /// Why the device cannot be used; empty when it can.
@@ -298,10 +298,6 @@ impl Device {
 
     pub fn depth_format(&self) -> vk::Format {
         self.info.depth_format
-    }
-
-    pub fn instance(&self) -> &Arc<Instance> {
-        &self.instance
     }
 }
 

@@ -108,7 +108,6 @@ pub struct Instance {
     pub(crate) raw: ash::Instance,
     debug: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
     log: Arc<MessageLog>,
-    pub validation: Validation,
 }
 
 /// What to install when the loader or a layer is missing.
@@ -236,7 +235,6 @@ impl Instance {
             raw,
             debug,
             log,
-            validation,
         }))
     }
 

@@ -16,7 +16,7 @@ use shadelab::scene::Shading;
 use shadelab::{bench, mesh, Renderer, RendererOptions, Scene};
 
 fn main() {
-    shadelab::vk::keep_large_allocations();
+    shadelab::keep_large_allocations();
     let frames: usize = std::env::var("FRAMES")
         .ok()
         .and_then(|f| f.parse().ok())

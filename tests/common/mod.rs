@@ -10,8 +10,8 @@ use std::ops::{Deref, DerefMut};
 use std::path::Path;
 use std::sync::Arc;
 
-use shadelab::vk::{MessageLog, Validation};
 use shadelab::{mesh, RenderedImage, Renderer, RendererOptions, Scene};
+use shadelab::{MessageLog, Validation};
 
 /// Runs the `shadelab` binary.
 pub fn shadelab(args: &[&str]) -> std::process::Output {
@@ -84,7 +84,7 @@ impl Checked {
     }
 
     /// Drops the renderer now and returns every message it produced.
-    pub fn finish(mut self) -> Vec<shadelab::vk::Message> {
+    pub fn finish(mut self) -> Vec<shadelab::Message> {
         drop(self.renderer.take());
         self.log.take()
     }
