@@ -17,9 +17,9 @@
 #if defined(SHADING_FLAT)
 // Vulkan's provoking vertex is the first of each triangle; the flat mesh gives
 // every corner the face normal, so the face gets one colour.
-layout(location = 0) flat IO vec3 v_colour;
+layout(location = 0) flat IO vec3 v_color;
 #elif defined(SHADING_GOURAUD)
-layout(location = 0) INTERP IO vec3 v_colour;
+layout(location = 0) INTERP IO vec3 v_color;
 #elif defined(SHADING_PHONG)
 layout(location = 0) INTERP IO vec3 v_position;
 #if !defined(RAY_CAST)

@@ -71,7 +71,7 @@ float spec_pow(float x, float n) {
 // P: eye-space position; N: eye-space unit normal (or zero).
 vec3 light_model(vec3 P, vec3 N) {
     vec3 V = LOCAL_VIEWER ? safe_normalize(-P) : vec3(0.0, 0.0, 1.0);
-    vec3 colour = draw.emission.rgb + frame.global_ambient.rgb * draw.ambient.rgb;
+    vec3 color = draw.emission.rgb + frame.global_ambient.rgb * draw.ambient.rgb;
     int count = GENERAL ? int(draw.lights.y) : LIGHT_COUNT;
     for (int i = 0; i < count; ++i) {
         Light light = frame.lights[GENERAL ? int(draw.lights.x) + i : FIRST_LIGHT + i];
@@ -98,7 +98,7 @@ vec3 light_model(vec3 P, vec3 N) {
             float s = SPECULAR_PHONG ? dot(reflect(-L, N), V) : dot(N, safe_normalize(L + V));
             term += spec_pow(s, draw.ambient.w) * light.specular.rgb * draw.specular.rgb;
         }
-        colour += (att * spot) * term;
+        color += (att * spot) * term;
     }
-    return clamp(colour, 0.0, 1.0);
+    return clamp(color, 0.0, 1.0);
 }

@@ -3,7 +3,7 @@
 #include "interface.glsl"
 #include "output.glsl"
 
-layout(location = 0) out vec4 out_colour;
+layout(location = 0) out vec4 out_color;
 
 #if defined(RAY_CAST)
 #include "objects.glsl"
@@ -32,15 +32,15 @@ void main() {
     vec3 N = safe_normalize(v_normal_origin + t * v_normal_direction);
     vec2 zw = v_clip_zw.xy + t * v_clip_zw.zw;
     gl_FragDepth = zw.x / zw.y;
-    out_colour = vec4(finish(light_model(P, N)), 1.0);
+    out_color = vec4(finish(light_model(P, N)), 1.0);
 }
 #else
 void main() {
 #if defined(SHADING_PHONG)
     // Interpolated normals are renormalised before lighting (Phong shading).
-    out_colour = vec4(finish(light_model(v_position, safe_normalize(v_normal))), 1.0);
+    out_color = vec4(finish(light_model(v_position, safe_normalize(v_normal))), 1.0);
 #else
-    out_colour = vec4(finish(v_colour), 1.0);
+    out_color = vec4(finish(v_color), 1.0);
 #endif
 }
 #endif

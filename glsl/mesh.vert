@@ -37,6 +37,6 @@ void main() {
     v_clip_zw = vec4((object.mvp * vec4(o, 1.0)).zw, (object.mvp * vec4(d, 0.0)).zw);
 #endif
 #else
-    v_colour = light_model(P, N);
+    v_color = light_model(P, N);
 #endif
 }

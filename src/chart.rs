@@ -29,7 +29,7 @@ fn plot_err(path: &Path, e: impl std::fmt::Display) -> Error {
 }
 
 /// A colour for series `k`.
-fn colour(k: usize) -> RGBColor {
+fn color(k: usize) -> RGBColor {
     const C: [RGBColor; 8] = [
         RGBColor(31, 119, 180),
         RGBColor(255, 127, 14),
@@ -94,7 +94,7 @@ pub fn error_vs_time(points: &[&Point], title: &str, path: &Path) -> Result<()> 
     methods.sort();
     methods.dedup();
     for (k, m) in methods.iter().enumerate() {
-        let c = colour(k);
+        let c = color(k);
         // Joined in order of tessellation, so each line reads as "more triangles".
         let mut of: Vec<&&Point> = points.iter().filter(|p| p.method() == *m).collect();
         of.sort_by_key(|p| (p.segments, p.subdivide));
@@ -162,7 +162,7 @@ pub fn scaling(
                 .draw()
                 .map_err(e)?;
             for (k, name) in names.iter().enumerate() {
-                let c = colour(k);
+                let c = color(k);
                 let mut s: Vec<(f64, f64)> = points
                     .iter()
                     .filter(|p| series(p) == *name)

@@ -322,7 +322,7 @@ pub fn gallery_scene(o: &Options, layout: &Layout) -> Result<Scene> {
 
 /// Quantises each cell of a 16-bit gallery image to its variant's format, by
 /// the rule the GPU path uses, and drops the 16-bit values.
-fn quantise_cells(image: &mut RenderedImage, layout: &Layout, dither: bool) {
+fn quantize_cells(image: &mut RenderedImage, layout: &Layout, dither: bool) {
     let Some(wide) = image.rgba16.take() else {
         return;
     };
@@ -363,7 +363,7 @@ pub fn render(renderer: &mut Renderer, o: &Options) -> Result<(RenderedImage, La
     let meshes = mesh::build_all(&scene)?;
     let mut image = if o.compare == Some(Axis::Depth) {
         let mut image = renderer.render_with_depth(&scene, &meshes)?;
-        quantise_cells(&mut image, &layout, o.dither);
+        quantize_cells(&mut image, &layout, o.dither);
         image
     } else {
         renderer.render(&scene, &meshes)?

@@ -28,7 +28,7 @@ pub fn check_png_path(path: &Path) -> Result<()> {
 /// Writes an RGB PNG (the alpha channel is always 1) atomically: 16 bits a
 /// channel for 16-bit output, else 8 (low depths already expanded by bit replication).
 pub fn write_png(path: &Path, image: &RenderedImage) -> Result<()> {
-    let (bytes, colour_type) = match &image.rgba16 {
+    let (bytes, color_type) = match &image.rgba16 {
         Some(wide) => {
             let rgb: Vec<u16> = wide
                 .chunks_exact(4)
@@ -50,7 +50,7 @@ pub fn write_png(path: &Path, image: &RenderedImage) -> Result<()> {
     };
     let mut encoded = Vec::new();
     image::codecs::png::PngEncoder::new(&mut encoded)
-        .write_image(&bytes, image.width, image.height, colour_type)
+        .write_image(&bytes, image.width, image.height, color_type)
         .map_err(|e| Error::Usage(format!("{}: cannot encode PNG: {e}", path.display())))?;
     write_atomically(path, &encoded)
 }

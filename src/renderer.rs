@@ -147,7 +147,7 @@ impl Renderer {
             rgba16: None,
             quantized_on_host: p.target != vk_format(p.format),
         };
-        decode(&mut image, p.target, &out.colour, p.dither);
+        decode(&mut image, p.target, &out.color, p.dither);
         Ok(image)
     }
 
@@ -179,7 +179,7 @@ impl Renderer {
         // 16 bits a channel, quantised on the host by the same rule.
         let format = scene.output.format;
         let native = vk_format(format);
-        let on_device = self.gpu.device().supports_colour_target(native);
+        let on_device = self.gpu.device().supports_color_target(native);
         let target = if on_device {
             native
         } else {

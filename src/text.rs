@@ -34,7 +34,7 @@ pub fn draw_centred(
     centre_x: f32,
     top: f32,
     px: f32,
-    colour: [u8; 3],
+    color: [u8; 3],
 ) {
     let font = font();
     let scaled = font.as_scaled(PxScale::from(px));
@@ -60,7 +60,7 @@ pub fn draw_centred(
                 return;
             }
             let i = (py as usize * image.width as usize + px as usize) * 4;
-            for (channel, &ink) in image.rgba[i..i + 3].iter_mut().zip(&colour) {
+            for (channel, &ink) in image.rgba[i..i + 3].iter_mut().zip(&color) {
                 let (under, over) = (f32::from(*channel), f32::from(ink));
                 *channel = (under + (over - under) * coverage.clamp(0.0, 1.0)).round() as u8;
             }

@@ -336,7 +336,7 @@ fn color_converts_between_models() {
 }
 
 #[test]
-fn bad_colours_in_a_scene_name_file_and_line() {
+fn bad_colors_in_a_scene_name_file_and_line() {
     assert_rejected(
         "colour-range",
         "[[object]]\nmaterial = { diffuse = [1.2, 0.0, 0.0] }\n",
@@ -360,7 +360,7 @@ fn bad_colours_in_a_scene_name_file_and_line() {
 #[test]
 fn formats_reach_the_png() {
     let dir = temp_dir("formats");
-    for (format, colour) in [
+    for (format, color) in [
         ("rgba16", image::ColorType::Rgb16),
         ("rgb565", image::ColorType::Rgb8),
         ("rgb5a1", image::ColorType::Rgb8),
@@ -389,6 +389,6 @@ fn formats_reach_the_png() {
             "{format}: {}",
             String::from_utf8_lossy(&o.stderr)
         );
-        assert_eq!(image::open(&out).unwrap().color(), colour, "{format}");
+        assert_eq!(image::open(&out).unwrap().color(), color, "{format}");
     }
 }

@@ -38,7 +38,7 @@ fn distinct(image: &RenderedImage, channel: usize) -> usize {
 }
 
 #[test]
-fn rgb565_holds_its_levels_and_equals_rgba8_quantised() {
+fn rgb565_holds_its_levels_and_equals_rgba8_quantized() {
     let Some(mut r) = common::renderer() else {
         return;
     };

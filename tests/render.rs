@@ -139,7 +139,7 @@ fn a_light_on_the_surface_stays_finite_and_bounded() {
 }
 
 #[test]
-fn flat_shading_gives_each_face_one_colour() {
+fn flat_shading_gives_each_face_one_color() {
     let Some(mut r) = renderer() else { return };
     let img = r.render_text(
         "flat-cube.toml",

@@ -64,7 +64,7 @@ pub fn render(scene: &Scene) -> Result<Reference> {
     let (width, height) = (scene.output.width as usize, scene.output.height as usize);
     let unproject = scene.camera.projection().inverse();
     let background = scene.output.background.clamp(DVec3::ZERO, DVec3::ONE);
-    let mut colour = vec![background; width * height];
+    let mut color = vec![background; width * height];
     let mut ids = vec![-1; width * height];
     for y in 0..height {
         for x in 0..width {
@@ -95,13 +95,13 @@ pub fn render(scene: &Scene) -> Result<Reference> {
             }
             if let Some((_, i, p_eye, n_eye)) = best {
                 let obj = &scene.objects[i];
-                colour[y * width + x] =
+                color[y * width + x] =
                     shade(&objects[i].lights, &obj.material, obj.model, p_eye, n_eye);
                 ids[y * width + x] = i as i32;
             }
         }
     }
-    Ok(Reference::from_linear(&scene.output, &colour, ids))
+    Ok(Reference::from_linear(&scene.output, &color, ids))
 }
 
 /// The nearest hit in 0 <= t <= 1 and the object-space normal there.

@@ -60,7 +60,7 @@ pub fn shade(
     } else {
         DVec3::Z
     };
-    let mut colour = m.emission + model.global_ambient * m.ambient;
+    let mut color = m.emission + model.global_ambient * m.ambient;
     for light in &model.lights {
         let mut att = 1.0;
         let mut spot = 1.0;
@@ -97,9 +97,9 @@ pub fn shade(
             };
             term += spec_pow(s, m.shininess) * light.specular * m.specular;
         }
-        colour += (att * spot) * term;
+        color += (att * spot) * term;
     }
-    colour.clamp(DVec3::ZERO, DVec3::ONE)
+    color.clamp(DVec3::ZERO, DVec3::ONE)
 }
 
 /// GLSL's reflect: i - 2 (n.i) n.

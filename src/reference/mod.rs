@@ -27,12 +27,12 @@ impl Reference {
     /// Stores [0, 1] colours as the output says: encoded (sRGB or as is),
     /// dithered where covered if asked, rounded to the format's levels, and
     /// expanded to 8 bits by bit replication, as the GPU path does.
-    pub(crate) fn from_linear(output: &Output, colour: &[DVec3], object: Vec<i32>) -> Self {
+    pub(crate) fn from_linear(output: &Output, color: &[DVec3], object: Vec<i32>) -> Self {
         let (w, h) = (output.width, output.height);
         let bits = output.format.bits();
-        let mut rgba = Vec::with_capacity(colour.len() * 4);
+        let mut rgba = Vec::with_capacity(color.len() * 4);
         let mut wide = Vec::new();
-        for (i, c) in colour.iter().enumerate() {
+        for (i, c) in color.iter().enumerate() {
             let encoded = quantize::encode(c.clamp(DVec3::ZERO, DVec3::ONE), output.color_space);
             let dither = output.dither && object[i] >= 0;
             let levels = quantize::quantize(

@@ -48,7 +48,7 @@ fn clip_polygon(poly: &[ClipVertex], distance: impl Fn(&DVec4) -> f64) -> Vec<Cl
 
 struct Target<'a> {
     width: usize,
-    colour: &'a mut [DVec3],
+    color: &'a mut [DVec3],
     depth: &'a mut [f64],
     object: &'a mut [i32],
 }
@@ -149,13 +149,13 @@ fn rasterise(target: &mut Target, v: [&ClipVertex; 3], provoking: DVec3, f: &Fra
             };
             let attr =
                 |k: usize| vv[0].attrs[k] * b[0] + vv[1].attrs[k] * b[1] + vv[2].attrs[k] * b[2];
-            let colour = match f.shading {
+            let color = match f.shading {
                 Shading::Flat => provoking,
                 Shading::Gouraud => attr(0),
                 Shading::Phong => (f.light)(attr(0), safe_normalize(attr(1))),
             };
             target.depth[i] = z;
-            target.colour[i] = colour;
+            target.color[i] = color;
             target.object[i] = f.object;
         }
     }
@@ -164,12 +164,12 @@ fn rasterise(target: &mut Target, v: [&ClipVertex; 3], provoking: DVec3, f: &Fra
 /// Renders `scene` on the CPU; `meshes` are its objects' meshes (`mesh::build_all`).
 pub fn render(scene: &Scene, meshes: &[Mesh]) -> Reference {
     let (width, height) = (scene.output.width as usize, scene.output.height as usize);
-    let mut colour = vec![scene.output.background; width * height];
+    let mut color = vec![scene.output.background; width * height];
     let mut depth = vec![1.0; width * height];
     let mut object = vec![-1; width * height];
     let mut target = Target {
         width,
-        colour: &mut colour,
+        color: &mut color,
         depth: &mut depth,
         object: &mut object,
     };
@@ -225,5 +225,5 @@ pub fn render(scene: &Scene, meshes: &[Mesh]) -> Reference {
             }
         }
     }
-    Reference::from_linear(&scene.output, &colour, object)
+    Reference::from_linear(&scene.output, &color, object)
 }

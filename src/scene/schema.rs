@@ -59,7 +59,7 @@ pub struct RawScene {
 pub struct RawOutput {
     pub width: Spanned<u32>,
     pub height: Spanned<u32>,
-    pub background: Colour,
+    pub background: Color,
     pub format: OutputFormat,
     pub dither: bool,
     pub color_space: ColorSpace,
@@ -70,7 +70,7 @@ impl Default for RawOutput {
         Self {
             width: spanned(800),
             height: spanned(600),
-            background: ColourOf(glam::DVec3::ZERO),
+            background: ColorOf(glam::DVec3::ZERO),
             format: OutputFormat::Rgba8,
             dither: false,
             color_space: ColorSpace::Linear,
@@ -280,7 +280,7 @@ impl Default for RawLighting {
         Self {
             shading: Shading::Phong,
             model: SpecularModel::BlinnPhong,
-            global_ambient: ColourOf(glam::DVec3::splat(0.2)),
+            global_ambient: ColorOf(glam::DVec3::splat(0.2)),
             local_viewer: true,
             interpolation: Interpolation::Perspective,
             specialize: true,
@@ -324,9 +324,9 @@ impl Default for RawLight {
             direction: spanned(n3(0.0, -1.0, 0.0)),
             cutoff: spanned(Num(30.0)),
             exponent: spanned(Num(10.0)),
-            ambient: ColourOf(glam::DVec3::ZERO),
-            diffuse: ColourOf(glam::DVec3::ONE),
-            specular: ColourOf(glam::DVec3::ONE),
+            ambient: ColorOf(glam::DVec3::ZERO),
+            diffuse: ColorOf(glam::DVec3::ONE),
+            specular: ColorOf(glam::DVec3::ONE),
             attenuation: spanned(n3(1.0, 0.0, 0.0)),
         }
     }
@@ -408,10 +408,10 @@ impl Default for RawObject {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RawMaterial {
-    pub ambient: Colour,
-    pub diffuse: Colour,
-    pub specular: Colour,
-    pub emission: Colour,
+    pub ambient: Color,
+    pub diffuse: Color,
+    pub specular: Color,
+    pub emission: Color,
     /// The specular exponent (as in GL's `GL_SHININESS`, 0..128 and beyond).
     pub shininess: Spanned<Num>,
 }
@@ -420,10 +420,10 @@ impl Default for RawMaterial {
     fn default() -> Self {
         let m = crate::material::Material::default();
         Self {
-            ambient: ColourOf(m.ambient),
-            diffuse: ColourOf(m.diffuse),
-            specular: ColourOf(m.specular),
-            emission: ColourOf(m.emission),
+            ambient: ColorOf(m.ambient),
+            diffuse: ColorOf(m.diffuse),
+            specular: ColorOf(m.specular),
+            emission: ColorOf(m.emission),
             shininess: spanned(Num(m.shininess)),
         }
     }
@@ -434,22 +434,22 @@ impl Default for RawMaterial {
 /// in 0..1). `HDR` colours (light intensities and the global ambient) may
 /// exceed 1 when given as `[r, g, b]`; they are never negative.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ColourOf<const HDR: bool>(pub glam::DVec3);
+pub struct ColorOf<const HDR: bool>(pub glam::DVec3);
 
 /// The largest light intensity component accepted.
 pub const MAX_INTENSITY: f64 = 1e6;
 
 /// Reflectances and the background: every component in 0..1.
-pub type Colour = ColourOf<false>;
+pub type Color = ColorOf<false>;
 /// Light colours: non-negative, and may exceed 1.
-pub type Intensity = ColourOf<true>;
+pub type Intensity = ColorOf<true>;
 
-impl<'de, const HDR: bool> Deserialize<'de> for ColourOf<HDR> {
+impl<'de, const HDR: bool> Deserialize<'de> for ColorOf<HDR> {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         use crate::color::{self, Model};
-        struct ColourVisitor<const HDR: bool>;
-        impl<'de, const HDR: bool> Visitor<'de> for ColourVisitor<HDR> {
-            type Value = ColourOf<HDR>;
+        struct ColorVisitor<const HDR: bool>;
+        impl<'de, const HDR: bool> Visitor<'de> for ColorVisitor<HDR> {
+            type Value = ColorOf<HDR>;
             fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
                 f.write_str("a colour: [r, g, b], \"#rrggbb\", { hsv = [h, s, v] }, { hsl = [h, s, l] } or { cmyk = [c, m, y, k] }")
             }
@@ -484,10 +484,10 @@ impl<'de, const HDR: bool> Deserialize<'de> for ColourOf<HDR> {
                         "colour components must be {range}, found {v:?}"
                     )));
                 }
-                Ok(ColourOf(glam::DVec3::new(v[0], v[1], v[2])))
+                Ok(ColorOf(glam::DVec3::new(v[0], v[1], v[2])))
             }
             fn visit_str<E: de::Error>(self, s: &str) -> Result<Self::Value, E> {
-                color::parse_hex(s).map(ColourOf).map_err(E::custom)
+                color::parse_hex(s).map(ColorOf).map_err(E::custom)
             }
             fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
                 let Some(key) = map.next_key::<String>()? else {
@@ -511,11 +511,11 @@ impl<'de, const HDR: bool> Deserialize<'de> for ColourOf<HDR> {
                     ));
                 }
                 color::from_model(model, &v)
-                    .map(ColourOf)
+                    .map(ColorOf)
                     .map_err(de::Error::custom)
             }
         }
-        d.deserialize_any(ColourVisitor::<HDR>)
+        d.deserialize_any(ColorVisitor::<HDR>)
     }
 }
 

@@ -197,7 +197,7 @@ fn obj_paths_resolve_against_the_scene_folder() {
 }
 
 #[test]
-fn colours_take_every_syntax() {
+fn colors_take_every_syntax() {
     let s = parse(
         "[output]\nbackground = \"#ff8000\"\n\
          [lighting]\nglobal_ambient = { hsl = [0.0, 0.0, 0.5] }\n\
@@ -217,7 +217,7 @@ fn colours_take_every_syntax() {
 }
 
 #[test]
-fn bad_colours_are_rejected_at_their_place() {
+fn bad_colors_are_rejected_at_their_place() {
     for (text, place, why) in [
         (
             "[output]\nbackground = [1.5, 0.0, 0.0]\n",

@@ -118,7 +118,7 @@ mod tests {
     /// A device that cannot render rgb565 renders 16 bits a channel; the host
     /// quantises by the shader's rule, so both paths agree.
     #[test]
-    fn the_host_fallback_quantises_like_the_shader() {
+    fn the_host_fallback_quantizes_like_the_shader() {
         let values = [0.0, 0.1234, 0.5, 0.77, 1.0];
         let mut texels = Vec::new();
         for v in values {

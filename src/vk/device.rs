@@ -284,7 +284,7 @@ impl Device {
     }
 
     /// Whether `format` can be rendered to and copied from.
-    pub fn supports_colour_target(&self, format: vk::Format) -> bool {
+    pub fn supports_color_target(&self, format: vk::Format) -> bool {
         // SAFETY: a plain query on this device's physical device.
         let p = unsafe {
             self.instance

@@ -20,7 +20,7 @@ use crate::error::Result;
 
 pub struct FrameOutput {
     /// The colour target's texels in its format, rows top to bottom, tightly packed.
-    pub colour: Vec<u8>,
+    pub color: Vec<u8>,
     /// Time between the timestamps around the render pass.
     pub gpu_ns: Option<f64>,
     /// Depth per pixel, 1.0 where nothing was drawn, when asked for.
@@ -100,7 +100,7 @@ impl Gpu {
         let device = self.device.clone();
         let size = (r.width, r.height);
         let depth_format = device.depth_format();
-        let mut colour_readback = read_back
+        let mut color_readback = read_back
             .then(|| Readback::new(&device, "colour readback", conv::texel_size(r.format), size))
             .transpose()?;
         let depth_texel = conv::depth_texel_size(depth_format);
@@ -108,9 +108,9 @@ impl Gpu {
             .then(|| Readback::new(&device, "depth readback", depth_texel, size))
             .transpose()?;
         let targets = self.targets.get(extent, r.format)?;
-        let (framebuffer, colour, depth) = (
+        let (framebuffer, color, depth) = (
             targets.framebuffer.raw,
-            targets.colour.raw,
+            targets.color.raw,
             targets.depth.raw,
         );
         // SAFETY: every object recorded stays alive until submit_once has
@@ -119,15 +119,15 @@ impl Gpu {
         self.submit_once(|cmd| unsafe {
             self.record_pass(cmd, r, render_pass, framebuffer);
             let d = &device.raw;
-            if let Some(rb) = &colour_readback {
-                rb.record(d, cmd, colour, vk::ImageAspectFlags::COLOR);
+            if let Some(rb) = &color_readback {
+                rb.record(d, cmd, color, vk::ImageAspectFlags::COLOR);
             }
             if let Some(rb) = &depth_readback {
                 rb.record(d, cmd, depth, vk::ImageAspectFlags::DEPTH);
             }
         })?;
         Ok(FrameOutput {
-            colour: colour_readback
+            color: color_readback
                 .as_mut()
                 .map(Readback::rows)
                 .unwrap_or_default(),

@@ -46,12 +46,12 @@ pub struct PipelineKey {
 /// host (depth gives the coverage the image comparisons need); one subpass.
 pub fn render_pass(
     device: &Arc<Device>,
-    colour_format: vk::Format,
+    color_format: vk::Format,
     depth_format: vk::Format,
 ) -> Result<RenderPass> {
     let attachments = [
         vk::AttachmentDescription::default()
-            .format(colour_format)
+            .format(color_format)
             .samples(vk::SampleCountFlags::TYPE_1)
             .load_op(vk::AttachmentLoadOp::CLEAR)
             .store_op(vk::AttachmentStoreOp::STORE)
@@ -69,7 +69,7 @@ pub fn render_pass(
             .initial_layout(vk::ImageLayout::UNDEFINED)
             .final_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
     ];
-    let colour_ref = [vk::AttachmentReference {
+    let color_ref = [vk::AttachmentReference {
         attachment: 0,
         layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
     }];
@@ -79,7 +79,7 @@ pub fn render_pass(
     };
     let subpasses = [vk::SubpassDescription::default()
         .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
-        .color_attachments(&colour_ref)
+        .color_attachments(&color_ref)
         .depth_stencil_attachment(&depth_ref)];
     let attachment_stages = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT
         | vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS

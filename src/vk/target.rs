@@ -21,7 +21,7 @@ pub(crate) struct Targets {
     pub(crate) extent: vk::Extent2D,
     pub(crate) format: vk::Format,
     pub(crate) framebuffer: Framebuffer,
-    pub(crate) colour: Image,
+    pub(crate) color: Image,
     pub(crate) depth: Image,
 }
 
@@ -32,7 +32,7 @@ impl Targets {
         extent: vk::Extent2D,
         format: vk::Format,
     ) -> Result<Targets> {
-        let colour = Image::new(
+        let color = Image::new(
             d,
             "colour target",
             format,
@@ -48,7 +48,7 @@ impl Targets {
             vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
             vk::ImageAspectFlags::DEPTH,
         )?;
-        let views = [colour.view, depth.view];
+        let views = [color.view, depth.view];
         let info = vk::FramebufferCreateInfo::default()
             .render_pass(render_pass)
             .attachments(&views)
@@ -61,7 +61,7 @@ impl Targets {
             extent,
             format,
             framebuffer: Framebuffer::from_raw(d, raw),
-            colour,
+            color,
             depth,
         })
     }
