@@ -98,8 +98,7 @@ fn rgba16_keeps_sixteen_bits_into_the_png() {
         "more levels than 8 bits hold: {}",
         levels.len()
     );
-    let dir = std::env::temp_dir().join(format!("shadelab-depth-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::temp_dir("depth");
     let path = dir.join("wide.png");
     shadelab::output::write_png(&path, &img).unwrap();
     let back = image::open(&path).unwrap();

@@ -4,7 +4,6 @@
 
 mod common;
 
-use std::path::PathBuf;
 
 use shadelab::gallery::{self, Axis, Options};
 use shadelab::material::TABLE;
@@ -19,11 +18,7 @@ fn crop(image: &RenderedImage, [x, y, w, h]: [u32; 4]) -> Vec<u8> {
     out
 }
 
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("shadelab-gallery-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use common::temp_dir;
 
 use common::{shadelab, shadelab_gpu};
 

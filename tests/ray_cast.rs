@@ -13,7 +13,7 @@ use shadelab::scene::Surface;
 use shadelab::{material, mesh, Scene};
 
 fn scene(text: &str) -> Scene {
-    Scene::parse(Path::new("ray-cast.toml"), text).unwrap_or_else(|e| panic!("{e}"))
+    common::parse("ray-cast.toml", text)
 }
 
 const ORTHOGRAPHIC: &str = "[output]\nwidth = 128\nheight = 128\n\

@@ -12,7 +12,7 @@ use shadelab::scene::Shading;
 use shadelab::{mesh, Scene};
 
 fn scene(text: &str) -> Scene {
-    Scene::parse(Path::new("hand.toml"), text).unwrap_or_else(|e| panic!("{e}"))
+    common::parse("hand.toml", text)
 }
 
 /// The set-up of tests/lighting.rs: a 65x65 orthographic view of a plane

@@ -97,8 +97,7 @@ fn light_opposite_the_viewer_gives_no_highlight_and_no_nan() {
 
 #[test]
 fn zero_length_normals_give_ambient_only() {
-    let dir = std::env::temp_dir().join(format!("shadelab-zero-normals-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::temp_dir("zero-normals");
     std::fs::write(
         dir.join("quad.obj"),
         "v -3 -3 0\nv 3 -3 0\nv 3 3 0\nv -3 3 0\nvn 0 0 0\nf 1//1 2//1 3//1 4//1\n",

@@ -4,13 +4,12 @@
 
 mod common;
 
-use std::path::Path;
 
 use shadelab::reference::{compare, raster};
 use shadelab::{mesh, RenderedImage, Scene};
 
 fn scene(name: &str, text: &str) -> Scene {
-    Scene::parse(Path::new(name), text).unwrap_or_else(|e| panic!("{e}"))
+    common::parse(name, text)
 }
 
 fn against_analytic(r: &mut shadelab::Renderer, s: &Scene) -> compare::Metrics {
@@ -301,8 +300,7 @@ fn non_uniform_scale_with_and_without_the_inverse_transpose() {
 /// smooth normals: the mesh renders exactly as without them.
 #[test]
 fn degenerate_triangles_change_nothing() {
-    let dir = std::env::temp_dir().join(format!("shadelab-degenerate-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::temp_dir("degenerate");
     let base = "v -1 -1 0\nv 1 -1 0\nv 1 1 0.5\nv -1 1 0\nv 0 0 0.8\n\
                 f 1 2 5\nf 2 3 5\nf 3 4 5\nf 4 1 5\n";
     std::fs::write(dir.join("clean.obj"), base).unwrap();

@@ -65,7 +65,7 @@ fn bench_prints_the_documented_json() {
 
 #[test]
 fn study_writes_its_csv_and_charts() {
-    let dir = std::env::temp_dir().join(format!("shadelab-study-{}", std::process::id()));
+    let dir = common::temp_dir("study");
     let Some(o) = shadelab(&[
         "study",
         "--quick",

@@ -99,8 +99,7 @@ fn objects_leaked_at_device_destruction_are_reported() {
 
 #[test]
 fn a_missing_validation_layer_says_what_to_install() {
-    let dir = std::env::temp_dir().join(format!("shadelab-no-layers-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::temp_dir("no-layers");
     let out = dir.join("out.png");
     let o = Command::new(env!("CARGO_BIN_EXE_shadelab"))
         .args([
@@ -191,8 +190,7 @@ fn validate_exits_zero_and_prints_json_when_clean() {
 
 #[test]
 fn validate_rejects_a_bad_scene_with_status_2() {
-    let dir = std::env::temp_dir().join(format!("shadelab-validate-bad-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::temp_dir("validate-bad");
     std::fs::write(dir.join("bad.toml"), "[[object]]\nmaterial = \"rubyy\"\n").unwrap();
     let o = Command::new(env!("CARGO_BIN_EXE_shadelab"))
         .arg("validate")
@@ -214,8 +212,7 @@ fn validate_rejects_a_bad_scene_with_status_2() {
 /// (`SHADELAB_INJECT_FAULT`, in builds with the `fault-injection` feature).
 #[test]
 fn every_rendering_command_reports_validation_messages() {
-    let dir = std::env::temp_dir().join(format!("shadelab-cli-log-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::temp_dir("cli-log");
     let out = dir.join("out.png");
     let out = out.to_str().unwrap();
     let scene = "scenes/light-point.toml";

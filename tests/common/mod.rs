@@ -7,11 +7,29 @@
 #![allow(dead_code)]
 
 use std::ops::{Deref, DerefMut};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use shadelab::{mesh, RenderedImage, Renderer, RendererOptions, Scene};
 use shadelab::{MessageLog, Validation};
+
+/// A fresh folder of this test process's own under the system's temp folder
+/// (emptied if an earlier run left it), named for the test that uses it.
+pub fn temp_dir(name: &str) -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    let binary = exe.file_stem().unwrap().to_string_lossy();
+    let dir = std::env::temp_dir().join(format!("shadelab-{binary}-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Parses scene text (`name` names it in messages), panicking with the
+/// located error if it does not parse.
+#[track_caller]
+pub fn parse(name: &str, text: &str) -> Scene {
+    Scene::parse(Path::new(name), text).unwrap_or_else(|e| panic!("{e}"))
+}
 
 /// Runs the `shadelab` binary.
 pub fn shadelab(args: &[&str]) -> std::process::Output {
@@ -73,8 +91,7 @@ pub fn renderer_with(validation: Validation) -> Option<Checked> {
 impl Checked {
     /// Renders scene text (`name` names it in messages) and returns the image.
     pub fn render_text(&mut self, name: &str, text: &str) -> RenderedImage {
-        let scene = Scene::parse(Path::new(name), text).unwrap_or_else(|e| panic!("{e}"));
-        self.render_scene(&scene)
+        self.render_scene(&parse(name, text))
     }
 
     pub fn render_scene(&mut self, scene: &Scene) -> RenderedImage {
