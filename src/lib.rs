@@ -14,10 +14,10 @@
 //!    [`material_file`] reads material files with the same rules;
 //! 3. [`mesh`]: primitives, OBJ, normals, subdivision;
 //! 4. beside each other, on a scene and its meshes: [`Renderer`] (over the
-//!    private `vk` module), [`reference`] (the f64 CPU oracles, which need no
+//!    private `vk` module), [`reference`](mod@reference) (the f64 CPU oracles, which need no
 //!    GPU) and [`quality`] (the `quality = "auto"` policy pass);
 //!    [`rendered`], [`quantize`] and [`output`] are the image they share;
-//! 5. the commands' work: [`bench`], [`study`], [`validate`], and with the
+//! 5. the commands' work: [`bench`](mod@bench), [`study`], [`validate`], and with the
 //!    `cli` feature `gallery`, `chart` and `text`; the binary's `src/cli/`
 //!    parses the options and calls them.
 

@@ -4,7 +4,6 @@
 
 mod common;
 
-
 use shadelab::gallery::{self, Axis, Options};
 use shadelab::material::TABLE;
 use shadelab::{mesh, RenderedImage};

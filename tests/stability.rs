@@ -4,7 +4,6 @@
 
 mod common;
 
-
 use shadelab::reference::{compare, raster};
 use shadelab::{mesh, RenderedImage, Scene};
 
