@@ -227,11 +227,14 @@ pub fn layout(o: &Options) -> Result<Layout> {
             "the gallery needs at least one material".into(),
         ));
     }
+    if o.columns == 0 {
+        return Err(Error::Usage("--columns must be at least 1".into()));
+    }
     let variants = variants(o);
     let columns = if o.compare.is_some() {
         variants.len() as u32
     } else {
-        o.columns.max(1)
+        o.columns
     };
     let cell = o.width / columns;
     if cell < 16 {

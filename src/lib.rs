@@ -30,6 +30,7 @@ pub mod color;
 pub mod error;
 #[cfg(feature = "cli")]
 pub mod gallery;
+pub mod input;
 pub mod light;
 pub mod material;
 pub mod material_file;

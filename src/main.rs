@@ -80,12 +80,46 @@ fn main() -> ExitCode {
         Command::Materials => cli::materials::run(),
         Command::Validate(args) => cli::validate::run(args),
     };
+    let result = result.and_then(|()| Ok(cli::flush_stdout()?));
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            let input = e.downcast_ref::<Error>().is_some_and(Error::is_input);
-            ExitCode::from(if input { 2 } else { 1 })
+        Err(e) => report(&e),
+    }
+}
+
+/// Prints a command's error as one `error:` line and chooses the exit status.
+fn report(e: &anyhow::Error) -> ExitCode {
+    if let Some(cli::StdoutError(io)) = e.downcast_ref() {
+        // The reader went away (`shadelab materials | head -1`): nothing to say.
+        if io.kind() == std::io::ErrorKind::BrokenPipe {
+            return ExitCode::SUCCESS;
         }
     }
+    // The library's errors carry their cause in their own text; printing the
+    // chain as well would say an OS error twice.
+    let text = match e.downcast_ref::<Error>() {
+        Some(err) => err.to_string(),
+        None => format!("{e:#}"),
+    };
+    let input = e.downcast_ref::<Error>().is_some_and(Error::is_input);
+    // Input errors echo what the user gave: one line, whatever it held. (A
+    // device error may list the devices, one a line.)
+    let text = if input { one_line(&text) } else { text };
+    eprintln!("error: {text}");
+    ExitCode::from(if input { 2 } else { 1 })
+}
+
+/// Control characters (a newline, an escape sequence) in a value echoed from
+/// the input are shown escaped, so an error stays one line and never reaches
+/// the terminal as a command.
+fn one_line(text: &str) -> String {
+    text.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
 }

@@ -14,10 +14,7 @@ use crate::scene::schema::RawMaterial;
 
 /// Reads a `.toml` or `.mtl` file of materials, in file order.
 pub fn load(path: &Path) -> Result<Vec<(String, Material)>> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-        path: path.to_owned(),
-        source,
-    })?;
+    let text = crate::input::read_text(path, "material", crate::input::MAX_MATERIAL_BYTES)?;
     match path
         .extension()
         .and_then(|e| e.to_str())

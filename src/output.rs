@@ -5,13 +5,16 @@
 use std::io::Write;
 
 use image::ImageEncoder;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
 use crate::rendered::RenderedImage;
 
-/// Checks that `path` names a PNG file, before any rendering is done.
-pub fn check_png_path(path: &Path) -> Result<()> {
+/// Checks, before any rendering is done, that `path` names a PNG file in
+/// a folder that exists and can be written, and that it is none of the
+/// files the run reads (`inputs`: `render s.png -o s.png` must not replace
+/// the scene).
+pub fn check_png_path(path: &Path, inputs: &[&Path]) -> Result<()> {
     let is_png = path
         .extension()
         .and_then(|e| e.to_str())
@@ -22,12 +25,131 @@ pub fn check_png_path(path: &Path) -> Result<()> {
             path.display()
         )));
     }
+    check_writable(path)?;
+    for input in inputs {
+        if same_file(path, input) {
+            return Err(Error::Usage(format!(
+                "{}: the output would replace an input of this run",
+                path.display()
+            )));
+        }
+    }
     Ok(())
+}
+
+/// Whether two paths name one existing file.
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (std::fs::metadata(a), std::fs::metadata(b)) {
+        (Ok(x), Ok(y)) => x.dev() == y.dev() && x.ino() == y.ino(),
+        _ => false,
+    }
+}
+
+/// The folder `path` will be written in: it must exist, and a file can be
+/// created there (tried with a temporary file, removed again).
+pub fn check_writable(path: &Path) -> Result<()> {
+    let dir = folder_of(path);
+    if !dir.is_dir() {
+        return Err(Error::Usage(format!(
+            "{}: the folder {} does not exist",
+            path.display(),
+            dir.display()
+        )));
+    }
+    let (temp, file) = create_temp(dir).map_err(|source| Error::Io {
+        path: path.to_owned(),
+        source,
+    })?;
+    drop(file);
+    let _ = std::fs::remove_file(temp);
+    Ok(())
+}
+
+fn folder_of(path: &Path) -> &Path {
+    match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    }
+}
+
+/// Creates a new file of a random, short name in `dir`: exclusively, so an
+/// existing file or a planted symbolic link is never opened, and short, so
+/// a valid long output name still leaves room for it.
+fn create_temp(dir: &Path) -> std::io::Result<(PathBuf, std::fs::File)> {
+    use std::hash::{BuildHasher, Hasher};
+    use std::os::unix::fs::OpenOptionsExt;
+    let mut last = None;
+    for attempt in 0u32..16 {
+        let mut h = std::collections::hash_map::RandomState::new().build_hasher();
+        h.write_u32(std::process::id());
+        h.write_u32(attempt);
+        if let Ok(t) = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH) {
+            h.write_u128(t.as_nanos());
+        }
+        let temp = dir.join(format!(".shadelab-{:016x}.tmp", h.finish()));
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .custom_flags(libc::O_NOFOLLOW)
+            .mode(0o644)
+            .open(&temp)
+        {
+            Ok(f) => return Ok((temp, f)),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => last = Some(e),
+            Err(e) => return Err(e),
+        }
+    }
+    Err(last.expect("sixteen attempts"))
 }
 
 /// Writes an RGB PNG (the alpha channel is always 1) atomically: 16 bits a
 /// channel for 16-bit output, else 8 (low depths already expanded by bit replication).
 pub fn write_png(path: &Path, image: &RenderedImage) -> Result<()> {
+    write_atomically(path, &encode_png(path, image)?)
+}
+
+/// Writes `bytes` to a new temporary file in `path`'s folder, then renames
+/// it to `path`, so a failed run never leaves a partial file.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
+    write_all_atomically(&[(path, bytes)])
+}
+
+/// Writes several files, all or none: each goes to a temporary file first,
+/// and only when every one is complete are they renamed into place.
+pub fn write_all_atomically(files: &[(&Path, &[u8])]) -> Result<()> {
+    let mut temps: Vec<PathBuf> = Vec::new();
+    let result = (|| {
+        for (path, bytes) in files {
+            let io = |source| Error::Io {
+                path: path.to_path_buf(),
+                source,
+            };
+            if path.file_name().is_none() {
+                return Err(Error::Usage(format!("{}: not a file name", path.display())));
+            }
+            let (temp, mut f) = create_temp(folder_of(path)).map_err(io)?;
+            temps.push(temp);
+            f.write_all(bytes).and_then(|()| f.sync_all()).map_err(io)?;
+        }
+        for ((path, _), temp) in files.iter().zip(&temps) {
+            std::fs::rename(temp, path).map_err(|source| Error::Io {
+                path: path.to_path_buf(),
+                source,
+            })?;
+        }
+        Ok(())
+    })();
+    if result.is_err() {
+        for temp in &temps {
+            let _ = std::fs::remove_file(temp);
+        }
+    }
+    result
+}
+
+/// The encoded PNG of an image (see `write_png`).
+pub fn encode_png(path: &Path, image: &RenderedImage) -> Result<Vec<u8>> {
     let (bytes, color_type) = match &image.rgba16 {
         Some(wide) => {
             let rgb: Vec<u16> = wide
@@ -52,35 +174,5 @@ pub fn write_png(path: &Path, image: &RenderedImage) -> Result<()> {
     image::codecs::png::PngEncoder::new(&mut encoded)
         .write_image(&bytes, image.width, image.height, color_type)
         .map_err(|e| Error::Usage(format!("{}: cannot encode PNG: {e}", path.display())))?;
-    write_atomically(path, &encoded)
-}
-
-/// Writes `bytes` to a temporary file in `path`'s folder, then renames it to `path`.
-pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
-    let io = |source| Error::Io {
-        path: path.to_owned(),
-        source,
-    };
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let name = path
-        .file_name()
-        .ok_or_else(|| Error::Usage(format!("{}: not a file name", path.display())))?;
-    let temp = dir.join(format!(
-        ".{}.{}.tmp",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = (|| {
-        let mut f = std::fs::File::create(&temp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&temp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&temp);
-    }
-    result.map_err(io)
+    Ok(encoded)
 }

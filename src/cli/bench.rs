@@ -11,10 +11,12 @@ use super::{with_renderer, DeviceArgs, Overrides};
 #[derive(clap::Args)]
 pub struct Args {
     scene: PathBuf,
-    #[arg(long, default_value_t = 20)]
-    frames: usize,
-    #[arg(long, default_value_t = 3)]
-    warmup: usize,
+    /// Frames timed (1..=100000).
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    frames: u32,
+    /// Frames drawn first and not timed (0..=10000).
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(0..=10_000))]
+    warmup: u32,
     /// Use the general pipeline (light count and kinds read at run time).
     #[arg(long)]
     general: bool,
@@ -41,61 +43,80 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         general.lighting.specialize = false;
         let (device, both) = with_renderer(&args.device, |r| {
             let frames = [(&scene, &meshes[..]), (&general, &meshes[..])];
-            let both = bench::interleaved(r, &frames, args.frames, args.warmup)?;
+            let both = bench::interleaved(r, &frames, args.frames as usize, args.warmup as usize)?;
             Ok((r.device_info().name.clone(), both))
         })?;
-        print_against_general(&path, &device, &both, &args);
-        return Ok(());
+        return print_against_general(&path, &device, &both, &args);
     }
     let (device, b) = with_renderer(&args.device, |r| {
-        let b = bench::run(r, &scene, &meshes, args.frames, args.warmup)?;
+        let b = bench::run(
+            r,
+            &scene,
+            &meshes,
+            args.frames as usize,
+            args.warmup as usize,
+        )?;
         Ok((r.device_info().name.clone(), b))
     })?;
     if args.json {
         let mut v = serde_json::to_value(&b)?;
         v["scene"] = path.into();
         v["device"] = device.into();
-        println!("{v}");
+        outln!("{v}")?;
         return Ok(());
     }
-    println!(
+    outln!(
         "{path}: {} frames on {device}, {} triangles, {} pixels",
-        b.frames, b.triangles, b.pixels
-    );
-    println!(
+        b.frames,
+        b.triangles,
+        b.pixels
+    )?;
+    outln!(
         "  gpu ms   median {:8.3}  min {:8.3}  max {:8.3}",
-        b.gpu_ms.median, b.gpu_ms.min, b.gpu_ms.max
-    );
-    println!(
+        b.gpu_ms.median,
+        b.gpu_ms.min,
+        b.gpu_ms.max
+    )?;
+    outln!(
         "  wall ms  median {:8.3}  min {:8.3}  max {:8.3}",
-        b.wall_ms.median, b.wall_ms.min, b.wall_ms.max
-    );
-    println!(
+        b.wall_ms.median,
+        b.wall_ms.min,
+        b.wall_ms.max
+    )?;
+    outln!(
         "  prepare  {:8.3} ms (upload and pipelines, once)",
         b.prepare_ms
-    );
+    )?;
     Ok(())
 }
 
-fn print_against_general(path: &str, device: &str, both: &[Bench], args: &Args) {
+fn print_against_general(
+    path: &str,
+    device: &str,
+    both: &[Bench],
+    args: &Args,
+) -> anyhow::Result<()> {
     let ratio = both[1].gpu_ms.median / both[0].gpu_ms.median;
     if args.json {
-        println!(
+        outln!(
             "{}",
             serde_json::json!({"scene": path, "device": device,
                 "specialized": both[0], "general": both[1], "speedup": ratio})
-        );
-        return;
+        )?;
+        return Ok(());
     }
-    println!(
+    outln!(
         "{path}: {} frames each, interleaved, on {device}",
         args.frames
-    );
+    )?;
     for (name, b) in [("specialized", &both[0]), ("general", &both[1])] {
-        println!(
+        outln!(
             "  {name:<12} gpu ms median {:8.3}  min {:8.3}  max {:8.3}",
-            b.gpu_ms.median, b.gpu_ms.min, b.gpu_ms.max
-        );
+            b.gpu_ms.median,
+            b.gpu_ms.min,
+            b.gpu_ms.max
+        )?;
     }
-    println!("  speed-up of the specialized pipeline: {ratio:.3}x (median GPU time)");
+    outln!("  speed-up of the specialized pipeline: {ratio:.3}x (median GPU time)")?;
+    Ok(())
 }

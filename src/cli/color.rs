@@ -65,7 +65,7 @@ fn print_color(rgb: DVec3, to: ColorTo, json: bool) -> anyhow::Result<()> {
             };
             out.insert((*name).to_owned(), v);
         }
-        println!("{}", serde_json::Value::Object(out));
+        outln!("{}", serde_json::Value::Object(out))?;
         return Ok(());
     }
     let number = |x: f64| {
@@ -78,9 +78,9 @@ fn print_color(rgb: DVec3, to: ColorTo, json: bool) -> anyhow::Result<()> {
             None => color::to_hex(rgb),
         };
         if to == ColorTo::All {
-            println!("{name:<5}{text}");
+            outln!("{name:<5}{text}")?;
         } else {
-            println!("{text}");
+            outln!("{text}")?;
         }
     }
     Ok(())

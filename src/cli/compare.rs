@@ -36,8 +36,8 @@ pub struct Args {
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
-    /// A pixel is "over" when a channel differs by more than this (0..255).
-    #[arg(long, default_value_t = 2.0)]
+    /// A pixel is "over" when a channel differs by more than this (0..=255).
+    #[arg(long, default_value_t = 2.0, value_parser = parse_threshold)]
     threshold: f64,
     #[command(flatten)]
     overrides: Overrides,
@@ -45,12 +45,23 @@ pub struct Args {
     device: DeviceArgs,
 }
 
+fn parse_threshold(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(t) if (0.0..=255.0).contains(&t) => Ok(t),
+        Ok(_) => Err(format!("{s}: the threshold must be a number in 0..=255")),
+        Err(_) => Err(format!("\"{s}\" is not a number")),
+    }
+}
+
 pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(d) = &args.diff {
-        output::check_png_path(d)?;
+        output::check_png_path(d, &[&args.scene])?;
     }
     let path = &args.scene;
     let scene = args.overrides.load(path)?;
+    if let Some(d) = &args.diff {
+        output::check_png_path(d, &super::mesh_files(&scene))?;
+    }
     let meshes = mesh::build_all(&scene)?;
     let ray_cast = scene.objects.iter().any(|o| o.surface == Surface::RayCast);
     if args.against == Against::Cpu && ray_cast {
@@ -75,9 +86,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let mut v = serde_json::to_value(metrics)?;
         v["scene"] = path.display().to_string().into();
         v["against"] = against.into();
-        println!("{v}");
+        outln!("{v}")?;
     } else {
-        println!("{} against {against}: {metrics}", path.display());
+        outln!("{} against {against}: {metrics}", path.display())?;
     }
     Ok(())
 }

@@ -18,20 +18,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let (devices, chosen) = shadelab::devices(v)?;
     for d in &devices {
         let mark = if Some(d.index) == chosen { "*" } else { " " };
-        println!(
+        outln!(
             "{mark} {}: {} ({}, Vulkan {}, driver {})",
             d.index,
             d.name,
             d.kind_name(),
             version_string(d.api_version),
             d.driver
-        );
+        )?;
         for why in &d.unsuitable {
-            println!("      unsuitable: {why}");
+            outln!("      unsuitable: {why}")?;
         }
     }
     if devices.is_empty() {
-        println!("no Vulkan devices");
+        outln!("no Vulkan devices")?;
     }
     Ok(())
 }

@@ -1,11 +1,11 @@
 //! `shadelab gallery`: the lecture's materials as a labelled grid of lit
 //! spheres, and optionally one PNG per cell.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use glam::DVec3;
 use shadelab::gallery::{self, Axis};
-use shadelab::scene::{LightType, OutputFormat, Shading, SpecularModel};
+use shadelab::scene::{LightType, OutputFormat, Shading, SpecularModel, MAX_IMAGE_SIDE};
 use shadelab::{material_file, mesh, output, Error, RenderedImage};
 
 use super::{parse_color, parse_vec3, progress_bar, with_renderer, DeviceArgs};
@@ -26,13 +26,14 @@ pub struct Args {
     /// The light's position (directional: the direction towards it), as X,Y,Z.
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, default_value = "2,3,4", allow_hyphen_values = true)]
     light_position: DVec3,
-    /// Cell size in pixels (the width is then cell x columns).
-    #[arg(long, value_name = "PIXELS", conflicts_with = "width")]
+    /// Cell size in pixels, 1..=16384 (the width is then cell x columns).
+    #[arg(long, value_name = "PIXELS", conflicts_with = "width", value_parser = clap::value_parser!(u32).range(1..=16384))]
     cell: Option<u32>,
     /// Image width in pixels.
-    #[arg(long, default_value_t = 1024)]
+    #[arg(long, default_value_t = 1024, value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_IMAGE_SIDE)))]
     width: u32,
-    #[arg(long, default_value_t = 6)]
+    /// Cells per row (1..=256).
+    #[arg(long, default_value_t = 6, value_parser = clap::value_parser!(u32).range(1..=256))]
     columns: u32,
     /// Background color: R,G,B in 0..1 or #rrggbb.
     #[arg(long, value_name = "COLOR", value_parser = parse_color, default_value = "0,0,0")]
@@ -60,9 +61,7 @@ impl Args {
     fn options(&self) -> anyhow::Result<gallery::Options> {
         let materials = match &self.materials {
             None => gallery::table_materials(),
-            Some(m) if m.ends_with(".toml") || m.ends_with(".mtl") => {
-                material_file::load(m.as_ref())?
-            }
+            Some(m) if is_material_file(m) => material_file::load(m.as_ref())?,
             Some(list) => gallery::named_materials(list)?,
         };
         let variant_count = match self.compare {
@@ -77,7 +76,17 @@ impl Args {
             model: self.model,
             light: self.light,
             light_position: self.light_position,
-            width: self.cell.map_or(self.width, |c| c * variant_count),
+            width: match self.cell {
+                None => self.width,
+                Some(c) => c
+                    .checked_mul(variant_count)
+                    .filter(|w| *w <= MAX_IMAGE_SIDE)
+                    .ok_or_else(|| {
+                        Error::Usage(format!(
+                            "--cell {c}: {variant_count} cells a row make an image wider than {MAX_IMAGE_SIDE} pixels"
+                        ))
+                    })?,
+            },
             columns: self.columns,
             background: self.background,
             labels: !self.no_labels,
@@ -89,22 +98,33 @@ impl Args {
     }
 }
 
+/// A `--materials` value naming a file (by its extension, in any case)
+/// rather than a list of table names.
+fn is_material_file(value: &str) -> bool {
+    let ext = std::path::Path::new(value)
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    matches!(ext.as_deref(), Some("toml" | "mtl"))
+}
+
 pub fn run(args: Args) -> anyhow::Result<()> {
-    output::check_png_path(&args.output)?;
+    let material_file = args.materials.as_deref().filter(|m| is_material_file(m));
+    let inputs: Vec<&Path> = material_file.map(Path::new).into_iter().collect();
+    output::check_png_path(&args.output, &inputs)?;
     let options = args.options()?;
     if args.light_position.length() < 1e-12 {
         return Err(Error::Usage("--light-position must not be the origin".into()).into());
     }
     // Bad options are found before any device is needed.
-    gallery::layout(&options)?;
+    let layout = gallery::layout(&options)?;
+    if let Some(dir) = &args.each {
+        check_cell_names(&layout, dir, &inputs)?;
+    }
     let (image, singles) = with_renderer(&args.device, |renderer| {
         let (image, layout) = gallery::render(renderer, &options)?;
         let mut singles: Vec<(PathBuf, RenderedImage)> = Vec::new();
         if let Some(dir) = &args.each {
-            std::fs::create_dir_all(dir).map_err(|source| Error::Io {
-                path: dir.clone(),
-                source,
-            })?;
             let bar = progress_bar(layout.cells.len() as u64, "cells");
             for cell in &layout.cells {
                 let m = &options.materials[cell.index].1;
@@ -117,9 +137,52 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         Ok((image, singles))
     })?;
-    output::write_png(&args.output, &image)?;
+    // All files or none: the folder is made and the images are written only
+    // once every cell has rendered cleanly.
+    if let Some(dir) = &args.each {
+        std::fs::create_dir_all(dir).map_err(|source| Error::Io {
+            path: dir.clone(),
+            source,
+        })?;
+    }
+    let mut encoded = vec![(
+        args.output.clone(),
+        output::encode_png(&args.output, &image)?,
+    )];
     for (path, single) in &singles {
-        output::write_png(path, single)?;
+        encoded.push((path.clone(), output::encode_png(path, single)?));
+    }
+    let files: Vec<(&Path, &[u8])> = encoded
+        .iter()
+        .map(|(p, b)| (p.as_path(), b.as_slice()))
+        .collect();
+    output::write_all_atomically(&files)?;
+    Ok(())
+}
+
+/// `--each DIR`: every cell needs a file name of its own (two materials of
+/// one name would overwrite each other), and none may replace an input.
+fn check_cell_names(layout: &gallery::Layout, dir: &Path, inputs: &[&Path]) -> anyhow::Result<()> {
+    let mut seen = std::collections::HashMap::new();
+    for (k, cell) in layout.cells.iter().enumerate() {
+        let name = gallery::cell_file_name(cell);
+        if let Some(first) = seen.insert(name.clone(), k) {
+            return Err(Error::Usage(format!(
+                "--each: cells {} and {} would both be written to {}; give the materials distinct names",
+                first + 1,
+                k + 1,
+                dir.join(&name).display()
+            ))
+            .into());
+        }
+        let path = dir.join(&name);
+        if inputs.iter().any(|i| output::same_file(&path, i)) {
+            return Err(Error::Usage(format!(
+                "{}: the output would replace an input of this run",
+                path.display()
+            ))
+            .into());
+        }
     }
     Ok(())
 }

@@ -3,6 +3,14 @@
 //! gets a renderer (`with_renderer`, which always drains and reports the
 //! validation log), progress bars and the option value parsers.
 
+/// `println!` that returns write errors (`StdoutError`) instead of
+/// panicking: a closed pipe or a full disk is `main`'s to report.
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        $crate::cli::write_stdout(format_args!($($arg)*))
+    };
+}
+
 pub mod bench;
 pub mod color;
 pub mod compare;
@@ -13,6 +21,8 @@ pub mod render;
 pub mod study;
 pub mod validate;
 
+use std::fmt;
+use std::io::Write;
 use std::path::Path;
 
 use shadelab::scene::{ColorSpace, OutputFormat, Shading, SpecularModel};
@@ -40,6 +50,32 @@ impl DeviceArgs {
             device: self.device.clone(),
         }
     }
+}
+
+/// A failed write to stdout: `main` ends quietly on a closed pipe and
+/// reports anything else (a full disk, say) with exit status 1.
+#[derive(Debug)]
+pub struct StdoutError(pub std::io::Error);
+
+impl fmt::Display for StdoutError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "cannot write to standard output: {}", self.0)
+    }
+}
+
+impl std::error::Error for StdoutError {}
+
+/// One line to stdout (see `outln!`).
+pub fn write_stdout(args: fmt::Arguments) -> Result<(), StdoutError> {
+    let mut out = std::io::stdout().lock();
+    out.write_fmt(args)
+        .and_then(|()| out.write_all(b"\n"))
+        .map_err(StdoutError)
+}
+
+/// Flushes stdout at the end of a command, its error reported like a write's.
+pub fn flush_stdout() -> Result<(), StdoutError> {
+    std::io::stdout().flush().map_err(StdoutError)
 }
 
 /// Creates the renderer `device` asks for, runs `work` with it, then drops
@@ -162,6 +198,18 @@ impl Overrides {
         }
         Ok(scene)
     }
+}
+
+/// The mesh files a scene reads, which no output may replace.
+pub fn mesh_files(scene: &Scene) -> Vec<&Path> {
+    scene
+        .objects
+        .iter()
+        .filter_map(|o| match &o.mesh {
+            shadelab::scene::MeshSource::Obj { path } => Some(path.as_path()),
+            _ => None,
+        })
+        .collect()
 }
 
 /// A progress bar on stderr, drawn only when stderr is a terminal.

@@ -18,8 +18,9 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    output::check_png_path(&args.output)?;
+    output::check_png_path(&args.output, &[&args.scene])?;
     let scene = args.overrides.load(&args.scene)?;
+    output::check_png_path(&args.output, &super::mesh_files(&scene))?;
     let meshes = mesh::build_all(&scene)?;
     let image = with_renderer(&args.device, |r| Ok(r.render(&scene, &meshes)?))?;
     output::write_png(&args.output, &image)?;

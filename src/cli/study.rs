@@ -11,9 +11,9 @@ use super::{progress_bar, with_renderer, DeviceArgs};
 pub struct Args {
     #[arg(short, long, value_name = "DIR", default_value = "study")]
     output: PathBuf,
-    /// Frames timed per point.
-    #[arg(long, default_value_t = 7)]
-    frames: usize,
+    /// Frames timed per point (1..=1000).
+    #[arg(long, default_value_t = 7, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    frames: u32,
     /// A small sweep (a few points of each kind).
     #[arg(long)]
     quick: bool,
@@ -24,7 +24,7 @@ pub struct Args {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let dir = study::output_dir(&args.output)?;
     let options = study::Options {
-        frames: args.frames,
+        frames: args.frames as usize,
         quick: args.quick,
     };
     let (device, points) = with_renderer(&args.device, |renderer| {
@@ -41,23 +41,23 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     })?;
     study::write_csv(&points, &dir.join("study.csv"))?;
     let charts = chart::all(&points, &dir)?;
-    println!(
+    outln!(
         "{} points on {device}: {}",
         points.len(),
         dir.join("study.csv").display()
-    );
+    )?;
     for c in &charts {
-        println!("  {}", c.display());
+        outln!("  {}", c.display())?;
     }
     for (sweep, title) in [
         ("tessellation", "sphere"),
         ("subdivision", "square under a close light"),
     ] {
         let of: Vec<&study::Point> = points.iter().filter(|p| p.sweep == sweep).collect();
-        println!("Pareto front, {title} (GPU ms, mean |d|, P99):");
+        outln!("Pareto front, {title} (GPU ms, mean |d|, P99):")?;
         for i in study::pareto(&of) {
             let p = of[i];
-            println!(
+            outln!(
                 "  {:<28} segments {:>3} subdivide {} : {:8.3} ms  {:7.3}  {:4}",
                 p.method(),
                 p.segments,
@@ -65,7 +65,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 p.gpu_ms,
                 p.mean_abs,
                 p.p99
-            );
+            )?;
         }
     }
     Ok(())

@@ -39,19 +39,34 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let json = args.json;
     if !json {
-        println!(
+        outln!(
             "{:<44} {:<9} {:>6} {:>8} {:>11} {:>9}",
-            "scene", "mode", "errors", "warnings", "performance", "time ms"
-        );
+            "scene",
+            "mode",
+            "errors",
+            "warnings",
+            "performance",
+            "time ms"
+        )?;
     }
+    let mut write_error = None;
     let rows = validate::run(&paths, validation, args.device.as_deref(), |row| {
-        if !json {
-            println!(
+        if !json && write_error.is_none() {
+            write_error = outln!(
                 "{:<44} {:<9} {:>6} {:>8} {:>11} {:>9.1}",
-                row.scene, row.mode, row.errors, row.warnings, row.performance_warnings, row.ms
-            );
+                row.scene,
+                row.mode,
+                row.errors,
+                row.warnings,
+                row.performance_warnings,
+                row.ms
+            )
+            .err();
         }
     })?;
+    if let Some(e) = write_error {
+        return Err(e.into());
+    }
     let clean = rows.iter().all(Row::clean);
     if json {
         let out = serde_json::json!({
@@ -61,9 +76,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "clean": clean,
             "rows": rows,
         });
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        outln!("{}", serde_json::to_string_pretty(&out)?)?;
     } else {
-        print_summary(&rows);
+        print_summary(&rows)?;
     }
     if !clean {
         anyhow::bail!("validation messages were reported");
@@ -72,7 +87,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 }
 
 /// Every message not allowed (see README, Validation), then the counts.
-fn print_summary(rows: &[Row]) {
+fn print_summary(rows: &[Row]) -> anyhow::Result<()> {
     let mut allowed = 0;
     for row in rows {
         for m in &row.messages {
@@ -87,8 +102,9 @@ fn print_summary(rows: &[Row]) {
         .iter()
         .map(|r| r.errors + r.warnings + r.performance_warnings)
         .sum();
-    println!(
+    outln!(
         "{} runs, {counted} messages ({allowed} allowed: see README, Validation)",
         rows.len()
-    );
+    )?;
+    Ok(())
 }

@@ -11,10 +11,7 @@ use super::Geometry;
 use crate::error::{Error, FileLoc, Result};
 
 pub fn load(path: &Path) -> Result<Geometry> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-        path: path.to_owned(),
-        source,
-    })?;
+    let text = crate::input::read_text(path, "OBJ mesh", crate::input::MAX_MESH_BYTES)?;
     check_indices(path, &text)?;
     let options = tobj::LoadOptions {
         triangulate: true,

@@ -143,10 +143,7 @@ pub struct Scene {
 impl Scene {
     /// Reads and checks a scene file.
     pub fn load(path: &Path) -> Result<Scene> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.to_owned(),
-            source,
-        })?;
+        let text = crate::input::read_text(path, "scene", crate::input::MAX_SCENE_BYTES)?;
         Scene::parse(path, &text)
     }
 
@@ -501,10 +498,16 @@ impl Resolver<'_> {
             other if other.to_ascii_lowercase().ends_with(".obj") => {
                 let dir = self.path.parent().unwrap_or(Path::new(""));
                 let path = dir.join(other);
-                if !path.is_file() {
+                if !path.exists() {
                     return Err(self.err(
                         o.mesh.span(),
                         format!("mesh file {} not found", path.display()),
+                    ));
+                }
+                if !path.is_file() {
+                    return Err(self.err(
+                        o.mesh.span(),
+                        format!("mesh file {} is not a regular file", path.display()),
                     ));
                 }
                 MeshSource::Obj { path }

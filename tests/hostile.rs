@@ -1,0 +1,298 @@
+//! Hostile input, as an attacker or a careless user gives it: every case is
+//! bad input (exit 2, one `error:` line naming the place) or a system
+//! failure (exit 1), never a panic, a hang, a partial or clobbered file.
+
+mod common;
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use common::{shadelab, temp_dir};
+
+/// Asserts exit status 2 with exactly one line of stderr, starting `error:`
+/// and containing `expected`.
+#[track_caller]
+fn assert_bad_input(o: &std::process::Output, expected: &str) {
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    let first = stderr.lines().next().unwrap_or("");
+    assert!(first.starts_with("error: "), "{stderr}");
+    assert!(
+        first.contains(expected),
+        "expected {expected:?} in {stderr}"
+    );
+}
+
+#[test]
+fn counts_out_of_range_are_refused_at_parse_time() {
+    let scene = "scenes/light-point.toml";
+    for (args, expected) in [
+        (vec!["bench", scene, "--frames", "0"], "--frames"),
+        (
+            vec!["bench", scene, "--frames", "18446744073709551615"],
+            "--frames",
+        ),
+        (vec!["bench", scene, "--warmup", "99999999999"], "--warmup"),
+        (vec!["study", "--frames", "0"], "--frames"),
+        (vec!["gallery", "--columns", "0"], "--columns"),
+        (vec!["gallery", "--cell", "4294967295"], "--cell"),
+        (vec!["gallery", "--cell", "16000"], "--cell 16000"),
+        (vec!["compare", scene, "--threshold", "NaN"], "threshold"),
+        (vec!["compare", scene, "--threshold", "inf"], "threshold"),
+        (vec!["compare", scene, "--threshold=-1"], "threshold"),
+    ] {
+        assert_bad_input(&shadelab(&args), expected);
+    }
+}
+
+/// Runs `args` with a time limit: a hang is a failure, not a stuck test.
+fn run_with_deadline(args: &[&str], limit: Duration) -> std::process::Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_shadelab"))
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > limit {
+            child.kill().unwrap();
+            panic!("{args:?} did not finish within {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}
+
+#[test]
+fn files_that_are_not_regular_files_are_refused_without_hanging() {
+    let dir = temp_dir("fifo");
+    let fifo = dir.join("scene.toml");
+    let made = Command::new("mkfifo").arg(&fifo).status();
+    assert!(made.is_ok_and(|s| s.success()), "mkfifo");
+    let out = dir.join("out.png");
+    let out = out.to_str().unwrap();
+    let limit = Duration::from_secs(20);
+    let o = run_with_deadline(&["render", fifo.to_str().unwrap(), "-o", out], limit);
+    assert_bad_input(&o, "not a regular file");
+    let o = run_with_deadline(&["render", "/dev/zero", "-o", out], limit);
+    assert_bad_input(&o, "not a regular file");
+    let o = run_with_deadline(&["render", dir.to_str().unwrap(), "-o", out], limit);
+    assert_bad_input(&o, "a folder");
+    // A mesh or material file that is a FIFO is refused at its line too.
+    std::fs::write(
+        dir.join("uses-fifo.toml"),
+        "[[object]]\nmesh = \"mesh.obj\"\n",
+    )
+    .unwrap();
+    let made = Command::new("mkfifo").arg(dir.join("mesh.obj")).status();
+    assert!(made.is_ok_and(|s| s.success()));
+    let scene = dir.join("uses-fifo.toml");
+    let o = run_with_deadline(&["render", scene.to_str().unwrap(), "-o", out], limit);
+    assert_bad_input(&o, "uses-fifo.toml:2:8: mesh file");
+    let o = run_with_deadline(
+        &["gallery", "-o", out, "--materials", "/dev/zero.mtl"],
+        limit,
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!Path::new(out).exists());
+}
+
+#[test]
+fn a_scene_larger_than_the_limit_is_refused() {
+    let dir = temp_dir("big");
+    let scene = dir.join("big.toml");
+    let size = shadelab::input::MAX_SCENE_BYTES + 1;
+    let f = std::fs::File::create(&scene).unwrap();
+    f.set_len(size).unwrap(); // sparse: no disk used
+    let o = shadelab(&["render", scene.to_str().unwrap(), "-o", "x.png"]);
+    assert_bad_input(&o, "larger than the limit of 16 MiB");
+}
+
+#[test]
+fn the_output_never_replaces_an_input_or_follows_a_planted_link() {
+    let dir = temp_dir("clobber");
+    let scene = dir.join("s.png");
+    std::fs::copy("scenes/light-point.toml", &scene).unwrap();
+    let before = std::fs::read(&scene).unwrap();
+    let s = scene.to_str().unwrap();
+    let o = shadelab(&["render", s, "-o", s]);
+    assert_bad_input(&o, "would replace an input");
+    assert_eq!(
+        std::fs::read(&scene).unwrap(),
+        before,
+        "the scene was changed"
+    );
+    // The same file under another name (a hard link) is the same input.
+    let alias = dir.join("alias.png");
+    std::fs::hard_link(&scene, &alias).unwrap();
+    let o = shadelab(&["render", s, "-o", alias.to_str().unwrap()]);
+    assert_bad_input(&o, "would replace an input");
+    assert_eq!(std::fs::read(&scene).unwrap(), before);
+
+    // A planted link where an old implementation put its temporary file
+    // (`.NAME.PID.tmp`) or anywhere else: the render writes only its output.
+    let victim = dir.join("victim.txt");
+    std::fs::write(&victim, "keep me").unwrap();
+    for guess in 0..64u32 {
+        let link = dir.join(format!(".out.png.{guess}.tmp"));
+        std::os::unix::fs::symlink(&victim, link).unwrap();
+    }
+    let out = dir.join("out.png");
+    let Some(o) = common::shadelab_gpu(&[
+        "render",
+        "scenes/light-point.toml",
+        "-o",
+        out.to_str().unwrap(),
+        "--width",
+        "16",
+        "--height",
+        "16",
+    ]) else {
+        return;
+    };
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(std::fs::read_to_string(&victim).unwrap(), "keep me");
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().starts_with(".shadelab-"))
+        .collect();
+    assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
+}
+
+#[test]
+fn a_valid_long_output_name_still_works() {
+    let dir = temp_dir("long-name");
+    // 255 bytes is the longest file name: no room for a name-derived temporary.
+    let name = format!("{}.png", "x".repeat(251));
+    let out = dir.join(&name);
+    let Some(o) = common::shadelab_gpu(&[
+        "render",
+        "scenes/light-point.toml",
+        "-o",
+        out.to_str().unwrap(),
+        "--width",
+        "16",
+        "--height",
+        "16",
+    ]) else {
+        return;
+    };
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.exists());
+}
+
+#[test]
+fn a_missing_output_folder_is_bad_input_before_rendering() {
+    let o = shadelab(&[
+        "render",
+        "scenes/light-point.toml",
+        "-o",
+        "/nonexistent-folder/out.png",
+    ]);
+    assert_bad_input(&o, "does not exist");
+}
+
+#[test]
+fn gallery_each_writes_nothing_when_cell_names_collide() {
+    let dir = temp_dir("each-collide");
+    let materials = dir.join("twins.toml");
+    std::fs::write(
+        &materials,
+        "[\"my gold\"]\ndiffuse = [0.8, 0.6, 0.2]\n[my-gold]\ndiffuse = [0.2, 0.6, 0.8]\n",
+    )
+    .unwrap();
+    let each = dir.join("cells");
+    let out = dir.join("grid.png");
+    let o = shadelab(&[
+        "gallery",
+        "-o",
+        out.to_str().unwrap(),
+        "--materials",
+        materials.to_str().unwrap(),
+        "--each",
+        each.to_str().unwrap(),
+    ]);
+    // "my gold" and "my-gold" both make my-gold.png.
+    assert_bad_input(&o, "would both be written");
+    assert!(!out.exists() && !each.exists(), "nothing may be written");
+}
+
+#[test]
+fn materials_files_are_known_by_their_extension_in_any_case() {
+    let dir = temp_dir("upper-ext");
+    let file = dir.join("M.TOML");
+    std::fs::write(&file, "[custom]\ndiffuse = [0.5, 0.5, 0.5]\n[custom.x]\n").unwrap();
+    let o = shadelab(&[
+        "gallery",
+        "-o",
+        dir.join("g.png").to_str().unwrap(),
+        "--materials",
+        file.to_str().unwrap(),
+    ]);
+    // Read as a file (its error names the file), not as a list of names.
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("M.TOML:"), "{stderr}");
+    assert!(!stderr.contains("unknown material"), "{stderr}");
+}
+
+#[test]
+fn errors_say_the_os_error_once_and_stay_on_one_line() {
+    let o = shadelab(&["render", "scenes", "-o", "x.png"]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    let o = shadelab(&["render", "no-such-scene.toml", "-o", "x.png"]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(stderr.matches("os error 2").count(), 1, "{stderr}");
+
+    let dir = temp_dir("escape");
+    let scene = dir.join("s.toml");
+    std::fs::write(&scene, "[[object]]\nmaterial = \"gold\\n\\u001b[31mred\"\n").unwrap();
+    let o = shadelab(&["render", scene.to_str().unwrap(), "-o", "x.png"]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(
+        !stderr.contains('\u{1b}'),
+        "an escape reached the terminal: {stderr:?}"
+    );
+    assert!(
+        stderr.contains("\\n") && stderr.contains("\\u{1b}"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn a_closed_pipe_ends_quietly_and_a_full_disk_is_an_error() {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_shadelab"))
+        .arg("materials")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The reader goes away before the first line is written.
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{stderr}");
+    assert!(stderr.is_empty(), "{stderr}");
+
+    let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") else {
+        return;
+    };
+    let o = Command::new(env!("CARGO_BIN_EXE_shadelab"))
+        .arg("materials")
+        .stdout(full)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.starts_with("error: cannot write to standard output"),
+        "{stderr}"
+    );
+}
