@@ -26,12 +26,15 @@ impl FileLoc {
 
     /// The location of byte `offset` in `text`.
     pub fn at_offset(file: impl Into<PathBuf>, text: &str, offset: usize) -> Self {
-        let before = &text[..offset.min(text.len())];
+        let mut offset = offset.min(text.len());
+        while !text.is_char_boundary(offset) {
+            offset -= 1;
+        }
+        let before = &text[..offset];
         let line = before.matches('\n').count() + 1;
-        let col = before
-            .rfind('\n')
-            .map_or(before.len(), |nl| before.len() - nl - 1)
-            + 1;
+        // Columns count characters, as editors show them, not bytes.
+        let line_start = before.rfind('\n').map_or(0, |nl| nl + 1);
+        let col = before[line_start..].chars().count() + 1;
         Self {
             file: file.into(),
             line_col: Some((line, col)),
@@ -127,5 +130,8 @@ mod tests {
         assert_eq!(FileLoc::at_offset("f", text, 6).line_col, Some((2, 1)));
         assert_eq!(FileLoc::at_offset("f", text, 11).line_col, Some((2, 6)));
         assert_eq!(FileLoc::at_offset("f", text, 6).to_string(), "f:2:1");
+        let accented = "é = 1\nnom = \"ü\" x\n";
+        let x = accented.find('x').unwrap();
+        assert_eq!(FileLoc::at_offset("f", accented, x).line_col, Some((2, 11)));
     }
 }

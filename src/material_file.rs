@@ -45,24 +45,12 @@ fn parse_toml(path: &Path, text: &str) -> Result<Vec<(String, Material)>> {
     let mut out = Vec::new();
     for (name, m) in table {
         let span = m.span();
-        let m = m.into_inner();
-        let shininess = m.shininess.get_ref().0;
-        if shininess < 0.0 {
-            return Err(Error::input(
-                FileLoc::at_offset(path, text, m.shininess.span().start.max(span.start)),
-                "shininess must be non-negative",
-            ));
-        }
-        out.push((
-            name,
-            Material {
-                ambient: m.ambient.0,
-                diffuse: m.diffuse.0,
-                specular: m.specular.0,
-                emission: m.emission.0,
-                shininess,
-            },
-        ));
+        let material = m.get_ref().resolve().map_err(|(at, message)| {
+            // A default value has no span: point at the material's table.
+            let at = if at.is_empty() { span.start } else { at.start };
+            Error::input(FileLoc::at_offset(path, text, at), message)
+        })?;
+        out.push((name, material));
     }
     if out.is_empty() {
         return Err(Error::input(
@@ -120,7 +108,13 @@ fn check_mtl(path: &Path, text: &str) -> Result<()> {
                 }
                 for a in &args {
                     match a.parse::<f64>() {
-                        Ok(v) if v.is_finite() && v >= 0.0 => {}
+                        Ok(v) if v >= 0.0 && crate::scene::schema::fits_f32(v) => {}
+                        Ok(v) if v >= 0.0 => {
+                            return Err(Error::input(
+                                at(a),
+                                format!("{keyword}: {a} overflows the GPU's 32-bit floats"),
+                            ))
+                        }
                         _ => {
                             return Err(Error::input(
                                 at(a),

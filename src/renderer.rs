@@ -8,7 +8,7 @@ use std::sync::Arc;
 use bytemuck::{Pod, Zeroable};
 use glam::{DMat3, DMat4, DVec3};
 
-use crate::error::{Error, FileLoc, Result};
+use crate::error::{Error, Result};
 use crate::light::GpuFrame;
 use crate::light::LightKind;
 use crate::material::{GpuDraw, GpuMaterial};
@@ -118,6 +118,32 @@ impl Renderer {
         self.read(&prepared, read_depth)
     }
 
+    /// Refuses a frame whose buffers and images would not fit in half the
+    /// device's local memory, before anything is allocated on it.
+    fn check_device_memory(&self, scene: &Scene, meshes: &[Mesh]) -> Result<()> {
+        let vertices: u64 = meshes.iter().map(|m| m.positions.len() as u64).sum();
+        let indices: u64 = meshes.iter().map(|m| m.indices.len() as u64).sum();
+        let geometry = vertices * std::mem::size_of::<Vertex>() as u64 + indices * 4;
+        // Colour (at most 8 bytes a texel) and depth (4), and their readbacks.
+        let pixels = u64::from(scene.output.width) * u64::from(scene.output.height);
+        let images = pixels * 2 * (8 + 4);
+        let available = self.gpu.device().device_local_bytes() / 2;
+        if geometry + images > available {
+            return Err(Error::input(
+                scene.output.size_at.clone(),
+                format!(
+                    "this frame needs {} MiB of device memory ({} MiB of geometry, {} MiB of images); \
+                     the budget is half the device's {} MiB",
+                    (geometry + images) >> 20,
+                    geometry >> 20,
+                    images >> 20,
+                    (available * 2) >> 20
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     /// Refuses a frame another renderer prepared: its buffers and descriptor
     /// set belong to that renderer's device.
     fn check_owner(&self, p: &Prepared) -> Result<()> {
@@ -170,10 +196,11 @@ impl Renderer {
         let limit = self.gpu.device().max_image_side();
         if width > limit || height > limit {
             return Err(Error::input(
-                FileLoc::file(&scene.path),
+                scene.output.size_at.clone(),
                 format!("image size {width}x{height} exceeds this device's limit of {limit} pixels a side"),
             ));
         }
+        self.check_device_memory(scene, meshes)?;
 
         // The target: the scene's format where the device renders to it, else
         // 16 bits a channel, quantised on the host by the same rule.

@@ -182,7 +182,10 @@ fn sizes_beyond_the_device_limit_are_input_errors() {
         .render(&scene, &[])
         .expect_err("wider than any device allows");
     assert!(err.is_input(), "{err}");
-    assert!(err.to_string().starts_with("big.toml: image size"), "{err}");
+    assert!(
+        err.to_string().starts_with("big.toml:2:9: image size"),
+        "{err}"
+    );
 }
 
 /// A prepared frame holds its renderer's device handles: another renderer

@@ -4,6 +4,7 @@
 //! CPU reference uses exactly the triangles the GPU draws; the renderer
 //! converts to f32 vertices for upload next.
 
+pub mod budget;
 mod obj;
 mod primitives;
 
@@ -44,8 +45,17 @@ impl Mesh {
     }
 }
 
-/// Builds the mesh an object draws, in object space.
+/// Builds the mesh an object draws, in object space, within the work budget.
 pub fn build(object: &Object) -> Result<Mesh> {
+    build_within(object, 0, budget::triangle_limit())
+}
+
+/// Builds an object's mesh when `used` triangles of the scene's `limit`
+/// are already built; the count is checked before anything is allocated.
+fn build_within(object: &Object, used: u64, limit: u64) -> Result<Mesh> {
+    if let Some(t) = budget::source_triangles(object) {
+        budget::check(object, budget::subdivided(t, object.subdivide), used, limit)?;
+    }
     if object.surface == Surface::RayCast {
         let (g, _) = primitives::sphere_bound();
         return Ok(Mesh {
@@ -59,7 +69,12 @@ pub fn build(object: &Object) -> Result<Mesh> {
         MeshSource::Cube => primitives::cube(),
         MeshSource::Plane { subdivisions } => primitives::plane(*subdivisions),
         MeshSource::Torus { segments } => primitives::torus(*segments),
-        MeshSource::Obj { path } => obj::load(path)?,
+        MeshSource::Obj { path } => {
+            let g = obj::load(path)?;
+            let t = (g.indices.len() / 3) as u64;
+            budget::check(object, budget::subdivided(t, object.subdivide), used, limit)?;
+            g
+        }
     };
     for _ in 0..object.subdivide {
         geometry = subdivide(&geometry);
@@ -80,6 +95,15 @@ pub fn build(object: &Object) -> Result<Mesh> {
     }
     let normals = match (normals, geometry.file_normals.take()) {
         (Normals::File, Some(n)) => n,
+        (Normals::File, None) => {
+            return Err(crate::error::Error::input(
+                object.at.clone(),
+                format!(
+                    "normals = \"file\", but {} has no normals of its own (give vn lines, or normals = \"smooth\")",
+                    object.mesh.describe()
+                ),
+            ))
+        }
         _ => smooth_normals(&geometry.positions, &geometry.indices),
     };
     Ok(Mesh {
@@ -99,9 +123,27 @@ pub fn sphere_bound_triangles() -> f64 {
     (primitives::sphere_bound().0.indices.len() / 3) as f64
 }
 
-/// Builds every object's mesh; the first bad mesh file ends it.
+/// Builds every object's mesh; the first bad mesh file ends it, and so
+/// does the first object that takes the scene past the work budget (the
+/// built-in objects' counts are all checked before any is built).
 pub fn build_all(scene: &Scene) -> Result<Vec<Mesh>> {
-    scene.objects.iter().map(build).collect()
+    let limit = budget::triangle_limit();
+    let mut estimated = 0;
+    for o in &scene.objects {
+        if let Some(t) = budget::source_triangles(o) {
+            let t = budget::subdivided(t, o.subdivide);
+            budget::check(o, t, estimated, limit)?;
+            estimated += t;
+        }
+    }
+    let mut used = 0;
+    let mut meshes = Vec::with_capacity(scene.objects.len());
+    for o in &scene.objects {
+        let mesh = build_within(o, used, limit)?;
+        used += mesh.triangle_count() as u64;
+        meshes.push(mesh);
+    }
+    Ok(meshes)
 }
 
 /// The lecture's face normal N = (P2 - P1) x (P3 - P1), not normalised: its

@@ -12,7 +12,9 @@ use crate::error::{Error, FileLoc, Result};
 
 pub fn load(path: &Path) -> Result<Geometry> {
     let text = crate::input::read_text(path, "OBJ mesh", crate::input::MAX_MESH_BYTES)?;
-    check_indices(path, &text)?;
+    // CR-only and CR LF line ends count as line ends, as editors show them.
+    let text = text.replace("\r\n", "\n").replace('\r', "\n");
+    let text = check(path, &text)?;
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
@@ -60,52 +62,113 @@ pub fn load(path: &Path) -> Result<Geometry> {
     Ok(g)
 }
 
-/// Checks each `f` line's indices (1-based, or negative counting back) against
-/// the `v`, `vt` and `vn` lines before it.
-fn check_indices(path: &Path, text: &str) -> Result<()> {
+/// Checks every statement tobj will read, so each error has its line and
+/// column (tobj reports none): vertex data must be numbers that fit the
+/// GPU's 32-bit floats, and each face index (1-based, or negative counting
+/// back) must name a `v`, `vt` or `vn` line before it. Returns the text with
+/// comments removed, which is what tobj reads.
+fn check(path: &Path, text: &str) -> Result<String> {
     let mut counts = [0i64; 3]; // v, vt, vn
+    let mut clean = String::with_capacity(text.len());
     let mut offset = 0;
     for line in text.split_inclusive('\n') {
         let start = offset;
         offset += line.len();
         let body = line.split('#').next().unwrap_or("");
+        clean.push_str(body.trim_end_matches('\n'));
+        clean.push('\n');
+        let at = |word: &str| FileLoc::at_offset(path, text, start + substr_offset(line, word));
         let mut words = body.split_whitespace();
-        match words.next() {
-            Some("v") => counts[0] += 1,
-            Some("vt") => counts[1] += 1,
-            Some("vn") => counts[2] += 1,
-            Some("f") => {
-                let mut corners = 0;
-                for word in words {
-                    corners += 1;
-                    let word_at = start + substr_offset(line, word);
-                    for (slot, part) in word.split('/').enumerate().take(3) {
-                        if part.is_empty() && slot > 0 {
-                            continue;
-                        }
-                        let at = || FileLoc::at_offset(path, text, word_at);
-                        let index: i64 = part.parse().map_err(|_| {
-                            Error::input(at(), format!("bad face index \"{part}\" in \"{word}\""))
-                        })?;
-                        let count = counts[slot];
-                        let ok = (index > 0 && index <= count) || (index < 0 && -index <= count);
-                        if !ok {
-                            let what = ["vertex", "texture coordinate", "normal"][slot];
-                            return Err(Error::input(
-                                at(),
-                                format!("face {what} index {index} is out of range: {count} defined so far"),
-                            ));
-                        }
-                    }
-                }
-                if corners < 3 {
+        let Some(keyword) = words.next() else {
+            continue;
+        };
+        let args: Vec<&str> = words.collect();
+        let slot = match keyword {
+            "v" => 0,
+            "vt" => 1,
+            "vn" => 2,
+            "f" => {
+                check_face(keyword, &args, &counts, at)?;
+                continue;
+            }
+            _ => continue,
+        };
+        // v: x y z, optionally w or a colour; vt: u [v [w]]; vn: x y z.
+        let (least, most) = [(3, 7), (1, 3), (3, 3)][slot];
+        if args.len() < least || args.len() > most {
+            return Err(Error::input(
+                at(keyword),
+                format!(
+                    "{keyword} takes {least}{} numbers, found {}",
+                    if most > least {
+                        format!(" to {most}")
+                    } else {
+                        String::new()
+                    },
+                    args.len()
+                ),
+            ));
+        }
+        for word in &args {
+            match word.parse::<f64>() {
+                Ok(v) if crate::scene::schema::fits_f32(v) => {}
+                Ok(_) => {
                     return Err(Error::input(
-                        FileLoc::at_offset(path, text, start),
-                        "a face needs at least three vertices",
-                    ));
+                        at(word),
+                        format!("{keyword}: {word} is not finite in the GPU's 32-bit floats"),
+                    ))
+                }
+                Err(_) => {
+                    return Err(Error::input(
+                        at(word),
+                        format!("{keyword}: \"{word}\" is not a number"),
+                    ))
                 }
             }
-            _ => {}
+        }
+        counts[slot] += 1;
+    }
+    Ok(clean)
+}
+
+/// Checks one `f` statement's corners against what is defined so far.
+fn check_face<'a>(
+    keyword: &'a str,
+    corners: &[&'a str],
+    counts: &[i64; 3],
+    at: impl Fn(&str) -> FileLoc,
+) -> Result<()> {
+    if corners.len() < 3 {
+        return Err(Error::input(
+            at(keyword),
+            "a face needs at least three vertices",
+        ));
+    }
+    for word in corners {
+        let parts: Vec<&str> = word.split('/').collect();
+        if parts.len() > 3 || parts[0].is_empty() {
+            return Err(Error::input(
+                at(word),
+                format!("bad face corner \"{word}\": expected v, v/vt, v//vn or v/vt/vn"),
+            ));
+        }
+        for (slot, part) in parts.iter().enumerate() {
+            if part.is_empty() {
+                continue;
+            }
+            let index: i64 = part.parse().map_err(|_| {
+                Error::input(at(word), format!("bad face index \"{part}\" in \"{word}\""))
+            })?;
+            let count = counts[slot];
+            // No negation: i64::MIN has no positive counterpart.
+            let ok = (index > 0 && index <= count) || (index < 0 && index >= -count);
+            if !ok {
+                let what = ["vertex", "texture coordinate", "normal"][slot];
+                return Err(Error::input(
+                    at(word),
+                    format!("face {what} index {index} is out of range: {count} defined so far"),
+                ));
+            }
         }
     }
     Ok(())
@@ -144,5 +207,67 @@ mod tests {
         let p = write("neg.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nf -1 -2 -4\n");
         let e = load(&p).unwrap_err().to_string();
         assert!(e.contains("neg.obj:4:9:"), "{e}");
+    }
+
+    /// Each malformed statement is reported at its own line and column.
+    #[test]
+    fn every_malformed_statement_is_located() {
+        let tri = "v 0 0 0\nv 1 0 0\nv 1 1 0\n";
+        for (name, text, expected) in [
+            (
+                "nan.obj",
+                format!("{tri}v nan 0 0\nf 1 2 3\n"),
+                ":4:3: v: nan is not finite",
+            ),
+            (
+                "huge.obj",
+                format!("{tri}v 1e39 0 0\nf 1 2 3\n"),
+                ":4:3: v: 1e39 is not finite",
+            ),
+            (
+                "short.obj",
+                "v 0 0\n".to_string(),
+                ":1:1: v takes 3 to 7 numbers, found 2",
+            ),
+            (
+                "word.obj",
+                format!("{tri}vn 0 x 1\n"),
+                ":4:6: vn: \"x\" is not a number",
+            ),
+            (
+                "corner.obj",
+                format!("{tri}f 1 2 /3\n"),
+                ":4:7: bad face corner \"/3\"",
+            ),
+            (
+                "min.obj",
+                format!("{tri}f 1 2 -9223372036854775808\n"),
+                ":4:7: face vertex index -9223372036854775808",
+            ),
+            (
+                "two.obj",
+                format!("{tri}f 1 2\n"),
+                ":4:1: a face needs at least three vertices",
+            ),
+            (
+                "cr.obj",
+                "v 0 0 0\rv 1 0 0\rv 1 1 0\rf 1 2 4\r".to_string(),
+                ":4:7: face vertex index 4",
+            ),
+        ] {
+            let p = write(name, &text);
+            let e = load(&p).unwrap_err().to_string();
+            assert!(e.contains(&format!("{name}{expected}")), "{e}");
+        }
+    }
+
+    #[test]
+    fn comments_after_a_face_and_cr_line_ends_are_read() {
+        let p = write(
+            "comment.obj",
+            "v 0 0 0\r\nv 1 0 0\rv 1 1 0\nf 1 2 3 # the face\n",
+        );
+        let g = load(&p).unwrap();
+        assert_eq!(g.indices, [0, 1, 2]);
     }
 }

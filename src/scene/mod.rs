@@ -56,6 +56,9 @@ pub struct Output {
     /// Ordered (Bayer 4x4) dithering before quantisation to `format`.
     pub dither: bool,
     pub color_space: ColorSpace,
+    /// Where the image size is set (for errors about it, such as a device's
+    /// limit): the `width` key, else `height`, else the file.
+    pub size_at: FileLoc,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -115,6 +118,9 @@ pub struct Object {
     /// `surface = "ray-cast"` (spheres only): lit per fragment at the exact
     /// sphere, inside a bounding polyhedron (`mesh::primitives::sphere_bound`).
     pub surface: Surface,
+    /// Where the object is in the scene file (its `[[object]]` table), for
+    /// errors found after parsing: its mesh, its budget.
+    pub at: FileLoc,
 }
 
 impl Object {
@@ -247,7 +253,38 @@ struct Resolver<'a> {
     text: &'a str,
 }
 
+/// The first span of a value the file gives (defaults have empty spans):
+/// where an error about a value derived from several keys points.
+fn given(spans: &[Range<usize>]) -> Range<usize> {
+    spans
+        .iter()
+        .find(|s| !s.is_empty())
+        .cloned()
+        .unwrap_or(0..0)
+}
+
 impl Resolver<'_> {
+    fn loc(&self, span: Range<usize>) -> FileLoc {
+        if span.is_empty() {
+            FileLoc::file(self.path)
+        } else {
+            FileLoc::at_offset(self.path, self.text, span.start)
+        }
+    }
+
+    /// A vector the GPU receives (in a matrix or as is): each component must
+    /// fit its 32-bit floats.
+    fn gpu_vec3(&self, v: &toml::Spanned<schema::Vec3>, what: &str) -> Result<DVec3> {
+        let d = v3(*v.get_ref());
+        if !d.to_array().iter().all(|x| schema::fits_f32(*x)) {
+            return Err(self.err(
+                v.span(),
+                format!("{what} overflows the GPU's 32-bit floats"),
+            ));
+        }
+        Ok(d)
+    }
+
     fn err(&self, span: Range<usize>, message: impl Into<String>) -> Error {
         Error::input(
             FileLoc::at_offset(self.path, self.text, span.start),
@@ -263,11 +300,20 @@ impl Resolver<'_> {
             format: raw.output.format,
             dither: raw.output.dither,
             color_space: raw.output.color_space,
+            size_at: self.loc(given(&[raw.output.width.span(), raw.output.height.span()])),
         };
         let camera = self.camera(&raw.camera, output.width, output.height)?;
         if !(camera.view().is_finite() && camera.projection().is_finite()) {
+            let c = &raw.camera;
             return Err(self.err(
-                raw.camera.eye.span(),
+                given(&[
+                    c.height.span(),
+                    c.fov_y.span(),
+                    c.near.span(),
+                    c.far.span(),
+                    c.eye.span(),
+                    c.target.span(),
+                ]),
                 "the camera's matrices overflow: its values are too large",
             ));
         }
@@ -317,8 +363,10 @@ impl Resolver<'_> {
             named.push((material::canonical_name(name), self.material(m.get_ref())?));
         }
         let mut objects = Vec::new();
-        for o in &raw.objects {
-            let object = self.object(o, &raw.lighting, &named)?;
+        for spanned_object in &raw.objects {
+            let o = spanned_object.get_ref();
+            let mut object = self.object(o, &raw.lighting, &named)?;
+            object.at = self.loc(spanned_object.span());
             // No NaN or Inf may reach a pixel: every matrix must be finite, in
             // the f32 the GPU gets as well as in f64.
             let t = camera.transforms(&object.transform);
@@ -328,7 +376,12 @@ impl Resolver<'_> {
                 && fits(&t.normal.to_cols_array()))
             {
                 return Err(self.err(
-                    o.scale.span(),
+                    given(&[
+                        o.translate.span(),
+                        o.scale.span(),
+                        o.rotate.span(),
+                        spanned_object.span(),
+                    ]),
                     "this object's matrices overflow or are singular: translate, rotate or scale is too extreme",
                 ));
             }
@@ -356,17 +409,24 @@ impl Resolver<'_> {
     }
 
     fn camera(&self, c: &schema::RawCamera, width: u32, height: u32) -> Result<Camera> {
-        let eye = v3(*c.eye.get_ref());
-        let target = v3(c.target);
-        let up = v3(c.up);
+        let eye = self.gpu_vec3(&c.eye, "camera eye")?;
+        let target = self.gpu_vec3(&c.target, "camera target")?;
+        let up = self.gpu_vec3(&c.up, "camera up")?;
         let forward = target - eye;
-        if forward.length() < 1e-12 {
-            return Err(self.err(c.eye.span(), "camera eye and target are the same point"));
+        let view_keys = given(&[c.eye.span(), c.target.span()]);
+        if !forward.is_finite() {
+            return Err(self.err(view_keys, "camera eye and target are too far apart"));
         }
-        if forward.normalize().cross(up).length() < 1e-9 {
+        if forward.length() < 1e-12 {
+            return Err(self.err(view_keys, "camera eye and target are the same point"));
+        }
+        if up.length() < 1e-12 {
+            return Err(self.err(c.up.span(), "camera up must not be the zero vector"));
+        }
+        if forward.normalize().cross(up.normalize()).length() < 1e-9 {
             return Err(self.err(
-                c.eye.span(),
-                "camera up is zero or parallel to the viewing direction",
+                given(&[c.up.span(), c.eye.span(), c.target.span()]),
+                "camera up is parallel to the viewing direction",
             ));
         }
         let (near, far) = (c.near.get_ref().0, c.far.get_ref().0);
@@ -439,6 +499,12 @@ impl Resolver<'_> {
                 if exponent < 0.0 {
                     return Err(self.err(r.exponent.span(), "spot exponent must be non-negative"));
                 }
+                if !schema::fits_f32(exponent) {
+                    return Err(self.err(
+                        r.exponent.span(),
+                        format!("spot exponent {exponent} overflows the GPU's 32-bit floats"),
+                    ));
+                }
                 LightKind::Spot {
                     position: v3(r.position),
                     direction: unit(&r.direction, "direction")?,
@@ -457,17 +523,8 @@ impl Resolver<'_> {
     }
 
     fn material(&self, m: &RawMaterial) -> Result<Material> {
-        let shininess = m.shininess.get_ref().0;
-        if shininess < 0.0 {
-            return Err(self.err(m.shininess.span(), "shininess must be non-negative"));
-        }
-        Ok(Material {
-            ambient: m.ambient.0,
-            diffuse: m.diffuse.0,
-            specular: m.specular.0,
-            emission: m.emission.0,
-            shininess,
-        })
+        m.resolve()
+            .map_err(|(span, message)| self.err(span, message))
     }
 
     fn object(
@@ -533,12 +590,14 @@ impl Resolver<'_> {
         if scale.abs().min_element() < 1e-12 {
             return Err(self.err(o.scale.span(), "scale must not be zero on any axis"));
         }
-        let rotate = v3(o.rotate);
+        self.gpu_vec3(&o.translate, "translate")?;
+        let rotate = v3(*o.rotate.get_ref());
         let rotation = DMat4::from_rotation_z(rotate.z.to_radians())
             * DMat4::from_rotation_y(rotate.y.to_radians())
             * DMat4::from_rotation_x(rotate.x.to_radians());
-        let transform =
-            DMat4::from_translation(v3(o.translate)) * rotation * DMat4::from_scale(scale);
+        let transform = DMat4::from_translation(v3(*o.translate.get_ref()))
+            * rotation
+            * DMat4::from_scale(scale);
 
         let material = match o.material.get_ref() {
             MaterialRef::Default => Material::default(),
@@ -611,6 +670,7 @@ impl Resolver<'_> {
                 .unwrap_or(if closed { Cull::Back } else { Cull::None }),
             transform,
             viewport: None,
+            at: FileLoc::file(self.path),
             lights: None,
             auto_quality: o.quality.unwrap_or(lighting.quality) == schema::Quality::Auto,
             normal_matrix: o.normal_matrix,

@@ -50,7 +50,7 @@ pub struct RawScene {
     #[serde(rename = "light")]
     pub lights: Vec<Spanned<RawLight>>,
     #[serde(rename = "object")]
-    pub objects: Vec<RawObject>,
+    pub objects: Vec<Spanned<RawObject>>,
     pub materials: BTreeMap<String, Spanned<RawMaterial>>,
 }
 
@@ -147,8 +147,8 @@ pub enum Projection {
 #[serde(deny_unknown_fields, default)]
 pub struct RawCamera {
     pub eye: Spanned<Vec3>,
-    pub target: Vec3,
-    pub up: Vec3,
+    pub target: Spanned<Vec3>,
+    pub up: Spanned<Vec3>,
     pub projection: Projection,
     pub fov_y: Spanned<Num>,
     pub height: Spanned<Num>,
@@ -160,8 +160,8 @@ impl Default for RawCamera {
     fn default() -> Self {
         Self {
             eye: spanned(n3(0.0, 0.0, 5.0)),
-            target: n3(0.0, 0.0, 0.0),
-            up: n3(0.0, 1.0, 0.0),
+            target: spanned(n3(0.0, 0.0, 0.0)),
+            up: spanned(n3(0.0, 1.0, 0.0)),
             projection: Projection::Perspective,
             fov_y: spanned(Num(45.0)),
             height: spanned(Num(4.0)),
@@ -377,8 +377,8 @@ pub struct RawObject {
     pub quality: Option<Quality>,
     pub surface: Option<Spanned<Surface>>,
     pub normal_matrix: NormalMatrix,
-    pub translate: Vec3,
-    pub rotate: Vec3,
+    pub translate: Spanned<Vec3>,
+    pub rotate: Spanned<Vec3>,
     pub scale: Spanned<Vec3>,
 }
 
@@ -398,8 +398,8 @@ impl Default for RawObject {
             quality: None,
             surface: None,
             normal_matrix: NormalMatrix::InverseTranspose,
-            translate: n3(0.0, 0.0, 0.0),
-            rotate: n3(0.0, 0.0, 0.0),
+            translate: spanned(n3(0.0, 0.0, 0.0)),
+            rotate: spanned(n3(0.0, 0.0, 0.0)),
             scale: spanned(n3(1.0, 1.0, 1.0)),
         }
     }
@@ -414,6 +414,39 @@ pub struct RawMaterial {
     pub emission: Color,
     /// The specular exponent (as in GL's `GL_SHININESS`, 0..128 and beyond).
     pub shininess: Spanned<Num>,
+}
+
+/// Whether a value reaches the GPU's 32-bit floats as a finite number: the
+/// one guard, applied to every value the shaders receive, at its own place.
+pub fn fits_f32(x: f64) -> bool {
+    (x as f32).is_finite()
+}
+
+impl RawMaterial {
+    /// The material, checked as scenes and material files both require:
+    /// on failure, the span of the value at fault and the message.
+    pub fn resolve(&self) -> Result<crate::material::Material, (std::ops::Range<usize>, String)> {
+        let shininess = self.shininess.get_ref().0;
+        if shininess < 0.0 {
+            return Err((
+                self.shininess.span(),
+                "shininess must be non-negative".into(),
+            ));
+        }
+        if !fits_f32(shininess) {
+            return Err((
+                self.shininess.span(),
+                format!("shininess {shininess} overflows the GPU's 32-bit floats"),
+            ));
+        }
+        Ok(crate::material::Material {
+            ambient: self.ambient.0,
+            diffuse: self.diffuse.0,
+            specular: self.specular.0,
+            emission: self.emission.0,
+            shininess,
+        })
+    }
 }
 
 impl Default for RawMaterial {

@@ -295,7 +295,8 @@ fn extreme_transforms_are_rejected_rather_than_reaching_a_pixel() {
     assert!(error("[[object]]\nscale = [1e300, 1e300, 1e300]\n").contains("matrices overflow"));
     assert!(error("[[light]]\nposition = [1e39, 0.0, 0.0]\n").contains("overflow"));
     // Finite in f64 but not in the f32 the GPU receives.
-    assert!(error("[[object]]\ntranslate = [1e39, 0.0, 0.0]\n").contains("matrices overflow"));
+    assert!(error("[[object]]\ntranslate = [1e39, 0.0, 0.0]\n")
+        .starts_with("scenes/test.toml:2:13: translate overflows the GPU's 32-bit floats"));
     assert!(error("[[object]]\nscale = [1e-200, 1.0, 1.0]\n").contains("scale"));
     assert!(error("[camera]\neye = [1e308, 1e308, 1e308]\n").starts_with("scenes/test.toml:2:7:"));
     assert!(error("[camera]\neye = [1e200, 0.0, 1e200]\nfar = 1e300\n")

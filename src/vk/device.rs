@@ -296,6 +296,23 @@ impl Device {
         )
     }
 
+    /// The size of the largest device-local memory heap, in bytes: what one
+    /// frame's buffers and images must fit in.
+    pub fn device_local_bytes(&self) -> u64 {
+        // SAFETY: a plain query on this device's physical device.
+        let props = unsafe {
+            self.instance
+                .raw
+                .get_physical_device_memory_properties(self.info.raw)
+        };
+        props.memory_heaps[..props.memory_heap_count as usize]
+            .iter()
+            .filter(|h| h.flags.contains(vk::MemoryHeapFlags::DEVICE_LOCAL))
+            .map(|h| h.size)
+            .max()
+            .unwrap_or(0)
+    }
+
     pub fn depth_format(&self) -> vk::Format {
         self.info.depth_format
     }
