@@ -2,16 +2,24 @@
 // build.rs defines: SHADING_FLAT | SHADING_GOURAUD | SHADING_PHONG, and
 // INTERP_SCREEN for the lecture's scan-line (screen-linear) interpolation.
 
-#ifdef INTERP_SCREEN
-#define INTERP noperspective
-#else
-#define INTERP smooth
-#endif
-
 #ifdef VERTEX_STAGE
 #define IO out
 #else
 #define IO in
+#endif
+
+#define INTERP smooth
+#if defined(INTERP_SCREEN) && !defined(SHADING_FLAT)
+// Screen-linear interpolation, carried by perspective-correct interpolation:
+// each attribute is written times its vertex's clip w, and w alongside; the
+// perspective-correct ratio of the two is the attribute interpolated linearly
+// in screen space. (`noperspective` says it directly, but Mesa's clipper
+// divides by zero with it when a triangle is clipped against two planes.)
+// Flat shading interpolates nothing.
+layout(location = 7) smooth IO float v_w;
+#define SCREEN_LINEAR(v) ((v) / v_w)
+#else
+#define SCREEN_LINEAR(v) (v)
 #endif
 
 #if defined(SHADING_FLAT)

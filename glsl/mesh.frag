@@ -8,8 +8,10 @@ layout(location = 0) out vec4 out_color;
 #if defined(RAY_CAST)
 #include "objects.glsl"
 
-// The ray-cast sphere is never nearer than its bounding polyhedron.
+#if !defined(RAY_CAST_BACK)
+// The ray-cast sphere is never nearer than its bounding polyhedron's front.
 layout(depth_greater) out float gl_FragDepth;
+#endif
 
 // A built-in sphere drawn as its bounding polyhedron: the pixel's ray meets
 // the exact unit sphere of the object's space, which is lit there with its
@@ -26,11 +28,28 @@ void main() {
     if (h2 < 0.0) {
         discard;
     }
-    float t = t0 - sqrt(h2 / a);
-    // The same t along the ray in eye space, in normal space and in clip space.
+    float half_chord = sqrt(h2 / a);
+    float t = t0 - half_chord;
+    // The same t along the ray in clip space, in eye space and in normal space.
+    vec2 zw = v_clip_zw.xy + t * v_clip_zw.zw;
+    if (zw.y <= 0.0 || zw.x < 0.0) {
+        // The near side is clipped away (the near plane cuts the sphere, or
+        // the eye is inside it): the ray meets the far side, which faces
+        // away from the viewer, as the analytic reference has it.
+        if (CULL_BACK) {
+            discard;
+        }
+        t = t0 + half_chord;
+        zw = v_clip_zw.xy + t * v_clip_zw.zw;
+        if (zw.y <= 0.0 || zw.x < 0.0) {
+            discard;
+        }
+    }
+    if (zw.x > zw.y) {
+        discard; // beyond the far plane
+    }
     vec3 P = ORTHOGRAPHIC ? v_position - vec3(0.0, 0.0, t) : t * v_position;
     vec3 N = safe_normalize(v_normal_origin + t * v_normal_direction);
-    vec2 zw = v_clip_zw.xy + t * v_clip_zw.zw;
     gl_FragDepth = zw.x / zw.y;
     out_color = vec4(finish(light_model(P, N)), 1.0);
 }
@@ -38,7 +57,11 @@ void main() {
 void main() {
 #if defined(SHADING_PHONG)
     // Interpolated normals are renormalised before lighting (Phong shading).
-    out_color = vec4(finish(light_model(v_position, safe_normalize(v_normal))), 1.0);
+    vec3 P = SCREEN_LINEAR(v_position);
+    vec3 N = safe_normalize(SCREEN_LINEAR(v_normal));
+    out_color = vec4(finish(light_model(P, N)), 1.0);
+#elif defined(SHADING_GOURAUD)
+    out_color = vec4(finish(SCREEN_LINEAR(v_color)), 1.0);
 #else
     out_color = vec4(finish(v_color), 1.0);
 #endif

@@ -20,10 +20,16 @@ void main() {
     gl_Position = object.mvp * p;
     vec3 P = (object.model_view * p).xyz;
     vec3 N = safe_normalize(mat3(object.normal_matrix) * in_normal);
+#if defined(INTERP_SCREEN) && !defined(SHADING_FLAT)
+    float w = gl_Position.w; // see SCREEN_LINEAR in interface.glsl
+    v_w = w;
+#else
+    float w = 1.0;
+#endif
 #if defined(SHADING_PHONG)
-    v_position = P;
+    v_position = P * w;
 #if !defined(RAY_CAST)
-    v_normal = N;
+    v_normal = N * w;
 #else
     // The ray through P: from the eye (perspective), or along -Z (orthographic).
     vec3 origin = ORTHOGRAPHIC ? P : vec3(0.0);
@@ -36,7 +42,9 @@ void main() {
     v_normal_direction = mat3(object.normal_matrix) * d;
     v_clip_zw = vec4((object.mvp * vec4(o, 1.0)).zw, (object.mvp * vec4(d, 0.0)).zw);
 #endif
+#elif defined(SHADING_GOURAUD)
+    v_color = light_model(P, N) * w;
 #else
-    v_color = light_model(P, N);
+    v_color = light_model(P, N); // flat: not interpolated
 #endif
 }

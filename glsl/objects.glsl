@@ -15,3 +15,5 @@ layout(std430, set = 0, binding = 1) readonly buffer Objects {
 
 // The camera's kind decides a ray-cast sphere's rays (set with the pipeline).
 layout(constant_id = 12) const bool ORTHOGRAPHIC = false;
+// Back faces are culled: a ray-cast sphere's far (inner) side is not drawn.
+layout(constant_id = 13) const bool CULL_BACK = true;

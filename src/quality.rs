@@ -125,22 +125,6 @@ fn covered_pixels(scene: &Scene, o: &Object) -> f64 {
     std::f64::consts::PI * radius * radius
 }
 
-/// Whether a sphere can be ray-cast: its bounding polyhedron must lie wholly
-/// between the near and far planes, or clipping would cut holes in it (and
-/// the eye must be outside it, which that implies).
-fn ray_cast_fits(scene: &Scene, o: &Object) -> bool {
-    let view = scene.camera.view() * o.transform;
-    let scale = view
-        .x_axis
-        .truncate()
-        .length()
-        .max(view.y_axis.truncate().length())
-        .max(view.z_axis.truncate().length());
-    let radius = scale * mesh::sphere_bound_radius();
-    let depth = -view.w_axis.z;
-    depth - radius > scene.camera.near && depth + radius < scene.camera.far
-}
-
 /// What was chosen for one object, and why.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Choice {
@@ -228,7 +212,7 @@ fn choose(scene: &Scene, i: usize, budget: f64) -> Choice {
                     None => per_method.push(format!("{} cannot meet it", shading.name())),
                 }
             }
-            if ray_cast_fits(scene, o) {
+            if mesh::sphere_bound_within_depth_range(scene, o) {
                 let cost = mesh::sphere_bound_triangles() * TRIANGLE_MS
                     + pixels * pixel_ms(Shading::Phong) * RAY_CAST_PIXEL_FACTOR;
                 per_method.push(format!("ray-cast is exact ({cost:.2} ms)"));

@@ -262,6 +262,8 @@ impl Renderer {
                             .any(|l| matches!(l.kind, LightKind::Spot { .. })),
                     first_light: if general { 0 } else { lights.start as u32 },
                     ray_cast: object.surface == Surface::RayCast,
+                    ray_cast_back: object.surface == Surface::RayCast
+                        && !crate::mesh::sphere_bound_within_depth_range(scene, object),
                     orthographic: matches!(scene.camera.lens, Lens::Orthographic { .. }),
                 },
                 first_index,

@@ -130,3 +130,55 @@ fn ray_cast_is_for_spheres_lit_per_fragment() {
         assert!(!out.exists());
     }
 }
+
+/// At the edges of the view volume a ray-cast sphere shows what the
+/// analytic reference shows: cut by the near plane, a culled sphere has a
+/// hole there (and an unculled one shows its inside); with the eye inside,
+/// a culled sphere draws nothing and an unculled one surrounds the view.
+#[test]
+fn ray_cast_spheres_cut_by_the_near_plane_or_around_the_eye_match_the_analytic_reference() {
+    let Some(mut r) = common::renderer() else {
+        return;
+    };
+    let view = "[output]\nwidth = 96\nheight = 96\n\
+        [camera]\neye = [0.0, 0.0, 3.0]\ntarget = [0.0, 0.0, 0.0]\nfov_y = 60.0\nnear = 1.5\n\
+        [lighting]\nglobal_ambient = [0.3, 0.3, 0.3]\n\
+        [[light]]\ntype = \"point\"\nposition = [0.0, 0.0, 3.0]\n";
+    for (name, object) in [
+        ("cut by near, culled", "translate = [0.3, 0.0, 0.8]\n"),
+        (
+            "cut by near, unculled",
+            "translate = [0.3, 0.0, 0.8]\ncull = \"none\"\n",
+        ),
+        (
+            "around the eye, culled",
+            "translate = [0.0, 0.0, 2.8]\nscale = [2.0, 2.0, 2.0]\n",
+        ),
+        (
+            "around the eye, unculled",
+            "translate = [0.0, 0.0, 2.8]\nscale = [2.0, 2.0, 2.0]\ncull = \"none\"\n",
+        ),
+    ] {
+        let s = scene(&format!(
+            "{view}[[object]]\nsurface = \"ray-cast\"\nmaterial = \"jade\"\n{object}"
+        ));
+        let exact = analytic::render(&s).unwrap();
+        let gpu = r
+            .render_with_depth(&s, &mesh::build_all(&s).unwrap())
+            .unwrap();
+        let exact_drawn = exact.object.iter().filter(|o| **o >= 0).count();
+        let gpu_drawn = gpu.coverage().unwrap().iter().filter(|c| **c).count();
+        println!("{name}: drawn: GPU {gpu_drawn}, analytic {exact_drawn}");
+        if exact_drawn == 0 {
+            assert_eq!(gpu_drawn, 0, "{name}: the reference draws nothing");
+            continue;
+        }
+        let m = common::assert_close(name, &gpu, &exact, 1.0, 0.0);
+        assert_eq!(m.pixels_missing, 0, "{name}: {m}");
+        // Nothing drawn where the reference has nothing (a 1-pixel band aside).
+        assert!(
+            gpu_drawn <= exact_drawn + 96 * 4,
+            "{name}: the GPU drew {gpu_drawn} pixels, the reference {exact_drawn}"
+        );
+    }
+}

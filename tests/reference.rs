@@ -212,3 +212,31 @@ fn the_ellipsoid_needs_the_inverse_transpose_against_the_analytic_reference() {
     let m = common::assert_close("ellipsoid, Phong against analytic", &gpu, &exact, 2.0, 0.01);
     assert!(m.p99 <= 2.0, "{m}");
 }
+
+/// Screen-linear interpolation of a large square whose corners lie far
+/// beyond the view, so clipping cuts its triangles against several planes at
+/// once (where Mesa's `noperspective` clipping divided by zero: this case
+/// drew max |d| 254 before): the GPU matches the CPU reference, which
+/// interpolates the unclipped triangles.
+#[test]
+fn screen_interpolation_survives_clipping_against_two_planes() {
+    let Some(mut r) = common::renderer() else {
+        return;
+    };
+    for (shading, scale) in [("gouraud", 100.0), ("gouraud", 3.0), ("phong", 20.0)] {
+        let s = scene(&format!(
+            "[output]\nwidth = 96\nheight = 96\n\
+             [camera]\neye = [0.0, 2.0, 2.5]\ntarget = [0.0, 0.0, 0.0]\nfov_y = 30.0\n\
+             [lighting]\ninterpolation = \"screen\"\nshading = \"{shading}\"\n\
+             [[light]]\ntype = \"point\"\nposition = [0.3, 0.6, 0.4]\n\
+             [[object]]\nmesh = \"plane\"\nscale = [{scale}, 1.0, {scale}]\nrotate = [0.0, 30.0, 0.0]\nmaterial = \"white plastic\"\n"
+        ));
+        let meshes = mesh::build_all(&s).unwrap();
+        let cpu = shadelab::reference::raster::render(&s, &meshes);
+        let gpu = r.render_with_depth(&s, &meshes).unwrap();
+        let name = format!("clipped screen {shading} x{scale}");
+        let m = common::assert_close(&name, &gpu, &cpu, 2.0, 0.0);
+        assert!(m.pixels_compared > 8000, "{m}");
+        assert_eq!(m.pixels_missing, 0, "{m}");
+    }
+}

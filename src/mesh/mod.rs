@@ -118,6 +118,23 @@ pub fn sphere_bound_radius() -> f64 {
     primitives::sphere_bound().1
 }
 
+/// Whether a sphere's bounding polyhedron lies wholly between the camera's
+/// near and far planes (so the eye is outside it too). Where it does not,
+/// clipping cuts its front faces, and a ray-cast sphere is drawn through its
+/// back faces instead; `quality = "auto"` ray-casts only spheres that fit.
+pub fn sphere_bound_within_depth_range(scene: &Scene, o: &Object) -> bool {
+    let view = scene.camera.view() * o.transform;
+    let scale = view
+        .x_axis
+        .truncate()
+        .length()
+        .max(view.y_axis.truncate().length())
+        .max(view.z_axis.truncate().length());
+    let radius = scale * sphere_bound_radius();
+    let depth = -view.w_axis.z;
+    depth - radius > scene.camera.near && depth + radius < scene.camera.far
+}
+
 /// The triangles of a ray-cast sphere's bounding polyhedron.
 pub fn sphere_bound_triangles() -> f64 {
     (primitives::sphere_bound().0.indices.len() / 3) as f64

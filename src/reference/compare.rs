@@ -28,6 +28,10 @@ pub struct Metrics {
     /// Mean FLIP error (0..1) over the compared pixels.
     pub flip_mean: f64,
     pub pixels_compared: usize,
+    /// Pixels inside an object of the reference (away from its silhouette)
+    /// that the GPU did not draw at all: an object that vanished shows here,
+    /// not as a perfect score over no pixels.
+    pub pixels_missing: usize,
 }
 
 impl std::fmt::Display for Metrics {
@@ -43,7 +47,11 @@ impl std::fmt::Display for Metrics {
             self.psnr,
             self.flip_mean,
             self.pixels_compared
-        )
+        )?;
+        if self.pixels_missing > 0 {
+            write!(f, ", {} not drawn", self.pixels_missing)?;
+        }
+        Ok(())
     }
 }
 
@@ -88,7 +96,15 @@ pub fn against(gpu: &RenderedImage, reference: &Reference, threshold: f64) -> (M
         .coverage()
         .expect("the GPU image was rendered with depth");
     let mask = interior_mask(gpu.width, gpu.height, &covered, &reference.object);
-    (compare(gpu, &reference.image, &mask, threshold), mask)
+    let all_drawn = vec![true; covered.len()];
+    let reference_interior = interior_mask(gpu.width, gpu.height, &all_drawn, &reference.object);
+    let mut metrics = compare(gpu, &reference.image, &mask, threshold);
+    metrics.pixels_missing = reference_interior
+        .iter()
+        .zip(&covered)
+        .filter(|(inside, drawn)| **inside && !**drawn)
+        .count();
+    (metrics, mask)
 }
 
 /// Every pixel (for images with no coverage information).
@@ -146,6 +162,7 @@ pub fn compare(
             psnr: f64::INFINITY,
             flip_mean: 0.0,
             pixels_compared: 0,
+            pixels_missing: 0,
         };
     }
     per_pixel.sort_by(f64::total_cmp);
@@ -163,6 +180,7 @@ pub fn compare(
         },
         flip_mean: flip_sum / n as f64,
         pixels_compared: n,
+        pixels_missing: 0,
     }
 }
 

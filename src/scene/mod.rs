@@ -26,6 +26,11 @@ use crate::material::{self, Material};
 /// usually smaller, limit is checked when rendering.
 pub const MAX_IMAGE_SIDE: u32 = 65536;
 
+/// The largest far / near ratio of a perspective camera: with 24-bit or f32
+/// depth, a surface at the far plane is then still 2^4 steps of depth
+/// (1 - near/far) from the clear value 1.
+pub const MAX_DEPTH_RATIO: f64 = 1e6;
+
 /// The sphere and torus segments a scene or `--segments` may ask for.
 pub const SEGMENTS: RangeInclusive<u32> = 3..=4096;
 
@@ -441,6 +446,18 @@ impl Resolver<'_> {
                 }
                 if near <= 0.0 {
                     return Err(self.err(c.near.span(), "a perspective camera needs near > 0"));
+                }
+                // Depth is 1 - near/z near the far plane: past this ratio the
+                // depth buffer cannot tell a distant surface from the clear
+                // value, and it vanishes.
+                if far / near > MAX_DEPTH_RATIO {
+                    return Err(self.err(
+                        given(&[c.near.span(), c.far.span()]),
+                        format!(
+                            "far / near is {:.3e}: the depth buffer holds at most {MAX_DEPTH_RATIO:.0e} (raise near or lower far)",
+                            far / near
+                        ),
+                    ));
                 }
                 camera::Lens::Perspective { fov_y: fov }
             }

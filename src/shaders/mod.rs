@@ -23,23 +23,28 @@ fn shading_macro(shading: Shading) -> &'static str {
 
 /// The (vertex, fragment) SPIR-V of the mesh shaders for one variant; a
 /// ray-cast sphere is Phong-shaded with perspective-correct interpolation.
+/// `ray_cast`: None for a mesh, Some(back) for a ray-cast sphere drawn
+/// through its bound's front (false) or back (true) faces.
 pub fn mesh(
     shading: Shading,
     interpolation: Interpolation,
-    ray_cast: bool,
+    ray_cast: Option<bool>,
 ) -> (&'static [u8], &'static [u8]) {
     MESH_SPIRV[variant(shading, interpolation, ray_cast)]
 }
 
-fn variant(shading: Shading, interpolation: Interpolation, ray_cast: bool) -> usize {
+fn variant(shading: Shading, interpolation: Interpolation, ray_cast: Option<bool>) -> usize {
     let screen = interpolation == Interpolation::Screen;
     MESH_VARIANTS
         .iter()
         .position(|v| {
-            v.shading == shading_macro(shading) && v.screen == screen && v.ray_cast == ray_cast
+            v.shading == shading_macro(shading)
+                && v.screen == screen
+                && v.ray_cast == ray_cast.is_some()
+                && v.back == ray_cast.unwrap_or(false)
         })
         .unwrap_or_else(|| {
-            panic!("no shader variant for {shading:?} {interpolation:?}, ray cast {ray_cast}")
+            panic!("no shader variant for {shading:?} {interpolation:?}, ray cast {ray_cast:?}")
         })
 }
 
@@ -52,10 +57,12 @@ mod tests {
         let mut used = vec![false; MESH_VARIANTS.len()];
         for shading in Shading::ALL {
             for interpolation in [Interpolation::Perspective, Interpolation::Screen] {
-                used[variant(shading, interpolation, false)] = true;
+                used[variant(shading, interpolation, None)] = true;
             }
         }
-        used[variant(Shading::Phong, Interpolation::Perspective, true)] = true;
+        for back in [false, true] {
+            used[variant(Shading::Phong, Interpolation::Perspective, Some(back))] = true;
+        }
         assert!(used.iter().all(|u| *u), "{used:?}");
         for (vert, frag) in MESH_SPIRV {
             // SPIR-V's magic number, little-endian.

@@ -12,6 +12,9 @@ pub struct MeshVariant {
     pub screen: bool,
     /// RAY_CAST: a sphere found per pixel inside its bounding polyhedron.
     pub ray_cast: bool,
+    /// RAY_CAST_BACK: the polyhedron's back faces are drawn, for a bound the
+    /// near or far plane cuts; the depth written may then be nearer.
+    pub back: bool,
 }
 
 impl MeshVariant {
@@ -24,16 +27,20 @@ impl MeshVariant {
         if self.ray_cast {
             m.push("RAY_CAST");
         }
+        if self.back {
+            m.push("RAY_CAST_BACK");
+        }
         m
     }
 }
 
 pub const MESH_VARIANTS: &[MeshVariant] = &[
-    MeshVariant { name: "flat", shading: "SHADING_FLAT", screen: false, ray_cast: false },
-    MeshVariant { name: "gouraud", shading: "SHADING_GOURAUD", screen: false, ray_cast: false },
-    MeshVariant { name: "phong", shading: "SHADING_PHONG", screen: false, ray_cast: false },
-    MeshVariant { name: "flat_screen", shading: "SHADING_FLAT", screen: true, ray_cast: false },
-    MeshVariant { name: "gouraud_screen", shading: "SHADING_GOURAUD", screen: true, ray_cast: false },
-    MeshVariant { name: "phong_screen", shading: "SHADING_PHONG", screen: true, ray_cast: false },
-    MeshVariant { name: "phong_ray_cast", shading: "SHADING_PHONG", screen: false, ray_cast: true },
+    MeshVariant { name: "flat", shading: "SHADING_FLAT", screen: false, ray_cast: false, back: false },
+    MeshVariant { name: "gouraud", shading: "SHADING_GOURAUD", screen: false, ray_cast: false, back: false },
+    MeshVariant { name: "phong", shading: "SHADING_PHONG", screen: false, ray_cast: false, back: false },
+    MeshVariant { name: "flat_screen", shading: "SHADING_FLAT", screen: true, ray_cast: false, back: false },
+    MeshVariant { name: "gouraud_screen", shading: "SHADING_GOURAUD", screen: true, ray_cast: false, back: false },
+    MeshVariant { name: "phong_screen", shading: "SHADING_PHONG", screen: true, ray_cast: false, back: false },
+    MeshVariant { name: "phong_ray_cast", shading: "SHADING_PHONG", screen: false, ray_cast: true, back: false },
+    MeshVariant { name: "phong_ray_cast_back", shading: "SHADING_PHONG", screen: false, ray_cast: true, back: true },
 ];

@@ -38,6 +38,9 @@ pub struct PipelineKey {
     /// A ray-cast sphere (`Surface::RayCast`): Phong shading, perspective-correct
     /// interpolation of the bounding polyhedron's points, depth from the shader.
     pub ray_cast: bool,
+    /// A ray-cast sphere whose bound the near or far plane cuts: its back
+    /// faces are drawn instead, which cover the sphere wherever it is visible.
+    pub ray_cast_back: bool,
     /// The camera is orthographic (sets the ray-cast rays' origin and direction).
     pub orthographic: bool,
 }
@@ -197,7 +200,7 @@ impl Vertex {
 
 /// The specialization constants of the mesh shaders, in `constant_id`
 /// order, 4 bytes each (booleans as VkBool32): ids 0-2 and 8-11 are
-/// `glsl/lighting.glsl`'s, 3-7 `glsl/output.glsl`'s, 12 `glsl/objects.glsl`'s.
+/// `glsl/lighting.glsl`'s, 3-7 `glsl/output.glsl`'s, 12-13 `glsl/objects.glsl`'s.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct SpecConstants {
@@ -214,11 +217,12 @@ pub struct SpecConstants {
     pub any_spot: u32,
     pub first_light: u32,
     pub orthographic: u32,
+    pub cull_back: u32,
 }
 
 impl SpecConstants {
     /// (constant_id, the GLSL constant's name and type, offset) of each field.
-    pub const FIELDS: [(u32, &'static str, &'static str, usize); 13] = {
+    pub const FIELDS: [(u32, &'static str, &'static str, usize); 14] = {
         use std::mem::offset_of;
         [
             (0, "LIGHT_COUNT", "int", offset_of!(Self, light_count)),
@@ -244,6 +248,7 @@ impl SpecConstants {
             (10, "ANY_SPOT", "bool", offset_of!(Self, any_spot)),
             (11, "FIRST_LIGHT", "int", offset_of!(Self, first_light)),
             (12, "ORTHOGRAPHIC", "bool", offset_of!(Self, orthographic)),
+            (13, "CULL_BACK", "bool", offset_of!(Self, cull_back)),
         ]
     };
 
@@ -262,10 +267,11 @@ impl SpecConstants {
             any_spot: key.any_spot.into(),
             first_light: key.first_light,
             orthographic: key.orthographic.into(),
+            cull_back: key.cull_back.into(),
         }
     }
 
-    fn map_entries() -> [vk::SpecializationMapEntry; 13] {
+    fn map_entries() -> [vk::SpecializationMapEntry; 14] {
         Self::FIELDS.map(|(constant_id, _, _, offset)| vk::SpecializationMapEntry {
             constant_id,
             offset: offset as u32,
@@ -281,9 +287,9 @@ pub fn graphics_pipeline(
     key: &PipelineKey,
 ) -> Result<Pipeline> {
     let (vert_spv, frag_spv) = if key.ray_cast {
-        crate::shaders::mesh(key.shading, key.interpolation, true)
+        crate::shaders::mesh(key.shading, key.interpolation, Some(key.ray_cast_back))
     } else {
-        crate::shaders::mesh(key.shading, key.interpolation, false)
+        crate::shaders::mesh(key.shading, key.interpolation, None)
     };
     let vert = ShaderModule::new(device, vert_spv)?;
     let frag = ShaderModule::new(device, frag_spv)?;
@@ -326,7 +332,9 @@ pub fn graphics_pipeline(
     // clockwise" (the spec's area formula) then agrees with OpenGL's.
     let rasterization = vk::PipelineRasterizationStateCreateInfo::default()
         .polygon_mode(vk::PolygonMode::FILL)
-        .cull_mode(if key.cull_back {
+        .cull_mode(if key.ray_cast_back {
+            vk::CullModeFlags::FRONT
+        } else if key.cull_back {
             vk::CullModeFlags::BACK
         } else {
             vk::CullModeFlags::NONE
@@ -435,6 +443,6 @@ mod tests {
                 "constant {id} is 4 bytes after the one before"
             );
         }
-        assert_eq!(std::mem::size_of::<SpecConstants>(), 13 * 4);
+        assert_eq!(std::mem::size_of::<SpecConstants>(), 14 * 4);
     }
 }
