@@ -164,7 +164,12 @@ fn toml_vec(v: DVec3) -> String {
 /// `shadelab render` of that material gives, and what the gallery draws in
 /// the cell's viewport.
 pub fn cell_scene(o: &Options, m: &Material, v: &Variant, size: u32) -> Result<Scene> {
-    Scene::parse(Path::new("gallery cell"), &cell_scene_text(o, m, v, size))
+    // The cell's values come from the options and the materials (checked
+    // where they are read), so an error here names the options.
+    Scene::parse(
+        Path::new("gallery options (--light-position, --light)"),
+        &cell_scene_text(o, m, v, size),
+    )
 }
 
 /// `cell_scene` as scene-file text.
@@ -297,6 +302,9 @@ pub fn gallery_scene(o: &Options, layout: &Layout) -> Result<Scene> {
             s.lights.clear();
             s.output.width = layout.width;
             s.output.height = layout.height;
+            // The grid's size comes from these options: errors about it name them.
+            s.output.size_at =
+                crate::error::FileLoc::file("gallery options (--width, --cell, --columns)");
             // The camera keeps the cell's square aspect: each viewport is a cell.
             s
         });

@@ -296,3 +296,113 @@ fn a_closed_pipe_ends_quietly_and_a_full_disk_is_an_error() {
         "{stderr}"
     );
 }
+
+/// Writes `text` as a scene in its own folder and renders it (no device is
+/// reached: every case here is refused before one is needed).
+fn render_scene_text(name: &str, text: &str) -> std::process::Output {
+    let dir = temp_dir(name);
+    let scene = dir.join("s.toml");
+    std::fs::write(&scene, text).unwrap();
+    let out = dir.join("out.png");
+    let o = shadelab(&[
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!out.exists(), "{name}: an image was written");
+    o
+}
+
+#[test]
+fn work_over_the_budget_is_refused_at_the_object_before_building() {
+    let start = Instant::now();
+    let o = render_scene_text(
+        "budget-plane",
+        "[[object]]\nmesh = \"plane\"\nsubdivisions = 4096\nsubdivide = 8\n",
+    );
+    assert_bad_input(
+        &o,
+        "s.toml:1:1: a plane with subdivide = 8 makes 2199023255552 triangles",
+    );
+    let many: String = (0..40)
+        .map(|i| format!("[[object]]\nsegments = 1024\ntranslate = [{i}.0, 0.0, 0.0]\n"))
+        .collect();
+    let o = render_scene_text("budget-spheres", &many);
+    assert_bad_input(&o, "a sphere makes 1046528 triangles after the");
+    // Refused in well under the time building would take.
+    assert!(start.elapsed() < Duration::from_secs(30));
+}
+
+#[test]
+fn values_that_overflow_the_gpus_floats_are_refused_at_their_place() {
+    for (name, text, expected) in [
+        (
+            "shininess",
+            "[[object]]\nmaterial = { shininess = 1e39 }\n",
+            "s.toml:2:26: shininess 1e39 overflows",
+        ),
+        (
+            "exponent",
+            "[[light]]\ntype = \"spot\"\nexponent = 1e300\n",
+            "s.toml:3:12: spot exponent 1e300 overflows",
+        ),
+        (
+            "eye",
+            "[camera]\neye = [1e39, 0.0, 1.0]\n",
+            "s.toml:2:7: camera eye overflows",
+        ),
+        (
+            "up",
+            "[camera]\neye = [0.0, 0.0, 5.0]\nup = [0.0, 0.0, 0.0]\n",
+            "s.toml:3:6: camera up must not be the zero vector",
+        ),
+        (
+            "near",
+            "[camera]\nnear = 1e-7\nfar = 100.0\n",
+            "s.toml:2:8: far / near is 1.000e9",
+        ),
+        (
+            "obj-vertex",
+            "[[object]]\nmesh = \"m.obj\"\n",
+            "m.obj:1:3: v: 1e39 is not finite",
+        ),
+        (
+            "normals",
+            "[[object]]\nmesh = \"n.obj\"\nnormals = \"file\"\n",
+            "s.toml:1:1: normals = \"file\", but the OBJ mesh",
+        ),
+    ] {
+        let dir = temp_dir(name);
+        std::fs::write(dir.join("m.obj"), "v 1e39 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+        std::fs::write(dir.join("n.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+        let scene = dir.join("s.toml");
+        std::fs::write(&scene, text).unwrap();
+        let out = dir.join("out.png");
+        let o = shadelab(&[
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert_bad_input(&o, expected);
+        assert!(!out.exists());
+    }
+    let dir = temp_dir("mtl-overflow");
+    let mtl = dir.join("m.mtl");
+    std::fs::write(&mtl, "newmtl a\nNs 1e39\n").unwrap();
+    let o = shadelab(&[
+        "gallery",
+        "-o",
+        dir.join("g.png").to_str().unwrap(),
+        "--materials",
+        mtl.to_str().unwrap(),
+    ]);
+    assert_bad_input(&o, "m.mtl:2:4: Ns: 1e39 overflows");
+}
+
+#[test]
+fn gallery_errors_name_the_options() {
+    let o = shadelab(&["gallery", "--light-position", "1e39,0,0"]);
+    assert_bad_input(&o, "--light-position");
+}

@@ -237,8 +237,10 @@ pub fn parse_vec3(s: &str) -> Result<glam::DVec3, String> {
         })
         .collect::<Result<_, _>>()?;
     match parts.as_slice() {
-        [x, y, z] if parts.iter().all(|v| v.is_finite()) => Ok(glam::DVec3::new(*x, *y, *z)),
-        [_, _, _] => Err("components must be finite".into()),
+        [x, y, z] if parts.iter().all(|v| shadelab::scene::schema::fits_f32(*v)) => {
+            Ok(glam::DVec3::new(*x, *y, *z))
+        }
+        [_, _, _] => Err("components must be finite in the GPU's 32-bit floats".into()),
         _ => Err(format!(
             "expected X,Y,Z, found {} component(s)",
             parts.len()

@@ -519,7 +519,7 @@ impl Resolver<'_> {
                 if !schema::fits_f32(exponent) {
                     return Err(self.err(
                         r.exponent.span(),
-                        format!("spot exponent {exponent} overflows the GPU's 32-bit floats"),
+                        format!("spot exponent {exponent:e} overflows the GPU's 32-bit floats"),
                     ));
                 }
                 LightKind::Spot {

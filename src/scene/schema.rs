@@ -436,7 +436,7 @@ impl RawMaterial {
         if !fits_f32(shininess) {
             return Err((
                 self.shininess.span(),
-                format!("shininess {shininess} overflows the GPU's 32-bit floats"),
+                format!("shininess {shininess:e} overflows the GPU's 32-bit floats"),
             ));
         }
         Ok(crate::material::Material {
