@@ -16,7 +16,7 @@ use crate::mesh::Mesh;
 use crate::quantize;
 use crate::rendered::RenderedImage;
 use crate::scene::camera::Lens;
-use crate::scene::{ColorSpace, Cull, Interpolation, OutputFormat, Scene, SpecularModel, Surface};
+use crate::scene::{ColorSpace, Interpolation, OutputFormat, Scene, SpecularModel, Surface};
 use crate::vk::conv::{decode, vk_format};
 use crate::vk::{self, Draw, FrameInput, Gpu, MessageLog, PipelineKey, Validation, Vertex};
 
@@ -246,7 +246,7 @@ impl Renderer {
                     specular_phong: object.model == SpecularModel::Phong,
                     local_viewer: scene.lighting.local_viewer,
                     light_count: if general { 0 } else { lights.len() as u32 },
-                    cull_back: object.cull == Cull::Back,
+                    cull_back: crate::mesh::culls_back(object, mesh),
                     format: target,
                     encode_srgb: scene.output.color_space == ColorSpace::Srgb,
                     dither: scene.output.dither && on_device,

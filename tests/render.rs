@@ -207,3 +207,44 @@ fn a_frame_prepared_by_one_renderer_is_refused_by_another() {
     let own = a.read(&prepared, false).unwrap();
     assert!(own.rgba == a.render(&scene, &meshes).unwrap().rgba);
 }
+
+/// `cull = "auto"` (the default) culls a mesh file only when it is closed
+/// and wound outward: an open mesh seen from behind stays visible, and a
+/// closed one looks the same culled as not.
+#[test]
+fn auto_culling_keeps_open_meshes_visible_from_both_sides() {
+    let dir = common::temp_dir("auto-cull");
+    // One triangle wound clockwise as the camera sees it: its back faces us.
+    std::fs::write(
+        dir.join("tri.obj"),
+        "v -2 -2 0\nv 0 2 0\nv 2 -2 0\nf 1 2 3\n",
+    )
+    .unwrap();
+    std::fs::copy("scenes/meshes/icosahedron.obj", dir.join("ico.obj")).unwrap();
+    let text = "[output]\nwidth = 32\nheight = 32\n[camera]\nprojection = \"orthographic\"\nheight = 4.0\n\
+                [lighting]\nglobal_ambient = [1.0, 1.0, 1.0]\n\
+                [[object]]\nmesh = \"tri.obj\"\nmaterial = { ambient = [1.0, 1.0, 1.0] }\n";
+    let scene = shadelab::Scene::parse(&dir.join("s.toml"), text).unwrap();
+    let meshes = shadelab::mesh::build_all(&scene).unwrap();
+    assert!(!meshes[0].closed);
+    assert!(!shadelab::mesh::culls_back(&scene.objects[0], &meshes[0]));
+    let Some(mut r) = renderer() else { return };
+    let image = r.render(&scene, &meshes).unwrap();
+    assert_eq!(
+        image.pixel(16, 16)[0],
+        255,
+        "the open triangle's back face is drawn"
+    );
+
+    let ico = text.replace("tri.obj", "ico.obj");
+    let culled = shadelab::Scene::parse(&dir.join("s.toml"), &ico).unwrap();
+    let mut unculled = culled.clone();
+    unculled.objects[0].cull = shadelab::scene::Cull::None;
+    let culled_meshes = shadelab::mesh::build_all(&culled).unwrap();
+    assert!(culled_meshes[0].closed);
+    let a = r.render(&culled, &culled_meshes).unwrap();
+    let b = r
+        .render(&unculled, &shadelab::mesh::build_all(&unculled).unwrap())
+        .unwrap();
+    assert!(a.rgba == b.rgba, "culling a closed mesh changed the image");
+}

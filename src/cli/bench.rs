@@ -38,6 +38,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         scene.lighting.specialize = false;
     }
     let meshes = mesh::build_all(&scene)?;
+    args.overrides.explain_meshes(&scene, &meshes);
     if args.against_general {
         let mut general = scene.clone();
         general.lighting.specialize = false;

@@ -63,6 +63,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         output::check_png_path(d, &super::mesh_files(&scene))?;
     }
     let meshes = mesh::build_all(&scene)?;
+    args.overrides.explain_meshes(&scene, &meshes);
     let ray_cast = scene.objects.iter().any(|o| o.surface == Surface::RayCast);
     if args.against == Against::Cpu && ray_cast {
         return Err(Error::Usage(format!(

@@ -212,6 +212,25 @@ pub fn mesh_files(scene: &Scene) -> Vec<&Path> {
         .collect()
 }
 
+impl Overrides {
+    /// With `--explain`: what `cull = "auto"` chose for each mesh file.
+    pub fn explain_meshes(&self, scene: &Scene, meshes: &[shadelab::mesh::Mesh]) {
+        if !self.explain {
+            return;
+        }
+        for (i, (o, m)) in scene.objects.iter().zip(meshes).enumerate() {
+            if o.cull == shadelab::scene::Cull::Auto {
+                let why = if m.closed {
+                    "back faces culled: closed and wound outward once welded by position"
+                } else {
+                    "not culled: open, or not wound consistently outward"
+                };
+                eprintln!("cull: object {}: {why}", i + 1);
+            }
+        }
+    }
+}
+
 /// A progress bar on stderr, drawn only when stderr is a terminal.
 pub fn progress_bar(len: u64, what: &str) -> indicatif::ProgressBar {
     use std::io::IsTerminal;

@@ -22,6 +22,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let scene = args.overrides.load(&args.scene)?;
     output::check_png_path(&args.output, &super::mesh_files(&scene))?;
     let meshes = mesh::build_all(&scene)?;
+    args.overrides.explain_meshes(&scene, &meshes);
     let image = with_renderer(&args.device, |r| Ok(r.render(&scene, &meshes)?))?;
     output::write_png(&args.output, &image)?;
     Ok(())

@@ -5,6 +5,7 @@
 //! converts to f32 vertices for upload next.
 
 pub mod budget;
+pub mod closed;
 mod obj;
 mod primitives;
 
@@ -13,7 +14,7 @@ use std::collections::HashMap;
 use glam::DVec3;
 
 use crate::error::Result;
-use crate::scene::{MeshSource, Normals, Object, Scene, Shading, Surface};
+use crate::scene::{Cull, MeshSource, Normals, Object, Scene, Shading, Surface};
 
 /// Indexed triangles with one normal per vertex, counter-clockwise seen from
 /// the side the normals point to.
@@ -22,6 +23,19 @@ pub struct Mesh {
     pub positions: Vec<DVec3>,
     pub normals: Vec<DVec3>,
     pub indices: Vec<u32>,
+    /// Closed and wound outward once welded by position (`closed`): back
+    /// faces can never be seen, so `cull = "auto"` culls them.
+    pub closed: bool,
+}
+
+/// Whether an object's back faces are culled: as its `cull` says, and for
+/// `cull = "auto"` when its mesh is closed and wound outward.
+pub fn culls_back(object: &Object, mesh: &Mesh) -> bool {
+    match object.cull {
+        Cull::Back => true,
+        Cull::None => false,
+        Cull::Auto => mesh.closed,
+    }
 }
 
 /// Triangles before normals are chosen: positions, indices and, when the
@@ -47,12 +61,16 @@ impl Mesh {
 
 /// Builds the mesh an object draws, in object space, within the work budget.
 pub fn build(object: &Object) -> Result<Mesh> {
-    build_within(object, 0, budget::triangle_limit())
+    build_within(object, 0, budget::triangle_limit(), &mut ObjCache::new())
 }
+
+/// OBJ files read once per scene, however many objects use them: the
+/// geometry and whether it is closed and wound outward.
+type ObjCache = HashMap<std::path::PathBuf, (Geometry, bool)>;
 
 /// Builds an object's mesh when `used` triangles of the scene's `limit`
 /// are already built; the count is checked before anything is allocated.
-fn build_within(object: &Object, used: u64, limit: u64) -> Result<Mesh> {
+fn build_within(object: &Object, used: u64, limit: u64, objs: &mut ObjCache) -> Result<Mesh> {
     if let Some(t) = budget::source_triangles(object) {
         budget::check(object, budget::subdivided(t, object.subdivide), used, limit)?;
     }
@@ -62,6 +80,7 @@ fn build_within(object: &Object, used: u64, limit: u64) -> Result<Mesh> {
             normals: g.file_normals.unwrap_or_default(),
             positions: g.positions,
             indices: g.indices,
+            closed: true,
         });
     }
     let mut geometry = match &object.mesh {
@@ -70,11 +89,23 @@ fn build_within(object: &Object, used: u64, limit: u64) -> Result<Mesh> {
         MeshSource::Plane { subdivisions } => primitives::plane(*subdivisions),
         MeshSource::Torus { segments } => primitives::torus(*segments),
         MeshSource::Obj { path } => {
-            let g = obj::load(path)?;
+            if !objs.contains_key(path) {
+                let g = obj::load(path)?;
+                let closed = closed::closed_and_outward(&g.positions, &g.indices);
+                objs.insert(path.clone(), (g, closed));
+            }
+            let (g, _) = &objs[path];
             let t = (g.indices.len() / 3) as u64;
             budget::check(object, budget::subdivided(t, object.subdivide), used, limit)?;
-            g
+            g.clone()
         }
+    };
+    // Subdivision splits faces and keeps edges shared, so it keeps this.
+    let closed = match &object.mesh {
+        MeshSource::Obj { path } => objs[path].1,
+        // Known, and tested in `closed`: no need to weld them again.
+        MeshSource::Sphere { .. } | MeshSource::Cube | MeshSource::Torus { .. } => true,
+        MeshSource::Plane { .. } => false,
     };
     for _ in 0..object.subdivide {
         geometry = subdivide(&geometry);
@@ -91,7 +122,10 @@ fn build_within(object: &Object, used: u64, limit: u64) -> Result<Mesh> {
     // Flat shading lights each face with its own normal: the provoking
     // (first) vertex of every triangle must carry it, so faces share no vertex.
     if object.shading == Shading::Flat || normals == Normals::Flat {
-        return Ok(flat(&geometry));
+        return Ok(Mesh {
+            closed,
+            ..flat(&geometry)
+        });
     }
     let normals = match (normals, geometry.file_normals.take()) {
         (Normals::File, Some(n)) => n,
@@ -110,6 +144,7 @@ fn build_within(object: &Object, used: u64, limit: u64) -> Result<Mesh> {
         positions: geometry.positions,
         normals,
         indices: geometry.indices,
+        closed,
     })
 }
 
@@ -155,8 +190,9 @@ pub fn build_all(scene: &Scene) -> Result<Vec<Mesh>> {
     }
     let mut used = 0;
     let mut meshes = Vec::with_capacity(scene.objects.len());
+    let mut objs = ObjCache::new();
     for o in &scene.objects {
-        let mesh = build_within(o, used, limit)?;
+        let mesh = build_within(o, used, limit, &mut objs)?;
         used += mesh.triangle_count() as u64;
         meshes.push(mesh);
     }

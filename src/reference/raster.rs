@@ -11,7 +11,7 @@ use glam::{DVec3, DVec4};
 use super::lighting::{safe_normalize, shade, LightModel};
 use super::Reference;
 use crate::mesh::Mesh;
-use crate::scene::{Cull, Interpolation, Scene, Shading};
+use crate::scene::{Interpolation, Scene, Shading};
 
 /// A vertex in clip space with what the fragment stage interpolates:
 /// the colour (flat, Gouraud) or the eye-space position and normal (Phong).
@@ -202,7 +202,7 @@ pub fn render(scene: &Scene, meshes: &[Mesh]) -> Reference {
         let fragments = Fragments {
             shading: o.shading,
             interpolation: o.interpolation,
-            cull_back: o.cull == Cull::Back,
+            cull_back: crate::mesh::culls_back(o, mesh),
             object: index as i32,
             viewport: o
                 .viewport_in(scene.output.width, scene.output.height)

@@ -544,15 +544,12 @@ impl Resolver<'_> {
             .map_err(|(span, message)| self.err(span, message))
     }
 
-    fn object(
-        &self,
-        o: &schema::RawObject,
-        lighting: &schema::RawLighting,
-        named: &[(String, Material)],
-    ) -> Result<Object> {
+    /// The geometry an object names: a built-in with its tessellation, or
+    /// an OBJ file (relative to the scene's folder) that exists.
+    fn mesh_source(&self, o: &schema::RawObject) -> Result<MeshSource> {
         let segments = *o.segments.get_ref();
         let mesh_name = o.mesh.get_ref();
-        let mesh = match mesh_name.as_str() {
+        Ok(match mesh_name.as_str() {
             "sphere" | "torus" if !SEGMENTS.contains(&segments) => {
                 return Err(self.err(o.segments.span(), format!("segments {}", segments_rule())));
             }
@@ -595,7 +592,16 @@ impl Resolver<'_> {
                     format!("unknown mesh \"{other}\": expected sphere, cube, plane, torus or a path to an .obj file{hint}"),
                 ));
             }
-        };
+        })
+    }
+
+    fn object(
+        &self,
+        o: &schema::RawObject,
+        lighting: &schema::RawLighting,
+        named: &[(String, Material)],
+    ) -> Result<Object> {
+        let mesh = self.mesh_source(o)?;
         let subdivide = *o.subdivide.get_ref();
         if subdivide > 8 {
             return Err(self.err(
@@ -666,6 +672,7 @@ impl Resolver<'_> {
                 surface
             }
         };
+        let is_obj = matches!(mesh, MeshSource::Obj { .. });
         let closed = matches!(
             mesh,
             MeshSource::Sphere { .. } | MeshSource::Cube | MeshSource::Torus { .. }
@@ -682,9 +689,14 @@ impl Resolver<'_> {
             },
             model: o.model.unwrap_or(lighting.model),
             interpolation: o.interpolation.unwrap_or(lighting.interpolation),
-            cull: o
-                .cull
-                .unwrap_or(if closed { Cull::Back } else { Cull::None }),
+            // Built-in meshes are known closed or open; an OBJ file's is
+            // decided when it is read (`Cull::Auto`).
+            cull: match o.cull {
+                Some(Cull::Auto) | None if closed => Cull::Back,
+                Some(Cull::Auto) | None if is_obj => Cull::Auto,
+                Some(Cull::Auto) | None => Cull::None,
+                Some(c) => c,
+            },
             transform,
             viewport: None,
             at: FileLoc::file(self.path),

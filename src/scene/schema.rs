@@ -359,6 +359,9 @@ pub enum Normals {
 pub enum Cull {
     None,
     Back,
+    /// Back faces are culled exactly when the mesh is closed and wound
+    /// outward (`mesh::closed`): the default, decided per mesh when it is built.
+    Auto,
 }
 
 #[derive(Debug, Deserialize)]

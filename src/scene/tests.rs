@@ -193,7 +193,7 @@ fn obj_paths_resolve_against_the_scene_folder() {
             path: dir.join("meshes/tri.obj")
         }
     );
-    assert_eq!(s.objects[0].cull, Cull::None);
+    assert_eq!(s.objects[0].cull, Cull::Auto);
 }
 
 #[test]

@@ -1,0 +1,127 @@
+//! The frames of issue 13, with OBJ spheres as a user brings them: 24 UV
+//! spheres on a 6x4 grid at 1024x1024, orthographic, one point light,
+//! Blinn-Phong, each sphere an OBJ file with its own normals whose seam and
+//! pole vertices are duplicated (closed only by position). Times the scene
+//! as written (`cull = "auto"`, the default) against the same scene with
+//! `cull = "none"` (the default before it), interleaved, median of FRAMES
+//! (default 20) after 3 warm-up frames, GPU timestamps and wall time.
+//!
+//! `cargo bench --bench obj_grid` (FRAMES=N to change the count).
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use shadelab::scene::Cull;
+use shadelab::{bench, mesh, Renderer, RendererOptions, Scene};
+
+/// A UV sphere of `segments` slices and segments / 2 stacks, as exporters
+/// write one: a seam column and a pole vertex per slice of its own.
+fn uv_sphere_obj(segments: u32) -> String {
+    use std::f64::consts::{PI, TAU};
+    let (slices, stacks) = (segments, segments / 2);
+    let mut out = String::new();
+    for j in 0..=stacks {
+        let theta = PI * f64::from(j) / f64::from(stacks);
+        for i in 0..=slices {
+            let phi = TAU * f64::from(i) / f64::from(slices);
+            let (x, y, z) = (
+                theta.sin() * phi.cos(),
+                theta.cos(),
+                -theta.sin() * phi.sin(),
+            );
+            // Six decimals, as exporters write them: the seam and poles then weld.
+            writeln!(out, "v {x:.6} {y:.6} {z:.6}\nvn {x:.6} {y:.6} {z:.6}").unwrap();
+        }
+    }
+    let at = |i: u32, j: u32| j * (slices + 1) + i + 1;
+    for j in 0..stacks {
+        for i in 0..slices {
+            let (a, b, c, d) = (at(i, j), at(i, j + 1), at(i + 1, j + 1), at(i + 1, j));
+            if j > 0 {
+                writeln!(out, "f {a}//{a} {b}//{b} {d}//{d}").unwrap();
+            }
+            if j + 1 < stacks {
+                writeln!(out, "f {b}//{b} {c}//{c} {d}//{d}").unwrap();
+            }
+        }
+    }
+    out
+}
+
+fn grid_scene(dir: &Path, obj: &str, shading: &str) -> Scene {
+    let mut text = format!(
+        "[output]\nwidth = 1024\nheight = 1024\n\
+         [camera]\nprojection = \"orthographic\"\nheight = 12.4\n\
+         [lighting]\nshading = \"{shading}\"\nmodel = \"blinn-phong\"\n\
+         [[light]]\ntype = \"point\"\nposition = [4.0, 6.0, 10.0]\n"
+    );
+    for (k, entry) in shadelab::material::TABLE.iter().enumerate() {
+        let (col, row) = (k % 6, k / 6);
+        let (x, y) = (-5.0 + 2.0 * col as f64, 3.0 - 2.0 * row as f64);
+        writeln!(
+            text,
+            "[[object]]\nmesh = \"{obj}\"\ntranslate = [{x}, {y}, 0.0]\nmaterial = \"{}\"",
+            entry.name
+        )
+        .unwrap();
+    }
+    Scene::parse(&dir.join("grid.toml"), &text).expect("the grid scene")
+}
+
+fn main() {
+    shadelab::keep_large_allocations();
+    let frames: usize = std::env::var("FRAMES")
+        .ok()
+        .and_then(|f| f.parse().ok())
+        .unwrap_or(20);
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("obj-grid");
+    std::fs::create_dir_all(&dir).unwrap();
+    for segments in [64, 256] {
+        std::fs::write(
+            dir.join(format!("uv{segments}.obj")),
+            uv_sphere_obj(segments),
+        )
+        .unwrap();
+    }
+    let mut renderer = Renderer::new(&RendererOptions::default()).expect("a Vulkan device");
+    let device = renderer.device_info().name.clone();
+    println!("{device}, {frames} frames each, interleaved (median ms)");
+    println!(
+        "{:<28} {:>9} {:>11} {:>9} {:>11} {:>8}",
+        "frame", "auto gpu", "auto wall", "none gpu", "none wall", "ratio"
+    );
+    for (obj, shading) in [
+        ("uv64.obj", "gouraud"),
+        ("uv64.obj", "phong"),
+        ("uv256.obj", "gouraud"),
+    ] {
+        let auto = grid_scene(&dir, obj, shading);
+        let mut none = auto.clone();
+        for o in &mut none.objects {
+            o.cull = Cull::None;
+        }
+        let auto_meshes = mesh::build_all(&auto).unwrap();
+        let none_meshes = mesh::build_all(&none).unwrap();
+        assert!(
+            auto_meshes.iter().all(|m| m.closed),
+            "the UV sphere welds closed"
+        );
+        let both = bench::interleaved(
+            &mut renderer,
+            &[(&auto, &auto_meshes[..]), (&none, &none_meshes[..])],
+            frames,
+            3,
+        )
+        .unwrap();
+        let triangles = auto_meshes[0].triangle_count();
+        println!(
+            "{:<28} {:>9.2} {:>11.2} {:>9.2} {:>11.2} {:>7.2}x",
+            format!("{triangles} triangles, {shading}"),
+            both[0].gpu_ms.median,
+            both[0].wall_ms.median,
+            both[1].gpu_ms.median,
+            both[1].wall_ms.median,
+            both[1].wall_ms.median / both[0].wall_ms.median
+        );
+    }
+}
