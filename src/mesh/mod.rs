@@ -148,6 +148,43 @@ fn build_within(object: &Object, used: u64, limit: u64, objs: &mut ObjCache) -> 
     })
 }
 
+/// The order of a built mesh's triangles and vertices.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Order {
+    /// As the primitive or the file gives them.
+    AsBuilt,
+    /// Optimised for the post-transform vertex cache (`order_for_vertex_cache`).
+    VertexCache,
+}
+
+/// Reorders triangles for the GPU's post-transform vertex cache, then
+/// vertices in the order the triangles first use them (meshoptimizer), so
+/// each shared vertex is shaded about once. The same triangles, so the
+/// same image; unused vertices are dropped.
+pub fn order_for_vertex_cache(mesh: &mut Mesh) {
+    let n = mesh.positions.len();
+    if n == 0 || mesh.indices.is_empty() {
+        return;
+    }
+    mesh.indices = meshopt::optimize_vertex_cache(&mesh.indices, n);
+    // remap[old] = new, or u32::MAX for a vertex no triangle uses.
+    let remap = meshopt::optimize_vertex_fetch_remap(&mesh.indices, n);
+    let used = remap.iter().filter(|&&r| r != u32::MAX).count();
+    let mut positions = vec![DVec3::ZERO; used];
+    let mut normals = vec![DVec3::ZERO; used];
+    for (old, &new) in remap.iter().enumerate() {
+        if new != u32::MAX {
+            positions[new as usize] = mesh.positions[old];
+            normals[new as usize] = mesh.normals[old];
+        }
+    }
+    for i in &mut mesh.indices {
+        *i = remap[*i as usize];
+    }
+    mesh.positions = positions;
+    mesh.normals = normals;
+}
+
 /// The circumradius of a ray-cast sphere's bounding polyhedron (unit sphere).
 pub fn sphere_bound_radius() -> f64 {
     primitives::sphere_bound().1
@@ -175,10 +212,16 @@ pub fn sphere_bound_triangles() -> f64 {
     (primitives::sphere_bound().0.indices.len() / 3) as f64
 }
 
-/// Builds every object's mesh; the first bad mesh file ends it, and so
-/// does the first object that takes the scene past the work budget (the
-/// built-in objects' counts are all checked before any is built).
+/// Builds every object's mesh, ordered for the vertex cache; the first bad
+/// mesh file ends it, and so does the first object that takes the scene past
+/// the work budget (the built-in objects' counts are all checked before any
+/// is built).
 pub fn build_all(scene: &Scene) -> Result<Vec<Mesh>> {
+    build_all_as(scene, Order::VertexCache)
+}
+
+/// `build_all`, with the triangle order chosen (benchmarks compare them).
+pub fn build_all_as(scene: &Scene, order: Order) -> Result<Vec<Mesh>> {
     let limit = budget::triangle_limit();
     let mut estimated = 0;
     for o in &scene.objects {
@@ -192,7 +235,10 @@ pub fn build_all(scene: &Scene) -> Result<Vec<Mesh>> {
     let mut meshes = Vec::with_capacity(scene.objects.len());
     let mut objs = ObjCache::new();
     for o in &scene.objects {
-        let mesh = build_within(o, used, limit, &mut objs)?;
+        let mut mesh = build_within(o, used, limit, &mut objs)?;
+        if order == Order::VertexCache {
+            order_for_vertex_cache(&mut mesh);
+        }
         used += mesh.triangle_count() as u64;
         meshes.push(mesh);
     }

@@ -145,3 +145,50 @@ fn sphere_bound_encloses_the_sphere_tightly() {
     println!("bound: circumradius {radius:.4}, mean outline {overdraw:.3} x the sphere's");
     assert!(overdraw < 1.1, "{overdraw}");
 }
+
+/// Vertex-cache order keeps every triangle (as its three positions, in its
+/// winding) and shades fewer vertices per triangle through a small FIFO cache.
+#[test]
+fn vertex_cache_order_keeps_the_triangles_and_reuses_vertices() {
+    let g = primitives::sphere(48);
+    let mut mesh = Mesh {
+        normals: g.file_normals.clone().unwrap(),
+        positions: g.positions.clone(),
+        indices: g.indices.clone(),
+        closed: true,
+    };
+    let triangles = |m: &Mesh| {
+        let mut t: Vec<[[u64; 3]; 3]> = m
+            .triangles()
+            .map(|t| {
+                let k = t.map(|i| m.positions[i].to_array().map(f64::to_bits));
+                // Rotate so the smallest corner is first: same winding, one form.
+                let r = (0..3).min_by_key(|&j| k[j]).unwrap();
+                [k[r], k[(r + 1) % 3], k[(r + 2) % 3]]
+            })
+            .collect();
+        t.sort();
+        t
+    };
+    // Average vertices shaded per triangle with a 16-entry FIFO cache.
+    let acmr = |m: &Mesh| {
+        let mut cache = std::collections::VecDeque::new();
+        let mut misses = 0;
+        for &i in &m.indices {
+            if !cache.contains(&i) {
+                misses += 1;
+                cache.push_back(i);
+                if cache.len() > 16 {
+                    cache.pop_front();
+                }
+            }
+        }
+        misses as f64 / m.triangle_count() as f64
+    };
+    let before = (triangles(&mesh), acmr(&mesh));
+    order_for_vertex_cache(&mut mesh);
+    assert_eq!(triangles(&mesh), before.0);
+    let after = acmr(&mesh);
+    assert!(after < before.1, "ACMR {} -> {after}", before.1);
+    assert!(after < 0.8, "ACMR {after}");
+}

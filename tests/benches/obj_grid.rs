@@ -2,8 +2,9 @@
 //! spheres on a 6x4 grid at 1024x1024, orthographic, one point light,
 //! Blinn-Phong, each sphere an OBJ file with its own normals whose seam and
 //! pole vertices are duplicated (closed only by position). Times the scene
-//! as written (`cull = "auto"`, the default) against the same scene with
-//! `cull = "none"` (the default before it), interleaved, median of FRAMES
+//! as written (`cull = "auto"`, the default, and vertex-cache order)
+//! against the same culled but in the order as built, and against
+//! `cull = "none"` in the order as built (the defaults before), interleaved, median of FRAMES
 //! (default 20) after 3 warm-up frames, GPU timestamps and wall time.
 //!
 //! `cargo bench --bench obj_grid` (FRAMES=N to change the count).
@@ -86,9 +87,10 @@ fn main() {
     let mut renderer = Renderer::new(&RendererOptions::default()).expect("a Vulkan device");
     let device = renderer.device_info().name.clone();
     println!("{device}, {frames} frames each, interleaved (median ms)");
+    println!("now: cull auto, vertex-cache order; before: no culling, order as built");
     println!(
-        "{:<28} {:>9} {:>11} {:>9} {:>11} {:>8}",
-        "frame", "auto gpu", "auto wall", "none gpu", "none wall", "ratio"
+        "{:<28} {:>9} {:>9} {:>14} {:>10} {:>10} {:>8}",
+        "frame", "now gpu", "now wall", "unordered wall", "before gpu", "before wall", "speed-up"
     );
     for (obj, shading) in [
         ("uv64.obj", "gouraud"),
@@ -101,27 +103,33 @@ fn main() {
             o.cull = Cull::None;
         }
         let auto_meshes = mesh::build_all(&auto).unwrap();
-        let none_meshes = mesh::build_all(&none).unwrap();
+        let unordered = mesh::build_all_as(&auto, mesh::Order::AsBuilt).unwrap();
+        let none_meshes = mesh::build_all_as(&none, mesh::Order::AsBuilt).unwrap();
         assert!(
             auto_meshes.iter().all(|m| m.closed),
             "the UV sphere welds closed"
         );
         let both = bench::interleaved(
             &mut renderer,
-            &[(&auto, &auto_meshes[..]), (&none, &none_meshes[..])],
+            &[
+                (&auto, &auto_meshes[..]),
+                (&auto, &unordered[..]),
+                (&none, &none_meshes[..]),
+            ],
             frames,
             3,
         )
         .unwrap();
         let triangles = auto_meshes[0].triangle_count();
         println!(
-            "{:<28} {:>9.2} {:>11.2} {:>9.2} {:>11.2} {:>7.2}x",
+            "{:<28} {:>9.2} {:>9.2} {:>14.2} {:>10.2} {:>10.2} {:>7.2}x",
             format!("{triangles} triangles, {shading}"),
             both[0].gpu_ms.median,
             both[0].wall_ms.median,
-            both[1].gpu_ms.median,
             both[1].wall_ms.median,
-            both[1].wall_ms.median / both[0].wall_ms.median
+            both[2].gpu_ms.median,
+            both[2].wall_ms.median,
+            both[2].wall_ms.median / both[0].wall_ms.median
         );
     }
 }
