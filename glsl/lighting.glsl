@@ -31,6 +31,37 @@ layout(constant_id = 10) const bool ANY_SPOT = true;
 // The draw's first light: a constant, so that lights are read at fixed offsets.
 layout(constant_id = 11) const int FIRST_LIGHT = 0;
 
+// A draw lit by one light can have that light's values as constants too
+// (CONST_LIGHT): they fold into the shader, and ATTENUATED and LIGHT_AMBIENT
+// (set on the CPU, since float comparisons cannot be specialization-constant
+// expressions) compile out the attenuation and the light's ambient term
+// where they are 1 and 0. The values are the frame's own (src/light.rs
+// GpuLight), so the result is the same as reading them.
+layout(constant_id = 14) const bool CONST_LIGHT = false;
+layout(constant_id = 15) const bool ATTENUATED = true;
+layout(constant_id = 16) const bool LIGHT_AMBIENT = true;
+layout(constant_id = 17) const float L_POS_X = 0.0;
+layout(constant_id = 18) const float L_POS_Y = 0.0;
+layout(constant_id = 19) const float L_POS_Z = 0.0;
+layout(constant_id = 20) const float L_POS_W = 0.0;
+layout(constant_id = 21) const float L_AMBIENT_R = 0.0;
+layout(constant_id = 22) const float L_AMBIENT_G = 0.0;
+layout(constant_id = 23) const float L_AMBIENT_B = 0.0;
+layout(constant_id = 24) const float L_DIFFUSE_R = 0.0;
+layout(constant_id = 25) const float L_DIFFUSE_G = 0.0;
+layout(constant_id = 26) const float L_DIFFUSE_B = 0.0;
+layout(constant_id = 27) const float L_SPECULAR_R = 0.0;
+layout(constant_id = 28) const float L_SPECULAR_G = 0.0;
+layout(constant_id = 29) const float L_SPECULAR_B = 0.0;
+layout(constant_id = 30) const float L_SPOT_X = 0.0;
+layout(constant_id = 31) const float L_SPOT_Y = 0.0;
+layout(constant_id = 32) const float L_SPOT_Z = 0.0;
+layout(constant_id = 33) const float L_SPOT_W = 0.0;
+layout(constant_id = 34) const float L_ATT_C = 0.0;
+layout(constant_id = 35) const float L_ATT_L = 0.0;
+layout(constant_id = 36) const float L_ATT_Q = 0.0;
+layout(constant_id = 37) const float L_ATT_E = 0.0;
+
 struct Light {
     vec4 position;    // eye space; w = 0: directional, xyz = unit vector towards the light
     vec4 ambient;
@@ -56,6 +87,17 @@ layout(push_constant) uniform Draw {
     uvec4 lights;  // x: first light, y: light count (read by the general pipeline), z: object
 } draw;
 
+Light constant_light() {
+    Light l;
+    l.position = vec4(L_POS_X, L_POS_Y, L_POS_Z, L_POS_W);
+    l.ambient = vec4(L_AMBIENT_R, L_AMBIENT_G, L_AMBIENT_B, 0.0);
+    l.diffuse = vec4(L_DIFFUSE_R, L_DIFFUSE_G, L_DIFFUSE_B, 0.0);
+    l.specular = vec4(L_SPECULAR_R, L_SPECULAR_G, L_SPECULAR_B, 0.0);
+    l.spot = vec4(L_SPOT_X, L_SPOT_Y, L_SPOT_Z, L_SPOT_W);
+    l.attenuation = vec4(L_ATT_C, L_ATT_L, L_ATT_Q, L_ATT_E);
+    return l;
+}
+
 vec3 safe_normalize(vec3 v) {
     float len2 = dot(v, v);
     return len2 > 1e-30 ? v * inversesqrt(len2) : vec3(0.0);
@@ -74,7 +116,12 @@ vec3 light_model(vec3 P, vec3 N) {
     vec3 color = draw.emission.rgb + frame.global_ambient.rgb * draw.ambient.rgb;
     int count = GENERAL ? int(draw.lights.y) : LIGHT_COUNT;
     for (int i = 0; i < count; ++i) {
-        Light light = frame.lights[GENERAL ? int(draw.lights.x) + i : FIRST_LIGHT + i];
+        Light light;
+        if (CONST_LIGHT) {
+            light = constant_light();
+        } else {
+            light = frame.lights[GENERAL ? int(draw.lights.x) + i : FIRST_LIGHT + i];
+        }
         vec3 L;
         float att = 1.0;
         float spot = 1.0;
@@ -82,17 +129,19 @@ vec3 light_model(vec3 P, vec3 N) {
             L = light.position.xyz;
         } else {
             vec3 to_light = light.position.xyz - P;
-            float d = length(to_light);
             L = safe_normalize(to_light);
-            float denominator = light.attenuation.x + light.attenuation.y * d + light.attenuation.z * d * d;
-            att = denominator > 1.0 ? 1.0 / denominator : 1.0;
+            if (!CONST_LIGHT || ATTENUATED) {
+                float d = length(to_light);
+                float denominator = light.attenuation.x + light.attenuation.y * d + light.attenuation.z * d * d;
+                att = denominator > 1.0 ? 1.0 / denominator : 1.0;
+            }
             if ((GENERAL || ANY_SPOT) && light.spot.w >= -1.0) {
                 float c = dot(-L, light.spot.xyz);
                 spot = c >= light.spot.w ? spec_pow(max(c, 0.0), light.attenuation.w) : 0.0;
             }
         }
         float n_dot_l = dot(N, L);
-        vec3 term = light.ambient.rgb * draw.ambient.rgb;
+        vec3 term = (!CONST_LIGHT || LIGHT_AMBIENT) ? light.ambient.rgb * draw.ambient.rgb : vec3(0.0);
         if (n_dot_l > 0.0) {
             term += n_dot_l * light.diffuse.rgb * draw.diffuse.rgb;
             float s = SPECULAR_PHONG ? dot(reflect(-L, N), V) : dot(N, safe_normalize(L + V));

@@ -9,8 +9,8 @@ use bytemuck::{Pod, Zeroable};
 use glam::{DMat3, DMat4, DVec3};
 
 use crate::error::{Error, Result};
-use crate::light::GpuFrame;
 use crate::light::LightKind;
+use crate::light::{GpuFrame, GpuLight};
 use crate::material::{GpuDraw, GpuMaterial};
 use crate::mesh::Mesh;
 use crate::quantize;
@@ -219,6 +219,7 @@ impl Renderer {
         let mut objects = Vec::with_capacity(meshes.len());
         let mut draws = Vec::with_capacity(meshes.len());
 
+        let eye_lights = scene.eye_lights();
         for (index, (object, mesh)) in scene.objects.iter().zip(meshes).enumerate() {
             let base_vertex = vertices.len() as i32;
             vertices.extend(
@@ -264,6 +265,10 @@ impl Renderer {
                     ray_cast: object.surface == Surface::RayCast,
                     ray_cast_back: object.surface == Surface::RayCast
                         && !crate::mesh::sphere_bound_within_depth_range(scene, object),
+                    constant_light: (!general
+                        && scene.lighting.constant_lights
+                        && lights.len() == 1)
+                        .then(|| constant_light(&eye_lights[lights.start])),
                     orthographic: matches!(scene.camera.lens, Lens::Orthographic { .. }),
                 },
                 first_index,
@@ -276,7 +281,7 @@ impl Renderer {
                 viewport: object.viewport_in(width, height),
             });
         }
-        let frame = GpuFrame::new(scene.lighting.global_ambient, &scene.eye_lights());
+        let frame = GpuFrame::new(scene.lighting.global_ambient, &eye_lights);
         let bg = quantize::encode(
             scene.output.background.clamp(DVec3::ZERO, DVec3::ONE),
             scene.output.color_space,
@@ -304,6 +309,28 @@ impl Renderer {
             triangles: indices.len() / 3,
             draws: draws.len(),
         })
+    }
+}
+
+/// A light's values as a pipeline's constants: exactly the f32 the frame's
+/// uniform buffer holds for it (`GpuLight`), so the image is the same.
+fn constant_light(light: &crate::light::EyeLight) -> vk::ConstantLight {
+    let g = GpuLight::from(light);
+    let rgb = |v: [f32; 4]| [v[0], v[1], v[2]];
+    let values: Vec<f32> = [
+        &g.position[..],
+        &rgb(g.ambient)[..],
+        &rgb(g.diffuse)[..],
+        &rgb(g.specular)[..],
+        &g.spot[..],
+        &g.attenuation[..],
+    ]
+    .concat();
+    let [c, l, q, _] = g.attenuation;
+    vk::ConstantLight {
+        values: std::array::from_fn(|i| values[i].to_bits()),
+        attenuated: !(l == 0.0 && q == 0.0 && c <= 1.0),
+        ambient: rgb(g.ambient).iter().any(|a| *a != 0.0),
     }
 }
 

@@ -72,6 +72,10 @@ pub struct Lighting {
     pub local_viewer: bool,
     /// Pipelines specialised to the lights the scene has (false: the general one).
     pub specialize: bool,
+    /// With `specialize`: a draw lit by one light has that light's values
+    /// compiled into its pipeline. Not a scene key: on unless a program (a
+    /// benchmark) turns it off to measure it.
+    pub constant_lights: bool,
     /// The tolerance of `quality = "auto"` (a fraction of full scale).
     pub tolerance: f64,
 }
@@ -326,6 +330,7 @@ impl Resolver<'_> {
             global_ambient: raw.lighting.global_ambient.0,
             local_viewer: raw.lighting.local_viewer,
             specialize: raw.lighting.specialize,
+            constant_lights: true,
             tolerance: {
                 let t = raw.lighting.tolerance.get_ref().0;
                 check_tolerance(t).map_err(|e| {

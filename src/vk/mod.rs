@@ -34,5 +34,5 @@ pub use device::{choose, enumerate, version_string, Device, DeviceInfo};
 pub use fault::Fault;
 pub(crate) use frame::Gpu;
 pub use instance::{keep_large_allocations, Instance, Message, MessageLog, Severity, Validation};
-pub(crate) use pipeline::{PipelineKey, Vertex};
+pub(crate) use pipeline::{ConstantLight, PipelineKey, Vertex};
 pub(crate) use upload::{Draw, FrameInput, Resident};

@@ -41,8 +41,22 @@ pub struct PipelineKey {
     /// A ray-cast sphere whose bound the near or far plane cuts: its back
     /// faces are drawn instead, which cover the sphere wherever it is visible.
     pub ray_cast_back: bool,
+    /// The draw's one light, as constants (specialized pipelines of draws
+    /// lit by a single light).
+    pub constant_light: Option<ConstantLight>,
     /// The camera is orthographic (sets the ray-cast rays' origin and direction).
     pub orthographic: bool,
+}
+
+/// A light compiled into a pipeline: its values (as f32 bits, so the key
+/// can be hashed) in `SpecConstants::light` order, and which terms it needs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct ConstantLight {
+    pub values: [u32; 21],
+    /// The attenuation is not 1 everywhere (kl or kq nonzero, or kc > 1).
+    pub attenuated: bool,
+    /// The light's ambient term is not zero.
+    pub ambient: bool,
 }
 
 /// Colour and depth, both cleared, kept and left ready for the copy to the
@@ -218,11 +232,17 @@ pub struct SpecConstants {
     pub first_light: u32,
     pub orthographic: u32,
     pub cull_back: u32,
+    pub const_light: u32,
+    pub attenuated: u32,
+    pub light_ambient: u32,
+    /// The constant light's position, ambient, diffuse, specular, spot
+    /// and attenuation, as `GpuLight` has them (less the unused w's).
+    pub light: [f32; 21],
 }
 
 impl SpecConstants {
     /// (constant_id, the GLSL constant's name and type, offset) of each field.
-    pub const FIELDS: [(u32, &'static str, &'static str, usize); 14] = {
+    pub const FIELDS: [(u32, &'static str, &'static str, usize); 38] = {
         use std::mem::offset_of;
         [
             (0, "LIGHT_COUNT", "int", offset_of!(Self, light_count)),
@@ -249,6 +269,30 @@ impl SpecConstants {
             (11, "FIRST_LIGHT", "int", offset_of!(Self, first_light)),
             (12, "ORTHOGRAPHIC", "bool", offset_of!(Self, orthographic)),
             (13, "CULL_BACK", "bool", offset_of!(Self, cull_back)),
+            (14, "CONST_LIGHT", "bool", offset_of!(Self, const_light)),
+            (15, "ATTENUATED", "bool", offset_of!(Self, attenuated)),
+            (16, "LIGHT_AMBIENT", "bool", offset_of!(Self, light_ambient)),
+            (17, "L_POS_X", "float", offset_of!(Self, light) + 0),
+            (18, "L_POS_Y", "float", offset_of!(Self, light) + 4),
+            (19, "L_POS_Z", "float", offset_of!(Self, light) + 8),
+            (20, "L_POS_W", "float", offset_of!(Self, light) + 12),
+            (21, "L_AMBIENT_R", "float", offset_of!(Self, light) + 16),
+            (22, "L_AMBIENT_G", "float", offset_of!(Self, light) + 20),
+            (23, "L_AMBIENT_B", "float", offset_of!(Self, light) + 24),
+            (24, "L_DIFFUSE_R", "float", offset_of!(Self, light) + 28),
+            (25, "L_DIFFUSE_G", "float", offset_of!(Self, light) + 32),
+            (26, "L_DIFFUSE_B", "float", offset_of!(Self, light) + 36),
+            (27, "L_SPECULAR_R", "float", offset_of!(Self, light) + 40),
+            (28, "L_SPECULAR_G", "float", offset_of!(Self, light) + 44),
+            (29, "L_SPECULAR_B", "float", offset_of!(Self, light) + 48),
+            (30, "L_SPOT_X", "float", offset_of!(Self, light) + 52),
+            (31, "L_SPOT_Y", "float", offset_of!(Self, light) + 56),
+            (32, "L_SPOT_Z", "float", offset_of!(Self, light) + 60),
+            (33, "L_SPOT_W", "float", offset_of!(Self, light) + 64),
+            (34, "L_ATT_C", "float", offset_of!(Self, light) + 68),
+            (35, "L_ATT_L", "float", offset_of!(Self, light) + 72),
+            (36, "L_ATT_Q", "float", offset_of!(Self, light) + 76),
+            (37, "L_ATT_E", "float", offset_of!(Self, light) + 80),
         ]
     };
 
@@ -268,10 +312,16 @@ impl SpecConstants {
             first_light: key.first_light,
             orthographic: key.orthographic.into(),
             cull_back: key.cull_back.into(),
+            const_light: key.constant_light.is_some().into(),
+            attenuated: key.constant_light.is_none_or(|l| l.attenuated).into(),
+            light_ambient: key.constant_light.is_none_or(|l| l.ambient).into(),
+            light: key
+                .constant_light
+                .map_or([0.0; 21], |l| l.values.map(f32::from_bits)),
         }
     }
 
-    fn map_entries() -> [vk::SpecializationMapEntry; 14] {
+    fn map_entries() -> [vk::SpecializationMapEntry; 38] {
         Self::FIELDS.map(|(constant_id, _, _, offset)| vk::SpecializationMapEntry {
             constant_id,
             offset: offset as u32,
@@ -443,6 +493,6 @@ mod tests {
                 "constant {id} is 4 bytes after the one before"
             );
         }
-        assert_eq!(std::mem::size_of::<SpecConstants>(), 14 * 4);
+        assert_eq!(std::mem::size_of::<SpecConstants>(), 38 * 4);
     }
 }

@@ -87,10 +87,20 @@ fn main() {
     let mut renderer = Renderer::new(&RendererOptions::default()).expect("a Vulkan device");
     let device = renderer.device_info().name.clone();
     println!("{device}, {frames} frames each, interleaved (median ms)");
-    println!("now: cull auto, vertex-cache order; before: no culling, order as built");
     println!(
-        "{:<28} {:>9} {:>9} {:>14} {:>10} {:>10} {:>8}",
-        "frame", "now gpu", "now wall", "unordered wall", "before gpu", "before wall", "speed-up"
+        "now: cull auto, vertex-cache order, the light as constants; \
+         before: no culling, order as built, the light read from the uniform buffer"
+    );
+    println!(
+        "{:<28} {:>8} {:>8} {:>10} {:>13} {:>10} {:>11} {:>8}",
+        "frame",
+        "now gpu",
+        "now wall",
+        "unordered",
+        "uniform light",
+        "before gpu",
+        "before wall",
+        "speed-up"
     );
     for (obj, shading) in [
         ("uv64.obj", "gouraud"),
@@ -98,7 +108,9 @@ fn main() {
         ("uv256.obj", "gouraud"),
     ] {
         let auto = grid_scene(&dir, obj, shading);
-        let mut none = auto.clone();
+        let mut uniform_light = auto.clone();
+        uniform_light.lighting.constant_lights = false;
+        let mut none = uniform_light.clone();
         for o in &mut none.objects {
             o.cull = Cull::None;
         }
@@ -114,6 +126,7 @@ fn main() {
             &[
                 (&auto, &auto_meshes[..]),
                 (&auto, &unordered[..]),
+                (&uniform_light, &auto_meshes[..]),
                 (&none, &none_meshes[..]),
             ],
             frames,
@@ -122,14 +135,15 @@ fn main() {
         .unwrap();
         let triangles = auto_meshes[0].triangle_count();
         println!(
-            "{:<28} {:>9.2} {:>9.2} {:>14.2} {:>10.2} {:>10.2} {:>7.2}x",
+            "{:<28} {:>8.2} {:>8.2} {:>10.2} {:>13.2} {:>10.2} {:>11.2} {:>7.2}x",
             format!("{triangles} triangles, {shading}"),
             both[0].gpu_ms.median,
             both[0].wall_ms.median,
             both[1].wall_ms.median,
-            both[2].gpu_ms.median,
             both[2].wall_ms.median,
-            both[2].wall_ms.median / both[0].wall_ms.median
+            both[3].gpu_ms.median,
+            both[3].wall_ms.median,
+            both[3].wall_ms.median / both[0].wall_ms.median
         );
     }
 }
