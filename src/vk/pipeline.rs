@@ -272,7 +272,7 @@ impl SpecConstants {
             (14, "CONST_LIGHT", "bool", offset_of!(Self, const_light)),
             (15, "ATTENUATED", "bool", offset_of!(Self, attenuated)),
             (16, "LIGHT_AMBIENT", "bool", offset_of!(Self, light_ambient)),
-            (17, "L_POS_X", "float", offset_of!(Self, light) + 0),
+            (17, "L_POS_X", "float", offset_of!(Self, light)),
             (18, "L_POS_Y", "float", offset_of!(Self, light) + 4),
             (19, "L_POS_Z", "float", offset_of!(Self, light) + 8),
             (20, "L_POS_W", "float", offset_of!(Self, light) + 12),
