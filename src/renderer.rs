@@ -269,6 +269,7 @@ impl Renderer {
                         && scene.lighting.constant_lights
                         && lights.len() == 1)
                         .then(|| constant_light(&eye_lights[lights.start])),
+                    floor: scene.lighting.floor,
                     orthographic: matches!(scene.camera.lens, Lens::Orthographic { .. }),
                 },
                 first_index,

@@ -135,3 +135,37 @@ fn auto_quality_meets_its_tolerance_with_less_than_brute_tessellation() {
         "auto should beat brute tessellation on both axes"
     );
 }
+
+/// `bench --floor` times the scene, the same triangles in one constant
+/// colour, and the empty frame, under validation; the floor draws the same
+/// triangles and costs no more than the lit scene, give or take noise.
+#[test]
+fn bench_floor_times_the_scene_against_its_constant_color_frame() {
+    let Some(o) = shadelab(&[
+        "bench",
+        "scenes/materials-grid.toml",
+        "--floor",
+        "--frames",
+        "3",
+        "--warmup",
+        "1",
+        "--json",
+        "--width",
+        "128",
+        "--height",
+        "128",
+        "--validation",
+    ]) else {
+        return;
+    };
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(
+        v["scene_frame"]["triangles"],
+        v["constant_color"]["triangles"]
+    );
+    assert_eq!(v["empty"]["triangles"], 0);
+    for key in ["over_constant_color_gpu", "over_constant_color_wall"] {
+        assert!(v[key].as_f64().is_some_and(|r| r > 0.0), "{key} in {v}");
+    }
+}

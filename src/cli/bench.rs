@@ -23,6 +23,11 @@ pub struct Args {
     /// Time the specialized and the general pipeline side by side.
     #[arg(long, conflicts_with = "general")]
     against_general: bool,
+    /// Time the scene against its cost floor, interleaved: the same triangles
+    /// in one constant colour, unlit, and the empty frame (clear and readback
+    /// of nothing drawn).
+    #[arg(long, conflicts_with_all = ["general", "against_general"])]
+    floor: bool,
     #[arg(long)]
     json: bool,
     #[command(flatten)]
@@ -39,6 +44,22 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let meshes = mesh::build_all(&scene)?;
     args.overrides.explain_meshes(&scene, &meshes);
+    if args.floor {
+        let mut unlit = scene.clone();
+        unlit.lighting.floor = true;
+        let mut empty = scene.clone();
+        empty.objects.clear();
+        let (device, all) = with_renderer(&args.device, |r| {
+            let frames = [
+                (&scene, &meshes[..]),
+                (&unlit, &meshes[..]),
+                (&empty, &[][..]),
+            ];
+            let all = bench::interleaved(r, &frames, args.frames as usize, args.warmup as usize)?;
+            Ok((r.device_info().name.clone(), all))
+        })?;
+        return print_floor(&path, &device, &all, &args);
+    }
     if args.against_general {
         let mut general = scene.clone();
         general.lighting.specialize = false;
@@ -87,6 +108,42 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     outln!(
         "  prepare  {:8.3} ms (upload and pipelines, once)",
         b.prepare_ms
+    )?;
+    Ok(())
+}
+
+fn print_floor(path: &str, device: &str, all: &[Bench], args: &Args) -> anyhow::Result<()> {
+    let ratio = |k: usize, f: fn(&Bench) -> f64| f(&all[0]) / f(&all[k]);
+    let gpu = |b: &Bench| b.gpu_ms.median;
+    let wall = |b: &Bench| b.wall_ms.median;
+    if args.json {
+        outln!(
+            "{}",
+            serde_json::json!({"scene": path, "device": device, "scene_frame": all[0],
+                "constant_color": all[1], "empty": all[2],
+                "over_constant_color_gpu": ratio(1, gpu), "over_constant_color_wall": ratio(1, wall)})
+        )?;
+        return Ok(());
+    }
+    outln!(
+        "{path}: {} frames each, interleaved, on {device}",
+        args.frames
+    )?;
+    for (name, b) in [
+        ("scene", &all[0]),
+        ("constant color", &all[1]),
+        ("empty frame", &all[2]),
+    ] {
+        outln!(
+            "  {name:<15} gpu ms median {:8.3}  wall ms median {:8.3}",
+            b.gpu_ms.median,
+            b.wall_ms.median
+        )?;
+    }
+    outln!(
+        "  the scene over its floor (same triangles, constant color): {:.2}x GPU, {:.2}x wall",
+        ratio(1, gpu),
+        ratio(1, wall)
     )?;
     Ok(())
 }

@@ -76,6 +76,9 @@ pub struct Lighting {
     /// compiled into its pipeline. Not a scene key: on unless a program (a
     /// benchmark) turns it off to measure it.
     pub constant_lights: bool,
+    /// Every draw writes one constant colour, unlit: the cost floor of the
+    /// scene's triangles (`bench --floor`). Not a scene key.
+    pub floor: bool,
     /// The tolerance of `quality = "auto"` (a fraction of full scale).
     pub tolerance: f64,
 }
@@ -331,6 +334,7 @@ impl Resolver<'_> {
             local_viewer: raw.lighting.local_viewer,
             specialize: raw.lighting.specialize,
             constant_lights: true,
+            floor: false,
             tolerance: {
                 let t = raw.lighting.tolerance.get_ref().0;
                 check_tolerance(t).map_err(|e| {

@@ -13,6 +13,15 @@ use variants::MESH_VARIANTS;
 // `MESH_SPIRV[i]`: the (vertex, fragment) SPIR-V of `MESH_VARIANTS[i]`.
 include!(concat!(env!("OUT_DIR"), "/mesh_spirv.rs"));
 
+/// The (vertex, fragment) SPIR-V of the cost floor: transform only, one
+/// constant colour (`glsl/floor.{vert,frag}`).
+pub fn floor() -> (&'static [u8], &'static [u8]) {
+    (
+        include_bytes!(concat!(env!("OUT_DIR"), "/floor.vert.spv")),
+        include_bytes!(concat!(env!("OUT_DIR"), "/floor.frag.spv")),
+    )
+}
+
 fn shading_macro(shading: Shading) -> &'static str {
     match shading {
         Shading::Flat => "SHADING_FLAT",

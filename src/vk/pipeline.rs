@@ -44,6 +44,8 @@ pub struct PipelineKey {
     /// The draw's one light, as constants (specialized pipelines of draws
     /// lit by a single light).
     pub constant_light: Option<ConstantLight>,
+    /// The cost floor: transform only and one constant colour (`bench --floor`).
+    pub floor: bool,
     /// The camera is orthographic (sets the ray-cast rays' origin and direction).
     pub orthographic: bool,
 }
@@ -336,7 +338,9 @@ pub fn graphics_pipeline(
     render_pass: vk::RenderPass,
     key: &PipelineKey,
 ) -> Result<Pipeline> {
-    let (vert_spv, frag_spv) = if key.ray_cast {
+    let (vert_spv, frag_spv) = if key.floor {
+        crate::shaders::floor()
+    } else if key.ray_cast {
         crate::shaders::mesh(key.shading, key.interpolation, Some(key.ray_cast_back))
     } else {
         crate::shaders::mesh(key.shading, key.interpolation, None)
@@ -367,8 +371,9 @@ pub fn graphics_pipeline(
         input_rate: vk::VertexInputRate::VERTEX,
     }];
     let attributes = Vertex::attributes();
-    // A ray-cast sphere finds its normals per pixel: its shader reads positions only.
-    let used = if key.ray_cast { 1 } else { 2 };
+    // A ray-cast sphere finds its normals per pixel, and the cost floor needs
+    // none: their shaders read positions only.
+    let used = if key.ray_cast || key.floor { 1 } else { 2 };
     let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
         .vertex_binding_descriptions(&bindings)
         .vertex_attribute_descriptions(&attributes[..used]);

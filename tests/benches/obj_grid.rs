@@ -7,6 +7,9 @@
 //! `cull = "none"` in the order as built (the defaults before), interleaved, median of FRAMES
 //! (default 20) after 3 warm-up frames, GPU timestamps and wall time.
 //!
+//! The floor is the same frame with every draw one constant colour, unlit
+//! (`bench --floor`): what these triangles cost before any lighting.
+//!
 //! `cargo bench --bench obj_grid` (FRAMES=N to change the count).
 
 use std::fmt::Write as _;
@@ -92,7 +95,7 @@ fn main() {
          before: no culling, order as built, the light read from the uniform buffer"
     );
     println!(
-        "{:<28} {:>8} {:>8} {:>10} {:>13} {:>10} {:>11} {:>8}",
+        "{:<28} {:>8} {:>8} {:>10} {:>13} {:>10} {:>11} {:>8} {:>7} {:>10}",
         "frame",
         "now gpu",
         "now wall",
@@ -100,7 +103,9 @@ fn main() {
         "uniform light",
         "before gpu",
         "before wall",
-        "speed-up"
+        "speed-up",
+        "floor",
+        "over floor"
     );
     for (obj, shading) in [
         ("uv64.obj", "gouraud"),
@@ -108,6 +113,8 @@ fn main() {
         ("uv256.obj", "gouraud"),
     ] {
         let auto = grid_scene(&dir, obj, shading);
+        let mut floor = auto.clone();
+        floor.lighting.floor = true;
         let mut uniform_light = auto.clone();
         uniform_light.lighting.constant_lights = false;
         let mut none = uniform_light.clone();
@@ -128,6 +135,7 @@ fn main() {
                 (&auto, &unordered[..]),
                 (&uniform_light, &auto_meshes[..]),
                 (&none, &none_meshes[..]),
+                (&floor, &auto_meshes[..]),
             ],
             frames,
             3,
@@ -135,7 +143,7 @@ fn main() {
         .unwrap();
         let triangles = auto_meshes[0].triangle_count();
         println!(
-            "{:<28} {:>8.2} {:>8.2} {:>10.2} {:>13.2} {:>10.2} {:>11.2} {:>7.2}x",
+            "{:<28} {:>8.2} {:>8.2} {:>10.2} {:>13.2} {:>10.2} {:>11.2} {:>7.2}x {:>7.2} {:>9.2}x",
             format!("{triangles} triangles, {shading}"),
             both[0].gpu_ms.median,
             both[0].wall_ms.median,
@@ -143,7 +151,9 @@ fn main() {
             both[2].wall_ms.median,
             both[3].gpu_ms.median,
             both[3].wall_ms.median,
-            both[3].wall_ms.median / both[0].wall_ms.median
+            both[3].wall_ms.median / both[0].wall_ms.median,
+            both[4].wall_ms.median,
+            both[0].wall_ms.median / both[4].wall_ms.median
         );
     }
 }
