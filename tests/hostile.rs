@@ -140,16 +140,7 @@ fn the_output_never_replaces_an_input_or_follows_a_planted_link() {
         std::os::unix::fs::symlink(&victim, link).unwrap();
     }
     let out = dir.join("out.png");
-    let Some(o) = common::shadelab_gpu(&[
-        "render",
-        "scenes/light-point.toml",
-        "-o",
-        out.to_str().unwrap(),
-        "--width",
-        "16",
-        "--height",
-        "16",
-    ]) else {
+    let Some(o) = render_small(&out) else {
         return;
     };
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -162,13 +153,9 @@ fn the_output_never_replaces_an_input_or_follows_a_planted_link() {
     assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
 }
 
-#[test]
-fn a_valid_long_output_name_still_works() {
-    let dir = temp_dir("long-name");
-    // 255 bytes is the longest file name: no room for a name-derived temporary.
-    let name = format!("{}.png", "x".repeat(251));
-    let out = dir.join(&name);
-    let Some(o) = common::shadelab_gpu(&[
+/// Renders a bundled scene at 16x16 to `out`; `None` without a device.
+fn render_small(out: &Path) -> Option<std::process::Output> {
+    common::shadelab_gpu(&[
         "render",
         "scenes/light-point.toml",
         "-o",
@@ -177,7 +164,16 @@ fn a_valid_long_output_name_still_works() {
         "16",
         "--height",
         "16",
-    ]) else {
+    ])
+}
+
+#[test]
+fn a_valid_long_output_name_still_works() {
+    let dir = temp_dir("long-name");
+    // 255 bytes is the longest file name: no room for a name-derived temporary.
+    let name = format!("{}.png", "x".repeat(251));
+    let out = dir.join(&name);
+    let Some(o) = render_small(&out) else {
         return;
     };
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
