@@ -4,6 +4,7 @@
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
+use std::time::Instant;
 
 use bytemuck::{Pod, Zeroable};
 use glam::{DMat3, DMat4, DVec3};
@@ -62,6 +63,25 @@ pub struct Renderer {
     /// Unique to this renderer, and stamped on what it prepares: a prepared
     /// frame holds this device's handles and must not reach another.
     id: u64,
+    timings: Timings,
+}
+
+/// Where a renderer's host time went, in ms, summed over its frames: what a
+/// command reports with `--timings`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct Timings {
+    /// Creating the instance (loader, layers) and choosing a device.
+    pub instance_ms: f64,
+    /// Creating the logical device, allocator, command pool and layouts.
+    pub device_ms: f64,
+    /// Making pipelines (shader compilation happens here).
+    pub pipelines_ms: f64,
+    /// Laying out and uploading vertices, indices, uniforms and matrices.
+    pub upload_ms: f64,
+    /// Recording, submitting and waiting for frames (and their copies).
+    pub draw_ms: f64,
+    /// Decoding read-back texels into images.
+    pub readback_ms: f64,
 }
 
 /// The next `Renderer::id`.
@@ -69,16 +89,34 @@ static NEXT_RENDERER: AtomicU64 = AtomicU64::new(0);
 
 impl Renderer {
     pub fn new(options: &RendererOptions) -> Result<Renderer> {
+        let start = Instant::now();
         let instance = vk::Instance::new(options.validation)?;
         let log = instance.log();
         let devices = vk::enumerate(&instance)?;
         let info = vk::choose(&devices, options.device.as_deref())?;
+        let instance_ms = ms_since(start);
+        let start = Instant::now();
         let device = vk::Device::new(instance, info)?;
+        let gpu = Gpu::new(device)?;
         Ok(Renderer {
-            gpu: Gpu::new(device)?,
+            gpu,
             log,
             id: NEXT_RENDERER.fetch_add(1, Ordering::Relaxed),
+            timings: Timings {
+                instance_ms,
+                device_ms: ms_since(start),
+                ..Timings::default()
+            },
         })
+    }
+
+    /// Where this renderer's host time has gone so far.
+    pub fn timings(&self) -> Timings {
+        Timings {
+            pipelines_ms: self.gpu.pipeline_ms,
+            upload_ms: self.timings.upload_ms - self.gpu.pipeline_ms,
+            ..self.timings
+        }
     }
 
     /// The validation messages of this renderer's instance. The log outlives
@@ -160,7 +198,10 @@ impl Renderer {
     pub fn read(&mut self, p: &Prepared, read_depth: bool) -> Result<RenderedImage> {
         self.check_owner(p)?;
         let read_depth = read_depth || p.dither_on_host;
+        let start = Instant::now();
         let out = self.gpu.draw(&p.resident, true, read_depth)?;
+        self.timings.draw_ms += ms_since(start);
+        let start = Instant::now();
         let mut image = RenderedImage {
             width: p.width,
             height: p.height,
@@ -174,6 +215,7 @@ impl Renderer {
             quantized_on_host: p.target != vk_format(p.format),
         };
         decode(&mut image, p.target, &out.color, p.dither);
+        self.timings.readback_ms += ms_since(start);
         Ok(image)
     }
 
@@ -219,6 +261,7 @@ impl Renderer {
         let mut objects = Vec::with_capacity(meshes.len());
         let mut draws = Vec::with_capacity(meshes.len());
 
+        let layout_start = Instant::now();
         let eye_lights = scene.eye_lights();
         for (index, (object, mesh)) in scene.objects.iter().zip(meshes).enumerate() {
             let base_vertex = vertices.len() as i32;
@@ -300,7 +343,12 @@ impl Renderer {
         };
         Ok(Prepared {
             renderer: self.id,
-            resident: self.gpu.upload(&input)?,
+            resident: {
+                let resident = self.gpu.upload(&input)?;
+                // Laying out and uploading; `timings` takes the pipelines out.
+                self.timings.upload_ms += ms_since(layout_start);
+                resident
+            },
             width,
             height,
             format,
@@ -311,6 +359,10 @@ impl Renderer {
             draws: draws.len(),
         })
     }
+}
+
+fn ms_since(start: Instant) -> f64 {
+    start.elapsed().as_secs_f64() * 1e3
 }
 
 /// A light's values as a pipeline's constants: exactly the f32 the frame's

@@ -388,3 +388,45 @@ fn formats_reach_the_png() {
         assert_eq!(image::open(&out).unwrap().color(), color, "{format}");
     }
 }
+
+/// `--timings` reports where a command's time went, one line a phase.
+#[test]
+fn timings_report_every_phase() {
+    let dir = temp_dir("timings");
+    let out = dir.join("g.png");
+    let Some(o) = shadelab_gpu(&[
+        "gallery",
+        "-o",
+        out.to_str().unwrap(),
+        "--cell",
+        "32",
+        "--no-labels",
+        "--timings",
+    ]) else {
+        return;
+    };
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    for phase in [
+        "instance",
+        "device",
+        "pipelines",
+        "upload",
+        "draw",
+        "readback",
+        "image file",
+    ] {
+        let line = stderr
+            .lines()
+            .find(|l| l.starts_with(&format!("timings: {phase} ")))
+            .unwrap_or_else(|| panic!("no {phase} line in {stderr}"));
+        let ms: f64 = line
+            .split_whitespace()
+            .rev()
+            .nth(1)
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(ms >= 0.0, "{line}");
+    }
+}

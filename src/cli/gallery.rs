@@ -145,19 +145,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             source,
         })?;
     }
-    let mut encoded = vec![(
-        args.output.clone(),
-        output::encode_png(&args.output, &image)?,
-    )];
-    for (path, single) in &singles {
-        encoded.push((path.clone(), output::encode_png(path, single)?));
-    }
-    let files: Vec<(&Path, &[u8])> = encoded
-        .iter()
-        .map(|(p, b)| (p.as_path(), b.as_slice()))
-        .collect();
-    output::write_all_atomically(&files)?;
-    Ok(())
+    super::timed_write(&args.device, || {
+        let mut encoded = vec![(
+            args.output.clone(),
+            output::encode_png(&args.output, &image)?,
+        )];
+        for (path, single) in &singles {
+            encoded.push((path.clone(), output::encode_png(path, single)?));
+        }
+        let files: Vec<(&Path, &[u8])> = encoded
+            .iter()
+            .map(|(p, b)| (p.as_path(), b.as_slice()))
+            .collect();
+        output::write_all_atomically(&files)?;
+        Ok(())
+    })
 }
 
 /// `--each DIR`: every cell needs a file name of its own (two materials of

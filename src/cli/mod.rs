@@ -37,6 +37,10 @@ pub struct DeviceArgs {
     /// Device to use: its index or part of its name (see `shadelab devices`).
     #[arg(long, value_name = "N|NAME")]
     device: Option<String>,
+    /// Print where the time went (instance, device, pipelines, upload, draw,
+    /// readback, then the image file) on stderr.
+    #[arg(long)]
+    timings: bool,
 }
 
 impl DeviceArgs {
@@ -90,11 +94,41 @@ pub fn with_renderer<T>(
     let log = renderer.log();
     inject_fault(&mut renderer)?;
     let result = work(&mut renderer);
+    if device.timings {
+        let t = renderer.timings();
+        for (what, ms) in [
+            ("instance", t.instance_ms),
+            ("device", t.device_ms),
+            ("pipelines", t.pipelines_ms),
+            ("upload", t.upload_ms),
+            ("draw", t.draw_ms),
+            ("readback", t.readback_ms),
+        ] {
+            eprintln!("timings: {what:<10} {ms:8.2} ms");
+        }
+    }
     drop(renderer);
     let reported = check_log(&log);
     let value = result?;
     reported?;
     Ok(value)
+}
+
+/// Runs `write` (encoding and writing the image files), timing it with `--timings`.
+pub fn timed_write(
+    device: &DeviceArgs,
+    write: impl FnOnce() -> anyhow::Result<()>,
+) -> anyhow::Result<()> {
+    let start = std::time::Instant::now();
+    write()?;
+    if device.timings {
+        eprintln!(
+            "timings: {:<10} {:8.2} ms",
+            "image file",
+            start.elapsed().as_secs_f64() * 1e3
+        );
+    }
+    Ok(())
 }
 
 /// Fails, after printing them, if the validation layers said anything.

@@ -24,6 +24,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let meshes = mesh::build_all(&scene)?;
     args.overrides.explain_meshes(&scene, &meshes);
     let image = with_renderer(&args.device, |r| Ok(r.render(&scene, &meshes)?))?;
-    output::write_png(&args.output, &image)?;
-    Ok(())
+    super::timed_write(&args.device, || {
+        Ok(output::write_png(&args.output, &image)?)
+    })
 }

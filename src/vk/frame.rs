@@ -32,6 +32,8 @@ pub struct Gpu {
     targets: TargetCache,
     queries: QueryPool,
     commands: Commands,
+    /// Host ms spent making pipelines so far (the renderer's time split).
+    pub(crate) pipeline_ms: f64,
     pipeline_layout: PipelineLayout,
     set_layout: DescriptorSetLayout,
     pub(crate) device: Arc<Device>,
@@ -45,6 +47,7 @@ impl Gpu {
             targets: TargetCache::new(&device),
             queries: QueryPool::timestamps(&device, 2)?,
             commands: Commands::new(&device)?,
+            pipeline_ms: 0.0,
             pipeline_layout,
             set_layout,
             device,
@@ -79,7 +82,9 @@ impl Gpu {
     /// Uploads a frame's data and makes its pipelines and targets, so it can
     /// be drawn again and again.
     pub fn upload(&mut self, input: &FrameInput) -> Result<Resident> {
+        let start = std::time::Instant::now();
         self.ensure_pipelines(input.draws)?;
+        self.pipeline_ms += start.elapsed().as_secs_f64() * 1e3;
         let extent = vk::Extent2D {
             width: input.width,
             height: input.height,
