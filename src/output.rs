@@ -26,19 +26,23 @@ pub fn check_png_path(path: &Path, inputs: &[&Path]) -> Result<()> {
         )));
     }
     check_writable(path)?;
-    for input in inputs {
-        if same_file(path, input) {
-            return Err(Error::Usage(format!(
-                "{}: the output would replace an input of this run",
-                path.display()
-            )));
-        }
+    check_not_input(path, inputs)
+}
+
+/// Refuses an output that is one of the run's inputs (the same file under
+/// any name, hard links included).
+pub fn check_not_input(path: &Path, inputs: &[&Path]) -> Result<()> {
+    if inputs.iter().any(|input| same_file(path, input)) {
+        return Err(Error::Usage(format!(
+            "{}: the output would replace an input of this run",
+            path.display()
+        )));
     }
     Ok(())
 }
 
 /// Whether two paths name one existing file.
-pub fn same_file(a: &Path, b: &Path) -> bool {
+fn same_file(a: &Path, b: &Path) -> bool {
     use std::os::unix::fs::MetadataExt;
     match (std::fs::metadata(a), std::fs::metadata(b)) {
         (Ok(x), Ok(y)) => x.dev() == y.dev() && x.ino() == y.ino(),

@@ -223,11 +223,10 @@ impl Renderer {
     /// Returns the GPU time of the render pass in ms.
     pub fn draw(&mut self, p: &Prepared) -> Result<Option<f64>> {
         self.check_owner(p)?;
-        Ok(self
-            .gpu
-            .draw(&p.resident, false, false)?
-            .gpu_ns
-            .map(|ns| ns / 1e6))
+        let start = Instant::now();
+        let out = self.gpu.draw(&p.resident, false, false)?;
+        self.timings.draw_ms += ms_since(start);
+        Ok(out.gpu_ns.map(|ns| ns / 1e6))
     }
 
     /// Uploads a scene's meshes, matrices, lights and materials to the device

@@ -221,13 +221,7 @@ fn materials_files_are_known_by_their_extension_in_any_case() {
     let dir = temp_dir("upper-ext");
     let file = dir.join("M.TOML");
     std::fs::write(&file, "[custom]\ndiffuse = [0.5, 0.5, 0.5]\n[custom.x]\n").unwrap();
-    let o = shadelab(&[
-        "gallery",
-        "-o",
-        dir.join("g.png").to_str().unwrap(),
-        "--materials",
-        file.to_str().unwrap(),
-    ]);
+    let o = gallery_with_materials(&dir, &file);
     // Read as a file (its error names the file), not as a list of names.
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{stderr}");
@@ -296,7 +290,12 @@ fn a_closed_pipe_ends_quietly_and_a_full_disk_is_an_error() {
 /// Writes `text` as a scene in its own folder and renders it (no device is
 /// reached: every case here is refused before one is needed).
 fn render_scene_text(name: &str, text: &str) -> std::process::Output {
-    let dir = temp_dir(name);
+    render_in(&temp_dir(name), text)
+}
+
+/// Writes `text` as `s.toml` in `dir` and renders it to `dir/out.png`,
+/// asserting that no image was written.
+fn render_in(dir: &Path, text: &str) -> std::process::Output {
     let scene = dir.join("s.toml");
     std::fs::write(&scene, text).unwrap();
     let out = dir.join("out.png");
@@ -306,8 +305,19 @@ fn render_scene_text(name: &str, text: &str) -> std::process::Output {
         "-o",
         out.to_str().unwrap(),
     ]);
-    assert!(!out.exists(), "{name}: an image was written");
+    assert!(!out.exists(), "{}: an image was written", dir.display());
     o
+}
+
+/// Runs the gallery with `--materials FILE`, writing into `dir`.
+fn gallery_with_materials(dir: &Path, file: &Path) -> std::process::Output {
+    shadelab(&[
+        "gallery",
+        "-o",
+        dir.join("g.png").to_str().unwrap(),
+        "--materials",
+        file.to_str().unwrap(),
+    ])
 }
 
 #[test]
@@ -372,28 +382,12 @@ fn values_that_overflow_the_gpus_floats_are_refused_at_their_place() {
         let dir = temp_dir(name);
         std::fs::write(dir.join("m.obj"), "v 1e39 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
         std::fs::write(dir.join("n.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
-        let scene = dir.join("s.toml");
-        std::fs::write(&scene, text).unwrap();
-        let out = dir.join("out.png");
-        let o = shadelab(&[
-            "render",
-            scene.to_str().unwrap(),
-            "-o",
-            out.to_str().unwrap(),
-        ]);
-        assert_bad_input(&o, expected);
-        assert!(!out.exists());
+        assert_bad_input(&render_in(&dir, text), expected);
     }
     let dir = temp_dir("mtl-overflow");
     let mtl = dir.join("m.mtl");
     std::fs::write(&mtl, "newmtl a\nNs 1e39\n").unwrap();
-    let o = shadelab(&[
-        "gallery",
-        "-o",
-        dir.join("g.png").to_str().unwrap(),
-        "--materials",
-        mtl.to_str().unwrap(),
-    ]);
+    let o = gallery_with_materials(&dir, &mtl);
     assert_bad_input(&o, "m.mtl:2:4: Ns: 1e39 overflows");
 }
 

@@ -60,7 +60,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let path = &args.scene;
     let scene = args.overrides.load(path)?;
     if let Some(d) = &args.diff {
-        output::check_png_path(d, &super::mesh_files(&scene))?;
+        output::check_not_input(d, &super::mesh_files(&scene))?;
     }
     let meshes = mesh::build_all(&scene)?;
     args.overrides.explain_meshes(&scene, &meshes);

@@ -177,14 +177,7 @@ fn check_cell_names(layout: &gallery::Layout, dir: &Path, inputs: &[&Path]) -> a
             ))
             .into());
         }
-        let path = dir.join(&name);
-        if inputs.iter().any(|i| output::same_file(&path, i)) {
-            return Err(Error::Usage(format!(
-                "{}: the output would replace an input of this run",
-                path.display()
-            ))
-            .into());
-        }
+        output::check_not_input(&dir.join(&name), inputs)?;
     }
     Ok(())
 }

@@ -232,21 +232,7 @@ impl Overrides {
         }
         Ok(scene)
     }
-}
 
-/// The mesh files a scene reads, which no output may replace.
-pub fn mesh_files(scene: &Scene) -> Vec<&Path> {
-    scene
-        .objects
-        .iter()
-        .filter_map(|o| match &o.mesh {
-            shadelab::scene::MeshSource::Obj { path } => Some(path.as_path()),
-            _ => None,
-        })
-        .collect()
-}
-
-impl Overrides {
     /// With `--explain`: what `cull = "auto"` chose for each mesh file.
     pub fn explain_meshes(&self, scene: &Scene, meshes: &[shadelab::mesh::Mesh]) {
         if !self.explain {
@@ -263,6 +249,18 @@ impl Overrides {
             }
         }
     }
+}
+
+/// The mesh files a scene reads, which no output may replace.
+pub fn mesh_files(scene: &Scene) -> Vec<&Path> {
+    scene
+        .objects
+        .iter()
+        .filter_map(|o| match &o.mesh {
+            shadelab::scene::MeshSource::Obj { path } => Some(path.as_path()),
+            _ => None,
+        })
+        .collect()
 }
 
 /// A progress bar on stderr, drawn only when stderr is a terminal.

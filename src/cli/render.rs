@@ -20,7 +20,7 @@ pub struct Args {
 pub fn run(args: Args) -> anyhow::Result<()> {
     output::check_png_path(&args.output, &[&args.scene])?;
     let scene = args.overrides.load(&args.scene)?;
-    output::check_png_path(&args.output, &super::mesh_files(&scene))?;
+    output::check_not_input(&args.output, &super::mesh_files(&scene))?;
     let meshes = mesh::build_all(&scene)?;
     args.overrides.explain_meshes(&scene, &meshes);
     let image = with_renderer(&args.device, |r| Ok(r.render(&scene, &meshes)?))?;
