@@ -32,6 +32,9 @@ pub struct DeviceInfo {
     pub unsuitable: Vec<String>,
     pub(crate) raw: vk::PhysicalDevice,
     pub(crate) queue_family: u32,
+    /// The queue's `timestampValidBits`: 0 when it cannot write timestamps
+    /// (GPU times are then not measured), else how many low bits count.
+    pub(crate) timestamp_bits: u32,
     pub(crate) depth_format: vk::Format,
 }
 
@@ -144,6 +147,7 @@ pub fn enumerate(instance: &Instance) -> Result<Vec<DeviceInfo>> {
             unsuitable,
             raw,
             queue_family: queue_family.unwrap_or(0) as u32,
+            timestamp_bits: queue_family.map_or(0, |q| families[q].timestamp_valid_bits),
             depth_format: depth_format.unwrap_or(vk::Format::UNDEFINED),
         });
     }
@@ -281,6 +285,24 @@ impl Device {
     /// Nanoseconds per timestamp tick.
     pub fn timestamp_period(&self) -> f64 {
         f64::from(self.limits.timestamp_period)
+    }
+
+    /// Whether the queue writes timestamps (`timestampValidBits` > 0 and a
+    /// period the device reports): without them, frames are not GPU-timed.
+    pub fn has_timestamps(&self) -> bool {
+        self.info.timestamp_bits > 0 && self.limits.timestamp_period > 0.0
+    }
+
+    /// The ticks between two timestamps, counting only their valid bits
+    /// (a counter of fewer than 64 bits wraps).
+    pub fn ticks_between(&self, start: u64, end: u64) -> u64 {
+        let bits = self.info.timestamp_bits;
+        let mask = if bits >= 64 {
+            u64::MAX
+        } else {
+            (1u64 << bits) - 1
+        };
+        end.wrapping_sub(start) & mask
     }
 
     /// Whether `format` can be rendered to and copied from.

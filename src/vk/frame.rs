@@ -145,6 +145,9 @@ impl Gpu {
 
     /// The time between the pass's timestamps, once its submission is done.
     fn pass_time_ns(&self) -> Option<f64> {
+        if !self.device.has_timestamps() {
+            return None;
+        }
         let mut stamps = [0u64; 2];
         // SAFETY: both queries were written by the completed submission.
         unsafe {
@@ -156,7 +159,9 @@ impl Gpu {
             )
         }
         .ok()
-        .map(|_| stamps[1].saturating_sub(stamps[0]) as f64 * self.device.timestamp_period())
+        .map(|_| {
+            self.device.ticks_between(stamps[0], stamps[1]) as f64 * self.device.timestamp_period()
+        })
     }
 
     /// Records the render pass of `r` between the timestamp pair.
@@ -198,14 +203,21 @@ impl Gpu {
         let stamp = self.queries.raw;
         // SAFETY: per this function's contract.
         unsafe {
-            d.cmd_reset_query_pool(cmd, stamp, 0, 2);
-            d.cmd_write_timestamp(cmd, vk::PipelineStageFlags::TOP_OF_PIPE, stamp, 0);
+            // A queue without timestamps (timestampValidBits = 0) must not
+            // be asked for them.
+            let timed = self.device.has_timestamps();
+            if timed {
+                d.cmd_reset_query_pool(cmd, stamp, 0, 2);
+                d.cmd_write_timestamp(cmd, vk::PipelineStageFlags::TOP_OF_PIPE, stamp, 0);
+            }
             d.cmd_begin_render_pass(cmd, &pass, vk::SubpassContents::INLINE);
             if r.has_geometry {
                 self.record_draws(cmd, r);
             }
             d.cmd_end_render_pass(cmd);
-            d.cmd_write_timestamp(cmd, vk::PipelineStageFlags::BOTTOM_OF_PIPE, stamp, 1);
+            if timed {
+                d.cmd_write_timestamp(cmd, vk::PipelineStageFlags::BOTTOM_OF_PIPE, stamp, 1);
+            }
         }
     }
 

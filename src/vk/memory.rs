@@ -105,7 +105,12 @@ impl Buffer {
         Ok(b)
     }
 
-    /// The mapped bytes of a host-visible (and, with gpu-allocator, coherent) buffer.
+    /// The mapped bytes of a host-visible buffer. No flush or invalidate is
+    /// needed: gpu-allocator (0.28, `Allocator::allocate`) only places
+    /// `CpuToGpu` and `GpuToCpu` allocations in memory types that are
+    /// `HOST_VISIBLE | HOST_COHERENT`, and fails rather than fall back to a
+    /// non-coherent type; the submission's fence wait and the host-read
+    /// barrier after each copy make GPU writes visible.
     pub fn mapped_mut(&mut self) -> &mut [u8] {
         let size = self.size as usize;
         let a = self.allocation.as_mut().unwrap();
