@@ -104,8 +104,9 @@ pub fn sphere_triangles(segments: u32) -> f64 {
     f64::from(2 * segments * (stacks - 1))
 }
 
-/// The area in pixels an object's unit bounding sphere covers, roughly.
-fn covered_pixels(scene: &Scene, o: &Object) -> f64 {
+/// Pixels per object-space unit at the object's centre, along its longest
+/// axis: how large the object is drawn.
+fn pixels_per_unit(scene: &Scene, o: &Object) -> f64 {
     let scale = o
         .transform
         .x_axis
@@ -114,14 +115,19 @@ fn covered_pixels(scene: &Scene, o: &Object) -> f64 {
         .max(o.transform.y_axis.truncate().length())
         .max(o.transform.z_axis.truncate().length());
     let height = f64::from(o.viewport_in(scene.output.width, scene.output.height)[3]);
-    let radius = match scene.camera.lens {
+    match scene.camera.lens {
         Lens::Orthographic { height: h } => scale * height / h,
         Lens::Perspective { fov_y } => {
             let centre = o.transform.w_axis.truncate();
             let d = (centre - scene.camera.eye).length().max(1e-9);
             scale * height / 2.0 / (d * (fov_y.to_radians() / 2.0).tan())
         }
-    };
+    }
+}
+
+/// The area in pixels an object's unit bounding sphere covers, roughly.
+fn covered_pixels(scene: &Scene, o: &Object) -> f64 {
+    let radius = pixels_per_unit(scene, o);
     std::f64::consts::PI * radius * radius
 }
 
@@ -132,6 +138,12 @@ pub struct Choice {
     pub shading: Shading,
     pub surface: Surface,
     pub segments: Option<u32>,
+    /// A mesh file's level of detail: the triangles of the level chosen, of
+    /// the full mesh's.
+    pub triangles: Option<(usize, usize)>,
+    /// The target that level was simplified towards (`Object::simplify`);
+    /// `None` for the full mesh.
+    pub simplify: Option<usize>,
     /// Estimated P99 |d| (0..255); `None` where there is no model.
     pub error: Option<f64>,
     pub cost_ms: Option<f64>,
@@ -146,6 +158,9 @@ impl fmt::Display for Choice {
         }
         if let Some(s) = self.segments {
             write!(f, ", {s} segments")?;
+        }
+        if let Some((level, full)) = self.triangles {
+            write!(f, ", {level} of {full} triangles")?;
         }
         if let (Some(e), Some(c)) = (self.error, self.cost_ms) {
             write!(f, " (estimated P99 {e}/255, {c:.2} ms)")?;
@@ -180,6 +195,9 @@ pub fn apply(scene: &mut Scene, tolerance: f64, all: bool) -> Vec<Choice> {
         }
         if matches!(o.mesh, MeshSource::Plane { .. }) {
             o.subdivide = 0;
+        }
+        if choice.triangles.is_some() {
+            o.simplify = choice.simplify;
         }
         choices.push(choice);
     }
@@ -222,6 +240,8 @@ fn choose(scene: &Scene, i: usize, budget: f64) -> Choice {
                         shading: Shading::Phong,
                         surface: Surface::RayCast,
                         segments: None,
+                        triangles: None,
+                        simplify: None,
                         error: Some(RAY_CAST_P99),
                         cost_ms: Some(cost),
                         why: format!(
@@ -242,6 +262,8 @@ fn choose(scene: &Scene, i: usize, budget: f64) -> Choice {
                     shading,
                     surface: Surface::Mesh,
                     segments: Some(s),
+                    triangles: None,
+                    simplify: None,
                     error: Some(error),
                     cost_ms: Some(cost),
                     why: format!(
@@ -257,6 +279,8 @@ fn choose(scene: &Scene, i: usize, budget: f64) -> Choice {
                         shading: Shading::Phong,
                         surface: Surface::Mesh,
                         segments: Some(s),
+                        triangles: None,
+                        simplify: None,
                         error: sphere_error(o.material.shininess, Shading::Phong, s),
                         cost_ms: Some(
                             sphere_triangles(s) * TRIANGLE_MS + pixels * pixel_ms(Shading::Phong),
@@ -273,23 +297,125 @@ fn choose(scene: &Scene, i: usize, budget: f64) -> Choice {
             shading: Shading::Phong,
             surface: Surface::Mesh,
             segments: None,
+            triangles: None,
+            simplify: None,
             error: Some(0.0),
             cost_ms: None,
             why: "a plane is exact under Phong shading with no subdivision".into(),
         },
-        ref other => Choice {
-            object: i,
-            shading: Shading::Phong,
-            surface: Surface::Mesh,
-            segments: None,
-            error: None,
-            cost_ms: None,
-            why: format!(
-                "{} has no error model: Phong shading, its own tessellation",
-                other.describe()
-            ),
-        },
+        MeshSource::Obj { .. } => choose_level(scene, i, budget).unwrap_or_else(|| no_model(i, o)),
+        _ => no_model(i, o),
     }
+}
+
+/// Meshes without a model keep their tessellation, lit per fragment.
+fn no_model(i: usize, o: &Object) -> Choice {
+    Choice {
+        object: i,
+        shading: Shading::Phong,
+        surface: Surface::Mesh,
+        segments: None,
+        triangles: None,
+        simplify: None,
+        error: None,
+        cost_ms: None,
+        why: format!(
+            "{} has no error model: Phong shading, its own tessellation",
+            o.mesh.describe()
+        ),
+    }
+}
+
+/// How far a level may move the surface, in pixels: within the 1-pixel
+/// band at silhouettes that the accuracy figures set aside.
+const LEVEL_MAX_SHIFT_PX: f64 = 0.5;
+
+/// The levels tried: the full mesh's triangles divided by these.
+const LEVEL_DIVISORS: [usize; 8] = [1, 2, 4, 8, 16, 32, 64, 128];
+
+/// `mesh::lod::sphere_turn_p99` of each calibrated sphere, computed once.
+fn calibration_turns() -> &'static [f64; CALIBRATION_SEGMENTS.len()] {
+    static TURNS: std::sync::OnceLock<[f64; CALIBRATION_SEGMENTS.len()]> =
+        std::sync::OnceLock::new();
+    TURNS.get_or_init(|| CALIBRATION_SEGMENTS.map(mesh::lod::sphere_turn_p99))
+}
+
+/// A mesh file's level of detail and shading, from the sphere calibration:
+/// a level whose normals turn along (99% of) its edges by no more than the
+/// calibration's sphere of N segments turns is given that sphere's error (the largest calibrated N
+/// it reaches, so rounding is towards more error), provided no point moved
+/// more than `LEVEL_MAX_SHIFT_PX`. The cheapest level and method within the
+/// budget wins. `None` (no model) when the mesh cannot be built here (the
+/// mesh stage reports why) or even the full mesh is too coarse for the
+/// calibration.
+fn choose_level(scene: &Scene, i: usize, budget: f64) -> Option<Choice> {
+    let o = &scene.objects[i];
+    let mut smooth = o.clone();
+    smooth.shading = Shading::Phong;
+    let full = mesh::build(&smooth).ok()?;
+    let full_triangles = full.triangle_count();
+    let px_per_unit = pixels_per_unit(scene, o);
+    let radius_px = mesh::lod::bound_radius(&full) * px_per_unit;
+    let pixels = std::f64::consts::PI * radius_px * radius_px;
+    let shininess = o.material.shininess;
+    // (cost, method, triangles, error, the target simplified towards)
+    let mut best: Option<(f64, Shading, usize, f64, Option<usize>)> = None;
+    let mut tried = Vec::new();
+    let mut previous = usize::MAX;
+    for divisor in LEVEL_DIVISORS {
+        let target = (divisor > 1).then_some(full_triangles / divisor);
+        let (level, shift) = match target {
+            None => (full.clone(), 0.0),
+            Some(t) => mesh::lod::simplify(&full, t),
+        };
+        let triangles = level.triangle_count();
+        if triangles == 0 || triangles >= previous {
+            break; // the simplifier can go no further
+        }
+        previous = triangles;
+        let shift_px = shift * px_per_unit;
+        let turn = mesh::lod::normal_turn_p99(&level);
+        let segments = CALIBRATION_SEGMENTS
+            .iter()
+            .zip(calibration_turns())
+            .rev()
+            .find(|&(_, &sphere_turn)| sphere_turn >= turn)
+            .map(|(&n, _)| n);
+        let Some(segments) = segments.filter(|_| shift_px <= LEVEL_MAX_SHIFT_PX) else {
+            tried.push(format!(
+                "{triangles} triangles move {shift_px:.2} px or turn too far"
+            ));
+            continue;
+        };
+        for shading in [Shading::Gouraud, Shading::Phong] {
+            let error = sphere_error(shininess, shading, segments).expect("a calibrated N");
+            if error > budget {
+                continue;
+            }
+            let cost = triangles as f64 * TRIANGLE_MS + pixels * pixel_ms(shading);
+            if best.is_none_or(|b| cost < b.0) {
+                best = Some((cost, shading, triangles, error, target));
+            }
+        }
+        tried.push(format!(
+            "{triangles} triangles turn as a {segments}-segment sphere"
+        ));
+    }
+    let (cost, shading, triangles, error, simplify) = best?;
+    Some(Choice {
+        object: i,
+        shading,
+        surface: Surface::Mesh,
+        segments: None,
+        triangles: Some((triangles, full_triangles)),
+        simplify,
+        error: Some(error),
+        cost_ms: Some(cost),
+        why: format!(
+            "the cheapest level and method within {budget:.2}/255 for exponent {shininess} at {radius_px:.0} px: {}",
+            tried.join("; ")
+        ),
+    })
 }
 
 #[cfg(test)]

@@ -274,8 +274,19 @@ impl Renderer {
                     }),
             );
             let first_index = indices.len() as u32;
-            indices.extend_from_slice(&mesh.indices);
-            objects.push(GpuObject::new(&scene.transforms(object)));
+            let transforms = scene.transforms(object);
+            let viewport = object.viewport_in(width, height);
+            let cull_back = crate::mesh::culls_back(object, mesh);
+            // The camera is fixed once prepared: back faces the GPU would
+            // cull are left out of the index buffer, their vertices unshaded.
+            // (A ray-cast sphere's proxy mesh is drawn as it is.)
+            if cull_back && object.surface == Surface::Mesh && scene.lighting.cull_on_host {
+                indices.extend(crate::mesh::front_facing(mesh, &transforms.mvp, viewport));
+            } else {
+                indices.extend_from_slice(&mesh.indices);
+            }
+            let index_count = indices.len() as u32 - first_index;
+            objects.push(GpuObject::new(&transforms));
             let lights = object.light_range(scene.lights.len());
             let kinds = &scene.lights[lights.clone()];
             let general = !scene.lighting.specialize;
@@ -289,7 +300,7 @@ impl Renderer {
                     specular_phong: object.model == SpecularModel::Phong,
                     local_viewer: scene.lighting.local_viewer,
                     light_count: if general { 0 } else { lights.len() as u32 },
-                    cull_back: crate::mesh::culls_back(object, mesh),
+                    cull_back,
                     format: target,
                     encode_srgb: scene.output.color_space == ColorSpace::Srgb,
                     dither: scene.output.dither && on_device,
@@ -315,13 +326,13 @@ impl Renderer {
                     orthographic: matches!(scene.camera.lens, Lens::Orthographic { .. }),
                 },
                 first_index,
-                index_count: mesh.indices.len() as u32,
+                index_count,
                 vertex_offset: base_vertex,
                 constants: GpuDraw {
                     material: GpuMaterial::from(&object.material),
                     lights: [lights.start as u32, lights.len() as u32, index as u32, 0],
                 },
-                viewport: object.viewport_in(width, height),
+                viewport,
             });
         }
         let frame = GpuFrame::new(scene.lighting.global_ambient, &eye_lights);
@@ -354,7 +365,7 @@ impl Renderer {
             target,
             dither: scene.output.dither,
             dither_on_host,
-            triangles: indices.len() / 3,
+            triangles: meshes.iter().map(Mesh::triangle_count).sum(),
             draws: draws.len(),
         })
     }

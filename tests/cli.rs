@@ -197,7 +197,7 @@ fn a_size_beyond_the_device_limit() {
         "scene.toml:2:9: width must be between 1 and 65536",
     );
     // Within it but beyond lavapipe's 16384 (and most GPUs' 32768): the device says no.
-    if Command::new(env!("CARGO_BIN_EXE_shadelab"))
+    if Command::new(common::shadelab_exe())
         .arg("devices")
         .output()
         .is_ok_and(|o| o.status.success())
@@ -216,7 +216,7 @@ fn no_vulkan_driver_exits_1_and_says_what_to_install() {
     let dir = temp_dir("no-driver");
     std::fs::write(dir.join("scene.toml"), "[output]\nwidth = 8\nheight = 8\n").unwrap();
     let out = dir.join("out.png");
-    let o = Command::new(env!("CARGO_BIN_EXE_shadelab"))
+    let o = Command::new(common::shadelab_exe())
         .args([
             "render",
             dir.join("scene.toml").to_str().unwrap(),

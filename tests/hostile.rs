@@ -48,7 +48,7 @@ fn counts_out_of_range_are_refused_at_parse_time() {
 
 /// Runs `args` with a time limit: a hang is a failure, not a stuck test.
 fn run_with_deadline(args: &[&str], limit: Duration) -> std::process::Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_shadelab"))
+    let mut child = Command::new(common::shadelab_exe())
         .args(args)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -258,7 +258,7 @@ fn errors_say_the_os_error_once_and_stay_on_one_line() {
 
 #[test]
 fn a_closed_pipe_ends_quietly_and_a_full_disk_is_an_error() {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_shadelab"))
+    let mut child = Command::new(common::shadelab_exe())
         .arg("materials")
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -274,7 +274,7 @@ fn a_closed_pipe_ends_quietly_and_a_full_disk_is_an_error() {
     let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") else {
         return;
     };
-    let o = Command::new(env!("CARGO_BIN_EXE_shadelab"))
+    let o = Command::new(common::shadelab_exe())
         .arg("materials")
         .stdout(full)
         .output()

@@ -6,7 +6,6 @@
 
 mod common;
 
-use std::path::Path;
 
 use shadelab::reference::analytic;
 use shadelab::scene::Surface;
@@ -95,7 +94,7 @@ fn ray_casting_beats_64_segment_phong_on_error_with_fewer_triangles() {
 
 #[test]
 fn ray_cast_is_for_spheres_lit_per_fragment() {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("ray-cast-errors");
+    let dir = common::kept_dir("ray-cast-errors");
     std::fs::create_dir_all(&dir).unwrap();
     for (text, expected) in [
         (

@@ -248,3 +248,74 @@ fn auto_culling_keeps_open_meshes_visible_from_both_sides() {
         .unwrap();
     assert!(a.rgba == b.rgba, "culling a closed mesh changed the image");
 }
+
+/// An OBJ file of the built-in sphere of `segments`, with its exact normals:
+/// a dense mesh as a user might bring one.
+fn sphere_obj(segments: u32) -> String {
+    use std::fmt::Write as _;
+    let scene = shadelab::Scene::parse(
+        std::path::Path::new("s.toml"),
+        &format!("[[object]]\nsegments = {segments}\n"),
+    )
+    .unwrap();
+    let mesh = shadelab::mesh::build(&scene.objects[0]).unwrap();
+    let mut out = String::new();
+    for (p, n) in mesh.positions.iter().zip(&mesh.normals) {
+        writeln!(out, "v {} {} {}\nvn {} {} {}", p.x, p.y, p.z, n.x, n.y, n.z).unwrap();
+    }
+    for t in mesh.indices.chunks_exact(3) {
+        let [a, b, c] = [t[0] + 1, t[1] + 1, t[2] + 1];
+        writeln!(out, "f {a}//{a} {b}//{b} {c}//{c}").unwrap();
+    }
+    out
+}
+
+/// `quality = "auto"` on a 65k-triangle OBJ sphere drawn 170 pixels wide:
+/// a simplified level, within the tolerance (P99 1/255) of the full mesh's
+/// own render over the interior (a 1-pixel band at the silhouette aside),
+/// for a sharp and a broad highlight; a coarse mesh is left as it is.
+#[test]
+fn quality_auto_simplifies_a_dense_mesh_within_the_tolerance() {
+    let dir = common::temp_dir("lod");
+    std::fs::write(dir.join("dense.obj"), sphere_obj(256)).unwrap();
+    std::fs::copy("scenes/meshes/icosahedron.obj", dir.join("ico.obj")).unwrap();
+    let Some(mut r) = renderer() else { return };
+    for material in ["chrome", "cyan plastic"] {
+        let text = format!(
+            "[output]\nwidth = 256\nheight = 256\n[camera]\nprojection = \"orthographic\"\nheight = 3.0\n\
+             [[light]]\nposition = [4.0, 6.0, 10.0]\n\
+             [[object]]\nmesh = \"dense.obj\"\nmaterial = \"{material}\"\n"
+        );
+        let full = shadelab::Scene::parse(&dir.join("s.toml"), &text).unwrap();
+        let mut auto = full.clone();
+        auto.objects[0].auto_quality = true;
+        let choices = shadelab::quality::resolve(&mut auto);
+        let (level, all) = choices[0].triangles.expect("a level was chosen");
+        assert!(level * 4 <= all, "{}", choices[0]);
+        let mut full = full;
+        full.objects[0].shading = auto.objects[0].shading;
+        let a = r
+            .render_with_depth(&full, &shadelab::mesh::build_all(&full).unwrap())
+            .unwrap();
+        let b = r
+            .render_with_depth(&auto, &shadelab::mesh::build_all(&auto).unwrap())
+            .unwrap();
+        let ids: Vec<i32> = a
+            .coverage()
+            .unwrap()
+            .iter()
+            .map(|&c| i32::from(c) - 1)
+            .collect();
+        let mask =
+            shadelab::reference::compare::interior_mask(256, 256, &b.coverage().unwrap(), &ids);
+        let m = shadelab::reference::compare::compare(&b, &a, &mask, 1.0);
+        assert!(m.pixels_compared > 18_000, "{m}");
+        assert!(m.p99 <= 1.0, "{material}: {m} ({})", choices[0]);
+    }
+
+    let text = "[[object]]\nmesh = \"ico.obj\"\nquality = \"auto\"\n";
+    let mut coarse = shadelab::Scene::parse(&dir.join("c.toml"), text).unwrap();
+    let choice = shadelab::quality::resolve(&mut coarse).remove(0);
+    assert_eq!(choice.triangles, None, "{choice}");
+    assert_eq!(coarse.objects[0].simplify, None);
+}

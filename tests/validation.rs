@@ -101,7 +101,7 @@ fn objects_leaked_at_device_destruction_are_reported() {
 fn a_missing_validation_layer_says_what_to_install() {
     let dir = common::temp_dir("no-layers");
     let out = dir.join("out.png");
-    let o = Command::new(env!("CARGO_BIN_EXE_shadelab"))
+    let o = Command::new(common::shadelab_exe())
         .args([
             "render",
             "scenes/ambient-only.toml",
@@ -192,7 +192,7 @@ fn validate_exits_zero_and_prints_json_when_clean() {
 fn validate_rejects_a_bad_scene_with_status_2() {
     let dir = common::temp_dir("validate-bad");
     std::fs::write(dir.join("bad.toml"), "[[object]]\nmaterial = \"rubyy\"\n").unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_shadelab"))
+    let o = Command::new(common::shadelab_exe())
         .arg("validate")
         .arg(&dir)
         .output()
@@ -246,7 +246,7 @@ fn every_rendering_command_reports_validation_messages() {
             if validation {
                 all.push("--validation");
             }
-            Command::new(env!("CARGO_BIN_EXE_shadelab"))
+            Command::new(common::shadelab_exe())
                 .args(&all)
                 .env("SHADELAB_INJECT_FAULT", "wrong-image-layout")
                 .output()

@@ -6,6 +6,8 @@
 
 pub mod budget;
 pub mod closed;
+mod facing;
+pub mod lod;
 mod obj;
 mod primitives;
 
@@ -14,6 +16,8 @@ use std::collections::HashMap;
 use glam::DVec3;
 
 use crate::error::Result;
+pub use facing::front_facing;
+
 use crate::scene::{Cull, MeshSource, Normals, Object, Scene, Shading, Surface};
 
 /// Indexed triangles with one normal per vertex, counter-clockwise seen from
@@ -140,11 +144,17 @@ fn build_within(object: &Object, used: u64, limit: u64, objs: &mut ObjCache) -> 
         }
         _ => smooth_normals(&geometry.positions, &geometry.indices),
     };
-    Ok(Mesh {
+    let mesh = Mesh {
         positions: geometry.positions,
         normals,
         indices: geometry.indices,
         closed,
+    };
+    // The level `quality = "auto"` chose: the full mesh's normals at the
+    // vertices kept, so shading is as close to the full mesh's as it can be.
+    Ok(match object.simplify {
+        Some(target) if target < mesh.triangle_count() => lod::simplify(&mesh, target).0,
+        _ => mesh,
     })
 }
 
@@ -167,9 +177,18 @@ pub fn order_for_vertex_cache(mesh: &mut Mesh) {
         return;
     }
     mesh.indices = meshopt::optimize_vertex_cache(&mesh.indices, n);
-    // remap[old] = new, or u32::MAX for a vertex no triangle uses.
-    let remap = meshopt::optimize_vertex_fetch_remap(&mesh.indices, n);
-    let used = remap.iter().filter(|&&r| r != u32::MAX).count();
+    // remap[old] = new, in the order of first use, or u32::MAX for a vertex
+    // no triangle uses. (What meshopt_optimizeVertexFetchRemap computes;
+    // the meshopt crate's wrapper truncates its result to the used count,
+    // so it cannot be indexed by old vertex when some are unused.)
+    let mut remap = vec![u32::MAX; n];
+    let mut used = 0;
+    for &i in &mesh.indices {
+        if remap[i as usize] == u32::MAX {
+            remap[i as usize] = used as u32;
+            used += 1;
+        }
+    }
     let mut positions = vec![DVec3::ZERO; used];
     let mut normals = vec![DVec3::ZERO; used];
     for (old, &new) in remap.iter().enumerate() {

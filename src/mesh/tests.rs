@@ -192,3 +192,88 @@ fn vertex_cache_order_keeps_the_triangles_and_reuses_vertices() {
     assert!(after < before.1, "ACMR {} -> {after}", before.1);
     assert!(after < 0.8, "ACMR {after}");
 }
+
+/// `front_facing` against geometry: for a sphere in a perspective and an
+/// orthographic view, a triangle is dropped only where the eye (or the view
+/// direction) is clearly behind its plane, and every triangle facing the
+/// eye is kept.
+#[test]
+fn front_facing_drops_only_back_faces() {
+    for camera in [
+        "eye = [1.0, 2.0, 4.0]",
+        "eye = [0.0, 0.0, 5.0]\nprojection = \"orthographic\"",
+    ] {
+        let text = format!(
+            "[camera]\n{camera}\n[[object]]\nmesh = \"sphere\"\nsegments = 32\ntranslate = [0.3, -0.2, 0.0]\n"
+        );
+        let scene = Scene::parse(std::path::Path::new("facing.toml"), &text).unwrap();
+        let object = &scene.objects[0];
+        let mesh = build(object).unwrap();
+        let t = scene.transforms(object);
+        let kept = front_facing(&mesh, &t.mvp, [0, 0, 256, 256]);
+        let kept: std::collections::HashSet<&[u32]> = kept.chunks_exact(3).collect();
+        let orthographic = camera.contains("orthographic");
+        let (mut dropped, mut facing) = (0usize, 0);
+        for tri in mesh.indices.chunks_exact(3) {
+            let p = [0, 1, 2].map(|k| {
+                t.model_view
+                    .transform_point3(mesh.positions[tri[k] as usize])
+            });
+            let n = face_normal(p[0], p[1], p[2]);
+            // Towards the eye: from the triangle to the origin of eye space,
+            // or +z for the orthographic view.
+            let to_eye = if orthographic { DVec3::Z } else { -p[0] };
+            let cos = n.dot(to_eye.normalize());
+            if kept.contains(tri) {
+                assert!(cos > -0.2, "kept a clear back face (cos {cos})");
+            } else {
+                dropped += 1;
+                assert!(cos < 0.0, "dropped a front face (cos {cos})");
+            }
+            facing += usize::from(cos > 0.0);
+        }
+        // Every clear back face (cos < -0.2) was dropped, above; the sphere
+        // shows the eye about half its triangles.
+        assert!(facing > 0 && kept.len() >= facing);
+        assert!(
+            dropped > mesh.triangle_count() / 3,
+            "{camera}: dropped {dropped}"
+        );
+    }
+}
+
+/// Vertex-cache order drops vertices no triangle uses (a simplified level
+/// leaves many), keeping every triangle's corners.
+#[test]
+fn vertex_cache_order_drops_unused_vertices() {
+    let s = primitives::sphere(16);
+    let mut mesh = Mesh {
+        normals: s.positions.clone(),
+        positions: s.positions.clone(),
+        // Every other triangle: some vertices become unused.
+        indices: s
+            .indices
+            .chunks_exact(3)
+            .step_by(2)
+            .flatten()
+            .copied()
+            .collect(),
+        closed: false,
+    };
+    let before: Vec<[DVec3; 3]> = mesh
+        .triangles()
+        .map(|t| t.map(|i| mesh.positions[i]))
+        .collect();
+    order_for_vertex_cache(&mut mesh);
+    assert!(mesh.positions.len() < s.positions.len());
+    let mut after: Vec<[DVec3; 3]> = mesh
+        .triangles()
+        .map(|t| t.map(|i| mesh.positions[i]))
+        .collect();
+    assert_eq!(after.len(), before.len());
+    let key = |t: &[DVec3; 3]| t.map(|p| p.to_array().map(f64::to_bits));
+    let mut before = before;
+    before.sort_by_key(key);
+    after.sort_by_key(key);
+    assert_eq!(before, after);
+}

@@ -79,6 +79,10 @@ pub struct Lighting {
     /// Every draw writes one constant colour, unlit: the cost floor of the
     /// scene's triangles (`bench --floor`). Not a scene key.
     pub floor: bool,
+    /// Back faces of culled meshes are left out of the index buffer at
+    /// prepare (`mesh::front_facing`), not only culled by the GPU. Not a
+    /// scene key: on unless a benchmark turns it off to measure it.
+    pub cull_on_host: bool,
     /// The tolerance of `quality = "auto"` (a fraction of full scale).
     pub tolerance: f64,
 }
@@ -130,6 +134,9 @@ pub struct Object {
     /// `surface = "ray-cast"` (spheres only): lit per fragment at the exact
     /// sphere, inside a bounding polyhedron (`mesh::primitives::sphere_bound`).
     pub surface: Surface,
+    /// A mesh file's level of detail: simplified towards this many triangles
+    /// (`mesh::lod`). Not a scene key: `quality = "auto"` sets it.
+    pub simplify: Option<usize>,
     /// Where the object is in the scene file (its `[[object]]` table), for
     /// errors found after parsing: its mesh, its budget.
     pub at: FileLoc,
@@ -335,6 +342,7 @@ impl Resolver<'_> {
             specialize: raw.lighting.specialize,
             constant_lights: true,
             floor: false,
+            cull_on_host: true,
             tolerance: {
                 let t = raw.lighting.tolerance.get_ref().0;
                 check_tolerance(t).map_err(|e| {
@@ -711,6 +719,7 @@ impl Resolver<'_> {
             at: FileLoc::file(self.path),
             lights: None,
             auto_quality: o.quality.unwrap_or(lighting.quality) == schema::Quality::Auto,
+            simplify: None,
             normal_matrix: o.normal_matrix,
             surface,
         })

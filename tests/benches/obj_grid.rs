@@ -52,16 +52,25 @@ fn uv_sphere_obj(segments: u32) -> String {
     out
 }
 
-fn grid_scene(dir: &Path, obj: &str, shading: &str) -> Scene {
+/// The grid's sphere centres, in the material table's order.
+fn grid_positions() -> impl Iterator<Item = (f64, f64, &'static shadelab::material::TableEntry)> {
+    shadelab::material::TABLE
+        .iter()
+        .enumerate()
+        .map(|(k, entry)| {
+            let (col, row) = (k % 6, k / 6);
+            (-5.0 + 2.0 * col as f64, 3.0 - 2.0 * row as f64, entry)
+        })
+}
+
+fn grid_text(obj: &str, shading: &str) -> String {
     let mut text = format!(
         "[output]\nwidth = 1024\nheight = 1024\n\
          [camera]\nprojection = \"orthographic\"\nheight = 12.4\n\
          [lighting]\nshading = \"{shading}\"\nmodel = \"blinn-phong\"\n\
          [[light]]\ntype = \"point\"\nposition = [4.0, 6.0, 10.0]\n"
     );
-    for (k, entry) in shadelab::material::TABLE.iter().enumerate() {
-        let (col, row) = (k % 6, k / 6);
-        let (x, y) = (-5.0 + 2.0 * col as f64, 3.0 - 2.0 * row as f64);
+    for (x, y, entry) in grid_positions() {
         writeln!(
             text,
             "[[object]]\nmesh = \"{obj}\"\ntranslate = [{x}, {y}, 0.0]\nmaterial = \"{}\"",
@@ -69,8 +78,45 @@ fn grid_scene(dir: &Path, obj: &str, shading: &str) -> Scene {
         )
         .unwrap();
     }
-    Scene::parse(&dir.join("grid.toml"), &text).expect("the grid scene")
+    text
 }
+
+fn grid_scene(dir: &Path, obj: &str, shading: &str) -> Scene {
+    Scene::parse(&dir.join("grid.toml"), &grid_text(obj, shading)).expect("the grid scene")
+}
+
+/// The same frame for the wgpu peer (`peers/wgpu-grid`), which has no scene
+/// parser: the camera, light and materials as the scene above resolves them
+/// (the default eye at z = 5, near 0.1, far 100, global ambient 0.2).
+fn peer_frame(dir: &Path, obj: &str, shading: &str) -> String {
+    let scene = grid_scene(dir, obj, shading);
+    let objects: Vec<String> = grid_positions()
+        .map(|(x, y, e)| {
+            format!(
+                "{{\"translate\": [{x}, {y}, 0.0], \"ambient\": {:?}, \"diffuse\": {:?}, \"specular\": {:?}, \"exponent\": {}}}",
+                e.ambient, e.diffuse, e.specular, e.exponent()
+            )
+        })
+        .collect();
+    let c = &scene.camera;
+    format!(
+        "{{\"mesh\": {:?}, \"width\": 1024, \"height\": 1024, \"shading\": \"{shading}\", \
+         \"view_height\": 12.4, \"eye\": {:?}, \"near\": {}, \"far\": {}, \
+         \"light_position\": [4.0, 6.0, 10.0], \"global_ambient\": {:?},\n\"objects\": [\n{}\n]}}\n",
+        dir.join(obj).display().to_string(),
+        c.eye.to_array(),
+        c.near,
+        c.far,
+        scene.lighting.global_ambient.to_array(),
+        objects.join(",\n")
+    )
+}
+
+const FRAMES: [(&str, &str); 3] = [
+    ("uv64.obj", "gouraud"),
+    ("uv64.obj", "phong"),
+    ("uv256.obj", "gouraud"),
+];
 
 fn main() {
     shadelab::keep_large_allocations();
@@ -87,18 +133,45 @@ fn main() {
         )
         .unwrap();
     }
+    // WRITE_FRAMES=DIR: write the three frames as scene files and as the wgpu
+    // peer's frame descriptions, for scripts/peer-bench, and stop.
+    if let Some(out) = std::env::var_os("WRITE_FRAMES") {
+        let out = Path::new(&out);
+        std::fs::create_dir_all(out).unwrap();
+        for segments in [64, 256] {
+            let name = format!("uv{segments}.obj");
+            std::fs::copy(dir.join(&name), out.join(&name)).unwrap();
+        }
+        for (obj, shading) in FRAMES {
+            let stem = format!("{}-{shading}", obj.trim_end_matches(".obj"));
+            std::fs::write(out.join(format!("{stem}.toml")), grid_text(obj, shading)).unwrap();
+            let frame = peer_frame(&std::fs::canonicalize(out).unwrap(), obj, shading);
+            std::fs::write(out.join(format!("{stem}.json")), frame).unwrap();
+        }
+        // The 65k frame with `quality = "auto"`, to time against the peer's
+        // full mesh.
+        let auto = grid_text("uv256.obj", "gouraud").replace(
+            "model = \"blinn-phong\"\n",
+            "model = \"blinn-phong\"\nquality = \"auto\"\n",
+        );
+        std::fs::write(out.join("uv256-auto.toml"), auto).unwrap();
+        println!("wrote the frames to {}", out.display());
+        return;
+    }
     let mut renderer = Renderer::new(&RendererOptions::default()).expect("a Vulkan device");
     let device = renderer.device_info().name.clone();
     println!("{device}, {frames} frames each, interleaved (median ms)");
     println!(
-        "now: cull auto, vertex-cache order, the light as constants; \
+        "now: cull auto, back faces left out on the host, vertex-cache order, the light as constants; \
+         GPU-culled: the same, back faces culled by the GPU only; \
          before: no culling, order as built, the light read from the uniform buffer"
     );
     println!(
-        "{:<28} {:>8} {:>8} {:>10} {:>13} {:>10} {:>11} {:>8} {:>7} {:>10}",
+        "{:<28} {:>8} {:>8} {:>10} {:>10} {:>13} {:>10} {:>11} {:>8} {:>7} {:>10}",
         "frame",
         "now gpu",
         "now wall",
+        "GPU-culled",
         "unordered",
         "uniform light",
         "before gpu",
@@ -107,14 +180,12 @@ fn main() {
         "floor",
         "over floor"
     );
-    for (obj, shading) in [
-        ("uv64.obj", "gouraud"),
-        ("uv64.obj", "phong"),
-        ("uv256.obj", "gouraud"),
-    ] {
+    for (obj, shading) in FRAMES {
         let auto = grid_scene(&dir, obj, shading);
         let mut floor = auto.clone();
         floor.lighting.floor = true;
+        let mut gpu_culled = auto.clone();
+        gpu_culled.lighting.cull_on_host = false;
         let mut uniform_light = auto.clone();
         uniform_light.lighting.constant_lights = false;
         let mut none = uniform_light.clone();
@@ -136,6 +207,7 @@ fn main() {
                 (&uniform_light, &auto_meshes[..]),
                 (&none, &none_meshes[..]),
                 (&floor, &auto_meshes[..]),
+                (&gpu_culled, &auto_meshes[..]),
             ],
             frames,
             3,
@@ -143,10 +215,11 @@ fn main() {
         .unwrap();
         let triangles = auto_meshes[0].triangle_count();
         println!(
-            "{:<28} {:>8.2} {:>8.2} {:>10.2} {:>13.2} {:>10.2} {:>11.2} {:>7.2}x {:>7.2} {:>9.2}x",
+            "{:<28} {:>8.2} {:>8.2} {:>10.2} {:>10.2} {:>13.2} {:>10.2} {:>11.2} {:>7.2}x {:>7.2} {:>9.2}x",
             format!("{triangles} triangles, {shading}"),
             both[0].gpu_ms.median,
             both[0].wall_ms.median,
+            both[5].wall_ms.median,
             both[1].wall_ms.median,
             both[2].wall_ms.median,
             both[3].gpu_ms.median,

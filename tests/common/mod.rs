@@ -31,9 +31,30 @@ pub fn parse(name: &str, text: &str) -> Scene {
     Scene::parse(Path::new(name), text).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// The `shadelab` binary these tests run: the one cargo built, or
+/// `SHADELAB_EXE` where the tests run away from their build (the bundle of
+/// `scripts/gpu-check`, on a machine with no Rust).
+pub fn shadelab_exe() -> PathBuf {
+    std::env::var_os("SHADELAB_EXE")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_BIN_EXE_shadelab")))
+}
+
+/// A folder for files tests keep after they end (failure images): cargo's
+/// target/tmp, or the system's temp folder where that was left behind.
+pub fn kept_dir(name: &str) -> PathBuf {
+    let target = Path::new(env!("CARGO_TARGET_TMPDIR"));
+    let base = if target.is_dir() {
+        target.to_path_buf()
+    } else {
+        std::env::temp_dir().join("shadelab-tests")
+    };
+    base.join(name)
+}
+
 /// Runs the `shadelab` binary.
 pub fn shadelab(args: &[&str]) -> std::process::Output {
-    std::process::Command::new(env!("CARGO_BIN_EXE_shadelab"))
+    std::process::Command::new(shadelab_exe())
         .args(args)
         .output()
         .expect("run shadelab")
@@ -161,7 +182,7 @@ pub fn assert_close(
     let (m, mask) = compare::against(gpu, reference, threshold);
     eprintln!("{name}: {m}");
     if m.frac_over > max_frac_over || m.pixels_compared == 0 {
-        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("failures");
+        let dir = kept_dir("failures");
         let files = compare::write_failure_images(
             &dir,
             &name.replace(['/', ' '], "_"),

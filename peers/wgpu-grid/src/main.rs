@@ -134,7 +134,10 @@ fn read_obj(path: &str) -> (Vec<Vertex>, Vec<u32>) {
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"));
     let (mut positions, mut normals, mut indices) = (Vec::new(), Vec::new(), Vec::new());
     let numbers = |rest: &str| -> [f32; 3] {
-        let v: Vec<f32> = rest.split_whitespace().map(|x| x.parse().unwrap()).collect();
+        let v: Vec<f32> = rest
+            .split_whitespace()
+            .map(|x| x.parse().unwrap())
+            .collect();
         [v[0], v[1], v[2]]
     };
     for line in text.lines() {
@@ -161,7 +164,9 @@ fn read_obj(path: &str) -> (Vec<Vertex>, Vec<u32>) {
 
 fn main() {
     let mut args = std::env::args().skip(1);
-    let path = args.next().expect("usage: wgpu-grid FRAME.json [--frames N] [--warmup W] [--png OUT]");
+    let path = args
+        .next()
+        .expect("usage: wgpu-grid FRAME.json [--frames N] [--warmup W] [--png OUT]");
     let (mut frames, mut warmup, mut png) = (20usize, 3usize, None);
     while let Some(flag) = args.next() {
         let value = args.next().expect("a value after each option");
@@ -179,9 +184,11 @@ fn main() {
         backends: wgpu::Backends::VULKAN,
         ..Default::default()
     });
-    let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default()))
-        .expect("a Vulkan adapter");
-    let (device, queue) = pollster::block_on(adapter.request_device(&Default::default(), None)).unwrap();
+    let adapter =
+        pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default()))
+            .expect("a Vulkan adapter");
+    let (device, queue) =
+        pollster::block_on(adapter.request_device(&Default::default(), None)).unwrap();
 
     let (w, h) = (frame.width, frame.height);
     let aspect = w as f32 / h as f32;
@@ -206,7 +213,12 @@ fn main() {
         .iter()
         .map(|o| Instance {
             translate: [o.translate[0], o.translate[1], o.translate[2], 0.0],
-            ambient: [o.ambient[0] * g[0], o.ambient[1] * g[1], o.ambient[2] * g[2], 0.0],
+            ambient: [
+                o.ambient[0] * g[0],
+                o.ambient[1] * g[1],
+                o.ambient[2] * g[2],
+                0.0,
+            ],
             diffuse: [o.diffuse[0], o.diffuse[1], o.diffuse[2], 0.0],
             specular: [o.specular[0], o.specular[1], o.specular[2], o.exponent],
         })
@@ -302,28 +314,30 @@ fn main() {
         cache: None,
     });
     let texture = |format, usage| {
-        device
-            .create_texture(&wgpu::TextureDescriptor {
-                label: None,
-                size: wgpu::Extent3d {
-                    width: w,
-                    height: h,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage,
-                view_formats: &[],
-            })
+        device.create_texture(&wgpu::TextureDescriptor {
+            label: None,
+            size: wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage,
+            view_formats: &[],
+        })
     };
     let color = texture(
         color_format,
         wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
     );
     let depth = texture(depth_format, wgpu::TextureUsages::RENDER_ATTACHMENT);
-    let (color_view, depth_view) = (color.create_view(&Default::default()), depth.create_view(&Default::default()));
+    let (color_view, depth_view) = (
+        color.create_view(&Default::default()),
+        depth.create_view(&Default::default()),
+    );
 
     let draw = || {
         let mut encoder = device.create_command_encoder(&Default::default());
@@ -383,7 +397,14 @@ fn main() {
 }
 
 /// Copies the colour target back and writes it as an RGBA8 PNG.
-fn write_png(device: &wgpu::Device, queue: &wgpu::Queue, color: &wgpu::Texture, w: u32, h: u32, out: &str) {
+fn write_png(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    color: &wgpu::Texture,
+    w: u32,
+    h: u32,
+    out: &str,
+) {
     let row = (w * 4).div_ceil(256) * 256;
     let readback = device.create_buffer(&wgpu::BufferDescriptor {
         label: None,
@@ -405,7 +426,9 @@ fn write_png(device: &wgpu::Device, queue: &wgpu::Queue, color: &wgpu::Texture, 
         color.size(),
     );
     queue.submit([encoder.finish()]);
-    readback.slice(..).map_async(wgpu::MapMode::Read, |r| r.unwrap());
+    readback
+        .slice(..)
+        .map_async(wgpu::MapMode::Read, |r| r.unwrap());
     device.poll(wgpu::Maintain::Wait);
     let data = readback.slice(..).get_mapped_range();
     let mut pixels = Vec::with_capacity((w * h * 4) as usize);
