@@ -127,17 +127,52 @@ pub fn to_hex(c: DVec3) -> String {
     format!("#{:02x}{:02x}{:02x}", b(c.x), b(c.y), b(c.z))
 }
 
+/// `#rrggbb` or its short form `#rgb` (each digit doubled, as CSS reads it).
 pub fn parse_hex(s: &str) -> Result<DVec3, String> {
-    let hex = s
-        .strip_prefix('#')
-        .ok_or_else(|| format!("\"{s}\" is not a #rrggbb colour"))?;
-    if hex.len() != 6 || !hex.chars().all(|c| c.is_ascii_hexdigit()) {
-        return Err(format!("\"{s}\" is not a #rrggbb colour"));
+    let bad = || format!("\"{s}\" is not a #rrggbb or #rgb colour");
+    let hex = s.strip_prefix('#').ok_or_else(bad)?;
+    if !hex.chars().all(|c| c.is_ascii_hexdigit()) {
+        return Err(bad());
     }
+    let digits: String = match hex.len() {
+        6 => hex.to_owned(),
+        3 => hex.chars().flat_map(|c| [c, c]).collect(),
+        _ => return Err(bad()),
+    };
     let byte = |i: usize| {
-        f64::from(u8::from_str_radix(&hex[i..i + 2], 16).expect("checked hex digits")) / 255.0
+        f64::from(u8::from_str_radix(&digits[i..i + 2], 16).expect("checked hex digits")) / 255.0
     };
     Ok(DVec3::new(byte(0), byte(2), byte(4)))
+}
+
+/// A colour written as one string: `#rrggbb`, `#rgb`, or one of the 148 CSS
+/// colour names (`tomato`, `rebeccapurple`; case and spaces ignored), from
+/// the csscolorparser crate's table.
+pub fn parse_string(s: &str) -> Result<DVec3, String> {
+    let s = s.trim();
+    if s.starts_with('#') {
+        return parse_hex(s);
+    }
+    let key: String = s
+        .chars()
+        .filter(|c| !c.is_whitespace())
+        .collect::<String>()
+        .to_ascii_lowercase();
+    match csscolorparser::NAMED_COLORS.get(key.as_str()) {
+        Some(rgb) => Ok(DVec3::from_array(rgb.map(|b| f64::from(b) / 255.0))),
+        None => {
+            let nearest = csscolorparser::NAMED_COLORS
+                .keys()
+                .min_by(|a, b| {
+                    strsim::jaro_winkler(&key, b).total_cmp(&strsim::jaro_winkler(&key, a))
+                })
+                .filter(|n| strsim::jaro_winkler(&key, n) > 0.8);
+            Err(match nearest {
+                Some(n) => format!("\"{s}\" is not a colour name; did you mean \"{n}\"?"),
+                None => format!("\"{s}\" is not a colour: give #rrggbb, #rgb or a CSS colour name"),
+            })
+        }
+    }
 }
 
 /// A colour model a value can be given in.
@@ -197,11 +232,12 @@ pub fn from_model(model: Model, v: &[f64]) -> Result<DVec3, String> {
     })
 }
 
-/// Parses a colour option: `R,G,B` (0..1), `#rrggbb`, `hsv(H,S,V)`, `hsl(H,S,L)` or `cmyk(C,M,Y,K)`.
+/// Parses a colour option: `R,G,B` (0..1), `#rrggbb`, `#rgb`, a CSS colour name,
+/// `hsv(H,S,V)`, `hsl(H,S,L)` or `cmyk(C,M,Y,K)`.
 pub fn parse(s: &str) -> Result<DVec3, String> {
     let s = s.trim();
-    if s.starts_with('#') {
-        return parse_hex(s);
+    if s.starts_with('#') || s.chars().next().is_some_and(char::is_alphabetic) && !s.contains('(') {
+        return parse_string(s);
     }
     let (model, body) = match s.split_once('(') {
         Some((name, rest)) => {

@@ -72,6 +72,32 @@ pub fn read_bytes(path: &Path, what: &str, limit: u64) -> Result<Vec<u8>> {
     Ok(bytes)
 }
 
+/// The largest PNG file `read_png` reads.
+pub const MAX_IMAGE_BYTES: u64 = 1 << 30;
+
+/// A PNG file as 8-bit RGBA (16-bit channels keep their high byte, grey and
+/// RGB gain opaque alpha), for comparing images. Its size is checked against
+/// 65536 a side before it is decoded, so a small file claiming a huge image
+/// is refused rather than allocated.
+pub fn read_png(path: &Path) -> Result<crate::RenderedImage> {
+    let bytes = read_bytes(path, "image", MAX_IMAGE_BYTES)?;
+    let bad =
+        |e: image::ImageError| Error::Usage(format!("{}: not a readable PNG: {e}", path.display()));
+    let mut reader =
+        image::ImageReader::with_format(std::io::Cursor::new(bytes), image::ImageFormat::Png);
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(65536);
+    limits.max_image_height = Some(65536);
+    reader.limits(limits);
+    let image = reader.decode().map_err(bad)?.into_rgba8();
+    let (width, height) = image.dimensions();
+    Ok(crate::RenderedImage::from_rgba(
+        width,
+        height,
+        image.into_raw(),
+    ))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

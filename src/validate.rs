@@ -50,6 +50,9 @@ pub struct Row {
     /// Wall time of the render (0 for teardown).
     pub ms: f64,
     pub messages: Vec<Message>,
+    /// Why the scene could not be validated (bad input: it does not parse,
+    /// a mesh file is bad, it exceeds a limit); the other scenes go on.
+    pub error: Option<String>,
 }
 
 impl Row {
@@ -63,6 +66,7 @@ impl Row {
             allowed: 0,
             ms,
             messages,
+            error: None,
         };
         for m in &row.messages {
             if allowed_reason(m).is_some() {
@@ -78,9 +82,18 @@ impl Row {
         row
     }
 
-    /// True when nothing but allowed messages was seen.
+    /// A scene that could not be validated, and why.
+    fn failed(scene: &Path, error: &Error) -> Row {
+        Row {
+            error: Some(error.to_string()),
+            ..Row::new(scene, "-", 0.0, Vec::new())
+        }
+    }
+
+    /// True when nothing but allowed messages was seen (and the scene could
+    /// be validated at all).
     pub fn clean(&self) -> bool {
-        self.errors + self.warnings + self.performance_warnings == 0
+        self.error.is_none() && self.errors + self.warnings + self.performance_warnings == 0
     }
 }
 
@@ -109,22 +122,16 @@ pub fn scene_paths(args: &[PathBuf]) -> Result<Vec<PathBuf>> {
     Ok(out)
 }
 
-/// Validates each scene in every shading mode, calling `on_row` as each row is done.
+/// Validates each scene in every shading mode, calling `on_row` as each row
+/// is done. A scene that is bad input (it does not parse, a mesh file is
+/// bad, it exceeds a limit) becomes a row with its error and the others go
+/// on; a failure of Vulkan itself ends the run.
 pub fn run(
     paths: &[PathBuf],
     validation: Validation,
     device: Option<&str>,
     mut on_row: impl FnMut(&Row),
 ) -> Result<Vec<Row>> {
-    // Every scene is read and checked before any device is touched.
-    let scenes = paths
-        .iter()
-        .map(|p| {
-            let mut scene = Scene::load(p)?;
-            crate::quality::resolve(&mut scene);
-            Ok(scene)
-        })
-        .collect::<Result<Vec<_>>>()?;
     let options = RendererOptions {
         validation: Validation {
             enabled: true,
@@ -133,7 +140,23 @@ pub fn run(
         device: device.map(str::to_owned),
     };
     let mut rows = Vec::new();
-    for (path, scene) in paths.iter().zip(scenes) {
+    let mut push = |row: Row, rows: &mut Vec<Row>| {
+        on_row(&row);
+        rows.push(row);
+    };
+    for path in paths {
+        let scene = Scene::load(path).map(|mut scene| {
+            crate::quality::resolve(&mut scene);
+            scene
+        });
+        let scene = match scene {
+            Ok(scene) => scene,
+            Err(e) if e.is_input() => {
+                push(Row::failed(path, &e), &mut rows);
+                continue;
+            }
+            Err(e) => return Err(e),
+        };
         let mut renderer = Renderer::new(&options)?;
         let log = renderer.log();
         // Every shading mode, then, where the scene ray-casts spheres, the
@@ -152,20 +175,25 @@ pub fn run(
             })
             .chain(ray_cast.map(|s| ("ray-cast", s)));
         for (mode, scene) in modes {
-            let meshes = mesh::build_all(&scene)?;
             let start = Instant::now();
-            renderer.render(&scene, &meshes)?;
-            let ms = start.elapsed().as_secs_f64() * 1e3;
-            let row = Row::new(path, mode, ms, log.take());
-            on_row(&row);
-            rows.push(row);
+            let rendered =
+                mesh::build_all(&scene).and_then(|meshes| renderer.render(&scene, &meshes));
+            match rendered {
+                Ok(_) => {
+                    let ms = start.elapsed().as_secs_f64() * 1e3;
+                    push(Row::new(path, mode, ms, log.take()), &mut rows);
+                }
+                Err(e) if e.is_input() => {
+                    push(Row::failed(path, &e), &mut rows);
+                    break;
+                }
+                Err(e) => return Err(e),
+            }
         }
         drop(renderer);
         let rest = log.take();
         if !rest.is_empty() {
-            let row = Row::new(path, "teardown", 0.0, rest);
-            on_row(&row);
-            rows.push(row);
+            push(Row::new(path, "teardown", 0.0, rest), &mut rows);
         }
     }
     Ok(rows)

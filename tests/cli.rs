@@ -1,5 +1,6 @@
 //! The `shadelab` binary end to end: bad input ends with exit status 2 and one
-//! `error:` line naming the file and line:column, no panic and no output file;
+//! `error:` line naming the file and line:column (an option clap rejects
+//! keeps clap's whole message), no panic and no output file;
 //! a missing Vulkan driver ends with exit status 1 and says what to install.
 
 mod common;
@@ -36,7 +37,13 @@ fn assert_bad_input(scene: &Path, out: &Path, extra: &[&str], expected: &str) {
     assert_eq!(o.status.code(), Some(2), "stderr: {stderr}");
     assert!(!stderr.contains("panicked"), "{stderr}");
     let lines: Vec<&str> = stderr.lines().collect();
-    assert_eq!(lines.len(), 1, "one error line expected: {stderr}");
+    // One line, but for an option clap rejects: its whole message follows
+    // (the valid values, a suggestion, where to find the usage).
+    let from_clap = stderr.contains("For more information, try '--help'.");
+    assert!(
+        lines.len() == 1 || from_clap,
+        "one error line expected: {stderr}"
+    );
     assert!(lines[0].starts_with("error: "), "{stderr}");
     assert!(
         lines[0].contains(expected),
@@ -429,4 +436,175 @@ fn timings_report_every_phase() {
             .unwrap();
         assert!(ms >= 0.0, "{line}");
     }
+}
+
+/// Runs the binary in `dir`.
+fn shadelab_in(dir: &Path, args: &[&str]) -> std::process::Output {
+    Command::new(common::shadelab_exe())
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run shadelab")
+}
+
+#[test]
+fn option_errors_keep_clap_s_whole_message() {
+    let o = shadelab(&["render", "scenes/light-point.toml", "--widht", "3"]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(stderr.starts_with("error: "), "{stderr}");
+    assert!(stderr.contains("'--width'"), "the suggestion: {stderr}");
+    assert!(stderr.contains("--help"), "{stderr}");
+    let o = shadelab(&["rendr"]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("'render'"));
+    let o = shadelab(&["render", "scenes/light-point.toml", "--shading", "glossy"]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("flat, gouraud, phong"),
+        "the valid values: {stderr}"
+    );
+}
+
+#[test]
+fn render_without_an_output_writes_the_scene_s_name_here() {
+    let dir = temp_dir("default-output");
+    let scene = Path::new("scenes/ambient-only.toml")
+        .canonicalize()
+        .unwrap();
+    let Some(o) = shadelab_gpu(&["devices"]) else {
+        return;
+    };
+    assert!(o.status.success());
+    let o = shadelab_in(&dir, &["render", scene.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(dir.join("ambient-only.png").is_file());
+    // A missing folder is bad input before anything is rendered.
+    let o = shadelab_in(
+        &dir,
+        &["render", scene.to_str().unwrap(), "-o", "no/such/out.png"],
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("does not exist"));
+}
+
+#[test]
+fn validate_reports_a_bad_scene_as_a_row_and_fails() {
+    let dir = temp_dir("validate-rows");
+    let scenes = dir.join("scenes");
+    std::fs::create_dir(&scenes).unwrap();
+    let long = "a-scene-whose-name-is-longer-than-the-old-44-column-field.toml";
+    std::fs::write(
+        scenes.join(long),
+        "[output]\nwidth = 8\nheight = 8\n[[object]]\n",
+    )
+    .unwrap();
+    std::fs::write(scenes.join("bad.toml"), "[output]\nwidth = \"x\"\n").unwrap();
+    let Some(o) = shadelab_gpu(&["devices"]) else {
+        return;
+    };
+    assert!(o.status.success());
+    // No argument: scenes/ in the current folder.
+    let o = shadelab_in(&dir, &["validate"]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stdout}{stderr}");
+    let bad = stdout
+        .lines()
+        .find(|l| l.contains("bad.toml"))
+        .expect("a row for bad.toml");
+    assert!(bad.contains("bad.toml:2:9"), "{bad}");
+    let header = stdout.lines().next().unwrap();
+    let good: Vec<&str> = stdout.lines().filter(|l| l.contains(long)).collect();
+    assert_eq!(good.len(), 3, "one row a shading mode: {stdout}");
+    // The columns line up past the long name.
+    let column = |l: &str| l.find(" mode").or_else(|| l.find(" flat")).unwrap();
+    assert_eq!(column(header), column(good[0]), "{stdout}");
+    assert!(
+        stderr.contains("step 1/2: "),
+        "a step log off a terminal: {stderr}"
+    );
+    assert!(stderr.contains("1 of 2 scene(s)"), "{stderr}");
+
+    let empty = temp_dir("validate-none");
+    let o = shadelab_in(&empty, &["validate"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no scenes/ folder here"));
+}
+
+#[test]
+fn compare_two_images_gates_on_the_fraction_over() {
+    let dir = temp_dir("compare-images");
+    let (a, b) = (dir.join("a.png"), dir.join("b.png"));
+    let image = |path: &Path, corner: u8| {
+        let mut rgba = vec![255u8; 4 * 4 * 4];
+        rgba[0] = corner;
+        image::save_buffer(path, &rgba, 4, 4, image::ExtendedColorType::Rgba8).unwrap();
+    };
+    image(&a, 255);
+    image(&b, 0);
+    let (a, b) = (a.to_str().unwrap(), b.to_str().unwrap());
+    let o = shadelab(&["compare", a, a, "--json", "--fail-over", "0"]);
+    assert!(o.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["flip_mean"], 0.0);
+    assert_eq!(v["max_abs"], 0.0);
+    // One pixel of 16 differs by 255: 1/16 over any threshold.
+    let o = shadelab(&["compare", a, b, "--json", "--fail-over", "0.05"]);
+    assert_eq!(
+        o.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["frac_over"], 1.0 / 16.0);
+    let o = shadelab(&["compare", a, b, "--fail-over", "0.07"]);
+    assert!(o.status.success());
+    let o = shadelab(&["compare", a, "README.md"]);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn materials_json_has_the_table() {
+    let o = shadelab(&["materials", "--json"]);
+    assert!(o.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let rows = v.as_array().unwrap();
+    assert_eq!(rows.len(), 24);
+    assert_eq!(rows[0]["name"], "emerald");
+    assert_eq!(rows[0]["ambient"][1], 0.1745);
+    for r in rows {
+        let (s, e) = (
+            r["shininess"].as_f64().unwrap(),
+            r["exponent"].as_f64().unwrap(),
+        );
+        assert!((e - s * 128.0).abs() < 1e-9, "{r}");
+    }
+}
+
+#[test]
+fn css_names_and_short_hex_are_colours() {
+    let o = shadelab(&["color", "tomato", "--to", "hex"]);
+    assert_eq!(String::from_utf8_lossy(&o.stdout).trim(), "#ff6347");
+    let o = shadelab(&["color", "#f80", "--to", "hex"]);
+    assert_eq!(String::from_utf8_lossy(&o.stdout).trim(), "#ff8800");
+    let o = shadelab(&["color", "tomatoe"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("did you mean \"tomato\""));
+}
+
+#[test]
+fn completions_and_the_man_page() {
+    let o = shadelab(&["completions", "bash"]);
+    assert!(o.status.success());
+    let script = String::from_utf8_lossy(&o.stdout);
+    assert!(script.contains("_shadelab()") && script.contains("--tolerance"));
+    let o = shadelab(&["man"]);
+    assert!(o.status.success());
+    let page = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        page.starts_with(".ie") || page.contains(".TH shadelab"),
+        "{page}"
+    );
+    assert!(page.contains("SHADELAB RENDER") && page.contains("\\-\\-fail\\-over"));
 }

@@ -170,10 +170,10 @@ fn each_writes_one_png_per_cell() {
         return;
     };
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(
-        o.stderr.is_empty(),
-        "no progress bar when stderr is not a terminal"
-    );
+    // Off a terminal, no progress bar: one line a cell.
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.lines().all(|l| l.starts_with("step ")), "{stderr}");
+    assert!(stderr.contains("step 1/2: emerald.png"), "{stderr}");
     for name in ["emerald.png", "white-plastic.png"] {
         let img = image::open(dir.join("cells").join(name)).unwrap();
         assert_eq!((img.width(), img.height()), (48, 48));
@@ -225,9 +225,11 @@ fn assert_rejected(args: &[&str], expected: &str) {
     let o = shadelab(&all);
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{stderr}");
-    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    // One line, but for an option clap rejects: its whole message follows.
+    let from_clap = stderr.contains("For more information, try '--help'.");
+    assert!(stderr.lines().count() == 1 || from_clap, "{stderr}");
     assert!(
-        stderr.starts_with("error: ") && stderr.contains(expected),
+        stderr.starts_with("error: ") && stderr.lines().next().unwrap().contains(expected),
         "expected {expected:?}: {stderr}"
     );
     assert!(!out.exists());
@@ -260,7 +262,7 @@ fn bad_options_exit_2_with_a_clear_message() {
         "missing.mtl",
     );
     assert_rejected(&["--background", "2,0,0"], "components must be in 0..1");
-    assert_rejected(&["--background", "#12345"], "not a #rrggbb colour");
+    assert_rejected(&["--background", "#12345"], "not a #rrggbb or #rgb colour");
     assert_rejected(&["--light-position", "1,2"], "expected X,Y,Z");
     assert_rejected(&["--width", "40"], "too small");
     assert_rejected(&["--shading", "toon"], "invalid value 'toon'");

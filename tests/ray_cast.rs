@@ -6,7 +6,6 @@
 
 mod common;
 
-
 use shadelab::reference::analytic;
 use shadelab::scene::Surface;
 use shadelab::{material, mesh, Scene};

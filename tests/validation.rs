@@ -197,10 +197,16 @@ fn validate_rejects_a_bad_scene_with_status_2() {
         .arg(&dir)
         .output()
         .unwrap();
+    // The bad scene is a row with its error; the exit status says so.
+    let stdout = String::from_utf8_lossy(&o.stdout);
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{stderr}");
     assert!(
-        stderr.contains("bad.toml:2:12: unknown material \"rubyy\"; did you mean \"ruby\"?"),
+        stdout.contains("bad.toml:2:12: unknown material \"rubyy\"; did you mean \"ruby\"?"),
+        "{stdout}"
+    );
+    assert!(
+        stderr.contains("1 of 1 scene(s) could not be validated"),
         "{stderr}"
     );
 }

@@ -10,6 +10,7 @@ use super::{with_renderer, DeviceArgs, Overrides};
 
 #[derive(clap::Args)]
 pub struct Args {
+    /// The scene file to time.
     scene: PathBuf,
     /// Frames timed (1..=100000).
     #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=100_000))]
@@ -28,6 +29,7 @@ pub struct Args {
     /// of nothing drawn).
     #[arg(long, conflicts_with_all = ["general", "against_general"])]
     floor: bool,
+    /// Print one JSON object.
     #[arg(long)]
     json: bool,
     #[command(flatten)]

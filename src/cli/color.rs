@@ -16,10 +16,13 @@ enum ColorTo {
 
 #[derive(clap::Args)]
 pub struct Args {
+    /// The colour: R,G,B (0..1), #rrggbb, #rgb, a CSS name, hsv(H,S,V), hsl(H,S,L) or cmyk(C,M,Y,K).
     #[arg(allow_hyphen_values = true)]
     color: String,
+    /// The model to convert to, or all of them.
     #[arg(long, value_enum, default_value = "all")]
     to: ColorTo,
+    /// Print one JSON object.
     #[arg(long)]
     json: bool,
 }

@@ -1,11 +1,11 @@
-//! `shadelab compare`: a scene rendered on the GPU and by a reference, and
-//! how far apart they are.
+//! `shadelab compare`: a scene rendered on the GPU and by a reference, or
+//! two PNG files, and how far apart they are; `--fail-over` makes it a gate.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use shadelab::reference::{analytic, compare, raster};
 use shadelab::scene::Surface;
-use shadelab::{mesh, output, Error};
+use shadelab::{input, mesh, output, Error};
 
 use super::{with_renderer, DeviceArgs, Overrides};
 
@@ -26,7 +26,10 @@ impl Against {
 
 #[derive(clap::Args)]
 pub struct Args {
-    scene: PathBuf,
+    /// A scene file, to render on the GPU and with the reference; or two PNG
+    /// files of one size, to compare with each other.
+    #[arg(value_name = "SCENE | A.png B.png", num_args = 1..=2, required = true)]
+    inputs: Vec<PathBuf>,
     /// cpu: the f64 CPU reference of the same pipeline; analytic: exact spheres and planes.
     #[arg(long, value_enum, default_value = "cpu")]
     against: Against,
@@ -39,6 +42,10 @@ pub struct Args {
     /// A pixel is "over" when a channel differs by more than this (0..=255).
     #[arg(long, default_value_t = 2.0, value_parser = parse_threshold)]
     threshold: f64,
+    /// Exit with status 3 when more than this fraction (0..=1) of the
+    /// compared pixels is over the threshold: a gate for CI.
+    #[arg(long, value_name = "FRACTION", value_parser = parse_fraction)]
+    fail_over: Option<f64>,
     #[command(flatten)]
     overrides: Overrides,
     #[command(flatten)]
@@ -53,11 +60,76 @@ fn parse_threshold(s: &str) -> Result<f64, String> {
     }
 }
 
-pub fn run(args: Args) -> anyhow::Result<()> {
-    if let Some(d) = &args.diff {
-        output::check_png_path(d, &[&args.scene])?;
+fn parse_fraction(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(f) if (0.0..=1.0).contains(&f) => Ok(f),
+        Ok(_) => Err(format!("{s}: the fraction must be a number in 0..=1")),
+        Err(_) => Err(format!("\"{s}\" is not a number")),
     }
-    let path = &args.scene;
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let metrics = match args.inputs.as_slice() {
+        [a, b] => compare_images(&args, a, b)?,
+        [scene] => compare_scene(&args, scene)?,
+        _ => unreachable!("clap takes one or two inputs"),
+    };
+    match args.fail_over {
+        Some(f) if metrics.frac_over > f => Err(super::GateFailed(format!(
+            "{:.4}% of the compared pixels differ by more than {}/255 (allowed {:.4}%)",
+            metrics.frac_over * 100.0,
+            args.threshold,
+            f * 100.0
+        ))
+        .into()),
+        _ => Ok(()),
+    }
+}
+
+/// Two PNG files, every pixel compared (`B` against `A`).
+fn compare_images(args: &Args, a: &Path, b: &Path) -> anyhow::Result<compare::Metrics> {
+    if !args.overrides.is_empty() || !args.device.is_empty() {
+        return Err(Error::Usage(
+            "scene and device options apply to `compare SCENE`, not to two images".into(),
+        )
+        .into());
+    }
+    if let Some(d) = &args.diff {
+        output::check_png_path(d, &[a, b])?;
+    }
+    let (first, second) = (input::read_png(a)?, input::read_png(b)?);
+    if (first.width, first.height) != (second.width, second.height) {
+        return Err(Error::Usage(format!(
+            "{} is {}x{} but {} is {}x{}: only images of one size compare",
+            a.display(),
+            first.width,
+            first.height,
+            b.display(),
+            second.width,
+            second.height
+        ))
+        .into());
+    }
+    let mask = compare::full_mask(&first);
+    let metrics = compare::compare(&second, &first, &mask, args.threshold);
+    if let Some(d) = &args.diff {
+        output::write_png(d, &compare::diff_image(&second, &first, &mask))?;
+    }
+    if args.json {
+        let mut v = serde_json::to_value(metrics)?;
+        v["a"] = a.display().to_string().into();
+        v["b"] = b.display().to_string().into();
+        outln!("{v}")?;
+    } else {
+        outln!("{} against {}: {metrics}", b.display(), a.display())?;
+    }
+    Ok(metrics)
+}
+
+fn compare_scene(args: &Args, path: &Path) -> anyhow::Result<compare::Metrics> {
+    if let Some(d) = &args.diff {
+        output::check_png_path(d, &[path])?;
+    }
     let scene = args.overrides.load(path)?;
     if let Some(d) = &args.diff {
         output::check_not_input(d, &super::mesh_files(&scene))?;
@@ -91,5 +163,5 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     } else {
         outln!("{} against {against}: {metrics}", path.display())?;
     }
-    Ok(())
+    Ok(metrics)
 }

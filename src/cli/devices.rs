@@ -5,6 +5,7 @@ use shadelab::{version_string, Validation};
 
 #[derive(clap::Args)]
 pub struct Args {
+    /// Enable the Khronos validation layer while listing.
     #[arg(long)]
     validation: bool,
 }

@@ -8,19 +8,23 @@ use shadelab::gallery::{self, Axis};
 use shadelab::scene::{LightType, OutputFormat, Shading, SpecularModel, MAX_IMAGE_SIDE};
 use shadelab::{material_file, mesh, output, Error, RenderedImage};
 
-use super::{parse_color, parse_vec3, progress_bar, with_renderer, DeviceArgs};
+use super::{parse_color, parse_vec3, with_renderer, DeviceArgs, Steps};
 
 #[derive(clap::Args)]
 pub struct Args {
+    /// The PNG to write.
     #[arg(short, long, value_name = "OUT.png", default_value = "gallery.png")]
     output: PathBuf,
     /// Table names separated by commas, or a .toml or .mtl file of materials.
     #[arg(long, value_name = "LIST|FILE")]
     materials: Option<String>,
+    /// How every sphere is shaded.
     #[arg(long, value_enum, default_value = "phong")]
     shading: Shading,
+    /// The specular term: Phong's (R.V)^n or Blinn's (N.H)^n.
     #[arg(long, value_enum, default_value = "blinn-phong")]
     model: SpecularModel,
+    /// The kind of the one light.
     #[arg(long, value_enum, default_value = "point")]
     light: LightType,
     /// The light's position (directional: the direction towards it), as X,Y,Z.
@@ -125,15 +129,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let (image, layout) = gallery::render(renderer, &options)?;
         let mut singles: Vec<(PathBuf, RenderedImage)> = Vec::new();
         if let Some(dir) = &args.each {
-            let bar = progress_bar(layout.cells.len() as u64, "cells");
+            let steps = Steps::new(layout.cells.len(), "cells");
             for cell in &layout.cells {
                 let m = &options.materials[cell.index].1;
+                steps.step(&gallery::cell_file_name(cell));
                 let scene = gallery::cell_scene(&options, m, &cell.variant, layout.cell)?;
                 let single = renderer.render(&scene, &mesh::build_all(&scene)?)?;
                 singles.push((dir.join(gallery::cell_file_name(cell)), single));
-                bar.inc(1);
             }
-            bar.finish_and_clear();
+            steps.finish();
         }
         Ok((image, singles))
     })?;

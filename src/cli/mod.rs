@@ -44,6 +44,11 @@ pub struct DeviceArgs {
 }
 
 impl DeviceArgs {
+    /// No device option was given.
+    pub fn is_empty(&self) -> bool {
+        !self.validation && self.device.is_none() && !self.timings
+    }
+
     fn options(&self) -> RendererOptions {
         RendererOptions {
             validation: if self.validation {
@@ -68,6 +73,19 @@ impl fmt::Display for StdoutError {
 }
 
 impl std::error::Error for StdoutError {}
+
+/// A gate that failed (`compare --fail-over`): not an error of the input or
+/// of the machine, so `main` exits with status 3.
+#[derive(Debug)]
+pub struct GateFailed(pub String);
+
+impl fmt::Display for GateFailed {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for GateFailed {}
 
 /// One line to stdout (see `outln!`).
 pub fn write_stdout(args: fmt::Arguments) -> Result<(), StdoutError> {
@@ -166,8 +184,10 @@ fn inject_fault(_: &mut Renderer) -> anyhow::Result<()> {
 /// Changes to a loaded scene.
 #[derive(clap::Args)]
 pub struct Overrides {
+    /// Override the image width in pixels.
     #[arg(long)]
     width: Option<u32>,
+    /// Override the image height in pixels.
     #[arg(long)]
     height: Option<u32>,
     /// Override every object's shading.
@@ -198,6 +218,32 @@ pub struct Overrides {
 }
 
 impl Overrides {
+    /// No override was given.
+    pub fn is_empty(&self) -> bool {
+        let Overrides {
+            width,
+            height,
+            shading,
+            model,
+            segments,
+            format,
+            dither,
+            color_space,
+            tolerance,
+            explain,
+        } = self;
+        width.is_none()
+            && height.is_none()
+            && shading.is_none()
+            && model.is_none()
+            && segments.is_none()
+            && format.is_none()
+            && !dither
+            && color_space.is_none()
+            && tolerance.is_none()
+            && !explain
+    }
+
     /// Loads a scene, applies the overrides, then runs the quality pass.
     pub fn load(&self, path: &Path) -> shadelab::Result<Scene> {
         let mut scene = Scene::load(path)?;
@@ -263,19 +309,53 @@ pub fn mesh_files(scene: &Scene) -> Vec<&Path> {
         .collect()
 }
 
-/// A progress bar on stderr, drawn only when stderr is a terminal.
-pub fn progress_bar(len: u64, what: &str) -> indicatif::ProgressBar {
-    use std::io::IsTerminal;
-    if !std::io::stderr().is_terminal() {
-        return indicatif::ProgressBar::hidden();
+/// Progress through a long run's steps, on stderr: a bar when stderr is a
+/// terminal, else one line a step (`step k/N: what`), for logs and CI.
+pub struct Steps {
+    bar: Option<indicatif::ProgressBar>,
+    total: usize,
+    done: std::cell::Cell<usize>,
+}
+
+impl Steps {
+    /// `total` steps of `what` ("scenes", "cells", "points").
+    pub fn new(total: usize, what: &str) -> Steps {
+        use std::io::IsTerminal;
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let bar = indicatif::ProgressBar::new(total as u64);
+            let style = indicatif::ProgressStyle::with_template(&format!(
+                "{{bar:40}} {{pos}}/{{len}} {what} {{elapsed}} {{msg}}"
+            ))
+            .expect("valid template");
+            bar.set_style(style);
+            bar
+        });
+        Steps {
+            bar,
+            total,
+            done: std::cell::Cell::new(0),
+        }
     }
-    let bar = indicatif::ProgressBar::new(len);
-    let style = indicatif::ProgressStyle::with_template(&format!(
-        "{{bar:40}} {{pos}}/{{len}} {what} {{elapsed}}"
-    ))
-    .expect("valid template");
-    bar.set_style(style);
-    bar
+
+    /// Step k of N begins: `what` it is.
+    pub fn step(&self, what: &str) {
+        let k = self.done.get() + 1;
+        self.done.set(k);
+        match &self.bar {
+            Some(bar) => {
+                bar.set_position(k as u64 - 1);
+                bar.set_message(what.to_owned());
+            }
+            None => eprintln!("step {k}/{}: {what}", self.total),
+        }
+    }
+
+    /// The run is over: the bar is cleared.
+    pub fn finish(&self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+    }
 }
 
 pub fn parse_vec3(s: &str) -> Result<glam::DVec3, String> {

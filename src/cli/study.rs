@@ -5,10 +5,11 @@ use std::path::PathBuf;
 
 use shadelab::{chart, study};
 
-use super::{progress_bar, with_renderer, DeviceArgs};
+use super::{with_renderer, DeviceArgs, Steps};
 
 #[derive(clap::Args)]
 pub struct Args {
+    /// The folder for study.csv and the charts.
     #[arg(short, long, value_name = "DIR", default_value = "study")]
     output: PathBuf,
     /// Frames timed per point (1..=1000).
@@ -28,14 +29,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         quick: args.quick,
     };
     let (device, points) = with_renderer(&args.device, |renderer| {
-        let mut bar: Option<indicatif::ProgressBar> = None;
+        let mut steps: Option<Steps> = None;
         let points = study::run(renderer, &options, |what, total| {
-            let b = bar.get_or_insert_with(|| progress_bar(total as u64, "points"));
-            b.set_message(what.to_owned());
-            b.inc(1);
+            steps
+                .get_or_insert_with(|| Steps::new(total, "points"))
+                .step(what);
         })?;
-        if let Some(b) = bar {
-            b.finish_and_clear();
+        if let Some(s) = steps {
+            s.finish();
         }
         Ok((renderer.device_info().name.clone(), points))
     })?;

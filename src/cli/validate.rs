@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use shadelab::validate::{self, Row};
-use shadelab::Validation;
+use shadelab::{Error, Validation};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -18,6 +18,7 @@ pub struct Args {
     /// Also run GPU-assisted validation (shader instrumentation).
     #[arg(long)]
     gpu_assisted: bool,
+    /// Device to use: its index or part of its name (see `shadelab devices`).
     #[arg(long, value_name = "N|NAME")]
     device: Option<String>,
     /// Print one JSON object instead of the table.
@@ -27,7 +28,16 @@ pub struct Args {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let paths = if args.paths.is_empty() {
-        vec![PathBuf::from("scenes")]
+        let here = PathBuf::from("scenes");
+        if !here.is_dir() {
+            return Err(Error::Usage(
+                "no scene given, and there is no scenes/ folder here: \
+                 name scene files or folders (shadelab validate SCENE_OR_DIR ...)"
+                    .into(),
+            )
+            .into());
+        }
+        vec![here]
     } else {
         args.paths
     };
@@ -38,9 +48,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ..Validation::STANDARD
     };
     let json = args.json;
+    // The scene column fits the longest name.
+    let width = paths
+        .iter()
+        .map(|p| p.display().to_string().chars().count())
+        .max()
+        .unwrap_or(0)
+        .max("scene".len());
     if !json {
         outln!(
-            "{:<44} {:<9} {:>6} {:>8} {:>11} {:>9}",
+            "{:<width$} {:<9} {:>6} {:>8} {:>11} {:>9}",
             "scene",
             "mode",
             "errors",
@@ -50,20 +67,31 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         )?;
     }
     let mut write_error = None;
+    let progress = super::Steps::new(paths.len(), "scenes");
+    let mut last_scene = String::new();
     let rows = validate::run(&paths, validation, args.device.as_deref(), |row| {
-        if !json && write_error.is_none() {
-            write_error = outln!(
-                "{:<44} {:<9} {:>6} {:>8} {:>11} {:>9.1}",
+        if row.scene != last_scene {
+            last_scene.clone_from(&row.scene);
+            progress.step(&row.scene);
+        }
+        if json || write_error.is_some() {
+            return;
+        }
+        write_error = match &row.error {
+            Some(e) => outln!("{:<width$} {:<9} error: {e}", row.scene, row.mode),
+            None => outln!(
+                "{:<width$} {:<9} {:>6} {:>8} {:>11} {:>9.1}",
                 row.scene,
                 row.mode,
                 row.errors,
                 row.warnings,
                 row.performance_warnings,
                 row.ms
-            )
-            .err();
+            ),
         }
+        .err();
     })?;
+    progress.finish();
     if let Some(e) = write_error {
         return Err(e.into());
     }
@@ -79,6 +107,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         outln!("{}", serde_json::to_string_pretty(&out)?)?;
     } else {
         print_summary(&rows)?;
+    }
+    let failed = rows.iter().filter(|r| r.error.is_some()).count();
+    if failed > 0 {
+        return Err(Error::Usage(format!(
+            "{failed} of {} scene(s) could not be validated (see their rows)",
+            paths.len()
+        ))
+        .into());
     }
     if !clean {
         anyhow::bail!("validation messages were reported");

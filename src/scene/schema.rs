@@ -523,7 +523,7 @@ impl<'de, const HDR: bool> Deserialize<'de> for ColorOf<HDR> {
                 Ok(ColorOf(glam::DVec3::new(v[0], v[1], v[2])))
             }
             fn visit_str<E: de::Error>(self, s: &str) -> Result<Self::Value, E> {
-                color::parse_hex(s).map(ColorOf).map_err(E::custom)
+                color::parse_string(s).map(ColorOf).map_err(E::custom)
             }
             fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
                 let Some(key) = map.next_key::<String>()? else {
