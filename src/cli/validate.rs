@@ -138,9 +138,7 @@ fn print_summary(rows: &[Row]) -> anyhow::Result<()> {
         .iter()
         .map(|r| r.errors + r.warnings + r.performance_warnings)
         .sum();
-    outln!(
-        "{} runs, {counted} messages ({allowed} allowed: see README, Validation)",
-        rows.len()
-    )?;
+    let runs = rows.iter().filter(|r| r.error.is_none()).count();
+    outln!("{runs} runs, {counted} messages ({allowed} allowed: see README, Validation)")?;
     Ok(())
 }
