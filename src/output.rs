@@ -4,11 +4,11 @@
 
 use std::io::Write;
 
-use image::ImageEncoder;
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
 use crate::rendered::RenderedImage;
+use crate::scene::ColorSpace;
 
 /// Checks, before any rendering is done, that `path` names a PNG file in
 /// a folder that exists and can be written, and that it is none of the
@@ -113,6 +113,11 @@ pub fn write_png(path: &Path, image: &RenderedImage) -> Result<()> {
     write_atomically(path, &encode_png(path, image)?)
 }
 
+/// `write_png` with the image's provenance in it.
+pub fn write_png_with(path: &Path, image: &RenderedImage, provenance: &Provenance) -> Result<()> {
+    write_atomically(path, &encode_png_with(path, image, provenance)?)
+}
+
 /// Writes `bytes` to a new temporary file in `path`'s folder, then renames
 /// it to `path`, so a failed run never leaves a partial file.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
@@ -154,29 +159,95 @@ pub fn write_all_atomically(files: &[(&Path, &[u8])]) -> Result<()> {
 
 /// The encoded PNG of an image (see `write_png`).
 pub fn encode_png(path: &Path, image: &RenderedImage) -> Result<Vec<u8>> {
-    let (bytes, color_type) = match &image.rgba16 {
-        Some(wide) => {
-            let rgb: Vec<u16> = wide
-                .chunks_exact(4)
-                .flat_map(|p| [p[0], p[1], p[2]])
-                .collect();
-            (
-                bytemuck::cast_slice(&rgb).to_vec(),
-                image::ExtendedColorType::Rgb16,
-            )
+    encode_png_with(path, image, &Provenance::default())
+}
+
+/// How an image was made, written into it as PNG text (iTXt) chunks.
+#[derive(Debug, Clone, Default)]
+pub struct Provenance {
+    /// How the lighting result was stored (`None` for an image that is not
+    /// one, such as a difference image).
+    pub color_space: Option<ColorSpace>,
+    /// The scene file (the PNG `Source` keyword).
+    pub scene: Option<String>,
+    /// The command line that made it (the PNG `Comment` keyword).
+    pub options: Option<String>,
+}
+
+impl Provenance {
+    fn chunks(&self) -> Vec<(&'static str, String)> {
+        let mut chunks = vec![(
+            "Software",
+            format!("shadelab {}", env!("CARGO_PKG_VERSION")),
+        )];
+        if let Some(c) = self.color_space {
+            let text = match c {
+                ColorSpace::Linear => {
+                    "linear: the lighting result stored as is, as legacy OpenGL sent it to the display"
+                }
+                ColorSpace::Srgb => "srgb: the lighting result encoded with the sRGB transfer function",
+            };
+            chunks.push(("shadelab:color-space", text.to_owned()));
         }
-        None => {
-            let rgb: Vec<u8> = image
+        if let Some(s) = &self.scene {
+            chunks.push(("Source", s.clone()));
+        }
+        if let Some(o) = &self.options {
+            chunks.push(("Comment", o.clone()));
+        }
+        chunks
+    }
+}
+
+/// Encodes an image as PNG: 8 or 16 bits a channel (`rgba16`), RGB, with an
+/// sRGB chunk (both colour spaces are meant to be shown as sRGB values; no
+/// gAMA 1.0, which would make viewers brighten a linear image) and the
+/// provenance as text chunks.
+pub fn encode_png_with(
+    path: &Path,
+    image: &RenderedImage,
+    provenance: &Provenance,
+) -> Result<Vec<u8>> {
+    // RGB, or RGBA where alpha was asked for.
+    let channels = if image.alpha { 4 } else { 3 };
+    let (bytes, depth) = match &image.rgba16 {
+        Some(wide) => (
+            wide.chunks_exact(4)
+                .flat_map(|p| p[..channels].to_vec())
+                .flat_map(u16::to_be_bytes)
+                .collect::<Vec<u8>>(),
+            png::BitDepth::Sixteen,
+        ),
+        None => (
+            image
                 .rgba
                 .chunks_exact(4)
-                .flat_map(|p| [p[0], p[1], p[2]])
-                .collect();
-            (rgb, image::ExtendedColorType::Rgb8)
-        }
+                .flat_map(|p| p[..channels].to_vec())
+                .collect(),
+            png::BitDepth::Eight,
+        ),
     };
+    let bad =
+        |e: png::EncodingError| Error::Usage(format!("{}: cannot encode PNG: {e}", path.display()));
     let mut encoded = Vec::new();
-    image::codecs::png::PngEncoder::new(&mut encoded)
-        .write_image(&bytes, image.width, image.height, color_type)
-        .map_err(|e| Error::Usage(format!("{}: cannot encode PNG: {e}", path.display())))?;
+    let mut encoder = png::Encoder::new(&mut encoded, image.width, image.height);
+    encoder.set_color(if image.alpha {
+        png::ColorType::Rgba
+    } else {
+        png::ColorType::Rgb
+    });
+    encoder.set_depth(depth);
+    // What the image crate's encoder chose before: balanced, adaptive filters.
+    encoder.set_compression(png::Compression::Balanced);
+    encoder.set_filter(png::Filter::Adaptive);
+    encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+    for (keyword, text) in provenance.chunks() {
+        encoder
+            .add_itxt_chunk(keyword.to_owned(), text)
+            .map_err(bad)?;
+    }
+    let mut writer = encoder.write_header().map_err(bad)?;
+    writer.write_image_data(&bytes).map_err(bad)?;
+    writer.finish().map_err(bad)?;
     Ok(encoded)
 }

@@ -25,6 +25,8 @@ pub struct RenderedImage {
     pub rgba16: Option<Vec<u16>>,
     /// The device could not render to `format`: a 16-bit target was quantised on the host.
     pub quantized_on_host: bool,
+    /// Alpha is coverage (0 where nothing was drawn) and is written out.
+    pub alpha: bool,
 }
 
 impl RenderedImage {
@@ -42,6 +44,7 @@ impl RenderedImage {
             format: OutputFormat::Rgba8,
             rgba16: None,
             quantized_on_host: false,
+            alpha: false,
         }
     }
 
@@ -50,6 +53,21 @@ impl RenderedImage {
         self.depth
             .as_ref()
             .map(|d| d.iter().map(|z| *z < 1.0).collect())
+    }
+
+    /// Alpha from the depth buffer: opaque where geometry was drawn, 0
+    /// elsewhere (in `rgba` and, for 16-bit output, `rgba16`).
+    pub fn set_alpha_from_coverage(&mut self) {
+        let covered = self.coverage().expect("rendered with depth");
+        for (p, &c) in self.rgba.chunks_exact_mut(4).zip(&covered) {
+            p[3] = if c { 255 } else { 0 };
+        }
+        if let Some(wide) = &mut self.rgba16 {
+            for (p, &c) in wide.chunks_exact_mut(4).zip(&covered) {
+                p[3] = if c { 65535 } else { 0 };
+            }
+        }
+        self.alpha = true;
     }
 
     pub fn pixel(&self, x: u32, y: u32) -> [u8; 4] {

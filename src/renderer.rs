@@ -197,7 +197,8 @@ impl Renderer {
     /// Draws a prepared frame and reads it back (with depth, if asked).
     pub fn read(&mut self, p: &Prepared, read_depth: bool) -> Result<RenderedImage> {
         self.check_owner(p)?;
-        let read_depth = read_depth || p.dither_on_host;
+        // Alpha is coverage, from the depth buffer: exact whatever the format.
+        let read_depth = read_depth || p.dither_on_host || p.alpha;
         let start = Instant::now();
         let out = self.gpu.draw(&p.resident, true, read_depth)?;
         self.timings.draw_ms += ms_since(start);
@@ -213,8 +214,12 @@ impl Renderer {
             format: p.format,
             rgba16: None,
             quantized_on_host: p.target != vk_format(p.format),
+            alpha: p.alpha,
         };
         decode(&mut image, p.target, &out.color, p.dither);
+        if p.alpha {
+            image.set_alpha_from_coverage();
+        }
         self.timings.readback_ms += ms_since(start);
         Ok(image)
     }
@@ -365,6 +370,7 @@ impl Renderer {
             target,
             dither: scene.output.dither,
             dither_on_host,
+            alpha: scene.output.alpha,
             triangles: meshes.iter().map(Mesh::triangle_count).sum(),
             draws: draws.len(),
         })
@@ -408,6 +414,8 @@ pub struct Prepared {
     target: vk::Format,
     dither: bool,
     dither_on_host: bool,
+    /// Alpha is written: 0 where nothing was drawn.
+    alpha: bool,
     pub triangles: usize,
     pub draws: usize,
 }

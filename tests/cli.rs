@@ -608,3 +608,105 @@ fn completions_and_the_man_page() {
     );
     assert!(page.contains("SHADELAB RENDER") && page.contains("\\-\\-fail\\-over"));
 }
+
+/// Every image carries an sRGB chunk (never gAMA 1.0) and says how it was
+/// made: shadelab's version, the colour space, the scene and the options.
+#[test]
+fn pngs_say_how_they_were_made() {
+    let dir = temp_dir("provenance");
+    let out = dir.join("p.png");
+    let Some(o) = shadelab_gpu(&[
+        "render",
+        "scenes/ambient-only.toml",
+        "-o",
+        out.to_str().unwrap(),
+        "--color-space",
+        "srgb",
+    ]) else {
+        return;
+    };
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let reader = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&out).unwrap()))
+        .read_info()
+        .unwrap();
+    let info = reader.info();
+    assert!(info.srgb.is_some(), "an sRGB chunk");
+    assert!(
+        info.gamma()
+            .is_none_or(|g| (g.into_value() - 1.0 / 2.2).abs() < 1e-3),
+        "no gAMA 1.0"
+    );
+    let text: std::collections::HashMap<String, String> = info
+        .utf8_text
+        .iter()
+        .map(|c| (c.keyword.clone(), c.get_text().unwrap()))
+        .collect();
+    assert_eq!(
+        text["Software"],
+        format!("shadelab {}", env!("CARGO_PKG_VERSION"))
+    );
+    assert!(text["shadelab:color-space"].starts_with("srgb"), "{text:?}");
+    assert_eq!(text["Source"], "scenes/ambient-only.toml");
+    assert!(text["Comment"].contains("--color-space srgb"), "{text:?}");
+}
+
+/// `background = "transparent"` (or `alpha = true`) writes RGBA, alpha 0
+/// exactly where nothing was drawn; 16-bit output keeps 16 bits with alpha.
+#[test]
+fn transparent_backgrounds_write_alpha() {
+    let dir = temp_dir("alpha");
+    for (key, format, color_type) in [
+        (
+            "background = \"transparent\"",
+            "rgba8",
+            image::ColorType::Rgba8,
+        ),
+        ("alpha = true", "rgba16", image::ColorType::Rgba16),
+        (
+            "background = \"transparent\"",
+            "rgb565",
+            image::ColorType::Rgba8,
+        ),
+    ] {
+        let scene = dir.join("s.toml");
+        std::fs::write(
+            &scene,
+            format!(
+                "[output]\nwidth = 32\nheight = 32\n{key}\nformat = \"{format}\"\n[[object]]\n"
+            ),
+        )
+        .unwrap();
+        let out = dir.join(format!("{format}.png"));
+        let Some(o) = shadelab_gpu(&[
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ]) else {
+            return;
+        };
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let img = image::open(&out).unwrap();
+        assert_eq!(img.color(), color_type, "{key} {format}");
+        let rgba = img.to_rgba16();
+        assert_eq!(rgba.get_pixel(0, 0)[3], 0, "nothing drawn in the corner");
+        assert_eq!(rgba.get_pixel(16, 16)[3], 65535, "the sphere is opaque");
+    }
+    std::fs::write(
+        dir.join("bad.toml"),
+        "[output]\nbackground = \"transparnt\"\n",
+    )
+    .unwrap();
+    let o = shadelab(&[
+        "render",
+        dir.join("bad.toml").to_str().unwrap(),
+        "-o",
+        dir.join("x.png").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("bad.toml:2:14") && stderr.contains("\"transparent\""),
+        "{stderr}"
+    );
+}

@@ -149,13 +149,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             source,
         })?;
     }
+    // The gallery's scenes are built in, in the default (linear) colour space.
+    let provenance = super::provenance(None, shadelab::scene::ColorSpace::Linear);
     super::timed_write(&args.device, || {
         let mut encoded = vec![(
             args.output.clone(),
-            output::encode_png(&args.output, &image)?,
+            output::encode_png_with(&args.output, &image, &provenance)?,
         )];
         for (path, single) in &singles {
-            encoded.push((path.clone(), output::encode_png(path, single)?));
+            encoded.push((
+                path.clone(),
+                output::encode_png_with(path, single, &provenance)?,
+            ));
         }
         let files: Vec<(&Path, &[u8])> = encoded
             .iter()

@@ -297,6 +297,27 @@ impl Overrides {
     }
 }
 
+/// What an image written by this command says about how it was made: the
+/// colour space, the scene file and the command line.
+pub fn provenance(scene: Option<&Path>, color_space: ColorSpace) -> shadelab::output::Provenance {
+    let options: Vec<String> = std::env::args_os()
+        .skip(1)
+        .map(|a| {
+            let a = a.to_string_lossy().into_owned();
+            if a.contains(char::is_whitespace) {
+                format!("{a:?}")
+            } else {
+                a
+            }
+        })
+        .collect();
+    shadelab::output::Provenance {
+        color_space: Some(color_space),
+        scene: scene.map(|p| p.display().to_string()),
+        options: Some(format!("shadelab {}", options.join(" "))),
+    }
+}
+
 /// The mesh files a scene reads, which no output may replace.
 pub fn mesh_files(scene: &Scene) -> Vec<&Path> {
     scene

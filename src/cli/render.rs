@@ -38,5 +38,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let meshes = mesh::build_all(&scene)?;
     args.overrides.explain_meshes(&scene, &meshes);
     let image = with_renderer(&args.device, |r| Ok(r.render(&scene, &meshes)?))?;
-    super::timed_write(&args.device, || Ok(output::write_png(&out, &image)?))
+    let provenance = super::provenance(Some(&args.scene), scene.output.color_space);
+    super::timed_write(&args.device, || {
+        Ok(output::write_png_with(&out, &image, &provenance)?)
+    })
 }

@@ -57,6 +57,9 @@ pub struct Output {
     pub width: u32,
     pub height: u32,
     pub background: DVec3,
+    /// RGBA output, alpha 0 where nothing was drawn (`alpha = true` or
+    /// `background = "transparent"`).
+    pub alpha: bool,
     pub format: OutputFormat,
     /// Ordered (Bayer 4x4) dithering before quantisation to `format`.
     pub dither: bool,
@@ -315,7 +318,8 @@ impl Resolver<'_> {
         let output = Output {
             width: self.side(&raw.output.width, "width")?,
             height: self.side(&raw.output.height, "height")?,
-            background: raw.output.background.0,
+            background: raw.output.background.0.unwrap_or(DVec3::ZERO),
+            alpha: raw.output.alpha || raw.output.background.0.is_none(),
             format: raw.output.format,
             dither: raw.output.dither,
             color_space: raw.output.color_space,

@@ -59,10 +59,45 @@ pub struct RawScene {
 pub struct RawOutput {
     pub width: Spanned<u32>,
     pub height: Spanned<u32>,
-    pub background: Color,
+    pub background: Background,
+    /// Write alpha: 0 where nothing was drawn.
+    pub alpha: bool,
     pub format: OutputFormat,
     pub dither: bool,
     pub color_space: ColorSpace,
+}
+
+/// `[output] background`: a colour, or `"transparent"` (black, with alpha).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Background(pub Option<glam::DVec3>);
+
+impl<'de> Deserialize<'de> for Background {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = Background;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a colour or \"transparent\"")
+            }
+            fn visit_str<E: de::Error>(self, s: &str) -> Result<Background, E> {
+                if s == "transparent" {
+                    return Ok(Background(None));
+                }
+                crate::color::parse_string(s)
+                    .map(|c| Background(Some(c)))
+                    .map_err(|e| E::custom(format!("{e} (or \"transparent\")")))
+            }
+            fn visit_seq<A: de::SeqAccess<'de>>(self, seq: A) -> Result<Background, A::Error> {
+                Color::deserialize(de::value::SeqAccessDeserializer::new(seq))
+                    .map(|c| Background(Some(c.0)))
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<Background, A::Error> {
+                Color::deserialize(de::value::MapAccessDeserializer::new(map))
+                    .map(|c| Background(Some(c.0)))
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 impl Default for RawOutput {
@@ -70,7 +105,8 @@ impl Default for RawOutput {
         Self {
             width: spanned(800),
             height: spanned(600),
-            background: ColorOf(glam::DVec3::ZERO),
+            background: Background(Some(glam::DVec3::ZERO)),
+            alpha: false,
             format: OutputFormat::Rgba8,
             dither: false,
             color_space: ColorSpace::Linear,
