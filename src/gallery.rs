@@ -47,6 +47,8 @@ pub struct Options {
     pub segments: u32,
     pub format: OutputFormat,
     pub dither: bool,
+    /// Samples a pixel (multisampled anti-aliasing): 4 by default.
+    pub samples: u32,
 }
 
 impl Default for Options {
@@ -66,6 +68,7 @@ impl Default for Options {
             segments: 64,
             format: OutputFormat::Rgba8,
             dither: false,
+            samples: 4,
         }
     }
 }
@@ -185,7 +188,7 @@ pub fn cell_scene_text(o: &Options, m: &Material, v: &Variant, size: u32) -> Str
         ),
     };
     format!(
-        "[output]\nwidth = {size}\nheight = {size}\nbackground = {bg}\nformat = \"{format}\"\ndither = {dither}\n\
+        "[output]\nwidth = {size}\nheight = {size}\nbackground = {bg}\nformat = \"{format}\"\ndither = {dither}\nsamples = {samples}\n\
          [camera]\nprojection = \"orthographic\"\nheight = 2.4\n\
          [lighting]\nshading = \"{shading}\"\nmodel = \"{model}\"\n\
          [[light]]\n{light}\n\
@@ -194,6 +197,7 @@ pub fn cell_scene_text(o: &Options, m: &Material, v: &Variant, size: u32) -> Str
         bg = toml_vec(o.background),
         format = v.format.name(),
         dither = o.dither,
+        samples = o.samples,
         shading = v.shading.name(),
         model = v.model.name(),
         segments = o.segments,
@@ -338,6 +342,7 @@ fn quantize_cells(image: &mut RenderedImage, layout: &Layout, dither: bool) {
         return;
     };
     let width = image.width as usize;
+    let covered = image.coverage().unwrap_or_default();
     for cell in &layout.cells {
         let [x0, y0, w, h] = cell.viewport.map(|v| v as usize);
         let format = cell.variant.format;
@@ -350,7 +355,7 @@ fn quantize_cells(image: &mut RenderedImage, layout: &Layout, dither: bool) {
                     f64::from(wide[i + 1]),
                     f64::from(wide[i + 2]),
                 ) / 65535.0;
-                let covered = image.depth.as_ref().is_some_and(|d| d[y * width + x] < 1.0);
+                let covered = covered.get(y * width + x).copied().unwrap_or(false);
                 let levels = quantize::quantize(c, x, y, format, dither && covered);
                 for k in 0..3 {
                     image.rgba[i + k] = quantize::expand_to_8(levels[k], bits[k]);

@@ -213,8 +213,7 @@ pub fn encode_png_with(
     let (bytes, depth) = match &image.rgba16 {
         Some(wide) => (
             wide.chunks_exact(4)
-                .flat_map(|p| p[..channels].to_vec())
-                .flat_map(u16::to_be_bytes)
+                .flat_map(|p| p[..channels].iter().flat_map(|v| v.to_be_bytes()))
                 .collect::<Vec<u8>>(),
             png::BitDepth::Sixteen,
         ),
@@ -222,7 +221,7 @@ pub fn encode_png_with(
             image
                 .rgba
                 .chunks_exact(4)
-                .flat_map(|p| p[..channels].to_vec())
+                .flat_map(|p| p[..channels].iter().copied())
                 .collect(),
             png::BitDepth::Eight,
         ),
@@ -237,8 +236,8 @@ pub fn encode_png_with(
         png::ColorType::Rgb
     });
     encoder.set_depth(depth);
-    // What the image crate's encoder chose before: balanced, adaptive filters.
-    encoder.set_compression(png::Compression::Balanced);
+    // What the image crate's encoder chose before: fast deflate, adaptive filters.
+    encoder.set_compression(png::Compression::Fast);
     encoder.set_filter(png::Filter::Adaptive);
     encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
     for (keyword, text) in provenance.chunks() {

@@ -27,6 +27,9 @@ pub struct RenderedImage {
     pub quantized_on_host: bool,
     /// Alpha is coverage (0 where nothing was drawn) and is written out.
     pub alpha: bool,
+    /// Which pixels geometry covers, where depth was not read back
+    /// (multisampling: any sample covered).
+    pub covered: Option<Vec<bool>>,
 }
 
 impl RenderedImage {
@@ -45,11 +48,15 @@ impl RenderedImage {
             rgba16: None,
             quantized_on_host: false,
             alpha: false,
+            covered: None,
         }
     }
 
     /// Which pixels geometry covers, from the depth buffer.
     pub fn coverage(&self) -> Option<Vec<bool>> {
+        if let Some(c) = &self.covered {
+            return Some(c.clone());
+        }
         self.depth
             .as_ref()
             .map(|d| d.iter().map(|z| *z < 1.0).collect())
@@ -68,6 +75,43 @@ impl RenderedImage {
             }
         }
         self.alpha = true;
+    }
+
+    /// After a multisample resolve, whose alpha is each pixel's coverage
+    /// (0 outside, 1 inside, between at edges): with `alpha`, straight
+    /// alpha, the background the resolve mixed into edge pixels taken out
+    /// again (c = (r - (1 - a) b) / a); without, opaque.
+    pub fn finish_resolved(&mut self, coverage: &[f64], alpha: bool, background: [f64; 3]) {
+        fn unmix(r: f64, a: f64, b: f64) -> f64 {
+            if a > 0.0 {
+                ((r - (1.0 - a) * b) / a).clamp(0.0, 1.0)
+            } else {
+                r
+            }
+        }
+        self.alpha = alpha;
+        for (p, &a) in self.rgba.chunks_exact_mut(4).zip(coverage) {
+            if alpha {
+                for (c, b) in p[..3].iter_mut().zip(background) {
+                    *c = (unmix(f64::from(*c) / 255.0, a, b) * 255.0).round() as u8;
+                }
+                p[3] = (a * 255.0).round() as u8;
+            } else {
+                p[3] = 255;
+            }
+        }
+        if let Some(wide) = &mut self.rgba16 {
+            for (p, &a) in wide.chunks_exact_mut(4).zip(coverage) {
+                if alpha {
+                    for (c, b) in p[..3].iter_mut().zip(background) {
+                        *c = (unmix(f64::from(*c) / 65535.0, a, b) * 65535.0).round() as u16;
+                    }
+                    p[3] = (a * 65535.0).round() as u16;
+                } else {
+                    p[3] = 65535;
+                }
+            }
+        }
     }
 
     pub fn pixel(&self, x: u32, y: u32) -> [u8; 4] {

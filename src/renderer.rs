@@ -18,7 +18,7 @@ use crate::quantize;
 use crate::rendered::RenderedImage;
 use crate::scene::camera::Lens;
 use crate::scene::{ColorSpace, Interpolation, OutputFormat, Scene, SpecularModel, Surface};
-use crate::vk::conv::{decode, vk_format};
+use crate::vk::conv::{self, decode, vk_format};
 use crate::vk::{self, Draw, FrameInput, Gpu, MessageLog, PipelineKey, Validation, Vertex};
 
 /// `Object` in `glsl/mesh.vert`, std430: column-major matrices.
@@ -156,15 +156,42 @@ impl Renderer {
         self.read(&prepared, read_depth)
     }
 
+    /// The colour target for a scene, and whether it is the scene's own
+    /// format: that format where the device renders to it, else 16 bits a
+    /// channel, quantised on the host by the same rule. With multisampling,
+    /// coverage is read from the resolved alpha, so a format without a full
+    /// alpha channel (rgb565, rgb5a1) renders to the 16-bit target too.
+    fn target_for(&self, scene: &Scene) -> Result<(vk::Format, bool)> {
+        let (format, samples) = (scene.output.format, scene.output.samples);
+        let native = vk_format(format);
+        let has_alpha = matches!(format, OutputFormat::Rgba8 | OutputFormat::Rgba16);
+        let device = self.gpu.device();
+        let on_device = device.supports_color_target(native) && (samples == 1 || has_alpha);
+        let target = if on_device {
+            native
+        } else {
+            vk::Format::R16G16B16A16_UNORM
+        };
+        if !device.supports_samples(target, samples) {
+            return Err(Error::Usage(format!(
+                "{}: samples = {samples}: this device cannot render {target:?} with {samples} samples a pixel; use fewer",
+                scene.path.display()
+            )));
+        }
+        Ok((target, on_device))
+    }
+
     /// Refuses a frame whose buffers and images would not fit in half the
     /// device's local memory, before anything is allocated on it.
     fn check_device_memory(&self, scene: &Scene, meshes: &[Mesh]) -> Result<()> {
         let vertices: u64 = meshes.iter().map(|m| m.positions.len() as u64).sum();
         let indices: u64 = meshes.iter().map(|m| m.indices.len() as u64).sum();
         let geometry = vertices * std::mem::size_of::<Vertex>() as u64 + indices * 4;
-        // Colour (at most 8 bytes a texel) and depth (4), and their readbacks.
+        // Colour (at most 8 bytes a texel) and depth (4), and their readbacks;
+        // with multisampling, the samples besides.
         let pixels = u64::from(scene.output.width) * u64::from(scene.output.height);
-        let images = pixels * 2 * (8 + 4);
+        let samples = u64::from(scene.output.samples);
+        let images = pixels * (2 + if samples > 1 { samples } else { 0 }) * (8 + 4);
         let available = self.gpu.device().device_local_bytes() / 2;
         if geometry + images > available {
             return Err(Error::input(
@@ -215,9 +242,17 @@ impl Renderer {
             rgba16: None,
             quantized_on_host: p.target != vk_format(p.format),
             alpha: p.alpha,
+            covered: None,
         };
+        // Multisampled depth is not read back: coverage is the resolved alpha.
+        let resolved = (p.samples > 1).then(|| conv::resolved_alpha(p.target, &out.color));
+        image.covered = resolved
+            .as_ref()
+            .map(|a| a.iter().map(|&a| a > 0.0).collect());
         decode(&mut image, p.target, &out.color, p.dither);
-        if p.alpha {
+        if let Some(a) = &resolved {
+            image.finish_resolved(a, p.alpha, p.background);
+        } else if p.alpha {
             image.set_alpha_from_coverage();
         }
         self.timings.readback_ms += ms_since(start);
@@ -248,16 +283,9 @@ impl Renderer {
         }
         self.check_device_memory(scene, meshes)?;
 
-        // The target: the scene's format where the device renders to it, else
-        // 16 bits a channel, quantised on the host by the same rule.
         let format = scene.output.format;
-        let native = vk_format(format);
-        let on_device = self.gpu.device().supports_color_target(native);
-        let target = if on_device {
-            native
-        } else {
-            vk::Format::R16G16B16A16_UNORM
-        };
+        let samples = scene.output.samples;
+        let (target, on_device) = self.target_for(scene)?;
         let dither_on_host = scene.output.dither && !on_device;
 
         let mut vertices: Vec<Vertex> = Vec::new();
@@ -307,6 +335,7 @@ impl Renderer {
                     light_count: if general { 0 } else { lights.len() as u32 },
                     cull_back,
                     format: target,
+                    samples,
                     encode_srgb: scene.output.color_space == ColorSpace::Srgb,
                     dither: scene.output.dither && on_device,
                     levels: format.levels(),
@@ -348,8 +377,16 @@ impl Renderer {
         let input = FrameInput {
             width,
             height,
-            clear: [bg.x as f32, bg.y as f32, bg.z as f32, 1.0],
+            // With multisampling alpha 0 outside: the resolve averages it into
+            // each pixel's coverage.
+            clear: [
+                bg.x as f32,
+                bg.y as f32,
+                bg.z as f32,
+                if samples > 1 { 0.0 } else { 1.0 },
+            ],
             format: target,
+            samples,
             vertices: bytemuck::cast_slice(&vertices),
             indices: &indices,
             frame: bytemuck::bytes_of(&frame),
@@ -371,6 +408,8 @@ impl Renderer {
             dither: scene.output.dither,
             dither_on_host,
             alpha: scene.output.alpha,
+            samples,
+            background: [bg.x, bg.y, bg.z],
             triangles: meshes.iter().map(Mesh::triangle_count).sum(),
             draws: draws.len(),
         })
@@ -416,6 +455,9 @@ pub struct Prepared {
     dither_on_host: bool,
     /// Alpha is written: 0 where nothing was drawn.
     alpha: bool,
+    samples: u32,
+    /// The clear colour as stored (0..1), to take out of resolved edges.
+    background: [f64; 3],
     pub triangles: usize,
     pub draws: usize,
 }

@@ -319,3 +319,86 @@ fn quality_auto_simplifies_a_dense_mesh_within_the_tolerance() {
     assert_eq!(choice.triangles, None, "{choice}");
     assert_eq!(coarse.objects[0].simplify, None);
 }
+
+/// Multisampling changes only silhouettes: every pixel whose 3x3
+/// neighbourhood is wholly inside the sphere is the same as without it, edge
+/// pixels take the fraction of their samples covered, and the resolved
+/// alpha is that fraction where alpha is asked for; the accuracy references
+/// still compare interiors, so they hold with samples on. A sample count the
+/// device lacks is bad input, not a Vulkan failure.
+#[test]
+fn multisampling_smooths_only_silhouettes() {
+    let text = "[output]\nwidth = 64\nheight = 64\n[lighting]\nglobal_ambient = [1.0, 1.0, 1.0]\n\
+                [[object]]\nmaterial = { ambient = [1.0, 1.0, 1.0] }\n";
+    let one = common::parse("aa.toml", text);
+    let mut four = one.clone();
+    four.output.samples = 4;
+    let Some(mut r) = renderer() else { return };
+    let a = r
+        .render_with_depth(&one, &shadelab::mesh::build_all(&one).unwrap())
+        .unwrap();
+    let b = r
+        .render_with_depth(&four, &shadelab::mesh::build_all(&four).unwrap())
+        .unwrap();
+    assert!(b.depth.is_none(), "multisampled depth is not read back");
+    let (covered_a, covered_b) = (a.coverage().unwrap(), b.coverage().unwrap());
+    let inside = |c: &[bool], x: i32, y: i32| {
+        (-1..=1).all(|dy| (-1..=1).all(|dx| c[((y + dy) * 64 + x + dx) as usize]))
+    };
+    let (mut interior, mut partial) = (0, 0);
+    for y in 1..63 {
+        for x in 1..63 {
+            let (pa, pb) = (a.pixel(x as u32, y as u32), b.pixel(x as u32, y as u32));
+            if inside(&covered_a, x, y) {
+                interior += 1;
+                assert_eq!(pa, pb, "interior pixel ({x}, {y})");
+            }
+            if pb[0] > 0 && pb[0] < 255 {
+                partial += 1;
+                assert!(
+                    covered_b[(y * 64 + x) as usize],
+                    "an edge pixel counts as covered"
+                );
+            }
+        }
+    }
+    assert!(
+        interior > 500 && partial > 40,
+        "{interior} interior, {partial} edge pixels"
+    );
+
+    let mut clear = four.clone();
+    clear.output.alpha = true;
+    let c = r
+        .render(&clear, &shadelab::mesh::build_all(&clear).unwrap())
+        .unwrap();
+    let fractions: std::collections::BTreeSet<u8> = c.rgba.chunks_exact(4).map(|p| p[3]).collect();
+    assert!(
+        fractions.contains(&0) && fractions.contains(&255) && fractions.len() > 2,
+        "{fractions:?}"
+    );
+    // Straight alpha: a white object stays white at its edges.
+    assert!(
+        c.rgba
+            .chunks_exact(4)
+            .filter(|p| p[3] > 0)
+            .all(|p| p[0] >= 254),
+        "unmixed edges"
+    );
+
+    let reference =
+        shadelab::reference::raster::render(&four, &shadelab::mesh::build_all(&four).unwrap());
+    common::assert_close(
+        "multisampled against the CPU reference",
+        &b,
+        &reference,
+        1.0,
+        0.0,
+    );
+
+    let mut eight = one.clone();
+    eight.output.samples = 8;
+    if let Err(e) = r.render(&eight, &shadelab::mesh::build_all(&eight).unwrap()) {
+        assert!(e.is_input() && e.to_string().contains("samples = 8"), "{e}");
+    }
+}

@@ -54,6 +54,9 @@ pub struct Args {
     /// Ordered dithering before quantisation.
     #[arg(long)]
     dither: bool,
+    /// Samples a pixel for anti-aliasing (multisampling): 1, 2, 4 or 8.
+    #[arg(long, default_value_t = 4, value_parser = super::parse_samples)]
+    samples: u32,
     /// Also write one PNG per cell into this folder.
     #[arg(long, value_name = "DIR")]
     each: Option<PathBuf>,
@@ -97,6 +100,7 @@ impl Args {
             compare: self.compare,
             format: self.format,
             dither: self.dither,
+            samples: self.samples,
             ..gallery::Options::default()
         })
     }

@@ -205,6 +205,9 @@ pub struct Overrides {
     /// Ordered dithering before quantisation.
     #[arg(long)]
     dither: bool,
+    /// Samples a pixel for anti-aliasing (multisampling): 1, 2, 4 or 8.
+    #[arg(long, value_parser = parse_samples)]
+    samples: Option<u32>,
     /// linear: the lighting result stored as is (legacy OpenGL); srgb: encoded as sRGB.
     #[arg(long, value_enum)]
     color_space: Option<ColorSpace>,
@@ -228,6 +231,7 @@ impl Overrides {
             segments,
             format,
             dither,
+            samples,
             color_space,
             tolerance,
             explain,
@@ -239,6 +243,7 @@ impl Overrides {
             && segments.is_none()
             && format.is_none()
             && !dither
+            && samples.is_none()
             && color_space.is_none()
             && tolerance.is_none()
             && !explain
@@ -261,6 +266,9 @@ impl Overrides {
             scene.output.format = f;
         }
         scene.output.dither |= self.dither;
+        if let Some(n) = self.samples {
+            scene.output.samples = n;
+        }
         if let Some(c) = self.color_space {
             scene.output.color_space = c;
         }
@@ -402,6 +410,14 @@ pub fn parse_vec3(s: &str) -> Result<glam::DVec3, String> {
 
 pub fn parse_color(s: &str) -> Result<glam::DVec3, String> {
     shadelab::color::parse(s).map_err(|e| e.to_string())
+}
+
+pub fn parse_samples(s: &str) -> Result<u32, String> {
+    let n = s
+        .trim()
+        .parse::<u32>()
+        .map_err(|_| format!("\"{s}\" is not 1, 2, 4 or 8"))?;
+    shadelab::scene::check_samples(n)
 }
 
 fn parse_tolerance(s: &str) -> Result<f64, String> {

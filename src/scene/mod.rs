@@ -42,6 +42,15 @@ fn segments_rule() -> String {
     )
 }
 
+/// A sample count: 1 (no multisampling), 2, 4 or 8.
+pub fn check_samples(n: u32) -> std::result::Result<u32, String> {
+    if matches!(n, 1 | 2 | 4 | 8) {
+        Ok(n)
+    } else {
+        Err(format!("samples must be 1, 2, 4 or 8, found {n}"))
+    }
+}
+
 /// Checks a `quality = "auto"` tolerance (a fraction of full scale), as the
 /// scene key and `--tolerance` both take it; the error completes "tolerance ...".
 pub fn check_tolerance(t: f64) -> std::result::Result<f64, String> {
@@ -60,6 +69,8 @@ pub struct Output {
     /// RGBA output, alpha 0 where nothing was drawn (`alpha = true` or
     /// `background = "transparent"`).
     pub alpha: bool,
+    /// Samples a pixel (1, 2, 4 or 8): multisampling, resolved before readback.
+    pub samples: u32,
     pub format: OutputFormat,
     /// Ordered (Bayer 4x4) dithering before quantisation to `format`.
     pub dither: bool,
@@ -320,6 +331,7 @@ impl Resolver<'_> {
             height: self.side(&raw.output.height, "height")?,
             background: raw.output.background.0.unwrap_or(DVec3::ZERO),
             alpha: raw.output.alpha || raw.output.background.0.is_none(),
+            samples: self.samples(&raw.output.samples)?,
             format: raw.output.format,
             dither: raw.output.dither,
             color_space: raw.output.color_space,
@@ -421,6 +433,11 @@ impl Resolver<'_> {
             lights,
             objects,
         })
+    }
+
+    fn samples(&self, v: &toml::Spanned<u32>) -> Result<u32> {
+        let n = *v.get_ref();
+        check_samples(n).map_err(|e| self.err(v.span(), e))
     }
 
     fn side(&self, v: &toml::Spanned<u32>, what: &str) -> Result<u32> {

@@ -62,6 +62,8 @@ pub struct RawOutput {
     pub background: Background,
     /// Write alpha: 0 where nothing was drawn.
     pub alpha: bool,
+    /// Samples a pixel: 1, or 2, 4 or 8 for multisampled anti-aliasing.
+    pub samples: Spanned<u32>,
     pub format: OutputFormat,
     pub dither: bool,
     pub color_space: ColorSpace,
@@ -107,6 +109,7 @@ impl Default for RawOutput {
             height: spanned(600),
             background: Background(Some(glam::DVec3::ZERO)),
             alpha: false,
+            samples: spanned(1),
             format: OutputFormat::Rgba8,
             dither: false,
             color_space: ColorSpace::Linear,

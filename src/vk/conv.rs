@@ -48,6 +48,23 @@ pub fn decode_depth(format: vk::Format, bytes: &[u8]) -> Vec<f32> {
     }
 }
 
+/// The alpha (0..1) of each pixel of a resolved multisampled target: the
+/// fraction of its samples drawn (the clear alpha is 0 and every draw
+/// writes 1).
+pub fn resolved_alpha(format: vk::Format, texels: &[u8]) -> Vec<f64> {
+    match format {
+        vk::Format::R8G8B8A8_UNORM => texels
+            .chunks_exact(4)
+            .map(|t| f64::from(t[3]) / 255.0)
+            .collect(),
+        vk::Format::R16G16B16A16_UNORM => texels
+            .chunks_exact(8)
+            .map(|t| f64::from(u16::from_le_bytes([t[6], t[7]])) / 65535.0)
+            .collect(),
+        other => unreachable!("multisampled targets have alpha; {other:?} does not"),
+    }
+}
+
 /// The Vulkan format each output format renders to.
 pub fn vk_format(format: OutputFormat) -> vk::Format {
     use vk::Format;

@@ -318,6 +318,36 @@ impl Device {
         )
     }
 
+    /// Whether `format` colour and the depth format can both be rendered
+    /// with `samples` samples a pixel.
+    pub fn supports_samples(&self, format: vk::Format, samples: u32) -> bool {
+        let count = vk::SampleCountFlags::from_raw(samples);
+        let query = |format, usage| {
+            // SAFETY: a plain query on this device's physical device.
+            unsafe {
+                self.instance
+                    .raw
+                    .get_physical_device_image_format_properties(
+                        self.info.raw,
+                        format,
+                        vk::ImageType::TYPE_2D,
+                        vk::ImageTiling::OPTIMAL,
+                        usage,
+                        vk::ImageCreateFlags::empty(),
+                    )
+            }
+            .is_ok_and(|p| p.sample_counts.contains(count))
+        };
+        samples == 1
+            || (self.limits.framebuffer_color_sample_counts.contains(count)
+                && self.limits.framebuffer_depth_sample_counts.contains(count)
+                && query(format, vk::ImageUsageFlags::COLOR_ATTACHMENT)
+                && query(
+                    self.depth_format(),
+                    vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+                ))
+    }
+
     /// The size of the largest device-local memory heap, in bytes: what one
     /// frame's buffers and images must fit in.
     pub fn device_local_bytes(&self) -> u64 {

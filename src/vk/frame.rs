@@ -66,7 +66,7 @@ impl Gpu {
     fn ensure_pipelines(&mut self, draws: &[Draw]) -> Result<()> {
         for d in draws {
             if !self.pipelines.contains_key(&d.key) {
-                let render_pass = self.targets.render_pass(d.key.format)?;
+                let render_pass = self.targets.render_pass(d.key.format, d.key.samples)?;
                 let p = pipeline::graphics_pipeline(
                     &self.device,
                     &self.pipeline_layout,
@@ -89,7 +89,7 @@ impl Gpu {
             width: input.width,
             height: input.height,
         };
-        self.targets.get(extent, input.format)?;
+        self.targets.get(extent, input.format, input.samples)?;
         upload::upload(&self.device, &self.commands, &self.set_layout, input)
     }
 
@@ -101,7 +101,9 @@ impl Gpu {
             width: r.width,
             height: r.height,
         };
-        let render_pass = self.targets.render_pass(r.format)?;
+        let render_pass = self.targets.render_pass(r.format, r.samples)?;
+        // Multisampled depth is not read back (coverage comes from alpha).
+        let read_depth = read_depth && r.samples == 1;
         let device = self.device.clone();
         let size = (r.width, r.height);
         let depth_format = device.depth_format();
@@ -112,7 +114,7 @@ impl Gpu {
         let mut depth_readback = read_depth
             .then(|| Readback::new(&device, "depth readback", depth_texel, size))
             .transpose()?;
-        let targets = self.targets.get(extent, r.format)?;
+        let targets = self.targets.get(extent, r.format, r.samples)?;
         let (framebuffer, color, depth) = (
             targets.framebuffer.raw,
             targets.color.raw,

@@ -25,6 +25,8 @@ pub struct PipelineKey {
     pub cull_back: bool,
     /// The colour target's format (the render pass it is made for).
     pub format: vk::Format,
+    /// Samples a pixel: 1, or 2, 4 or 8 for multisampling.
+    pub samples: u32,
     pub encode_srgb: bool,
     /// Dither to `levels` (R, G, B) in the shader.
     pub dither: bool,
@@ -63,31 +65,66 @@ pub struct ConstantLight {
 
 /// Colour and depth, both cleared, kept and left ready for the copy to the
 /// host (depth gives the coverage the image comparisons need); one subpass.
+/// With `samples` > 1 both are multisampled and only resolved: the colour
+/// into a single-sample image for the copy (attachment 2), the samples
+/// themselves not kept, and depth not read back (coverage then comes from
+/// the resolved alpha).
 pub fn render_pass(
     device: &Arc<Device>,
     color_format: vk::Format,
     depth_format: vk::Format,
+    samples: u32,
 ) -> Result<RenderPass> {
-    let attachments = [
+    let multisampled = samples > 1;
+    let count = vk::SampleCountFlags::from_raw(samples);
+    let (store, final_layout) = if multisampled {
+        (
+            vk::AttachmentStoreOp::DONT_CARE,
+            vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+        )
+    } else {
+        (
+            vk::AttachmentStoreOp::STORE,
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+        )
+    };
+    let mut attachments = vec![
         vk::AttachmentDescription::default()
             .format(color_format)
-            .samples(vk::SampleCountFlags::TYPE_1)
+            .samples(count)
             .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::STORE)
+            .store_op(store)
             .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
             .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
             .initial_layout(vk::ImageLayout::UNDEFINED)
-            .final_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
+            .final_layout(final_layout),
         vk::AttachmentDescription::default()
             .format(depth_format)
-            .samples(vk::SampleCountFlags::TYPE_1)
+            .samples(count)
             .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::STORE)
+            .store_op(store)
             .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
             .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
             .initial_layout(vk::ImageLayout::UNDEFINED)
-            .final_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
+            .final_layout(if multisampled {
+                vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL
+            } else {
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL
+            }),
     ];
+    if multisampled {
+        attachments.push(
+            vk::AttachmentDescription::default()
+                .format(color_format)
+                .samples(vk::SampleCountFlags::TYPE_1)
+                .load_op(vk::AttachmentLoadOp::DONT_CARE)
+                .store_op(vk::AttachmentStoreOp::STORE)
+                .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+                .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+                .initial_layout(vk::ImageLayout::UNDEFINED)
+                .final_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
+        );
+    }
     let color_ref = [vk::AttachmentReference {
         attachment: 0,
         layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
@@ -96,10 +133,18 @@ pub fn render_pass(
         attachment: 1,
         layout: vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
     };
-    let subpasses = [vk::SubpassDescription::default()
+    let resolve_ref = [vk::AttachmentReference {
+        attachment: 2,
+        layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+    }];
+    let mut subpass = vk::SubpassDescription::default()
         .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
         .color_attachments(&color_ref)
-        .depth_stencil_attachment(&depth_ref)];
+        .depth_stencil_attachment(&depth_ref);
+    if multisampled {
+        subpass = subpass.resolve_attachments(&resolve_ref);
+    }
+    let subpasses = [subpass];
     let attachment_stages = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT
         | vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS
         | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS;
@@ -121,7 +166,8 @@ pub fn render_pass(
                     | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE
                     | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ,
             ),
-        // Colour and depth are written before they are copied to host buffers.
+        // Colour (resolved, with samples) and depth are written before they
+        // are copied to host buffers.
         vk::SubpassDependency::default()
             .src_subpass(0)
             .dst_subpass(vk::SUBPASS_EXTERNAL)
@@ -397,7 +443,7 @@ pub fn graphics_pipeline(
         .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
         .line_width(1.0);
     let multisample = vk::PipelineMultisampleStateCreateInfo::default()
-        .rasterization_samples(vk::SampleCountFlags::TYPE_1);
+        .rasterization_samples(vk::SampleCountFlags::from_raw(key.samples));
     let depth = vk::PipelineDepthStencilStateCreateInfo::default()
         .depth_test_enable(true)
         .depth_write_enable(true)

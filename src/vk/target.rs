@@ -20,9 +20,16 @@ use crate::error::{Result, VkCheck};
 pub(crate) struct Targets {
     pub(crate) extent: vk::Extent2D,
     pub(crate) format: vk::Format,
+    pub(crate) samples: u32,
     pub(crate) framebuffer: Framebuffer,
+    /// The image the host reads: the colour target, or with multisampling
+    /// the single-sample image it is resolved into.
     pub(crate) color: Image,
+    /// Single-sample depth, read back for coverage; with multisampling the
+    /// multisampled depth, never read back.
     pub(crate) depth: Image,
+    /// With multisampling: the multisampled colour target.
+    _samples: Option<Image>,
 }
 
 impl Targets {
@@ -31,24 +38,52 @@ impl Targets {
         render_pass: vk::RenderPass,
         extent: vk::Extent2D,
         format: vk::Format,
+        samples: u32,
     ) -> Result<Targets> {
-        let color = Image::new(
+        let (usage, multisampled) = if samples > 1 {
+            // The samples live only during the pass.
+            (vk::ImageUsageFlags::TRANSIENT_ATTACHMENT, true)
+        } else {
+            (vk::ImageUsageFlags::TRANSFER_SRC, false)
+        };
+        let target = Image::multisampled(
             d,
             "colour target",
             format,
             extent,
-            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+            vk::ImageUsageFlags::COLOR_ATTACHMENT | usage,
             vk::ImageAspectFlags::COLOR,
+            samples,
         )?;
-        let depth = Image::new(
+        let depth = Image::multisampled(
             d,
             "depth target",
             d.depth_format(),
             extent,
-            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | usage,
             vk::ImageAspectFlags::DEPTH,
+            samples,
         )?;
-        let views = [color.view, depth.view];
+        let (color, samples_image) = if multisampled {
+            let resolved = Image::new(
+                d,
+                "resolved colour",
+                format,
+                extent,
+                vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+                vk::ImageAspectFlags::COLOR,
+            )?;
+            (resolved, Some(target))
+        } else {
+            (target, None)
+        };
+        let mut views = vec![
+            samples_image.as_ref().map_or(color.view, |s| s.view),
+            depth.view,
+        ];
+        if multisampled {
+            views.push(color.view);
+        }
         let info = vk::FramebufferCreateInfo::default()
             .render_pass(render_pass)
             .attachments(&views)
@@ -60,9 +95,11 @@ impl Targets {
         Ok(Targets {
             extent,
             format,
+            samples,
             framebuffer: Framebuffer::from_raw(d, raw),
             color,
             depth,
+            _samples: samples_image,
         })
     }
 }
@@ -71,7 +108,7 @@ impl Targets {
 /// when a frame's size or format differs from the last one's.
 pub(crate) struct TargetCache {
     current: Option<Targets>,
-    render_passes: HashMap<vk::Format, RenderPass>,
+    render_passes: HashMap<(vk::Format, u32), RenderPass>,
     device: Arc<Device>,
 }
 
@@ -84,25 +121,43 @@ impl TargetCache {
         }
     }
 
-    /// The render pass for a colour format, made on first use.
-    pub(crate) fn render_pass(&mut self, format: vk::Format) -> Result<vk::RenderPass> {
-        if !self.render_passes.contains_key(&format) {
-            let pass = pipeline::render_pass(&self.device, format, self.device.depth_format())?;
-            self.render_passes.insert(format, pass);
+    /// The render pass for a colour format and sample count, made on first use.
+    pub(crate) fn render_pass(
+        &mut self,
+        format: vk::Format,
+        samples: u32,
+    ) -> Result<vk::RenderPass> {
+        let key = (format, samples);
+        if !self.render_passes.contains_key(&key) {
+            let pass =
+                pipeline::render_pass(&self.device, format, self.device.depth_format(), samples)?;
+            self.render_passes.insert(key, pass);
         }
-        Ok(self.render_passes[&format].raw)
+        Ok(self.render_passes[&key].raw)
     }
 
-    /// Targets of this extent and format, made (or remade) when they differ.
-    pub(crate) fn get(&mut self, extent: vk::Extent2D, format: vk::Format) -> Result<&Targets> {
+    /// Targets of this extent, format and sample count, made (or remade)
+    /// when they differ.
+    pub(crate) fn get(
+        &mut self,
+        extent: vk::Extent2D,
+        format: vk::Format,
+        samples: u32,
+    ) -> Result<&Targets> {
         let stale = self
             .current
             .as_ref()
-            .is_none_or(|t| t.extent != extent || t.format != format);
+            .is_none_or(|t| t.extent != extent || t.format != format || t.samples != samples);
         if stale {
             self.current = None;
-            let render_pass = self.render_pass(format)?;
-            self.current = Some(Targets::new(&self.device, render_pass, extent, format)?);
+            let render_pass = self.render_pass(format, samples)?;
+            self.current = Some(Targets::new(
+                &self.device,
+                render_pass,
+                extent,
+                format,
+                samples,
+            )?);
         }
         Ok(self.current.as_ref().expect("made above"))
     }

@@ -21,6 +21,7 @@ pub struct Resident {
     pub(crate) width: u32,
     pub(crate) height: u32,
     pub(crate) format: vk::Format,
+    pub(crate) samples: u32,
     pub(crate) clear: [f32; 4],
     pub(crate) draws: Vec<Draw>,
     pub(crate) has_geometry: bool,
@@ -150,6 +151,8 @@ pub struct FrameInput<'a> {
     pub draws: &'a [Draw],
     /// The colour target's format; every draw's key names the same.
     pub format: vk::Format,
+    /// Samples a pixel; every draw's key names the same.
+    pub samples: u32,
 }
 
 /// Uploads a frame's data: vertices and indices through staging into
@@ -221,6 +224,7 @@ pub(crate) fn upload(
         width: input.width,
         height: input.height,
         format: input.format,
+        samples: input.samples,
         clear: input.clear,
         draws: input.draws.to_vec(),
         has_geometry: !input.indices.is_empty(),
