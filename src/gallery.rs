@@ -29,6 +29,21 @@ pub enum Axis {
     Depth,
 }
 
+impl Axis {
+    pub fn name(self) -> &'static str {
+        match self {
+            Axis::Shading => "shading",
+            Axis::Model => "model",
+            Axis::Light => "light",
+            Axis::Depth => "depth",
+        }
+    }
+}
+
+/// The default background: a dark grey, on which the table's darkest
+/// materials (black plastic, black rubber) stand out, and light labels read.
+pub const DEFAULT_BACKGROUND: DVec3 = DVec3::splat(0.25);
+
 #[derive(Debug, Clone)]
 pub struct Options {
     /// (label, material) in gallery order.
@@ -62,7 +77,7 @@ impl Default for Options {
             light_position: DVec3::new(2.0, 3.0, 4.0),
             width: 1024,
             columns: 6,
-            background: DVec3::ZERO,
+            background: DEFAULT_BACKGROUND,
             labels: true,
             compare: None,
             segments: 64,
@@ -336,9 +351,11 @@ pub fn gallery_scene(o: &Options, layout: &Layout) -> Result<Scene> {
 }
 
 /// Quantises each cell of a 16-bit gallery image to its variant's format, by
-/// the rule the GPU path uses, and drops the 16-bit values.
+/// the rule the GPU path uses, and keeps the image 16 bits a channel, so the
+/// rgba16 column shows all its bits (the other columns' levels are exact in
+/// 16 bits too).
 fn quantize_cells(image: &mut RenderedImage, layout: &Layout, dither: bool) {
-    let Some(wide) = image.rgba16.take() else {
+    let Some(mut wide) = image.rgba16.take() else {
         return;
     };
     let width = image.width as usize;
@@ -359,11 +376,13 @@ fn quantize_cells(image: &mut RenderedImage, layout: &Layout, dither: bool) {
                 let levels = quantize::quantize(c, x, y, format, dither && covered);
                 for k in 0..3 {
                     image.rgba[i + k] = quantize::expand_to_8(levels[k], bits[k]);
+                    wide[i + k] = quantize::expand_to_16(levels[k], bits[k]);
                 }
             }
         }
     }
-    image.format = OutputFormat::Rgba8;
+    image.rgba16 = Some(wide);
+    image.format = OutputFormat::Rgba16;
 }
 
 fn exponent_label(n: f64) -> String {
@@ -396,15 +415,12 @@ pub fn render(renderer: &mut Renderer, o: &Options) -> Result<(RenderedImage, La
             let [x, y, w, h] = cell.viewport.map(|v| v as f32);
             let centre = x + w / 2.0;
             let m = &o.materials[cell.index].1;
-            text::draw_centred(&mut image, &cell.material, centre, y + h, label * 0.42, ink);
-            text::draw_centred(
-                &mut image,
-                &exponent_label(m.shininess),
-                centre,
-                y + h + label * 0.5,
-                label * 0.36,
-                ink,
-            );
+            // Labels stay inside their cell: shrunk, then abbreviated.
+            let room = w * 0.94;
+            let (name, px) = text::fit(&cell.material, label * 0.42, room);
+            text::draw_centred(&mut image, &name, centre, y + h, px, ink);
+            let (exponent, px) = text::fit(&exponent_label(m.shininess), label * 0.36, room);
+            text::draw_centred(&mut image, &exponent, centre, y + h + label * 0.5, px, ink);
         }
         for (k, v) in layout
             .columns
@@ -413,12 +429,17 @@ pub fn render(renderer: &mut Renderer, o: &Options) -> Result<(RenderedImage, La
             .filter(|_| layout.heading > 0)
         {
             let x = layout.cells[k].viewport[0] as f32 + layout.cell as f32 / 2.0;
+            let (heading, px) = text::fit(
+                &v.heading,
+                layout.heading as f32 * 0.5,
+                layout.cell as f32 * 0.94,
+            );
             text::draw_centred(
                 &mut image,
-                &v.heading,
+                &heading,
                 x,
                 layout.heading as f32 * 0.2,
-                layout.heading as f32 * 0.5,
+                px,
                 ink,
             );
         }

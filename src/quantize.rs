@@ -35,6 +35,15 @@ pub fn quantize(c: DVec3, x: usize, y: usize, format: OutputFormat, dither: bool
     })
 }
 
+/// A `bits`-bit level as 16 bits, exactly where it can be (level x 65535
+/// / (2^bits - 1), rounded): 8-bit 255 is 65535, 5-bit 16 is 33825.
+pub fn expand_to_16(level: u32, bits: u32) -> u16 {
+    if bits >= 16 {
+        return level as u16;
+    }
+    ((f64::from(level) * 65535.0 / f64::from((1u32 << bits) - 1)).round()) as u16
+}
+
 /// A `bits`-bit level as 8 bits: bit replication for fewer than 8 bits
 /// (so 0 stays 0 and the top level becomes 255), rounding for more.
 pub fn expand_to_8(level: u32, bits: u32) -> u8 {

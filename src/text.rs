@@ -27,6 +27,41 @@ pub fn width(text: &str, px: f32) -> f32 {
     w
 }
 
+/// The smallest size `fit` shrinks text to, as a fraction of the size asked
+/// for, before it abbreviates instead.
+const MIN_SHRINK: f32 = 0.6;
+
+/// `text` made to fit `max_width` pixels: as it is at `px` where it fits,
+/// else shrunk (down to `MIN_SHRINK` of `px`), else shortened at that size
+/// with a trailing "…" (down to one character and the ellipsis). Returns
+/// the text and the size to draw it at.
+pub fn fit(text: &str, px: f32, max_width: f32) -> (String, f32) {
+    let w = width(text, px);
+    if w <= max_width {
+        return (text.to_owned(), px);
+    }
+    let shrunk = px * (max_width / w);
+    if shrunk >= px * MIN_SHRINK {
+        return (text.to_owned(), shrunk);
+    }
+    let small = px * MIN_SHRINK;
+    let chars: Vec<char> = text.chars().collect();
+    for keep in (1..chars.len()).rev() {
+        let short: String = chars[..keep]
+            .iter()
+            .collect::<String>()
+            .trim_end()
+            .to_owned()
+            + "…";
+        if width(&short, small) <= max_width {
+            return (short, small);
+        }
+    }
+    let one: String = chars.iter().take(1).collect::<String>() + "…";
+    let size = small.min(px * max_width / width(&one, px).max(1e-3));
+    (one, size)
+}
+
 /// Draws `text` centred on `centre_x`, its top at `top`, blending `colour` by coverage.
 pub fn draw_centred(
     image: &mut RenderedImage,
@@ -60,9 +95,18 @@ pub fn draw_centred(
                 return;
             }
             let i = (py as usize * image.width as usize + px as usize) * 4;
+            let a = coverage.clamp(0.0, 1.0);
             for (channel, &ink) in image.rgba[i..i + 3].iter_mut().zip(&color) {
                 let (under, over) = (f32::from(*channel), f32::from(ink));
-                *channel = (under + (over - under) * coverage.clamp(0.0, 1.0)).round() as u8;
+                *channel = (under + (over - under) * a).round() as u8;
+            }
+            // A 16-bit image (the gallery's colour-depth comparison) gets the
+            // same ink in its 16 bits.
+            if let Some(wide) = &mut image.rgba16 {
+                for (channel, &ink) in wide[i..i + 3].iter_mut().zip(&color) {
+                    let (under, over) = (f32::from(*channel), f32::from(ink) * 257.0);
+                    *channel = (under + (over - under) * a).round() as u16;
+                }
             }
         });
     }

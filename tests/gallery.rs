@@ -270,3 +270,157 @@ fn bad_options_exit_2_with_a_clear_message() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("output must be a .png file"));
 }
+
+/// The default background shows the table's darkest materials: black
+/// plastic and black rubber stand out from it (on black they vanish).
+#[test]
+fn the_default_background_shows_black_materials() {
+    let dir = temp_dir("dark-materials");
+    let out = dir.join("g.png");
+    let Some(o) = shadelab_gpu(&[
+        "gallery",
+        "-o",
+        out.to_str().unwrap(),
+        "--materials",
+        "black_plastic,black_rubber",
+        "--no-labels",
+        "--columns",
+        "2",
+        "--width",
+        "128",
+    ]) else {
+        return;
+    };
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let img = image::open(&out).unwrap().to_rgb8();
+    let background = img.get_pixel(1, 1)[0];
+    assert!(background > 40, "a grey background: {background}");
+    for x in [32, 96] {
+        // The lower left of each sphere, away from its highlight.
+        let body = img.get_pixel(x - 8, 40)[0];
+        assert!(
+            background - body > 40,
+            "cell at {x}: body {body} on {background}"
+        );
+    }
+}
+
+/// An option `--compare` sets itself is refused, not silently ignored.
+#[test]
+fn options_the_comparison_overrides_are_errors() {
+    for (args, expected) in [
+        (
+            &["--compare", "shading", "--shading", "flat"][..],
+            "--shading has no effect with --compare shading",
+        ),
+        (
+            &["--compare", "model", "--model", "phong"][..],
+            "--model has no effect",
+        ),
+        (
+            &["--compare", "light", "--light", "spot"][..],
+            "--light has no effect",
+        ),
+        (
+            &["--compare", "depth", "--format", "rgb565"][..],
+            "--format has no effect",
+        ),
+        (
+            &["--compare", "shading", "--columns", "3"][..],
+            "--columns has no effect",
+        ),
+    ] {
+        assert_rejected(args, expected);
+    }
+}
+
+/// Labels stay inside their cells however small the cells are: shrunk, then
+/// abbreviated, so no label reaches a cell boundary (the boundary columns of
+/// the label band are all background).
+#[test]
+fn labels_fit_small_cells() {
+    let Some(mut r) = common::renderer() else {
+        return;
+    };
+    for cell in [32u32, 48, 80] {
+        let options = Options {
+            width: cell * 6,
+            samples: 1,
+            ..Options::default()
+        };
+        let (image, layout) = gallery::render(&mut r, &options).unwrap();
+        let background = image.pixel(0, 0);
+        let mut checked = 0;
+        for c in &layout.cells {
+            let [x, y, w, h] = c.viewport;
+            for row in y + h..(y + h + layout.label).min(image.height) {
+                for edge in [x, x + w - 1] {
+                    assert_eq!(
+                        image.pixel(edge, row),
+                        background,
+                        "cell {cell}: {} at ({edge}, {row})",
+                        c.material
+                    );
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 0);
+    }
+}
+
+/// `text::fit` keeps text that fits, shrinks what is a little too wide, and
+/// abbreviates (with an ellipsis) what shrinking cannot fit.
+#[test]
+fn text_fits_by_shrinking_then_abbreviating() {
+    use shadelab::text::{fit, width};
+    assert_eq!(fit("jade", 20.0, 1000.0), ("jade".to_owned(), 20.0));
+    let w = width("yellow rubber", 20.0);
+    let (same, px) = fit("yellow rubber", 20.0, w * 0.8);
+    assert_eq!(same, "yellow rubber");
+    assert!((px - 16.0).abs() < 1e-3, "{px}");
+    let (short, px) = fit("yellow rubber", 20.0, w * 0.3);
+    assert!(
+        short.ends_with('…') && short.len() < "yellow rubber".len(),
+        "{short}"
+    );
+    assert!(width(&short, px) <= w * 0.3);
+}
+
+/// The colour-depth comparison is a 16-bit image: its rgba16 column keeps
+/// all 16 bits (values an 8-bit image cannot hold), the others their exact
+/// levels (rgba8's are multiples of 257, rgb565's red multiples of 65535/31).
+#[test]
+fn the_depth_comparison_keeps_sixteen_bits() {
+    let Some(mut r) = common::renderer() else {
+        return;
+    };
+    let options = Options {
+        materials: gallery::named_materials("pearl").unwrap(),
+        compare: Some(Axis::Depth),
+        width: 4 * 64,
+        samples: 1,
+        ..Options::default()
+    };
+    let (image, layout) = gallery::render(&mut r, &options).unwrap();
+    let wide = image.rgba16.as_ref().expect("a 16-bit image");
+    let values = |column: usize| -> Vec<u16> {
+        let [x, y, w, h] = layout.cells[column].viewport;
+        (y + h / 4..y + 3 * h / 4)
+            .flat_map(|py| (x + w / 4..x + 3 * w / 4).map(move |px| (py, px)))
+            .map(|(py, px)| wide[((py * image.width + px) * 4) as usize])
+            .collect()
+    };
+    assert!(values(0).iter().all(|v| v % 257 == 0), "rgba8 levels");
+    let red565: Vec<u16> = (0..32)
+        .map(|l| shadelab::quantize::expand_to_16(l, 5))
+        .collect();
+    assert!(
+        values(1).iter().all(|v| red565.contains(v)),
+        "rgb565 levels"
+    );
+    assert!(
+        values(3).iter().any(|v| v % 257 != 0),
+        "rgba16 keeps its bits"
+    );
+}

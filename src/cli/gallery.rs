@@ -18,15 +18,15 @@ pub struct Args {
     /// Table names separated by commas, or a .toml or .mtl file of materials.
     #[arg(long, value_name = "LIST|FILE")]
     materials: Option<String>,
-    /// How every sphere is shaded.
-    #[arg(long, value_enum, default_value = "phong")]
-    shading: Shading,
-    /// The specular term: Phong's (R.V)^n or Blinn's (N.H)^n.
-    #[arg(long, value_enum, default_value = "blinn-phong")]
-    model: SpecularModel,
-    /// The kind of the one light.
-    #[arg(long, value_enum, default_value = "point")]
-    light: LightType,
+    /// How every sphere is shaded [default: phong].
+    #[arg(long, value_enum)]
+    shading: Option<Shading>,
+    /// The specular term: Phong's (R.V)^n or Blinn's (N.H)^n [default: blinn-phong].
+    #[arg(long, value_enum)]
+    model: Option<SpecularModel>,
+    /// The kind of the one light [default: point].
+    #[arg(long, value_enum)]
+    light: Option<LightType>,
     /// The light's position (directional: the direction towards it), as X,Y,Z.
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, default_value = "2,3,4", allow_hyphen_values = true)]
     light_position: DVec3,
@@ -36,11 +36,12 @@ pub struct Args {
     /// Image width in pixels.
     #[arg(long, default_value_t = 1024, value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_IMAGE_SIDE)))]
     width: u32,
-    /// Cells per row (1..=256).
-    #[arg(long, default_value_t = 6, value_parser = clap::value_parser!(u32).range(1..=256))]
-    columns: u32,
-    /// Background color: R,G,B in 0..1 or #rrggbb.
-    #[arg(long, value_name = "COLOR", value_parser = parse_color, default_value = "0,0,0")]
+    /// Cells per row (1..=256) [default: 6].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=256))]
+    columns: Option<u32>,
+    /// Background colour (any colour form: R,G,B in 0..1, #rrggbb, a CSS name); the default
+    /// dark grey shows black plastic and black rubber.
+    #[arg(long, value_name = "COLOR", value_parser = parse_color, default_value = "0.25,0.25,0.25")]
     background: DVec3,
     /// Leave out the names, exponents and headings.
     #[arg(long)]
@@ -48,9 +49,9 @@ pub struct Args {
     /// One row per material, one column per variant.
     #[arg(long, value_enum)]
     compare: Option<Axis>,
-    /// Colour depth of the image.
-    #[arg(long, value_enum, default_value = "rgba8")]
-    format: OutputFormat,
+    /// Colour depth of the image [default: rgba8].
+    #[arg(long, value_enum)]
+    format: Option<OutputFormat>,
     /// Ordered dithering before quantisation.
     #[arg(long)]
     dither: bool,
@@ -65,7 +66,30 @@ pub struct Args {
 }
 
 impl Args {
+    /// An option `--compare` sets for every cell itself is an error, not
+    /// silently ignored.
+    fn check_compare(&self) -> anyhow::Result<()> {
+        let given = match self.compare {
+            Some(Axis::Shading) => self.shading.is_some().then_some("--shading"),
+            Some(Axis::Model) => self.model.is_some().then_some("--model"),
+            Some(Axis::Light) => self.light.is_some().then_some("--light"),
+            Some(Axis::Depth) => self.format.is_some().then_some("--format"),
+            None => None,
+        };
+        let columns = (self.compare.is_some() && self.columns.is_some()).then_some("--columns");
+        match given.or(columns) {
+            Some(option) => Err(Error::Usage(format!(
+                "{option} has no effect with --compare {}: the comparison sets it for every cell",
+                self.compare.map_or("", Axis::name)
+            ))
+            .into()),
+            None => Ok(()),
+        }
+    }
+
     fn options(&self) -> anyhow::Result<gallery::Options> {
+        self.check_compare()?;
+        let columns = self.columns.unwrap_or(6);
         let materials = match &self.materials {
             None => gallery::table_materials(),
             Some(m) if is_material_file(m) => material_file::load(m.as_ref())?,
@@ -75,13 +99,13 @@ impl Args {
             Some(Axis::Model) => 2,
             Some(Axis::Depth) => 4,
             Some(_) => 3,
-            None => self.columns,
+            None => columns,
         };
         Ok(gallery::Options {
             materials,
-            shading: self.shading,
-            model: self.model,
-            light: self.light,
+            shading: self.shading.unwrap_or(Shading::Phong),
+            model: self.model.unwrap_or(SpecularModel::BlinnPhong),
+            light: self.light.unwrap_or(LightType::Point),
             light_position: self.light_position,
             width: match self.cell {
                 None => self.width,
@@ -94,11 +118,11 @@ impl Args {
                         ))
                     })?,
             },
-            columns: self.columns,
+            columns,
             background: self.background,
             labels: !self.no_labels,
             compare: self.compare,
-            format: self.format,
+            format: self.format.unwrap_or(OutputFormat::Rgba8),
             dither: self.dither,
             samples: self.samples,
             ..gallery::Options::default()
