@@ -7,12 +7,15 @@ use std::sync::Once;
 
 use plotters::prelude::*;
 
+mod shaped;
+use shaped::Shaped;
+
 use crate::error::{Error, Result};
 use crate::study::{pareto, Point};
 
 const SIZE: (u32, u32) = (960, 640);
 
-fn register_font() {
+pub(crate) fn register_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         plotters::style::register_font(
@@ -71,7 +74,7 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
 pub fn error_vs_time(points: &[&Point], title: &str, path: &Path) -> Result<()> {
     register_font();
     let e = |x| plot_err(path, x);
-    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+    let root = Shaped(BitMapBackend::new(path, SIZE)).into_drawing_area();
     root.fill(&WHITE).map_err(e)?;
     let (x0, x1) = range(points.iter().map(|p| p.gpu_ms));
     let (y0, y1) = range(points.iter().map(|p| p.mean_abs.max(FLOOR)));
@@ -144,7 +147,7 @@ pub fn scaling(
 ) -> Result<()> {
     register_font();
     let e = |err| plot_err(path, err);
-    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+    let root = Shaped(BitMapBackend::new(path, SIZE)).into_drawing_area();
     root.fill(&WHITE).map_err(e)?;
     let (x0, x1) = range(points.iter().map(|p| x(p)));
     let (y0, y1) = range(points.iter().map(|p| p.gpu_ms));

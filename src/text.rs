@@ -62,19 +62,19 @@ pub fn fit(text: &str, px: f32, max_width: f32) -> (String, f32) {
     (one, size)
 }
 
-/// Draws `text` centred on `centre_x`, its top at `top`, blending `colour` by coverage.
-pub fn draw_centred(
-    image: &mut RenderedImage,
+/// Calls `pixel(x, y, coverage)` for every pixel the glyphs of `text` at
+/// `px` pixels cover, the pen starting at `left` on the baseline `baseline`:
+/// advances, kerning and each glyph's own bearing, as the font gives them.
+fn for_each_pixel(
     text: &str,
-    centre_x: f32,
-    top: f32,
     px: f32,
-    color: [u8; 3],
+    left: f32,
+    baseline: f32,
+    mut pixel: impl FnMut(i64, i64, f32),
 ) {
     let font = font();
     let scaled = font.as_scaled(PxScale::from(px));
-    let mut x = centre_x - width(text, px) / 2.0;
-    let baseline = top + scaled.ascent();
+    let mut x = left;
     let mut previous = None;
     for c in text.chars() {
         let id = scaled.glyph_id(c);
@@ -89,27 +89,76 @@ pub fn draw_centred(
         };
         let bounds = outline.px_bounds();
         outline.draw(|gx, gy, coverage| {
-            let px = bounds.min.x as i64 + i64::from(gx);
-            let py = bounds.min.y as i64 + i64::from(gy);
-            if px < 0 || py < 0 || px >= i64::from(image.width) || py >= i64::from(image.height) {
-                return;
-            }
-            let i = (py as usize * image.width as usize + px as usize) * 4;
-            let a = coverage.clamp(0.0, 1.0);
-            for (channel, &ink) in image.rgba[i..i + 3].iter_mut().zip(&color) {
-                let (under, over) = (f32::from(*channel), f32::from(ink));
-                *channel = (under + (over - under) * a).round() as u8;
-            }
-            // A 16-bit image (the gallery's colour-depth comparison) gets the
-            // same ink in its 16 bits.
-            if let Some(wide) = &mut image.rgba16 {
-                for (channel, &ink) in wide[i..i + 3].iter_mut().zip(&color) {
-                    let (under, over) = (f32::from(*channel), f32::from(ink) * 257.0);
-                    *channel = (under + (over - under) * a).round() as u16;
-                }
-            }
+            pixel(
+                bounds.min.x as i64 + i64::from(gx),
+                bounds.min.y as i64 + i64::from(gy),
+                coverage.clamp(0.0, 1.0),
+            );
         });
     }
+}
+
+/// Text rendered into its own box: `width` x `height` coverage values
+/// (row by row), the box from the pen's start to its end and from the
+/// font's ascent to its descent.
+pub struct Raster {
+    pub width: u32,
+    pub height: u32,
+    pub coverage: Vec<f32>,
+}
+
+/// Renders `text` at `px` pixels into a `Raster` (for drawing it elsewhere,
+/// turned: the study's charts).
+pub fn rasterize(text: &str, px: f32) -> Raster {
+    let font = font();
+    let scaled = font.as_scaled(PxScale::from(px));
+    let (ascent, descent) = (scaled.ascent(), scaled.descent());
+    let width = width(text, px).ceil().max(0.0) as u32;
+    let height = (ascent - descent).ceil().max(0.0) as u32;
+    let mut coverage = vec![0.0f32; (width * height) as usize];
+    for_each_pixel(text, px, 0.0, ascent, |x, y, c| {
+        if x >= 0 && y >= 0 && x < i64::from(width) && y < i64::from(height) {
+            let i = y as usize * width as usize + x as usize;
+            coverage[i] = coverage[i].max(c);
+        }
+    });
+    Raster {
+        width,
+        height,
+        coverage,
+    }
+}
+
+/// Draws `text` centred on `centre_x`, its top at `top`, blending `colour` by coverage.
+pub fn draw_centred(
+    image: &mut RenderedImage,
+    text: &str,
+    centre_x: f32,
+    top: f32,
+    px: f32,
+    color: [u8; 3],
+) {
+    let ascent = font().as_scaled(PxScale::from(px)).ascent();
+    let left = centre_x - width(text, px) / 2.0;
+    let (w, h) = (i64::from(image.width), i64::from(image.height));
+    for_each_pixel(text, px, left, top + ascent, |px, py, a| {
+        if px < 0 || py < 0 || px >= w || py >= h {
+            return;
+        }
+        let i = (py as usize * image.width as usize + px as usize) * 4;
+        for (channel, &ink) in image.rgba[i..i + 3].iter_mut().zip(&color) {
+            let (under, over) = (f32::from(*channel), f32::from(ink));
+            *channel = (under + (over - under) * a).round() as u8;
+        }
+        // A 16-bit image (the gallery's colour-depth comparison) gets the
+        // same ink in its 16 bits.
+        if let Some(wide) = &mut image.rgba16 {
+            for (channel, &ink) in wide[i..i + 3].iter_mut().zip(&color) {
+                let (under, over) = (f32::from(*channel), f32::from(ink) * 257.0);
+                *channel = (under + (over - under) * a).round() as u16;
+            }
+        }
+    });
 }
 
 #[cfg(test)]
