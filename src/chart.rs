@@ -60,7 +60,8 @@ fn legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
         .draw()
 }
 
-/// Error floor for log axes: a method that matches exactly sits on it.
+/// Error floor for log axes: exact points (error below it: 0, or f32
+/// rounding) are drawn on it, with their own marker and legend entry.
 const FLOOR: f64 = 1e-3;
 
 fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
@@ -89,6 +90,8 @@ pub fn error_vs_time(points: &[&Point], title: &str, path: &Path) -> Result<()> 
         .configure_mesh()
         .x_desc("GPU time per frame (ms, log)")
         .y_desc("mean |error| vs analytic (0..255, log)")
+        .x_labels(12)
+        .y_labels(12)
         .label_style(("sans-serif", 16))
         .draw()
         .map_err(e)?;
@@ -109,7 +112,12 @@ pub fn error_vs_time(points: &[&Point], title: &str, path: &Path) -> Result<()> 
             .draw_series(LineSeries::new(series.clone(), c.stroke_width(1)))
             .map_err(e)?
             .label(m.as_str())
-            .legend(move |(x, y)| Circle::new((x + 10, y), 5, c.filled()));
+            // A line through a dot, as the series is drawn.
+            .legend(move |(x, y)| {
+                EmptyElement::at((x, y))
+                    + PathElement::new(vec![(0, 0), (20, 0)], c.stroke_width(1))
+                    + Circle::new((10, 0), 5, c.filled())
+            });
         chart
             .draw_series(series.iter().map(|&p| Circle::new(p, 5, c.filled())))
             .map_err(e)?;
@@ -130,6 +138,22 @@ pub fn error_vs_time(points: &[&Point], title: &str, path: &Path) -> Result<()> 
                 .map(|&p| Circle::new(p, 9, BLACK.stroke_width(2))),
         )
         .map_err(e)?;
+    let exact: Vec<(f64, f64)> = points
+        .iter()
+        .filter(|p| p.mean_abs < FLOOR)
+        .map(|p| (p.gpu_ms, FLOOR))
+        .collect();
+    if !exact.is_empty() {
+        chart
+            .draw_series(
+                exact
+                    .iter()
+                    .map(|&p| TriangleMarker::new(p, 9, BLACK.filled())),
+            )
+            .map_err(e)?
+            .label(format!("exact (error below {FLOOR}), drawn at {FLOOR}"))
+            .legend(|(x, y)| TriangleMarker::new((x + 10, y), 7, BLACK.filled()));
+    }
     legend(&mut chart, SeriesLabelPosition::UpperRight).map_err(e)?;
     root.present().map_err(e)?;
     Ok(())
@@ -161,6 +185,16 @@ pub fn scaling(
                 .configure_mesh()
                 .x_desc(x_desc)
                 .y_desc("GPU time per frame (ms, log)")
+                .x_labels(12)
+                .y_labels(12)
+                .x_label_formatter(&|v: &f64| {
+                    // Counts are integers: no "4.0 lights", no "1.5 lights".
+                    if log_x || v.fract() == 0.0 {
+                        format!("{v}")
+                    } else {
+                        String::new()
+                    }
+                })
                 .label_style(("sans-serif", 16))
                 .draw()
                 .map_err(e)?;
@@ -176,7 +210,11 @@ pub fn scaling(
                     .draw_series(LineSeries::new(s.clone(), c.stroke_width(2)))
                     .map_err(e)?
                     .label(name.as_str())
-                    .legend(move |(x, y)| Circle::new((x + 10, y), 5, c.filled()));
+                    .legend(move |(x, y)| {
+                        EmptyElement::at((x, y))
+                            + PathElement::new(vec![(0, 0), (20, 0)], c.stroke_width(2))
+                            + Circle::new((10, 0), 5, c.filled())
+                    });
                 chart
                     .draw_series(s.iter().map(|&p| Circle::new(p, 5, c.filled())))
                     .map_err(e)?;
@@ -205,6 +243,19 @@ pub fn scaling(
     Ok(())
 }
 
+/// The values a sweep actually ran (as `--quick` or the full study chose):
+/// "8, 32, 128". Ray-cast points (0 segments) are not a tessellation.
+fn swept(points: &[&Point], of: impl Fn(&Point) -> u32) -> String {
+    let mut v: Vec<u32> = points
+        .iter()
+        .filter(|p| p.shading != "ray-cast")
+        .map(|p| of(p))
+        .collect();
+    v.sort_unstable();
+    v.dedup();
+    v.iter().map(u32::to_string).collect::<Vec<_>>().join(", ")
+}
+
 /// Every chart of the study, into `dir`.
 pub fn all(points: &[Point], dir: &Path) -> Result<Vec<PathBuf>> {
     let of = |sweep: &str| {
@@ -222,13 +273,19 @@ pub fn all(points: &[Point], dir: &Path) -> Result<Vec<PathBuf>> {
     let tess = of("tessellation");
     error_vs_time(
         &tess,
-        "Sphere with a sharp highlight: error against time (tessellation 8..256)",
+        &format!(
+            "Sphere with a sharp highlight: error against time (segments {})",
+            swept(&tess, |p| p.segments)
+        ),
         &out("error_vs_time_sphere.png"),
     )?;
     let sub = of("subdivision");
     error_vs_time(
         &sub,
-        "Large square under a close light: error against time (subdivide 0..6)",
+        &format!(
+            "Large square under a close light: error against time (subdivide {})",
+            swept(&sub, |p| p.subdivide)
+        ),
         &out("error_vs_time_plane.png"),
     )?;
     let tris: Vec<&Point> = tess
