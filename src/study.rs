@@ -304,13 +304,23 @@ pub fn run(
 }
 
 /// Writes the points as CSV, one row each.
+/// Writes every point as a row. A time not measured (the calibration sweep
+/// renders for error only; a device without timestamps has no GPU time) is
+/// an empty cell, never "NaN".
 pub fn write_csv(points: &[Point], path: &Path) -> Result<()> {
+    let ms = |v: f64| {
+        if v.is_finite() {
+            format!("{v:.4}")
+        } else {
+            String::new()
+        }
+    };
     let mut out = String::from(
         "sweep,scene,material,shading,model,segments,subdivide,lights,specialized,width,height,triangles,gpu_ms,wall_ms,mean_abs,p99,max_abs,flip_mean,pixels_compared\n",
     );
     for p in points {
         out += &format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{},{},{:.5},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.4},{},{},{:.5},{}\n",
             p.sweep,
             p.scene,
             p.material,
@@ -323,8 +333,8 @@ pub fn write_csv(points: &[Point], path: &Path) -> Result<()> {
             p.width,
             p.height,
             p.triangles,
-            p.gpu_ms,
-            p.wall_ms,
+            ms(p.gpu_ms),
+            ms(p.wall_ms),
             p.mean_abs,
             p.p99,
             p.max_abs,

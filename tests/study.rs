@@ -89,6 +89,12 @@ fn study_writes_its_csv_and_charts() {
     ] {
         assert!(csv.lines().any(|l| l.starts_with(sweep)), "no {sweep} rows");
     }
+    // Times not measured (the calibration rows) are empty, never NaN.
+    assert!(!csv.contains("NaN"), "{csv}");
+    assert!(csv
+        .lines()
+        .filter(|l| l.starts_with("calibration"))
+        .all(|l| l.contains(",,")));
     for chart in [
         "error_vs_time_sphere.png",
         "error_vs_time_plane.png",
