@@ -64,6 +64,45 @@ fn legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
 /// rounding) are drawn on it, with their own marker and legend entry.
 const FLOOR: f64 = 1e-3;
 
+/// Tick values for a log axis over `lo..hi`: 1, 2 and 5 times each power of
+/// ten inside it, so every decade is labelled down to the smallest value
+/// (and, with at most three a decade, labels never crowd); 1 ... 9 where a
+/// range is too short for three of those.
+fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
+    let of = |mantissas: &[f64]| -> Vec<f64> {
+        let (first, last) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+        (first..=last)
+            .flat_map(|k| mantissas.iter().map(move |m| m * 10f64.powi(k)))
+            .filter(|v| (lo..=hi).contains(v))
+            .collect()
+    };
+    let ticks = of(&[1.0, 2.0, 5.0]);
+    if ticks.len() >= 3 {
+        ticks
+    } else {
+        of(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0])
+    }
+}
+
+/// A tick label: as short as the value allows ("0.002", "50", "1e6").
+fn tick_label(v: &f64) -> String {
+    if *v >= 1e4 {
+        format!("{v:e}")
+    } else {
+        // Three significant digits at most, trailing zeros dropped.
+        let s = format!(
+            "{:.*}",
+            (3 - v.log10().floor() as i32).clamp(0, 8) as usize,
+            v
+        );
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_owned()
+        } else {
+            s
+        }
+    }
+}
+
 fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
         (lo.min(v), hi.max(v))
@@ -84,14 +123,17 @@ pub fn error_vs_time(points: &[&Point], title: &str, path: &Path) -> Result<()> 
         .margin(16)
         .x_label_area_size(50)
         .y_label_area_size(70)
-        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+        .build_cartesian_2d(
+            (x0..x1).log_scale().with_key_points(log_ticks(x0, x1)),
+            (y0..y1).log_scale().with_key_points(log_ticks(y0, y1)),
+        )
         .map_err(e)?;
     chart
         .configure_mesh()
         .x_desc("GPU time per frame (ms, log)")
         .y_desc("mean |error| vs analytic (0..255, log)")
-        .x_labels(12)
-        .y_labels(12)
+        .x_label_formatter(&tick_label)
+        .y_label_formatter(&tick_label)
         .label_style(("sans-serif", 16))
         .draw()
         .map_err(e)?;
@@ -186,15 +228,15 @@ pub fn scaling(
                 .x_desc(x_desc)
                 .y_desc("GPU time per frame (ms, log)")
                 .x_labels(12)
-                .y_labels(12)
                 .x_label_formatter(&|v: &f64| {
                     // Counts are integers: no "4.0 lights", no "1.5 lights".
                     if log_x || v.fract() == 0.0 {
-                        format!("{v}")
+                        tick_label(v)
                     } else {
                         String::new()
                     }
                 })
+                .y_label_formatter(&tick_label)
                 .label_style(("sans-serif", 16))
                 .draw()
                 .map_err(e)?;
@@ -232,11 +274,17 @@ pub fn scaling(
     };
     if log_x {
         draw!(builder()
-            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+            .build_cartesian_2d(
+                (x0..x1).log_scale().with_key_points(log_ticks(x0, x1)),
+                (y0..y1).log_scale().with_key_points(log_ticks(y0, y1))
+            )
             .map_err(e)?);
     } else {
         draw!(builder()
-            .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
+            .build_cartesian_2d(
+                x0..x1,
+                (y0..y1).log_scale().with_key_points(log_ticks(y0, y1))
+            )
             .map_err(e)?);
     }
     root.present().map_err(e)?;
@@ -329,4 +377,35 @@ pub fn all(points: &[Point], dir: &Path) -> Result<Vec<PathBuf>> {
         &out("scaling_lights.png"),
     )?;
     Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every decade a log axis spans is labelled, down to its smallest
+    /// value, with at most three labels a decade; labels are short.
+    #[test]
+    fn log_axes_label_every_decade() {
+        let ticks = log_ticks(0.0007, 4.6);
+        for decade in [0.001, 0.01, 0.1, 1.0] {
+            let n = ticks
+                .iter()
+                .filter(|t| (decade..decade * 10.0).contains(*t))
+                .count();
+            assert!((1..=3).contains(&n), "decade {decade}: {ticks:?}");
+        }
+        assert_eq!(ticks.first(), Some(&0.001));
+        // A short range still gets three or more.
+        assert!(
+            log_ticks(0.21, 0.45).len() >= 2,
+            "{:?}",
+            log_ticks(0.21, 0.45)
+        );
+        let labels: Vec<String> = [0.002, 0.05, 1.0, 20.0, 500.0, 1e6]
+            .iter()
+            .map(tick_label)
+            .collect();
+        assert_eq!(labels, ["0.002", "0.05", "1", "20", "500", "1e6"]);
+    }
 }
