@@ -169,10 +169,19 @@ impl fmt::Display for Choice {
     }
 }
 
-/// The quality pass a command runs on a parsed scene: chooses for every
-/// object marked `quality = "auto"` (or given `--tolerance`) within the
-/// scene's tolerance, applies the choice, and says what it chose and why.
+/// The pass a command runs on a parsed scene: first the framing (`[camera]
+/// fit` or `--fit` places the camera around the objects, so sizes on screen
+/// are known), then the quality choice for every object marked `quality =
+/// "auto"` (or given `--tolerance`) within the scene's tolerance, applied,
+/// with what it chose and why.
 pub fn resolve(scene: &mut Scene) -> Vec<Choice> {
+    if scene.fit_camera {
+        // A mesh that cannot be built is reported when the command builds
+        // the meshes it draws; the camera is then left as it is.
+        if let Ok(meshes) = mesh::build_all(scene) {
+            mesh::fit_camera(scene, &meshes);
+        }
+    }
     let tolerance = scene.lighting.tolerance;
     apply(scene, tolerance, false)
 }

@@ -710,3 +710,110 @@ fn transparent_backgrounds_write_alpha() {
         "{stderr}"
     );
 }
+
+/// `--fit` and `[camera] fit` frame what the scene holds: a 10-unit-tall
+/// box far from the origin, which the default camera does not see at all,
+/// fills the view inside a margin for both projections; the view options
+/// move the camera and are checked as the scene keys are.
+#[test]
+fn fit_and_the_view_options_frame_the_objects() {
+    let dir = temp_dir("fit");
+    let v: Vec<String> = [29, 31]
+        .iter()
+        .flat_map(|x| [0, 10].map(move |y| (x, y)))
+        .flat_map(|(x, y)| [-21, -19].map(move |z| format!("v {x} {y} {z}")))
+        .collect();
+    let faces = "f 1 2 4 3\nf 5 7 8 6\nf 1 5 6 2\nf 3 4 8 7\nf 1 3 7 5\nf 2 6 8 4\n";
+    std::fs::write(dir.join("tall.obj"), v.join("\n") + "\n" + faces).unwrap();
+    let object = "[[object]]\nmesh = \"tall.obj\"\nmaterial = \"gold\"\n";
+    std::fs::write(
+        dir.join("p.toml"),
+        format!("[output]\nwidth = 200\nheight = 100\n{object}"),
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("o.toml"),
+        format!("[output]\nwidth = 100\nheight = 200\n[camera]\nprojection = \"orthographic\"\nfit = true\n{object}"),
+    )
+    .unwrap();
+    let render = |scene: &str, extra: &[&str]| {
+        let out = dir.join("out.png");
+        let (scene, out_s) = (dir.join(scene), out.to_str().unwrap().to_owned());
+        let mut args = vec!["render", scene.to_str().unwrap(), "-o", &out_s];
+        args.extend_from_slice(extra);
+        let o = shadelab_gpu(&args)?;
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        Some(image::open(&out).unwrap().to_rgb8())
+    };
+    // The covered rows and columns (first, last).
+    let extent = |img: &image::RgbImage| {
+        let covered: Vec<(u32, u32)> = img
+            .enumerate_pixels()
+            .filter(|(_, _, p)| p.0 != [0, 0, 0])
+            .map(|(x, y, _)| (x, y))
+            .collect();
+        let xs = covered.iter().map(|c| c.0);
+        let ys = covered.iter().map(|c| c.1);
+        (xs.clone().min(), xs.max(), ys.clone().min(), ys.max())
+    };
+    let Some(unfitted) = render("p.toml", &[]) else {
+        return;
+    };
+    assert_eq!(
+        extent(&unfitted).0,
+        None,
+        "the default camera misses the box"
+    );
+    let fitted = render("p.toml", &["--fit"]).unwrap();
+    let (Some(x0), Some(x1), Some(y0), Some(y1)) = extent(&fitted) else {
+        panic!("nothing drawn")
+    };
+    assert!(
+        x0 > 0 && y0 > 0 && x1 < 199 && y1 < 99,
+        "inside the margin: {x0}..{x1}, {y0}..{y1}"
+    );
+    assert!(y1 - y0 >= 75, "the box fills the view's height: {y0}..{y1}");
+    let ortho = render("o.toml", &[]).unwrap();
+    let (Some(_), Some(_), Some(y0), Some(y1)) = extent(&ortho) else {
+        panic!("nothing drawn")
+    };
+    assert!(
+        y0 > 0 && y1 < 199 && y1 - y0 >= 80,
+        "orthographic: {y0}..{y1}"
+    );
+    let orbit = render("p.toml", &["--fit", "--azimuth", "45", "--elevation", "30"]).unwrap();
+    assert_ne!(orbit, fitted, "the orbit moved the eye");
+    for (args, expected) in [
+        (
+            &["--fov", "30"][..],
+            "--fov applies to a perspective camera",
+        ),
+        (&["--elevation", "90"][..], "--elevation must be between"),
+        (&["--azimuth", "nan"][..], "--azimuth must be a finite"),
+        (
+            &["--eye", "0,0,0", "--target", "0,0,0"][..],
+            "eye and target must be distinct",
+        ),
+    ] {
+        let scene = if expected.starts_with("--fov") {
+            "o.toml"
+        } else {
+            "p.toml"
+        };
+        let mut all: Vec<String> = vec![
+            "render".into(),
+            dir.join(scene).to_str().unwrap().to_owned(),
+            "-o".into(),
+            dir.join("x.png").to_str().unwrap().to_owned(),
+        ];
+        all.extend(args.iter().map(|a| a.to_string()));
+        let all: Vec<&str> = all.iter().map(String::as_str).collect();
+        let o = shadelab(&all);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert!(
+            String::from_utf8_lossy(&o.stderr).contains(expected),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+}

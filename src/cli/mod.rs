@@ -218,6 +218,48 @@ pub struct Overrides {
     /// Print what quality = "auto" chose for each object, and why.
     #[arg(long)]
     explain: bool,
+    #[command(flatten)]
+    view: ViewArgs,
+}
+
+/// The camera, from the command line.
+#[derive(clap::Args, Default)]
+pub struct ViewArgs {
+    /// Place the camera along its viewing direction so every object fills the view.
+    #[arg(long)]
+    fit: bool,
+    /// The camera's position.
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
+    eye: Option<glam::DVec3>,
+    /// The point the camera looks at.
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
+    target: Option<glam::DVec3>,
+    /// The camera's up direction.
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
+    up: Option<glam::DVec3>,
+    /// Vertical field of view in degrees (perspective cameras).
+    #[arg(long, value_name = "DEG")]
+    fov: Option<f64>,
+    /// Move the eye this many degrees about the up axis, around the target.
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    azimuth: Option<f64>,
+    /// Move the eye this many degrees above the plane across up, around the target.
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    elevation: Option<f64>,
+}
+
+impl ViewArgs {
+    fn view(&self) -> shadelab::scene::View {
+        shadelab::scene::View {
+            eye: self.eye,
+            target: self.target,
+            up: self.up,
+            fov: self.fov,
+            azimuth: self.azimuth,
+            elevation: self.elevation,
+            fit: self.fit,
+        }
+    }
 }
 
 impl Overrides {
@@ -235,6 +277,7 @@ impl Overrides {
             color_space,
             tolerance,
             explain,
+            view,
         } = self;
         width.is_none()
             && height.is_none()
@@ -247,6 +290,7 @@ impl Overrides {
             && color_space.is_none()
             && tolerance.is_none()
             && !explain
+            && view.view() == shadelab::scene::View::default()
     }
 
     /// Loads a scene, applies the overrides, then runs the quality pass.
@@ -275,6 +319,7 @@ impl Overrides {
         if let Some(t) = self.tolerance {
             scene.set_auto_quality(t)?;
         }
+        scene.set_view(&self.view.view())?;
         let choices = shadelab::quality::resolve(&mut scene);
         if self.explain {
             if choices.is_empty() {

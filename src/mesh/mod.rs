@@ -204,6 +204,39 @@ pub fn order_for_vertex_cache(mesh: &mut Mesh) {
     mesh.normals = normals;
 }
 
+/// Margin `fit_camera` leaves around the objects: 10% of their radius.
+pub const FIT_MARGIN: f64 = 1.1;
+
+/// A sphere holding every vertex of every object in world space (the
+/// centre of their bounding box, and the farthest vertex from it); `None`
+/// for a scene with no vertices.
+pub fn world_bounds(scene: &Scene, meshes: &[Mesh]) -> Option<(DVec3, f64)> {
+    let world = || {
+        scene.objects.iter().zip(meshes).flat_map(|(o, m)| {
+            m.positions
+                .iter()
+                .map(move |p| o.transform.transform_point3(*p))
+        })
+    };
+    let (lo, hi) = world().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), p| {
+        (lo.min(p), hi.max(p))
+    });
+    if !lo.is_finite() {
+        return None;
+    }
+    let centre = (lo + hi) / 2.0;
+    let radius = world().map(|p| p.distance(centre)).fold(0.0, f64::max);
+    Some((centre, radius))
+}
+
+/// `[camera] fit` or `--fit`: the camera placed along its viewing direction
+/// so the objects' bounding sphere fills the view with `FIT_MARGIN`.
+pub fn fit_camera(scene: &mut Scene, meshes: &[Mesh]) {
+    if let Some((centre, radius)) = world_bounds(scene, meshes) {
+        scene.camera.fit(centre, radius, FIT_MARGIN);
+    }
+}
+
 /// The circumradius of a ray-cast sphere's bounding polyhedron (unit sphere).
 pub fn sphere_bound_radius() -> f64 {
     primitives::sphere_bound().1

@@ -56,6 +56,50 @@ impl Camera {
         DMat4::from_diagonal(DVec4::new(1.0, -1.0, 1.0, 1.0)) * gl_like
     }
 
+    /// Places the camera along its current viewing direction so that a
+    /// sphere (`centre`, `radius`) fills the view with a margin (`margin`
+    /// times the radius), for either lens; the target becomes the centre,
+    /// and near and far close in around the sphere.
+    pub fn fit(&mut self, centre: DVec3, radius: f64, margin: f64) {
+        let direction = (self.target - self.eye).normalize();
+        let r = radius.max(1e-9) * margin;
+        let distance = match &mut self.lens {
+            Lens::Perspective { fov_y } => {
+                let half_y = fov_y.to_radians() / 2.0;
+                let half_x = (half_y.tan() * self.aspect).atan();
+                r / half_y.min(half_x).sin()
+            }
+            Lens::Orthographic { height } => {
+                *height = 2.0 * r * (1.0f64).max(1.0 / self.aspect);
+                3.0 * r
+            }
+        };
+        self.target = centre;
+        self.eye = centre - direction * distance;
+        // Around the sphere, within the depth buffer's ratio.
+        self.far = distance + r;
+        self.near = (distance - r).max(self.far / 1e5);
+    }
+
+    /// The eye moved about the target: `azimuth` degrees about `up` (from
+    /// the side the default eye sees, +Z for up = +Y; 90 is +X) and
+    /// `elevation` degrees above the plane across `up`, at the current
+    /// distance.
+    pub fn orbit(&mut self, azimuth: f64, elevation: f64) {
+        let distance = (self.eye - self.target).length();
+        let up = self.up.normalize();
+        let reference = if DVec3::Z.cross(up).length() > 1e-6 {
+            DVec3::Z
+        } else {
+            DVec3::X
+        };
+        let front = (reference - up * reference.dot(up)).normalize();
+        let side = up.cross(front);
+        let (az, el) = (azimuth.to_radians(), elevation.to_radians());
+        let around = front * az.cos() + side * az.sin();
+        self.eye = self.target + (around * el.cos() + up * el.sin()) * distance;
+    }
+
     pub fn transforms(&self, model: &DMat4) -> Transforms {
         let model_view = self.view() * *model;
         Transforms {

@@ -168,12 +168,31 @@ impl Object {
     }
 }
 
+/// Camera changes a command line asks for (`Scene::set_view`).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct View {
+    pub eye: Option<DVec3>,
+    pub target: Option<DVec3>,
+    pub up: Option<DVec3>,
+    /// Degrees (perspective cameras).
+    pub fov: Option<f64>,
+    /// Degrees about `up`, around the target (`Camera::orbit`).
+    pub azimuth: Option<f64>,
+    /// Degrees above the plane across `up`.
+    pub elevation: Option<f64>,
+    /// Place the camera so every object fills the view.
+    pub fit: bool,
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scene {
     /// The scene file, for messages; meshes have already been resolved against its folder.
     pub path: PathBuf,
     pub output: Output,
     pub camera: Camera,
+    /// `[camera] fit = true` (or `--fit`): the camera is placed so every
+    /// object fills the view, once the meshes are known (`mesh::fit_camera`).
+    pub fit_camera: bool,
     pub lighting: Lighting,
     pub lights: Vec<Light>,
     pub objects: Vec<Object>,
@@ -212,6 +231,62 @@ impl Scene {
     }
 
     /// Changes the image size (the `--width` and `--height` options).
+    /// The camera's eye, target, up and field of view as options give them,
+    /// then `--azimuth` and `--elevation` about the target; checked as the
+    /// scene's keys are (`what` names the options in errors).
+    pub fn set_view(&mut self, view: &View) -> Result<()> {
+        let c = &mut self.camera;
+        c.eye = view.eye.unwrap_or(c.eye);
+        c.target = view.target.unwrap_or(c.target);
+        c.up = view.up.unwrap_or(c.up);
+        if let Some(fov) = view.fov {
+            match &mut c.lens {
+                camera::Lens::Perspective { fov_y } if fov > 0.0 && fov < 180.0 => *fov_y = fov,
+                camera::Lens::Perspective { .. } => {
+                    return Err(Error::Usage(format!(
+                        "--fov {fov}: must be between 0 and 180 degrees"
+                    )))
+                }
+                camera::Lens::Orthographic { .. } => {
+                    return Err(Error::Usage(
+                        "--fov applies to a perspective camera; this one is orthographic".into(),
+                    ))
+                }
+            }
+        }
+        let bad = |m: &str| Err(Error::Usage(format!("camera (from the options): {m}")));
+        let forward = c.target - c.eye;
+        if !forward.is_finite() || forward.length() < 1e-12 {
+            return bad("eye and target must be distinct, finite points");
+        }
+        if c.up.length() < 1e-12 || !c.up.is_finite() {
+            return bad("up must be a finite, non-zero vector");
+        }
+        if view.azimuth.is_some() || view.elevation.is_some() {
+            let elevation = view.elevation.unwrap_or(0.0);
+            if elevation.is_nan() || elevation.abs() >= 90.0 {
+                return bad("--elevation must be between -90 and 90 degrees (exclusive)");
+            }
+            let azimuth = view.azimuth.unwrap_or(0.0);
+            if !azimuth.is_finite() {
+                return bad("--azimuth must be a finite number of degrees");
+            }
+            c.orbit(azimuth, elevation);
+        }
+        if (c.target - c.eye)
+            .normalize()
+            .cross(c.up.normalize())
+            .length()
+            < 1e-9
+        {
+            return bad("up is parallel to the viewing direction");
+        }
+        if view.fit {
+            self.fit_camera = true;
+        }
+        Ok(())
+    }
+
     pub fn set_size(&mut self, width: Option<u32>, height: Option<u32>) -> Result<()> {
         for (v, what) in [(width, "--width"), (height, "--height")] {
             if let Some(n) = v {
@@ -429,6 +504,7 @@ impl Resolver<'_> {
             path: self.path.to_owned(),
             output,
             camera,
+            fit_camera: raw.camera.fit,
             lighting,
             lights,
             objects,

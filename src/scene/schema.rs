@@ -185,6 +185,8 @@ pub enum Projection {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RawCamera {
+    /// Place the camera so every object fills the view (`Camera::fit`).
+    pub fit: bool,
     pub eye: Spanned<Vec3>,
     pub target: Spanned<Vec3>,
     pub up: Spanned<Vec3>,
@@ -198,6 +200,7 @@ pub struct RawCamera {
 impl Default for RawCamera {
     fn default() -> Self {
         Self {
+            fit: false,
             eye: spanned(n3(0.0, 0.0, 5.0)),
             target: spanned(n3(0.0, 0.0, 0.0)),
             up: spanned(n3(0.0, 1.0, 0.0)),
