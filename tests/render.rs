@@ -402,3 +402,77 @@ fn multisampling_smooths_only_silhouettes() {
         assert!(e.is_input() && e.to_string().contains("samples = 8"), "{e}");
     }
 }
+
+/// `weld` (the default for a mesh file without normals) merges coincident
+/// vertices before smooth normals are derived: a cube written with four
+/// vertices of its own per face gets averaged corner normals, as a shared
+/// cube would, where `weld = false` leaves every face flat; a tolerance
+/// merges corners that differ by less than it.
+#[test]
+fn welding_merges_coincident_vertices_before_smooth_normals() {
+    use std::fmt::Write as _;
+    let dir = common::temp_dir("weld");
+    let mut obj = String::new();
+    let faces: [[[f64; 3]; 4]; 6] = [
+        [[-1., -1., 1.], [1., -1., 1.], [1., 1., 1.], [-1., 1., 1.]],
+        [
+            [1., -1., -1.],
+            [-1., -1., -1.],
+            [-1., 1., -1.],
+            [1., 1., -1.],
+        ],
+        [[1., -1., 1.], [1., -1., -1.], [1., 1., -1.], [1., 1., 1.]],
+        [
+            [-1., -1., -1.],
+            [-1., -1., 1.],
+            [-1., 1., 1.],
+            [-1., 1., -1.],
+        ],
+        [[-1., 1., 1.], [1., 1., 1.], [1., 1., -1.], [-1., 1., -1.]],
+        [
+            [-1., -1., -1.],
+            [1., -1., -1.],
+            [1., -1., 1.],
+            [-1., -1., 1.],
+        ],
+    ];
+    for (k, f) in faces.iter().enumerate() {
+        for v in f {
+            // A hair apart on one face, as exporters round.
+            let nudge = if k == 0 { 1e-7 } else { 0.0 };
+            writeln!(obj, "v {} {} {}", v[0] + nudge, v[1], v[2]).unwrap();
+        }
+        let b = 4 * k + 1;
+        writeln!(obj, "f {} {} {} {}", b, b + 1, b + 2, b + 3).unwrap();
+    }
+    std::fs::write(dir.join("cube.obj"), obj).unwrap();
+    // (vertices, the least any vertex normal leans to its corner's diagonal)
+    let built = |extra: &str| {
+        let text = format!("[[object]]\nmesh = \"cube.obj\"\n{extra}");
+        let scene = shadelab::Scene::parse(&dir.join("s.toml"), &text).unwrap();
+        let mesh = shadelab::mesh::build(&scene.objects[0]).unwrap();
+        let lean = mesh
+            .positions
+            .iter()
+            .zip(&mesh.normals)
+            .map(|(p, n)| n.normalize().dot(p.signum().normalize()))
+            .fold(f64::INFINITY, f64::min);
+        (mesh.positions.len(), lean)
+    };
+    // Unwelded, every normal is its face's: 1/sqrt(3) from the diagonal.
+    let (n, lean) = built("weld = false\n");
+    assert_eq!(n, 24);
+    assert!((lean - 3f64.sqrt().recip()).abs() < 1e-9, "{lean}");
+    // Welded, the corners average their triangles' normals (two of one
+    // face's, one of each other's: 4 / sqrt(18) = 0.943 at the least).
+    let (n, lean) = built("weld_tolerance = 1e-5\n");
+    assert_eq!(n, 8);
+    assert!(lean > 0.94, "{lean}");
+    // Exactly (the default), the nudged face stays apart.
+    assert_eq!(built("").0, 12);
+    let bad = shadelab::Scene::parse(
+        &dir.join("s.toml"),
+        "[[object]]\nmesh = \"cube.obj\"\nweld_tolerance = -1.0\n",
+    );
+    assert!(bad.unwrap_err().to_string().contains("s.toml:3:18"));
+}

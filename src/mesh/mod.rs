@@ -111,6 +111,16 @@ fn build_within(object: &Object, used: u64, limit: u64, objs: &mut ObjCache) -> 
         MeshSource::Sphere { .. } | MeshSource::Cube | MeshSource::Torus { .. } => true,
         MeshSource::Plane { .. } => false,
     };
+    // A mesh file without normals of its own is welded (unless `weld =
+    // false`), so faces that share a corner by position share its normal:
+    // a teapot's patch seams do not crease.
+    let is_file = matches!(object.mesh, MeshSource::Obj { .. });
+    if is_file
+        && object.normals != Some(Normals::File)
+        && object.weld.unwrap_or(geometry.file_normals.is_none())
+    {
+        geometry = weld(geometry, object.weld_tolerance);
+    }
     for _ in 0..object.subdivide {
         geometry = subdivide(&geometry);
     }
@@ -156,6 +166,38 @@ fn build_within(object: &Object, used: u64, limit: u64, objs: &mut ObjCache) -> 
         Some(target) if target < mesh.triangle_count() => lod::simplify(&mesh, target).0,
         _ => mesh,
     })
+}
+
+/// Merges vertices whose positions are within `tolerance` of each other's
+/// (0: identical positions; otherwise those in one cell of a grid of that
+/// pitch), keeping the first of each group; the file's normals, if any,
+/// are dropped, since merged corners have no one normal of their own.
+pub fn weld(g: Geometry, tolerance: f64) -> Geometry {
+    let key = |p: DVec3| -> [i64; 3] {
+        if tolerance > 0.0 {
+            (p / tolerance).round().to_array().map(|v| v as i64)
+        } else {
+            // +0.0 and -0.0 are one position.
+            (p + DVec3::ZERO).to_array().map(|v| v.to_bits() as i64)
+        }
+    };
+    let mut first: HashMap<[i64; 3], u32> = HashMap::with_capacity(g.positions.len());
+    let mut positions = Vec::with_capacity(g.positions.len());
+    let remap: Vec<u32> = g
+        .positions
+        .iter()
+        .map(|&p| {
+            *first.entry(key(p)).or_insert_with(|| {
+                positions.push(p);
+                positions.len() as u32 - 1
+            })
+        })
+        .collect();
+    Geometry {
+        positions,
+        indices: g.indices.iter().map(|&i| remap[i as usize]).collect(),
+        file_normals: None,
+    }
 }
 
 /// The order of a built mesh's triangles and vertices.

@@ -130,6 +130,10 @@ pub struct Object {
     pub subdivide: u32,
     /// `None`: the OBJ file's normals when it has them, else smooth.
     pub normals: Option<Normals>,
+    /// `weld`: `None` welds a mesh file exactly when it has no normals.
+    pub weld: Option<bool>,
+    /// `weld_tolerance`, object units (0: identical positions only).
+    pub weld_tolerance: f64,
     pub material: Material,
     pub shading: Shading,
     pub model: SpecularModel,
@@ -795,6 +799,17 @@ impl Resolver<'_> {
             mesh,
             subdivide,
             normals: o.normals,
+            weld: o.weld,
+            weld_tolerance: {
+                let t = o.weld_tolerance.get_ref().0;
+                if t.is_nan() || t < 0.0 || !schema::fits_f32(t) {
+                    return Err(self.err(
+                        o.weld_tolerance.span(),
+                        "weld_tolerance must be a finite distance >= 0",
+                    ));
+                }
+                t
+            },
             material,
             shading: if surface == Surface::RayCast {
                 Shading::Phong

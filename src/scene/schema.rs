@@ -414,6 +414,11 @@ pub struct RawObject {
     pub subdivisions: Spanned<u32>,
     pub subdivide: Spanned<u32>,
     pub normals: Option<Normals>,
+    /// Merge coincident vertices of a mesh file before smooth normals are
+    /// derived; default: when the file has no normals of its own.
+    pub weld: Option<bool>,
+    /// How far apart (object units) two vertices may be and still weld.
+    pub weld_tolerance: Spanned<Num>,
     pub material: Spanned<MaterialRef>,
     pub shading: Option<Shading>,
     pub model: Option<SpecularModel>,
@@ -435,6 +440,8 @@ impl Default for RawObject {
             subdivisions: spanned(1),
             subdivide: spanned(0),
             normals: None,
+            weld: None,
+            weld_tolerance: spanned(Num(0.0)),
             material: spanned(MaterialRef::Default),
             shading: None,
             model: None,
