@@ -150,6 +150,15 @@ pub struct Choice {
     pub why: String,
 }
 
+impl Choice {
+    fn because(self, why: &str) -> Choice {
+        Choice {
+            why: why.to_owned(),
+            ..self
+        }
+    }
+}
+
 impl fmt::Display for Choice {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self.surface {
@@ -302,16 +311,10 @@ fn choose(scene: &Scene, i: usize, budget: f64) -> Choice {
             }
         }
         MeshSource::Plane { .. } => Choice {
-            object: i,
-            shading: Shading::Phong,
-            surface: Surface::Mesh,
-            segments: None,
-            triangles: None,
-            simplify: None,
             error: Some(0.0),
-            cost_ms: None,
-            why: "a plane is exact under Phong shading with no subdivision".into(),
-        },
+            ..no_model(i, o)
+        }
+        .because("a plane is exact under Phong shading with no subdivision"),
         MeshSource::Obj { .. } => choose_level(scene, i, budget).unwrap_or_else(|| no_model(i, o)),
         _ => no_model(i, o),
     }
