@@ -243,6 +243,9 @@ pub struct Layout {
     pub heading: u32,
     pub cells: Vec<Cell>,
     pub columns: Vec<Variant>,
+    /// The width of one material's block: its variants side by side (the
+    /// cell width without `--compare`).
+    pub block: u32,
 }
 
 pub fn layout(o: &Options) -> Result<Layout> {
@@ -255,48 +258,53 @@ pub fn layout(o: &Options) -> Result<Layout> {
         return Err(Error::Usage("--columns must be at least 1".into()));
     }
     let variants = variants(o);
-    let columns = if o.compare.is_some() {
+    // With --compare, the materials keep their grid (`columns` blocks a
+    // row) and each block holds the material's variants side by side, so
+    // the image stays compact however many materials there are.
+    let per_block = if o.compare.is_some() {
         variants.len() as u32
+    } else {
+        1
+    };
+    // A comparison of a few materials uses as many blocks as it has.
+    let blocks = if o.compare.is_some() {
+        o.columns.min(o.materials.len() as u32).max(1)
     } else {
         o.columns
     };
-    let cell = o.width / columns;
+    let block = o.width / blocks;
+    let cell = block / per_block;
     if cell < 16 {
         return Err(Error::Usage(format!(
             "cells of {cell} pixels are too small: give a larger --width or --cell, or fewer --columns"
         )));
     }
+    let block = cell * per_block;
     let label = if o.labels { (cell / 5).max(24) } else { 0 };
     let heading = if o.labels && o.compare.is_some() {
         label
     } else {
         0
     };
-    let margin = (o.width - cell * columns) / 2;
+    let margin = (o.width - block * blocks) / 2;
     let mut cells = Vec::new();
-    let mut k = 0;
     for (index, (name, _)) in o.materials.iter().enumerate() {
-        for v in &variants {
-            let (row, col) = if o.compare.is_some() {
-                (k / variants.len() as u32, k % variants.len() as u32)
-            } else {
-                (k / columns, k % columns)
-            };
+        let (row, col) = (index as u32 / blocks, index as u32 % blocks);
+        for (k, v) in variants.iter().enumerate() {
             cells.push(Cell {
                 material: name.clone(),
                 index,
                 variant: v.clone(),
                 viewport: [
-                    margin + col * cell,
+                    margin + col * block + k as u32 * cell,
                     heading + row * (cell + label),
                     cell,
                     cell,
                 ],
             });
-            k += 1;
         }
     }
-    let rows = (cells.len() as u32).div_ceil(columns);
+    let rows = (o.materials.len() as u32).div_ceil(blocks);
     Ok(Layout {
         width: o.width,
         height: heading + rows * (cell + label),
@@ -305,6 +313,7 @@ pub fn layout(o: &Options) -> Result<Layout> {
         heading,
         cells,
         columns: variants,
+        block,
     })
 }
 
@@ -411,37 +420,31 @@ pub fn render(renderer: &mut Renderer, o: &Options) -> Result<(RenderedImage, La
             [225, 225, 225]
         };
         let label = layout.label as f32;
-        for cell in &layout.cells {
-            let [x, y, w, h] = cell.viewport.map(|v| v as f32);
-            let centre = x + w / 2.0;
+        let per_block = layout.columns.len();
+        // Each material is labelled once, under its block; labels stay
+        // inside it: shrunk, then abbreviated.
+        for cell in layout.cells.iter().step_by(per_block) {
+            let [x, y, _, h] = cell.viewport.map(|v| v as f32);
+            let block = layout.block as f32;
+            let centre = x + block / 2.0;
             let m = &o.materials[cell.index].1;
-            // Labels stay inside their cell: shrunk, then abbreviated.
-            let room = w * 0.94;
+            let room = block * 0.94;
             let (name, px) = text::fit(&cell.material, label * 0.42, room);
             text::draw_centred(&mut image, &name, centre, y + h, px, ink);
             let (exponent, px) = text::fit(&exponent_label(m.shininess), label * 0.36, room);
             text::draw_centred(&mut image, &exponent, centre, y + h + label * 0.5, px, ink);
         }
-        for (k, v) in layout
-            .columns
+        // Each variant is named once, above its column of the first row.
+        let first_row = layout
+            .cells
             .iter()
-            .enumerate()
-            .filter(|_| layout.heading > 0)
-        {
-            let x = layout.cells[k].viewport[0] as f32 + layout.cell as f32 / 2.0;
-            let (heading, px) = text::fit(
-                &v.heading,
-                layout.heading as f32 * 0.5,
-                layout.cell as f32 * 0.94,
-            );
-            text::draw_centred(
-                &mut image,
-                &heading,
-                x,
-                layout.heading as f32 * 0.2,
-                px,
-                ink,
-            );
+            .filter(|c| c.viewport[1] == layout.heading);
+        for cell in first_row.filter(|_| layout.heading > 0) {
+            let x = cell.viewport[0] as f32 + layout.cell as f32 / 2.0;
+            let size = layout.heading as f32;
+            let (heading, px) =
+                text::fit(&cell.variant.heading, size * 0.5, layout.cell as f32 * 0.94);
+            text::draw_centred(&mut image, &heading, x, size * 0.2, px, ink);
         }
     }
     Ok((image, layout))

@@ -325,10 +325,6 @@ fn options_the_comparison_overrides_are_errors() {
             &["--compare", "depth", "--format", "rgb565"][..],
             "--format has no effect",
         ),
-        (
-            &["--compare", "shading", "--columns", "3"][..],
-            "--columns has no effect",
-        ),
     ] {
         assert_rejected(args, expected);
     }
@@ -423,4 +419,43 @@ fn the_depth_comparison_keeps_sixteen_bits() {
         values(3).iter().any(|v| v % 257 != 0),
         "rgba16 keeps its bits"
     );
+}
+
+/// `--compare` keeps the materials' grid: by default the lecture's table
+/// stays 6 x 4, each block holding the variants side by side, so the image
+/// is no taller than twice its width.
+#[test]
+fn comparisons_keep_the_material_grid() {
+    for (axis, variants) in [
+        (Axis::Shading, 3),
+        (Axis::Model, 2),
+        (Axis::Light, 3),
+        (Axis::Depth, 4),
+    ] {
+        let options = Options {
+            compare: Some(axis),
+            ..Options::default()
+        };
+        let layout = gallery::layout(&options).unwrap();
+        assert_eq!(layout.cells.len(), 24 * variants);
+        let rows: std::collections::BTreeSet<u32> =
+            layout.cells.iter().map(|c| c.viewport[1]).collect();
+        assert_eq!(rows.len(), 4, "{axis:?}: four rows of blocks");
+        assert_eq!(layout.block, layout.cell * variants as u32);
+        assert!(
+            layout.height <= 2 * layout.width,
+            "{axis:?}: {}x{}",
+            layout.width,
+            layout.height
+        );
+        // One material's variants sit side by side in its block.
+        let first: Vec<u32> = layout.cells[..variants]
+            .iter()
+            .map(|c| c.viewport[0])
+            .collect();
+        assert!(
+            first.windows(2).all(|w| w[1] == w[0] + layout.cell),
+            "{first:?}"
+        );
+    }
 }

@@ -76,8 +76,7 @@ impl Args {
             Some(Axis::Depth) => self.format.is_some().then_some("--format"),
             None => None,
         };
-        let columns = (self.compare.is_some() && self.columns.is_some()).then_some("--columns");
-        match given.or(columns) {
+        match given {
             Some(option) => Err(Error::Usage(format!(
                 "{option} has no effect with --compare {}: the comparison sets it for every cell",
                 self.compare.map_or("", Axis::name)
@@ -95,10 +94,16 @@ impl Args {
             Some(m) if is_material_file(m) => material_file::load(m.as_ref())?,
             Some(list) => gallery::named_materials(list)?,
         };
-        let variant_count = match self.compare {
+        // Cells a row: `columns`, or with --compare every block of the grid
+        // (as many as there are materials, at most `columns`) times its variants.
+        let variants = match self.compare {
             Some(Axis::Model) => 2,
             Some(Axis::Depth) => 4,
             Some(_) => 3,
+            None => 1,
+        };
+        let variant_count = match self.compare {
+            Some(_) => variants * columns.min(materials.len().max(1) as u32),
             None => columns,
         };
         Ok(gallery::Options {
