@@ -70,7 +70,20 @@ pub fn interleaved(
     frames: usize,
     warmup: usize,
 ) -> Result<Vec<Bench>> {
+    interleaved_reporting(renderer, scenes, frames, warmup, |_| {})
+}
+
+/// `interleaved`, telling `phase` as each of its three phases begins
+/// (preparing, warming up, timing), for a command's progress.
+pub fn interleaved_reporting(
+    renderer: &mut Renderer,
+    scenes: &[(&Scene, &[Mesh])],
+    frames: usize,
+    warmup: usize,
+    mut phase: impl FnMut(&str),
+) -> Result<Vec<Bench>> {
     let frames = frames.max(1);
+    phase(&format!("prepare {} scene(s)", scenes.len()));
     let mut prepared = Vec::new();
     let mut prepare_ms = Vec::new();
     for (scene, meshes) in scenes {
@@ -78,11 +91,13 @@ pub fn interleaved(
         prepared.push(renderer.prepare(scene, meshes)?);
         prepare_ms.push(start.elapsed().as_secs_f64() * 1e3);
     }
+    phase(&format!("warm up: {warmup} frame(s) each"));
     for p in &prepared {
         for _ in 0..warmup {
             renderer.draw(p)?;
         }
     }
+    phase(&format!("time {frames} frame(s) each, interleaved"));
     let mut gpu = vec![Vec::with_capacity(frames); scenes.len()];
     let mut wall = vec![Vec::with_capacity(frames); scenes.len()];
     for _ in 0..frames {

@@ -38,6 +38,24 @@ pub struct Args {
     device: DeviceArgs,
 }
 
+/// The scenes timed side by side, each phase a step of the progress shown.
+fn timed(
+    r: &mut shadelab::Renderer,
+    scenes: &[(&shadelab::Scene, &[mesh::Mesh])],
+    args: &Args,
+) -> shadelab::Result<Vec<bench::Bench>> {
+    let steps = super::Steps::new(3, "steps");
+    let out = bench::interleaved_reporting(
+        r,
+        scenes,
+        args.frames as usize,
+        args.warmup as usize,
+        |what| steps.step(what),
+    );
+    steps.finish();
+    out
+}
+
 pub fn run(args: Args) -> anyhow::Result<()> {
     let path = args.scene.display().to_string();
     let mut scene = args.overrides.load(&args.scene)?;
@@ -57,7 +75,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 (&unlit, &meshes[..]),
                 (&empty, &[][..]),
             ];
-            let all = bench::interleaved(r, &frames, args.frames as usize, args.warmup as usize)?;
+            let all = timed(r, &frames, &args)?;
             Ok((r.device_info().name.clone(), all))
         })?;
         return print_floor(&path, &device, &all, &args);
@@ -67,19 +85,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         general.lighting.specialize = false;
         let (device, both) = with_renderer(&args.device, |r| {
             let frames = [(&scene, &meshes[..]), (&general, &meshes[..])];
-            let both = bench::interleaved(r, &frames, args.frames as usize, args.warmup as usize)?;
+            let both = timed(r, &frames, &args)?;
             Ok((r.device_info().name.clone(), both))
         })?;
         return print_against_general(&path, &device, &both, &args);
     }
     let (device, b) = with_renderer(&args.device, |r| {
-        let b = bench::run(
-            r,
-            &scene,
-            &meshes,
-            args.frames as usize,
-            args.warmup as usize,
-        )?;
+        let b = timed(r, &[(&scene, &meshes[..])], &args)?.remove(0);
         Ok((r.device_info().name.clone(), b))
     })?;
     if args.json {
