@@ -103,6 +103,16 @@ fn tick_label(v: &f64) -> String {
     }
 }
 
+/// A tick label on a linear axis of counts (lights): integers only, no
+/// "4.0 lights" and no "1.5 lights" (those ticks stay unlabelled).
+fn count_label(v: &f64) -> String {
+    if v.fract() == 0.0 {
+        format!("{v:.0}")
+    } else {
+        String::new()
+    }
+}
+
 fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
         (lo.min(v), hi.max(v))
@@ -180,11 +190,7 @@ pub fn error_vs_time(points: &[&Point], title: &str, path: &Path) -> Result<()> 
                 .map(|&p| Circle::new(p, 9, BLACK.stroke_width(2))),
         )
         .map_err(e)?;
-    let exact: Vec<(f64, f64)> = points
-        .iter()
-        .filter(|p| p.mean_abs < FLOOR)
-        .map(|p| (p.gpu_ms, FLOOR))
-        .collect();
+    let exact = exact_points(points);
     if !exact.is_empty() {
         chart
             .draw_series(
@@ -229,11 +235,10 @@ pub fn scaling(
                 .y_desc("GPU time per frame (ms, log)")
                 .x_labels(12)
                 .x_label_formatter(&|v: &f64| {
-                    // Counts are integers: no "4.0 lights", no "1.5 lights".
-                    if log_x || v.fract() == 0.0 {
+                    if log_x {
                         tick_label(v)
                     } else {
-                        String::new()
+                        count_label(v)
                     }
                 })
                 .y_label_formatter(&tick_label)
@@ -289,6 +294,15 @@ pub fn scaling(
     }
     root.present().map_err(e)?;
     Ok(())
+}
+
+/// Where exact points (error below the floor) are marked: at the floor.
+fn exact_points(points: &[&Point]) -> Vec<(f64, f64)> {
+    points
+        .iter()
+        .filter(|p| p.mean_abs < FLOOR)
+        .map(|p| (p.gpu_ms, FLOOR))
+        .collect()
 }
 
 /// The values a sweep actually ran (as `--quick` or the full study chose):
@@ -407,5 +421,79 @@ mod tests {
             .map(tick_label)
             .collect();
         assert_eq!(labels, ["0.002", "0.05", "1", "20", "500", "1e6"]);
+        let counts: Vec<String> = [1.0, 1.5, 4.0, 16.0].iter().map(count_label).collect();
+        assert_eq!(counts, ["1", "", "4", "16"]);
+    }
+
+    fn point(shading: &str, segments: u32, mean_abs: f64) -> Point {
+        Point {
+            sweep: "tessellation".into(),
+            scene: "sphere".into(),
+            material: "m".into(),
+            shading: shading.into(),
+            model: "phong".into(),
+            segments,
+            subdivide: 0,
+            lights: 1,
+            specialized: true,
+            width: 8,
+            height: 8,
+            triangles: 0,
+            gpu_ms: 1.0,
+            wall_ms: 1.0,
+            mean_abs,
+            p99: 0.0,
+            max_abs: 0.0,
+            flip_mean: 0.0,
+            pixels_compared: 1,
+        }
+    }
+
+    /// Titles state the sweep that ran (a quick run's three tessellations,
+    /// not the full run's), ray-cast points aside; exact points, and only
+    /// they, are marked at the floor.
+    #[test]
+    fn titles_and_exact_markers_follow_the_data() {
+        let points = [
+            point("phong", 128, 0.2),
+            point("flat", 8, 12.0),
+            point("gouraud", 32, 3.0),
+            point("ray-cast", 0, 0.0),
+            point("phong", 8, 1e-5),
+        ];
+        let refs: Vec<&Point> = points.iter().collect();
+        assert_eq!(swept(&refs, |p| p.segments), "8, 32, 128");
+        assert_eq!(exact_points(&refs), vec![(1.0, FLOOR), (1.0, FLOOR)]);
+    }
+
+    /// A series drawn as a line through dots has a legend entry that shows
+    /// a line: a horizontal run of the series' colour, which the series
+    /// itself (a diagonal) cannot make.
+    #[test]
+    fn legend_entries_show_lines() {
+        let mut a = point("flat", 8, 10.0);
+        a.gpu_ms = 0.5;
+        let b = point("flat", 64, 0.1);
+        let path = std::env::temp_dir().join(format!("shadelab-legend-{}.png", std::process::id()));
+        error_vs_time(&[&a, &b], "legend", &path).unwrap();
+        let img = image::open(&path).unwrap().to_rgb8();
+        let _ = std::fs::remove_file(&path);
+        let RGBColor(r, g, bl) = color(0);
+        let longest = img
+            .rows()
+            .map(|row| {
+                let (mut run, mut best) = (0, 0);
+                for p in row {
+                    run = if p.0 == [r, g, bl] { run + 1 } else { 0 };
+                    best = best.max(run);
+                }
+                best
+            })
+            .max()
+            .unwrap();
+        assert!(
+            longest >= 18,
+            "no line in the legend: longest run {longest}"
+        );
     }
 }

@@ -421,6 +421,14 @@ fn the_depth_comparison_keeps_sixteen_bits() {
     );
 }
 
+/// Anti-aliasing is on in the gallery by default (4 samples) and off in a
+/// scene (1), as the README says.
+#[test]
+fn the_gallery_multisamples_by_default_and_a_scene_does_not() {
+    assert_eq!(Options::default().samples, 4);
+    assert_eq!(common::parse("s.toml", "").output.samples, 1);
+}
+
 /// `--compare` keeps the materials' grid: by default the lecture's table
 /// stays 6 x 4, each block holding the variants side by side, so the image
 /// is no taller than twice its width.

@@ -83,6 +83,8 @@ fn study_writes_its_csv_and_charts() {
         return;
     };
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // Off a terminal, one line a point.
+    assert!(String::from_utf8_lossy(&o.stderr).contains("step 1/"));
     let csv = std::fs::read_to_string(dir.join("study.csv")).unwrap();
     let header = csv.lines().next().unwrap();
     assert!(header.starts_with("sweep,scene,material,shading,model,segments,subdivide,lights"));
