@@ -113,6 +113,61 @@ fn count_label(v: &f64) -> String {
     }
 }
 
+/// The corner for the legend: the one whose legend-sized rectangle (`size`
+/// as fractions of the plot's width and height) covers the fewest points
+/// (positions on log axes compared in log), upper right first on a tie.
+fn quiet_corner(
+    points: &[(f64, f64)],
+    x: (f64, f64),
+    y: (f64, f64),
+    log_x: bool,
+    size: (f64, f64),
+) -> SeriesLabelPosition {
+    let at = |v: f64, (lo, hi): (f64, f64), log: bool| {
+        if log {
+            (v.ln() - lo.ln()) / (hi.ln() - lo.ln())
+        } else {
+            (v - lo) / (hi - lo)
+        }
+    };
+    let count = |right: bool, upper: bool| {
+        points
+            .iter()
+            .filter(|&&(px, py)| {
+                let (u, v) = (at(px, x, log_x), at(py, y, true));
+                let inside_x = if right { u > 1.0 - size.0 } else { u < size.0 };
+                let inside_y = if upper { v > 1.0 - size.1 } else { v < size.1 };
+                inside_x && inside_y
+            })
+            .count()
+    };
+    [
+        (SeriesLabelPosition::UpperRight, count(true, true)),
+        (SeriesLabelPosition::UpperLeft, count(false, true)),
+        (SeriesLabelPosition::LowerRight, count(true, false)),
+        (SeriesLabelPosition::LowerLeft, count(false, false)),
+    ]
+    .into_iter()
+    .min_by_key(|(_, n)| *n)
+    .map(|(corner, _)| corner)
+    .expect("four corners")
+}
+
+/// The legend's size as fractions of the plot: its longest label and a
+/// line a series, at the legend's 16-pixel text.
+fn legend_size<'a>(labels: impl IntoIterator<Item = &'a str>) -> (f64, f64) {
+    let (mut widest, mut n) = (0.0f32, 0);
+    for l in labels {
+        widest = widest.max(crate::text::width(l, 16.0));
+        n += 1;
+    }
+    let (plot_w, plot_h) = (f64::from(SIZE.0) - 110.0, f64::from(SIZE.1) - 120.0);
+    (
+        (f64::from(widest) + 50.0) / plot_w,
+        (f64::from(n) * 20.0 + 16.0) / plot_h,
+    )
+}
+
 fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
         (lo.min(v), hi.max(v))
@@ -202,7 +257,22 @@ pub fn error_vs_time(points: &[&Point], title: &str, path: &Path) -> Result<()> 
             .label(format!("exact (error below {FLOOR}), drawn at {FLOOR}"))
             .legend(|(x, y)| TriangleMarker::new((x + 10, y), 7, BLACK.filled()));
     }
-    legend(&mut chart, SeriesLabelPosition::UpperRight).map_err(e)?;
+    let plotted: Vec<(f64, f64)> = points
+        .iter()
+        .map(|p| (p.gpu_ms, p.mean_abs.max(FLOOR)))
+        .collect();
+    let exact_label = format!("exact (error below {FLOOR}), drawn at {FLOOR}");
+    let size = legend_size(
+        methods
+            .iter()
+            .map(String::as_str)
+            .chain(["Pareto front", exact_label.as_str()]),
+    );
+    legend(
+        &mut chart,
+        quiet_corner(&plotted, (x0, x1), (y0, y1), true, size),
+    )
+    .map_err(e)?;
     root.present().map_err(e)?;
     Ok(())
 }
@@ -266,7 +336,13 @@ pub fn scaling(
                     .draw_series(s.iter().map(|&p| Circle::new(p, 5, c.filled())))
                     .map_err(e)?;
             }
-            legend(&mut chart, SeriesLabelPosition::UpperLeft).map_err(e)?;
+            let plotted: Vec<(f64, f64)> = points.iter().map(|p| (x(p), p.gpu_ms)).collect();
+            let size = legend_size(names.iter().map(String::as_str));
+            legend(
+                &mut chart,
+                quiet_corner(&plotted, (x0, x1), (y0, y1), log_x, size),
+            )
+            .map_err(e)?;
         }};
     }
     let builder = || {
@@ -423,6 +499,23 @@ mod tests {
         assert_eq!(labels, ["0.002", "0.05", "1", "20", "500", "1e6"]);
         let counts: Vec<String> = [1.0, 1.5, 4.0, 16.0].iter().map(count_label).collect();
         assert_eq!(counts, ["1", "", "4", "16"]);
+    }
+
+    /// The legend goes where the points are not.
+    #[test]
+    fn the_legend_takes_the_quietest_corner() {
+        let falling = [(0.2, 10.0), (0.5, 2.0), (3.0, 0.01), (4.0, 0.002)];
+        let corner = quiet_corner(&falling, (0.1, 5.0), (0.001, 20.0), true, (0.4, 0.4));
+        assert!(
+            matches!(corner, SeriesLabelPosition::UpperRight),
+            "falling points: upper right"
+        );
+        let rising = [(0.2, 0.002), (0.5, 0.01), (3.0, 2.0), (4.0, 10.0)];
+        let corner = quiet_corner(&rising, (0.1, 5.0), (0.001, 20.0), true, (0.4, 0.4));
+        assert!(
+            matches!(corner, SeriesLabelPosition::UpperLeft),
+            "rising points: upper left"
+        );
     }
 
     fn point(shading: &str, segments: u32, mean_abs: f64) -> Point {
