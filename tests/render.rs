@@ -468,8 +468,10 @@ fn welding_merges_coincident_vertices_before_smooth_normals() {
     let (n, lean) = built("weld_tolerance = 1e-5\n");
     assert_eq!(n, 8);
     assert!(lean > 0.94, "{lean}");
-    // Exactly (the default), the nudged face stays apart.
+    // Exactly (the default), the nudged face stays apart; so it does with a
+    // tolerance too small to grid the coordinates (no saturated cells).
     assert_eq!(built("").0, 12);
+    assert_eq!(built("weld_tolerance = 1e-300\n").0, 12);
     let bad = shadelab::Scene::parse(
         &dir.join("s.toml"),
         "[[object]]\nmesh = \"cube.obj\"\nweld_tolerance = -1.0\n",

@@ -174,8 +174,12 @@ fn build_within(object: &Object, used: u64, limit: u64, objs: &mut ObjCache) -> 
 /// are dropped, since merged corners have no one normal of their own.
 pub fn weld(g: Geometry, tolerance: f64) -> Geometry {
     let key = |p: DVec3| -> [i64; 3] {
-        if tolerance > 0.0 {
-            (p / tolerance).round().to_array().map(|v| v as i64)
+        let cell = (p / tolerance).round();
+        // Grid cells while they count exactly (a tolerance too small for
+        // the coordinates would saturate them and merge distinct points);
+        // identical positions otherwise.
+        if tolerance > 0.0 && cell.abs().max_element() < 1e15 {
+            cell.to_array().map(|v| v as i64)
         } else {
             // +0.0 and -0.0 are one position.
             (p + DVec3::ZERO).to_array().map(|v| v.to_bits() as i64)
