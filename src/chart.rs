@@ -521,24 +521,11 @@ mod tests {
     fn point(shading: &str, segments: u32, mean_abs: f64) -> Point {
         Point {
             sweep: "tessellation".into(),
-            scene: "sphere".into(),
-            material: "m".into(),
             shading: shading.into(),
             model: "phong".into(),
             segments,
-            subdivide: 0,
-            lights: 1,
-            specialized: true,
-            width: 8,
-            height: 8,
-            triangles: 0,
-            gpu_ms: 1.0,
-            wall_ms: 1.0,
             mean_abs,
-            p99: 0.0,
-            max_abs: 0.0,
-            flip_mean: 0.0,
-            pixels_compared: 1,
+            ..Point::sample()
         }
     }
 

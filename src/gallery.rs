@@ -243,9 +243,31 @@ pub struct Layout {
     pub heading: u32,
     pub cells: Vec<Cell>,
     pub columns: Vec<Variant>,
+}
+
+impl Layout {
     /// The width of one material's block: its variants side by side (the
     /// cell width without `--compare`).
-    pub block: u32,
+    pub fn block(&self) -> u32 {
+        self.cell * self.columns.len() as u32
+    }
+}
+
+/// Material blocks a row. With --compare, the materials keep their grid
+/// (`columns` blocks a row, or as many as there are materials) and each
+/// block holds the material's variants side by side, so the image stays
+/// compact however many materials there are; without, a block is a cell.
+pub fn blocks_per_row(o: &Options) -> u32 {
+    if o.compare.is_some() {
+        o.columns.min(o.materials.len() as u32).max(1)
+    } else {
+        o.columns
+    }
+}
+
+/// Cells a row: every block's variants.
+pub fn cells_per_row(o: &Options) -> u32 {
+    blocks_per_row(o) * variants(o).len() as u32
 }
 
 pub fn layout(o: &Options) -> Result<Layout> {
@@ -258,22 +280,9 @@ pub fn layout(o: &Options) -> Result<Layout> {
         return Err(Error::Usage("--columns must be at least 1".into()));
     }
     let variants = variants(o);
-    // With --compare, the materials keep their grid (`columns` blocks a
-    // row) and each block holds the material's variants side by side, so
-    // the image stays compact however many materials there are.
-    let per_block = if o.compare.is_some() {
-        variants.len() as u32
-    } else {
-        1
-    };
-    // A comparison of a few materials uses as many blocks as it has.
-    let blocks = if o.compare.is_some() {
-        o.columns.min(o.materials.len() as u32).max(1)
-    } else {
-        o.columns
-    };
-    let block = o.width / blocks;
-    let cell = block / per_block;
+    let per_block = variants.len() as u32;
+    let blocks = blocks_per_row(o);
+    let cell = o.width / (blocks * per_block);
     if cell < 16 {
         return Err(Error::Usage(format!(
             "cells of {cell} pixels are too small: give a larger --width or --cell, or fewer --columns"
@@ -313,7 +322,6 @@ pub fn layout(o: &Options) -> Result<Layout> {
         heading,
         cells,
         columns: variants,
-        block,
     })
 }
 
@@ -425,7 +433,7 @@ pub fn render(renderer: &mut Renderer, o: &Options) -> Result<(RenderedImage, La
         // inside it: shrunk, then abbreviated.
         for cell in layout.cells.iter().step_by(per_block) {
             let [x, y, _, h] = cell.viewport.map(|v| v as f32);
-            let block = layout.block as f32;
+            let block = layout.block() as f32;
             let centre = x + block / 2.0;
             let m = &o.materials[cell.index].1;
             let room = block * 0.94;
@@ -487,7 +495,7 @@ mod tests {
     }
 
     #[test]
-    fn comparisons_are_one_row_per_material() {
+    fn comparisons_give_each_material_a_block_of_its_variants() {
         let o = Options {
             materials: named_materials("ruby, gold").unwrap(),
             compare: Some(Axis::Light),

@@ -200,11 +200,12 @@ pub fn resolve(scene: &mut Scene) -> Vec<Choice> {
 pub fn apply(scene: &mut Scene, tolerance: f64, all: bool) -> Vec<Choice> {
     let budget = tolerance * 255.0;
     let mut choices = Vec::new();
+    let mut levels = LevelCache::new();
     for i in 0..scene.objects.len() {
         if !(all || scene.objects[i].auto_quality) {
             continue;
         }
-        let choice = choose(scene, i, budget);
+        let choice = choose(scene, i, budget, &mut levels);
         let o = &mut scene.objects[i];
         o.shading = choice.shading;
         o.surface = choice.surface;
@@ -222,7 +223,7 @@ pub fn apply(scene: &mut Scene, tolerance: f64, all: bool) -> Vec<Choice> {
     choices
 }
 
-fn choose(scene: &Scene, i: usize, budget: f64) -> Choice {
+fn choose(scene: &Scene, i: usize, budget: f64, levels: &mut LevelCache) -> Choice {
     let o = &scene.objects[i];
     match o.mesh {
         MeshSource::Sphere { .. } => {
@@ -315,7 +316,9 @@ fn choose(scene: &Scene, i: usize, budget: f64) -> Choice {
             ..no_model(i, o)
         }
         .because("a plane is exact under Phong shading with no subdivision"),
-        MeshSource::Obj { .. } => choose_level(scene, i, budget).unwrap_or_else(|| no_model(i, o)),
+        MeshSource::Obj { .. } => {
+            choose_level(scene, i, budget, levels).unwrap_or_else(|| no_model(i, o))
+        }
         _ => no_model(i, o),
     }
 }
@@ -345,6 +348,10 @@ const LEVEL_MAX_SHIFT_PX: f64 = 0.5;
 /// The levels tried: the full mesh's triangles divided by these.
 const LEVEL_DIVISORS: [usize; 8] = [1, 2, 4, 8, 16, 32, 64, 128];
 
+/// Each mesh's levels (`mesh::lod::levels`), by `mesh::build_key`; `None`
+/// where the mesh cannot be built.
+type LevelCache = std::collections::HashMap<String, Option<std::rc::Rc<mesh::lod::Levels>>>;
+
 /// `mesh::lod::sphere_turn_p99` of each calibrated sphere, computed once.
 fn calibration_turns() -> &'static [f64; CALIBRATION_SEGMENTS.len()] {
     static TURNS: std::sync::OnceLock<[f64; CALIBRATION_SEGMENTS.len()]> =
@@ -360,38 +367,38 @@ fn calibration_turns() -> &'static [f64; CALIBRATION_SEGMENTS.len()] {
 /// budget wins. `None` (no model) when the mesh cannot be built here (the
 /// mesh stage reports why) or even the full mesh is too coarse for the
 /// calibration.
-fn choose_level(scene: &Scene, i: usize, budget: f64) -> Option<Choice> {
+fn choose_level(scene: &Scene, i: usize, budget: f64, cache: &mut LevelCache) -> Option<Choice> {
     let o = &scene.objects[i];
+    // The levels depend on the mesh alone: judged once per mesh, however
+    // many objects draw it (issue 13's grid draws one file 24 times).
     let mut smooth = o.clone();
     smooth.shading = Shading::Phong;
-    let full = mesh::build(&smooth).ok()?;
-    let full_triangles = full.triangle_count();
+    smooth.simplify = None;
+    let key = mesh::build_key(&smooth)?;
+    let levels = cache
+        .entry(key)
+        .or_insert_with(|| {
+            mesh::build(&smooth)
+                .ok()
+                .map(|full| std::rc::Rc::new(mesh::lod::levels(&full, &LEVEL_DIVISORS)))
+        })
+        .clone()?;
+    let full_triangles = levels.full_triangles;
     let px_per_unit = pixels_per_unit(scene, o);
-    let radius_px = mesh::lod::bound_radius(&full) * px_per_unit;
+    let radius_px = levels.radius * px_per_unit;
     let pixels = std::f64::consts::PI * radius_px * radius_px;
     let shininess = o.material.shininess;
     // (cost, method, triangles, error, the target simplified towards)
     let mut best: Option<(f64, Shading, usize, f64, Option<usize>)> = None;
     let mut tried = Vec::new();
-    let mut previous = usize::MAX;
-    for divisor in LEVEL_DIVISORS {
-        let target = (divisor > 1).then_some(full_triangles / divisor);
-        let (level, shift) = match target {
-            None => (full.clone(), 0.0),
-            Some(t) => mesh::lod::simplify(&full, t),
-        };
-        let triangles = level.triangle_count();
-        if triangles == 0 || triangles >= previous {
-            break; // the simplifier can go no further
-        }
-        previous = triangles;
-        let shift_px = shift * px_per_unit;
-        let turn = mesh::lod::normal_turn_p99(&level);
+    for level in &levels.levels {
+        let triangles = level.triangles;
+        let shift_px = level.shift * px_per_unit;
         let segments = CALIBRATION_SEGMENTS
             .iter()
             .zip(calibration_turns())
             .rev()
-            .find(|&(_, &sphere_turn)| sphere_turn >= turn)
+            .find(|&(_, &sphere_turn)| sphere_turn >= level.turn)
             .map(|(&n, _)| n);
         let Some(segments) = segments.filter(|_| shift_px <= LEVEL_MAX_SHIFT_PX) else {
             tried.push(format!(
@@ -406,7 +413,7 @@ fn choose_level(scene: &Scene, i: usize, budget: f64) -> Option<Choice> {
             }
             let cost = triangles as f64 * TRIANGLE_MS + pixels * pixel_ms(shading);
             if best.is_none_or(|b| cost < b.0) {
-                best = Some((cost, shading, triangles, error, target));
+                best = Some((cost, shading, triangles, error, level.target));
             }
         }
         tried.push(format!(

@@ -58,6 +58,32 @@ pub struct Point {
 }
 
 impl Point {
+    /// A point of no sweep, 1 ms and error 0, for tests to change.
+    #[cfg(test)]
+    pub(crate) fn sample() -> Point {
+        Point {
+            sweep: String::new(),
+            scene: String::new(),
+            material: String::new(),
+            shading: String::new(),
+            model: String::new(),
+            segments: 0,
+            subdivide: 0,
+            lights: 1,
+            specialized: true,
+            width: 1,
+            height: 1,
+            triangles: 0,
+            gpu_ms: 1.0,
+            wall_ms: 1.0,
+            mean_abs: 0.0,
+            p99: 0.0,
+            max_abs: 0.0,
+            flip_mean: 0.0,
+            pixels_compared: 1,
+        }
+    }
+
     /// "Phong shading, Blinn-Phong": one series in the charts.
     pub fn method(&self) -> String {
         format!("{} / {}", self.shading, self.model)
@@ -380,25 +406,10 @@ mod tests {
 
     fn point(gpu_ms: f64, mean_abs: f64) -> Point {
         Point {
-            sweep: String::new(),
-            scene: String::new(),
-            material: String::new(),
-            shading: String::new(),
-            model: String::new(),
-            segments: 0,
-            subdivide: 0,
-            lights: 1,
-            specialized: true,
-            width: 1,
-            height: 1,
-            triangles: 0,
             gpu_ms,
             wall_ms: gpu_ms,
             mean_abs,
-            p99: 0.0,
-            max_abs: 0.0,
-            flip_mean: 0.0,
-            pixels_compared: 1,
+            ..Point::sample()
         }
     }
 

@@ -449,7 +449,7 @@ fn comparisons_keep_the_material_grid() {
         let rows: std::collections::BTreeSet<u32> =
             layout.cells.iter().map(|c| c.viewport[1]).collect();
         assert_eq!(rows.len(), 4, "{axis:?}: four rows of blocks");
-        assert_eq!(layout.block, layout.cell * variants as u32);
+        assert_eq!(layout.block(), layout.cell * variants as u32);
         assert!(
             layout.height <= 2 * layout.width,
             "{axis:?}: {}x{}",

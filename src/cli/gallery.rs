@@ -94,35 +94,13 @@ impl Args {
             Some(m) if is_material_file(m) => material_file::load(m.as_ref())?,
             Some(list) => gallery::named_materials(list)?,
         };
-        // Cells a row: `columns`, or with --compare every block of the grid
-        // (as many as there are materials, at most `columns`) times its variants.
-        let variants = match self.compare {
-            Some(Axis::Model) => 2,
-            Some(Axis::Depth) => 4,
-            Some(_) => 3,
-            None => 1,
-        };
-        let variant_count = match self.compare {
-            Some(_) => variants * columns.min(materials.len().max(1) as u32),
-            None => columns,
-        };
-        Ok(gallery::Options {
+        let mut options = gallery::Options {
             materials,
             shading: self.shading.unwrap_or(Shading::Phong),
             model: self.model.unwrap_or(SpecularModel::BlinnPhong),
             light: self.light.unwrap_or(LightType::Point),
             light_position: self.light_position,
-            width: match self.cell {
-                None => self.width,
-                Some(c) => c
-                    .checked_mul(variant_count)
-                    .filter(|w| *w <= MAX_IMAGE_SIDE)
-                    .ok_or_else(|| {
-                        Error::Usage(format!(
-                            "--cell {c}: {variant_count} cells a row make an image wider than {MAX_IMAGE_SIDE} pixels"
-                        ))
-                    })?,
-            },
+            width: self.width,
             columns,
             background: self.background,
             labels: !self.no_labels,
@@ -131,7 +109,19 @@ impl Args {
             dither: self.dither,
             samples: self.samples,
             ..gallery::Options::default()
-        })
+        };
+        if let Some(c) = self.cell {
+            let per_row = gallery::cells_per_row(&options);
+            options.width = c
+                .checked_mul(per_row)
+                .filter(|w| *w <= MAX_IMAGE_SIDE)
+                .ok_or_else(|| {
+                    Error::Usage(format!(
+                        "--cell {c}: {per_row} cells a row make an image wider than {MAX_IMAGE_SIDE} pixels"
+                    ))
+                })?;
+        }
+        Ok(options)
     }
 }
 

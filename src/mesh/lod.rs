@@ -8,11 +8,10 @@ use glam::DVec3;
 
 use crate::mesh::Mesh;
 
-/// `mesh` simplified towards `target` triangles, keeping a subset of its
-/// vertices with their normals; and the most any point moved, in object
-/// units (meshoptimizer's absolute error). The vertex buffer is unchanged
-/// (vertex-cache ordering drops the unused vertices).
-pub fn simplify(mesh: &Mesh, target: usize) -> (Mesh, f64) {
+/// The indices of `mesh` simplified towards `target` triangles (a subset of
+/// its vertices), and the most any point moved, in object units
+/// (meshoptimizer's absolute error).
+fn simplified(mesh: &Mesh, target: usize) -> (Vec<u32>, f64) {
     let positions: Vec<[f32; 3]> = mesh
         .positions
         .iter()
@@ -27,32 +26,83 @@ pub fn simplify(mesh: &Mesh, target: usize) -> (Mesh, f64) {
         meshopt::SimplifyOptions::ErrorAbsolute,
         Some(&mut error),
     );
-    let simplified = Mesh {
+    (indices, f64::from(error))
+}
+
+/// `mesh` simplified towards `target` triangles, keeping a subset of its
+/// vertices with their normals. The vertex buffer is unchanged
+/// (vertex-cache ordering drops the unused vertices).
+pub fn simplify(mesh: &Mesh, target: usize) -> Mesh {
+    let (indices, _) = simplified(mesh, target);
+    let closed = crate::mesh::closed::closed_and_outward(&mesh.positions, &indices);
+    Mesh {
         positions: mesh.positions.clone(),
         normals: mesh.normals.clone(),
         indices,
-        closed: false,
-    };
-    let closed =
-        crate::mesh::closed::closed_and_outward(&simplified.positions, &simplified.indices);
-    (
-        Mesh {
-            closed,
-            ..simplified
-        },
-        f64::from(error),
-    )
+        closed,
+    }
+}
+
+/// One level of detail of a mesh, as the quality pass judges it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Level {
+    /// The target it was simplified towards (`Object::simplify`); `None`
+    /// for the full mesh.
+    pub target: Option<usize>,
+    pub triangles: usize,
+    /// The most any point moved, in object units.
+    pub shift: f64,
+    /// `normal_turn_p99` of the level.
+    pub turn: f64,
+}
+
+/// A mesh's levels: the full mesh, then simplified towards its triangles
+/// divided by each of `divisors` (after the first, 1), until the simplifier
+/// can go no further; with the full mesh's triangles and bound radius.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Levels {
+    pub full_triangles: usize,
+    pub radius: f64,
+    pub levels: Vec<Level>,
+}
+
+pub fn levels(full: &Mesh, divisors: &[usize]) -> Levels {
+    let full_triangles = full.triangle_count();
+    let mut levels = Vec::new();
+    let mut previous = usize::MAX;
+    for &divisor in divisors {
+        let target = (divisor > 1).then_some(full_triangles / divisor);
+        let (indices, shift) = match target {
+            None => (full.indices.clone(), 0.0),
+            Some(t) => simplified(full, t),
+        };
+        let triangles = indices.len() / 3;
+        if triangles == 0 || triangles >= previous {
+            break; // the simplifier can go no further
+        }
+        previous = triangles;
+        levels.push(Level {
+            target,
+            triangles,
+            shift,
+            turn: normal_turn_p99(&full.normals, &indices),
+        });
+    }
+    Levels {
+        full_triangles,
+        radius: bound_radius(full),
+        levels,
+    }
 }
 
 /// The 99th percentile, over the mesh's edges, of the angle in radians
 /// between the normals at an edge's two ends. A UV sphere of N segments
 /// turns 2 pi / N along every edge.
-pub fn normal_turn_p99(mesh: &Mesh) -> f64 {
-    let mut turns: Vec<f64> = mesh
-        .indices
+pub fn normal_turn_p99(normals: &[DVec3], indices: &[u32]) -> f64 {
+    let mut turns: Vec<f64> = indices
         .chunks_exact(3)
         .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])])
-        .map(|(a, b)| angle(mesh.normals[a as usize], mesh.normals[b as usize]))
+        .map(|(a, b)| angle(normals[a as usize], normals[b as usize]))
         .collect();
     if turns.is_empty() {
         return 0.0;
@@ -80,10 +130,6 @@ pub fn bound_radius(mesh: &Mesh) -> f64 {
 /// edges turn about sqrt 2 times 2 pi / N), to compare a level with.
 pub fn sphere_turn_p99(segments: u32) -> f64 {
     let g = crate::mesh::primitives::sphere(segments);
-    normal_turn_p99(&Mesh {
-        normals: g.file_normals.unwrap_or_else(|| g.positions.clone()),
-        positions: g.positions,
-        indices: g.indices,
-        closed: true,
-    })
+    let normals = g.file_normals.unwrap_or_else(|| g.positions.clone());
+    normal_turn_p99(&normals, &g.indices)
 }

@@ -163,7 +163,7 @@ fn build_within(object: &Object, used: u64, limit: u64, objs: &mut ObjCache) -> 
     // The level `quality = "auto"` chose: the full mesh's normals at the
     // vertices kept, so shading is as close to the full mesh's as it can be.
     Ok(match object.simplify {
-        Some(target) if target < mesh.triangle_count() => lod::simplify(&mesh, target).0,
+        Some(target) if target < mesh.triangle_count() => lod::simplify(&mesh, target),
         _ => mesh,
     })
 }
@@ -201,6 +201,26 @@ pub fn weld(g: Geometry, tolerance: f64) -> Geometry {
         positions,
         indices: g.indices.iter().map(|&i| remap[i as usize]).collect(),
         file_normals: None,
+    }
+}
+
+/// What makes two objects' meshes the same, for a mesh file (a file is
+/// read, welded, subdivided, given normals and simplified the same way for
+/// every object that draws it so): `None` for built-in primitives, which
+/// are cheap to build again.
+pub fn build_key(o: &Object) -> Option<String> {
+    match &o.mesh {
+        MeshSource::Obj { path } if o.surface == Surface::Mesh => Some(format!(
+            "{}|{}|{:?}|{:?}|{:?}|{}|{:?}",
+            path.display(),
+            o.subdivide,
+            o.normals,
+            o.weld,
+            o.weld_tolerance.to_bits(),
+            o.shading == Shading::Flat,
+            o.simplify
+        )),
+        _ => None,
     }
 }
 
@@ -330,14 +350,30 @@ pub fn build_all_as(scene: &Scene, order: Order) -> Result<Vec<Mesh>> {
         }
     }
     let mut used = 0;
-    let mut meshes = Vec::with_capacity(scene.objects.len());
+    let mut meshes: Vec<Mesh> = Vec::with_capacity(scene.objects.len());
     let mut objs = ObjCache::new();
+    // A mesh file drawn by several objects the same way is built (and
+    // simplified, and ordered) once; each object still counts its triangles.
+    // (the first object's mesh, the file's own triangles, for the budget)
+    let mut built: HashMap<String, (usize, u64)> = HashMap::new();
     for o in &scene.objects {
+        let key = build_key(o);
+        if let Some(&(first, source)) = key.as_ref().and_then(|k| built.get(k)) {
+            budget::check(o, budget::subdivided(source, o.subdivide), used, limit)?;
+            let mesh = meshes[first].clone();
+            used += mesh.triangle_count() as u64;
+            meshes.push(mesh);
+            continue;
+        }
         let mut mesh = build_within(o, used, limit, &mut objs)?;
         if order == Order::VertexCache {
             order_for_vertex_cache(&mut mesh);
         }
         used += mesh.triangle_count() as u64;
+        if let (Some(k), MeshSource::Obj { path }) = (key, &o.mesh) {
+            let source = (objs[path].0.indices.len() / 3) as u64;
+            built.insert(k, (meshes.len(), source));
+        }
         meshes.push(mesh);
     }
     Ok(meshes)
