@@ -10,6 +10,9 @@
 //! are interleaved so machine noise falls on all alike. Run with
 //! `cargo bench --bench bars` (FRAMES=N to change the count).
 
+#[path = "frames.rs"]
+mod frames;
+
 use std::path::Path;
 
 use shadelab::scene::Shading;
@@ -17,10 +20,7 @@ use shadelab::{bench, mesh, Renderer, RendererOptions, Scene};
 
 fn main() {
     shadelab::keep_large_allocations();
-    let frames: usize = std::env::var("FRAMES")
-        .ok()
-        .and_then(|f| f.parse().ok())
-        .unwrap_or(20);
+    let frames = frames::from_env();
     let base = Scene::load(Path::new("scenes/materials-grid.toml")).expect("the bundled scene");
     let variant = |shading: Option<Shading>, segments: Option<u32>, auto: bool| {
         let mut s = base.clone();

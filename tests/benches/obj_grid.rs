@@ -12,6 +12,9 @@
 //!
 //! `cargo bench --bench obj_grid` (FRAMES=N to change the count).
 
+#[path = "frames.rs"]
+mod frames;
+
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -112,7 +115,8 @@ fn peer_frame(dir: &Path, obj: &str, shading: &str) -> String {
     )
 }
 
-const FRAMES: [(&str, &str); 3] = [
+/// Issue 13's three frames: (mesh file, shading).
+const GRID_FRAMES: [(&str, &str); 3] = [
     ("uv64.obj", "gouraud"),
     ("uv64.obj", "phong"),
     ("uv256.obj", "gouraud"),
@@ -120,10 +124,7 @@ const FRAMES: [(&str, &str); 3] = [
 
 fn main() {
     shadelab::keep_large_allocations();
-    let frames: usize = std::env::var("FRAMES")
-        .ok()
-        .and_then(|f| f.parse().ok())
-        .unwrap_or(20);
+    let frames = frames::from_env();
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("obj-grid");
     std::fs::create_dir_all(&dir).unwrap();
     for segments in [64, 256] {
@@ -142,7 +143,7 @@ fn main() {
             let name = format!("uv{segments}.obj");
             std::fs::copy(dir.join(&name), out.join(&name)).unwrap();
         }
-        for (obj, shading) in FRAMES {
+        for (obj, shading) in GRID_FRAMES {
             let stem = format!("{}-{shading}", obj.trim_end_matches(".obj"));
             std::fs::write(out.join(format!("{stem}.toml")), grid_text(obj, shading)).unwrap();
             let frame = peer_frame(&std::fs::canonicalize(out).unwrap(), obj, shading);
@@ -180,7 +181,7 @@ fn main() {
         "floor",
         "over floor"
     );
-    for (obj, shading) in FRAMES {
+    for (obj, shading) in GRID_FRAMES {
         let auto = grid_scene(&dir, obj, shading);
         let mut floor = auto.clone();
         floor.lighting.floor = true;
