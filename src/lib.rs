@@ -78,7 +78,7 @@ pub fn devices(validation: Validation) -> Result<(Vec<DeviceInfo>, Option<usize>
 /// builds its meshes and renders it with a new renderer.
 pub fn render_file(path: &Path, options: &RendererOptions) -> Result<RenderedImage> {
     let mut scene = Scene::load(path)?;
-    quality::resolve(&mut scene);
+    quality::resolve(&mut scene)?;
     let meshes = mesh::build_all(&scene)?;
     Renderer::new(options)?.render(&scene, &meshes)
 }

@@ -22,7 +22,10 @@ pub fn load(path: &Path) -> Result<Vec<(String, Material)>> {
         .as_deref()
     {
         Some("toml") => parse_toml(path, &text),
-        Some("mtl") => parse_mtl(path, &text),
+        Some("mtl") => {
+            check_mtl(path, &text)?;
+            parse_mtl(path, &text)
+        }
         _ => Err(Error::Usage(format!(
             "{}: a materials file must be .toml or .mtl",
             path.display()
@@ -62,7 +65,10 @@ fn parse_toml(path: &Path, text: &str) -> Result<Vec<(String, Material)>> {
 }
 
 /// MTL colour statements (Ka, Kd, Ks, Ke) take three numbers, Ns one.
-fn check_mtl(path: &Path, text: &str) -> Result<()> {
+/// Returns the other keywords (`map_Kd`, `d`, `illum`, ...), which are not
+/// used, each once in order of first appearance.
+fn check_mtl(path: &Path, text: &str) -> Result<Vec<String>> {
+    let mut ignored: Vec<String> = Vec::new();
     let mut offset = 0;
     let mut in_material = false;
     for line in text.split_inclusive('\n') {
@@ -124,14 +130,29 @@ fn check_mtl(path: &Path, text: &str) -> Result<()> {
                     }
                 }
             }
-            _ => {}
+            other => {
+                if !ignored.iter().any(|k| k == other) {
+                    ignored.push(other.to_string());
+                }
+            }
         }
     }
-    Ok(())
+    Ok(ignored)
 }
 
+/// An MTL file's materials in file order, and the keywords it has that are
+/// not used (a caller warns of them).
+pub type Mtl = (Vec<(String, Material)>, Vec<String>);
+
+/// Reads an MTL file (`Mtl`).
+pub fn load_mtl(path: &Path) -> Result<Mtl> {
+    let text = crate::input::read_text(path, "material", crate::input::MAX_MATERIAL_BYTES)?;
+    let ignored = check_mtl(path, &text)?;
+    Ok((parse_mtl(path, &text)?, ignored))
+}
+
+/// Reads MTL text that `check_mtl` has passed.
 fn parse_mtl(path: &Path, text: &str) -> Result<Vec<(String, Material)>> {
-    check_mtl(path, text)?;
     let (materials, _) = tobj::load_mtl_buf(&mut std::io::BufReader::new(text.as_bytes()))
         .map_err(|e| Error::input(FileLoc::file(path), format!("cannot read MTL: {e}")))?;
     if materials.is_empty() {

@@ -178,12 +178,14 @@ impl fmt::Display for Choice {
     }
 }
 
-/// The pass a command runs on a parsed scene: first the framing (`[camera]
-/// fit` or `--fit` places the camera around the objects, so sizes on screen
-/// are known), then the quality choice for every object marked `quality =
-/// "auto"` (or given `--tolerance`) within the scene's tolerance, applied,
-/// with what it chose and why.
-pub fn resolve(scene: &mut Scene) -> Vec<Choice> {
+/// The pass a command runs on a parsed scene: first mesh files' own
+/// materials (an object per material, `mesh::split_by_file_material`), then
+/// the framing (`[camera] fit` or `--fit` places the camera around the
+/// objects, so sizes on screen are known), then the quality choice for
+/// every object marked `quality = "auto"` (or given `--tolerance`) within
+/// the scene's tolerance, applied, with what it chose and why.
+pub fn resolve(scene: &mut Scene) -> crate::error::Result<Vec<Choice>> {
+    mesh::split_by_file_material(scene)?;
     if scene.fit_camera {
         // A mesh that cannot be built is reported when the command builds
         // the meshes it draws; the camera is then left as it is.
@@ -192,7 +194,7 @@ pub fn resolve(scene: &mut Scene) -> Vec<Choice> {
         }
     }
     let tolerance = scene.lighting.tolerance;
-    apply(scene, tolerance, false)
+    Ok(apply(scene, tolerance, false))
 }
 
 /// Chooses shading and tessellation for every object marked auto (or all,
@@ -316,7 +318,7 @@ fn choose(scene: &Scene, i: usize, budget: f64, levels: &mut LevelCache) -> Choi
             ..no_model(i, o)
         }
         .because("a plane is exact under Phong shading with no subdivision"),
-        MeshSource::Obj { .. } => {
+        MeshSource::File { .. } => {
             choose_level(scene, i, budget, levels).unwrap_or_else(|| no_model(i, o))
         }
         _ => no_model(i, o),

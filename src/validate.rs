@@ -145,9 +145,9 @@ pub fn run(
         rows.push(row);
     };
     for path in paths {
-        let scene = Scene::load(path).map(|mut scene| {
-            crate::quality::resolve(&mut scene);
-            scene
+        let scene = Scene::load(path).and_then(|mut scene| {
+            crate::quality::resolve(&mut scene)?;
+            Ok(scene)
         });
         let scene = match scene {
             Ok(scene) => scene,

@@ -74,7 +74,9 @@ proptest! {
     fn scene_text_parses_or_fails_at_a_place(text in mutated_scene()) {
         match Scene::parse(Path::new("fuzz.toml"), &text) {
             Ok(mut scene) => {
-                quality::resolve(&mut scene);
+                if let Err(e) = quality::resolve(&mut scene) {
+                    assert_located(&e, "fuzz.toml");
+                }
                 // Built-in meshes only: the budget bounds what building costs.
                 if scene.objects.iter().all(|o| mesh::budget::source_triangles(o).is_some()) {
                     if let Err(e) = mesh::build_all(&scene) {

@@ -289,7 +289,7 @@ fn quality_auto_simplifies_a_dense_mesh_within_the_tolerance() {
         let full = shadelab::Scene::parse(&dir.join("s.toml"), &text).unwrap();
         let mut auto = full.clone();
         auto.objects[0].auto_quality = true;
-        let choices = shadelab::quality::resolve(&mut auto);
+        let choices = shadelab::quality::resolve(&mut auto).unwrap();
         let (level, all) = choices[0].triangles.expect("a level was chosen");
         assert!(level * 4 <= all, "{}", choices[0]);
         let mut full = full;
@@ -315,7 +315,7 @@ fn quality_auto_simplifies_a_dense_mesh_within_the_tolerance() {
 
     let text = "[[object]]\nmesh = \"ico.obj\"\nquality = \"auto\"\n";
     let mut coarse = shadelab::Scene::parse(&dir.join("c.toml"), text).unwrap();
-    let choice = shadelab::quality::resolve(&mut coarse).remove(0);
+    let choice = shadelab::quality::resolve(&mut coarse).unwrap().remove(0);
     assert_eq!(choice.triangles, None, "{choice}");
     assert_eq!(coarse.objects[0].simplify, None);
 }

@@ -133,7 +133,7 @@ fn auto_quality_meets_its_tolerance_with_less_than_brute_tessellation() {
     auto.set_size(Some(512), Some(512)).unwrap();
     let mut brute = auto.clone();
     auto.set_auto_quality(1.0 / 255.0).unwrap();
-    for c in &shadelab::quality::resolve(&mut auto) {
+    for c in &shadelab::quality::resolve(&mut auto).unwrap() {
         eprintln!("{c}");
     }
     let (a, a_tris) = measure(&mut r, &auto);

@@ -320,7 +320,10 @@ impl Overrides {
             scene.set_auto_quality(t)?;
         }
         scene.set_view(&self.view.view())?;
-        let choices = shadelab::quality::resolve(&mut scene);
+        let choices = shadelab::quality::resolve(&mut scene)?;
+        for w in &scene.warnings {
+            eprintln!("warning: {w}");
+        }
         if self.explain {
             if choices.is_empty() {
                 eprintln!("quality: no object is auto (set quality = \"auto\" or --tolerance)");
@@ -377,7 +380,7 @@ pub fn mesh_files(scene: &Scene) -> Vec<&Path> {
         .objects
         .iter()
         .filter_map(|o| match &o.mesh {
-            shadelab::scene::MeshSource::Obj { path } => Some(path.as_path()),
+            shadelab::scene::MeshSource::File { path, .. } => Some(path.as_path()),
             _ => None,
         })
         .collect()

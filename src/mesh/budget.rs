@@ -46,7 +46,7 @@ pub fn source_triangles(object: &Object) -> Option<u64> {
         }
         MeshSource::Plane { subdivisions } => 2 * u64::from(subdivisions.max(1)).pow(2),
         MeshSource::Cube => 12,
-        MeshSource::Obj { .. } => return None,
+        MeshSource::File { .. } => return None,
     })
 }
 

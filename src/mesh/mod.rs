@@ -1,4 +1,4 @@
-//! Meshes: built-in primitives and OBJ files become indexed triangles in
+//! Meshes: built-in primitives and mesh files (OBJ, PLY, STL, glTF) become indexed triangles in
 //! object space, are subdivided on request, and get vertex normals as the
 //! lecture derives them ("Vertex Normal Derivation"). Everything is f64 so the
 //! CPU reference uses exactly the triangles the GPU draws; the renderer
@@ -7,9 +7,13 @@
 pub mod budget;
 pub mod closed;
 mod facing;
+pub mod file;
+mod gltf;
 pub mod lod;
 mod obj;
+mod ply;
 mod primitives;
+mod stl;
 
 use std::collections::HashMap;
 
@@ -18,7 +22,8 @@ use glam::DVec3;
 use crate::error::Result;
 pub use facing::front_facing;
 
-use crate::scene::{Cull, MeshSource, Normals, Object, Scene, Shading, Surface};
+use crate::scene::{Cull, MeshFormat, MeshSource, Normals, Object, Scene, Shading, Surface};
+use std::path::Path;
 
 /// Indexed triangles with one normal per vertex, counter-clockwise seen from
 /// the side the normals point to.
@@ -43,12 +48,15 @@ pub fn culls_back(object: &Object, mesh: &Mesh) -> bool {
 }
 
 /// Triangles before normals are chosen: positions, indices and, when the
-/// source has them, its own normals (an OBJ's, or a primitive's exact ones).
+/// source has them, its own normals (a file's, or a primitive's exact ones).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Geometry {
     pub positions: Vec<DVec3>,
     pub indices: Vec<u32>,
     pub file_normals: Option<Vec<DVec3>>,
+    /// Each triangle's material slot in its file (`file::materials`);
+    /// empty when every triangle is slot 0.
+    pub parts: Vec<u32>,
 }
 
 impl Mesh {
@@ -63,12 +71,32 @@ impl Mesh {
     }
 }
 
+/// Reads a mesh file's triangles; `Geometry::parts` gives each triangle's
+/// material slot in `materials`.
+fn load_file(path: &Path) -> Result<Geometry> {
+    match MeshFormat::of(path) {
+        Some(MeshFormat::Obj) | None => obj::load(path),
+        Some(MeshFormat::Ply) => ply::load(path),
+        Some(MeshFormat::Stl) => stl::load(path),
+        Some(MeshFormat::Gltf) => gltf::load(path),
+    }
+}
+
+/// The materials a mesh file gives its faces (none for PLY and STL).
+pub fn file_materials(path: &Path) -> Result<file::FileMaterials> {
+    match MeshFormat::of(path) {
+        Some(MeshFormat::Obj) | None => obj::materials(path),
+        Some(MeshFormat::Gltf) => gltf::materials(path),
+        Some(MeshFormat::Ply | MeshFormat::Stl) => Ok(file::FileMaterials::default()),
+    }
+}
+
 /// Builds the mesh an object draws, in object space, within the work budget.
 pub fn build(object: &Object) -> Result<Mesh> {
     build_within(object, 0, budget::triangle_limit(), &mut ObjCache::new())
 }
 
-/// OBJ files read once per scene, however many objects use them: the
+/// Mesh files read once per scene, however many objects use them: the
 /// geometry and whether it is closed and wound outward.
 type ObjCache = HashMap<std::path::PathBuf, (Geometry, bool)>;
 
@@ -92,9 +120,9 @@ fn build_within(object: &Object, used: u64, limit: u64, objs: &mut ObjCache) -> 
         MeshSource::Cube => primitives::cube(),
         MeshSource::Plane { subdivisions } => primitives::plane(*subdivisions),
         MeshSource::Torus { segments } => primitives::torus(*segments),
-        MeshSource::Obj { path } => {
+        MeshSource::File { path, .. } => {
             if !objs.contains_key(path) {
-                let g = obj::load(path)?;
+                let g = load_file(path)?;
                 let closed = closed::closed_and_outward(&g.positions, &g.indices);
                 objs.insert(path.clone(), (g, closed));
             }
@@ -106,7 +134,9 @@ fn build_within(object: &Object, used: u64, limit: u64, objs: &mut ObjCache) -> 
     };
     // Subdivision splits faces and keeps edges shared, so it keeps this.
     let closed = match &object.mesh {
-        MeshSource::Obj { path } => objs[path].1,
+        // A part of a closed file is drawn with the rest of it (its objects
+        // share the transform), so its back faces are hidden as well.
+        MeshSource::File { path, .. } => objs[path].1,
         // Known, and tested in `closed`: no need to weld them again.
         MeshSource::Sphere { .. } | MeshSource::Cube | MeshSource::Torus { .. } => true,
         MeshSource::Plane { .. } => false,
@@ -114,7 +144,7 @@ fn build_within(object: &Object, used: u64, limit: u64, objs: &mut ObjCache) -> 
     // A mesh file without normals of its own is welded (unless `weld =
     // false`), so faces that share a corner by position share its normal:
     // a teapot's patch seams do not crease.
-    let is_file = matches!(object.mesh, MeshSource::Obj { .. });
+    let is_file = matches!(object.mesh, MeshSource::File { .. });
     if is_file
         && object.normals != Some(Normals::File)
         && object.weld.unwrap_or(geometry.file_normals.is_none())
@@ -126,20 +156,21 @@ fn build_within(object: &Object, used: u64, limit: u64, objs: &mut ObjCache) -> 
     }
     let normals = match object.normals {
         Some(n) => n,
-        None if geometry.file_normals.is_some()
-            && matches!(object.mesh, MeshSource::Obj { .. }) =>
-        {
-            Normals::File
-        }
+        None if geometry.file_normals.is_some() && is_file => Normals::File,
         None => Normals::Smooth,
     };
     // Flat shading lights each face with its own normal: the provoking
     // (first) vertex of every triangle must carry it, so faces share no vertex.
+    let part = match object.mesh {
+        MeshSource::File { part, .. } => part,
+        _ => None,
+    };
     if object.shading == Shading::Flat || normals == Normals::Flat {
-        return Ok(Mesh {
+        let mesh = Mesh {
             closed,
             ..flat(&geometry)
-        });
+        };
+        return Ok(select_part(mesh, &geometry.parts, part));
     }
     let normals = match (normals, geometry.file_normals.take()) {
         (Normals::File, Some(n)) => n,
@@ -154,18 +185,94 @@ fn build_within(object: &Object, used: u64, limit: u64, objs: &mut ObjCache) -> 
         }
         _ => smooth_normals(&geometry.positions, &geometry.indices),
     };
-    let mesh = Mesh {
-        positions: geometry.positions,
-        normals,
-        indices: geometry.indices,
-        closed,
-    };
+    // Normals come from the whole file, so parts meet without a crease.
+    let mesh = select_part(
+        Mesh {
+            positions: geometry.positions,
+            normals,
+            indices: geometry.indices,
+            closed,
+        },
+        &geometry.parts,
+        part,
+    );
     // The level `quality = "auto"` chose: the full mesh's normals at the
     // vertices kept, so shading is as close to the full mesh's as it can be.
     Ok(match object.simplify {
         Some(target) if target < mesh.triangle_count() => lod::simplify(&mesh, target),
         _ => mesh,
     })
+}
+
+/// The triangles of material slot `part` (all of them for `None`), with
+/// only the vertices they use.
+fn select_part(mesh: Mesh, parts: &[u32], part: Option<u32>) -> Mesh {
+    let Some(part) = part else { return mesh };
+    let slot = |t: usize| parts.get(t).copied().unwrap_or(0);
+    let mut out = Mesh {
+        closed: mesh.closed,
+        ..Mesh::default()
+    };
+    let mut remap = vec![u32::MAX; mesh.positions.len()];
+    for (t, tri) in mesh.triangles().enumerate() {
+        if slot(t) != part {
+            continue;
+        }
+        for v in tri {
+            if remap[v] == u32::MAX {
+                remap[v] = out.positions.len() as u32;
+                out.positions.push(mesh.positions[v]);
+                out.normals.push(mesh.normals[v]);
+            }
+            out.indices.push(remap[v]);
+        }
+    }
+    out
+}
+
+/// A scene's objects that draw a mesh file with materials of its own and
+/// name no `material`, each made one object per material the file's faces
+/// use (`MeshSource::File::part`), that material theirs; the files'
+/// warnings go to `scene.warnings`, once per file.
+pub fn split_by_file_material(scene: &mut Scene) -> Result<()> {
+    let mut read: HashMap<std::path::PathBuf, file::FileMaterials> = HashMap::new();
+    let mut objects = Vec::with_capacity(scene.objects.len());
+    for o in std::mem::take(&mut scene.objects) {
+        let MeshSource::File {
+            path,
+            format,
+            part: None,
+        } = &o.mesh
+        else {
+            objects.push(o);
+            continue;
+        };
+        if !read.contains_key(path) {
+            let m = file_materials(path)?;
+            scene.warnings.extend(m.warnings.iter().cloned());
+            read.insert(path.clone(), m);
+        }
+        let materials = &read[path];
+        if !o.file_materials || !materials.any() {
+            objects.push(o);
+            continue;
+        }
+        for (slot, p) in materials.parts.iter().enumerate() {
+            if p.used {
+                objects.push(Object {
+                    mesh: MeshSource::File {
+                        path: path.clone(),
+                        format: *format,
+                        part: Some(slot as u32),
+                    },
+                    material: p.material,
+                    ..o.clone()
+                });
+            }
+        }
+    }
+    scene.objects = objects;
+    Ok(())
 }
 
 /// Merges vertices whose positions are within `tolerance` of each other's
@@ -201,6 +308,7 @@ pub fn weld(g: Geometry, tolerance: f64) -> Geometry {
         positions,
         indices: g.indices.iter().map(|&i| remap[i as usize]).collect(),
         file_normals: None,
+        parts: g.parts,
     }
 }
 
@@ -210,8 +318,8 @@ pub fn weld(g: Geometry, tolerance: f64) -> Geometry {
 /// are cheap to build again.
 pub fn build_key(o: &Object) -> Option<String> {
     match &o.mesh {
-        MeshSource::Obj { path } if o.surface == Surface::Mesh => Some(format!(
-            "{}|{}|{:?}|{:?}|{:?}|{}|{:?}",
+        MeshSource::File { path, part, .. } if o.surface == Surface::Mesh => Some(format!(
+            "{}|{part:?}|{}|{:?}|{:?}|{:?}|{}|{:?}",
             path.display(),
             o.subdivide,
             o.normals,
@@ -370,7 +478,7 @@ pub fn build_all_as(scene: &Scene, order: Order) -> Result<Vec<Mesh>> {
             order_for_vertex_cache(&mut mesh);
         }
         used += mesh.triangle_count() as u64;
-        if let (Some(k), MeshSource::Obj { path }) = (key, &o.mesh) {
+        if let (Some(k), MeshSource::File { path, .. }) = (key, &o.mesh) {
             let source = (objs[path].0.indices.len() / 3) as u64;
             built.insert(k, (meshes.len(), source));
         }
@@ -435,6 +543,8 @@ pub fn subdivide(g: &Geometry) -> Geometry {
         positions: g.positions.clone(),
         indices: Vec::with_capacity(g.indices.len() * 4),
         file_normals: g.file_normals.clone(),
+        // Each triangle's four are its material's.
+        parts: g.parts.iter().flat_map(|&p| [p; 4]).collect(),
     };
     let mut midpoints: HashMap<(u32, u32), u32> = HashMap::new();
     let mut midpoint = |a: u32, b: u32, out: &mut Geometry| -> u32 {

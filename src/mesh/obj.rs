@@ -1,19 +1,28 @@
 //! OBJ meshes through tobj (n-gons triangulated, one index per vertex). A
 //! quick scan first checks every face index against the vertices defined so
 //! far, so an index out of range is reported at its line and column (tobj
-//! itself reports no position).
+//! itself reports no position). The `mtllib` files' materials, chosen by
+//! `usemtl`, are each face's (`materials`).
 
 use std::path::Path;
 
 use glam::DVec3;
 
+use super::file::{FileMaterials, Part};
 use super::Geometry;
 use crate::error::{Error, FileLoc, Result};
+use crate::material::Material;
 
-pub fn load(path: &Path) -> Result<Geometry> {
+fn read(path: &Path) -> Result<String> {
     let text = crate::input::read_text(path, "OBJ mesh", crate::input::MAX_MESH_BYTES)?;
     // CR-only and CR LF line ends count as line ends, as editors show them.
-    let text = text.replace("\r\n", "\n").replace('\r', "\n");
+    Ok(text.replace("\r\n", "\n").replace('\r', "\n"))
+}
+
+pub fn load(path: &Path) -> Result<Geometry> {
+    let text = read(path)?;
+    let groups = groups(&text);
+    let (_, slot_of) = resolve(path, &groups)?;
     let text = check(path, &text)?;
     let options = tobj::LoadOptions {
         triangulate: true,
@@ -59,7 +68,144 @@ pub fn load(path: &Path) -> Result<Geometry> {
         ));
     }
     g.file_normals = all_have_normals.then_some(normals);
+    // tobj keeps the file's face order and fans each n-gon into n - 2
+    // triangles, so the scan's faces give each triangle's material.
+    g.parts = groups
+        .faces
+        .iter()
+        .flat_map(|&(name, corners)| {
+            let slot = name.map_or(0, |n| slot_of[n as usize]);
+            std::iter::repeat_n(slot, corners as usize - 2)
+        })
+        .collect();
+    if g.parts.len() != g.indices.len() / 3 {
+        return Err(Error::input(
+            FileLoc::file(path),
+            format!(
+                "cannot match the file's {} faces to the {} triangles read",
+                groups.faces.len(),
+                g.indices.len() / 3
+            ),
+        ));
+    }
+    if g.parts.iter().all(|&s| s == 0) {
+        g.parts.clear();
+    }
     Ok(g)
+}
+
+/// The material statements of an OBJ file, in order.
+struct Groups {
+    /// `mtllib` files, relative to the OBJ's folder.
+    libs: Vec<String>,
+    /// Distinct `usemtl` names, in order of first use.
+    names: Vec<String>,
+    /// Each face: the index in `names` of the `usemtl` before it (`None`
+    /// before any), and its corner count.
+    faces: Vec<(Option<u32>, u32)>,
+}
+
+fn groups(text: &str) -> Groups {
+    let mut g = Groups {
+        libs: Vec::new(),
+        names: Vec::new(),
+        faces: Vec::new(),
+    };
+    let mut current = None;
+    for line in text.lines() {
+        let body = line.split('#').next().unwrap_or("").trim();
+        let (keyword, rest) = body.split_once(char::is_whitespace).unwrap_or((body, ""));
+        let rest = rest.trim();
+        match keyword {
+            "f" => g
+                .faces
+                .push((current, rest.split_whitespace().count() as u32)),
+            // A library name may hold spaces.
+            "mtllib" if !rest.is_empty() => g.libs.push(rest.to_string()),
+            "usemtl" => {
+                current = Some(match g.names.iter().position(|n| n == rest) {
+                    Some(i) => i as u32,
+                    None => {
+                        g.names.push(rest.to_string());
+                        g.names.len() as u32 - 1
+                    }
+                });
+            }
+            _ => {}
+        }
+    }
+    g
+}
+
+/// The file's materials (slot 0 the default) and the slot of each `usemtl`
+/// name: a name no library defines is the default, with a warning.
+fn resolve(path: &Path, groups: &Groups) -> Result<(FileMaterials, Vec<u32>)> {
+    let dir = path.parent().unwrap_or(Path::new(""));
+    let mut out = FileMaterials {
+        parts: vec![Part {
+            name: "(no material)".into(),
+            material: Material::default(),
+            used: false,
+        }],
+        warnings: Vec::new(),
+    };
+    let mut defined: Vec<(String, Material)> = Vec::new();
+    for lib in &groups.libs {
+        let lib_path = dir.join(lib);
+        if !lib_path.is_file() {
+            out.warnings.push(format!(
+                "{}: mtllib {lib} not found; its materials are the default",
+                path.display()
+            ));
+            continue;
+        }
+        let (materials, ignored) = crate::material_file::load_mtl(&lib_path)?;
+        if !ignored.is_empty() {
+            out.warnings.push(format!(
+                "{}: not used by shadelab (it reads Ka, Kd, Ks, Ke, Ns): {}",
+                lib_path.display(),
+                ignored.join(", ")
+            ));
+        }
+        defined.extend(materials);
+    }
+    let mut missing = Vec::new();
+    let slot_of = groups
+        .names
+        .iter()
+        .map(|name| match defined.iter().find(|(n, _)| n == name) {
+            Some((_, m)) => {
+                out.parts.push(Part {
+                    name: name.clone(),
+                    material: *m,
+                    used: false,
+                });
+                out.parts.len() as u32 - 1
+            }
+            None => {
+                missing.push(name.as_str());
+                0
+            }
+        })
+        .collect::<Vec<u32>>();
+    if !missing.is_empty() {
+        out.warnings.push(format!(
+            "{}: usemtl names no material of its mtllib files, so the default: {}",
+            path.display(),
+            missing.join(", ")
+        ));
+    }
+    for &(name, _) in &groups.faces {
+        let slot = name.map_or(0, |n| slot_of[n as usize]);
+        out.parts[slot as usize].used = true;
+    }
+    Ok((out, slot_of))
+}
+
+/// The materials an OBJ file's faces use, by its `mtllib` and `usemtl`.
+pub fn materials(path: &Path) -> Result<FileMaterials> {
+    let text = read(path)?;
+    Ok(resolve(path, &groups(&text))?.0)
 }
 
 /// Checks every statement tobj will read, so each error has its line and

@@ -51,6 +51,7 @@ pub fn sphere(segments: u32) -> Geometry {
         positions,
         indices,
         file_normals: Some(normals),
+        parts: Vec::new(),
     }
 }
 
@@ -90,6 +91,7 @@ pub fn sphere_bound() -> (Geometry, f64) {
         positions,
         indices,
         file_normals: None,
+        parts: Vec::new(),
     });
     for p in &mut g.positions {
         *p = p.normalize();
@@ -115,6 +117,7 @@ pub fn sphere_bound() -> (Geometry, f64) {
 pub fn cube() -> Geometry {
     let mut g = Geometry {
         file_normals: Some(Vec::new()),
+        parts: Vec::new(),
         ..Default::default()
     };
     for axis in 0..3 {
@@ -160,6 +163,7 @@ pub fn plane(subdivisions: u32) -> Geometry {
         positions,
         indices,
         file_normals: Some(normals),
+        parts: Vec::new(),
     }
 }
 
@@ -193,5 +197,6 @@ pub fn torus(segments: u32) -> Geometry {
         positions,
         indices,
         file_normals: Some(normals),
+        parts: Vec::new(),
     }
 }

@@ -104,11 +104,57 @@ pub struct Lighting {
 /// The geometry an object is made of, before tessellation and normals.
 #[derive(Debug, Clone, PartialEq)]
 pub enum MeshSource {
-    Sphere { segments: u32 },
+    Sphere {
+        segments: u32,
+    },
     Cube,
-    Plane { subdivisions: u32 },
-    Torus { segments: u32 },
-    Obj { path: PathBuf },
+    Plane {
+        subdivisions: u32,
+    },
+    Torus {
+        segments: u32,
+    },
+    /// A mesh file; `part`: only its faces of that material slot
+    /// (`mesh::file::materials`), when its own materials are used.
+    File {
+        path: PathBuf,
+        format: MeshFormat,
+        part: Option<u32>,
+    },
+}
+
+/// A mesh file's format, from its extension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MeshFormat {
+    Obj,
+    Ply,
+    Stl,
+    Gltf,
+}
+
+impl MeshFormat {
+    /// The extensions read, as a scene's `mesh` key names them.
+    pub const EXTENSIONS: &'static str = ".obj, .ply, .stl, .gltf or .glb";
+
+    pub fn of(path: &Path) -> Option<MeshFormat> {
+        let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+        Some(match ext.as_str() {
+            "obj" => MeshFormat::Obj,
+            "ply" => MeshFormat::Ply,
+            "stl" => MeshFormat::Stl,
+            "gltf" | "glb" => MeshFormat::Gltf,
+            _ => return None,
+        })
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            MeshFormat::Obj => "OBJ",
+            MeshFormat::Ply => "PLY",
+            MeshFormat::Stl => "STL",
+            MeshFormat::Gltf => "glTF",
+        }
+    }
 }
 
 impl MeshSource {
@@ -119,7 +165,9 @@ impl MeshSource {
             MeshSource::Cube => "a cube".into(),
             MeshSource::Plane { .. } => "a plane".into(),
             MeshSource::Torus { .. } => "a torus".into(),
-            MeshSource::Obj { path } => format!("the OBJ mesh {}", path.display()),
+            MeshSource::File { path, format, .. } => {
+                format!("the {} mesh {}", format.name(), path.display())
+            }
         }
     }
 }
@@ -135,6 +183,9 @@ pub struct Object {
     /// `weld_tolerance`, object units (0: identical positions only).
     pub weld_tolerance: f64,
     pub material: Material,
+    /// No `material` key: a mesh file's own materials, where it has them,
+    /// colour its faces (`mesh::split_by_file_material`).
+    pub file_materials: bool,
     pub shading: Shading,
     pub model: SpecularModel,
     pub interpolation: Interpolation,
@@ -200,6 +251,9 @@ pub struct Scene {
     pub lighting: Lighting,
     pub lights: Vec<Light>,
     pub objects: Vec<Object>,
+    /// What was read past or stood in for (MTL keys shadelab does not use,
+    /// a missing material library, ...), one line each, for the user.
+    pub warnings: Vec<String>,
 }
 
 impl Scene {
@@ -512,6 +566,7 @@ impl Resolver<'_> {
             lighting,
             lights,
             objects,
+            warnings: Vec::new(),
         })
     }
 
@@ -684,7 +739,7 @@ impl Resolver<'_> {
                 }
                 MeshSource::Plane { subdivisions: s }
             }
-            other if other.to_ascii_lowercase().ends_with(".obj") => {
+            other if MeshFormat::of(Path::new(other)).is_some() => {
                 let dir = self.path.parent().unwrap_or(Path::new(""));
                 let path = dir.join(other);
                 if !path.exists() {
@@ -699,7 +754,11 @@ impl Resolver<'_> {
                         format!("mesh file {} is not a regular file", path.display()),
                     ));
                 }
-                MeshSource::Obj { path }
+                MeshSource::File {
+                    format: MeshFormat::of(&path).expect("checked above"),
+                    path,
+                    part: None,
+                }
             }
             other => {
                 let hint = material::nearest(other, ["sphere", "cube", "plane", "torus"])
@@ -707,7 +766,7 @@ impl Resolver<'_> {
                     .unwrap_or_default();
                 return Err(self.err(
                     o.mesh.span(),
-                    format!("unknown mesh \"{other}\": expected sphere, cube, plane, torus or a path to an .obj file{hint}"),
+                    format!("unknown mesh \"{other}\": expected sphere, cube, plane, torus or a path to an {} file{hint}", MeshFormat::EXTENSIONS),
                 ));
             }
         })
@@ -790,7 +849,7 @@ impl Resolver<'_> {
                 surface
             }
         };
-        let is_obj = matches!(mesh, MeshSource::Obj { .. });
+        let is_file = matches!(mesh, MeshSource::File { .. });
         let closed = matches!(
             mesh,
             MeshSource::Sphere { .. } | MeshSource::Cube | MeshSource::Torus { .. }
@@ -811,6 +870,7 @@ impl Resolver<'_> {
                 t
             },
             material,
+            file_materials: matches!(o.material.get_ref(), MaterialRef::Default),
             shading: if surface == Surface::RayCast {
                 Shading::Phong
             } else {
@@ -822,7 +882,7 @@ impl Resolver<'_> {
             // decided when it is read (`Cull::Auto`).
             cull: match o.cull {
                 Some(Cull::Auto) | None if closed => Cull::Back,
-                Some(Cull::Auto) | None if is_obj => Cull::Auto,
+                Some(Cull::Auto) | None if is_file => Cull::Auto,
                 Some(Cull::Auto) | None => Cull::None,
                 Some(c) => c,
             },

@@ -189,8 +189,10 @@ fn obj_paths_resolve_against_the_scene_folder() {
     .unwrap();
     assert_eq!(
         s.objects[0].mesh,
-        MeshSource::Obj {
-            path: dir.join("meshes/tri.obj")
+        MeshSource::File {
+            path: dir.join("meshes/tri.obj"),
+            format: MeshFormat::Obj,
+            part: None,
         }
     );
     assert_eq!(s.objects[0].cull, Cull::Auto);

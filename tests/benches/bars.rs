@@ -33,7 +33,7 @@ fn main() {
         if auto {
             s.set_auto_quality(shadelab::quality::DEFAULT_TOLERANCE)
                 .unwrap();
-            shadelab::quality::resolve(&mut s);
+            shadelab::quality::resolve(&mut s).unwrap();
         }
         s
     };
