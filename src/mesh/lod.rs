@@ -23,7 +23,9 @@ fn simplified(mesh: &Mesh, target: usize) -> (Vec<u32>, f64) {
         &positions,
         target * 3,
         f32::MAX,
-        meshopt::SimplifyOptions::ErrorAbsolute,
+        // Border edges stay: an open mesh keeps its outline, and a mesh
+        // file's material parts (`split_by_file_material`) still meet.
+        meshopt::SimplifyOptions::ErrorAbsolute | meshopt::SimplifyOptions::LockBorder,
         Some(&mut error),
     );
     (indices, f64::from(error))
