@@ -269,6 +269,34 @@ impl Renderer {
         Ok(out.gpu_ns.map(|ns| ns / 1e6))
     }
 
+    /// `prepare` for a scene to be seen from several cameras (`set_view`):
+    /// back faces are culled by the GPU rather than left out on the host,
+    /// and lights are uniforms rather than pipeline constants, since both
+    /// depend on the camera. The image from each camera is the same as a
+    /// scene prepared for it alone would give.
+    pub fn prepare_views(&mut self, scene: &Scene, meshes: &[Mesh]) -> Result<Prepared> {
+        let scene = for_views(scene);
+        let mut p = self.prepare(&scene, meshes)?;
+        p.views = true;
+        Ok(p)
+    }
+
+    /// Moves a scene made by `prepare_views` to `scene`'s camera (the same
+    /// scene otherwise: objects, meshes, lights, output): new matrices and
+    /// eye-space lights are written in place; nothing is uploaded again.
+    pub fn set_view(&mut self, p: &mut Prepared, scene: &Scene, meshes: &[Mesh]) -> Result<()> {
+        self.check_owner(p)?;
+        assert!(p.views, "set_view needs a scene from prepare_views");
+        let scene = for_views(scene);
+        let layout = self.layout(&scene, meshes, p.target, p.on_device, false);
+        self.gpu.set_view(
+            &mut p.resident,
+            bytemuck::bytes_of(&layout.frame),
+            bytemuck::cast_slice(&layout.objects),
+            &layout.draws,
+        )
+    }
+
     /// Uploads a scene's meshes, matrices, lights and materials to the device
     /// and builds its pipelines, ready to be drawn any number of times.
     pub fn prepare(&mut self, scene: &Scene, meshes: &[Mesh]) -> Result<Prepared> {
@@ -288,37 +316,115 @@ impl Renderer {
         let (target, on_device) = self.target_for(scene)?;
         let dither_on_host = scene.output.dither && !on_device;
 
+        let layout_start = Instant::now();
+        let Layout {
+            vertices,
+            indices,
+            objects,
+            draws,
+            frame,
+        } = self.layout(scene, meshes, target, on_device, true);
+        let bg = quantize::encode(
+            scene.output.background.clamp(DVec3::ZERO, DVec3::ONE),
+            scene.output.color_space,
+        );
+        let input = FrameInput {
+            width,
+            height,
+            // With multisampling alpha 0 outside: the resolve averages it into
+            // each pixel's coverage.
+            clear: [
+                bg.x as f32,
+                bg.y as f32,
+                bg.z as f32,
+                if samples > 1 { 0.0 } else { 1.0 },
+            ],
+            format: target,
+            samples,
+            vertices: bytemuck::cast_slice(&vertices),
+            indices: &indices,
+            frame: bytemuck::bytes_of(&frame),
+            objects: bytemuck::cast_slice(&objects),
+            draws: &draws,
+        };
+        Ok(Prepared {
+            renderer: self.id,
+            resident: {
+                let resident = self.gpu.upload(&input)?;
+                // Laying out and uploading; `timings` takes the pipelines out.
+                self.timings.upload_ms += ms_since(layout_start);
+                resident
+            },
+            width,
+            height,
+            format,
+            target,
+            dither: scene.output.dither,
+            dither_on_host,
+            alpha: scene.output.alpha,
+            samples,
+            background: [bg.x, bg.y, bg.z],
+            triangles: meshes.iter().map(Mesh::triangle_count).sum(),
+            draws: draws.len(),
+            views: false,
+            on_device,
+        })
+    }
+    /// Lays out a scene for the GPU: vertices and indices (with `geometry`;
+    /// without, only the draws' ranges, for a new camera on a prepared
+    /// scene), the objects' matrices, the draws and the frame's uniforms.
+    fn layout(
+        &self,
+        scene: &Scene,
+        meshes: &[Mesh],
+        target: vk::Format,
+        on_device: bool,
+        geometry: bool,
+    ) -> Layout {
+        let format = scene.output.format;
+        let samples = scene.output.samples;
+        let (width, height) = (scene.output.width, scene.output.height);
         let mut vertices: Vec<Vertex> = Vec::new();
         let mut indices: Vec<u32> = Vec::new();
         let mut objects = Vec::with_capacity(meshes.len());
         let mut draws = Vec::with_capacity(meshes.len());
+        let (mut index_base, mut vertex_base) = (0u32, 0i32);
 
-        let layout_start = Instant::now();
         let eye_lights = scene.eye_lights();
         for (index, (object, mesh)) in scene.objects.iter().zip(meshes).enumerate() {
-            let base_vertex = vertices.len() as i32;
-            vertices.extend(
-                mesh.positions
-                    .iter()
-                    .zip(&mesh.normals)
-                    .map(|(p, n)| Vertex {
-                        position: p.as_vec3().to_array(),
-                        normal: n.as_vec3().to_array(),
-                    }),
-            );
-            let first_index = indices.len() as u32;
+            // Counted, not measured: without `geometry` nothing is laid out.
+            let (first_index, base_vertex) = (index_base, vertex_base);
+            vertex_base += mesh.positions.len() as i32;
+            if geometry {
+                vertices.extend(
+                    mesh.positions
+                        .iter()
+                        .zip(&mesh.normals)
+                        .map(|(p, n)| Vertex {
+                            position: p.as_vec3().to_array(),
+                            normal: n.as_vec3().to_array(),
+                        }),
+                );
+            }
             let transforms = scene.transforms(object);
             let viewport = object.viewport_in(width, height);
             let cull_back = crate::mesh::culls_back(object, mesh);
             // The camera is fixed once prepared: back faces the GPU would
             // cull are left out of the index buffer, their vertices unshaded.
             // (A ray-cast sphere's proxy mesh is drawn as it is.)
-            if cull_back && object.surface == Surface::Mesh && scene.lighting.cull_on_host {
-                indices.extend(crate::mesh::front_facing(mesh, &transforms.mvp, viewport));
-            } else {
-                indices.extend_from_slice(&mesh.indices);
-            }
-            let index_count = indices.len() as u32 - first_index;
+            let index_count =
+                if cull_back && object.surface == Surface::Mesh && scene.lighting.cull_on_host {
+                    let front = crate::mesh::front_facing(mesh, &transforms.mvp, viewport);
+                    let n = front.len() as u32;
+                    indices.extend(front);
+                    n
+                } else {
+                    if geometry {
+                        indices.extend_from_slice(&mesh.indices);
+                    }
+                    mesh.indices.len() as u32
+                };
+            index_base += index_count;
             objects.push(GpuObject::new(&transforms));
             let lights = object.light_range(scene.lights.len());
             let kinds = &scene.lights[lights.clone()];
@@ -370,50 +476,32 @@ impl Renderer {
             });
         }
         let frame = GpuFrame::new(scene.lighting.global_ambient, &eye_lights);
-        let bg = quantize::encode(
-            scene.output.background.clamp(DVec3::ZERO, DVec3::ONE),
-            scene.output.color_space,
-        );
-        let input = FrameInput {
-            width,
-            height,
-            // With multisampling alpha 0 outside: the resolve averages it into
-            // each pixel's coverage.
-            clear: [
-                bg.x as f32,
-                bg.y as f32,
-                bg.z as f32,
-                if samples > 1 { 0.0 } else { 1.0 },
-            ],
-            format: target,
-            samples,
-            vertices: bytemuck::cast_slice(&vertices),
-            indices: &indices,
-            frame: bytemuck::bytes_of(&frame),
-            objects: bytemuck::cast_slice(&objects),
-            draws: &draws,
-        };
-        Ok(Prepared {
-            renderer: self.id,
-            resident: {
-                let resident = self.gpu.upload(&input)?;
-                // Laying out and uploading; `timings` takes the pipelines out.
-                self.timings.upload_ms += ms_since(layout_start);
-                resident
-            },
-            width,
-            height,
-            format,
-            target,
-            dither: scene.output.dither,
-            dither_on_host,
-            alpha: scene.output.alpha,
-            samples,
-            background: [bg.x, bg.y, bg.z],
-            triangles: meshes.iter().map(Mesh::triangle_count).sum(),
-            draws: draws.len(),
-        })
+        Layout {
+            vertices,
+            indices,
+            objects,
+            draws,
+            frame,
+        }
     }
+}
+
+/// A scene as `prepare_views` lays it out: nothing depends on the camera
+/// but the matrices and the eye-space lights.
+fn for_views(scene: &Scene) -> Scene {
+    let mut s = scene.clone();
+    s.lighting.cull_on_host = false;
+    s.lighting.constant_lights = false;
+    s
+}
+
+/// What `Renderer::layout` makes of a scene for the GPU.
+struct Layout {
+    vertices: Vec<Vertex>,
+    indices: Vec<u32>,
+    objects: Vec<GpuObject>,
+    draws: Vec<Draw>,
+    frame: GpuFrame,
 }
 
 fn ms_since(start: Instant) -> f64 {
@@ -460,4 +548,8 @@ pub struct Prepared {
     background: [f64; 3],
     pub triangles: usize,
     pub draws: usize,
+    /// Made by `prepare_views`: `set_view` may move its camera.
+    views: bool,
+    /// The target is the scene's own format (no quantising on the host).
+    on_device: bool,
 }

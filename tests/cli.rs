@@ -817,3 +817,53 @@ fn fit_and_the_view_options_frame_the_objects() {
         );
     }
 }
+
+/// `render --turntable N` writes N numbered frames and reports frames per
+/// second; an output name without `{frame}` is refused before any work.
+#[test]
+fn turntable_writes_numbered_frames() {
+    let dir = temp_dir("turntable");
+    let pattern = dir.join("spin_{frame}.png");
+    let Some(o) = shadelab_gpu(&[
+        "render",
+        "scenes/flat-gouraud-phong.toml",
+        "--turntable",
+        "12",
+        "-o",
+        pattern.to_str().unwrap(),
+        "--width",
+        "48",
+        "--height",
+        "32",
+        "--validation",
+    ]) else {
+        return;
+    };
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    assert!(stderr.contains("turntable: 12 frames in"), "{stderr}");
+    assert!(stderr.contains("frames/s"), "{stderr}");
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    let expected: Vec<String> = (0..12).map(|k| format!("spin_{k:02}.png")).collect();
+    assert_eq!(names, expected);
+    let first = std::fs::read(dir.join("spin_00.png")).unwrap();
+    let sixth = std::fs::read(dir.join("spin_06.png")).unwrap();
+    assert_ne!(first, sixth, "the camera moved");
+
+    let o = shadelab(&[
+        "render",
+        "scenes/flat-gouraud-phong.toml",
+        "--turntable",
+        "3",
+        "-o",
+        dir.join("one.png").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("put {frame} in the name"), "{stderr}");
+    assert!(!dir.join("one.png").exists());
+}

@@ -478,3 +478,39 @@ fn welding_merges_coincident_vertices_before_smooth_normals() {
     );
     assert!(bad.unwrap_err().to_string().contains("s.toml:3:18"));
 }
+
+/// A turntable's frames (`prepare_views`, then `set_view` per camera) are
+/// the images a scene prepared for each camera alone gives, to the bit:
+/// GPU culling and uniform lights stand in for the host culling and the
+/// pipeline-constant light that a fixed camera allows.
+#[test]
+fn a_prepared_scene_moved_to_new_cameras_renders_as_if_prepared_for_each() {
+    let Some(mut r) = renderer() else {
+        return;
+    };
+    let scene = common::parse(
+        "turn.toml",
+        "[output]\nwidth = 96\nheight = 96\n[camera]\neye = [0, 1.5, 6]\n\
+         [[light]]\ntype = \"point\"\nposition = [3, 4, 5]\n\
+         [[object]]\nmesh = \"cube\"\nmaterial = \"ruby\"\ntranslate = [-1.4, 0, 0]\nrotate = [20, 30, 0]\nscale = [0.8, 0.8, 0.8]\n\
+         [[object]]\nmesh = \"torus\"\nmaterial = \"gold\"\nshading = \"phong\"\ntranslate = [1.4, 0, 0]\nrotate = [60, 0, 0]\n\
+         [[object]]\nmesh = \"sphere\"\nsurface = \"ray-cast\"\nmaterial = \"jade\"\ntranslate = [0, 0, -1.5]\n",
+    );
+    let meshes = shadelab::mesh::build_all(&scene).unwrap();
+    let mut prepared = r.prepare_views(&scene, &meshes).unwrap();
+    let mut distinct = std::collections::HashSet::new();
+    for k in 0..5 {
+        let mut view = scene.clone();
+        view.camera.turn(72.0 * f64::from(k));
+        r.set_view(&mut prepared, &view, &meshes).unwrap();
+        let turned = r.read(&prepared, false).unwrap();
+        let alone = r.render(&view, &meshes).unwrap();
+        assert!(
+            turned.rgba == alone.rgba,
+            "frame {k} differs from its own render"
+        );
+        distinct.insert(turned.rgba);
+    }
+    assert_eq!(distinct.len(), 5, "every frame is a different view");
+    assert!(r.finish().is_empty());
+}

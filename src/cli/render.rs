@@ -10,9 +10,15 @@ use super::{with_renderer, DeviceArgs, Overrides};
 pub struct Args {
     /// The scene file (TOML; see the README's "Scenes").
     scene: PathBuf,
-    /// The PNG to write [default: the scene's name with .png, in the current folder].
+    /// The PNG to write [default: the scene's name with .png, in the current
+    /// folder]; with --turntable, `{frame}` in it is the frame's number.
     #[arg(short, long, value_name = "OUT.png")]
     output: Option<PathBuf>,
+    /// Render N frames with the camera turned about the target's `up` axis,
+    /// 360/N degrees a frame, from one prepared scene [default output:
+    /// SCENE_{frame}.png].
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    turntable: Option<u32>,
     #[command(flatten)]
     overrides: Overrides,
     #[command(flatten)]
@@ -28,6 +34,9 @@ fn default_output(scene: &Path) -> PathBuf {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    if let Some(frames) = args.turntable {
+        return turntable(&args, frames);
+    }
     let out = args
         .output
         .clone()
@@ -41,5 +50,70 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let provenance = super::provenance(Some(&args.scene), scene.output.color_space);
     super::timed_write(&args.device, || {
         Ok(output::write_png_with(&out, &image, &provenance)?)
+    })
+}
+
+/// The place of `{frame}` in an output path.
+const FRAME: &str = "{frame}";
+
+/// `render --turntable N`: one prepared scene, its camera turned 360/N
+/// degrees about the target for each frame, each frame's PNG written as it
+/// is read back (and only after the validation layers had nothing to say).
+fn turntable(args: &Args, frames: u32) -> anyhow::Result<()> {
+    let template = match &args.output {
+        Some(p) => p.to_string_lossy().into_owned(),
+        None => {
+            let stem = args.scene.file_stem().unwrap_or(args.scene.as_os_str());
+            format!("{}_{FRAME}.png", stem.to_string_lossy())
+        }
+    };
+    if frames > 1 && !template.contains(FRAME) {
+        return Err(shadelab::Error::Usage(format!(
+            "-o {template}: --turntable {frames} writes {frames} files; put {FRAME} in the name (out_{FRAME}.png)"
+        ))
+        .into());
+    }
+    let digits = (frames - 1).max(1).to_string().len();
+    let path_of = |k: u32| PathBuf::from(template.replace(FRAME, &format!("{k:0digits$}")));
+    let scene = args.overrides.load(&args.scene)?;
+    for k in [0, frames - 1] {
+        output::check_png_path(&path_of(k), &[&args.scene])?;
+        output::check_not_input(&path_of(k), &super::mesh_files(&scene))?;
+    }
+    let meshes = mesh::build_all(&scene)?;
+    args.overrides.explain_meshes(&scene, &meshes);
+    let provenance = super::provenance(Some(&args.scene), scene.output.color_space);
+    with_renderer(&args.device, |r| {
+        let log = r.log();
+        let start = std::time::Instant::now();
+        let mut prepared = r.prepare_views(&scene, &meshes)?;
+        let steps = super::Steps::new(frames as usize, "frames");
+        let (mut rendering, mut writing) = (0.0, 0.0);
+        let mut view = scene.clone();
+        for k in 0..frames {
+            let t = std::time::Instant::now();
+            view.camera = scene.camera.clone();
+            view.camera.turn(360.0 * f64::from(k) / f64::from(frames));
+            r.set_view(&mut prepared, &view, &meshes)?;
+            let image = r.read(&prepared, false)?;
+            super::check_log(&log)?;
+            rendering += t.elapsed().as_secs_f64();
+            let t = std::time::Instant::now();
+            let path = path_of(k);
+            output::write_png_with(&path, &image, &provenance)?;
+            writing += t.elapsed().as_secs_f64();
+            steps.step(&path.display().to_string());
+        }
+        steps.finish();
+        let total = start.elapsed().as_secs_f64();
+        let n = f64::from(frames);
+        eprintln!(
+            "turntable: {frames} frames in {total:.2} s, {:.1} frames/s \
+             (render and read back {:.1} ms a frame, PNG {:.1} ms)",
+            n / total,
+            rendering / n * 1e3,
+            writing / n * 1e3
+        );
+        Ok(())
     })
 }

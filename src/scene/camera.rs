@@ -100,6 +100,13 @@ impl Camera {
         self.eye = self.target + (around * el.cos() + up * el.sin()) * distance;
     }
 
+    /// The eye turned `degrees` about the `up` axis through the target,
+    /// counter-clockwise seen from above: a turntable's next frame.
+    pub fn turn(&mut self, degrees: f64) {
+        let turn = glam::DQuat::from_axis_angle(self.up.normalize(), degrees.to_radians());
+        self.eye = self.target + turn * (self.eye - self.target);
+    }
+
     pub fn transforms(&self, model: &DMat4) -> Transforms {
         let model_view = self.view() * *model;
         Transforms {

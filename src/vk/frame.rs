@@ -79,6 +79,37 @@ impl Gpu {
         Ok(())
     }
 
+    /// A resident frame seen anew: its uniforms and matrices rewritten in
+    /// place and its draws replaced (the same index ranges; pipelines made
+    /// for new keys); vertices and indices stay as uploaded. Every draw has
+    /// finished by then: each submission waits for its fence.
+    pub fn set_view(
+        &mut self,
+        r: &mut Resident,
+        frame: &[u8],
+        objects: &[u8],
+        draws: &[Draw],
+    ) -> Result<()> {
+        assert!(
+            frame.len() as u64 <= r.frame_ubo.size,
+            "frame uniforms' size"
+        );
+        assert!(objects.len() as u64 <= r.objects.size, "objects' size");
+        assert_eq!(draws.len(), r.draws.len(), "one draw per draw");
+        for (new, old) in draws.iter().zip(&r.draws) {
+            assert_eq!(
+                (new.first_index, new.index_count, new.vertex_offset),
+                (old.first_index, old.index_count, old.vertex_offset),
+                "a new view draws the same ranges"
+            );
+        }
+        self.ensure_pipelines(draws)?;
+        r.frame_ubo.mapped_mut()[..frame.len()].copy_from_slice(frame);
+        r.objects.mapped_mut()[..objects.len()].copy_from_slice(objects);
+        r.draws = draws.to_vec();
+        Ok(())
+    }
+
     /// Uploads a frame's data and makes its pipelines and targets, so it can
     /// be drawn again and again.
     pub fn upload(&mut self, input: &FrameInput) -> Result<Resident> {

@@ -31,8 +31,9 @@ pub struct Resident {
     _pool: DescriptorPool,
     pub(crate) vertices: Buffer,
     pub(crate) indices: Buffer,
-    _frame_ubo: Buffer,
-    _objects: Buffer,
+    /// Host-visible, so a new camera is written in place (`Gpu::set_view`).
+    pub(crate) frame_ubo: Buffer,
+    pub(crate) objects: Buffer,
 }
 
 /// Indices are local to each draw (its vertex offset is separate), so 16
@@ -233,7 +234,7 @@ pub(crate) fn upload(
         _pool: pool,
         vertices,
         indices,
-        _frame_ubo: frame_ubo,
-        _objects: objects,
+        frame_ubo,
+        objects,
     })
 }
