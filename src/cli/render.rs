@@ -92,7 +92,7 @@ fn turntable(args: &Args, frames: u32) -> anyhow::Result<()> {
         let mut view = scene.clone();
         for k in 0..frames {
             let t = std::time::Instant::now();
-            view.camera = scene.camera.clone();
+            view.camera = scene.camera;
             view.camera.turn(360.0 * f64::from(k) / f64::from(frames));
             r.set_view(&mut prepared, &view, &meshes)?;
             let image = r.read(&prepared, false)?;
