@@ -867,3 +867,92 @@ fn turntable_writes_numbered_frames() {
     assert!(stderr.contains("put {frame} in the name"), "{stderr}");
     assert!(!dir.join("one.png").exists());
 }
+
+/// `render --watch` renders again when a file the scene reads changes (a
+/// material library beside its OBJ, rewritten in place), reports a broken
+/// scene and keeps the last good image, and sees a scene replaced by a
+/// rename, as editors save.
+#[test]
+fn watch_renders_again_on_every_change_and_keeps_the_last_good_image() {
+    use std::io::BufRead;
+    let dir = temp_dir("watch");
+    std::fs::write(dir.join("m.mtl"), "newmtl paint\nKd 0.8 0.1 0.1\n").unwrap();
+    std::fs::write(
+        dir.join("m.obj"),
+        "mtllib m.mtl\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nusemtl paint\nf 1 2 3 4\n",
+    )
+    .unwrap();
+    let scene = "[output]\nwidth = 32\nheight = 32\n[[light]]\ntype = \"directional\"\n\
+                 to_light = [0, 0, 1]\n[[object]]\nmesh = \"m.obj\"\n";
+    let scene_path = dir.join("s.toml");
+    std::fs::write(&scene_path, scene).unwrap();
+    let out = dir.join("out.png");
+    /// Killed if the test fails before it exits.
+    struct Watcher(std::process::Child);
+    impl Drop for Watcher {
+        fn drop(&mut self) {
+            let _ = self.0.kill();
+            let _ = self.0.wait();
+        }
+    }
+    let mut child = Watcher(
+        Command::new(common::shadelab_exe())
+            .args([
+                "render",
+                scene_path.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+            ])
+            .args(["--watch", "--watch-exit-after", "4", "--validation"])
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap(),
+    );
+    let (tx, rx) = std::sync::mpsc::channel();
+    let stderr = child.0.stderr.take().unwrap();
+    std::thread::spawn(move || {
+        for line in std::io::BufReader::new(stderr).lines() {
+            let _ = tx.send(line.unwrap());
+        }
+    });
+    let next = || {
+        rx.recv_timeout(std::time::Duration::from_secs(30))
+            .expect("a line from the watcher")
+    };
+    let first = next();
+    // No device: the renderer's error, before any watcher line.
+    if !first.starts_with('[') && !common::require_gpu() {
+        eprintln!("skipped: {first}");
+        return;
+    }
+    assert!(first.contains("] rendered"), "{first}");
+    let red = std::fs::read(&out).unwrap();
+
+    // In place, as `>` in a shell does.
+    std::fs::write(dir.join("m.mtl"), "newmtl paint\nKd 0.1 0.1 0.8\n").unwrap();
+    let line = next();
+    assert!(line.contains("] rendered"), "{line}");
+    let blue = std::fs::read(&out).unwrap();
+    assert!(red != blue, "the material changed");
+
+    std::fs::write(&scene_path, "[[object]]\nmesh = \n").unwrap();
+    let line = next();
+    assert!(
+        line.contains("] error: ") && line.contains("s.toml:2:"),
+        "{line}"
+    );
+    assert!(
+        std::fs::read(&out).unwrap() == blue,
+        "the last good image stays"
+    );
+
+    // Replaced: a new file renamed over the old.
+    let temp = dir.join("s.toml.new");
+    std::fs::write(&temp, scene.replace("32\n[[", "24\n[[")).unwrap();
+    std::fs::rename(&temp, &scene_path).unwrap();
+    let line = next();
+    assert!(line.contains("] rendered"), "{line}");
+    assert!(child.0.wait().unwrap().success());
+    let image = image::open(&out).unwrap();
+    assert_eq!((image.width(), image.height()), (32, 24));
+}

@@ -20,6 +20,7 @@ pub mod materials;
 pub mod render;
 pub mod study;
 pub mod validate;
+pub mod watch;
 
 use std::fmt;
 use std::io::Write;

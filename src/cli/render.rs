@@ -9,20 +9,28 @@ use super::{with_renderer, DeviceArgs, Overrides};
 #[derive(clap::Args)]
 pub struct Args {
     /// The scene file (TOML; see the README's "Scenes").
-    scene: PathBuf,
+    pub(super) scene: PathBuf,
     /// The PNG to write [default: the scene's name with .png, in the current
     /// folder]; with --turntable, `{frame}` in it is the frame's number.
     #[arg(short, long, value_name = "OUT.png")]
     output: Option<PathBuf>,
+    /// Render again whenever the scene or a file it reads changes (meshes,
+    /// material libraries, buffers), printing the time and any error; an
+    /// edit that breaks the scene keeps the last good image. Ctrl-C stops.
+    #[arg(long, conflicts_with = "turntable")]
+    watch: bool,
+    /// With --watch: stop after N renders (for tests).
+    #[arg(long, hide = true, requires = "watch")]
+    pub(super) watch_exit_after: Option<u32>,
     /// Render N frames with the camera turned about the target's `up` axis,
     /// 360/N degrees a frame, from one prepared scene [default output:
     /// SCENE_{frame}.png].
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=100_000))]
     turntable: Option<u32>,
     #[command(flatten)]
-    overrides: Overrides,
+    pub(super) overrides: Overrides,
     #[command(flatten)]
-    device: DeviceArgs,
+    pub(super) device: DeviceArgs,
 }
 
 /// `scenes/light-point.toml` renders to `light-point.png` here.
@@ -42,6 +50,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .clone()
         .unwrap_or_else(|| default_output(&args.scene));
     output::check_png_path(&out, &[&args.scene])?;
+    if args.watch {
+        return super::watch::run(&args, &out);
+    }
     let scene = args.overrides.load(&args.scene)?;
     output::check_not_input(&out, &super::mesh_files(&scene))?;
     let meshes = mesh::build_all(&scene)?;

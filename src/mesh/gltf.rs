@@ -325,6 +325,21 @@ fn triangulate(mode: ::gltf::mesh::Mode, list: &[u32]) -> Vec<[u32; 3]> {
     }
 }
 
+/// The files a glTF file's buffers are in (external URIs; embedded data
+/// and a .glb's own chunk are not files).
+pub fn buffer_files(path: &Path) -> Result<Vec<std::path::PathBuf>> {
+    let gltf = open(path)?;
+    let base = path.parent().unwrap_or(Path::new(""));
+    Ok(gltf
+        .document
+        .buffers()
+        .filter_map(|b| match b.source() {
+            ::gltf::buffer::Source::Uri(uri) if !uri.starts_with("data:") => Some(base.join(uri)),
+            _ => None,
+        })
+        .collect())
+}
+
 /// The file's materials, slot 0 the default (a primitive with none): slot
 /// `m + 1` is the file's material `m`.
 pub fn materials(path: &Path) -> Result<FileMaterials> {

@@ -91,6 +91,34 @@ pub fn file_materials(path: &Path) -> Result<file::FileMaterials> {
     }
 }
 
+/// Every file a scene reads: the scene file, its mesh files and what they
+/// read in turn (an OBJ's material libraries, a glTF's buffers), each
+/// once, in order. A mesh file that cannot be read is listed alone (it
+/// is what a watcher waits on, to be fixed).
+pub fn inputs(scene: &Scene) -> Vec<std::path::PathBuf> {
+    let mut out = vec![scene.path.clone()];
+    for o in &scene.objects {
+        let MeshSource::File { path, format, .. } = &o.mesh else {
+            continue;
+        };
+        if out.contains(path) {
+            continue;
+        }
+        out.push(path.clone());
+        let more = match format {
+            MeshFormat::Obj => obj::libraries(path),
+            MeshFormat::Gltf => gltf::buffer_files(path),
+            MeshFormat::Ply | MeshFormat::Stl => Ok(Vec::new()),
+        };
+        for p in more.unwrap_or_default() {
+            if !out.contains(&p) {
+                out.push(p);
+            }
+        }
+    }
+    out
+}
+
 /// Builds the mesh an object draws, in object space, within the work budget.
 pub fn build(object: &Object) -> Result<Mesh> {
     build_within(object, 0, budget::triangle_limit(), &mut ObjCache::new())

@@ -202,6 +202,16 @@ fn resolve(path: &Path, groups: &Groups) -> Result<(FileMaterials, Vec<u32>)> {
     Ok((out, slot_of))
 }
 
+/// The material libraries an OBJ file names (`mtllib`), found or not.
+pub fn libraries(path: &Path) -> Result<Vec<std::path::PathBuf>> {
+    let dir = path.parent().unwrap_or(Path::new(""));
+    Ok(groups(&read(path)?)
+        .libs
+        .iter()
+        .map(|l| dir.join(l))
+        .collect())
+}
+
 /// The materials an OBJ file's faces use, by its `mtllib` and `usemtl`.
 pub fn materials(path: &Path) -> Result<FileMaterials> {
     let text = read(path)?;

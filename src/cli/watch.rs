@@ -1,0 +1,175 @@
+//! `render --watch`: render, then render again whenever the scene or any
+//! file it reads changes (`mesh::inputs`), printing the time and the result
+//! or the error, and keeping the last good image when an edit breaks the
+//! scene.
+//!
+//! Folders are watched, not files, so an editor that replaces a file (a new
+//! file renamed over the old) is seen like one that rewrites it in place.
+//! A half-written file is not rendered: after the last change a render
+//! waits until the files have been still for `QUIET`, and an image is
+//! written only if no input changed while it was being made.
+
+use std::collections::HashSet;
+use std::path::{Path, PathBuf};
+use std::sync::mpsc;
+use std::time::{Duration, Instant, SystemTime};
+
+use notify::Watcher;
+use shadelab::{mesh, output, Renderer};
+
+use super::render::Args;
+
+/// How long the inputs must be unchanged before a render.
+const QUIET: Duration = Duration::from_millis(150);
+
+/// Each input's size and modification time (`None`: missing), compared to
+/// see whether anything moved.
+type Stamps = Vec<Option<(u64, SystemTime)>>;
+
+fn stamps(inputs: &[PathBuf]) -> Stamps {
+    inputs
+        .iter()
+        .map(|p| {
+            let m = std::fs::metadata(p).ok()?;
+            Some((m.len(), m.modified().ok()?))
+        })
+        .collect()
+}
+
+/// Wall-clock time of day, UTC, for the log lines.
+fn now() -> String {
+    let s = SystemTime::now()
+        .duration_since(SystemTime::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    format!("{:02}:{:02}:{:02}Z", s / 3600 % 24, s / 60 % 60, s % 60)
+}
+
+/// How one render went.
+enum Outcome {
+    /// The image was written, after this long.
+    Written(Duration),
+    Failed(anyhow::Error),
+    /// An input changed while it was read: nothing written, render again.
+    Moved,
+}
+
+/// One render of the scene as it is on disk; the files it read (what the
+/// last good scene read as well, when this one does not parse) and their
+/// stamps from before they were read.
+fn render_once(
+    args: &Args,
+    out: &Path,
+    renderer: &mut Renderer,
+    previous: &[PathBuf],
+) -> (Outcome, Vec<PathBuf>, Stamps) {
+    let start = Instant::now();
+    // Keep waiting on what the last good scene read, too, if this fails.
+    let mut fallback = previous.to_vec();
+    if !fallback.contains(&args.scene) {
+        fallback.insert(0, args.scene.clone());
+    }
+    let early = stamps(&fallback);
+    let scene = match args.overrides.load(&args.scene) {
+        Ok(s) => s,
+        Err(e) => return (Outcome::Failed(e.into()), fallback, early),
+    };
+    let inputs = mesh::inputs(&scene);
+    // (a file first read just now is stamped after the scene was: a
+    // change in between is seen when the render compares again below)
+    let before = stamps(&inputs);
+    let result = (|| {
+        output::check_not_input(out, &super::mesh_files(&scene))?;
+        let meshes = mesh::build_all(&scene)?;
+        let log = renderer.log();
+        let image = renderer.render(&scene, &meshes)?;
+        super::check_log(&log)?;
+        if stamps(&inputs) != before {
+            return Ok(Outcome::Moved);
+        }
+        let provenance = super::provenance(Some(&args.scene), scene.output.color_space);
+        output::write_png_with(out, &image, &provenance)?;
+        Ok(Outcome::Written(start.elapsed()))
+    })();
+    (result.unwrap_or_else(Outcome::Failed), inputs, before)
+}
+
+/// Whether an event is a change (reading a file is an event too).
+fn changes(e: &notify::Event) -> bool {
+    !matches!(e.kind, notify::EventKind::Access(_))
+}
+
+/// The absolute form of a path, as the watcher reports it.
+fn absolute(p: &Path) -> PathBuf {
+    std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf())
+}
+
+pub fn run(args: &Args, out: &Path) -> anyhow::Result<()> {
+    let mut renderer = Renderer::new(&args.device.options())?;
+    let (tx, rx) = mpsc::channel();
+    let mut watcher = notify::recommended_watcher(move |event| {
+        // The receiver outlives the watcher; a send cannot fail but at exit.
+        let _ = tx.send(event);
+    })?;
+    let mut folders: HashSet<PathBuf> = HashSet::new();
+    let mut inputs: Vec<PathBuf> = vec![args.scene.clone()];
+    let mut renders = 0u32;
+    loop {
+        let (result, read, seen) = render_once(args, out, &mut renderer, &inputs);
+        inputs = read;
+        renders += 1;
+        // Watch before reporting, and look again once watching: a change
+        // made since the files were read would otherwise be missed.
+        let wanted: Vec<PathBuf> = inputs.iter().map(|p| absolute(p)).collect();
+        for p in &wanted {
+            let folder = p.parent().unwrap_or(Path::new("/")).to_path_buf();
+            if folders.insert(folder.clone()) {
+                watcher.watch(&folder, notify::RecursiveMode::NonRecursive)?;
+            }
+        }
+        let moved_since = stamps(&inputs) != seen;
+        let moved_while = match &result {
+            Outcome::Written(took) => {
+                eprintln!(
+                    "[{}] rendered {} in {} ms",
+                    now(),
+                    out.display(),
+                    took.as_millis()
+                );
+                false
+            }
+            Outcome::Failed(e) => {
+                eprintln!("[{}] error: {e:#}", now());
+                false
+            }
+            Outcome::Moved => {
+                eprintln!(
+                    "[{}] an input changed while it was read; rendering again",
+                    now()
+                );
+                true
+            }
+        };
+        let retry = moved_while || moved_since;
+        if args.watch_exit_after.is_some_and(|n| renders >= n) {
+            return Ok(());
+        }
+        if !retry {
+            // Wait for a change to one of the inputs.
+            loop {
+                let event = rx.recv()?;
+                if event.is_ok_and(|e| changes(&e) && e.paths.iter().any(|p| wanted.contains(p))) {
+                    break;
+                }
+            }
+        }
+        // Then for the files to be still: no event for QUIET, and the same
+        // sizes and times on both sides of it.
+        loop {
+            let before = stamps(&inputs);
+            while rx.recv_timeout(QUIET).is_ok() {}
+            if stamps(&inputs) == before {
+                break;
+            }
+        }
+    }
+}
