@@ -9,7 +9,7 @@ use super::{with_renderer, DeviceArgs, Overrides};
 #[derive(clap::Args)]
 pub struct Args {
     /// The scene file (TOML; see the README's "Scenes").
-    pub(super) scene: PathBuf,
+    scene: PathBuf,
     /// The PNG to write [default: the scene's name with .png, in the current
     /// folder]; with --turntable, `{frame}` in it is the frame's number.
     #[arg(short, long, value_name = "OUT.png")]
@@ -21,16 +21,16 @@ pub struct Args {
     watch: bool,
     /// With --watch: stop after N renders (for tests).
     #[arg(long, hide = true, requires = "watch")]
-    pub(super) watch_exit_after: Option<u32>,
+    watch_exit_after: Option<u32>,
     /// Render N frames with the camera turned about the target's `up` axis,
     /// 360/N degrees a frame, from one prepared scene [default output:
     /// SCENE_{frame}.png].
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=100_000))]
     turntable: Option<u32>,
     #[command(flatten)]
-    pub(super) overrides: Overrides,
+    overrides: Overrides,
     #[command(flatten)]
-    pub(super) device: DeviceArgs,
+    device: DeviceArgs,
 }
 
 /// `scenes/light-point.toml` renders to `light-point.png` here.
@@ -51,7 +51,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .unwrap_or_else(|| default_output(&args.scene));
     output::check_png_path(&out, &[&args.scene])?;
     if args.watch {
-        return super::watch::run(&args, &out);
+        return super::watch::run(&super::watch::Watch {
+            scene: &args.scene,
+            out: &out,
+            overrides: &args.overrides,
+            device: &args.device,
+            exit_after: args.watch_exit_after,
+        });
     }
     let scene = args.overrides.load(&args.scene)?;
     output::check_not_input(&out, &super::mesh_files(&scene))?;

@@ -17,7 +17,7 @@ use std::time::{Duration, Instant, SystemTime};
 use notify::Watcher;
 use shadelab::{mesh, output, Renderer};
 
-use super::render::Args;
+use super::{DeviceArgs, Overrides};
 
 /// How long the inputs must be unchanged before a render.
 const QUIET: Duration = Duration::from_millis(150);
@@ -53,23 +53,32 @@ enum Outcome {
     Moved,
 }
 
+/// What `render --watch` was asked.
+pub struct Watch<'a> {
+    pub scene: &'a Path,
+    pub out: &'a Path,
+    pub overrides: &'a Overrides,
+    pub device: &'a DeviceArgs,
+    /// Stop after this many renders (for tests).
+    pub exit_after: Option<u32>,
+}
+
 /// One render of the scene as it is on disk; the files it read (what the
 /// last good scene read as well, when this one does not parse) and their
 /// stamps from before they were read.
 fn render_once(
-    args: &Args,
-    out: &Path,
+    args: &Watch,
     renderer: &mut Renderer,
     previous: &[PathBuf],
 ) -> (Outcome, Vec<PathBuf>, Stamps) {
     let start = Instant::now();
     // Keep waiting on what the last good scene read, too, if this fails.
     let mut fallback = previous.to_vec();
-    if !fallback.contains(&args.scene) {
-        fallback.insert(0, args.scene.clone());
+    if !fallback.iter().any(|p| p == args.scene) {
+        fallback.insert(0, args.scene.to_path_buf());
     }
     let early = stamps(&fallback);
-    let scene = match args.overrides.load(&args.scene) {
+    let scene = match args.overrides.load(args.scene) {
         Ok(s) => s,
         Err(e) => return (Outcome::Failed(e.into()), fallback, early),
     };
@@ -78,7 +87,7 @@ fn render_once(
     // change in between is seen when the render compares again below)
     let before = stamps(&inputs);
     let result = (|| {
-        output::check_not_input(out, &super::mesh_files(&scene))?;
+        output::check_not_input(args.out, &super::mesh_files(&scene))?;
         let meshes = mesh::build_all(&scene)?;
         let log = renderer.log();
         let image = renderer.render(&scene, &meshes)?;
@@ -86,8 +95,8 @@ fn render_once(
         if stamps(&inputs) != before {
             return Ok(Outcome::Moved);
         }
-        let provenance = super::provenance(Some(&args.scene), scene.output.color_space);
-        output::write_png_with(out, &image, &provenance)?;
+        let provenance = super::provenance(Some(args.scene), scene.output.color_space);
+        output::write_png_with(args.out, &image, &provenance)?;
         Ok(Outcome::Written(start.elapsed()))
     })();
     (result.unwrap_or_else(Outcome::Failed), inputs, before)
@@ -103,7 +112,7 @@ fn absolute(p: &Path) -> PathBuf {
     std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf())
 }
 
-pub fn run(args: &Args, out: &Path) -> anyhow::Result<()> {
+pub fn run(args: &Watch) -> anyhow::Result<()> {
     let mut renderer = Renderer::new(&args.device.options())?;
     let (tx, rx) = mpsc::channel();
     let mut watcher = notify::recommended_watcher(move |event| {
@@ -111,10 +120,10 @@ pub fn run(args: &Args, out: &Path) -> anyhow::Result<()> {
         let _ = tx.send(event);
     })?;
     let mut folders: HashSet<PathBuf> = HashSet::new();
-    let mut inputs: Vec<PathBuf> = vec![args.scene.clone()];
+    let mut inputs: Vec<PathBuf> = vec![args.scene.to_path_buf()];
     let mut renders = 0u32;
     loop {
-        let (result, read, seen) = render_once(args, out, &mut renderer, &inputs);
+        let (result, read, seen) = render_once(args, &mut renderer, &inputs);
         inputs = read;
         renders += 1;
         // Watch before reporting, and look again once watching: a change
@@ -132,7 +141,7 @@ pub fn run(args: &Args, out: &Path) -> anyhow::Result<()> {
                 eprintln!(
                     "[{}] rendered {} in {} ms",
                     now(),
-                    out.display(),
+                    args.out.display(),
                     took.as_millis()
                 );
                 false
@@ -150,7 +159,7 @@ pub fn run(args: &Args, out: &Path) -> anyhow::Result<()> {
             }
         };
         let retry = moved_while || moved_since;
-        if args.watch_exit_after.is_some_and(|n| renders >= n) {
+        if args.exit_after.is_some_and(|n| renders >= n) {
             return Ok(());
         }
         if !retry {
