@@ -521,7 +521,7 @@ fn gltf_materials_map_by_the_documented_rule() {
     let json = json
         .replace(
             r#""indices":1}"#,
-            r#""indices":1,"material":0},{"attributes":{"POSITION":0},"indices":1,"material":1}"#,
+            r#""indices":1,"material":0},{"attributes":{"POSITION":0},"indices":1,"material":1},{"attributes":{"POSITION":0},"mode":1}"#,
         )
         .replace(
             r#""buffers""#,
@@ -551,6 +551,12 @@ fn gltf_materials_map_by_the_documented_rule() {
             .warnings
             .iter()
             .any(|w| w.ends_with("not used (shadelab has no textures): baseColorTexture")),
+        "{:?}",
+        scene.warnings
+    );
+    assert!(
+        scene.warnings.iter().any(|w| w
+            .ends_with("1 point or line primitive(s) not drawn (they have no surface to light)")),
         "{:?}",
         scene.warnings
     );

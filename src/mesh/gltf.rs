@@ -345,10 +345,13 @@ pub fn buffer_files(path: &Path) -> Result<Vec<std::path::PathBuf>> {
 pub fn materials(path: &Path) -> Result<FileMaterials> {
     let gltf = open(path)?;
     let mut used = vec![false; gltf.document.materials().len() + 1];
+    let mut not_surfaces = 0;
     for (node, _) in placed_nodes(&gltf.document) {
         for p in node.mesh().iter().flat_map(|m| m.primitives()) {
             if is_triangles(p.mode()) {
                 used[p.material().index().map_or(0, |m| m + 1)] = true;
+            } else {
+                not_surfaces += 1;
             }
         }
     }
@@ -400,6 +403,12 @@ pub fn materials(path: &Path) -> Result<FileMaterials> {
         });
     }
     let mut warnings = Vec::new();
+    if not_surfaces > 0 {
+        warnings.push(format!(
+            "{}: {not_surfaces} point or line primitive(s) not drawn (they have no surface to light)",
+            path.display()
+        ));
+    }
     if !textures.is_empty() {
         warnings.push(format!(
             "{}: not used (shadelab has no textures): {}",
