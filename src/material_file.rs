@@ -22,10 +22,7 @@ pub fn load(path: &Path) -> Result<Vec<(String, Material)>> {
         .as_deref()
     {
         Some("toml") => parse_toml(path, &text),
-        Some("mtl") => {
-            check_mtl(path, &text)?;
-            parse_mtl(path, &text)
-        }
+        Some("mtl") => Ok(load_mtl(path)?.0),
         _ => Err(Error::Usage(format!(
             "{}: a materials file must be .toml or .mtl",
             path.display()
@@ -64,11 +61,19 @@ fn parse_toml(path: &Path, text: &str) -> Result<Vec<(String, Material)>> {
     Ok(out)
 }
 
-/// MTL colour statements (Ka, Kd, Ks, Ke) take three numbers, Ns one.
-/// Returns the other keywords (`map_Kd`, `d`, `illum`, ...), which are not
-/// used, each once in order of first appearance.
-fn check_mtl(path: &Path, text: &str) -> Result<Vec<String>> {
+/// MTL colour statements (Ka, Kd, Ks, Ke) take three numbers or one (a
+/// grey), Ns one. Returns the text tobj is to read (one-number colours
+/// written out as three; the `spectral` and `xyz` colour forms, which
+/// shadelab does not read, left out) and the keywords not used (`map_Kd`,
+/// `d`, `illum`, `Kd spectral`, ...), each once in order of first appearance.
+fn check_mtl(path: &Path, text: &str) -> Result<(String, Vec<String>)> {
     let mut ignored: Vec<String> = Vec::new();
+    let mut ignore = |what: String| {
+        if !ignored.contains(&what) {
+            ignored.push(what);
+        }
+    };
+    let mut clean = String::with_capacity(text.len());
     let mut offset = 0;
     let mut in_material = false;
     for line in text.split_inclusive('\n') {
@@ -87,6 +92,17 @@ fn check_mtl(path: &Path, text: &str) -> Result<Vec<String>> {
             )
         };
         let args: Vec<&str> = words.collect();
+        let colour = matches!(keyword, "Ka" | "Kd" | "Ks" | "Ke");
+        if colour && matches!(args.first(), Some(&"spectral" | &"xyz")) {
+            ignore(format!("{keyword} {}", args[0]));
+            continue;
+        }
+        if colour && args.len() == 1 {
+            clean.push_str(&format!("{keyword} {0} {0} {0}\n", args[0]));
+        } else {
+            clean.push_str(body.trim_end_matches(['\n', '\r']));
+            clean.push('\n');
+        }
         match keyword {
             "newmtl" => {
                 if args.is_empty() {
@@ -101,13 +117,17 @@ fn check_mtl(path: &Path, text: &str) -> Result<Vec<String>> {
                         format!("{keyword} before any newmtl"),
                     ));
                 }
-                let wanted = if keyword == "Ns" { 1 } else { 3 };
-                if args.len() != wanted {
+                let ok = if keyword == "Ns" {
+                    args.len() == 1
+                } else {
+                    args.len() == 1 || args.len() == 3
+                };
+                if !ok {
                     return Err(Error::input(
                         at(keyword),
                         format!(
                             "{keyword} takes {} number(s), found {}",
-                            if keyword == "Ns" { "1" } else { "3" },
+                            if keyword == "Ns" { "1" } else { "3 (or 1)" },
                             args.len()
                         ),
                     ));
@@ -130,14 +150,16 @@ fn check_mtl(path: &Path, text: &str) -> Result<Vec<String>> {
                     }
                 }
             }
-            other => {
-                if !ignored.iter().any(|k| k == other) {
-                    ignored.push(other.to_string());
-                }
-            }
+            other => ignore(other.to_string()),
         }
     }
-    Ok(ignored)
+    Ok((clean, ignored))
+}
+
+/// MTL text with CR-only and CR LF line ends as LF, as editors show them.
+fn mtl_text(path: &Path) -> Result<String> {
+    let text = crate::input::read_text(path, "material", crate::input::MAX_MATERIAL_BYTES)?;
+    Ok(text.replace("\r\n", "\n").replace('\r', "\n"))
 }
 
 /// An MTL file's materials in file order, and the keywords it has that are
@@ -146,9 +168,8 @@ pub type Mtl = (Vec<(String, Material)>, Vec<String>);
 
 /// Reads an MTL file (`Mtl`).
 pub fn load_mtl(path: &Path) -> Result<Mtl> {
-    let text = crate::input::read_text(path, "material", crate::input::MAX_MATERIAL_BYTES)?;
-    let ignored = check_mtl(path, &text)?;
-    Ok((parse_mtl(path, &text)?, ignored))
+    let (clean, ignored) = check_mtl(path, &mtl_text(path)?)?;
+    Ok((parse_mtl(path, &clean)?, ignored))
 }
 
 /// Reads MTL text that `check_mtl` has passed.
@@ -218,7 +239,7 @@ mod tests {
         let p = write("bad.mtl", "newmtl a\nKd 0.5 0.5\n");
         let e = load(&p).unwrap_err().to_string();
         assert!(
-            e.ends_with("bad.mtl:2:1: Kd takes 3 number(s), found 2"),
+            e.ends_with("bad.mtl:2:1: Kd takes 3 (or 1) number(s), found 2"),
             "{e}"
         );
         let p = write("bad2.mtl", "newmtl a\nKs 1 x 1\n");

@@ -956,3 +956,44 @@ fn watch_renders_again_on_every_change_and_keeps_the_last_good_image() {
     let image = image::open(&out).unwrap();
     assert_eq!((image.width(), image.height()), (32, 24));
 }
+
+/// No output replaces a file the scene reads, whatever kind: the MTL
+/// library beside an OBJ, here, or any frame of a turntable.
+#[test]
+fn no_output_replaces_a_material_library() {
+    let dir = temp_dir("no-replace-mtl");
+    std::fs::write(dir.join("lib.png"), "newmtl a\nKd 1 0 0\n").unwrap();
+    std::fs::write(
+        dir.join("m.obj"),
+        "mtllib lib.png\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl a\nf 1 2 3\n",
+    )
+    .unwrap();
+    std::fs::write(dir.join("s.toml"), "[[object]]\nmesh = \"m.obj\"\n").unwrap();
+    let scene = dir.join("s.toml");
+    let out = dir.join("lib.png");
+    for extra in [&[][..], &["--turntable", "1"][..]] {
+        let mut args = vec![
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let o = shadelab(&args);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            stderr.contains("the output would replace an input of this run"),
+            "{stderr}"
+        );
+        assert_eq!(
+            std::fs::read_to_string(dir.join("lib.png")).unwrap(),
+            "newmtl a\nKd 1 0 0\n"
+        );
+    }
+}

@@ -246,7 +246,7 @@ fn bad_options_exit_2_with_a_clear_message() {
     std::fs::write(dir.join("bad.mtl"), "newmtl x\nKd 1 1\n").unwrap();
     assert_rejected(
         &["--materials", dir.join("bad.mtl").to_str().unwrap()],
-        "bad.mtl:2:1: Kd takes 3 number(s)",
+        "bad.mtl:2:1: Kd takes 3 (or 1) number(s)",
     );
     std::fs::write(
         dir.join("bad.toml"),

@@ -390,7 +390,7 @@ fn bad_files_in_every_format_are_located() {
         (
             "missing.gltf",
             gltf_missing.into_bytes(),
-            "missing.gltf: glTF buffer:".to_string(),
+            "missing.gltf: glTF buffer ".to_string(),
         ),
     ] {
         write(&dir, name, &bytes);
@@ -486,7 +486,7 @@ fn obj_missing_materials_are_the_default_with_a_warning() {
     );
     assert_eq!(meshes[1].triangle_count(), 1);
     let warnings = scene.warnings.join("\n");
-    assert!(warnings.contains("mtllib gone.mtl not found"), "{warnings}");
+    assert!(warnings.contains("gone.mtl not found"), "{warnings}");
     assert!(
         warnings.contains("usemtl names no material of its mtllib files, so the default: nowhere"),
         "{warnings}"
@@ -506,7 +506,7 @@ fn a_bad_mtl_beside_an_obj_is_located() {
     let mut scene = Scene::parse(&dir.join("s.toml"), "[[object]]\nmesh = \"m.obj\"\n").unwrap();
     let e = quality::resolve(&mut scene).unwrap_err().to_string();
     assert!(
-        e.ends_with("bad.mtl:2:1: Kd takes 3 number(s), found 2"),
+        e.ends_with("bad.mtl:2:1: Kd takes 3 (or 1) number(s), found 2"),
         "{e}"
     );
 }
@@ -598,4 +598,143 @@ proptest::proptest! {
             proptest::prop_assert!(e.is_input(), "{}", e);
         }
     }
+}
+
+/// glTF files that once made the gltf crate panic, loop for ever or ask
+/// for gigabytes (found by a hostile sweep) are located input errors.
+#[test]
+fn hostile_gltf_files_are_input_errors() {
+    let dir = common::temp_dir("hostile-gltf");
+    // One triangle: 36 bytes of positions, then 12 of u32 indices.
+    let data = "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAAAAAAAAAAAAABAAAAAgAAAA==";
+    let gltf = |nodes: &str, accessors: &str, views: &str, uri: &str| {
+        format!(
+            r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0]}}],"nodes":{nodes},
+"meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}},"indices":1}}]}}],
+"accessors":{accessors},"bufferViews":{views},"buffers":[{{"byteLength":48,"uri":"{uri}"}}]}}"#
+        )
+    };
+    let nodes = r#"[{"mesh":0}]"#;
+    let accessors = r#"[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]},
+{"bufferView":1,"componentType":5125,"count":3,"type":"SCALAR"}]"#;
+    let views = r#"[{"buffer":0,"byteOffset":0,"byteLength":36},{"buffer":0,"byteOffset":36,"byteLength":12}]"#;
+    for (name, text, expected) in [
+        ("good.gltf", gltf(nodes, accessors, views, data), ""),
+        (
+            "stride.gltf",
+            gltf(
+                nodes,
+                accessors,
+                &views.replacen("\"byteLength\":36", "\"byteLength\":36,\"byteStride\":4", 1),
+                data,
+            ),
+            "byteStride 4 is less than its 12-byte element",
+        ),
+        (
+            "float-indices.gltf",
+            gltf(nodes, &accessors.replacen("5125", "5126", 1), views, data),
+            "indices is accessors[1], of the wrong type",
+        ),
+        (
+            "percent.gltf",
+            gltf(nodes, accessors, views, "%FF.bin"),
+            "is not percent-encoded UTF-8",
+        ),
+        (
+            "self-child.gltf",
+            gltf(r#"[{"mesh":0,"children":[0]}]"#, accessors, views, data),
+            "has nodes[0] as a root, but it is a child of nodes[0]",
+        ),
+        (
+            "two-parents.gltf",
+            gltf(r#"[{"children":[1,1]},{"mesh":0}]"#, accessors, views, data),
+            "nodes[1] is a child of both nodes[0] and nodes[0]",
+        ),
+        (
+            "sparse.gltf",
+            gltf(
+                nodes,
+                r#"[{"componentType":5126,"count":4000000000,"type":"VEC3","min":[0,0,0],"max":[1,1,0]},
+{"bufferView":1,"componentType":5125,"count":3,"type":"SCALAR"}]"#,
+                views,
+                data,
+            ),
+            "has no buffer view or is sparse",
+        ),
+        (
+            "dev-zero.gltf",
+            gltf(nodes, accessors, views, "/dev/zero"),
+            "a glTF buffer must be a regular file",
+        ),
+    ] {
+        write(&dir, name, &text);
+        let scene = format!("[[object]]\nmesh = \"{name}\"\n");
+        let mut scene = Scene::parse(&dir.join("s.toml"), &scene).unwrap();
+        let built = quality::resolve(&mut scene).and_then(|_| mesh::build_all(&scene));
+        match (built, expected) {
+            (Ok(m), "") => assert_eq!(m[0].triangle_count(), 1),
+            (Ok(_), _) => panic!("{name} was read"),
+            (Err(e), _) => {
+                assert!(e.is_input(), "{name}: {e}");
+                assert!(
+                    !expected.is_empty() && e.to_string().contains(expected),
+                    "{name}: {e}"
+                );
+            }
+        }
+    }
+}
+
+/// OBJ, MTL and STL forms the sweep found refused or misread: line
+/// statements among faces, a tab after `usemtl`, two libraries on one
+/// `mtllib`, a one-number colour, keywords in capitals, two solids.
+#[test]
+fn valid_but_unusual_obj_mtl_and_stl_forms_are_read() {
+    let dir = common::temp_dir("unusual");
+    write(
+        &dir,
+        "a.mtl",
+        "newmtl red\r\nKd 0.8\r\nKs spectral x.rfl\r\n",
+    );
+    write(&dir, "b.mtl", "newmtl blue\nKd 0 0 0.8\n");
+    write(
+        &dir,
+        "m.obj",
+        "mtllib a.mtl b.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nl 1 2\nusemtl\tred\nf 1 2 3\nusemtl blue\nf 1 3 2\n",
+    );
+    let mut scene = Scene::parse(&dir.join("s.toml"), "[[object]]\nmesh = \"m.obj\"\n").unwrap();
+    quality::resolve(&mut scene).unwrap();
+    assert_eq!(scene.objects.len(), 2, "{:?}", scene.warnings);
+    assert!((scene.objects[0].material.diffuse - DVec3::splat(0.8)).length() < 1e-6);
+    assert!(
+        scene.warnings.iter().any(|w| w.ends_with("Ks spectral")),
+        "{:?}",
+        scene.warnings
+    );
+    let meshes = mesh::build_all(&scene).unwrap();
+    assert_eq!(
+        (meshes[0].triangle_count(), meshes[1].triangle_count()),
+        (1, 1)
+    );
+
+    let facet =
+        "facet normal 0 0 1 outer loop vertex 0 0 0 vertex 1 0 0 vertex 0 1 0 endloop endfacet";
+    write(
+        &dir,
+        "two.stl",
+        format!("SOLID a {facet} ENDSOLID a\nsolid b\n{facet}\nendsolid b\n"),
+    );
+    let scene = Scene::parse(&dir.join("s.toml"), "[[object]]\nmesh = \"two.stl\"\n").unwrap();
+    assert_eq!(mesh::build_all(&scene).unwrap()[0].triangle_count(), 2);
+    write(
+        &dir,
+        "tail.stl",
+        format!("solid a\n{facet}\nendsolid a\nnan nan\n"),
+    );
+    let scene = Scene::parse(&dir.join("s.toml"), "[[object]]\nmesh = \"tail.stl\"\n").unwrap();
+    let e = mesh::build_all(&scene).unwrap_err().to_string();
+    assert!(
+        e.contains("tail.stl:4:1: expected \"solid\" or the end of the file"),
+        "{e}"
+    );
 }

@@ -132,7 +132,7 @@ fn compare_scene(args: &Args, path: &Path) -> anyhow::Result<compare::Metrics> {
     }
     let scene = args.overrides.load(path)?;
     if let Some(d) = &args.diff {
-        output::check_not_input(d, &super::mesh_files(&scene))?;
+        super::check_not_an_input(d, &scene)?;
     }
     let meshes = mesh::build_all(&scene)?;
     args.overrides.explain_meshes(&scene, &meshes);

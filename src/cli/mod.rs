@@ -375,16 +375,12 @@ pub fn provenance(scene: Option<&Path>, color_space: ColorSpace) -> shadelab::ou
     }
 }
 
-/// The mesh files a scene reads, which no output may replace.
-pub fn mesh_files(scene: &Scene) -> Vec<&Path> {
-    scene
-        .objects
-        .iter()
-        .filter_map(|o| match &o.mesh {
-            shadelab::scene::MeshSource::File { path, .. } => Some(path.as_path()),
-            _ => None,
-        })
-        .collect()
+/// Fails if `out` is a file the scene reads (the scene, its mesh files,
+/// their material libraries and buffers): no output may replace one.
+pub fn check_not_an_input(out: &Path, scene: &Scene) -> shadelab::Result<()> {
+    let inputs = shadelab::mesh::inputs(scene);
+    let inputs: Vec<&Path> = inputs.iter().map(std::path::PathBuf::as_path).collect();
+    shadelab::output::check_not_input(out, &inputs)
 }
 
 /// Progress through a long run's steps, on stderr: a bar when stderr is a

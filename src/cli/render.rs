@@ -60,7 +60,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         });
     }
     let scene = args.overrides.load(&args.scene)?;
-    output::check_not_input(&out, &super::mesh_files(&scene))?;
+    super::check_not_an_input(&out, &scene)?;
     let meshes = mesh::build_all(&scene)?;
     args.overrides.explain_meshes(&scene, &meshes);
     let image = with_renderer(&args.device, |r| Ok(r.render(&scene, &meshes)?))?;
@@ -93,9 +93,10 @@ fn turntable(args: &Args, frames: u32) -> anyhow::Result<()> {
     let digits = (frames - 1).max(1).to_string().len();
     let path_of = |k: u32| PathBuf::from(template.replace(FRAME, &format!("{k:0digits$}")));
     let scene = args.overrides.load(&args.scene)?;
-    for k in [0, frames - 1] {
+    // Every frame's path, before any is written.
+    for k in 0..frames {
         output::check_png_path(&path_of(k), &[&args.scene])?;
-        output::check_not_input(&path_of(k), &super::mesh_files(&scene))?;
+        super::check_not_an_input(&path_of(k), &scene)?;
     }
     let meshes = mesh::build_all(&scene)?;
     args.overrides.explain_meshes(&scene, &meshes);

@@ -87,7 +87,7 @@ fn render_once(
     // change in between is seen when the render compares again below)
     let before = stamps(&inputs);
     let result = (|| {
-        output::check_not_input(args.out, &super::mesh_files(&scene))?;
+        super::check_not_an_input(args.out, &scene)?;
         let meshes = mesh::build_all(&scene)?;
         let log = renderer.log();
         let image = renderer.render(&scene, &meshes)?;

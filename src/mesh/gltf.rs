@@ -28,8 +28,69 @@ use crate::material::Material;
 /// The most specular exponent a glTF roughness maps to.
 const MAX_EXPONENT: f64 = 1000.0;
 
+/// A .glb's framing: the 12-byte header (magic, version 2, total length)
+/// and chunks that fit, the first JSON; the offset of the first fault.
+fn check_glb(bytes: &[u8]) -> std::result::Result<(), (usize, String)> {
+    let u32_at = |at: usize| {
+        bytes
+            .get(at..at + 4)
+            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize)
+    };
+    if !bytes.starts_with(b"glTF") {
+        return Err((0, "not a binary glTF file (no \"glTF\" magic)".into()));
+    }
+    match (u32_at(4), u32_at(8)) {
+        (Some(2), Some(n)) if n == bytes.len() => {}
+        (Some(2), Some(n)) => {
+            return Err((
+                8,
+                format!("the header's length is {n}, the file's {}", bytes.len()),
+            ))
+        }
+        (Some(v), _) => return Err((4, format!("GLB version {v}; only 2 is read"))),
+        (None, _) => {
+            return Err((
+                bytes.len(),
+                "the file ends inside the 12-byte header".into(),
+            ))
+        }
+    }
+    let mut at = 12;
+    let mut first = true;
+    while at < bytes.len() {
+        let (Some(len), Some(kind)) = (u32_at(at), u32_at(at + 4)) else {
+            return Err((at, "the file ends inside a chunk header".into()));
+        };
+        if first && kind != 0x4E4F534A {
+            return Err((at + 4, "the first chunk is not JSON".into()));
+        }
+        if at + 8 + len > bytes.len() {
+            return Err((
+                at,
+                format!("a chunk of {len} bytes runs past the end of the file"),
+            ));
+        }
+        at += 8 + len;
+        first = false;
+    }
+    if first {
+        return Err((12, "no JSON chunk".into()));
+    }
+    Ok(())
+}
+
 fn open(path: &Path) -> Result<::gltf::Gltf> {
     let bytes = crate::input::read_bytes(path, "glTF mesh", crate::input::MAX_MESH_BYTES)?;
+    // By content: a .glb holding JSON text is read as JSON.
+    let is_glb = bytes.starts_with(b"glTF")
+        || (path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("glb"))
+            && bytes.trim_ascii_start().first() != Some(&b'{'));
+    if is_glb {
+        check_glb(&bytes)
+            .map_err(|(at, m)| Error::input(FileLoc::file(path), format!("byte {at}: {m}")))?;
+    }
     let gltf = ::gltf::Gltf::from_slice_without_validation(&bytes)
         .map_err(|e| located(path, &bytes, e))?;
     // gltf's own validation indexes some arrays before it checks the
@@ -61,39 +122,81 @@ fn check_ranges(root: &::gltf::json::Root) -> std::result::Result<(), String> {
             Err(format!("{what} names {index}, but there are {len}"))
         }
     };
+    use ::gltf::json::accessor::{ComponentType, Type};
+    use ::gltf::json::validation::Checked::Valid;
+    // What the reader reads: the accessor must hold it in a buffer view.
+    let readable = |what: &str, a: usize, types: &[Type], components: &[ComponentType]| {
+        let accessor = &root.accessors[a];
+        if accessor.sparse.is_some() || accessor.buffer_view.is_none() {
+            return Err(format!(
+                "{what} is accessors[{a}], which has no buffer view or is sparse; those are not read"
+            ));
+        }
+        let ok = matches!(&accessor.type_, Valid(t) if types.contains(t))
+            && matches!(&accessor.component_type, Valid(c) if components.contains(&c.0));
+        if ok {
+            Ok(())
+        } else {
+            Err(format!(
+                "{what} is accessors[{a}], of the wrong type (expected {types:?} of {components:?})"
+            ))
+        }
+    };
     for (m, mesh) in root.meshes.iter().enumerate() {
         for (k, p) in mesh.primitives.iter().enumerate() {
             let at = format!("meshes[{m}].primitives[{k}]");
             for (semantic, a) in &p.attributes {
                 let name = match semantic {
-                    ::gltf::json::validation::Checked::Valid(s) => s.to_string(),
+                    Valid(s) => s.to_string(),
                     _ => "an attribute".into(),
                 };
-                within(
-                    format!("{at}.attributes.{name}"),
-                    a.value(),
-                    root.accessors.len(),
-                )?;
+                let what = format!("{at}.attributes.{name}");
+                within(what.clone(), a.value(), root.accessors.len())?;
+                if matches!(name.as_str(), "POSITION" | "NORMAL") {
+                    readable(&what, a.value(), &[Type::Vec3], &[ComponentType::F32])?;
+                }
             }
             if let Some(i) = &p.indices {
-                within(format!("{at}.indices"), i.value(), root.accessors.len())?;
+                let what = format!("{at}.indices");
+                within(what.clone(), i.value(), root.accessors.len())?;
+                readable(
+                    &what,
+                    i.value(),
+                    &[Type::Scalar],
+                    &[ComponentType::U8, ComponentType::U16, ComponentType::U32],
+                )?;
             }
             if let Some(i) = &p.material {
                 within(format!("{at}.material"), i.value(), root.materials.len())?;
             }
         }
     }
+    // The node graph must be a forest, as the spec requires: no node with
+    // two parents, and no scene root with one (so no cycle is reachable).
+    let mut parent: Vec<Option<usize>> = vec![None; root.nodes.len()];
     for (n, node) in root.nodes.iter().enumerate() {
         if let Some(m) = &node.mesh {
             within(format!("nodes[{n}].mesh"), m.value(), root.meshes.len())?;
         }
         for c in node.children.iter().flatten() {
             within(format!("nodes[{n}].children"), c.value(), root.nodes.len())?;
+            if let Some(p) = parent[c.value()].replace(n) {
+                return Err(format!(
+                    "nodes[{}] is a child of both nodes[{p}] and nodes[{n}]; nodes form a tree",
+                    c.value()
+                ));
+            }
         }
     }
     for (i, scene) in root.scenes.iter().enumerate() {
         for n in &scene.nodes {
             within(format!("scenes[{i}].nodes"), n.value(), root.nodes.len())?;
+            if let Some(p) = parent[n.value()] {
+                return Err(format!(
+                    "scenes[{i}] has nodes[{}] as a root, but it is a child of nodes[{p}]",
+                    n.value()
+                ));
+            }
         }
     }
     if let Some(s) = &root.scene {
@@ -132,6 +235,11 @@ fn check_ranges(root: &::gltf::json::Root) -> std::result::Result<(), String> {
         let element = (c.0.size() * t.multiplicity()) as u64;
         let view = &root.buffer_views[v.value()];
         let stride = view.byte_stride.map_or(element, |s| s.0 as u64);
+        if stride < element {
+            return Err(format!(
+                "accessors[{a}]: its buffer view's byteStride {stride} is less than its {element}-byte element"
+            ));
+        }
         let count = accessor.count.0;
         let end = accessor.byte_offset.map_or(0, |o| o.0).saturating_add(
             count
@@ -154,23 +262,28 @@ fn check_ranges(root: &::gltf::json::Root) -> std::result::Result<(), String> {
 fn located(path: &Path, bytes: &[u8], e: ::gltf::Error) -> Error {
     match e {
         ::gltf::Error::Deserialize(json) if json.line() > 0 => {
-            // Binary glTF's JSON chunk starts at byte 20; its lines are the
-            // chunk's.
-            let loc = FileLoc {
-                file: path.to_owned(),
-                line_col: Some((json.line(), json.column())),
-            };
-            let is_glb = bytes.starts_with(b"glTF");
             let message = format!("invalid glTF JSON: {json}");
             let message = message
                 .rsplit_once(" at line ")
                 .map_or(message.clone(), |(m, _)| m.to_string());
-            if is_glb {
-                Error::input(
-                    FileLoc::file(path),
-                    format!("JSON chunk (from byte 20) line {}: {message}", json.line()),
-                )
+            // serde_json's column is 0 at the very start of a line.
+            let (line, column) = (json.line(), json.column().max(1));
+            if bytes.starts_with(b"glTF") {
+                // The JSON chunk starts at byte 20: its line and column as
+                // a byte offset in the file.
+                let chunk = &bytes[20.min(bytes.len())..];
+                let line_start: usize = chunk
+                    .split_inclusive(|&b| b == b'\n')
+                    .take(line - 1)
+                    .map(<[u8]>::len)
+                    .sum();
+                let at = 20 + line_start + column - 1;
+                Error::input(FileLoc::file(path), format!("byte {at}: {message}"))
             } else {
+                let loc = FileLoc {
+                    file: path.to_owned(),
+                    line_col: Some((line, column)),
+                };
                 Error::input(loc, message)
             }
         }
@@ -208,13 +321,12 @@ fn placed_nodes(document: &::gltf::Document) -> Vec<(::gltf::Node<'_>, DMat4)> {
                 .map(|n| (n, DMat4::IDENTITY))
                 .collect()
         });
-    // Node graphs are trees by the spec; the depth bound guards a file that
-    // is not.
-    let mut visited = 0usize;
+    // `check_ranges` has made sure the nodes form a forest; each is still
+    // visited at most once.
+    let mut seen = vec![false; document.nodes().len()];
     while let Some((node, parent)) = stack.pop() {
-        visited += 1;
-        if visited > 1 << 20 {
-            break;
+        if std::mem::replace(&mut seen[node.index()], true) {
+            continue;
         }
         let local = DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
         let world = parent * local;
@@ -235,11 +347,93 @@ fn is_triangles(mode: ::gltf::mesh::Mode) -> bool {
     )
 }
 
+/// Where a buffer's bytes are: a .glb's own chunk, a `data:` URI, or a
+/// file (a relative URI, percent-decoded).
+enum BufferSource {
+    Blob,
+    Data(String),
+    File(std::path::PathBuf),
+}
+
+fn buffer_source(path: &Path, uri: Option<&str>) -> Result<BufferSource> {
+    let Some(uri) = uri else {
+        return Ok(BufferSource::Blob);
+    };
+    if let Some(data) = uri.strip_prefix("data:") {
+        return Ok(BufferSource::Data(data.to_string()));
+    }
+    let decoded = percent_encoding::percent_decode_str(uri)
+        .decode_utf8()
+        .map_err(|_| {
+            Error::input(
+                FileLoc::file(path),
+                format!("buffer URI \"{uri}\" is not percent-encoded UTF-8"),
+            )
+        })?;
+    let base = path.parent().unwrap_or(Path::new(""));
+    Ok(BufferSource::File(base.join(decoded.as_ref())))
+}
+
+/// Every buffer's bytes, each at least its byteLength; files are read as
+/// every input is (`input::read_bytes`: regular files, a size limit).
+fn buffers(path: &Path, gltf: &::gltf::Gltf) -> Result<Vec<Vec<u8>>> {
+    use base64::Engine as _;
+    let fail = |m: String| Error::input(FileLoc::file(path), m);
+    gltf.document
+        .buffers()
+        .map(|b| {
+            let uri = match b.source() {
+                ::gltf::buffer::Source::Bin => None,
+                ::gltf::buffer::Source::Uri(u) => Some(u),
+            };
+            let bytes = match buffer_source(path, uri)? {
+                BufferSource::Blob => gltf.blob.clone().ok_or_else(|| {
+                    fail(format!(
+                        "buffers[{}] is the GLB chunk, but there is none",
+                        b.index()
+                    ))
+                })?,
+                BufferSource::Data(data) => {
+                    let (_, encoded) = data.split_once(";base64,").ok_or_else(|| {
+                        fail(format!(
+                            "buffers[{}]: a data: URI must be base64",
+                            b.index()
+                        ))
+                    })?;
+                    base64::engine::general_purpose::STANDARD
+                        .decode(encoded)
+                        .map_err(|e| fail(format!("buffers[{}]: bad base64: {e}", b.index())))?
+                }
+                BufferSource::File(file) => {
+                    crate::input::read_bytes(&file, "glTF buffer", crate::input::MAX_MESH_BYTES)
+                        .map_err(|e| match e {
+                            // A missing or unreadable buffer is the glTF file's fault.
+                            Error::Io { path: p, source } => {
+                                fail(format!("glTF buffer {}: {source}", p.display()))
+                            }
+                            other => other,
+                        })?
+                }
+            };
+            if bytes.len() < b.length() {
+                return Err(fail(format!(
+                    "buffers[{}] has {} bytes, its byteLength says {}",
+                    b.index(),
+                    bytes.len(),
+                    b.length()
+                )));
+            }
+            Ok(bytes)
+        })
+        .collect()
+}
+
 pub fn load(path: &Path) -> Result<Geometry> {
     let gltf = open(path)?;
-    let base = path.parent().unwrap_or(Path::new(""));
-    let buffers = ::gltf::import_buffers(&gltf.document, Some(base), gltf.blob.clone())
-        .map_err(|e| Error::input(FileLoc::file(path), format!("glTF buffer: {e}")))?;
+    let buffers = buffers(path, &gltf)?;
+    // Instancing can multiply a small file's vertices: bound them before
+    // they are made (three a triangle of the scene budget).
+    let limit = 3 * super::budget::triangle_limit();
     let mut g = Geometry::default();
     let mut normals = Vec::new();
     let mut all_normals = true;
@@ -252,7 +446,17 @@ pub fn load(path: &Path) -> Result<Geometry> {
                 continue;
             }
             let at = format!("mesh {} primitive {k}", mesh.index());
-            let reader = primitive.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
+            let reader = primitive.reader(|b| buffers.get(b.index()).map(|d| &d[..]));
+            if let Some(a) = primitive.get(&::gltf::Semantic::Positions) {
+                if (g.positions.len() + a.count()) as u64 > limit {
+                    return Err(Error::input(
+                        FileLoc::file(path),
+                        format!(
+                            "the scene's nodes place more than {limit} vertices, over the budget"
+                        ),
+                    ));
+                }
+            }
             let positions: Vec<DVec3> = reader
                 .read_positions()
                 .ok_or_else(|| Error::input(FileLoc::file(path), format!("{at} has no POSITION")))?
@@ -329,15 +533,15 @@ fn triangulate(mode: ::gltf::mesh::Mode, list: &[u32]) -> Vec<[u32; 3]> {
 /// and a .glb's own chunk are not files).
 pub fn buffer_files(path: &Path) -> Result<Vec<std::path::PathBuf>> {
     let gltf = open(path)?;
-    let base = path.parent().unwrap_or(Path::new(""));
-    Ok(gltf
-        .document
-        .buffers()
-        .filter_map(|b| match b.source() {
-            ::gltf::buffer::Source::Uri(uri) if !uri.starts_with("data:") => Some(base.join(uri)),
-            _ => None,
-        })
-        .collect())
+    let mut files = Vec::new();
+    for b in gltf.document.buffers() {
+        if let ::gltf::buffer::Source::Uri(uri) = b.source() {
+            if let BufferSource::File(f) = buffer_source(path, Some(uri))? {
+                files.push(f);
+            }
+        }
+    }
+    Ok(files)
 }
 
 /// The file's materials, slot 0 the default (a primitive with none): slot

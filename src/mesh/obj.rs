@@ -27,7 +27,10 @@ pub fn load(path: &Path) -> Result<Geometry> {
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
-        ..Default::default()
+        // Lines and points have no surface; tobj would add them to a
+        // model's indices.
+        ignore_lines: true,
+        ignore_points: true,
     };
     let mut reader = std::io::BufReader::new(text.as_bytes());
     // Materials come from the scene, so MTL files are not read.
@@ -150,12 +153,17 @@ fn resolve(path: &Path, groups: &Groups) -> Result<(FileMaterials, Vec<u32>)> {
         warnings: Vec::new(),
     };
     let mut defined: Vec<(String, Material)> = Vec::new();
-    for lib in &groups.libs {
-        let lib_path = dir.join(lib);
+    for lib_path in library_paths(dir, &groups.libs) {
         if !lib_path.is_file() {
+            let why = if lib_path.exists() {
+                "is not a regular file"
+            } else {
+                "not found"
+            };
             out.warnings.push(format!(
-                "{}: mtllib {lib} not found; its materials are the default",
-                path.display()
+                "{}: mtllib {} {why}; its materials are the default",
+                path.display(),
+                lib_path.display()
             ));
             continue;
         }
@@ -205,11 +213,21 @@ fn resolve(path: &Path, groups: &Groups) -> Result<(FileMaterials, Vec<u32>)> {
 /// The material libraries an OBJ file names (`mtllib`), found or not.
 pub fn libraries(path: &Path) -> Result<Vec<std::path::PathBuf>> {
     let dir = path.parent().unwrap_or(Path::new(""));
-    Ok(groups(&read(path)?)
-        .libs
-        .iter()
-        .map(|l| dir.join(l))
-        .collect())
+    Ok(library_paths(dir, &groups(&read(path)?).libs))
+}
+
+/// The files `mtllib` statements name: `mtllib a.mtl b.mtl` names two,
+/// unless a file has the whole name (spaces and all).
+fn library_paths(dir: &Path, libs: &[String]) -> Vec<std::path::PathBuf> {
+    libs.iter()
+        .flat_map(|lib| {
+            if dir.join(lib).exists() {
+                vec![dir.join(lib)]
+            } else {
+                lib.split_whitespace().map(|l| dir.join(l)).collect()
+            }
+        })
+        .collect()
 }
 
 /// The materials an OBJ file's faces use, by its `mtllib` and `usemtl`.
@@ -231,14 +249,24 @@ fn check(path: &Path, text: &str) -> Result<String> {
         let start = offset;
         offset += line.len();
         let body = line.split('#').next().unwrap_or("");
-        clean.push_str(body.trim_end_matches('\n'));
-        clean.push('\n');
         let at = |word: &str| FileLoc::at_offset(path, text, start + substr_offset(line, word));
         let mut words = body.split_whitespace();
-        let Some(keyword) = words.next() else {
+        let keyword = words.next();
+        // Materials are read by `groups`, not by tobj: their statements are
+        // left out of what it reads (a blank line keeps the numbering).
+        if matches!(keyword, Some("mtllib" | "usemtl")) {
+            clean.push('\n');
+        } else {
+            clean.push_str(body.trim_end_matches('\n'));
+            clean.push('\n');
+        }
+        let Some(keyword) = keyword else {
             continue;
         };
         let args: Vec<&str> = words.collect();
+        if matches!(keyword, "usemtl" | "mtllib") && args.is_empty() {
+            return Err(Error::input(at(keyword), format!("{keyword} needs a name")));
+        }
         let slot = match keyword {
             "v" => 0,
             "vt" => 1,

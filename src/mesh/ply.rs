@@ -48,6 +48,18 @@ pub fn load(path: &Path) -> Result<Geometry> {
         .map_err(|e| fail(&reader, false, &e))?;
     let binary = header.encoding != Encoding::Ascii;
     let header_at = |message: String| Error::input(FileLoc::file(path), message);
+    // An element's place: its byte offset (binary) or line (ASCII).
+    let located = |binary: bool, at: usize, message: String| {
+        if binary {
+            Error::input(FileLoc::file(path), format!("byte {at}: {message}"))
+        } else {
+            let loc = FileLoc {
+                file: path.to_owned(),
+                line_col: Some((at, 1)),
+            };
+            Error::input(loc, message)
+        }
+    };
 
     let mut g = Geometry::default();
     let mut normals: Option<Vec<DVec3>> = None;
@@ -76,14 +88,23 @@ pub fn load(path: &Path) -> Result<Geometry> {
                     .iter()
                     .all(|n| def.properties.contains_key(*n));
                 let mut n = Vec::new();
+                let mut offset = start;
                 for (i, e) in elements.iter().enumerate() {
                     let get = |k: &str| scalar(&e[k]);
                     let p = DVec3::new(get("x"), get("y"), get("z"));
-                    if !p.is_finite() || !p.abs().cmple(DVec3::splat(f64::from(f32::MAX))).all() {
-                        return Err(header_at(format!(
-                            "vertex {i} ({p}) is not finite in the GPU's 32-bit floats"
-                        )));
+                    if let Some(v) = p
+                        .to_array()
+                        .into_iter()
+                        .find(|v| !crate::scene::schema::fits_f32(*v))
+                    {
+                        let at = if binary { offset } else { line + i };
+                        return Err(located(
+                            binary,
+                            at,
+                            format!("vertex {i}: {v:e} is not finite in the GPU's 32-bit floats"),
+                        ));
                     }
+                    offset += binary_size(def, e);
                     g.positions.push(p);
                     if has_normals {
                         n.push(super::normalize_or_zero(DVec3::new(
@@ -121,40 +142,44 @@ pub fn load(path: &Path) -> Result<Geometry> {
     if !saw_vertex {
         return Err(header_at("no vertex element".into()));
     }
-    let count = g.positions.len() as i64;
-    for (face, at) in &faces {
-        let located = |message: String| {
-            if binary {
-                Error::input(FileLoc::file(path), format!("byte {at}: {message}"))
-            } else {
-                let loc = FileLoc {
-                    file: path.to_owned(),
-                    line_col: Some((*at, 1)),
-                };
-                Error::input(loc, message)
-            }
-        };
-        if face.len() < 3 {
-            return Err(located(format!(
-                "a face needs at least three vertices, this one has {}",
-                face.len()
-            )));
-        }
-        if let Some(i) = face.iter().find(|&&i| i < 0 || i >= count) {
-            return Err(located(format!(
-                "face vertex index {i} is out of range: {count} vertices"
-            )));
-        }
-        for k in 1..face.len() - 1 {
-            g.indices
-                .extend([face[0], face[k], face[k + 1]].map(|i| i as u32));
-        }
-    }
+    g.indices = fan(&faces, g.positions.len(), |at, m| located(binary, at, m))?;
     if g.indices.is_empty() {
         return Err(header_at("PLY file has no faces".into()));
     }
     g.file_normals = normals;
     Ok(g)
+}
+
+/// Faces (with where each is) fanned into triangles, each index checked
+/// against the `count` vertices; `located` places an error at a face.
+fn fan(
+    faces: &[(Vec<i64>, usize)],
+    count: usize,
+    located: impl Fn(usize, String) -> Error,
+) -> Result<Vec<u32>> {
+    let mut indices = Vec::new();
+    let count = count as i64;
+    for (face, at) in faces {
+        if face.len() < 3 {
+            return Err(located(
+                *at,
+                format!(
+                    "a face needs at least three vertices, this one has {}",
+                    face.len()
+                ),
+            ));
+        }
+        if let Some(i) = face.iter().find(|&&i| i < 0 || i >= count) {
+            return Err(located(
+                *at,
+                format!("face vertex index {i} is out of range: {count} vertices"),
+            ));
+        }
+        for k in 1..face.len() - 1 {
+            indices.extend([face[0], face[k], face[k + 1]].map(|i| i as u32));
+        }
+    }
+    Ok(indices)
 }
 
 /// The bytes an element takes in a binary file.

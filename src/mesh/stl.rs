@@ -5,8 +5,9 @@
 //! file without normals.
 //!
 //! A file is binary when its size is exactly 84 + 50 x its triangle count
-//! (bytes 80..84); otherwise it is ASCII when it is text starting with
-//! `solid`, and a binary file of the wrong size if not. Coordinates are
+//! (bytes 80..84); otherwise it is ASCII when it starts with `solid` (in
+//! any case) and has no NUL byte in its first 512, and a binary file of the
+//! wrong size if not. An ASCII file may hold several solids. Coordinates are
 //! read as 32-bit floats, as every other format's are.
 
 use std::path::Path;
@@ -21,14 +22,23 @@ pub fn load(path: &Path) -> Result<Geometry> {
     let binary_size = bytes
         .get(80..84)
         .map(|c| 84 + 50 * u64::from(u32::from_le_bytes([c[0], c[1], c[2], c[3]])));
-    // A binary header may start with "solid" too; ASCII is text.
-    let ascii_text = bytes.trim_ascii_start().starts_with(b"solid")
-        && binary_size != Some(bytes.len() as u64)
-        && std::str::from_utf8(&bytes).is_ok_and(|t| !t.contains('\0'));
+    // A binary header may start with "solid" too; ASCII has no NUL bytes.
+    let start = bytes.trim_ascii_start();
+    let ascii_like = start.len() >= 5
+        && start[..5].eq_ignore_ascii_case(b"solid")
+        && !bytes[..bytes.len().min(512)].contains(&0);
     let g = if binary_size == Some(bytes.len() as u64) {
         binary(path, &bytes)?
-    } else if ascii_text {
-        ascii(path, std::str::from_utf8(&bytes).expect("checked above"))?
+    } else if ascii_like {
+        let text = String::from_utf8(bytes).map_err(|e| {
+            let at = e.utf8_error().valid_up_to();
+            let text = String::from_utf8_lossy(&e.into_bytes()[..at]).into_owned();
+            Error::input(
+                FileLoc::at_offset(path, &text, at),
+                "an ASCII STL file must be UTF-8 text",
+            )
+        })?;
+        ascii(path, &text)?
     } else {
         return Err(match binary_size {
             None => Error::input(
@@ -122,13 +132,28 @@ fn ascii(path: &Path, text: &str) -> Result<Geometry> {
             )),
         }
     };
-    expect(&mut words, "solid")?;
-    // The solid's name, if any, runs to the end of its line.
-    words.skip_line();
     let mut g = Geometry::default();
+    // One or more solids, each `solid [name] facet... endsolid [name]`.
+    expect(&mut words, "solid")?;
+    words.skip_name();
     loop {
         match words.next() {
-            Some((w, _)) if w.eq_ignore_ascii_case("endsolid") => break,
+            Some((w, _)) if w.eq_ignore_ascii_case("endsolid") => {
+                words.skip_name();
+                match words.next() {
+                    None => break,
+                    Some((w, _)) if w.eq_ignore_ascii_case("solid") => {
+                        words.skip_name();
+                        continue;
+                    }
+                    Some((w, offset)) => {
+                        return Err(Error::input(
+                            at(offset),
+                            format!("expected \"solid\" or the end of the file after \"endsolid\", found \"{w}\""),
+                        ))
+                    }
+                }
+            }
             Some((w, _)) if w.eq_ignore_ascii_case("facet") => {}
             Some((w, offset)) => {
                 return Err(Error::input(
@@ -184,9 +209,25 @@ impl<'a> Words<'a> {
         (len > 0).then(|| (&self.text[start..start + len], start))
     }
 
-    fn skip_line(&mut self) {
-        self.at = self.text[self.at..]
+    /// Skips a solid's name: the words up to the next keyword (`facet`,
+    /// `endsolid`, `solid`) on its line, or the rest of the line.
+    fn skip_name(&mut self) {
+        let line_end = self.text[self.at..]
             .find('\n')
-            .map_or(self.text.len(), |nl| self.at + nl + 1);
+            .map_or(self.text.len(), |nl| self.at + nl);
+        loop {
+            let before = self.at;
+            match self.next() {
+                Some((w, offset))
+                    if offset < line_end
+                        && !["facet", "endsolid", "solid"]
+                            .iter()
+                            .any(|k| w.eq_ignore_ascii_case(k)) => {}
+                _ => {
+                    self.at = before;
+                    return;
+                }
+            }
+        }
     }
 }
