@@ -29,6 +29,9 @@ pub struct Light {
     pub specular: DVec3,
     /// kc, kl, kq: `att = min(1 / (kc + kl d + kq d^2), 1)`; never all zero.
     pub attenuation: DVec3,
+    /// Shadow-casting objects between a point and the light block its
+    /// diffuse and specular terms there.
+    pub shadow: bool,
 }
 
 /// A light in eye space, ready for the lighting formula (CPU or GPU).
@@ -46,6 +49,8 @@ pub struct EyeLight {
     pub spot_cos_cutoff: Option<f64>,
     pub spot_exponent: f64,
     pub attenuation: DVec3,
+    /// Casts shadows (`Light::shadow`).
+    pub shadow: bool,
 }
 
 impl Light {
@@ -61,6 +66,7 @@ impl Light {
             spot_cos_cutoff: None,
             spot_exponent: 0.0,
             attenuation: self.attenuation,
+            shadow: self.shadow,
         };
         match self.kind {
             LightKind::Directional { to_light } => {
@@ -166,6 +172,7 @@ mod tests {
             diffuse: DVec3::ONE,
             specular: DVec3::ONE,
             attenuation: DVec3::X,
+            shadow: false,
         };
         let eye = spot.to_eye(&view);
         assert!((eye.position - DVec3::new(0.0, 3.0, -5.0)).length() < 1e-12);

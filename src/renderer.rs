@@ -301,6 +301,16 @@ impl Renderer {
     /// and builds its pipelines, ready to be drawn any number of times.
     pub fn prepare(&mut self, scene: &Scene, meshes: &[Mesh]) -> Result<Prepared> {
         assert_eq!(scene.objects.len(), meshes.len(), "one mesh per object");
+        if let Some(k) = scene.lights.iter().position(|l| l.shadow) {
+            return Err(Error::input(
+                crate::error::FileLoc::file(&scene.path),
+                format!(
+                    "light {} has shadow = true, but the GPU renderer does not draw shadows yet \
+                     (shadow maps are to come); the f64 references in shadelab::reference do",
+                    k + 1
+                ),
+            ));
+        }
         let (width, height) = (scene.output.width, scene.output.height);
         let limit = self.gpu.device().max_image_side();
         if width > limit || height > limit {

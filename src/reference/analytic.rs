@@ -2,12 +2,16 @@
 //! meets the exact surface, whose exact normal is lit per pixel by the same
 //! formula. It answers "how far is this shading method, on this mesh, from
 //! the ideal surface?", whatever the scene's shading mode or tessellation.
+//! Shadows are exact too: a point is in a light's shadow when the segment to
+//! the light (the ray towards it, for a directional light) meets an exact
+//! sphere or plane that casts shadows.
 
 use glam::{DMat3, DMat4, DVec3, DVec4};
 
-use super::lighting::{safe_normalize, shade, LightModel};
+use super::lighting::{safe_normalize, shade_lit, LightModel};
 use super::Reference;
 use crate::error::{Error, Result};
+use crate::light::EyeLight;
 use crate::scene::{camera, Cull, MeshSource, Scene};
 
 enum Surface {
@@ -19,6 +23,8 @@ enum Surface {
 
 struct Object {
     surface: Surface,
+    cast_shadows: bool,
+    receive_shadows: bool,
     viewport: [u32; 4],
     lights: LightModel,
     inverse: DMat4,
@@ -50,6 +56,8 @@ pub fn render(scene: &Scene) -> Result<Reference> {
             let model_view = scene.camera.view() * o.transform;
             Ok(Object {
                 surface,
+                cast_shadows: o.cast_shadows,
+                receive_shadows: o.receive_shadows,
                 viewport: o.viewport_in(scene.output.width, scene.output.height),
                 lights: LightModel {
                     lights: all.lights[o.light_range(all.lights.len())].to_vec(),
@@ -95,13 +103,58 @@ pub fn render(scene: &Scene) -> Result<Reference> {
             }
             if let Some((_, i, p_eye, n_eye)) = best {
                 let obj = &scene.objects[i];
-                color[y * width + x] =
-                    shade(&objects[i].lights, &obj.material, obj.model, p_eye, n_eye);
+                let lit = |light: &EyeLight| {
+                    !objects[i].receive_shadows || !blocked(&objects, p_eye, light)
+                };
+                color[y * width + x] = shade_lit(
+                    &objects[i].lights,
+                    &obj.material,
+                    obj.model,
+                    p_eye,
+                    n_eye,
+                    &lit,
+                );
                 ids[y * width + x] = i as i32;
             }
         }
     }
     Ok(Reference::from_linear(&scene.output, &color, ids))
+}
+
+/// Whether a shadow-casting surface meets the segment from eye-space `p`
+/// to the light (the ray towards it, for a directional light). Hits closer
+/// to `p` than a millionth of its scale are the surface `p` lies on.
+fn blocked(objects: &[Object], p: DVec3, light: &EyeLight) -> bool {
+    let (d, t_max) = if light.directional {
+        (light.position, f64::INFINITY)
+    } else {
+        (light.position - p, 1.0)
+    };
+    let t_min = 1e-9 * (1.0 + p.length()) / d.length().max(1e-300);
+    objects.iter().filter(|o| o.cast_shadows).any(|o| {
+        let origin = o.inverse.transform_point3(p);
+        let d = o.inverse.transform_vector3(d);
+        let inside = |t: f64| t > t_min && t < t_max;
+        match o.surface {
+            Surface::Sphere { .. } => {
+                let (a, b, c) = (d.dot(d), 2.0 * origin.dot(d), origin.dot(origin) - 1.0);
+                let disc = b * b - 4.0 * a * c;
+                if disc < 0.0 {
+                    return false;
+                }
+                let sq = disc.sqrt();
+                inside((-b - sq) / (2.0 * a)) || inside((-b + sq) / (2.0 * a))
+            }
+            Surface::Plane => {
+                if d.y == 0.0 {
+                    return false;
+                }
+                let t = -origin.y / d.y;
+                let q = origin + d * t;
+                inside(t) && q.x.abs() <= 1.0 && q.z.abs() <= 1.0
+            }
+        }
+    })
 }
 
 /// The nearest hit in 0 <= t <= 1 and the object-space normal there.

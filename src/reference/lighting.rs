@@ -55,6 +55,20 @@ pub fn shade(
     p: DVec3,
     n: DVec3,
 ) -> DVec3 {
+    shade_lit(model, m, specular, p, n, &|_| true)
+}
+
+/// `shade`, with `lit(light)` saying whether nothing blocks the light from
+/// `p`: where it says not, that light's diffuse and specular terms are
+/// dropped (its ambient term stays), as the shadow pass does on the GPU.
+pub fn shade_lit(
+    model: &LightModel,
+    m: &Material,
+    specular: SpecularModel,
+    p: DVec3,
+    n: DVec3,
+    lit: &dyn Fn(&EyeLight) -> bool,
+) -> DVec3 {
     let v = if model.local_viewer {
         safe_normalize(-p)
     } else {
@@ -89,7 +103,7 @@ pub fn shade(
         };
         let n_dot_l = n.dot(l);
         let mut term = light.ambient * m.ambient;
-        if n_dot_l > 0.0 {
+        if n_dot_l > 0.0 && (!light.shadow || lit(light)) {
             term += n_dot_l * light.diffuse * m.diffuse;
             let s = match specular {
                 SpecularModel::Phong => reflect(-l, n).dot(v),
@@ -128,6 +142,7 @@ mod tests {
             diffuse: DVec3::ONE,
             specular: DVec3::ONE,
             attenuation: DVec3::X,
+            shadow: false,
         }
     }
 

@@ -4,10 +4,15 @@
 //! - `analytic`: exact spheres and planes lit per pixel ("how far is this
 //!   method from the ideal surface?");
 //! - `compare`: the metrics, masks and diff images every image test uses.
+//!
+//! Both references cast exact shadow rays for lights with `shadow = true`:
+//! `raster` against the casters' triangles (`occluders`), `analytic`
+//! against the exact spheres and planes.
 
 pub mod analytic;
 pub mod compare;
 pub mod lighting;
+mod occluders;
 pub mod raster;
 
 use glam::DVec3;

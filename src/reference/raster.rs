@@ -8,7 +8,7 @@
 
 use glam::{DVec3, DVec4};
 
-use super::lighting::{safe_normalize, shade, LightModel};
+use super::lighting::{safe_normalize, shade_lit, LightModel};
 use super::Reference;
 use crate::mesh::Mesh;
 use crate::scene::{Interpolation, Scene, Shading};
@@ -174,13 +174,29 @@ pub fn render(scene: &Scene, meshes: &[Mesh]) -> Reference {
         object: &mut object,
     };
     let all = LightModel::of(scene);
+    // Shadow rays meet the casters' triangles exactly.
+    let occluders = all
+        .lights
+        .iter()
+        .any(|l| l.shadow)
+        .then(|| super::occluders::Occluders::of(scene, meshes));
     for (index, (o, mesh)) in scene.objects.iter().zip(meshes).enumerate() {
         let t = scene.transforms(o);
         let model = LightModel {
             lights: all.lights[o.light_range(all.lights.len())].to_vec(),
             ..all.clone()
         };
-        let light = |p: DVec3, n: DVec3| shade(&model, &o.material, o.model, p, n);
+        // In shadow where lighting is evaluated: at each pixel for Phong
+        // shading, at each vertex for Gouraud and flat.
+        let light = |p: DVec3, n: DVec3| {
+            let lit = |l: &crate::light::EyeLight| {
+                !o.receive_shadows
+                    || !occluders
+                        .as_ref()
+                        .is_some_and(|occ| occ.block(p, l, 1e-9 * (1.0 + p.length())))
+            };
+            shade_lit(&model, &o.material, o.model, p, n, &lit)
+        };
         // The vertex stage.
         let vertices: Vec<ClipVertex> = mesh
             .positions

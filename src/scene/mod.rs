@@ -99,7 +99,13 @@ pub struct Lighting {
     pub cull_on_host: bool,
     /// The tolerance of `quality = "auto"` (a fraction of full scale).
     pub tolerance: f64,
+    /// Texels a side of each shadow map (a cube face's, for a point light).
+    pub shadow_map: u32,
+    pub shadow_filter: schema::ShadowFilter,
 }
+
+/// The sizes a shadow map may have, texels a side.
+pub const SHADOW_MAP_SIZES: std::ops::RangeInclusive<u32> = 16..=8192;
 
 /// The geometry an object is made of, before tessellation and normals.
 #[derive(Debug, Clone, PartialEq)]
@@ -183,6 +189,10 @@ pub struct Object {
     /// `weld_tolerance`, object units (0: identical positions only).
     pub weld_tolerance: f64,
     pub material: Material,
+    /// It blocks shadow-casting lights from what is behind it.
+    pub cast_shadows: bool,
+    /// Shadows fall on it.
+    pub receive_shadows: bool,
     /// No `material` key: a mesh file's own materials, where it has them,
     /// colour its faces (`mesh::split_by_file_material`).
     pub file_materials: bool,
@@ -498,6 +508,21 @@ impl Resolver<'_> {
                     self.err(raw.lighting.tolerance.span(), format!("tolerance {e}"))
                 })?
             },
+            shadow_map: {
+                let n = *raw.lighting.shadow_map.get_ref();
+                if !SHADOW_MAP_SIZES.contains(&n) {
+                    return Err(self.err(
+                        raw.lighting.shadow_map.span(),
+                        format!(
+                            "shadow_map must be {} to {} texels a side, found {n}",
+                            SHADOW_MAP_SIZES.start(),
+                            SHADOW_MAP_SIZES.end()
+                        ),
+                    ));
+                }
+                n
+            },
+            shadow_filter: raw.lighting.shadow_filter,
         };
         if raw.lights.len() > MAX_LIGHTS {
             let span = raw.lights[MAX_LIGHTS].span();
@@ -709,6 +734,7 @@ impl Resolver<'_> {
             diffuse: r.diffuse.0,
             specular: r.specular.0,
             attenuation: att,
+            shadow: r.shadow,
         })
     }
 
@@ -871,6 +897,8 @@ impl Resolver<'_> {
             },
             material,
             file_materials: matches!(o.material.get_ref(), MaterialRef::Default),
+            cast_shadows: o.cast_shadows,
+            receive_shadows: o.receive_shadows,
             shading: if surface == Surface::RayCast {
                 Shading::Phong
             } else {

@@ -275,6 +275,19 @@ pub struct RawLighting {
     /// For `quality = "auto"`: the P99 error allowed against the analytic
     /// reference, as a fraction of full scale (default 1/255).
     pub tolerance: Spanned<Num>,
+    /// Texels a side of each shadow map (each cube face for a point light).
+    pub shadow_map: Spanned<u32>,
+    pub shadow_filter: ShadowFilter,
+}
+
+/// How a shadow map is read: one depth comparison, or the fraction of a
+/// texel neighbourhood that is lit (percentage-closer filtering).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ShadowFilter {
+    None,
+    #[default]
+    Pcf,
 }
 
 /// How normals reach eye space: the inverse transpose of the model-view
@@ -328,6 +341,8 @@ impl Default for RawLighting {
             specialize: true,
             quality: Quality::Fixed,
             tolerance: spanned(Num(1.0 / 255.0)),
+            shadow_map: spanned(2048),
+            shadow_filter: ShadowFilter::Pcf,
         }
     }
 }
@@ -355,6 +370,9 @@ pub struct RawLight {
     pub diffuse: Intensity,
     pub specular: Intensity,
     pub attenuation: Spanned<Vec3>,
+    /// Objects between a surface point and this light block its diffuse
+    /// and specular terms.
+    pub shadow: bool,
 }
 
 impl Default for RawLight {
@@ -370,6 +388,7 @@ impl Default for RawLight {
             diffuse: ColorOf(glam::DVec3::ONE),
             specular: ColorOf(glam::DVec3::ONE),
             attenuation: spanned(n3(1.0, 0.0, 0.0)),
+            shadow: false,
         }
     }
 }
@@ -430,6 +449,8 @@ pub struct RawObject {
     pub translate: Spanned<Vec3>,
     pub rotate: Spanned<Vec3>,
     pub scale: Spanned<Vec3>,
+    pub cast_shadows: bool,
+    pub receive_shadows: bool,
 }
 
 impl Default for RawObject {
@@ -453,6 +474,8 @@ impl Default for RawObject {
             translate: spanned(n3(0.0, 0.0, 0.0)),
             rotate: spanned(n3(0.0, 0.0, 0.0)),
             scale: spanned(n3(1.0, 1.0, 1.0)),
+            cast_shadows: true,
+            receive_shadows: true,
         }
     }
 }

@@ -1,0 +1,194 @@
+//! Shadows in the two f64 references, against shadows computed by hand: a
+//! unit sphere over a plane, lit from straight above, shadows exactly the
+//! points of the plane whose segment (or ray) to the light meets the
+//! sphere; the CPU reference's triangles agree with the analytic sphere
+//! but within a pixel of the boundary. And the scene keys' bad values.
+
+mod common;
+
+use glam::{DVec3, DVec4};
+use shadelab::reference::{analytic, raster};
+use shadelab::{mesh, Scene};
+
+const SIZE: u32 = 96;
+
+/// An 8 x 8 plane at y = 0, a unit sphere at (0, 2, 0), one light.
+fn scene(light: &str, extra: &str) -> Scene {
+    common::parse(
+        "shadow.toml",
+        &format!(
+            "[output]\nwidth = {SIZE}\nheight = {SIZE}\n[camera]\neye = [0, 7, 7]\ntarget = [0, 0, 0]\n\
+             [[light]]\n{light}\nshadow = true\n\
+             [[object]]\nmesh = \"plane\"\nscale = [4, 1, 4]\n{extra}\n\
+             [[object]]\nmesh = \"sphere\"\nsegments = 256\ntranslate = [0, 2, 0]\n"
+        ),
+    )
+}
+
+/// Where each pixel's centre ray meets the plane y = 0 (world space).
+fn plane_point(s: &Scene, x: u32, y: u32) -> DVec3 {
+    let inverse = (s.camera.projection() * s.camera.view()).inverse();
+    let ndc = |z: f64| {
+        let p: DVec4 = inverse
+            * DVec4::new(
+                (f64::from(x) + 0.5) / f64::from(SIZE) * 2.0 - 1.0,
+                (f64::from(y) + 0.5) / f64::from(SIZE) * 2.0 - 1.0,
+                z,
+                1.0,
+            );
+        p.truncate() / p.w
+    };
+    let (a, b) = (ndc(0.0), ndc(1.0));
+    a + (b - a) * (-a.y / (b.y - a.y))
+}
+
+/// Plane pixels of a reference image: (in shadow by the image, the world
+/// point) for each, by the red channel (shadowed 10, lit far above it).
+fn plane_pixels(s: &Scene, r: &shadelab::reference::Reference) -> Vec<(bool, DVec3)> {
+    let mut out = Vec::new();
+    for y in 0..SIZE {
+        for x in 0..SIZE {
+            let i = (y * SIZE + x) as usize;
+            if r.object[i] != 0 {
+                continue;
+            }
+            let red = r.image.rgba[4 * i];
+            // OpenGL's default material (ambient 0.2, diffuse 0.8) under
+            // global ambient 0.2: in shadow 0.04 (10/255); lit, 0.04 +
+            // 0.8 N.L, and N.L >= 0.57 on this 8 x 8 plane for these lights
+            // (0.84, 214/255, straight above).
+            assert!(red == 10 || red >= 120, "({x}, {y}): {red}");
+            out.push((red == 10, plane_point(s, x, y)));
+        }
+    }
+    out
+}
+
+#[test]
+fn a_directional_light_shadows_the_disk_under_the_sphere() {
+    let s = scene("type = \"directional\"\nto_light = [0, 1, 0]", "");
+    let r = analytic::render(&s).unwrap();
+    let pixels = plane_pixels(&s, &r);
+    // Straight above: the shadow is the sphere's unit disk, x^2 + z^2 < 1.
+    let mut dark = 0;
+    for (shadowed, p) in &pixels {
+        let r2 = p.x * p.x + p.z * p.z;
+        assert_eq!(*shadowed, r2 < 1.0, "at {p}");
+        dark += usize::from(*shadowed);
+    }
+    assert!(dark > 200, "{dark} shadowed pixels");
+}
+
+#[test]
+fn a_point_light_shadows_the_cone_tangent_to_the_sphere() {
+    let s = scene("type = \"point\"\nposition = [0, 4, 0]", "");
+    let r = analytic::render(&s).unwrap();
+    // From 2 units above the centre of a unit sphere the tangent cone's
+    // half-angle is 30 degrees: on the plane 4 below, radius 4 tan 30.
+    let radius = 4.0 * 30f64.to_radians().tan();
+    let mut dark = 0;
+    for (shadowed, p) in plane_pixels(&s, &r) {
+        let d = (p.x * p.x + p.z * p.z).sqrt();
+        if (d - radius).abs() > 1e-9 {
+            assert_eq!(shadowed, d < radius, "at {p}, {d} from the axis");
+        }
+        dark += usize::from(shadowed);
+    }
+    assert!(dark > 500, "{dark} shadowed pixels");
+}
+
+#[test]
+fn the_cpu_references_triangles_agree_with_the_exact_sphere() {
+    for light in [
+        "type = \"directional\"\nto_light = [0.3, 1, 0.2]",
+        "type = \"point\"\nposition = [0.5, 4, 0]",
+        "type = \"spot\"\nposition = [0, 5, 0]\ndirection = [0, -1, 0]\ncutoff = 45",
+    ] {
+        let s = scene(light, "");
+        let exact = analytic::render(&s).unwrap();
+        let meshes = mesh::build_all(&s).unwrap();
+        let cpu = raster::render(&s, &meshes);
+        let (mut plane, mut differ) = (0, 0);
+        for i in 0..(SIZE * SIZE) as usize {
+            if exact.object[i] == 0 && cpu.object[i] == 0 {
+                plane += 1;
+                let (a, b) = (exact.image.rgba[4 * i], cpu.image.rgba[4 * i]);
+                differ += usize::from(a.abs_diff(b) > 2);
+            }
+        }
+        // A 256-segment sphere's outline is within 1e-4 of the circle's:
+        // only pixels the boundary crosses may differ.
+        assert!(plane > 3000, "{light}: {plane} plane pixels");
+        assert!(
+            differ * 1000 <= plane,
+            "{light}: {differ} of {plane} plane pixels differ"
+        );
+    }
+}
+
+#[test]
+fn objects_can_opt_out_of_casting_and_receiving() {
+    let light = "type = \"directional\"\nto_light = [0, 1, 0]";
+    let unshadowed = |s: &Scene| {
+        let r = analytic::render(s).unwrap();
+        plane_pixels(s, &r).iter().filter(|(d, _)| *d).count()
+    };
+    assert_eq!(unshadowed(&scene(light, "receive_shadows = false")), 0);
+    let mut s = scene(light, "");
+    s.objects[1].cast_shadows = false;
+    assert_eq!(unshadowed(&s), 0);
+    let meshes = mesh::build_all(&s).unwrap();
+    let cpu = raster::render(&s, &meshes);
+    assert!(plane_pixels(&s, &cpu).iter().all(|(d, _)| !d));
+}
+
+#[test]
+fn bad_shadow_keys_are_located() {
+    let light = "[[light]]\ntype = \"point\"\n";
+    for (text, expected) in [
+        (
+            "[lighting]\nshadow_map = 0\n".to_string(),
+            "bad.toml:2:14: shadow_map must be 16 to 8192 texels a side, found 0",
+        ),
+        (
+            "[lighting]\nshadow_map = 100000\n".to_string(),
+            "bad.toml:2:14: shadow_map must be 16 to 8192",
+        ),
+        (
+            "[lighting]\nshadow_filter = \"soft\"\n".to_string(),
+            "bad.toml:2:17: unknown variant `soft`",
+        ),
+        (
+            format!("{light}shadow = \"yes\"\n"),
+            "bad.toml:3:10: invalid type",
+        ),
+        (
+            "[[object]]\ncast_shadows = 1\n".to_string(),
+            "bad.toml:2:16: invalid type",
+        ),
+    ] {
+        let e = Scene::parse(std::path::Path::new("bad.toml"), &text)
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with(expected), "{e}\nexpected {expected}");
+    }
+}
+
+/// Until the GPU draws shadows, it says so rather than draw a scene
+/// without them.
+#[test]
+fn the_gpu_renderer_refuses_shadows_it_cannot_draw_yet() {
+    let Some(mut r) = common::renderer() else {
+        return;
+    };
+    let s = scene("type = \"point\"\nposition = [0, 4, 0]", "");
+    let meshes = mesh::build_all(&s).unwrap();
+    let e = r.render(&s, &meshes).unwrap_err();
+    assert!(e.is_input(), "{e}");
+    assert!(
+        e.to_string()
+            .contains("light 1 has shadow = true, but the GPU renderer does not draw shadows yet"),
+        "{e}"
+    );
+    assert!(r.finish().is_empty());
+}
