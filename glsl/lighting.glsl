@@ -84,8 +84,11 @@ layout(push_constant) uniform Draw {
     vec4 diffuse;
     vec4 specular;
     vec4 emission;
-    uvec4 lights;  // x: first light, y: light count (read by the general pipeline), z: object
+    uvec4 lights;  // x: first light, y: light count (read by the general pipeline), z: object,
+                   // w: 1 if shadows fall on the object (the shadow pass: its layer)
 } draw;
+
+#include "shadows.glsl"
 
 Light constant_light() {
     Light l;
@@ -143,9 +146,17 @@ vec3 light_model(vec3 P, vec3 N) {
         float n_dot_l = dot(N, L);
         vec3 term = (!CONST_LIGHT || LIGHT_AMBIENT) ? light.ambient.rgb * draw.ambient.rgb : vec3(0.0);
         if (n_dot_l > 0.0) {
-            term += n_dot_l * light.diffuse.rgb * draw.diffuse.rgb;
             float s = SPECULAR_PHONG ? dot(reflect(-L, N), V) : dot(N, safe_normalize(L + V));
-            term += spec_pow(s, draw.ambient.w) * light.specular.rgb * draw.specular.rgb;
+            vec3 diffuse = n_dot_l * light.diffuse.rgb * draw.diffuse.rgb;
+            vec3 specular = spec_pow(s, draw.ambient.w) * light.specular.rgb * draw.specular.rgb;
+            if (SHADOWS && draw.lights.w != 0u) {
+                // In shadow, the light's diffuse and specular terms are dropped.
+                int index = GENERAL ? int(draw.lights.x) + i : FIRST_LIGHT + i;
+                term += shadow_visibility(index, light.position.xyz, P, N, L) * (diffuse + specular);
+            } else {
+                term += diffuse;
+                term += specular;
+            }
         }
         color += (att * spot) * term;
     }

@@ -43,6 +43,7 @@ pub mod rendered;
 pub mod renderer;
 pub mod scene;
 mod shaders;
+pub mod shadows;
 pub mod study;
 #[cfg(feature = "cli")]
 pub mod text;

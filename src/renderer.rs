@@ -293,6 +293,7 @@ impl Renderer {
             &mut p.resident,
             bytemuck::bytes_of(&layout.frame),
             bytemuck::cast_slice(&layout.objects),
+            &crate::shadows::gpu_bytes(&layout.shadows, &scene.camera.view()),
             &layout.draws,
         )
     }
@@ -301,16 +302,22 @@ impl Renderer {
     /// and builds its pipelines, ready to be drawn any number of times.
     pub fn prepare(&mut self, scene: &Scene, meshes: &[Mesh]) -> Result<Prepared> {
         assert_eq!(scene.objects.len(), meshes.len(), "one mesh per object");
-        if let Some(k) = scene.lights.iter().position(|l| l.shadow) {
-            return Err(Error::input(
-                crate::error::FileLoc::file(&scene.path),
-                format!(
-                    "light {} has shadow = true, but the GPU renderer does not draw shadows yet \
-                     (shadow maps are to come); the f64 references in shadelab::reference do",
-                    k + 1
-                ),
-            ));
-        }
+        // With shadows, casters draw every face into the maps: none is left
+        // out on the host for the camera.
+        let unculled;
+        let scene = if has_shadows(scene) && scene.lighting.cull_on_host {
+            unculled = Scene {
+                lighting: crate::scene::Lighting {
+                    cull_on_host: false,
+                    ..scene.lighting.clone()
+                },
+                ..scene.clone()
+            };
+            &unculled
+        } else {
+            scene
+        };
+        check_shadow_receivers(scene)?;
         let (width, height) = (scene.output.width, scene.output.height);
         let limit = self.gpu.device().max_image_side();
         if width > limit || height > limit {
@@ -333,6 +340,8 @@ impl Renderer {
             objects,
             draws,
             frame,
+            shadows,
+            shadow_draws,
         } = self.layout(scene, meshes, target, on_device, true);
         let bg = quantize::encode(
             scene.output.background.clamp(DVec3::ZERO, DVec3::ONE),
@@ -356,6 +365,10 @@ impl Renderer {
             frame: bytemuck::bytes_of(&frame),
             objects: bytemuck::cast_slice(&objects),
             draws: &draws,
+            shadows: &crate::shadows::gpu_bytes(&shadows, &scene.camera.view()),
+            shadow_layers: shadows.layers.len() as u32,
+            shadow_size: shadows.size,
+            shadow_draws: &shadow_draws,
         };
         Ok(Prepared {
             renderer: self.id,
@@ -401,6 +414,12 @@ impl Renderer {
         let (mut index_base, mut vertex_base) = (0u32, 0i32);
 
         let eye_lights = scene.eye_lights();
+        let shadows = if has_shadows(scene) {
+            crate::shadows::plan(scene, meshes)
+        } else {
+            crate::shadows::Plan::default()
+        };
+        let mut shadow_draws = Vec::new();
         for (index, (object, mesh)) in scene.objects.iter().zip(meshes).enumerate() {
             // Counted, not measured: without `geometry` nothing is laid out.
             let (first_index, base_vertex) = (index_base, vertex_base);
@@ -435,6 +454,15 @@ impl Renderer {
                     mesh.indices.len() as u32
                 };
             index_base += index_count;
+            if object.cast_shadows && object.surface == Surface::Mesh && !shadows.layers.is_empty()
+            {
+                shadow_draws.push(vk::ShadowDraw {
+                    first_index,
+                    index_count,
+                    vertex_offset: base_vertex,
+                    object: index as u32,
+                });
+            }
             objects.push(GpuObject::new(&transforms));
             let lights = object.light_range(scene.lights.len());
             let kinds = &scene.lights[lights.clone()];
@@ -474,16 +502,56 @@ impl Renderer {
                         .then(|| constant_light(&eye_lights[lights.start])),
                     floor: scene.lighting.floor,
                     orthographic: matches!(scene.camera.lens, Lens::Orthographic { .. }),
+                    shadows: !shadows.layers.is_empty(),
+                    shadow_pcf: scene.lighting.shadow_filter
+                        == crate::scene::schema::ShadowFilter::Pcf,
                 },
                 first_index,
                 index_count,
                 vertex_offset: base_vertex,
                 constants: GpuDraw {
                     material: GpuMaterial::from(&object.material),
-                    lights: [lights.start as u32, lights.len() as u32, index as u32, 0],
+                    lights: [
+                        lights.start as u32,
+                        lights.len() as u32,
+                        index as u32,
+                        u32::from(object.receive_shadows && !shadows.layers.is_empty()),
+                    ],
                 },
                 viewport,
             });
+        }
+        // A ray-cast sphere casts the shadow of a fine sphere mesh, not of
+        // its 80-triangle bound: one such mesh, after the others.
+        let ray_cast_casters: Vec<u32> = scene
+            .objects
+            .iter()
+            .enumerate()
+            .filter(|(_, o)| o.cast_shadows && o.surface == Surface::RayCast)
+            .map(|(i, _)| i as u32)
+            .collect();
+        if !shadows.layers.is_empty() && !ray_cast_casters.is_empty() && geometry {
+            let sphere = crate::mesh::shadow_sphere();
+            let (first_index, vertex_offset) = (index_base, vertex_base);
+            vertices.extend(
+                sphere
+                    .positions
+                    .iter()
+                    .zip(&sphere.normals)
+                    .map(|(p, n)| Vertex {
+                        position: p.as_vec3().to_array(),
+                        normal: n.as_vec3().to_array(),
+                    }),
+            );
+            indices.extend_from_slice(&sphere.indices);
+            for object in ray_cast_casters {
+                shadow_draws.push(vk::ShadowDraw {
+                    first_index,
+                    index_count: sphere.indices.len() as u32,
+                    vertex_offset,
+                    object,
+                });
+            }
         }
         let frame = GpuFrame::new(scene.lighting.global_ambient, &eye_lights);
         Layout {
@@ -492,6 +560,8 @@ impl Renderer {
             objects,
             draws,
             frame,
+            shadows,
+            shadow_draws,
         }
     }
 }
@@ -512,6 +582,34 @@ struct Layout {
     objects: Vec<GpuObject>,
     draws: Vec<Draw>,
     frame: GpuFrame,
+    shadows: crate::shadows::Plan,
+    shadow_draws: Vec<vk::ShadowDraw>,
+}
+
+/// Some light of the scene casts shadows.
+fn has_shadows(scene: &Scene) -> bool {
+    scene.lights.iter().any(|l| l.shadow)
+}
+
+/// Shadows fall on surfaces lit per pixel (Phong shading, ray-cast
+/// spheres); an object lit per vertex that would receive them is refused.
+fn check_shadow_receivers(scene: &Scene) -> Result<()> {
+    if !has_shadows(scene) {
+        return Ok(());
+    }
+    for (i, o) in scene.objects.iter().enumerate() {
+        if o.receive_shadows && o.shading != crate::scene::Shading::Phong {
+            return Err(Error::input(
+                o.at.clone(),
+                format!(
+                    "object {}: shadows fall only on surfaces lit per pixel so far; give it \
+                     shading = \"phong\" or receive_shadows = false",
+                    i + 1
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn ms_since(start: Instant) -> f64 {

@@ -174,21 +174,121 @@ fn bad_shadow_keys_are_located() {
     }
 }
 
-/// Until the GPU draws shadows, it says so rather than draw a scene
-/// without them.
+/// The GPU's shadow maps against the exact shadows of the analytic
+/// reference, for each light kind: a ray-cast unit sphere resting on a plane
+/// (so contact is tested too). Agreement to 2/255 on >= 99% of covered
+/// pixels, not counting those within 1.5 px (the 3 x 3 neighbourhood) of
+/// the exact shadow's boundary; and lit pixels wrongly darkened (acne)
+/// under 0.1%, with a light 5 degrees above the plane among them.
 #[test]
-fn the_gpu_renderer_refuses_shadows_it_cannot_draw_yet() {
+fn shadow_maps_agree_with_the_exact_shadows() {
     let Some(mut r) = common::renderer() else {
         return;
     };
-    let s = scene("type = \"point\"\nposition = [0, 4, 0]", "");
+    let size = 128;
+    let grazing = format!(
+        "type = \"directional\"\nto_light = [{}, {}, 0.0]",
+        5f64.to_radians().cos(),
+        5f64.to_radians().sin()
+    );
+    for light in [
+        "type = \"directional\"\nto_light = [0.4, 1, 0.3]".to_string(),
+        grazing,
+        "type = \"point\"\nposition = [1.5, 4, 1]".to_string(),
+        "type = \"spot\"\nposition = [0, 5, 1]\ndirection = [0, -5, -1]\ncutoff = 40".to_string(),
+        "type = \"spot\"\nposition = [1, 3, 0]\ndirection = [0, -1, 0]\ncutoff = 90".to_string(),
+    ] {
+        let text = |shadow: bool| {
+            format!(
+                "[output]\nwidth = {size}\nheight = {size}\n[camera]\neye = [0, 6, 8]\ntarget = [0, 0, 0]\n\
+                 [[light]]\n{light}\nshadow = {shadow}\n\
+                 [[object]]\nmesh = \"plane\"\nscale = [4, 1, 4]\n\
+                 [[object]]\nmesh = \"sphere\"\nsurface = \"ray-cast\"\nmaterial = \"ruby\"\ntranslate = [0, 1, 0]\n"
+            )
+        };
+        let scene = common::parse("shadowed.toml", &text(true));
+        let exact = analytic::render(&scene).unwrap();
+        let unshadowed = analytic::render(&common::parse("lit.toml", &text(false))).unwrap();
+        let gpu = r.render_scene(&scene);
+        let n = size as usize;
+        let px = |img: &[u8], i: usize| [img[4 * i], img[4 * i + 1], img[4 * i + 2]];
+        let shadowed: Vec<bool> = (0..n * n)
+            .map(|i| px(&exact.image.rgba, i) != px(&unshadowed.image.rgba, i))
+            .collect();
+        let near_boundary = |i: usize| {
+            let (x, y) = ((i % n) as i64, (i / n) as i64);
+            (-1..=1).any(|dy| {
+                (-1..=1).any(|dx| {
+                    let (u, v) = (x + dx, y + dy);
+                    u >= 0
+                        && v >= 0
+                        && u < n as i64
+                        && v < n as i64
+                        && shadowed[v as usize * n + u as usize] != shadowed[i]
+                })
+            })
+        };
+        let (mut counted, mut agree, mut lit, mut acne) = (0, 0, 0, 0);
+        let (mut dark, mut dark_agree) = (0, 0);
+        for i in 0..n * n {
+            if exact.object[i] < 0 || near_boundary(i) {
+                continue;
+            }
+            counted += 1;
+            let (a, b) = (px(&exact.image.rgba, i), px(&gpu.rgba, i));
+            let worst = (0..3).map(|c| a[c].abs_diff(b[c])).max().unwrap();
+            agree += usize::from(worst <= 2);
+            if shadowed[i] {
+                dark += 1;
+                dark_agree += usize::from(worst <= 2);
+            } else {
+                lit += 1;
+                acne += usize::from((0..3).any(|c| u16::from(b[c]) + 2 < u16::from(a[c])));
+            }
+        }
+        let shadowed_count = shadowed.iter().filter(|s| **s).count();
+        eprintln!(
+            "{}: {agree}/{counted} agree, {dark_agree}/{dark} inside the shadow, {acne}/{lit} lit pixels darkened",
+            light.replace('\n', " ")
+        );
+        assert!(shadowed_count > 100, "{light}: the scene shows a shadow");
+        assert!(
+            agree * 100 >= counted * 99,
+            "{light}: {agree} of {counted} agree to 2/255"
+        );
+        assert!(
+            acne * 1000 < lit,
+            "{light}: {acne} of {lit} lit pixels darkened"
+        );
+        // The shadow itself is there: its inside agrees too.
+        assert!(
+            dark > 50 && dark_agree * 100 >= dark * 99,
+            "{light}: {dark_agree} of {dark} shadowed pixels agree"
+        );
+    }
+    assert!(r.finish().is_empty());
+}
+
+/// Per-vertex lighting with shadows is not drawn yet: an object lit so that
+/// would receive them is refused, at its place, rather than drawn unshadowed.
+#[test]
+fn per_vertex_receivers_are_refused_for_now() {
+    let Some(mut r) = common::renderer() else {
+        return;
+    };
+    let mut s = scene(
+        "type = \"point\"\nposition = [0, 4, 0]",
+        "shading = \"gouraud\"",
+    );
     let meshes = mesh::build_all(&s).unwrap();
     let e = r.render(&s, &meshes).unwrap_err();
     assert!(e.is_input(), "{e}");
     assert!(
         e.to_string()
-            .contains("light 1 has shadow = true, but the GPU renderer does not draw shadows yet"),
+            .contains("object 1: shadows fall only on surfaces lit per pixel"),
         "{e}"
     );
+    s.objects[0].receive_shadows = false;
+    r.render(&s, &meshes).unwrap();
     assert!(r.finish().is_empty());
 }

@@ -439,6 +439,18 @@ pub fn fit_camera(scene: &mut Scene, meshes: &[Mesh]) {
     }
 }
 
+/// The unit sphere a ray-cast sphere casts its shadow with: 256 segments,
+/// whose outline is within 1e-4 of the circle's.
+pub fn shadow_sphere() -> Mesh {
+    let g = primitives::sphere(256);
+    Mesh {
+        normals: g.file_normals.unwrap_or_default(),
+        positions: g.positions,
+        indices: g.indices,
+        closed: true,
+    }
+}
+
 /// The circumradius of a ray-cast sphere's bounding polyhedron (unit sphere).
 pub fn sphere_bound_radius() -> f64 {
     primitives::sphere_bound().1

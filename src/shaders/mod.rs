@@ -22,6 +22,11 @@ pub fn floor() -> (&'static [u8], &'static [u8]) {
     )
 }
 
+/// The shadow pass's vertex SPIR-V (`glsl/shadow.vert`): depth only.
+pub fn shadow() -> &'static [u8] {
+    include_bytes!(concat!(env!("OUT_DIR"), "/shadow.vert.spv"))
+}
+
 fn shading_macro(shading: Shading) -> &'static str {
     match shading {
         Shading::Flat => "SHADING_FLAT",

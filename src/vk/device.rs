@@ -318,6 +318,19 @@ impl Device {
         )
     }
 
+    /// Whether a depth `format` can be sampled with linear filtering (PCF's
+    /// bilinear comparisons).
+    pub fn supports_linear_depth_filter(&self, format: vk::Format) -> bool {
+        // SAFETY: a plain query on this device's physical device.
+        let p = unsafe {
+            self.instance
+                .raw
+                .get_physical_device_format_properties(self.info.raw, format)
+        };
+        p.optimal_tiling_features
+            .contains(vk::FormatFeatureFlags::SAMPLED_IMAGE_FILTER_LINEAR)
+    }
+
     /// Whether `format` colour and the depth format can both be rendered
     /// with `samples` samples a pixel.
     pub fn supports_samples(&self, format: vk::Format, samples: u32) -> bool {

@@ -12,7 +12,7 @@ use ash::vk;
 use super::command::Commands;
 use super::conv;
 use super::device::Device;
-use super::objects::{DescriptorSetLayout, Pipeline, PipelineLayout, QueryPool};
+use super::objects::{DescriptorSetLayout, Pipeline, PipelineLayout, QueryPool, RenderPass};
 use super::pipeline::{self, PipelineKey};
 use super::target::{Readback, TargetCache};
 use super::upload::{self, Draw, FrameInput, Resident};
@@ -29,6 +29,9 @@ pub struct FrameOutput {
 
 pub struct Gpu {
     pipelines: HashMap<PipelineKey, Pipeline>,
+    /// The shadow pass's render pass and pipeline, made when a frame first
+    /// has shadows.
+    shadow: Option<(RenderPass, Pipeline)>,
     targets: TargetCache,
     queries: QueryPool,
     commands: Commands,
@@ -44,6 +47,7 @@ impl Gpu {
         let (set_layout, pipeline_layout) = pipeline::layouts(&device)?;
         Ok(Gpu {
             pipelines: HashMap::new(),
+            shadow: None,
             targets: TargetCache::new(&device),
             queries: QueryPool::timestamps(&device, 2)?,
             commands: Commands::new(&device)?,
@@ -88,8 +92,13 @@ impl Gpu {
         r: &mut Resident,
         frame: &[u8],
         objects: &[u8],
+        shadows: &[u8],
         draws: &[Draw],
     ) -> Result<()> {
+        assert!(
+            shadows.len() as u64 <= r.shadows.size,
+            "shadow layers' size"
+        );
         assert!(
             frame.len() as u64 <= r.frame_ubo.size,
             "frame uniforms' size"
@@ -106,6 +115,7 @@ impl Gpu {
         self.ensure_pipelines(draws)?;
         r.frame_ubo.mapped_mut()[..frame.len()].copy_from_slice(frame);
         r.objects.mapped_mut()[..objects.len()].copy_from_slice(objects);
+        r.shadows.mapped_mut()[..shadows.len()].copy_from_slice(shadows);
         r.draws = draws.to_vec();
         Ok(())
     }
@@ -121,7 +131,25 @@ impl Gpu {
             height: input.height,
         };
         self.targets.get(extent, input.format, input.samples)?;
-        upload::upload(&self.device, &self.commands, &self.set_layout, input)
+        let shadow_pass = if input.shadow_layers > 0 {
+            if self.shadow.is_none() {
+                let pass = pipeline::shadow_render_pass(&self.device, self.device.depth_format())?;
+                let p = pipeline::shadow_pipeline(&self.device, &self.pipeline_layout, pass.raw)?;
+                self.shadow = Some((pass, p));
+            }
+            self.shadow
+                .as_ref()
+                .map_or(vk::RenderPass::null(), |(pass, _)| pass.raw)
+        } else {
+            vk::RenderPass::null()
+        };
+        upload::upload(
+            &self.device,
+            &self.commands,
+            &self.set_layout,
+            shadow_pass,
+            input,
+        )
     }
 
     /// Renders an uploaded frame: one render pass between a timestamp pair,
@@ -243,6 +271,9 @@ impl Gpu {
                 d.cmd_reset_query_pool(cmd, stamp, 0, 2);
                 d.cmd_write_timestamp(cmd, vk::PipelineStageFlags::TOP_OF_PIPE, stamp, 0);
             }
+            if !r.shadow_maps.framebuffers.is_empty() {
+                self.record_shadow_passes(cmd, r);
+            }
             d.cmd_begin_render_pass(cmd, &pass, vk::SubpassContents::INLINE);
             if r.has_geometry {
                 self.record_draws(cmd, r);
@@ -250,6 +281,66 @@ impl Gpu {
             d.cmd_end_render_pass(cmd);
             if timed {
                 d.cmd_write_timestamp(cmd, vk::PipelineStageFlags::BOTTOM_OF_PIPE, stamp, 1);
+            }
+        }
+    }
+
+    /// Records one depth pass per shadow-map layer, each drawing every
+    /// caster with the layer's matrix.
+    ///
+    /// # Safety
+    /// `cmd` is recording, outside a render pass; `r` was uploaded with
+    /// shadow layers, so the shadow pass and pipeline exist.
+    unsafe fn record_shadow_passes(&self, cmd: vk::CommandBuffer, r: &Resident) {
+        let d = &self.device.raw;
+        let layout = self.pipeline_layout.raw;
+        let (pass, pipeline) = self.shadow.as_ref().expect("made at upload");
+        let size = r.shadow_maps.size;
+        let clear = [vk::ClearValue {
+            depth_stencil: vk::ClearDepthStencilValue {
+                depth: 1.0,
+                stencil: 0,
+            },
+        }];
+        let (viewport, scissor) = viewport_and_scissor([0, 0, size, size]);
+        // SAFETY: per this function's contract; the framebuffers, buffers and
+        // set belong to `r`, alive until the submission is waited for.
+        unsafe {
+            for (layer, framebuffer) in r.shadow_maps.framebuffers.iter().enumerate() {
+                let begin = vk::RenderPassBeginInfo::default()
+                    .render_pass(pass.raw)
+                    .framebuffer(framebuffer.raw)
+                    .render_area(scissor)
+                    .clear_values(&clear);
+                d.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
+                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.raw);
+                d.cmd_set_viewport(cmd, 0, &[viewport]);
+                d.cmd_set_scissor(cmd, 0, &[scissor]);
+                d.cmd_bind_vertex_buffers(cmd, 0, &[r.vertices.raw], &[0]);
+                d.cmd_bind_index_buffer(cmd, r.indices.raw, 0, r.index_type);
+                d.cmd_bind_descriptor_sets(
+                    cmd,
+                    vk::PipelineBindPoint::GRAPHICS,
+                    layout,
+                    0,
+                    &[r.set],
+                    &[],
+                );
+                for s in &r.shadow_draws {
+                    let constants = crate::material::GpuDraw {
+                        lights: [0, 0, s.object, layer as u32],
+                        ..bytemuck::Zeroable::zeroed()
+                    };
+                    d.cmd_push_constants(
+                        cmd,
+                        layout,
+                        vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+                        0,
+                        bytemuck::bytes_of(&constants),
+                    );
+                    d.cmd_draw_indexed(cmd, s.index_count, 1, s.first_index, s.vertex_offset, 0);
+                }
+                d.cmd_end_render_pass(cmd);
             }
         }
     }

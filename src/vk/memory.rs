@@ -226,3 +226,95 @@ impl Drop for Image {
         }
     }
 }
+
+/// A 2D array image of depth layers: one view of the whole array (to
+/// sample) and one per layer (to render into).
+pub struct LayeredImage {
+    pub(crate) raw: vk::Image,
+    pub(crate) array_view: vk::ImageView,
+    pub(crate) layer_views: Vec<vk::ImageView>,
+    allocation: Option<Allocation>,
+    device: Arc<Device>,
+}
+
+impl LayeredImage {
+    /// `layers` depth layers of `size` x `size` texels, to render and sample.
+    pub fn depth(
+        device: &Arc<Device>,
+        name: &str,
+        format: vk::Format,
+        size: u32,
+        layers: u32,
+    ) -> Result<LayeredImage> {
+        let info = vk::ImageCreateInfo::default()
+            .image_type(vk::ImageType::TYPE_2D)
+            .format(format)
+            .extent(vk::Extent3D {
+                width: size,
+                height: size,
+                depth: 1,
+            })
+            .mip_levels(1)
+            .array_layers(layers)
+            .samples(vk::SampleCountFlags::TYPE_1)
+            .tiling(vk::ImageTiling::OPTIMAL)
+            .usage(vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE)
+            .initial_layout(vk::ImageLayout::UNDEFINED);
+        // SAFETY: a valid create info on a live device.
+        let raw = unsafe { device.raw.create_image(&info, None) }.check("vkCreateImage")?;
+        let mut image = LayeredImage {
+            raw,
+            array_view: vk::ImageView::null(),
+            layer_views: Vec::new(),
+            allocation: None,
+            device: device.clone(),
+        };
+        // SAFETY: `raw` is an image of this device.
+        let requirements = unsafe { device.raw.get_image_memory_requirements(raw) };
+        let allocation = allocate(device, name, requirements, MemoryLocation::GpuOnly, false)?;
+        // SAFETY: the allocation satisfies the image's requirements; bound once.
+        unsafe {
+            device
+                .raw
+                .bind_image_memory(raw, allocation.memory(), allocation.offset())
+        }
+        .check("vkBindImageMemory")?;
+        image.allocation = Some(allocation);
+        let view = |view_type, base_array_layer, layer_count| {
+            let info = vk::ImageViewCreateInfo::default()
+                .image(raw)
+                .view_type(view_type)
+                .format(format)
+                .subresource_range(vk::ImageSubresourceRange {
+                    base_array_layer,
+                    layer_count,
+                    ..subresource_range(vk::ImageAspectFlags::DEPTH)
+                });
+            // SAFETY: the image is bound and the range within its layers.
+            unsafe { device.raw.create_image_view(&info, None) }.check("vkCreateImageView")
+        };
+        image.array_view = view(vk::ImageViewType::TYPE_2D_ARRAY, 0, layers)?;
+        for layer in 0..layers {
+            let v = view(vk::ImageViewType::TYPE_2D, layer, 1)?;
+            image.layer_views.push(v);
+        }
+        Ok(image)
+    }
+}
+
+impl Drop for LayeredImage {
+    fn drop(&mut self) {
+        // SAFETY: the owner waits for the GPU before dropping; null handles are ignored.
+        unsafe {
+            for v in self.layer_views.drain(..) {
+                self.device.raw.destroy_image_view(v, None);
+            }
+            self.device.raw.destroy_image_view(self.array_view, None);
+            self.device.raw.destroy_image(self.raw, None);
+        }
+        if let Some(a) = self.allocation.take() {
+            free(&self.device, a);
+        }
+    }
+}

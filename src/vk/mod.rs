@@ -9,7 +9,8 @@
 //! - `pipeline`: render pass, layouts, the vertex layout, the
 //!   specialization constants and the graphics pipelines;
 //! - `command`: submission and the barrier helpers;
-//! - `upload`: staging and the buffers a frame keeps resident;
+//! - `upload`: staging and the buffers a frame keeps resident; `shadow`: its
+//!   shadow maps;
 //! - `target`: render targets and readback;
 //! - `conv`: format conversion and texel decoding;
 //! - `frame`: the recording of one frame.
@@ -24,6 +25,7 @@ mod instance;
 mod memory;
 mod objects;
 mod pipeline;
+mod shadow;
 mod target;
 mod upload;
 
@@ -35,4 +37,4 @@ pub use fault::Fault;
 pub(crate) use frame::Gpu;
 pub use instance::{keep_large_allocations, Instance, Message, MessageLog, Severity, Validation};
 pub(crate) use pipeline::{ConstantLight, PipelineKey, Vertex};
-pub(crate) use upload::{Draw, FrameInput, Resident};
+pub(crate) use upload::{Draw, FrameInput, Resident, ShadowDraw};

@@ -57,6 +57,7 @@ device_object!(
     destroy_command_pool
 );
 device_object!(Fence, vk::Fence, destroy_fence);
+device_object!(Sampler, vk::Sampler, destroy_sampler);
 device_object!(QueryPool, vk::QueryPool, destroy_query_pool);
 
 impl ShaderModule {

@@ -50,6 +50,10 @@ pub struct PipelineKey {
     pub floor: bool,
     /// The camera is orthographic (sets the ray-cast rays' origin and direction).
     pub orthographic: bool,
+    /// Some light casts shadows: draws that receive them look up the maps.
+    pub shadows: bool,
+    /// Shadow maps are read with percentage-closer filtering.
+    pub shadow_pcf: bool,
 }
 
 /// A light compiled into a pipeline: its values (as f32 bits, so the key
@@ -189,7 +193,8 @@ pub fn render_pass(
 }
 
 /// Set 0: binding 0 the frame's lights (uniform), binding 1 the objects'
-/// matrices (storage, indexed by the push constants). Push constants: `GpuDraw`.
+/// matrices (storage, indexed by the push constants), binding 2 the shadow
+/// layers (storage), binding 3 the shadow maps. Push constants: `GpuDraw`.
 pub fn layouts(device: &Arc<Device>) -> Result<(DescriptorSetLayout, PipelineLayout)> {
     let bindings = [
         vk::DescriptorSetLayoutBinding::default()
@@ -200,6 +205,17 @@ pub fn layouts(device: &Arc<Device>) -> Result<(DescriptorSetLayout, PipelineLay
         vk::DescriptorSetLayoutBinding::default()
             .binding(1)
             .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+            .descriptor_count(1)
+            .stage_flags(vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT),
+        // The shadow layers' matrices, and the shadow maps (`glsl/shadows.glsl`).
+        vk::DescriptorSetLayoutBinding::default()
+            .binding(2)
+            .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+            .descriptor_count(1)
+            .stage_flags(vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT),
+        vk::DescriptorSetLayoutBinding::default()
+            .binding(3)
+            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
             .descriptor_count(1)
             .stage_flags(vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT),
     ];
@@ -261,8 +277,9 @@ impl Vertex {
 }
 
 /// The specialization constants of the mesh shaders, in `constant_id`
-/// order, 4 bytes each (booleans as VkBool32): ids 0-2 and 8-11 are
-/// `glsl/lighting.glsl`'s, 3-7 `glsl/output.glsl`'s, 12-13 `glsl/objects.glsl`'s.
+/// order, 4 bytes each (booleans as VkBool32): ids 0-2, 8-11 and 14-37 are
+/// `glsl/lighting.glsl`'s, 3-7 `glsl/output.glsl`'s, 12-13 `glsl/objects.glsl`'s,
+/// 38-39 `glsl/shadows.glsl`'s.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct SpecConstants {
@@ -286,11 +303,13 @@ pub struct SpecConstants {
     /// The constant light's position, ambient, diffuse, specular, spot
     /// and attenuation, as `GpuLight` has them (less the unused w's).
     pub light: [f32; 21],
+    pub shadows: u32,
+    pub shadow_pcf: u32,
 }
 
 impl SpecConstants {
     /// (constant_id, the GLSL constant's name and type, offset) of each field.
-    pub const FIELDS: [(u32, &'static str, &'static str, usize); 38] = {
+    pub const FIELDS: [(u32, &'static str, &'static str, usize); 40] = {
         use std::mem::offset_of;
         [
             (0, "LIGHT_COUNT", "int", offset_of!(Self, light_count)),
@@ -341,6 +360,8 @@ impl SpecConstants {
             (35, "L_ATT_L", "float", offset_of!(Self, light) + 72),
             (36, "L_ATT_Q", "float", offset_of!(Self, light) + 76),
             (37, "L_ATT_E", "float", offset_of!(Self, light) + 80),
+            (38, "SHADOWS", "bool", offset_of!(Self, shadows)),
+            (39, "SHADOW_PCF", "bool", offset_of!(Self, shadow_pcf)),
         ]
     };
 
@@ -366,10 +387,12 @@ impl SpecConstants {
             light: key
                 .constant_light
                 .map_or([0.0; 21], |l| l.values.map(f32::from_bits)),
+            shadows: key.shadows.into(),
+            shadow_pcf: key.shadow_pcf.into(),
         }
     }
 
-    fn map_entries() -> [vk::SpecializationMapEntry; 38] {
+    fn map_entries() -> [vk::SpecializationMapEntry; 40] {
         Self::FIELDS.map(|(constant_id, _, _, offset)| vk::SpecializationMapEntry {
             constant_id,
             offset: offset as u32,
@@ -544,6 +567,122 @@ mod tests {
                 "constant {id} is 4 bytes after the one before"
             );
         }
-        assert_eq!(std::mem::size_of::<SpecConstants>(), 38 * 4);
+        assert_eq!(std::mem::size_of::<SpecConstants>(), 40 * 4);
     }
+}
+
+/// The shadow pass's render pass: one depth attachment (a shadow-map layer),
+/// cleared, written, and left for the main pass's shaders to sample.
+pub fn shadow_render_pass(device: &Arc<Device>, format: vk::Format) -> Result<RenderPass> {
+    let attachments = [vk::AttachmentDescription::default()
+        .format(format)
+        .samples(vk::SampleCountFlags::TYPE_1)
+        .load_op(vk::AttachmentLoadOp::CLEAR)
+        .store_op(vk::AttachmentStoreOp::STORE)
+        .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+        .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+        .initial_layout(vk::ImageLayout::UNDEFINED)
+        .final_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)];
+    let depth_ref = vk::AttachmentReference {
+        attachment: 0,
+        layout: vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+    };
+    let subpasses = [vk::SubpassDescription::default()
+        .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
+        .depth_stencil_attachment(&depth_ref)];
+    let tests =
+        vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS;
+    let shaders = vk::PipelineStageFlags::VERTEX_SHADER | vk::PipelineStageFlags::FRAGMENT_SHADER;
+    let dependencies = [
+        // The previous frame's lookups finish before the layer is cleared.
+        vk::SubpassDependency::default()
+            .src_subpass(vk::SUBPASS_EXTERNAL)
+            .dst_subpass(0)
+            .src_stage_mask(shaders)
+            .dst_stage_mask(tests)
+            .src_access_mask(vk::AccessFlags::SHADER_READ)
+            .dst_access_mask(
+                vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ
+                    | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
+            ),
+        // The depths are written before the main pass samples them.
+        vk::SubpassDependency::default()
+            .src_subpass(0)
+            .dst_subpass(vk::SUBPASS_EXTERNAL)
+            .src_stage_mask(tests)
+            .dst_stage_mask(shaders)
+            .src_access_mask(vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE)
+            .dst_access_mask(vk::AccessFlags::SHADER_READ),
+    ];
+    let info = vk::RenderPassCreateInfo::default()
+        .attachments(&attachments)
+        .subpasses(&subpasses)
+        .dependencies(&dependencies);
+    // SAFETY: the create info points only at locals.
+    let raw = unsafe { device.raw.create_render_pass(&info, None) }.check("vkCreateRenderPass")?;
+    Ok(RenderPass::from_raw(device, raw))
+}
+
+/// The shadow pass's pipeline: positions only, depth test and write, no
+/// culling (either side of a caster may face the light), no colour.
+pub fn shadow_pipeline(
+    device: &Arc<Device>,
+    layout: &PipelineLayout,
+    render_pass: vk::RenderPass,
+) -> Result<Pipeline> {
+    let vert = ShaderModule::new(device, crate::shaders::shadow())?;
+    let stages = [vk::PipelineShaderStageCreateInfo::default()
+        .stage(vk::ShaderStageFlags::VERTEX)
+        .module(vert.raw)
+        .name(c"main")];
+    let bindings = [vk::VertexInputBindingDescription {
+        binding: 0,
+        stride: std::mem::size_of::<Vertex>() as u32,
+        input_rate: vk::VertexInputRate::VERTEX,
+    }];
+    let attributes = Vertex::attributes();
+    let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
+        .vertex_binding_descriptions(&bindings)
+        .vertex_attribute_descriptions(&attributes[..1]);
+    let input_assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
+        .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+    let viewport = vk::PipelineViewportStateCreateInfo::default()
+        .viewport_count(1)
+        .scissor_count(1);
+    let rasterization = vk::PipelineRasterizationStateCreateInfo::default()
+        .polygon_mode(vk::PolygonMode::FILL)
+        .cull_mode(vk::CullModeFlags::NONE)
+        .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
+        .line_width(1.0);
+    let multisample = vk::PipelineMultisampleStateCreateInfo::default()
+        .rasterization_samples(vk::SampleCountFlags::TYPE_1);
+    let depth = vk::PipelineDepthStencilStateCreateInfo::default()
+        .depth_test_enable(true)
+        .depth_write_enable(true)
+        .depth_compare_op(vk::CompareOp::LESS);
+    let blend = vk::PipelineColorBlendStateCreateInfo::default();
+    let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+    let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
+    let info = vk::GraphicsPipelineCreateInfo::default()
+        .stages(&stages)
+        .vertex_input_state(&vertex_input)
+        .input_assembly_state(&input_assembly)
+        .viewport_state(&viewport)
+        .rasterization_state(&rasterization)
+        .multisample_state(&multisample)
+        .depth_stencil_state(&depth)
+        .color_blend_state(&blend)
+        .dynamic_state(&dynamic)
+        .layout(layout.raw)
+        .render_pass(render_pass)
+        .subpass(0);
+    // SAFETY: every referenced object is live for the call.
+    let raw = unsafe {
+        device
+            .raw
+            .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None)
+    }
+    .map_err(|(_, r)| r)
+    .check("vkCreateGraphicsPipelines")?[0];
+    Ok(Pipeline::from_raw(device, raw))
 }

@@ -13,6 +13,7 @@ use super::device::Device;
 use super::memory::{Buffer, MemoryLocation};
 use super::objects::{DescriptorPool, DescriptorSetLayout};
 use super::pipeline::PipelineKey;
+use super::shadow::ShadowMaps;
 use crate::error::{Result, VkCheck};
 use crate::material::GpuDraw;
 
@@ -34,6 +35,21 @@ pub struct Resident {
     /// Host-visible, so a new camera is written in place (`Gpu::set_view`).
     pub(crate) frame_ubo: Buffer,
     pub(crate) objects: Buffer,
+    /// The shadow layers' matrices (host-visible, as the camera moves them).
+    pub(crate) shadows: Buffer,
+    pub(crate) shadow_maps: ShadowMaps,
+    /// What the shadow pass draws into every layer.
+    pub(crate) shadow_draws: Vec<ShadowDraw>,
+}
+
+/// One caster in the shadow pass: a range of the frame's indices, drawn with
+/// object `object`'s matrices into each layer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ShadowDraw {
+    pub first_index: u32,
+    pub index_count: u32,
+    pub vertex_offset: i32,
+    pub object: u32,
 }
 
 /// Indices are local to each draw (its vertex offset is separate), so 16
@@ -75,6 +91,8 @@ fn descriptor_set(
     layout: &DescriptorSetLayout,
     frame_ubo: &Buffer,
     objects: &Buffer,
+    shadows: &Buffer,
+    maps: &ShadowMaps,
 ) -> Result<(DescriptorPool, vk::DescriptorSet)> {
     let d = &device.raw;
     let pool_sizes = [
@@ -84,6 +102,10 @@ fn descriptor_set(
         },
         vk::DescriptorPoolSize {
             ty: vk::DescriptorType::STORAGE_BUFFER,
+            descriptor_count: 2,
+        },
+        vk::DescriptorPoolSize {
+            ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
             descriptor_count: 1,
         },
     ];
@@ -109,7 +131,23 @@ fn descriptor_set(
         }]
     };
     let (ubo_info, object_info) = (whole(frame_ubo), whole(objects));
+    let shadow_info = whole(shadows);
+    let map_info = [vk::DescriptorImageInfo {
+        sampler: maps.sampler.raw,
+        image_view: maps.image.array_view,
+        image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+    }];
     let writes = [
+        vk::WriteDescriptorSet::default()
+            .dst_set(set)
+            .dst_binding(2)
+            .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+            .buffer_info(&shadow_info),
+        vk::WriteDescriptorSet::default()
+            .dst_set(set)
+            .dst_binding(3)
+            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+            .image_info(&map_info),
         vk::WriteDescriptorSet::default()
             .dst_set(set)
             .dst_binding(0)
@@ -154,6 +192,12 @@ pub struct FrameInput<'a> {
     pub format: vk::Format,
     /// Samples a pixel; every draw's key names the same.
     pub samples: u32,
+    /// The `Shadows` storage buffer (`glsl/shadows.glsl`).
+    pub shadows: &'a [u8],
+    /// Shadow-map layers (0: none) and their texels a side.
+    pub shadow_layers: u32,
+    pub shadow_size: u32,
+    pub shadow_draws: &'a [ShadowDraw],
 }
 
 /// Uploads a frame's data: vertices and indices through staging into
@@ -163,6 +207,7 @@ pub(crate) fn upload(
     device: &Arc<Device>,
     commands: &Commands,
     set_layout: &DescriptorSetLayout,
+    shadow_pass: vk::RenderPass,
     input: &FrameInput,
 ) -> Result<Resident> {
     let (index_bytes, index_type) = index_bytes(input.indices);
@@ -191,7 +236,27 @@ pub(crate) fn upload(
         input.objects,
         vk::BufferUsageFlags::STORAGE_BUFFER,
     )?;
-    let (pool, set) = descriptor_set(device, set_layout, &frame_ubo, &objects)?;
+    let shadows = Buffer::with_data(
+        device,
+        "shadow layers",
+        input.shadows,
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+    )?;
+    let shadow_maps = ShadowMaps::new(
+        device,
+        commands,
+        shadow_pass,
+        input.shadow_size,
+        input.shadow_layers,
+    )?;
+    let (pool, set) = descriptor_set(
+        device,
+        set_layout,
+        &frame_ubo,
+        &objects,
+        &shadows,
+        &shadow_maps,
+    )?;
 
     if !input.indices.is_empty() {
         let d = &device.raw;
@@ -236,5 +301,8 @@ pub(crate) fn upload(
         indices,
         frame_ubo,
         objects,
+        shadows,
+        shadow_maps,
+        shadow_draws: input.shadow_draws.to_vec(),
     })
 }
