@@ -521,37 +521,15 @@ impl Renderer {
                 viewport,
             });
         }
-        // A ray-cast sphere casts the shadow of a fine sphere mesh, not of
-        // its 80-triangle bound: one such mesh, after the others.
-        let ray_cast_casters: Vec<u32> = scene
-            .objects
-            .iter()
-            .enumerate()
-            .filter(|(_, o)| o.cast_shadows && o.surface == Surface::RayCast)
-            .map(|(i, _)| i as u32)
-            .collect();
-        if !shadows.layers.is_empty() && !ray_cast_casters.is_empty() && geometry {
-            let sphere = crate::mesh::shadow_sphere();
+        if !shadows.layers.is_empty() && geometry {
             let (first_index, vertex_offset) = (index_base, vertex_base);
-            vertices.extend(
-                sphere
-                    .positions
-                    .iter()
-                    .zip(&sphere.normals)
-                    .map(|(p, n)| Vertex {
-                        position: p.as_vec3().to_array(),
-                        normal: n.as_vec3().to_array(),
-                    }),
-            );
-            indices.extend_from_slice(&sphere.indices);
-            for object in ray_cast_casters {
-                shadow_draws.push(vk::ShadowDraw {
-                    first_index,
-                    index_count: sphere.indices.len() as u32,
-                    vertex_offset,
-                    object,
-                });
-            }
+            shadow_draws.extend(ray_cast_casters(
+                scene,
+                &mut vertices,
+                &mut indices,
+                first_index,
+                vertex_offset,
+            ));
         }
         let frame = GpuFrame::new(scene.lighting.global_ambient, &eye_lights);
         Layout {
@@ -584,6 +562,49 @@ struct Layout {
     frame: GpuFrame,
     shadows: crate::shadows::Plan,
     shadow_draws: Vec<vk::ShadowDraw>,
+}
+
+/// A ray-cast sphere casts the shadow of a fine sphere mesh, not of its
+/// 80-triangle bound: one such mesh, appended to the frame's vertices and
+/// indices (at `first_index` and `vertex_offset`) when some sphere casts.
+fn ray_cast_casters(
+    scene: &Scene,
+    vertices: &mut Vec<Vertex>,
+    indices: &mut Vec<u32>,
+    first_index: u32,
+    vertex_offset: i32,
+) -> Vec<vk::ShadowDraw> {
+    let casters: Vec<u32> = scene
+        .objects
+        .iter()
+        .enumerate()
+        .filter(|(_, o)| o.cast_shadows && o.surface == Surface::RayCast)
+        .map(|(i, _)| i as u32)
+        .collect();
+    if casters.is_empty() {
+        return Vec::new();
+    }
+    let sphere = crate::mesh::shadow_sphere();
+    vertices.extend(
+        sphere
+            .positions
+            .iter()
+            .zip(&sphere.normals)
+            .map(|(p, n)| Vertex {
+                position: p.as_vec3().to_array(),
+                normal: n.as_vec3().to_array(),
+            }),
+    );
+    indices.extend_from_slice(&sphere.indices);
+    casters
+        .into_iter()
+        .map(|object| vk::ShadowDraw {
+            first_index,
+            index_count: sphere.indices.len() as u32,
+            vertex_offset,
+            object,
+        })
+        .collect()
 }
 
 /// Some light of the scene casts shadows.

@@ -230,7 +230,7 @@ fn shadow_maps_agree_with_the_exact_shadows() {
         };
         let (mut counted, mut agree, mut lit, mut acne) = (0, 0, 0, 0);
         let (mut dark, mut dark_agree) = (0, 0);
-        for i in 0..n * n {
+        for (i, &in_shadow) in shadowed.iter().enumerate() {
             if exact.object[i] < 0 || near_boundary(i) {
                 continue;
             }
@@ -238,7 +238,7 @@ fn shadow_maps_agree_with_the_exact_shadows() {
             let (a, b) = (px(&exact.image.rgba, i), px(&gpu.rgba, i));
             let worst = (0..3).map(|c| a[c].abs_diff(b[c])).max().unwrap();
             agree += usize::from(worst <= 2);
-            if shadowed[i] {
+            if in_shadow {
                 dark += 1;
                 dark_agree += usize::from(worst <= 2);
             } else {

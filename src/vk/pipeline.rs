@@ -501,76 +501,6 @@ pub fn graphics_pipeline(
     Ok(Pipeline::from_raw(device, raw))
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The GLSL declarations matching `pattern` ("constant_id" or
-    /// "location"): (number, type, name), from every file in `glsl/`.
-    fn declarations(file_filter: &str, pattern: &str) -> Vec<(u32, String, String)> {
-        let mut found = Vec::new();
-        for entry in std::fs::read_dir("glsl").unwrap() {
-            let path = entry.unwrap().path();
-            if !path.to_string_lossy().contains(file_filter) {
-                continue;
-            }
-            for line in std::fs::read_to_string(&path).unwrap().lines() {
-                let Some(rest) = line.trim().strip_prefix(&format!("layout({pattern} = ")) else {
-                    continue;
-                };
-                let (number, decl) = rest.split_once(')').unwrap();
-                let words: Vec<&str> = decl
-                    .split(|c: char| c.is_whitespace() || c == ';' || c == '=')
-                    .filter(|w| !w.is_empty())
-                    .collect();
-                // `const TYPE NAME ...` or `in TYPE NAME`.
-                let (ty, name) = (words[1], words[2]);
-                found.push((
-                    number.trim().parse().unwrap(),
-                    ty.to_owned(),
-                    name.to_owned(),
-                ));
-            }
-        }
-        found.sort();
-        found
-    }
-
-    #[test]
-    fn the_vertex_layout_matches_the_vertex_shader() {
-        let inputs = declarations("mesh.vert", "location");
-        let ours: Vec<(u32, String, String)> = Vertex::FIELDS
-            .iter()
-            .map(|(location, name, format, _)| {
-                assert_eq!(*format, vk::Format::R32G32B32_SFLOAT);
-                (*location, "vec3".to_owned(), (*name).to_owned())
-            })
-            .collect();
-        assert_eq!(ours, inputs);
-        assert_eq!(std::mem::size_of::<Vertex>(), 24);
-        assert_eq!(Vertex::FIELDS[1].3, 12);
-    }
-
-    #[test]
-    fn the_specialization_constants_match_the_shaders() {
-        let declared = declarations(".glsl", "constant_id");
-        let ours: Vec<(u32, String, String)> = SpecConstants::FIELDS
-            .iter()
-            .map(|(id, name, ty, _)| (*id, (*ty).to_owned(), (*name).to_owned()))
-            .collect();
-        assert_eq!(ours, declared);
-        for (i, (id, _, _, offset)) in SpecConstants::FIELDS.iter().enumerate() {
-            assert_eq!(*id as usize, i);
-            assert_eq!(
-                *offset,
-                i * 4,
-                "constant {id} is 4 bytes after the one before"
-            );
-        }
-        assert_eq!(std::mem::size_of::<SpecConstants>(), 40 * 4);
-    }
-}
-
 /// The shadow pass's render pass: one depth attachment (a shadow-map layer),
 /// cleared, written, and left for the main pass's shaders to sample.
 pub fn shadow_render_pass(device: &Arc<Device>, format: vk::Format) -> Result<RenderPass> {
@@ -685,4 +615,74 @@ pub fn shadow_pipeline(
     .map_err(|(_, r)| r)
     .check("vkCreateGraphicsPipelines")?[0];
     Ok(Pipeline::from_raw(device, raw))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The GLSL declarations matching `pattern` ("constant_id" or
+    /// "location"): (number, type, name), from every file in `glsl/`.
+    fn declarations(file_filter: &str, pattern: &str) -> Vec<(u32, String, String)> {
+        let mut found = Vec::new();
+        for entry in std::fs::read_dir("glsl").unwrap() {
+            let path = entry.unwrap().path();
+            if !path.to_string_lossy().contains(file_filter) {
+                continue;
+            }
+            for line in std::fs::read_to_string(&path).unwrap().lines() {
+                let Some(rest) = line.trim().strip_prefix(&format!("layout({pattern} = ")) else {
+                    continue;
+                };
+                let (number, decl) = rest.split_once(')').unwrap();
+                let words: Vec<&str> = decl
+                    .split(|c: char| c.is_whitespace() || c == ';' || c == '=')
+                    .filter(|w| !w.is_empty())
+                    .collect();
+                // `const TYPE NAME ...` or `in TYPE NAME`.
+                let (ty, name) = (words[1], words[2]);
+                found.push((
+                    number.trim().parse().unwrap(),
+                    ty.to_owned(),
+                    name.to_owned(),
+                ));
+            }
+        }
+        found.sort();
+        found
+    }
+
+    #[test]
+    fn the_vertex_layout_matches_the_vertex_shader() {
+        let inputs = declarations("mesh.vert", "location");
+        let ours: Vec<(u32, String, String)> = Vertex::FIELDS
+            .iter()
+            .map(|(location, name, format, _)| {
+                assert_eq!(*format, vk::Format::R32G32B32_SFLOAT);
+                (*location, "vec3".to_owned(), (*name).to_owned())
+            })
+            .collect();
+        assert_eq!(ours, inputs);
+        assert_eq!(std::mem::size_of::<Vertex>(), 24);
+        assert_eq!(Vertex::FIELDS[1].3, 12);
+    }
+
+    #[test]
+    fn the_specialization_constants_match_the_shaders() {
+        let declared = declarations(".glsl", "constant_id");
+        let ours: Vec<(u32, String, String)> = SpecConstants::FIELDS
+            .iter()
+            .map(|(id, name, ty, _)| (*id, (*ty).to_owned(), (*name).to_owned()))
+            .collect();
+        assert_eq!(ours, declared);
+        for (i, (id, _, _, offset)) in SpecConstants::FIELDS.iter().enumerate() {
+            assert_eq!(*id as usize, i);
+            assert_eq!(
+                *offset,
+                i * 4,
+                "constant {id} is 4 bytes after the one before"
+            );
+        }
+        assert_eq!(std::mem::size_of::<SpecConstants>(), 40 * 4);
+    }
 }
