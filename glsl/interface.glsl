@@ -46,3 +46,27 @@ layout(location = 6) INTERP IO vec4 v_clip_zw; // origin's z, w, then direction'
 #else
 #error "one of SHADING_FLAT, SHADING_GOURAUD, SHADING_PHONG must be defined"
 #endif
+
+#if defined(SHADOWED)
+// Lit per vertex, shadowed per fragment: v_color holds everything but the
+// direct (diffuse and specular) terms of the first SHADOW_SLOTS shadow-
+// casting lights, which come separately, to be scaled by each light's
+// visibility at the fragment; the fragment's eye-space point and normal
+// (perspective-correct) are where it is looked up.
+#define SHADOW_SLOTS 4
+#if defined(SHADING_FLAT)
+#define SHADOWED_IO flat
+#else
+#define SHADOWED_IO INTERP
+#endif
+layout(location = 8) SHADOWED_IO IO vec3 v_shadowed0;
+layout(location = 9) SHADOWED_IO IO vec3 v_shadowed1;
+layout(location = 10) SHADOWED_IO IO vec3 v_shadowed2;
+layout(location = 11) SHADOWED_IO IO vec3 v_shadowed3;
+#if defined(SHADING_FLAT)
+layout(location = 13) flat IO vec3 v_eye_normal;
+#else
+layout(location = 13) smooth IO vec3 v_eye_normal;
+#endif
+layout(location = 12) smooth IO vec3 v_eye;
+#endif

@@ -113,8 +113,15 @@ float spec_pow(float x, float n) {
     return x > 0.0 ? pow(x, n) : 0.0;
 }
 
-// P: eye-space position; N: eye-space unit normal (or zero).
-vec3 light_model(vec3 P, vec3 N) {
+// The formula's sum, unclamped, at eye-space point P with unit (or zero)
+// normal N. With `split` (a per-vertex draw that shadows fall on), the direct
+// terms of the first four shadow-casting lights go to `parts` (a column
+// each) instead, for
+// the fragment to scale by their visibility; else a Phong fragment looks its
+// shadows up here.
+vec3 light_sum(vec3 P, vec3 N, bool split, out mat4x3 parts) {
+    parts = mat4x3(0.0);
+    int slot = 0;
     vec3 V = LOCAL_VIEWER ? safe_normalize(-P) : vec3(0.0, 0.0, 1.0);
     vec3 color = draw.emission.rgb + frame.global_ambient.rgb * draw.ambient.rgb;
     int count = GENERAL ? int(draw.lights.y) : LIGHT_COUNT;
@@ -145,13 +152,23 @@ vec3 light_model(vec3 P, vec3 N) {
         }
         float n_dot_l = dot(N, L);
         vec3 term = (!CONST_LIGHT || LIGHT_AMBIENT) ? light.ambient.rgb * draw.ambient.rgb : vec3(0.0);
-        if (n_dot_l > 0.0) {
+        int index = GENERAL ? int(draw.lights.x) + i : FIRST_LIGHT + i;
+        bool shadowed = SHADOWS && draw.lights.w != 0u && shadows.light_layers[index].y > 0;
+        if (split && shadowed && slot < 4) {
+            // Its direct terms, for the fragment to scale by its visibility.
+            if (n_dot_l > 0.0) {
+                float s = SPECULAR_PHONG ? dot(reflect(-L, N), V) : dot(N, safe_normalize(L + V));
+                vec3 direct = n_dot_l * light.diffuse.rgb * draw.diffuse.rgb
+                    + spec_pow(s, draw.ambient.w) * light.specular.rgb * draw.specular.rgb;
+                parts[slot] = (att * spot) * direct;
+            }
+            ++slot;
+        } else if (n_dot_l > 0.0) {
             float s = SPECULAR_PHONG ? dot(reflect(-L, N), V) : dot(N, safe_normalize(L + V));
             vec3 diffuse = n_dot_l * light.diffuse.rgb * draw.diffuse.rgb;
             vec3 specular = spec_pow(s, draw.ambient.w) * light.specular.rgb * draw.specular.rgb;
-            if (SHADOWS && draw.lights.w != 0u) {
+            if (shadowed && !split) {
                 // In shadow, the light's diffuse and specular terms are dropped.
-                int index = GENERAL ? int(draw.lights.x) + i : FIRST_LIGHT + i;
                 term += shadow_visibility(index, light.position.xyz, P, N, L) * (diffuse + specular);
             } else {
                 term += diffuse;
@@ -160,5 +177,35 @@ vec3 light_model(vec3 P, vec3 N) {
         }
         color += (att * spot) * term;
     }
-    return clamp(color, 0.0, 1.0);
+    return color;
+}
+
+// P: eye-space position; N: eye-space unit normal (or zero).
+vec3 light_model(vec3 P, vec3 N) {
+    mat4x3 unused;
+    return clamp(light_sum(P, N, false, unused), 0.0, 1.0);
+}
+
+// The visibility-scaled direct terms a per-vertex draw's fragment adds
+// (`light_sum` with `split`), at eye-space point P with unit normal N.
+vec3 shadowed_terms(vec3 P, vec3 N, mat4x3 parts) {
+    vec3 sum = vec3(0.0);
+    int slot = 0;
+    int count = GENERAL ? int(draw.lights.y) : LIGHT_COUNT;
+    for (int i = 0; i < count && slot < 4; ++i) {
+        int index = GENERAL ? int(draw.lights.x) + i : FIRST_LIGHT + i;
+        if (shadows.light_layers[index].y == 0) {
+            continue;
+        }
+        Light light;
+        if (CONST_LIGHT) {
+            light = constant_light();
+        } else {
+            light = frame.lights[index];
+        }
+        vec3 L = light.position.w == 0.0 ? light.position.xyz : safe_normalize(light.position.xyz - P);
+        sum += shadow_visibility(index, light.position.xyz, P, N, L) * parts[slot];
+        ++slot;
+    }
+    return sum;
 }

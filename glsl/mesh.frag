@@ -60,6 +60,15 @@ void main() {
     vec3 P = SCREEN_LINEAR(v_position);
     vec3 N = safe_normalize(SCREEN_LINEAR(v_normal));
     out_color = vec4(finish(light_model(P, N)), 1.0);
+#elif defined(SHADOWED)
+    // Lit per vertex (flat or Gouraud), shadowed here.
+    vec3 c = SCREEN_LINEAR(v_color);
+    if (draw.lights.w != 0u) {
+        mat4x3 parts = mat4x3(SCREEN_LINEAR(v_shadowed0), SCREEN_LINEAR(v_shadowed1),
+                              SCREEN_LINEAR(v_shadowed2), SCREEN_LINEAR(v_shadowed3));
+        c += shadowed_terms(v_eye, safe_normalize(v_eye_normal), parts);
+    }
+    out_color = vec4(finish(clamp(c, 0.0, 1.0)), 1.0);
 #elif defined(SHADING_GOURAUD)
     out_color = vec4(finish(SCREEN_LINEAR(v_color)), 1.0);
 #else

@@ -42,6 +42,16 @@ void main() {
     v_normal_direction = mat3(object.normal_matrix) * d;
     v_clip_zw = vec4((object.mvp * vec4(o, 1.0)).zw, (object.mvp * vec4(d, 0.0)).zw);
 #endif
+#elif defined(SHADOWED)
+    // Unclamped: the fragment adds the shadowed lights' terms, then clamps.
+    mat4x3 parts;
+    v_color = light_sum(P, N, draw.lights.w != 0u, parts) * w;
+    v_shadowed0 = parts[0] * w;
+    v_shadowed1 = parts[1] * w;
+    v_shadowed2 = parts[2] * w;
+    v_shadowed3 = parts[3] * w;
+    v_eye = P;
+    v_eye_normal = N;
 #elif defined(SHADING_GOURAUD)
     v_color = light_model(P, N) * w;
 #else

@@ -612,19 +612,21 @@ fn has_shadows(scene: &Scene) -> bool {
     scene.lights.iter().any(|l| l.shadow)
 }
 
-/// Shadows fall on surfaces lit per pixel (Phong shading, ray-cast
-/// spheres); an object lit per vertex that would receive them is refused.
+/// An object lit per vertex (flat, Gouraud) carries the direct terms of at
+/// most four shadow-casting lights to its fragments (`glsl/interface.glsl`
+/// SHADOW_SLOTS); one that would receive the shadows of more is refused.
 fn check_shadow_receivers(scene: &Scene) -> Result<()> {
-    if !has_shadows(scene) {
-        return Ok(());
-    }
     for (i, o) in scene.objects.iter().enumerate() {
-        if o.receive_shadows && o.shading != crate::scene::Shading::Phong {
+        let casting = scene.lights[o.light_range(scene.lights.len())]
+            .iter()
+            .filter(|l| l.shadow)
+            .count();
+        if o.receive_shadows && o.shading != crate::scene::Shading::Phong && casting > 4 {
             return Err(Error::input(
                 o.at.clone(),
                 format!(
-                    "object {}: shadows fall only on surfaces lit per pixel so far; give it \
-                     shading = \"phong\" or receive_shadows = false",
+                    "object {}: lit per vertex, it takes the shadows of at most 4 lights, not {casting}; \
+                     give it shading = \"phong\" or receive_shadows = false",
                     i + 1
                 ),
             ));

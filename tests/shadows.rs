@@ -269,26 +269,48 @@ fn shadow_maps_agree_with_the_exact_shadows() {
     assert!(r.finish().is_empty());
 }
 
-/// Per-vertex lighting with shadows is not drawn yet: an object lit so that
-/// would receive them is refused, at its place, rather than drawn unshadowed.
+/// Lit per vertex, shadowed per fragment: a flat or Gouraud plane under a
+/// light straight above (so its per-vertex lighting is exact) shows the
+/// exact shadow; no more than four shadow-casting lights reach such a draw.
 #[test]
-fn per_vertex_receivers_are_refused_for_now() {
+fn per_vertex_shading_is_shadowed_per_fragment() {
     let Some(mut r) = common::renderer() else {
         return;
     };
-    let mut s = scene(
-        "type = \"point\"\nposition = [0, 4, 0]",
-        "shading = \"gouraud\"",
+    let light = "type = \"directional\"\nto_light = [0, 1, 0]";
+    for shading in ["gouraud", "flat"] {
+        let s = scene(light, &format!("shading = \"{shading}\"\nsubdivisions = 4"));
+        let exact = analytic::render(&s).unwrap();
+        let gpu = r.render_scene(&s);
+        let (mut plane, mut differ) = (0, 0);
+        for i in 0..(SIZE * SIZE) as usize {
+            if exact.object[i] == 0 {
+                plane += 1;
+                differ += usize::from(exact.image.rgba[4 * i].abs_diff(gpu.rgba[4 * i]) > 2);
+            }
+        }
+        // Only pixels along the disk's edge may differ.
+        assert!(
+            differ * 50 < plane,
+            "{shading}: {differ} of {plane} plane pixels differ"
+        );
+        let dark = (0..(SIZE * SIZE) as usize)
+            .filter(|&i| exact.object[i] == 0 && gpu.rgba[4 * i] == 10)
+            .count();
+        assert!(dark > 200, "{shading}: {dark} plane pixels in shadow");
+    }
+    let five = "[[light]]\ntype = \"directional\"\nshadow = true\n".repeat(5);
+    let s = common::parse(
+        "five.toml",
+        &format!("{five}[[object]]\nmesh = \"plane\"\nshading = \"gouraud\"\n"),
     );
     let meshes = mesh::build_all(&s).unwrap();
     let e = r.render(&s, &meshes).unwrap_err();
     assert!(e.is_input(), "{e}");
     assert!(
         e.to_string()
-            .contains("object 1: shadows fall only on surfaces lit per pixel"),
+            .contains("takes the shadows of at most 4 lights, not 5"),
         "{e}"
     );
-    s.objects[0].receive_shadows = false;
-    r.render(&s, &meshes).unwrap();
     assert!(r.finish().is_empty());
 }

@@ -39,16 +39,25 @@ fn shading_macro(shading: Shading) -> &'static str {
 /// ray-cast sphere is Phong-shaded with perspective-correct interpolation.
 /// `ray_cast`: None for a mesh, Some(back) for a ray-cast sphere drawn
 /// through its bound's front (false) or back (true) faces.
+/// `shadowed`: a flat or Gouraud draw that shadows fall on.
 pub fn mesh(
     shading: Shading,
     interpolation: Interpolation,
     ray_cast: Option<bool>,
+    shadowed: bool,
 ) -> (&'static [u8], &'static [u8]) {
-    MESH_SPIRV[variant(shading, interpolation, ray_cast)]
+    MESH_SPIRV[variant(shading, interpolation, ray_cast, shadowed)]
 }
 
-fn variant(shading: Shading, interpolation: Interpolation, ray_cast: Option<bool>) -> usize {
+fn variant(
+    shading: Shading,
+    interpolation: Interpolation,
+    ray_cast: Option<bool>,
+    shadowed: bool,
+) -> usize {
     let screen = interpolation == Interpolation::Screen;
+    // Phong shading looks shadows up where it lights: no variant of its own.
+    let shadowed = shadowed && shading != Shading::Phong;
     MESH_VARIANTS
         .iter()
         .position(|v| {
@@ -56,9 +65,10 @@ fn variant(shading: Shading, interpolation: Interpolation, ray_cast: Option<bool
                 && v.screen == screen
                 && v.ray_cast == ray_cast.is_some()
                 && v.back == ray_cast.unwrap_or(false)
+                && v.shadowed == shadowed
         })
         .unwrap_or_else(|| {
-            panic!("no shader variant for {shading:?} {interpolation:?}, ray cast {ray_cast:?}")
+            panic!("no shader variant for {shading:?} {interpolation:?}, ray cast {ray_cast:?}, shadowed {shadowed}")
         })
 }
 
@@ -71,11 +81,18 @@ mod tests {
         let mut used = vec![false; MESH_VARIANTS.len()];
         for shading in Shading::ALL {
             for interpolation in [Interpolation::Perspective, Interpolation::Screen] {
-                used[variant(shading, interpolation, None)] = true;
+                for shadowed in [false, true] {
+                    used[variant(shading, interpolation, None, shadowed)] = true;
+                }
             }
         }
         for back in [false, true] {
-            used[variant(Shading::Phong, Interpolation::Perspective, Some(back))] = true;
+            used[variant(
+                Shading::Phong,
+                Interpolation::Perspective,
+                Some(back),
+                false,
+            )] = true;
         }
         assert!(used.iter().all(|u| *u), "{used:?}");
         for (vert, frag) in MESH_SPIRV {

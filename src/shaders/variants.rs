@@ -15,6 +15,9 @@ pub struct MeshVariant {
     /// RAY_CAST_BACK: the polyhedron's back faces are drawn, for a bound the
     /// near or far plane cuts; the depth written may then be nearer.
     pub back: bool,
+    /// SHADOWED: lit per vertex with shadows looked up per fragment (flat
+    /// and Gouraud; Phong looks them up where it lights).
+    pub shadowed: bool,
 }
 
 impl MeshVariant {
@@ -30,17 +33,24 @@ impl MeshVariant {
         if self.back {
             m.push("RAY_CAST_BACK");
         }
+        if self.shadowed {
+            m.push("SHADOWED");
+        }
         m
     }
 }
 
 pub const MESH_VARIANTS: &[MeshVariant] = &[
-    MeshVariant { name: "flat", shading: "SHADING_FLAT", screen: false, ray_cast: false, back: false },
-    MeshVariant { name: "gouraud", shading: "SHADING_GOURAUD", screen: false, ray_cast: false, back: false },
-    MeshVariant { name: "phong", shading: "SHADING_PHONG", screen: false, ray_cast: false, back: false },
-    MeshVariant { name: "flat_screen", shading: "SHADING_FLAT", screen: true, ray_cast: false, back: false },
-    MeshVariant { name: "gouraud_screen", shading: "SHADING_GOURAUD", screen: true, ray_cast: false, back: false },
-    MeshVariant { name: "phong_screen", shading: "SHADING_PHONG", screen: true, ray_cast: false, back: false },
-    MeshVariant { name: "phong_ray_cast", shading: "SHADING_PHONG", screen: false, ray_cast: true, back: false },
-    MeshVariant { name: "phong_ray_cast_back", shading: "SHADING_PHONG", screen: false, ray_cast: true, back: true },
+    MeshVariant { name: "flat", shading: "SHADING_FLAT", screen: false, ray_cast: false, back: false, shadowed: false },
+    MeshVariant { name: "gouraud", shading: "SHADING_GOURAUD", screen: false, ray_cast: false, back: false, shadowed: false },
+    MeshVariant { name: "phong", shading: "SHADING_PHONG", screen: false, ray_cast: false, back: false, shadowed: false },
+    MeshVariant { name: "flat_screen", shading: "SHADING_FLAT", screen: true, ray_cast: false, back: false, shadowed: false },
+    MeshVariant { name: "gouraud_screen", shading: "SHADING_GOURAUD", screen: true, ray_cast: false, back: false, shadowed: false },
+    MeshVariant { name: "phong_screen", shading: "SHADING_PHONG", screen: true, ray_cast: false, back: false, shadowed: false },
+    MeshVariant { name: "phong_ray_cast", shading: "SHADING_PHONG", screen: false, ray_cast: true, back: false, shadowed: false },
+    MeshVariant { name: "phong_ray_cast_back", shading: "SHADING_PHONG", screen: false, ray_cast: true, back: true, shadowed: false },
+    MeshVariant { name: "flat_shadowed", shading: "SHADING_FLAT", screen: false, ray_cast: false, back: false, shadowed: true },
+    MeshVariant { name: "gouraud_shadowed", shading: "SHADING_GOURAUD", screen: false, ray_cast: false, back: false, shadowed: true },
+    MeshVariant { name: "flat_screen_shadowed", shading: "SHADING_FLAT", screen: true, ray_cast: false, back: false, shadowed: true },
+    MeshVariant { name: "gouraud_screen_shadowed", shading: "SHADING_GOURAUD", screen: true, ray_cast: false, back: false, shadowed: true },
 ];

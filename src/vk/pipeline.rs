@@ -410,9 +410,14 @@ pub fn graphics_pipeline(
     let (vert_spv, frag_spv) = if key.floor {
         crate::shaders::floor()
     } else if key.ray_cast {
-        crate::shaders::mesh(key.shading, key.interpolation, Some(key.ray_cast_back))
+        crate::shaders::mesh(
+            key.shading,
+            key.interpolation,
+            Some(key.ray_cast_back),
+            false,
+        )
     } else {
-        crate::shaders::mesh(key.shading, key.interpolation, None)
+        crate::shaders::mesh(key.shading, key.interpolation, None, key.shadows)
     };
     let vert = ShaderModule::new(device, vert_spv)?;
     let frag = ShaderModule::new(device, frag_spv)?;
