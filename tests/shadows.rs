@@ -299,6 +299,32 @@ fn per_vertex_shading_is_shadowed_per_fragment() {
             .count();
         assert!(dark > 200, "{shading}: {dark} plane pixels in shadow");
     }
+    // And against the CPU reference, which interpolates and shadows alike,
+    // under a point light (per-vertex lighting no longer exact).
+    for shading in ["gouraud", "flat"] {
+        let s = scene(
+            "type = \"point\"\nposition = [1, 4, 0.5]",
+            &format!("shading = \"{shading}\"\nsubdivisions = 8"),
+        );
+        let meshes = mesh::build_all(&s).unwrap();
+        let cpu = raster::render(&s, &meshes);
+        let gpu = r.render_scene(&s);
+        let (mut plane, mut differ) = (0, 0);
+        for i in 0..(SIZE * SIZE) as usize {
+            if cpu.object[i] == 0 {
+                plane += 1;
+                let worst = (0..3)
+                    .map(|c| cpu.image.rgba[4 * i + c].abs_diff(gpu.rgba[4 * i + c]))
+                    .max()
+                    .unwrap();
+                differ += usize::from(worst > 2);
+            }
+        }
+        assert!(
+            differ * 50 < plane,
+            "{shading}: {differ} of {plane} plane pixels differ from the CPU's"
+        );
+    }
     let five = "[[light]]\ntype = \"directional\"\nshadow = true\n".repeat(5);
     let s = common::parse(
         "five.toml",

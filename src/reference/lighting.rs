@@ -69,11 +69,42 @@ pub fn shade_lit(
     n: DVec3,
     lit: &dyn Fn(&EyeLight) -> bool,
 ) -> DVec3 {
+    let (color, _) = shade_parts(model, m, specular, p, n, &|light| {
+        if light.shadow && !lit(light) {
+            Direct::Drop
+        } else {
+            Direct::Keep
+        }
+    });
+    color.clamp(DVec3::ZERO, DVec3::ONE)
+}
+
+/// What becomes of a light's direct (diffuse and specular) terms.
+pub enum Direct {
+    Keep,
+    Drop,
+    /// Set apart, for per-fragment shadows of per-vertex lighting.
+    Apart,
+}
+
+/// The formula's sum, unclamped, with each light's direct terms kept,
+/// dropped or set apart as `direct` says; the lights set apart (at most
+/// four, as `glsl/lighting.glsl` `light_sum` has it) in order.
+pub fn shade_parts(
+    model: &LightModel,
+    m: &Material,
+    specular: SpecularModel,
+    p: DVec3,
+    n: DVec3,
+    direct: &dyn Fn(&EyeLight) -> Direct,
+) -> (DVec3, [DVec3; 4]) {
     let v = if model.local_viewer {
         safe_normalize(-p)
     } else {
         DVec3::Z
     };
+    let mut parts = [DVec3::ZERO; 4];
+    let mut slot = 0;
     let mut color = m.emission + model.global_ambient * m.ambient;
     for light in &model.lights {
         let mut att = 1.0;
@@ -103,17 +134,26 @@ pub fn shade_lit(
         };
         let n_dot_l = n.dot(l);
         let mut term = light.ambient * m.ambient;
-        if n_dot_l > 0.0 && (!light.shadow || lit(light)) {
-            term += n_dot_l * light.diffuse * m.diffuse;
+        let what = direct(light);
+        let apart = matches!(what, Direct::Apart) && slot < 4;
+        if n_dot_l > 0.0 && !matches!(what, Direct::Drop) {
             let s = match specular {
                 SpecularModel::Phong => reflect(-l, n).dot(v),
                 SpecularModel::BlinnPhong => n.dot(safe_normalize(l + v)),
             };
-            term += spec_pow(s, m.shininess) * light.specular * m.specular;
+            let diffuse = n_dot_l * light.diffuse * m.diffuse;
+            let specular = spec_pow(s, m.shininess) * light.specular * m.specular;
+            if apart {
+                parts[slot] = (att * spot) * (diffuse + specular);
+            } else {
+                term += diffuse;
+                term += specular;
+            }
         }
+        slot += usize::from(apart);
         color += (att * spot) * term;
     }
-    color.clamp(DVec3::ZERO, DVec3::ONE)
+    (color, parts)
 }
 
 /// GLSL's reflect: i - 2 (n.i) n.

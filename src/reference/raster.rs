@@ -8,24 +8,30 @@
 
 use glam::{DVec3, DVec4};
 
-use super::lighting::{safe_normalize, shade_lit, LightModel};
+use super::lighting::{safe_normalize, shade_lit, shade_parts, Direct, LightModel};
 use super::Reference;
 use crate::mesh::Mesh;
 use crate::scene::{Interpolation, Scene, Shading};
 
-/// A vertex in clip space with what the fragment stage interpolates:
-/// the colour (flat, Gouraud) or the eye-space position and normal (Phong).
+/// What the fragment stage interpolates: 0 the colour (flat, Gouraud) or
+/// the eye-space position (Phong), 1 the normal (Phong); for a per-vertex
+/// draw that shadows fall on, 0 the colour without the shadow-casting
+/// lights' direct terms, 2 and 3 the eye-space position and normal, 4..8
+/// those direct terms (`glsl/interface.glsl` SHADOWED).
+const ATTRS: usize = 8;
+
+/// A vertex in clip space with what the fragment stage interpolates.
 #[derive(Debug, Clone, Copy)]
 struct ClipVertex {
     clip: DVec4,
-    attrs: [DVec3; 2],
+    attrs: [DVec3; ATTRS],
 }
 
 impl ClipVertex {
     fn lerp(&self, other: &ClipVertex, t: f64) -> ClipVertex {
         ClipVertex {
             clip: self.clip + (other.clip - self.clip) * t,
-            attrs: [0, 1].map(|k| self.attrs[k] + (other.attrs[k] - self.attrs[k]) * t),
+            attrs: std::array::from_fn(|k| self.attrs[k] + (other.attrs[k] - self.attrs[k]) * t),
         }
     }
 }
@@ -63,6 +69,10 @@ struct Fragments<'a> {
     viewport: [f64; 4],
     /// Phong shading lights each fragment.
     light: &'a dyn Fn(DVec3, DVec3) -> DVec3,
+    /// A per-vertex draw that shadows fall on: the direct terms set apart
+    /// (attributes 4..8), each scaled by its light's visibility at the
+    /// fragment's eye-space point and normal.
+    shadowed: Option<&'a dyn Fn(DVec3, DVec3, &[DVec3; 4]) -> DVec3>,
 }
 
 /// The top-left rule for an edge from `a` to `b` of a triangle with positive
@@ -73,7 +83,7 @@ fn owns_edge(a: [f64; 2], b: [f64; 2]) -> bool {
     (dy == 0.0 && dx > 0.0) || dy < 0.0
 }
 
-fn rasterise(target: &mut Target, v: [&ClipVertex; 3], provoking: DVec3, f: &Fragments) {
+fn rasterise(target: &mut Target, v: [&ClipVertex; 3], provoking: &ClipVertex, f: &Fragments) {
     let [vx, vy, vw, vh] = f.viewport;
     let screen = v.map(|p| {
         let inv_w = 1.0 / p.clip.w;
@@ -147,13 +157,31 @@ fn rasterise(target: &mut Target, v: [&ClipVertex; 3], provoking: DVec3, f: &Fra
                     q.map(|qk| qk / sum)
                 }
             };
-            let attr =
-                |k: usize| vv[0].attrs[k] * b[0] + vv[1].attrs[k] * b[1] + vv[2].attrs[k] * b[2];
-            let color = match f.shading {
-                Shading::Flat => provoking,
+            let with = |b: [f64; 3], k: usize| {
+                vv[0].attrs[k] * b[0] + vv[1].attrs[k] * b[1] + vv[2].attrs[k] * b[2]
+            };
+            let attr = |k: usize| with(b, k);
+            let mut color = match f.shading {
+                Shading::Flat => provoking.attrs[0],
                 Shading::Gouraud => attr(0),
                 Shading::Phong => (f.light)(attr(0), safe_normalize(attr(1))),
             };
+            if let Some(shadowed) = f.shadowed {
+                // The lookup point is perspective-correct, as the GPU's is.
+                let q = [l[0] * s[0][3], l[1] * s[1][3], l[2] * s[2][3]];
+                let sum = q[0] + q[1] + q[2];
+                let eye = with(q.map(|qk| qk / sum), 2);
+                let (normal, parts) = if f.shading == Shading::Flat {
+                    (
+                        provoking.attrs[3],
+                        std::array::from_fn(|k| provoking.attrs[4 + k]),
+                    )
+                } else {
+                    (attr(3), std::array::from_fn(|k| attr(4 + k)))
+                };
+                color = (color + shadowed(eye, safe_normalize(normal), &parts))
+                    .clamp(DVec3::ZERO, DVec3::ONE);
+            }
             target.depth[i] = z;
             target.color[i] = color;
             target.object[i] = f.object;
@@ -186,16 +214,26 @@ pub fn render(scene: &Scene, meshes: &[Mesh]) -> Reference {
             lights: all.lights[o.light_range(all.lights.len())].to_vec(),
             ..all.clone()
         };
-        // In shadow where lighting is evaluated: at each pixel for Phong
-        // shading, at each vertex for Gouraud and flat.
-        let light = |p: DVec3, n: DVec3| {
-            let lit = |l: &crate::light::EyeLight| {
-                !o.receive_shadows
-                    || !occluders
-                        .as_ref()
-                        .is_some_and(|occ| occ.block(p, l, 1e-9 * (1.0 + p.length())))
-            };
-            shade_lit(&model, &o.material, o.model, p, n, &lit)
+        let lit = |p: DVec3, l: &crate::light::EyeLight| {
+            !o.receive_shadows
+                || !occluders
+                    .as_ref()
+                    .is_some_and(|occ| occ.block(p, l, 1e-9 * (1.0 + p.length())))
+        };
+        let light =
+            |p: DVec3, n: DVec3| shade_lit(&model, &o.material, o.model, p, n, &|l| lit(p, l));
+        // Lit per vertex with shadows falling on it: the shadow-casting
+        // lights' direct terms (four at most) apart, for the fragments.
+        let split = occluders.is_some() && o.receive_shadows && o.shading != Shading::Phong;
+        let casting: Vec<&crate::light::EyeLight> =
+            model.lights.iter().filter(|l| l.shadow).take(4).collect();
+        let shadowed = |p: DVec3, _n: DVec3, parts: &[DVec3; 4]| {
+            casting
+                .iter()
+                .zip(parts)
+                .filter(|(l, _)| lit(p, l))
+                .map(|(_, part)| *part)
+                .sum::<DVec3>()
         };
         // The vertex stage.
         let vertices: Vec<ClipVertex> = mesh
@@ -205,10 +243,27 @@ pub fn render(scene: &Scene, meshes: &[Mesh]) -> Reference {
             .map(|(p, n)| {
                 let eye = t.model_view.transform_point3(*p);
                 let normal = safe_normalize(t.normal * *n);
-                let attrs = match o.shading {
-                    Shading::Phong => [eye, normal],
-                    _ => [light(eye, normal), DVec3::ZERO],
-                };
+                let mut attrs = [DVec3::ZERO; ATTRS];
+                if o.shading == Shading::Phong {
+                    attrs[0] = eye;
+                    attrs[1] = normal;
+                } else if split {
+                    let apart = |l: &crate::light::EyeLight| {
+                        if l.shadow {
+                            Direct::Apart
+                        } else {
+                            Direct::Keep
+                        }
+                    };
+                    let (base, parts) =
+                        shade_parts(&model, &o.material, o.model, eye, normal, &apart);
+                    attrs[0] = base;
+                    attrs[2] = eye;
+                    attrs[3] = normal;
+                    attrs[4..].copy_from_slice(&parts);
+                } else {
+                    attrs[0] = light(eye, normal);
+                }
                 ClipVertex {
                     clip: t.mvp * p.extend(1.0),
                     attrs,
@@ -224,18 +279,19 @@ pub fn render(scene: &Scene, meshes: &[Mesh]) -> Reference {
                 .viewport_in(scene.output.width, scene.output.height)
                 .map(f64::from),
             light: &light,
+            shadowed: split.then_some(&shadowed as &dyn Fn(DVec3, DVec3, &[DVec3; 4]) -> DVec3),
         };
         for tri in mesh.triangles() {
             let poly = tri.map(|k| vertices[k]);
             // The provoking vertex is the triangle's first, before and after clipping.
-            let provoking = poly[0].attrs[0];
+            let provoking = poly[0];
             let near = clip_polygon(&poly, |c| c.z);
             let clipped = clip_polygon(&near, |c| c.w - c.z);
             for k in 1..clipped.len().saturating_sub(1) {
                 rasterise(
                     &mut target,
                     [&clipped[0], &clipped[k], &clipped[k + 1]],
-                    provoking,
+                    &provoking,
                     &fragments,
                 );
             }
