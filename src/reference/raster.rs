@@ -16,8 +16,8 @@ use crate::scene::{Interpolation, Scene, Shading};
 /// What the fragment stage interpolates: 0 the colour (flat, Gouraud) or
 /// the eye-space position (Phong), 1 the normal (Phong); for a per-vertex
 /// draw that shadows fall on, 0 the colour without the shadow-casting
-/// lights' direct terms, 2 and 3 the eye-space position and normal, 4..8
-/// those direct terms (`glsl/interface.glsl` SHADOWED).
+/// lights' direct terms, 2 the eye-space position, 4..8 those direct terms
+/// (`glsl/interface.glsl` SHADOWED; an exact ray needs no normal).
 const ATTRS: usize = 8;
 
 /// A vertex in clip space with what the fragment stage interpolates.
@@ -72,8 +72,12 @@ struct Fragments<'a> {
     /// A per-vertex draw that shadows fall on: the direct terms set apart
     /// (attributes 4..8), each scaled by its light's visibility at the
     /// fragment's eye-space point and normal.
-    shadowed: Option<&'a dyn Fn(DVec3, DVec3, &[DVec3; 4]) -> DVec3>,
+    shadowed: Option<ShadowedTerms<'a>>,
 }
+
+/// The direct terms set apart, scaled by their lights' visibility at an
+/// eye-space point.
+type ShadowedTerms<'a> = &'a dyn Fn(DVec3, &[DVec3; 4]) -> DVec3;
 
 /// The top-left rule for an edge from `a` to `b` of a triangle with positive
 /// area in (x right, y down) coordinates: a sample exactly on the edge belongs
@@ -171,16 +175,12 @@ fn rasterise(target: &mut Target, v: [&ClipVertex; 3], provoking: &ClipVertex, f
                 let q = [l[0] * s[0][3], l[1] * s[1][3], l[2] * s[2][3]];
                 let sum = q[0] + q[1] + q[2];
                 let eye = with(q.map(|qk| qk / sum), 2);
-                let (normal, parts) = if f.shading == Shading::Flat {
-                    (
-                        provoking.attrs[3],
-                        std::array::from_fn(|k| provoking.attrs[4 + k]),
-                    )
+                let parts = if f.shading == Shading::Flat {
+                    std::array::from_fn(|k| provoking.attrs[4 + k])
                 } else {
-                    (attr(3), std::array::from_fn(|k| attr(4 + k)))
+                    std::array::from_fn(|k| attr(4 + k))
                 };
-                color = (color + shadowed(eye, safe_normalize(normal), &parts))
-                    .clamp(DVec3::ZERO, DVec3::ONE);
+                color = (color + shadowed(eye, &parts)).clamp(DVec3::ZERO, DVec3::ONE);
             }
             target.depth[i] = z;
             target.color[i] = color;
@@ -227,7 +227,7 @@ pub fn render(scene: &Scene, meshes: &[Mesh]) -> Reference {
         let split = occluders.is_some() && o.receive_shadows && o.shading != Shading::Phong;
         let casting: Vec<&crate::light::EyeLight> =
             model.lights.iter().filter(|l| l.shadow).take(4).collect();
-        let shadowed = |p: DVec3, _n: DVec3, parts: &[DVec3; 4]| {
+        let shadowed = |p: DVec3, parts: &[DVec3; 4]| {
             casting
                 .iter()
                 .zip(parts)
@@ -259,7 +259,6 @@ pub fn render(scene: &Scene, meshes: &[Mesh]) -> Reference {
                         shade_parts(&model, &o.material, o.model, eye, normal, &apart);
                     attrs[0] = base;
                     attrs[2] = eye;
-                    attrs[3] = normal;
                     attrs[4..].copy_from_slice(&parts);
                 } else {
                     attrs[0] = light(eye, normal);
@@ -279,7 +278,7 @@ pub fn render(scene: &Scene, meshes: &[Mesh]) -> Reference {
                 .viewport_in(scene.output.width, scene.output.height)
                 .map(f64::from),
             light: &light,
-            shadowed: split.then_some(&shadowed as &dyn Fn(DVec3, DVec3, &[DVec3; 4]) -> DVec3),
+            shadowed: split.then_some(&shadowed as ShadowedTerms),
         };
         for tri in mesh.triangles() {
             let poly = tri.map(|k| vertices[k]);
