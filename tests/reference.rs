@@ -140,6 +140,41 @@ fn cpu_reference_interpolates_in_screen_space_when_asked() {
     assert_eq!(orthographic, 0);
 }
 
+/// The reference with the pixels along its exact shadows' edges marked as
+/// no object's (so the comparison leaves them, and a pixel around them,
+/// out): there a shadow map's texels and the exact ray may disagree.
+fn without_shadow_edges(
+    s: &Scene,
+    meshes: &[shadelab::mesh::Mesh],
+    mut cpu: shadelab::reference::Reference,
+) -> shadelab::reference::Reference {
+    if !s.lights.iter().any(|l| l.shadow) {
+        return cpu;
+    }
+    let mut lit = s.clone();
+    for l in &mut lit.lights {
+        l.shadow = false;
+    }
+    let unshadowed = raster::render(&lit, meshes);
+    let (w, h) = (s.output.width as usize, s.output.height as usize);
+    let px = |img: &[u8], i: usize| [img[4 * i], img[4 * i + 1], img[4 * i + 2]];
+    let shadowed: Vec<bool> = (0..w * h)
+        .map(|i| px(&cpu.image.rgba, i) != px(&unshadowed.image.rgba, i))
+        .collect();
+    for y in 0..h {
+        for x in 0..w {
+            let edge = (y.saturating_sub(1)..(y + 2).min(h)).any(|v| {
+                (x.saturating_sub(1)..(x + 2).min(w))
+                    .any(|u| shadowed[v * w + u] != shadowed[y * w + x])
+            });
+            if edge {
+                cpu.object[y * w + x] = -2;
+            }
+        }
+    }
+    cpu
+}
+
 #[test]
 fn gpu_matches_the_cpu_reference_for_every_scene_and_mode() {
     let Some(mut r) = common::renderer() else {
@@ -159,7 +194,7 @@ fn gpu_matches_the_cpu_reference_for_every_scene_and_mode() {
             s.set_shading(shading);
             let meshes = mesh::build_all(&s).unwrap();
             let gpu = r.render_with_depth(&s, &meshes).unwrap();
-            let cpu = raster::render(&s, &meshes);
+            let cpu = without_shadow_edges(&s, &meshes, raster::render(&s, &meshes));
             let name = format!("{} {}", path.display(), shading.name());
             common::assert_close(&name, &gpu, &cpu, 2.0, 0.001);
         }
