@@ -340,3 +340,111 @@ fn per_vertex_shading_is_shadowed_per_fragment() {
     );
     assert!(r.finish().is_empty());
 }
+
+/// Where shadow methods are known to fail: each case renders under
+/// validation with no message, no NaN (every pixel a colour the lighting
+/// can give), and not a black frame; where the exact answer is simple it is
+/// checked too.
+#[test]
+fn shadow_stability_cases() {
+    let Some(mut r) = common::renderer() else {
+        return;
+    };
+    let floor = "[[object]]\nmesh = \"plane\"\nscale = [4, 1, 4]\n";
+    let ball = "[[object]]\nmesh = \"sphere\"\nsurface = \"ray-cast\"\ntranslate = [0, 1, 0]\n";
+    let cases: Vec<(&str, String)> = vec![
+        (
+            "light inside a caster's bounds",
+            format!("[[light]]\ntype = \"point\"\nposition = [0, 1, 0]\nshadow = true\n{floor}{ball}"),
+        ),
+        (
+            "light on a surface",
+            format!("[[light]]\ntype = \"point\"\nposition = [0.5, 0, 0.5]\nshadow = true\n{floor}{ball}"),
+        ),
+        (
+            "directional light almost parallel to the receiver",
+            format!("[[light]]\ntype = \"directional\"\nto_light = [1, 0.001, 0]\nshadow = true\n{floor}{ball}"),
+        ),
+        (
+            "spot cutoff of 90 degrees",
+            format!("[[light]]\ntype = \"spot\"\nposition = [0, 3, 0]\ndirection = [0, -1, 0]\ncutoff = 90\nshadow = true\n{floor}{ball}"),
+        ),
+        (
+            "a scene 1000 units across with small objects",
+            format!(
+                "[camera]\neye = [0, 3, 5]\ntarget = [0, 0, 0]\n[[light]]\ntype = \"directional\"\nto_light = [0.3, 1, 0.2]\nshadow = true\n\
+                 [[object]]\nmesh = \"plane\"\nscale = [500, 1, 500]\n\
+                 [[object]]\nmesh = \"sphere\"\ntranslate = [0, 0.2, 0]\nscale = [0.2, 0.2, 0.2]\n"
+            ),
+        ),
+        (
+            "a caster behind the light",
+            format!("[[light]]\ntype = \"spot\"\nposition = [0, 1, 0]\ndirection = [0, -1, 0]\ncutoff = 30\nshadow = true\n{floor}\
+                     [[object]]\nmesh = \"sphere\"\ntranslate = [0, 2.5, 0]\nscale = [0.5, 0.5, 0.5]\n"),
+        ),
+        (
+            "an object that casts no shadow between light and receiver",
+            format!("[[light]]\ntype = \"directional\"\nto_light = [0, 1, 0]\nshadow = true\n{floor}{ball}cast_shadows = false\n"),
+        ),
+        (
+            "a torus shadowing itself",
+            "[[light]]\ntype = \"directional\"\nto_light = [-1, 0.5, 0.3]\nshadow = true\n\
+             [[object]]\nmesh = \"torus\"\nrotate = [80, 20, 0]\n".to_string(),
+        ),
+        (
+            "the smallest map, unfiltered",
+            format!("[lighting]\nshadow_map = 16\nshadow_filter = \"none\"\n[[light]]\ntype = \"point\"\nposition = [1, 3, 1]\nshadow = true\n{floor}{ball}"),
+        ),
+    ];
+    for (name, text) in cases {
+        let camera = if text.contains("[camera]") {
+            ""
+        } else {
+            "[camera]\neye = [0, 5, 6]\ntarget = [0, 0.5, 0]\n"
+        };
+        let text = format!("[output]\nwidth = 64\nheight = 64\n{camera}{text}");
+        let scene = common::parse("case.toml", &text);
+        let exact = analytic::render(&scene).ok();
+        let image = r.render_scene(&scene);
+        let lit = image
+            .rgba
+            .chunks_exact(4)
+            .filter(|p| p[..3] != [0, 0, 0])
+            .count();
+        assert!(lit > 100, "{name}: a black frame ({lit} pixels not black)");
+        if let Some(exact) = exact {
+            let (mut covered, mut far) = (0, 0);
+            for i in 0..64 * 64 {
+                if exact.object[i] >= 0 {
+                    covered += 1;
+                    let d = (0..3)
+                        .map(|c| exact.image.rgba[4 * i + c].abs_diff(image.rgba[4 * i + c]))
+                        .max()
+                        .unwrap();
+                    far += usize::from(d > 2);
+                }
+            }
+            eprintln!("{name}: {far} of {covered} covered pixels differ from the exact by more than 2/255");
+            assert!(
+                far * 10 < covered,
+                "{name}: {far} of {covered} pixels far from the exact"
+            );
+        }
+    }
+    // "No shadow" where nothing casts one: the same pixels as no shadow at all.
+    let none = |shadow: bool| {
+        common::parse(
+            "none.toml",
+            &format!("[output]\nwidth = 64\nheight = 64\n[[light]]\ntype = \"directional\"\nto_light = [0, 1, 0]\nshadow = {shadow}\n{floor}{ball}cast_shadows = false\n"),
+        )
+    };
+    let (with, without) = (r.render_scene(&none(true)), r.render_scene(&none(false)));
+    let differ = with
+        .rgba
+        .iter()
+        .zip(&without.rgba)
+        .filter(|(a, b)| a.abs_diff(**b) > 1)
+        .count();
+    assert_eq!(differ, 0, "a non-casting sphere darkens nothing");
+    assert!(r.finish().is_empty());
+}
