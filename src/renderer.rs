@@ -456,11 +456,13 @@ impl Renderer {
             index_base += index_count;
             if object.cast_shadows && object.surface == Surface::Mesh && !shadows.layers.is_empty()
             {
+                let (centre, radius) = world_sphere(object, mesh);
                 shadow_draws.push(vk::ShadowDraw {
                     first_index,
                     index_count,
                     vertex_offset: base_vertex,
                     object: index as u32,
+                    layers: crate::shadows::layers_seeing(&shadows, centre, radius),
                 });
             }
             objects.push(GpuObject::new(&transforms));
@@ -525,6 +527,7 @@ impl Renderer {
             let (first_index, vertex_offset) = (index_base, vertex_base);
             shadow_draws.extend(ray_cast_casters(
                 scene,
+                &shadows,
                 &mut vertices,
                 &mut indices,
                 first_index,
@@ -569,6 +572,7 @@ struct Layout {
 /// indices (at `first_index` and `vertex_offset`) when some sphere casts.
 fn ray_cast_casters(
     scene: &Scene,
+    plan: &crate::shadows::Plan,
     vertices: &mut Vec<Vertex>,
     indices: &mut Vec<u32>,
     first_index: u32,
@@ -598,13 +602,35 @@ fn ray_cast_casters(
     indices.extend_from_slice(&sphere.indices);
     casters
         .into_iter()
-        .map(|object| vk::ShadowDraw {
-            first_index,
-            index_count: sphere.indices.len() as u32,
-            vertex_offset,
-            object,
+        .map(|object| {
+            let (centre, radius) = world_sphere(&scene.objects[object as usize], &sphere);
+            vk::ShadowDraw {
+                first_index,
+                index_count: sphere.indices.len() as u32,
+                vertex_offset,
+                object,
+                layers: crate::shadows::layers_seeing(plan, centre, radius),
+            }
         })
         .collect()
+}
+
+/// A sphere holding an object's mesh in world space (the centre of its
+/// box, the farthest vertex from it).
+fn world_sphere(object: &crate::scene::Object, mesh: &Mesh) -> (DVec3, f64) {
+    let world = || {
+        mesh.positions
+            .iter()
+            .map(|p| object.transform.transform_point3(*p))
+    };
+    let (lo, hi) = world().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), p| {
+        (lo.min(p), hi.max(p))
+    });
+    let centre = (lo + hi) / 2.0;
+    (
+        centre,
+        world().map(|p| p.distance(centre)).fold(0.0, f64::max),
+    )
 }
 
 /// Some light of the scene casts shadows.

@@ -134,6 +134,34 @@ pub fn plan(scene: &Scene, meshes: &[Mesh]) -> Plan {
     plan
 }
 
+/// The layers (a bit each) whose view a sphere of world-space `centre` and
+/// `radius` may be seen in: a caster is drawn into those only.
+pub fn layers_seeing(plan: &Plan, centre: DVec3, radius: f64) -> u128 {
+    let mut mask = 0u128;
+    for (i, layer) in plan.layers.iter().enumerate().take(128) {
+        let m = layer.world_to_clip;
+        let row = |k: usize| m.row(k);
+        // Vulkan's clip volume: -w <= x, y <= w and 0 <= z <= w.
+        let planes = [
+            row(3) + row(0),
+            row(3) - row(0),
+            row(3) + row(1),
+            row(3) - row(1),
+            row(2),
+            row(3) - row(2),
+        ];
+        let outside = planes.iter().any(|p| {
+            let n = p.truncate();
+            let len = n.length();
+            len > 0.0 && (n.dot(centre) + p.w) / len < -radius
+        });
+        if !outside {
+            mask |= 1 << i;
+        }
+    }
+    mask
+}
+
 /// `ShadowLayer` of `glsl/shadows.glsl`, std430.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]

@@ -371,11 +371,9 @@ fn shadow_stability_cases() {
         ),
         (
             "a scene 1000 units across with small objects",
-            format!(
-                "[camera]\neye = [0, 3, 5]\ntarget = [0, 0, 0]\n[[light]]\ntype = \"directional\"\nto_light = [0.3, 1, 0.2]\nshadow = true\n\
+            "[camera]\neye = [0, 3, 5]\ntarget = [0, 0, 0]\n[[light]]\ntype = \"directional\"\nto_light = [0.3, 1, 0.2]\nshadow = true\n\
                  [[object]]\nmesh = \"plane\"\nscale = [500, 1, 500]\n\
-                 [[object]]\nmesh = \"sphere\"\ntranslate = [0, 0.2, 0]\nscale = [0.2, 0.2, 0.2]\n"
-            ),
+                 [[object]]\nmesh = \"sphere\"\ntranslate = [0, 0.2, 0]\nscale = [0.2, 0.2, 0.2]\n".to_string(),
         ),
         (
             "a caster behind the light",

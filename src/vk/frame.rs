@@ -326,7 +326,7 @@ impl Gpu {
                     &[r.set],
                     &[],
                 );
-                for s in &r.shadow_draws {
+                for s in r.shadow_draws.iter().filter(|s| s.layers >> layer & 1 == 1) {
                     let constants = crate::material::GpuDraw {
                         lights: [0, 0, s.object, layer as u32],
                         ..bytemuck::Zeroable::zeroed()

@@ -43,13 +43,15 @@ pub struct Resident {
 }
 
 /// One caster in the shadow pass: a range of the frame's indices, drawn with
-/// object `object`'s matrices into each layer.
+/// object `object`'s matrices into each layer whose view can see it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ShadowDraw {
     pub first_index: u32,
     pub index_count: u32,
     pub vertex_offset: i32,
     pub object: u32,
+    /// The layers it can be seen in, a bit each: it is drawn into those.
+    pub layers: u128,
 }
 
 /// Indices are local to each draw (its vertex offset is separate), so 16
