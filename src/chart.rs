@@ -426,6 +426,17 @@ pub fn all(points: &[Point], dir: &Path) -> Result<Vec<PathBuf>> {
         ),
         &out("error_vs_time_plane.png"),
     )?;
+    let shadows = of("shadows");
+    if !shadows.is_empty() {
+        error_vs_time(
+            &shadows,
+            &format!(
+                "Shadow maps (light / filter): error against time (texels {})",
+                swept(&shadows, |p| p.shadow_map)
+            ),
+            &out("error_vs_time_shadows.png"),
+        )?;
+    }
     let tris: Vec<&Point> = tess
         .iter()
         .copied()

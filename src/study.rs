@@ -33,9 +33,45 @@ pub const PLANE: &str = "[output]\nwidth = 256\nheight = 256\n\
     [[light]]\ntype = \"point\"\nposition = [0.0, 0.8, 0.0]\nattenuation = [1.0, 0.0, 0.3]\n\
     [[object]]\nmesh = \"plane\"\nsubdivisions = 1\nscale = [2.0, 1.0, 2.0]\nmaterial = \"white plastic\"\n";
 
+/// A ray-cast unit sphere resting on a plane, lit by one shadow-casting
+/// light (`LIGHT` in the text, set per point): the shadow sweep's scene.
+pub const SHADOWED: &str = "[output]\nwidth = 256\nheight = 256\n\
+    [camera]\neye = [0.0, 6.0, 8.0]\ntarget = [0.0, 0.0, 0.0]\n\
+    [[light]]\nLIGHT\nshadow = true\n\
+    [[object]]\nmesh = \"plane\"\nscale = [4.0, 1.0, 4.0]\n\
+    [[object]]\nmesh = \"sphere\"\nsurface = \"ray-cast\"\ntranslate = [0.0, 1.0, 0.0]\nmaterial = \"ruby\"\n";
+
+/// The shadow sweep's lights: (kind, its keys).
+const SHADOW_LIGHTS: [(&str, &str); 3] = [
+    (
+        "directional",
+        "type = \"directional\"\nto_light = [0.4, 1.0, 0.3]",
+    ),
+    ("point", "type = \"point\"\nposition = [1.5, 4.0, 1.0]"),
+    (
+        "spot",
+        "type = \"spot\"\nposition = [0.0, 5.0, 1.0]\ndirection = [0.0, -5.0, -1.0]\ncutoff = 40.0",
+    ),
+];
+
+const SHADOW_FILTERS: [crate::scene::schema::ShadowFilter; 2] = [
+    crate::scene::schema::ShadowFilter::Pcf,
+    crate::scene::schema::ShadowFilter::None,
+];
+
+/// The shadow sweep's map sizes, texels a side.
+fn shadow_sizes(quick: bool) -> &'static [u32] {
+    if quick {
+        &[256, 1024]
+    } else {
+        &[256, 512, 1024, 2048, 4096, 8192]
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Point {
-    /// tessellation | subdivision | pixels | lights | calibration
+    /// tessellation | subdivision | pixels | lights | calibration | shadows
+    /// (where `shading` is the light's kind and `model` the shadow filter)
     pub sweep: String,
     pub scene: String,
     pub material: String,
@@ -55,6 +91,8 @@ pub struct Point {
     pub max_abs: f64,
     pub flip_mean: f64,
     pub pixels_compared: usize,
+    /// Texels a side of the shadow maps (the shadow sweep; 0 elsewhere).
+    pub shadow_map: u32,
 }
 
 impl Point {
@@ -81,6 +119,7 @@ impl Point {
             max_abs: 0.0,
             flip_mean: 0.0,
             pixels_compared: 1,
+            shadow_map: 0,
         }
     }
 
@@ -106,6 +145,8 @@ struct Study<'a> {
     frames: usize,
     references: HashMap<String, Reference>,
     points: Vec<Point>,
+    /// The shadow sweep's light (an index into `SHADOW_LIGHTS`).
+    shadow_light: usize,
 }
 
 impl Study<'_> {
@@ -144,15 +185,27 @@ impl Study<'_> {
             MeshSource::Sphere { segments } => (segments, o.subdivide),
             _ => (0, o.subdivide),
         };
+        let (shading, model) = if sweep == "shadows" {
+            // A series per light kind and filter.
+            let (kind, _) = SHADOW_LIGHTS[self.shadow_light];
+            let filter = match scene.lighting.shadow_filter {
+                crate::scene::schema::ShadowFilter::Pcf => "pcf",
+                crate::scene::schema::ShadowFilter::None => "none",
+            };
+            (kind.to_string(), filter.to_string())
+        } else {
+            let shading = match o.surface {
+                Surface::RayCast => Surface::RayCast.name().into(),
+                Surface::Mesh => o.shading.name().into(),
+            };
+            (shading, o.model.name().into())
+        };
         self.points.push(Point {
             sweep: sweep.into(),
             scene: name.into(),
             material: material_name.into(),
-            shading: match o.surface {
-                Surface::RayCast => Surface::RayCast.name().into(),
-                Surface::Mesh => o.shading.name().into(),
-            },
-            model: o.model.name().into(),
+            shading,
+            model,
             segments,
             subdivide,
             lights: scene.lights.len(),
@@ -167,7 +220,29 @@ impl Study<'_> {
             max_abs: m.max_abs,
             flip_mean: m.flip_mean,
             pixels_compared: m.pixels_compared,
+            shadow_map: if scene.lights.iter().any(|l| l.shadow) {
+                scene.lighting.shadow_map
+            } else {
+                0
+            },
         });
+        Ok(())
+    }
+
+    /// The shadow sweep: each light kind, filter and map size.
+    fn shadow_sweep(&mut self, sizes: &[u32], step: &mut dyn FnMut(String)) -> Result<()> {
+        for (k, (kind, keys)) in SHADOW_LIGHTS.iter().enumerate() {
+            self.shadow_light = k;
+            for filter in SHADOW_FILTERS {
+                for &size in sizes {
+                    let mut scene = parse("shadowed", &SHADOWED.replace("LIGHT", keys));
+                    scene.lighting.shadow_map = size;
+                    scene.lighting.shadow_filter = filter;
+                    step(format!("shadow {kind} {filter:?} {size}"));
+                    self.measure("shadows", "sphere on a plane", "ruby", &scene, true)?;
+                }
+            }
+        }
         Ok(())
     }
 }
@@ -220,7 +295,7 @@ pub fn run(
         &CALIBRATION_SEGMENTS
     };
     let models = [SpecularModel::BlinnPhong, SpecularModel::Phong];
-    let total = Shading::ALL.len() * models.len() * (segments.len() + levels.len())
+    let total = SHADOW_LIGHTS.len() * SHADOW_FILTERS.len() * shadow_sizes(options.quick).len() + Shading::ALL.len() * models.len() * (segments.len() + levels.len())
         + sizes.len() * Shading::ALL.len()
         + light_counts.len() * 2
         + materials.len() * Shading::ALL.len() * calibration_segments.len()
@@ -233,6 +308,7 @@ pub fn run(
         frames: options.frames,
         references: HashMap::new(),
         points: Vec::new(),
+        shadow_light: 0,
     };
     let mut step = |what: String| progress(&what, total);
 
@@ -307,6 +383,7 @@ pub fn run(
             study.measure("lights", "sphere", "sharp highlight", &scene, true)?;
         }
     }
+    study.shadow_sweep(shadow_sizes(options.quick), &mut step)?;
     for entry in &materials {
         for shading in Shading::ALL {
             for &s in calibration_segments {
@@ -342,11 +419,11 @@ pub fn write_csv(points: &[Point], path: &Path) -> Result<()> {
         }
     };
     let mut out = String::from(
-        "sweep,scene,material,shading,model,segments,subdivide,lights,specialized,width,height,triangles,gpu_ms,wall_ms,mean_abs,p99,max_abs,flip_mean,pixels_compared\n",
+        "sweep,scene,material,shading,model,segments,subdivide,lights,specialized,width,height,triangles,gpu_ms,wall_ms,mean_abs,p99,max_abs,flip_mean,pixels_compared,shadow_map\n",
     );
     for p in points {
         out += &format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.4},{},{},{:.5},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.4},{},{},{:.5},{},{}\n",
             p.sweep,
             p.scene,
             p.material,
@@ -365,7 +442,8 @@ pub fn write_csv(points: &[Point], path: &Path) -> Result<()> {
             p.p99,
             p.max_abs,
             p.flip_mean,
-            p.pixels_compared
+            p.pixels_compared,
+            p.shadow_map
         );
     }
     crate::output::write_atomically(path, out.as_bytes())

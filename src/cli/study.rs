@@ -53,16 +53,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for (sweep, title) in [
         ("tessellation", "sphere"),
         ("subdivision", "square under a close light"),
+        ("shadows", "shadow maps, sphere on a plane"),
     ] {
         let of: Vec<&study::Point> = points.iter().filter(|p| p.sweep == sweep).collect();
         outln!("Pareto front, {title} (GPU ms, mean |d|, P99):")?;
         for i in study::pareto(&of) {
             let p = of[i];
             outln!(
-                "  {:<28} segments {:>3} subdivide {} : {:8.3} ms  {:7.3}  {:4}",
+                "  {:<28} segments {:>3} subdivide {} map {:>4} : {:8.3} ms  {:7.3}  {:4}",
                 p.method(),
                 p.segments,
                 p.subdivide,
+                p.shadow_map,
                 p.gpu_ms,
                 p.mean_abs,
                 p.p99
