@@ -181,17 +181,7 @@ impl Image {
             allocation: None,
             device: device.clone(),
         };
-        // SAFETY: `raw` is an image of this device.
-        let requirements = unsafe { device.raw.get_image_memory_requirements(raw) };
-        let allocation = allocate(device, name, requirements, MemoryLocation::GpuOnly, false)?;
-        // SAFETY: the allocation satisfies the image's requirements; bound once.
-        unsafe {
-            device
-                .raw
-                .bind_image_memory(raw, allocation.memory(), allocation.offset())
-        }
-        .check("vkBindImageMemory")?;
-        image.allocation = Some(allocation);
+        image.allocation = Some(bind_image_memory(device, name, raw)?);
         let view_info = vk::ImageViewCreateInfo::default()
             .image(raw)
             .view_type(vk::ImageViewType::TYPE_2D)
@@ -202,6 +192,26 @@ impl Image {
             unsafe { device.raw.create_image_view(&view_info, None) }.check("vkCreateImageView")?;
         Ok(image)
     }
+}
+
+/// Device-local memory for image `raw`, allocated and bound (freed again if
+/// binding fails).
+fn bind_image_memory(device: &Arc<Device>, name: &str, raw: vk::Image) -> Result<Allocation> {
+    // SAFETY: `raw` is an image of this device.
+    let requirements = unsafe { device.raw.get_image_memory_requirements(raw) };
+    let allocation = allocate(device, name, requirements, MemoryLocation::GpuOnly, false)?;
+    // SAFETY: the allocation satisfies the image's requirements; bound once.
+    let bound = unsafe {
+        device
+            .raw
+            .bind_image_memory(raw, allocation.memory(), allocation.offset())
+    }
+    .check("vkBindImageMemory");
+    if let Err(e) = bound {
+        free(device, allocation);
+        return Err(e);
+    }
+    Ok(allocation)
 }
 
 pub fn subresource_range(aspect: vk::ImageAspectFlags) -> vk::ImageSubresourceRange {
@@ -274,17 +284,7 @@ impl LayeredImage {
             allocation: None,
             device: device.clone(),
         };
-        // SAFETY: `raw` is an image of this device.
-        let requirements = unsafe { device.raw.get_image_memory_requirements(raw) };
-        let allocation = allocate(device, name, requirements, MemoryLocation::GpuOnly, false)?;
-        // SAFETY: the allocation satisfies the image's requirements; bound once.
-        unsafe {
-            device
-                .raw
-                .bind_image_memory(raw, allocation.memory(), allocation.offset())
-        }
-        .check("vkBindImageMemory")?;
-        image.allocation = Some(allocation);
+        image.allocation = Some(bind_image_memory(device, name, raw)?);
         let view = |view_type, base_array_layer, layer_count| {
             let info = vk::ImageViewCreateInfo::default()
                 .image(raw)

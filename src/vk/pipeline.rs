@@ -451,11 +451,6 @@ pub fn graphics_pipeline(
     let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
         .vertex_binding_descriptions(&bindings)
         .vertex_attribute_descriptions(&attributes[..used]);
-    let input_assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
-        .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
-    let viewport = vk::PipelineViewportStateCreateInfo::default()
-        .viewport_count(1)
-        .scissor_count(1);
     // Vulkan decides facing in framebuffer coordinates, whose Y points down;
     // the projection negates Y to match, and its sign convention for "counter-
     // clockwise" (the spec's area formula) then agrees with OpenGL's.
@@ -470,23 +465,57 @@ pub fn graphics_pipeline(
         })
         .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
         .line_width(1.0);
+    create(
+        device,
+        layout,
+        render_pass,
+        &stages,
+        &vertex_input,
+        &rasterization,
+        key.samples,
+        true,
+    )
+}
+
+/// A triangle-list pipeline with depth test and write (less), the viewport
+/// and scissor dynamic, and, with `color`, one colour attachment written.
+#[allow(clippy::too_many_arguments)]
+fn create(
+    device: &Arc<Device>,
+    layout: &PipelineLayout,
+    render_pass: vk::RenderPass,
+    stages: &[vk::PipelineShaderStageCreateInfo],
+    vertex_input: &vk::PipelineVertexInputStateCreateInfo,
+    rasterization: &vk::PipelineRasterizationStateCreateInfo,
+    samples: u32,
+    color: bool,
+) -> Result<Pipeline> {
+    let input_assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
+        .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+    let viewport = vk::PipelineViewportStateCreateInfo::default()
+        .viewport_count(1)
+        .scissor_count(1);
     let multisample = vk::PipelineMultisampleStateCreateInfo::default()
-        .rasterization_samples(vk::SampleCountFlags::from_raw(key.samples));
+        .rasterization_samples(vk::SampleCountFlags::from_raw(samples));
     let depth = vk::PipelineDepthStencilStateCreateInfo::default()
         .depth_test_enable(true)
         .depth_write_enable(true)
         .depth_compare_op(vk::CompareOp::LESS);
     let blend_attachments = [vk::PipelineColorBlendAttachmentState::default()
         .color_write_mask(vk::ColorComponentFlags::RGBA)];
-    let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
+    let blend = if color {
+        vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments)
+    } else {
+        vk::PipelineColorBlendStateCreateInfo::default()
+    };
     let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
     let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
     let info = vk::GraphicsPipelineCreateInfo::default()
-        .stages(&stages)
-        .vertex_input_state(&vertex_input)
+        .stages(stages)
+        .vertex_input_state(vertex_input)
         .input_assembly_state(&input_assembly)
         .viewport_state(&viewport)
-        .rasterization_state(&rasterization)
+        .rasterization_state(rasterization)
         .multisample_state(&multisample)
         .depth_stencil_state(&depth)
         .color_blend_state(&blend)
@@ -579,47 +608,21 @@ pub fn shadow_pipeline(
     let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
         .vertex_binding_descriptions(&bindings)
         .vertex_attribute_descriptions(&attributes[..1]);
-    let input_assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
-        .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
-    let viewport = vk::PipelineViewportStateCreateInfo::default()
-        .viewport_count(1)
-        .scissor_count(1);
     let rasterization = vk::PipelineRasterizationStateCreateInfo::default()
         .polygon_mode(vk::PolygonMode::FILL)
         .cull_mode(vk::CullModeFlags::NONE)
         .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
         .line_width(1.0);
-    let multisample = vk::PipelineMultisampleStateCreateInfo::default()
-        .rasterization_samples(vk::SampleCountFlags::TYPE_1);
-    let depth = vk::PipelineDepthStencilStateCreateInfo::default()
-        .depth_test_enable(true)
-        .depth_write_enable(true)
-        .depth_compare_op(vk::CompareOp::LESS);
-    let blend = vk::PipelineColorBlendStateCreateInfo::default();
-    let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
-    let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
-    let info = vk::GraphicsPipelineCreateInfo::default()
-        .stages(&stages)
-        .vertex_input_state(&vertex_input)
-        .input_assembly_state(&input_assembly)
-        .viewport_state(&viewport)
-        .rasterization_state(&rasterization)
-        .multisample_state(&multisample)
-        .depth_stencil_state(&depth)
-        .color_blend_state(&blend)
-        .dynamic_state(&dynamic)
-        .layout(layout.raw)
-        .render_pass(render_pass)
-        .subpass(0);
-    // SAFETY: every referenced object is live for the call.
-    let raw = unsafe {
-        device
-            .raw
-            .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None)
-    }
-    .map_err(|(_, r)| r)
-    .check("vkCreateGraphicsPipelines")?[0];
-    Ok(Pipeline::from_raw(device, raw))
+    create(
+        device,
+        layout,
+        render_pass,
+        &stages,
+        &vertex_input,
+        &rasterization,
+        1,
+        false,
+    )
 }
 
 #[cfg(test)]
