@@ -153,7 +153,7 @@ vec3 light_sum(vec3 P, vec3 N, bool split, out mat4x3 parts) {
         float n_dot_l = dot(N, L);
         vec3 term = (!CONST_LIGHT || LIGHT_AMBIENT) ? light.ambient.rgb * draw.ambient.rgb : vec3(0.0);
         int index = GENERAL ? int(draw.lights.x) + i : FIRST_LIGHT + i;
-        bool shadowed = SHADOWS && draw.lights.w != 0u && shadows.light_layers[index].y > 0;
+        bool shadowed = SHADOWS && draw.lights.w != 0u && light_casts_shadows(index);
         if (split && shadowed && slot < 4) {
             // Its direct terms, for the fragment to scale by its visibility.
             if (n_dot_l > 0.0) {
@@ -169,7 +169,7 @@ vec3 light_sum(vec3 P, vec3 N, bool split, out mat4x3 parts) {
             vec3 specular = spec_pow(s, draw.ambient.w) * light.specular.rgb * draw.specular.rgb;
             if (shadowed && !split) {
                 // In shadow, the light's diffuse and specular terms are dropped.
-                term += shadow_visibility(index, light.position.xyz, P, N, L) * (diffuse + specular);
+                term += shadow_visibility(index, light.position, P, N, L) * (diffuse + specular);
             } else {
                 term += diffuse;
                 term += specular;
@@ -194,7 +194,7 @@ vec3 shadowed_terms(vec3 P, vec3 N, mat4x3 parts) {
     int count = GENERAL ? int(draw.lights.y) : LIGHT_COUNT;
     for (int i = 0; i < count && slot < 4; ++i) {
         int index = GENERAL ? int(draw.lights.x) + i : FIRST_LIGHT + i;
-        if (shadows.light_layers[index].y == 0) {
+        if (!light_casts_shadows(index)) {
             continue;
         }
         Light light;
@@ -204,7 +204,7 @@ vec3 shadowed_terms(vec3 P, vec3 N, mat4x3 parts) {
             light = frame.lights[index];
         }
         vec3 L = light.position.w == 0.0 ? light.position.xyz : safe_normalize(light.position.xyz - P);
-        sum += shadow_visibility(index, light.position.xyz, P, N, L) * parts[slot];
+        sum += shadow_visibility(index, light.position, P, N, L) * parts[slot];
         ++slot;
     }
     return sum;

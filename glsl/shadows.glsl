@@ -5,10 +5,19 @@
 // footprint (more at grazing light) and compared with a depth bias derived
 // from the texel's footprint and the slope; PCF averages 3 x 3 bilinear
 // comparisons (the fraction of a 4 x 4 texel neighbourhood that is lit).
+//
+// Built-in spheres, planes and cubes cast by ray instead (src/shadows.rs
+// RayTest): the segment from the point to the light meets their exact
+// shapes or not, as in the analytic reference.
 
 // Some light of the frame casts shadows (the buffers are bound either way).
 layout(constant_id = 38) const bool SHADOWS = false;
 layout(constant_id = 39) const bool SHADOW_PCF = true;
+// Some light has shadow maps; the shapes ray-cast casters have (a bit each:
+// 1 sphere, 2 plane, 4 cube). What a frame lacks is compiled out: lavapipe
+// runs every branch a fragment's lanes might take.
+layout(constant_id = 40) const bool SHADOW_MAPS = true;
+layout(constant_id = 41) const int SHADOW_SHAPES = 7;
 
 struct ShadowLayer {
     mat4 eye_to_clip; // eye space -> the layer's clip space
@@ -16,26 +25,135 @@ struct ShadowLayer {
                       // y: 1 if perspective, z, w: the layer's near and far distances
 };
 
-layout(std430, set = 0, binding = 2) readonly buffer Shadows {
-    mat4 eye_to_world;           // the camera's rotation back to world axes
-    ivec4 light_layers[MAX_LIGHTS]; // x: first layer, y: layers (0: no shadow)
-    ShadowLayer layers[];
+struct ShadowCaster {
+    mat4 eye_to_object;
+    vec4 cull; // point or spot light: the unit axis (eye space) of the cone from
+               // the light that holds the caster, the cosine of its half angle;
+               // directional: the centre (eye space) and radius of a sphere
+               // that holds the caster
+    vec4 info; // x: shape (0 sphere, 1 plane, 2 cube), y: object, z: the nearest
+               // distance of that sphere from a point or spot light
+};
+
+#define MAX_SHADOW_LAYERS (6 * MAX_LIGHTS)
+#define MAX_RAY_TESTS 80
+
+// 15,680 bytes: within the 16 KiB of uniforms every device offers.
+layout(std140, set = 0, binding = 2) uniform Shadows {
+    mat4 eye_to_world;              // the camera's rotation back to world axes
+    ivec4 light_layers[MAX_LIGHTS]; // x: first layer, y: layers, z: first caster, w: casters
+    ShadowLayer layers[MAX_SHADOW_LAYERS];
+    ShadowCaster casters[MAX_RAY_TESTS];
 } shadows;
 
 layout(set = 0, binding = 3) uniform sampler2DArrayShadow shadow_maps;
 
-// The fraction of light `index` (the frame's) that reaches eye-space point
-// P with unit normal N, L the unit vector towards the light there.
-float shadow_visibility(int index, vec3 light_position, vec3 P, vec3 N, vec3 L) {
+// Whether light `index` casts shadows (by map or by ray).
+bool light_casts_shadows(int index) {
     ivec4 ll = shadows.light_layers[index];
-    if (ll.y == 0) {
+    return ll.y > 0 || ll.w > 0;
+}
+
+// Whether the exact shape (0 sphere, 1 plane, 2 cube; object space) is met
+// by the ray o + t d at some t_min < t < t_max, at its surface.
+bool shape_meets(int shape, vec3 o, vec3 d, float t_min, float t_max) {
+    if ((SHADOW_SHAPES & 1) != 0 && shape == 0) {
+        // About the ray's closest point to the centre, as the ray-cast sphere.
+        float a = dot(d, d);
+        float t0 = -dot(o, d) / a;
+        vec3 closest = o + t0 * d;
+        float h2 = 1.0 - dot(closest, closest);
+        if (h2 < 0.0) {
+            return false;
+        }
+        float h = sqrt(h2 / a);
+        return (t0 - h > t_min && t0 - h < t_max) || (t0 + h > t_min && t0 + h < t_max);
+    }
+    if ((SHADOW_SHAPES & 2) != 0 && shape == 1) {
+        if (d.y == 0.0) {
+            return false;
+        }
+        float t = -o.y / d.y;
+        vec3 q = o + t * d;
+        return t > t_min && t < t_max && abs(q.x) <= 1.0 && abs(q.z) <= 1.0;
+    }
+    if ((SHADOW_SHAPES & 4) == 0) {
+        return false;
+    }
+    // The cube's slabs; a zero component is made tiny, keeping its sign.
+    vec3 safe = mix(d, sign(d + 1e-37) * 1e-30, lessThan(abs(d), vec3(1e-30)));
+    vec3 ta = (-1.0 - o) / safe;
+    vec3 tb = (1.0 - o) / safe;
+    vec3 tn = min(ta, tb);
+    vec3 tf = max(ta, tb);
+    float enter = max(max(tn.x, tn.y), tn.z);
+    float leave = min(min(tf.x, tf.y), tf.z);
+    return enter <= leave
+        && ((enter > t_min && enter < t_max) || (leave > t_min && leave < t_max));
+}
+
+// Whether ray test i (of light `index`, eye-space position or, w = 0,
+// direction; D from P towards it, as far as it is) meets the segment from
+// eye-space point P to the light. The object being lit is skipped: every
+// ray-cast shape is convex, so it cannot shadow its own lit side (and a
+// tessellated sphere's points lie just inside the exact sphere).
+bool ray_test_blocks(int i, bool directional, vec3 P, vec3 D, float len, float t_min) {
+    vec4 cull = shadows.casters[i].cull;
+    vec4 info = shadows.casters[i].info;
+    if (int(info.y) == int(draw.lights.z)) {
+        return false;
+    }
+    if (directional) {
+        // The caster's bound must reach the ray P + t D, t > 0.
+        vec3 v = cull.xyz - P;
+        float along = dot(v, D);
+        if (along < -cull.w || dot(v, v) - along * along > cull.w * cull.w) {
+            return false;
+        }
+    } else if (len < info.z || dot(-D, cull.xyz) < cull.w * len) {
+        // P is nearer the light than the caster, or outside its cone.
+        return false;
+    }
+    mat4 m = shadows.casters[i].eye_to_object;
+    vec3 o = (m * vec4(P, 1.0)).xyz;
+    vec3 d = mat3(m) * D;
+    return shape_meets(int(info.x), o, d, t_min, directional ? 3.0e38 : 1.0);
+}
+
+// Whether a ray-cast caster of light `index` meets the segment from P to
+// the light. (lavapipe reads a uniform with a varying index a lane at a
+// time, and runs every test's every branch: a test costs a 1024 x 1024
+// frame about 14 ms there, so `auto` ray-casts only a few casters.)
+bool ray_blocked(int index, vec4 light_position, vec3 P) {
+    ivec4 ll = shadows.light_layers[index];
+    bool directional = light_position.w == 0.0;
+    vec3 D = directional ? normalize(light_position.xyz) : light_position.xyz - P;
+    float len = length(D);
+    float t_min = 1e-5 * (1.0 + length(P)) / max(len, 1e-30);
+    for (int i = ll.z; i < ll.z + ll.w; ++i) {
+        if (ray_test_blocks(i, directional, P, D, len, t_min)) {
+            return true;
+        }
+    }
+    return false;
+}
+
+// The fraction of light `index` (the frame's; eye-space position or, w = 0,
+// direction) that reaches eye-space point P with unit normal N, L the unit
+// vector towards the light there.
+float shadow_visibility(int index, vec4 light_position, vec3 P, vec3 N, vec3 L) {
+    ivec4 ll = shadows.light_layers[index];
+    if (SHADOW_SHAPES != 0 && ll.w > 0 && ray_blocked(index, light_position, P)) {
+        return 0.0;
+    }
+    if (!SHADOW_MAPS || ll.y == 0) {
         return 1.0;
     }
     int layer = ll.x;
     if (ll.y == 6) {
         // The cube face the light sees P through: the major axis of the
         // world-space direction from the light.
-        vec3 d = mat3(shadows.eye_to_world) * (P - light_position);
+        vec3 d = mat3(shadows.eye_to_world) * (P - light_position.xyz);
         vec3 a = abs(d);
         int face = (a.x >= a.y && a.x >= a.z) ? (d.x > 0.0 ? 0 : 1)
                  : (a.y >= a.z) ? (d.y > 0.0 ? 2 : 3)

@@ -305,7 +305,7 @@ impl Renderer {
         // With shadows, casters draw every face into the maps: none is left
         // out on the host for the camera.
         let unculled;
-        let scene = if has_shadows(scene) && scene.lighting.cull_on_host {
+        let scene = if crate::shadows::needs_maps(scene) && scene.lighting.cull_on_host {
             unculled = Scene {
                 lighting: crate::scene::Lighting {
                     cull_on_host: false,
@@ -420,6 +420,8 @@ impl Renderer {
             crate::shadows::Plan::default()
         };
         let mut shadow_draws = Vec::new();
+        let by_rays = crate::shadows::by_rays(scene);
+        let shadowed = shadows.any();
         for (index, (object, mesh)) in scene.objects.iter().zip(meshes).enumerate() {
             // Counted, not measured: without `geometry` nothing is laid out.
             let (first_index, base_vertex) = (index_base, vertex_base);
@@ -454,7 +456,10 @@ impl Renderer {
                     mesh.indices.len() as u32
                 };
             index_base += index_count;
-            if object.cast_shadows && object.surface == Surface::Mesh && !shadows.layers.is_empty()
+            if object.cast_shadows
+                && !by_rays[index]
+                && object.surface == Surface::Mesh
+                && !shadows.layers.is_empty()
             {
                 let (centre, radius) = world_sphere(object, mesh);
                 shadow_draws.push(vk::ShadowDraw {
@@ -504,9 +509,11 @@ impl Renderer {
                         .then(|| constant_light(&eye_lights[lights.start])),
                     floor: scene.lighting.floor,
                     orthographic: matches!(scene.camera.lens, Lens::Orthographic { .. }),
-                    shadows: !shadows.layers.is_empty(),
+                    shadows: shadowed,
                     shadow_pcf: scene.lighting.shadow_filter
                         == crate::scene::schema::ShadowFilter::Pcf,
+                    shadow_maps: !shadows.layers.is_empty(),
+                    shadow_shapes: crate::shadows::shape_bits(&shadows),
                 },
                 first_index,
                 index_count,
@@ -517,7 +524,7 @@ impl Renderer {
                         lights.start as u32,
                         lights.len() as u32,
                         index as u32,
-                        u32::from(object.receive_shadows && !shadows.layers.is_empty()),
+                        u32::from(object.receive_shadows && shadowed),
                     ],
                 },
                 viewport,
@@ -527,6 +534,7 @@ impl Renderer {
             let (first_index, vertex_offset) = (index_base, vertex_base);
             shadow_draws.extend(ray_cast_casters(
                 scene,
+                &by_rays,
                 &shadows,
                 &mut vertices,
                 &mut indices,
@@ -567,11 +575,13 @@ struct Layout {
     shadow_draws: Vec<vk::ShadowDraw>,
 }
 
-/// A ray-cast sphere casts the shadow of a fine sphere mesh, not of its
-/// 80-triangle bound: one such mesh, appended to the frame's vertices and
+/// A ray-cast sphere whose shadow is mapped (`shadow_method = "map"`)
+/// casts the shadow of a fine sphere mesh, not of its 80-triangle bound:
+/// one such mesh, appended to the frame's vertices and
 /// indices (at `first_index` and `vertex_offset`) when some sphere casts.
 fn ray_cast_casters(
     scene: &Scene,
+    by_rays: &[bool],
     plan: &crate::shadows::Plan,
     vertices: &mut Vec<Vertex>,
     indices: &mut Vec<u32>,
@@ -582,7 +592,7 @@ fn ray_cast_casters(
         .objects
         .iter()
         .enumerate()
-        .filter(|(_, o)| o.cast_shadows && o.surface == Surface::RayCast)
+        .filter(|(i, o)| o.cast_shadows && !by_rays[*i] && o.surface == Surface::RayCast)
         .map(|(i, _)| i as u32)
         .collect();
     if casters.is_empty() {

@@ -11,12 +11,127 @@
 //!
 //! The bias is not a scene key: `glsl/shadows.glsl` derives it from each
 //! layer's texel footprint (`Layer::texel`) and the surface's slope.
+//!
+//! Built-in spheres, planes and cubes need no map: with `shadow_method`
+//! `auto` (the default) or `ray-cast`, each shadow ray is tested against
+//! their exact shapes (`RayTest`), as the analytic reference does. A
+//! tessellated sphere then casts the exact sphere's shadow; its polygon,
+//! inscribed in that sphere, would cast one smaller by at most
+//! r (1 - cos(pi / segments)), 0.12% of the radius at the default 64
+//! segments. Lights get maps only where some caster is not ray-cast.
 
 use glam::{DMat4, DVec3};
 
 use crate::light::LightKind;
 use crate::mesh::Mesh;
-use crate::scene::Scene;
+use crate::scene::schema::ShadowMethod;
+use crate::scene::{MeshSource, Object, Scene};
+
+/// A built-in shape a shadow ray can be tested against exactly (the values
+/// are `glsl/shadows.glsl`'s).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Shape {
+    /// The unit sphere of the object's space.
+    Sphere = 0,
+    /// The square -1..1 of the object's XZ plane.
+    Plane = 1,
+    /// The cube -1..1.
+    Cube = 2,
+}
+
+impl Shape {
+    /// The radius of a sphere about the origin that holds the shape.
+    fn bound(self) -> f64 {
+        match self {
+            Shape::Sphere => 1.0,
+            Shape::Plane => std::f64::consts::SQRT_2,
+            Shape::Cube => 3f64.sqrt(),
+        }
+    }
+}
+
+/// The exact shape of `object`, if it is one a shadow ray can be tested
+/// against: a built-in sphere, plane or cube, not subdivided or simplified.
+pub fn ray_castable(object: &Object) -> Option<Shape> {
+    if object.subdivide != 0 || object.simplify.is_some() {
+        return None;
+    }
+    match object.mesh {
+        MeshSource::Sphere { .. } => Some(Shape::Sphere),
+        MeshSource::Plane { .. } => Some(Shape::Plane),
+        MeshSource::Cube => Some(Shape::Cube),
+        _ => None,
+    }
+}
+
+/// The ray tests a scene would have if every ray-castable caster were
+/// ray-cast: shadow-casting lights times those casters.
+pub fn ray_tests(scene: &Scene) -> usize {
+    ray_tests_of(&scene.lights, &scene.objects)
+}
+
+/// `ray_tests` of a scene's lights and objects.
+pub fn ray_tests_of(lights: &[crate::light::Light], objects: &[Object]) -> usize {
+    let lights = lights.iter().filter(|l| l.shadow).count();
+    lights * objects.iter().filter(|o| castable(o)).count()
+}
+
+fn castable(o: &Object) -> bool {
+    o.cast_shadows && ray_castable(o).is_some()
+}
+
+/// The most ray tests `auto` makes. On lavapipe each test costs a
+/// 1024 x 1024 frame about 14 ms (every fragment runs every test) and a
+/// point light's 2048-texel maps about 100 ms: past 8 tests, maps are
+/// cheaper (`examples/shadow-bench.toml`, README "Shadows").
+pub const AUTO_RAY_TESTS: usize = 8;
+
+/// Per object: whether its shadow is ray-cast (rather than drawn into maps).
+/// `auto` ray-casts every caster it can unless that makes more than
+/// `AUTO_RAY_TESTS` tests, when all are mapped.
+pub fn by_rays(scene: &Scene) -> Vec<bool> {
+    let all = || scene.objects.iter().map(castable).collect();
+    match scene.lighting.shadow_method {
+        ShadowMethod::Map => vec![false; scene.objects.len()],
+        ShadowMethod::RayCast => all(),
+        ShadowMethod::Auto if ray_tests(scene) <= AUTO_RAY_TESTS => all(),
+        ShadowMethod::Auto => vec![false; scene.objects.len()],
+    }
+}
+
+/// The shapes (a bit each, `Shape as u32`) the plan's ray tests meet.
+pub fn shape_bits(plan: &Plan) -> u32 {
+    plan.rays
+        .iter()
+        .fold(0, |bits, r| bits | 1 << (r.shape as u32))
+}
+
+/// Whether the scene needs shadow maps: some light casts shadows and some
+/// caster is not ray-cast.
+pub fn needs_maps(scene: &Scene) -> bool {
+    scene.lights.iter().any(|l| l.shadow)
+        && scene
+            .objects
+            .iter()
+            .zip(by_rays(scene))
+            .any(|(o, rays)| o.cast_shadows && !rays)
+}
+
+/// One light's test of one ray-cast caster, in world space.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RayTest {
+    pub object: usize,
+    pub shape: Shape,
+    pub world_to_object: DMat4,
+    /// A sphere holding the shape.
+    pub centre: DVec3,
+    pub radius: f64,
+    /// For a point or spot light: the cone from the light that holds the
+    /// bound (its unit axis and the cosine of its half angle; -2 when the
+    /// light is inside the bound) and the bound's nearest distance from the
+    /// light. None for a directional light (the bound's cylinder is tested).
+    pub cone: Option<(DVec3, f64, f64)>,
+}
 
 /// One shadow-map layer.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -42,7 +157,29 @@ pub struct Plan {
     pub light_layers: Vec<(u32, u32)>,
     /// Texels a side of every layer.
     pub size: u32,
+    /// The ray-cast casters' tests, light by light.
+    pub rays: Vec<RayTest>,
+    /// Per scene light: its first test in `rays` and its test count.
+    pub light_rays: Vec<(u32, u32)>,
 }
+
+impl Plan {
+    /// Whether some light casts a shadow, by map or by ray.
+    pub fn any(&self) -> bool {
+        !self.layers.is_empty() || !self.rays.is_empty()
+    }
+}
+
+/// Most shadow-map layers a frame has: six for each light.
+pub const MAX_LAYERS: usize = 6 * crate::light::MAX_LIGHTS;
+
+/// Most ray tests (lights times ray-cast casters) a frame has: the
+/// `Shadows` uniforms of `glsl/shadows.glsl` hold so many.
+pub const MAX_RAY_TESTS: usize = 80;
+
+/// Bytes of the `Shadows` uniforms.
+pub const GPU_BYTES: usize =
+    64 + 16 * crate::light::MAX_LIGHTS + 80 * MAX_LAYERS + 96 * MAX_RAY_TESTS;
 
 /// Spot lights wider than this get a cube, as point lights do.
 const MAX_SPOT_CUTOFF: f64 = 60.0;
@@ -71,9 +208,25 @@ pub fn plan(scene: &Scene, meshes: &[Mesh]) -> Plan {
         ..Plan::default()
     };
     let bounds = crate::mesh::world_bounds(scene, meshes);
+    let by_rays = by_rays(scene);
+    let maps = needs_maps(scene);
     for (index, light) in scene.lights.iter().enumerate() {
+        let first = plan.rays.len() as u32;
+        if light.shadow {
+            plan.rays.extend(
+                scene
+                    .objects
+                    .iter()
+                    .enumerate()
+                    .filter(|(i, _)| by_rays[*i])
+                    .filter(|(i, _)| may_shadow(scene, meshes, *i, &light.kind))
+                    .filter_map(|(i, o)| ray_test(i, o, &light.kind)),
+            );
+        }
+        plan.light_rays
+            .push((first, plan.rays.len() as u32 - first));
         let first = plan.layers.len() as u32;
-        let Some((centre, radius)) = bounds.filter(|_| light.shadow) else {
+        let Some((centre, radius)) = bounds.filter(|_| light.shadow && maps) else {
             plan.light_layers.push((first, 0));
             continue;
         };
@@ -134,6 +287,91 @@ pub fn plan(scene: &Scene, meshes: &[Mesh]) -> Plan {
     plan
 }
 
+/// Whether caster `index` may shadow some other receiver from light
+/// `kind`. Only a plane is ever found not to: a point is in its shadow
+/// only beyond its plane as the light sees it, and when every other
+/// receiver lies on the light's side, the plane's test is left out.
+fn may_shadow(scene: &Scene, meshes: &[Mesh], index: usize, kind: &LightKind) -> bool {
+    let caster = &scene.objects[index];
+    if ray_castable(caster) != Some(Shape::Plane) {
+        return true;
+    }
+    let m = caster.transform;
+    let origin = m.transform_point3(DVec3::ZERO);
+    let normal = crate::scene::camera::normal_matrix(&m) * DVec3::Y;
+    let side = match *kind {
+        LightKind::Directional { to_light } => normal.dot(to_light),
+        LightKind::Point { position } | LightKind::Spot { position, .. } => {
+            normal.dot(position - origin)
+        }
+    };
+    if side == 0.0 || !side.is_finite() {
+        return true;
+    }
+    // The plane's normal towards the light's side, and a tolerance of the
+    // scene's scale for receivers resting on it.
+    let n = normal.normalize() * side.signum();
+    let tolerance = 1e-9 * (1.0 + origin.length());
+    scene
+        .objects
+        .iter()
+        .zip(meshes)
+        .enumerate()
+        .any(|(i, (o, mesh))| {
+            if i == index || !o.receive_shadows {
+                return false;
+            }
+            let nearest = if ray_castable(o) == Some(Shape::Sphere) {
+                // The ellipsoid M u (|u| = 1) reaches -|M^T n| along n.
+                let centre = o.transform.transform_point3(DVec3::ZERO);
+                let linear = glam::DMat3::from_mat4(o.transform);
+                n.dot(centre - origin) - (linear.transpose() * n).length()
+            } else {
+                mesh.positions
+                    .iter()
+                    .map(|p| n.dot(o.transform.transform_point3(*p) - origin))
+                    .fold(f64::INFINITY, f64::min)
+            };
+            nearest < -tolerance
+        })
+}
+
+/// Light `kind`'s test of object `index`'s exact shape.
+fn ray_test(index: usize, object: &Object, kind: &LightKind) -> Option<RayTest> {
+    let shape = ray_castable(object)?;
+    let m = object.transform;
+    let centre = m.transform_point3(DVec3::ZERO);
+    // The Frobenius norm of the linear part bounds how far it moves a unit
+    // vector; a little more covers the GPU's 32-bit arithmetic.
+    let linear = [m.x_axis, m.y_axis, m.z_axis].map(|c| c.truncate().length_squared());
+    let radius = (linear.iter().sum::<f64>().sqrt() * shape.bound()) * (1.0 + 1e-4);
+    let cone = match *kind {
+        LightKind::Directional { .. } => None,
+        LightKind::Point { position } | LightKind::Spot { position, .. } => {
+            let v = centre - position;
+            let distance = v.length();
+            Some(if distance <= radius * 1.001 {
+                (DVec3::Z, -2.0, -1.0)
+            } else {
+                let sin = radius / distance;
+                (
+                    v / distance,
+                    (1.0 - sin * sin).sqrt() - 1e-5,
+                    distance - radius,
+                )
+            })
+        }
+    };
+    Some(RayTest {
+        object: index,
+        shape,
+        world_to_object: m.inverse(),
+        centre,
+        radius,
+        cone,
+    })
+}
+
 /// The layers (a bit each) whose view a sphere of world-space `centre` and
 /// `radius` may be seen in: a caster is drawn into those only.
 pub fn layers_seeing(plan: &Plan, centre: DVec3, radius: f64) -> u128 {
@@ -170,23 +408,41 @@ pub struct GpuShadowLayer {
     pub info: [f32; 4],
 }
 
+/// `ShadowCaster` of `glsl/shadows.glsl`, std430.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct GpuShadowCaster {
+    pub eye_to_object: [f32; 16],
+    pub cull: [f32; 4],
+    pub info: [f32; 4],
+}
+
 /// The `Shadows` buffer of `glsl/shadows.glsl` for a camera's `view`: the
-/// header (the camera's rotation back to world axes, each light's layers)
-/// and every layer (at least one, so the array is never empty).
+/// header (the camera's rotation back to world axes, each light's layers
+/// and ray tests), `MAX_LAYERS` layers and `MAX_RAY_TESTS` ray tests.
 pub fn gpu_bytes(plan: &Plan, view: &DMat4) -> Vec<u8> {
+    assert!(plan.layers.len() <= MAX_LAYERS);
     let eye_to_world = view.inverse();
     let mut bytes: Vec<u8> = Vec::new();
     let f32s = |m: DMat4| m.to_cols_array().map(|v| v as f32);
     bytes.extend_from_slice(bytemuck::cast_slice(&f32s(eye_to_world)));
     let mut light_layers = [[0i32; 4]; crate::light::MAX_LIGHTS];
-    for (slot, (first, count)) in light_layers.iter_mut().zip(&plan.light_layers) {
-        *slot = [*first as i32, *count as i32, 0, 0];
+    for ((slot, layers), rays) in light_layers
+        .iter_mut()
+        .zip(&plan.light_layers)
+        .zip(&plan.light_rays)
+    {
+        *slot = [
+            layers.0 as i32,
+            layers.1 as i32,
+            rays.0 as i32,
+            rays.1 as i32,
+        ];
     }
     bytes.extend_from_slice(bytemuck::cast_slice(&light_layers));
-    let layers: Vec<GpuShadowLayer> = plan
-        .layers
-        .iter()
-        .map(|l| GpuShadowLayer {
+    let mut layers = [GpuShadowLayer::zeroed(); MAX_LAYERS];
+    for (slot, l) in layers.iter_mut().zip(&plan.layers) {
+        *slot = GpuShadowLayer {
             eye_to_clip: f32s(l.world_to_clip * eye_to_world),
             info: [
                 l.texel as f32,
@@ -194,13 +450,27 @@ pub fn gpu_bytes(plan: &Plan, view: &DMat4) -> Vec<u8> {
                 l.near as f32,
                 l.far as f32,
             ],
+        };
+    }
+    bytes.extend_from_slice(bytemuck::cast_slice(&layers));
+    let casters: Vec<GpuShadowCaster> = plan
+        .rays
+        .iter()
+        .map(|r| {
+            let (cull, reach) = match r.cone {
+                Some((axis, cos, reach)) => (view.transform_vector3(axis).extend(cos), reach),
+                None => (view.transform_point3(r.centre).extend(r.radius), 0.0),
+            };
+            GpuShadowCaster {
+                eye_to_object: f32s(r.world_to_object * eye_to_world),
+                cull: cull.to_array().map(|v| v as f32),
+                info: [r.shape as u32 as f32, r.object as f32, reach as f32, 0.0],
+            }
         })
         .collect();
-    if layers.is_empty() {
-        bytes.extend_from_slice(bytemuck::bytes_of(&GpuShadowLayer::zeroed()));
-    } else {
-        bytes.extend_from_slice(bytemuck::cast_slice(&layers));
-    }
+    assert!(casters.len() <= MAX_RAY_TESTS);
+    bytes.extend_from_slice(bytemuck::cast_slice(&casters));
+    bytes.resize(GPU_BYTES, 0);
     bytes
 }
 

@@ -166,6 +166,15 @@ fn bad_shadow_keys_are_located() {
             "[[object]]\ncast_shadows = 1\n".to_string(),
             "bad.toml:2:16: invalid type",
         ),
+        (
+            "[lighting]\nshadow_method = \"rays\"\n".to_string(),
+            "bad.toml:2:17: unknown variant `rays`",
+        ),
+        (
+            format!("[lighting]\nshadow_method = \"ray-cast\"\n{light}shadow = true\n[[object]]\nmesh = \"torus\"\n"),
+            "bad.toml:2:17: shadow_method = \"ray-cast\" casts the shadows of built-in spheres, planes and cubes \
+             (not subdivided) only; object 1 is a torus",
+        ),
     ] {
         let e = Scene::parse(std::path::Path::new("bad.toml"), &text)
             .unwrap_err()
@@ -174,17 +183,26 @@ fn bad_shadow_keys_are_located() {
     }
 }
 
-/// The GPU's shadow maps against the exact shadows of the analytic
-/// reference, for each light kind: a ray-cast unit sphere resting on a plane
-/// (so contact is tested too). Agreement to 2/255 on >= 99% of covered
-/// pixels, not counting those within 1.5 px (the 3 x 3 neighbourhood) of
-/// the exact shadow's boundary; and lit pixels wrongly darkened (acne)
-/// under 0.1%, with a light 5 degrees above the plane among them.
+/// The GPU's shadows, by each method, against the exact shadows of the
+/// analytic reference, for each light kind: a ray-cast unit sphere resting
+/// on a plane (so contact is tested too). Agreement to 2/255 on >= 99% of
+/// covered pixels, not counting those within 1.5 px (the 3 x 3
+/// neighbourhood) of the exact shadow's boundary; and lit pixels wrongly
+/// darkened (acne) under 0.1%, with a light 5 degrees above the plane among
+/// them. Ray-cast shadows are exact: they agree on every such pixel, and
+/// on all but 0.5% of the boundary band too.
 #[test]
-fn shadow_maps_agree_with_the_exact_shadows() {
+fn shadow_maps_and_rays_agree_with_the_exact_shadows() {
     let Some(mut r) = common::renderer() else {
         return;
     };
+    for method in ["map", "ray-cast"] {
+        shadows_agree(&mut r, method);
+    }
+    assert!(r.finish().is_empty());
+}
+
+fn shadows_agree(r: &mut common::Checked, method: &str) {
     let size = 128;
     let grazing = format!(
         "type = \"directional\"\nto_light = [{}, {}, 0.0]",
@@ -200,7 +218,8 @@ fn shadow_maps_agree_with_the_exact_shadows() {
     ] {
         let text = |shadow: bool| {
             format!(
-                "[output]\nwidth = {size}\nheight = {size}\n[camera]\neye = [0, 6, 8]\ntarget = [0, 0, 0]\n\
+                "[output]\nwidth = {size}\nheight = {size}\n[lighting]\nshadow_method = \"{method}\"\n\
+                 [camera]\neye = [0, 6, 8]\ntarget = [0, 0, 0]\n\
                  [[light]]\n{light}\nshadow = {shadow}\n\
                  [[object]]\nmesh = \"plane\"\nscale = [4, 1, 4]\n\
                  [[object]]\nmesh = \"sphere\"\nsurface = \"ray-cast\"\nmaterial = \"ruby\"\ntranslate = [0, 1, 0]\n"
@@ -230,8 +249,15 @@ fn shadow_maps_agree_with_the_exact_shadows() {
         };
         let (mut counted, mut agree, mut lit, mut acne) = (0, 0, 0, 0);
         let (mut dark, mut dark_agree) = (0, 0);
+        let (mut band, mut band_agree) = (0, 0);
         for (i, &in_shadow) in shadowed.iter().enumerate() {
-            if exact.object[i] < 0 || near_boundary(i) {
+            if exact.object[i] < 0 {
+                continue;
+            }
+            if near_boundary(i) {
+                let (a, b) = (px(&exact.image.rgba, i), px(&gpu.rgba, i));
+                band += 1;
+                band_agree += usize::from((0..3).all(|c| a[c].abs_diff(b[c]) <= 2));
                 continue;
             }
             counted += 1;
@@ -248,9 +274,17 @@ fn shadow_maps_agree_with_the_exact_shadows() {
         }
         let shadowed_count = shadowed.iter().filter(|s| **s).count();
         eprintln!(
-            "{}: {agree}/{counted} agree, {dark_agree}/{dark} inside the shadow, {acne}/{lit} lit pixels darkened",
+            "{method}, {}: {agree}/{counted} agree, {dark_agree}/{dark} inside the shadow, \
+             {acne}/{lit} lit pixels darkened, {band_agree}/{band} near the boundary",
             light.replace('\n', " ")
         );
+        if method == "ray-cast" {
+            assert_eq!(agree, counted, "{light}: ray-cast shadows are exact");
+            assert!(
+                band_agree * 200 >= band * 199,
+                "{light}: {band_agree} of {band} boundary pixels agree"
+            );
+        }
         assert!(shadowed_count > 100, "{light}: the scene shows a shadow");
         assert!(
             agree * 100 >= counted * 99,
@@ -266,7 +300,6 @@ fn shadow_maps_agree_with_the_exact_shadows() {
             "{light}: {dark_agree} of {dark} shadowed pixels agree"
         );
     }
-    assert!(r.finish().is_empty());
 }
 
 /// Lit per vertex, shadowed per fragment: a flat or Gouraud plane under a
@@ -394,39 +427,17 @@ fn shadow_stability_cases() {
             format!("[lighting]\nshadow_map = 16\nshadow_filter = \"none\"\n[[light]]\ntype = \"point\"\nposition = [1, 3, 1]\nshadow = true\n{floor}{ball}"),
         ),
     ];
-    for (name, text) in cases {
-        let camera = if text.contains("[camera]") {
-            ""
-        } else {
-            "[camera]\neye = [0, 5, 6]\ntarget = [0, 0.5, 0]\n"
-        };
-        let text = format!("[output]\nwidth = 64\nheight = 64\n{camera}{text}");
-        let scene = common::parse("case.toml", &text);
-        let exact = analytic::render(&scene).ok();
-        let image = r.render_scene(&scene);
-        let lit = image
-            .rgba
-            .chunks_exact(4)
-            .filter(|p| p[..3] != [0, 0, 0])
-            .count();
-        assert!(lit > 100, "{name}: a black frame ({lit} pixels not black)");
-        if let Some(exact) = exact {
-            let (mut covered, mut far) = (0, 0);
-            for i in 0..64 * 64 {
-                if exact.object[i] >= 0 {
-                    covered += 1;
-                    let d = (0..3)
-                        .map(|c| exact.image.rgba[4 * i + c].abs_diff(image.rgba[4 * i + c]))
-                        .max()
-                        .unwrap();
-                    far += usize::from(d > 2);
-                }
-            }
-            eprintln!("{name}: {far} of {covered} covered pixels differ from the exact by more than 2/255");
-            assert!(
-                far * 10 < covered,
-                "{name}: {far} of {covered} pixels far from the exact"
-            );
+    for method in ["map", "auto"] {
+        for (name, text) in &cases {
+            let text = if text.contains("[lighting]") {
+                text.replace(
+                    "[lighting]\n",
+                    &format!("[lighting]\nshadow_method = \"{method}\"\n"),
+                )
+            } else {
+                format!("[lighting]\nshadow_method = \"{method}\"\n{text}")
+            };
+            stability_case(&mut r, &format!("{method}: {name}"), &text);
         }
     }
     // "No shadow" where nothing casts one: the same pixels as no shadow at all.
@@ -445,4 +456,44 @@ fn shadow_stability_cases() {
         .count();
     assert_eq!(differ, 0, "a non-casting sphere darkens nothing");
     assert!(r.finish().is_empty());
+}
+
+/// One stability case: not a black frame, and (where the analytic
+/// reference models the scene) within 2/255 of it on 90% of covered pixels.
+fn stability_case(r: &mut common::Checked, name: &str, text: &str) {
+    let camera = if text.contains("[camera]") {
+        ""
+    } else {
+        "[camera]\neye = [0, 5, 6]\ntarget = [0, 0.5, 0]\n"
+    };
+    let text = format!("[output]\nwidth = 64\nheight = 64\n{camera}{text}");
+    let scene = common::parse("case.toml", &text);
+    let exact = analytic::render(&scene).ok();
+    let image = r.render_scene(&scene);
+    let lit = image
+        .rgba
+        .chunks_exact(4)
+        .filter(|p| p[..3] != [0, 0, 0])
+        .count();
+    assert!(lit > 100, "{name}: a black frame ({lit} pixels not black)");
+    if let Some(exact) = exact {
+        let (mut covered, mut far) = (0, 0);
+        for i in 0..64 * 64 {
+            if exact.object[i] >= 0 {
+                covered += 1;
+                let d = (0..3)
+                    .map(|c| exact.image.rgba[4 * i + c].abs_diff(image.rgba[4 * i + c]))
+                    .max()
+                    .unwrap();
+                far += usize::from(d > 2);
+            }
+        }
+        eprintln!(
+            "{name}: {far} of {covered} covered pixels differ from the exact by more than 2/255"
+        );
+        assert!(
+            far * 10 < covered,
+            "{name}: {far} of {covered} pixels far from the exact"
+        );
+    }
 }

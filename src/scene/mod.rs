@@ -102,6 +102,7 @@ pub struct Lighting {
     /// Texels a side of each shadow map (a cube face's, for a point light).
     pub shadow_map: u32,
     pub shadow_filter: schema::ShadowFilter,
+    pub shadow_method: schema::ShadowMethod,
 }
 
 /// The sizes a shadow map may have, texels a side.
@@ -523,6 +524,7 @@ impl Resolver<'_> {
                 n
             },
             shadow_filter: raw.lighting.shadow_filter,
+            shadow_method: *raw.lighting.shadow_method.get_ref(),
         };
         if raw.lights.len() > MAX_LIGHTS {
             let span = raw.lights[MAX_LIGHTS].span();
@@ -582,6 +584,33 @@ impl Resolver<'_> {
                 ));
             }
             objects.push(object);
+        }
+        if lighting.shadow_method == schema::ShadowMethod::RayCast {
+            let tests = crate::shadows::ray_tests_of(&lights, &objects);
+            if tests > crate::shadows::MAX_RAY_TESTS {
+                return Err(self.err(
+                    raw.lighting.shadow_method.span(),
+                    format!(
+                        "shadow_method = \"ray-cast\" tests at most {} casters (summed over the shadow-casting lights), \
+                         this scene has {tests}: use \"auto\" or \"map\"",
+                        crate::shadows::MAX_RAY_TESTS
+                    ),
+                ));
+            }
+            let cannot = objects
+                .iter()
+                .position(|o| o.cast_shadows && crate::shadows::ray_castable(o).is_none());
+            if let Some(i) = cannot {
+                return Err(self.err(
+                    raw.lighting.shadow_method.span(),
+                    format!(
+                        "shadow_method = \"ray-cast\" casts the shadows of built-in spheres, planes and cubes \
+                         (not subdivided) only; object {} is {}: give it cast_shadows = false, or use \"auto\"",
+                        i + 1,
+                        objects[i].mesh.describe()
+                    ),
+                ));
+            }
         }
         Ok(Scene {
             path: self.path.to_owned(),

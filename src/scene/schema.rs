@@ -278,6 +278,30 @@ pub struct RawLighting {
     /// Texels a side of each shadow map (each cube face for a point light).
     pub shadow_map: Spanned<u32>,
     pub shadow_filter: ShadowFilter,
+    pub shadow_method: Spanned<ShadowMethod>,
+}
+
+/// How shadows are found: `map` draws every caster into shadow maps;
+/// `ray-cast` tests each shadow ray against the exact shapes of built-in
+/// spheres, planes and cubes (every caster must be one); `auto` ray-casts
+/// those and maps the rest (`crate::shadows`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ShadowMethod {
+    #[default]
+    Auto,
+    Map,
+    RayCast,
+}
+
+impl ShadowMethod {
+    pub fn name(self) -> &'static str {
+        match self {
+            ShadowMethod::Auto => "auto",
+            ShadowMethod::Map => "map",
+            ShadowMethod::RayCast => "ray-cast",
+        }
+    }
 }
 
 /// How a shadow map is read: one depth comparison, or the fraction of a
@@ -343,6 +367,7 @@ impl Default for RawLighting {
             tolerance: spanned(Num(1.0 / 255.0)),
             shadow_map: spanned(2048),
             shadow_filter: ShadowFilter::Pcf,
+            shadow_method: spanned(ShadowMethod::Auto),
         }
     }
 }

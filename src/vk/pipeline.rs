@@ -54,6 +54,11 @@ pub struct PipelineKey {
     pub shadows: bool,
     /// Shadow maps are read with percentage-closer filtering.
     pub shadow_pcf: bool,
+    /// Some light has shadow maps (without, their lookups are compiled out).
+    pub shadow_maps: bool,
+    /// The shapes ray-cast shadows are tested against, a bit each
+    /// (`crate::shadows::Shape`); the others' tests are compiled out.
+    pub shadow_shapes: u32,
 }
 
 /// A light compiled into a pipeline: its values (as f32 bits, so the key
@@ -194,7 +199,9 @@ pub fn render_pass(
 
 /// Set 0: binding 0 the frame's lights (uniform), binding 1 the objects'
 /// matrices (storage, indexed by the push constants), binding 2 the shadow
-/// layers (storage), binding 3 the shadow maps. Push constants: `GpuDraw`.
+/// layers and ray-cast casters (uniform: lavapipe reads storage buffers a
+/// lane at a time, and every shadowed fragment reads these), binding 3 the
+/// shadow maps. Push constants: `GpuDraw`.
 pub fn layouts(device: &Arc<Device>) -> Result<(DescriptorSetLayout, PipelineLayout)> {
     let bindings = [
         vk::DescriptorSetLayoutBinding::default()
@@ -210,7 +217,7 @@ pub fn layouts(device: &Arc<Device>) -> Result<(DescriptorSetLayout, PipelineLay
         // The shadow layers' matrices, and the shadow maps (`glsl/shadows.glsl`).
         vk::DescriptorSetLayoutBinding::default()
             .binding(2)
-            .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+            .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
             .descriptor_count(1)
             .stage_flags(vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT),
         vk::DescriptorSetLayoutBinding::default()
@@ -279,7 +286,7 @@ impl Vertex {
 /// The specialization constants of the mesh shaders, in `constant_id`
 /// order, 4 bytes each (booleans as VkBool32): ids 0-2, 8-11 and 14-37 are
 /// `glsl/lighting.glsl`'s, 3-7 `glsl/output.glsl`'s, 12-13 `glsl/objects.glsl`'s,
-/// 38-39 `glsl/shadows.glsl`'s.
+/// 38-41 `glsl/shadows.glsl`'s.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct SpecConstants {
@@ -305,11 +312,13 @@ pub struct SpecConstants {
     pub light: [f32; 21],
     pub shadows: u32,
     pub shadow_pcf: u32,
+    pub shadow_maps: u32,
+    pub shadow_shapes: u32,
 }
 
 impl SpecConstants {
     /// (constant_id, the GLSL constant's name and type, offset) of each field.
-    pub const FIELDS: [(u32, &'static str, &'static str, usize); 40] = {
+    pub const FIELDS: [(u32, &'static str, &'static str, usize); 42] = {
         use std::mem::offset_of;
         [
             (0, "LIGHT_COUNT", "int", offset_of!(Self, light_count)),
@@ -362,6 +371,8 @@ impl SpecConstants {
             (37, "L_ATT_E", "float", offset_of!(Self, light) + 80),
             (38, "SHADOWS", "bool", offset_of!(Self, shadows)),
             (39, "SHADOW_PCF", "bool", offset_of!(Self, shadow_pcf)),
+            (40, "SHADOW_MAPS", "bool", offset_of!(Self, shadow_maps)),
+            (41, "SHADOW_SHAPES", "int", offset_of!(Self, shadow_shapes)),
         ]
     };
 
@@ -389,10 +400,12 @@ impl SpecConstants {
                 .map_or([0.0; 21], |l| l.values.map(f32::from_bits)),
             shadows: key.shadows.into(),
             shadow_pcf: key.shadow_pcf.into(),
+            shadow_maps: key.shadow_maps.into(),
+            shadow_shapes: key.shadow_shapes,
         }
     }
 
-    fn map_entries() -> [vk::SpecializationMapEntry; 40] {
+    fn map_entries() -> [vk::SpecializationMapEntry; 42] {
         Self::FIELDS.map(|(constant_id, _, _, offset)| vk::SpecializationMapEntry {
             constant_id,
             offset: offset as u32,
@@ -691,6 +704,6 @@ mod tests {
                 "constant {id} is 4 bytes after the one before"
             );
         }
-        assert_eq!(std::mem::size_of::<SpecConstants>(), 40 * 4);
+        assert_eq!(std::mem::size_of::<SpecConstants>(), 42 * 4);
     }
 }

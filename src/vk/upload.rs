@@ -87,7 +87,8 @@ fn staged(
 }
 
 /// One descriptor set from its own pool: binding 0 the frame uniforms,
-/// binding 1 the objects' storage buffer (see `pipeline::layouts`).
+/// binding 1 the objects' storage buffer, binding 2 the shadows' uniforms,
+/// binding 3 the shadow maps (see `pipeline::layouts`).
 fn descriptor_set(
     device: &Arc<Device>,
     layout: &DescriptorSetLayout,
@@ -100,11 +101,11 @@ fn descriptor_set(
     let pool_sizes = [
         vk::DescriptorPoolSize {
             ty: vk::DescriptorType::UNIFORM_BUFFER,
-            descriptor_count: 1,
+            descriptor_count: 2,
         },
         vk::DescriptorPoolSize {
             ty: vk::DescriptorType::STORAGE_BUFFER,
-            descriptor_count: 2,
+            descriptor_count: 1,
         },
         vk::DescriptorPoolSize {
             ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
@@ -143,7 +144,7 @@ fn descriptor_set(
         vk::WriteDescriptorSet::default()
             .dst_set(set)
             .dst_binding(2)
-            .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+            .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
             .buffer_info(&shadow_info),
         vk::WriteDescriptorSet::default()
             .dst_set(set)
@@ -194,7 +195,7 @@ pub struct FrameInput<'a> {
     pub format: vk::Format,
     /// Samples a pixel; every draw's key names the same.
     pub samples: u32,
-    /// The `Shadows` storage buffer (`glsl/shadows.glsl`).
+    /// The `Shadows` uniform buffer (`glsl/shadows.glsl`).
     pub shadows: &'a [u8],
     /// Shadow-map layers (0: none) and their texels a side.
     pub shadow_layers: u32,
@@ -242,7 +243,7 @@ pub(crate) fn upload(
         device,
         "shadow layers",
         input.shadows,
-        vk::BufferUsageFlags::STORAGE_BUFFER,
+        vk::BufferUsageFlags::UNIFORM_BUFFER,
     )?;
     let shadow_maps = ShadowMaps::new(
         device,
