@@ -123,7 +123,7 @@ bool ray_test_blocks(int i, bool directional, vec3 P, vec3 D, float len, float t
 // Whether a ray-cast caster of light `index` meets the segment from P to
 // the light. (lavapipe reads a uniform with a varying index a lane at a
 // time, and runs every test's every branch: a test costs a 1024 x 1024
-// frame about 14 ms there, so `auto` ray-casts only a few casters.)
+// frame about 11 ms there, so `auto` ray-casts only a few casters.)
 bool ray_blocked(int index, vec4 light_position, vec3 P) {
     ivec4 ll = shadows.light_layers[index];
     bool directional = light_position.w == 0.0;

@@ -81,8 +81,8 @@ fn castable(o: &Object) -> bool {
 }
 
 /// The most ray tests `auto` makes. On lavapipe each test costs a
-/// 1024 x 1024 frame about 14 ms (every fragment runs every test) and a
-/// point light's 2048-texel maps about 100 ms: past 8 tests, maps are
+/// 1024 x 1024 frame about 11 ms (every fragment runs every test) and a
+/// point light's 2048-texel maps about 70 ms: past 8 tests, maps are
 /// cheaper (`examples/shadow-bench.toml`, README "Shadows").
 pub const AUTO_RAY_TESTS: usize = 8;
 
