@@ -13,7 +13,18 @@ pub struct Material {
     pub specular: DVec3,
     pub emission: DVec3,
     pub shininess: f64,
+    /// The share of the colour seen along the mirror-reflected view ray
+    /// (the lecture's "Advanced Shading"), 0..1.
+    pub reflect: f64,
+    /// The share seen along the refracted ray, through the solid, 0..1;
+    /// `reflect + refract <= 1`.
+    pub refract: f64,
+    /// The index of refraction (the outside medium's is 1).
+    pub ior: f64,
 }
+
+/// The default index of refraction (glass).
+pub const DEFAULT_IOR: f64 = 1.5;
 
 impl Default for Material {
     /// OpenGL's default material.
@@ -24,6 +35,9 @@ impl Default for Material {
             specular: DVec3::ZERO,
             emission: DVec3::ZERO,
             shininess: 0.0,
+            reflect: 0.0,
+            refract: 0.0,
+            ior: DEFAULT_IOR,
         }
     }
 }
@@ -51,6 +65,7 @@ impl TableEntry {
             specular: DVec3::from(self.specular),
             emission: DVec3::ZERO,
             shininess: self.exponent(),
+            ..Material::default()
         }
     }
 }

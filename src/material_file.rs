@@ -198,6 +198,7 @@ fn parse_mtl(path: &Path, text: &str) -> Result<Vec<(String, Material)>> {
                 emission: rgb(m.emissive, DVec3::ZERO),
                 // MTL's Ns is the specular exponent itself.
                 shininess: m.shininess.map_or(default.shininess, f64::from),
+                ..Material::default()
             };
             (m.name, material)
         })

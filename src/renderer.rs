@@ -318,6 +318,17 @@ impl Renderer {
             scene
         };
         check_shadow_receivers(scene)?;
+        if let Some(o) = scene
+            .objects
+            .iter()
+            .find(|o| o.material.reflect > 0.0 || o.material.refract > 0.0)
+        {
+            return Err(Error::input(
+                o.at.clone(),
+                "reflect and refract are traced by the references only so far \
+                 (`shadelab compare --against analytic`); the GPU does not draw them yet",
+            ));
+        }
         let (width, height) = (scene.output.width, scene.output.height);
         let limit = self.gpu.device().max_image_side();
         if width > limit || height > limit {

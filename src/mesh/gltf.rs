@@ -602,6 +602,7 @@ pub fn materials(path: &Path) -> Result<FileMaterials> {
                 specular: DVec3::splat(0.04 * (1.0 - metallic)) + base * metallic,
                 emission: DVec3::from(m.emissive_factor().map(f64::from)),
                 shininess: exponent,
+                ..Material::default()
             },
             used: used[index + 1],
         });

@@ -3,6 +3,7 @@
 
 use glam::DVec3;
 
+use super::optics::reflect;
 use crate::light::EyeLight;
 use crate::material::Material;
 use crate::scene::SpecularModel;
@@ -69,7 +70,21 @@ pub fn shade_lit(
     n: DVec3,
     lit: &dyn Fn(&EyeLight) -> bool,
 ) -> DVec3 {
-    let (color, _) = shade_parts(model, m, specular, p, n, &|light| {
+    shade_lit_seen(model, m, specular, p, n, view_vector(model, p), lit)
+}
+
+/// `shade_lit` seen from the unit direction `v` (from `p` towards the
+/// viewer): a reflected or refracted ray's hit is seen along the ray.
+pub fn shade_lit_seen(
+    model: &LightModel,
+    m: &Material,
+    specular: SpecularModel,
+    p: DVec3,
+    n: DVec3,
+    v: DVec3,
+    lit: &dyn Fn(&EyeLight) -> bool,
+) -> DVec3 {
+    let (color, _) = shade_parts_seen(model, m, specular, p, n, v, &|light| {
         if light.shadow && !lit(light) {
             Direct::Drop
         } else {
@@ -77,6 +92,15 @@ pub fn shade_lit(
         }
     });
     color.clamp(DVec3::ZERO, DVec3::ONE)
+}
+
+/// The direction to the viewer the formula uses at eye-space `p`.
+fn view_vector(model: &LightModel, p: DVec3) -> DVec3 {
+    if model.local_viewer {
+        safe_normalize(-p)
+    } else {
+        DVec3::Z
+    }
 }
 
 /// What becomes of a light's direct (diffuse and specular) terms.
@@ -98,11 +122,19 @@ pub fn shade_parts(
     n: DVec3,
     direct: &dyn Fn(&EyeLight) -> Direct,
 ) -> (DVec3, [DVec3; 4]) {
-    let v = if model.local_viewer {
-        safe_normalize(-p)
-    } else {
-        DVec3::Z
-    };
+    shade_parts_seen(model, m, specular, p, n, view_vector(model, p), direct)
+}
+
+/// `shade_parts` seen from the unit direction `v`.
+fn shade_parts_seen(
+    model: &LightModel,
+    m: &Material,
+    specular: SpecularModel,
+    p: DVec3,
+    n: DVec3,
+    v: DVec3,
+    direct: &dyn Fn(&EyeLight) -> Direct,
+) -> (DVec3, [DVec3; 4]) {
     let mut parts = [DVec3::ZERO; 4];
     let mut slot = 0;
     let mut color = m.emission + model.global_ambient * m.ambient;
@@ -156,11 +188,6 @@ pub fn shade_parts(
     (color, parts)
 }
 
-/// GLSL's reflect: i - 2 (n.i) n.
-fn reflect(i: DVec3, n: DVec3) -> DVec3 {
-    i - 2.0 * n.dot(i) * n
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -193,6 +220,7 @@ mod tests {
             specular: DVec3::ZERO,
             emission: DVec3::ZERO,
             shininess: 0.0,
+            ..Material::default()
         }
     }
 
@@ -289,6 +317,7 @@ mod tests {
             specular: DVec3::ONE,
             emission: DVec3::new(0.1, 0.0, 0.0),
             shininess: 0.0,
+            ..Material::default()
         };
         let c = shade(
             &model(&[l], DVec3::splat(0.2)),
@@ -309,6 +338,7 @@ mod tests {
             specular: DVec3::ONE,
             emission: DVec3::ZERO,
             shininess: 0.0,
+            ..Material::default()
         };
         let mut at_point = light(LightKind::Point { position: P });
         at_point.ambient = DVec3::splat(0.2);

@@ -13,6 +13,7 @@ pub mod analytic;
 pub mod compare;
 pub mod lighting;
 mod occluders;
+pub mod optics;
 pub mod raster;
 
 use glam::DVec3;

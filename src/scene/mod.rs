@@ -262,6 +262,8 @@ pub struct Scene {
     pub lighting: Lighting,
     pub lights: Vec<Light>,
     pub objects: Vec<Object>,
+    /// What a reflected or refracted ray sees when it meets nothing (linear RGB).
+    pub environment: DVec3,
     /// What was read past or stood in for (MTL keys shadelab does not use,
     /// a missing material library, ...), one line each, for the user.
     pub warnings: Vec<String>,
@@ -612,6 +614,11 @@ impl Resolver<'_> {
                 ));
             }
         }
+        let environment = match raw.environment.color {
+            Some(c) => c.0,
+            None if output.alpha => DVec3::ZERO,
+            None => output.background,
+        };
         Ok(Scene {
             path: self.path.to_owned(),
             output,
@@ -620,6 +627,7 @@ impl Resolver<'_> {
             lighting,
             lights,
             objects,
+            environment,
             warnings: Vec::new(),
         })
     }

@@ -52,6 +52,16 @@ pub struct RawScene {
     #[serde(rename = "object")]
     pub objects: Vec<Spanned<RawObject>>,
     pub materials: BTreeMap<String, Spanned<RawMaterial>>,
+    pub environment: RawEnvironment,
+}
+
+/// `[environment]`: what a reflected or refracted ray sees when it meets
+/// nothing.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawEnvironment {
+    /// Default: the output's background (black, if it is transparent).
+    pub color: Option<Color>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -514,6 +524,9 @@ pub struct RawMaterial {
     pub emission: Color,
     /// The specular exponent (as in GL's `GL_SHININESS`, 0..128 and beyond).
     pub shininess: Spanned<Num>,
+    pub reflect: Spanned<Num>,
+    pub refract: Spanned<Num>,
+    pub ior: Spanned<Num>,
 }
 
 /// Whether a value reaches the GPU's 32-bit floats as a finite number: the
@@ -539,12 +552,35 @@ impl RawMaterial {
                 format!("shininess {shininess:e} overflows the GPU's 32-bit floats"),
             ));
         }
+        let share = |v: &Spanned<Num>, what: &str| {
+            let x = v.get_ref().0;
+            if (0.0..=1.0).contains(&x) {
+                Ok(x)
+            } else {
+                Err((v.span(), format!("{what} must be 0 to 1, found {x}")))
+            }
+        };
+        let reflect = share(&self.reflect, "reflect")?;
+        let refract = share(&self.refract, "refract")?;
+        if reflect + refract > 1.0 + 1e-12 {
+            return Err((
+                self.refract.span(),
+                format!("reflect + refract must be at most 1, found {reflect} + {refract}"),
+            ));
+        }
+        let ior = self.ior.get_ref().0;
+        if !(1.0..=3.0).contains(&ior) {
+            return Err((self.ior.span(), format!("ior must be 1 to 3, found {ior}")));
+        }
         Ok(crate::material::Material {
             ambient: self.ambient.0,
             diffuse: self.diffuse.0,
             specular: self.specular.0,
             emission: self.emission.0,
             shininess,
+            reflect,
+            refract,
+            ior,
         })
     }
 }
@@ -558,6 +594,9 @@ impl Default for RawMaterial {
             specular: ColorOf(m.specular),
             emission: ColorOf(m.emission),
             shininess: spanned(Num(m.shininess)),
+            reflect: spanned(Num(m.reflect)),
+            refract: spanned(Num(m.refract)),
+            ior: spanned(Num(m.ior)),
         }
     }
 }

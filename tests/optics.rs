@@ -1,0 +1,166 @@
+//! Reflection and refraction (issue 17) in the analytic reference, against
+//! values worked out by hand: the shares mix as the formula says, a
+//! mirror shows the environment straight back at the eye, refraction of
+//! index 1 sees exactly what the object hides, and a ray through a glass
+//! sphere's centre goes on undeviated. And the keys' bad values.
+
+mod common;
+
+use shadelab::reference::analytic;
+use shadelab::Scene;
+
+const SIZE: u32 = 64;
+
+/// A camera on +z looking at a unit sphere at the origin over a floor at
+/// y = -1, one point light; `material` is the sphere's inline material.
+fn scene(material: &str, extra: &str) -> Scene {
+    common::parse(
+        "optics.toml",
+        &format!(
+            "[output]\nwidth = {SIZE}\nheight = {SIZE}\n[camera]\neye = [0, 0, 6]\ntarget = [0, 0, 0]\n\
+             {extra}\n[[light]]\ntype = \"point\"\nposition = [2, 4, 5]\n\
+             [[object]]\nmesh = \"plane\"\nscale = [6, 1, 6]\ntranslate = [0, -1, 0]\nmaterial = \"pearl\"\n\
+             [[object]]\nmaterial = {{ {material} }}\n"
+        ),
+    )
+}
+
+fn rgb(r: &shadelab::reference::Reference, x: u32, y: u32) -> [u8; 3] {
+    let i = 4 * (y * SIZE + x) as usize;
+    [r.image.rgba[i], r.image.rgba[i + 1], r.image.rgba[i + 2]]
+}
+
+fn close(a: [u8; 3], b: [u8; 3], tolerance: u8) -> bool {
+    (0..3).all(|c| a[c].abs_diff(b[c]) <= tolerance)
+}
+
+#[test]
+fn a_mirror_at_its_centre_shows_the_environment_behind_the_eye() {
+    // The centre pixel's ray meets the sphere head on: its mirror ray goes
+    // straight back past the eye, where nothing is, so a full mirror shows
+    // the environment there, and a half mirror half of it.
+    let env = "[environment]\ncolor = [0.2, 0.4, 0.6]";
+    let full = analytic::render(&scene("reflect = 1.0, diffuse = [1, 0, 0]", env)).unwrap();
+    let c = SIZE / 2;
+    // The pixel centre is off the axis by half a pixel: the ray still
+    // returns past the eye, into the empty environment.
+    let got = rgb(&full, c, c);
+    assert!(close(got, bytes([0.2, 0.4, 0.6]), 1), "{got:?}");
+    // Half a mirror: half the lit colour, half the environment.
+    let lit = analytic::render(&scene("diffuse = [1, 0, 0]", env)).unwrap();
+    let half = analytic::render(&scene("reflect = 0.5, diffuse = [1, 0, 0]", env)).unwrap();
+    let l = rgb(&lit, c, c).map(|v| f64::from(v) / 255.0);
+    let expected = bytes([0.5 * l[0] + 0.1, 0.5 * l[1] + 0.2, 0.5 * l[2] + 0.3]);
+    assert!(
+        close(rgb(&half, c, c), expected, 1),
+        "{:?} vs {expected:?}",
+        rgb(&half, c, c)
+    );
+}
+
+#[test]
+fn refraction_of_index_one_sees_what_the_sphere_hides() {
+    // ior 1 bends nothing: a fully refracting sphere shows exactly the
+    // floor and environment it covers, as if it were not there.
+    let glass = analytic::render(&scene("refract = 1.0, ior = 1.0", "")).unwrap();
+    let text = format!(
+        "[output]\nwidth = {SIZE}\nheight = {SIZE}\n[camera]\neye = [0, 0, 6]\ntarget = [0, 0, 0]\n\
+         [[light]]\ntype = \"point\"\nposition = [2, 4, 5]\n\
+         [[object]]\nmesh = \"plane\"\nscale = [6, 1, 6]\ntranslate = [0, -1, 0]\nmaterial = \"pearl\"\n"
+    );
+    let without = analytic::render(&common::parse("without.toml", &text)).unwrap();
+    let mut differ = 0;
+    for y in 0..SIZE {
+        for x in 0..SIZE {
+            differ += usize::from(!close(rgb(&glass, x, y), rgb(&without, x, y), 1));
+        }
+    }
+    // The sphere's own shadow on the floor is the one difference: count
+    // only the pixels the sphere covers.
+    let covered = (0..SIZE * SIZE)
+        .filter(|i| glass.object[*i as usize] == 1)
+        .count();
+    assert!(covered > 500, "the sphere covers {covered} pixels");
+    let mut inside_differ = 0;
+    for i in 0..(SIZE * SIZE) as usize {
+        if glass.object[i] == 1 {
+            let (x, y) = (i as u32 % SIZE, i as u32 / SIZE);
+            inside_differ += usize::from(!close(rgb(&glass, x, y), rgb(&without, x, y), 1));
+        }
+    }
+    assert_eq!(
+        inside_differ, 0,
+        "{inside_differ} of {covered} covered pixels differ ({differ} in all)"
+    );
+}
+
+#[test]
+fn a_ray_through_the_centre_of_a_glass_sphere_goes_on_undeviated() {
+    // Looking down at the floor through a glass sphere: the centre pixel's
+    // ray meets the surface head on, passes the centre and leaves head on,
+    // so it sees the floor point straight below, as without the sphere.
+    let extra = "[environment]\ncolor = [0, 0, 0]";
+    let above = |material: &str| {
+        common::parse(
+            "down.toml",
+            &format!(
+                "[output]\nwidth = {SIZE}\nheight = {SIZE}\n[camera]\neye = [0, 6, 0.001]\ntarget = [0, 0, 0]\n{extra}\n\
+                 [[light]]\ntype = \"point\"\nposition = [2, 4, 1]\n\
+                 [[object]]\nmesh = \"plane\"\nscale = [6, 1, 6]\ntranslate = [0, -1, 0]\nmaterial = \"pearl\"\n\
+                 [[object]]\nmaterial = {{ {material} }}\ncast_shadows = false\n"
+            ),
+        )
+    };
+    let glass = analytic::render(&above("refract = 1.0, ior = 1.5")).unwrap();
+    let clear = analytic::render(&above("refract = 1.0, ior = 1.0")).unwrap();
+    let c = SIZE / 2;
+    assert_eq!(glass.object[(c * SIZE + c) as usize], 1);
+    assert!(close(rgb(&glass, c, c), rgb(&clear, c, c), 1));
+    // Off the centre the glass bends the view: the image differs there.
+    let bent = (0..(SIZE * SIZE) as usize)
+        .filter(|i| glass.object[*i] == 1)
+        .filter(|i| {
+            let (x, y) = (*i as u32 % SIZE, *i as u32 / SIZE);
+            !close(rgb(&glass, x, y), rgb(&clear, x, y), 2)
+        })
+        .count();
+    assert!(bent > 100, "{bent} pixels bent");
+}
+
+#[test]
+fn bad_optics_keys_are_located() {
+    for (material, expected) in [
+        (
+            "reflect = 1.5",
+            "bad.toml:2:24: reflect must be 0 to 1, found 1.5",
+        ),
+        (
+            "refract = -0.1",
+            "bad.toml:2:24: refract must be 0 to 1, found -0.1",
+        ),
+        (
+            "reflect = 0.6, refract = 0.6",
+            "bad.toml:2:39: reflect + refract must be at most 1",
+        ),
+        ("ior = 0", "bad.toml:2:20: ior must be 1 to 3, found 0"),
+        ("ior = \"glass\"", "bad.toml:2:20: invalid type"),
+    ] {
+        let text = format!("[[object]]\nmaterial = {{ {material} }}\n");
+        let e = Scene::parse(std::path::Path::new("bad.toml"), &text)
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with(expected), "{e}\nexpected {expected}");
+    }
+    let e = Scene::parse(
+        std::path::Path::new("bad.toml"),
+        "[environment]\ncolor = [2, 0, 0]\n",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.starts_with("bad.toml:2:9:"), "{e}");
+}
+
+/// 8-bit values of a colour, as the (linear, default) output stores it.
+fn bytes(c: [f64; 3]) -> [u8; 3] {
+    c.map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8)
+}
