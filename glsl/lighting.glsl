@@ -76,7 +76,7 @@ layout(std140, set = 0, binding = 0) uniform Frame {
     Light lights[MAX_LIGHTS];
 } frame;
 
-// Per-draw push constants, 80 of the 128 bytes every device offers: the
+// Per-draw push constants, 96 of the 128 bytes every device offers: the
 // material (the "push-constant material table") and which of the frame's
 // lights the draw uses (frame.lights[first_light .. first_light + LIGHT_COUNT]).
 layout(push_constant) uniform Draw {
@@ -86,6 +86,7 @@ layout(push_constant) uniform Draw {
     vec4 emission;
     uvec4 lights;  // x: first light, y: light count (read by the general pipeline), z: object,
                    // w: 1 if shadows fall on the object (the shadow pass: its layer)
+    vec4 optics;   // reflect, refract, ior (glsl/optics.glsl)
 } draw;
 
 #include "shadows.glsl"
@@ -169,7 +170,7 @@ vec3 light_sum(vec3 P, vec3 N, bool split, out mat4x3 parts) {
             vec3 specular = spec_pow(s, draw.ambient.w) * light.specular.rgb * draw.specular.rgb;
             if (shadowed && !split) {
                 // In shadow, the light's diffuse and specular terms are dropped.
-                term += shadow_visibility(index, light.position, P, N, L) * (diffuse + specular);
+                term += shadow_visibility(index, light.position, P, N, L, int(draw.lights.z)) * (diffuse + specular);
             } else {
                 term += diffuse;
                 term += specular;
@@ -204,7 +205,7 @@ vec3 shadowed_terms(vec3 P, vec3 N, mat4x3 parts) {
             light = frame.lights[index];
         }
         vec3 L = light.position.w == 0.0 ? light.position.xyz : safe_normalize(light.position.xyz - P);
-        sum += shadow_visibility(index, light.position, P, N, L) * parts[slot];
+        sum += shadow_visibility(index, light.position, P, N, L, int(draw.lights.z)) * parts[slot];
         ++slot;
     }
     return sum;

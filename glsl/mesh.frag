@@ -5,8 +5,15 @@
 
 layout(location = 0) out vec4 out_color;
 
-#if defined(RAY_CAST)
 #include "objects.glsl"
+#include "optics.glsl"
+
+// The unit ray from the eye to eye-space point P.
+vec3 view_ray(vec3 P) {
+    return ORTHOGRAPHIC ? vec3(0.0, 0.0, -1.0) : normalize(P);
+}
+
+#if defined(RAY_CAST)
 
 #if !defined(RAY_CAST_BACK)
 // The ray-cast sphere is never nearer than its bounding polyhedron's front.
@@ -51,7 +58,7 @@ void main() {
     vec3 P = ORTHOGRAPHIC ? v_position - vec3(0.0, 0.0, t) : t * v_position;
     vec3 N = safe_normalize(v_normal_origin + t * v_normal_direction);
     gl_FragDepth = zw.x / zw.y;
-    out_color = vec4(finish(light_model(P, N)), 1.0);
+    out_color = vec4(finish(with_optics(light_model(P, N), P, N, view_ray(P))), 1.0);
 }
 #else
 void main() {
@@ -59,7 +66,7 @@ void main() {
     // Interpolated normals are renormalised before lighting (Phong shading).
     vec3 P = SCREEN_LINEAR(v_position);
     vec3 N = safe_normalize(SCREEN_LINEAR(v_normal));
-    out_color = vec4(finish(light_model(P, N)), 1.0);
+    out_color = vec4(finish(with_optics(light_model(P, N), P, N, view_ray(P))), 1.0);
 #elif defined(SHADOWED)
     // Lit per vertex (flat or Gouraud), shadowed here.
     vec3 c = SCREEN_LINEAR(v_color);
@@ -68,7 +75,9 @@ void main() {
                               SCREEN_LINEAR(v_shadowed2), SCREEN_LINEAR(v_shadowed3));
         c += shadowed_terms(v_eye, safe_normalize(v_eye_normal), parts);
     }
-    out_color = vec4(finish(clamp(c, 0.0, 1.0)), 1.0);
+    // Lit per vertex; reflected and refracted rays traced per fragment.
+    vec3 N = safe_normalize(v_eye_normal);
+    out_color = vec4(finish(with_optics(clamp(c, 0.0, 1.0), v_eye, N, view_ray(v_eye))), 1.0);
 #elif defined(SHADING_GOURAUD)
     out_color = vec4(finish(SCREEN_LINEAR(v_color)), 1.0);
 #else

@@ -97,10 +97,10 @@ bool shape_meets(int shape, vec3 o, vec3 d, float t_min, float t_max) {
 // eye-space point P to the light. The object being lit is skipped: every
 // ray-cast shape is convex, so it cannot shadow its own lit side (and a
 // tessellated sphere's points lie just inside the exact sphere).
-bool ray_test_blocks(int i, bool directional, vec3 P, vec3 D, float len, float t_min) {
+bool ray_test_blocks(int i, bool directional, vec3 P, vec3 D, float len, float t_min, int self_object) {
     vec4 cull = shadows.casters[i].cull;
     vec4 info = shadows.casters[i].info;
-    if (int(info.y) == int(draw.lights.z)) {
+    if (int(info.y) == self_object) {
         return false;
     }
     if (directional) {
@@ -124,14 +124,14 @@ bool ray_test_blocks(int i, bool directional, vec3 P, vec3 D, float len, float t
 // the light. (lavapipe reads a uniform with a varying index a lane at a
 // time, and runs every test's every branch: a test costs a 1024 x 1024
 // frame about 11 ms there, so `auto` ray-casts only a few casters.)
-bool ray_blocked(int index, vec4 light_position, vec3 P) {
+bool ray_blocked(int index, vec4 light_position, vec3 P, int self_object) {
     ivec4 ll = shadows.light_layers[index];
     bool directional = light_position.w == 0.0;
     vec3 D = directional ? normalize(light_position.xyz) : light_position.xyz - P;
     float len = length(D);
     float t_min = 1e-5 * (1.0 + length(P)) / max(len, 1e-30);
     for (int i = ll.z; i < ll.z + ll.w; ++i) {
-        if (ray_test_blocks(i, directional, P, D, len, t_min)) {
+        if (ray_test_blocks(i, directional, P, D, len, t_min, self_object)) {
             return true;
         }
     }
@@ -140,10 +140,10 @@ bool ray_blocked(int index, vec4 light_position, vec3 P) {
 
 // The fraction of light `index` (the frame's; eye-space position or, w = 0,
 // direction) that reaches eye-space point P with unit normal N, L the unit
-// vector towards the light there.
-float shadow_visibility(int index, vec4 light_position, vec3 P, vec3 N, vec3 L) {
+// vector towards the light there, on object `self_object`.
+float shadow_visibility(int index, vec4 light_position, vec3 P, vec3 N, vec3 L, int self_object) {
     ivec4 ll = shadows.light_layers[index];
-    if (SHADOW_SHAPES != 0 && ll.w > 0 && ray_blocked(index, light_position, P)) {
+    if (SHADOW_SHAPES != 0 && ll.w > 0 && ray_blocked(index, light_position, P, self_object)) {
         return 0.0;
     }
     if (!SHADOW_MAPS || ll.y == 0) {

@@ -35,6 +35,7 @@ pub mod light;
 pub mod material;
 pub mod material_file;
 pub mod mesh;
+pub mod optics;
 pub mod output;
 pub mod quality;
 pub mod quantize;

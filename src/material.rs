@@ -153,6 +153,15 @@ pub struct GpuDraw {
     pub material: GpuMaterial,
     /// x: the draw's first light in the frame's lights, y: its light count, z: its object.
     pub lights: [u32; 4],
+    /// The material's reflect, refract and ior.
+    pub optics: [f32; 4],
+}
+
+impl GpuDraw {
+    /// The optics of material `m`, as `GpuDraw::optics` has them.
+    pub fn optics_of(m: &Material) -> [f32; 4] {
+        [m.reflect as f32, m.refract as f32, m.ior as f32, 0.0]
+    }
 }
 
 impl From<&Material> for GpuMaterial {
@@ -220,10 +229,11 @@ mod tests {
         assert_eq!(std::mem::offset_of!(GpuMaterial, emission), 48);
         assert_eq!(
             std::mem::size_of::<GpuDraw>(),
-            80,
+            96,
             "within the 128 bytes every device offers"
         );
         assert_eq!(std::mem::offset_of!(GpuDraw, lights), 64);
+        assert_eq!(std::mem::offset_of!(GpuDraw, optics), 80);
         let g = GpuMaterial::from(&lookup("emerald").unwrap().material());
         assert_eq!(g.ambient[3], 76.8);
     }

@@ -294,6 +294,7 @@ impl Renderer {
             bytemuck::bytes_of(&layout.frame),
             bytemuck::cast_slice(&layout.objects),
             &crate::shadows::gpu_bytes(&layout.shadows, &scene.camera.view()),
+            &crate::optics::gpu_bytes(&scene, &scene.camera.view()),
             &layout.draws,
         )
     }
@@ -318,17 +319,7 @@ impl Renderer {
             scene
         };
         check_shadow_receivers(scene)?;
-        if let Some(o) = scene
-            .objects
-            .iter()
-            .find(|o| o.material.reflect > 0.0 || o.material.refract > 0.0)
-        {
-            return Err(Error::input(
-                o.at.clone(),
-                "reflect and refract are traced by the references only so far \
-                 (`shadelab compare --against analytic`); the GPU does not draw them yet",
-            ));
-        }
+        crate::optics::check(scene)?;
         let (width, height) = (scene.output.width, scene.output.height);
         let limit = self.gpu.device().max_image_side();
         if width > limit || height > limit {
@@ -377,6 +368,7 @@ impl Renderer {
             objects: bytemuck::cast_slice(&objects),
             draws: &draws,
             shadows: &crate::shadows::gpu_bytes(&shadows, &scene.camera.view()),
+            traced: &crate::optics::gpu_bytes(scene, &scene.camera.view()),
             shadow_layers: shadows.layers.len() as u32,
             shadow_size: shadows.size,
             shadow_draws: &shadow_draws,
@@ -467,19 +459,9 @@ impl Renderer {
                     mesh.indices.len() as u32
                 };
             index_base += index_count;
-            if object.cast_shadows
-                && !by_rays[index]
-                && object.surface == Surface::Mesh
-                && !shadows.layers.is_empty()
-            {
-                let (centre, radius) = world_sphere(object, mesh);
-                shadow_draws.push(vk::ShadowDraw {
-                    first_index,
-                    index_count,
-                    vertex_offset: base_vertex,
-                    object: index as u32,
-                    layers: crate::shadows::layers_seeing(&shadows, centre, radius),
-                });
+            if object.cast_shadows && !by_rays[index] && object.surface == Surface::Mesh {
+                let range = (first_index, index_count, base_vertex);
+                shadow_draws.extend(mapped_caster(&shadows, object, mesh, index, range));
             }
             objects.push(GpuObject::new(&transforms));
             let lights = object.light_range(scene.lights.len());
@@ -524,6 +506,7 @@ impl Renderer {
                     shadow_pcf: scene.lighting.shadow_filter
                         == crate::scene::schema::ShadowFilter::Pcf,
                     shadow_maps: !shadows.layers.is_empty(),
+                    optics: object.material.reflect > 0.0 || object.material.refract > 0.0,
                     shadow_shapes: crate::shadows::shape_bits(&shadows),
                 },
                 first_index,
@@ -537,6 +520,7 @@ impl Renderer {
                         index as u32,
                         u32::from(object.receive_shadows && shadowed),
                     ],
+                    optics: GpuDraw::optics_of(&object.material),
                 },
                 viewport,
             });
@@ -634,6 +618,29 @@ fn ray_cast_casters(
             }
         })
         .collect()
+}
+
+/// Object `index`'s draw (its first index, index count and vertex offset
+/// in `range`) into the shadow maps' layers that can see it, if the frame
+/// has maps.
+fn mapped_caster(
+    plan: &crate::shadows::Plan,
+    object: &crate::scene::Object,
+    mesh: &Mesh,
+    index: usize,
+    (first_index, index_count, vertex_offset): (u32, u32, i32),
+) -> Option<vk::ShadowDraw> {
+    if plan.layers.is_empty() {
+        return None;
+    }
+    let (centre, radius) = world_sphere(object, mesh);
+    Some(vk::ShadowDraw {
+        first_index,
+        index_count,
+        vertex_offset,
+        object: index as u32,
+        layers: crate::shadows::layers_seeing(plan, centre, radius),
+    })
 }
 
 /// A sphere holding an object's mesh in world space (the centre of its

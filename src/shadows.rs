@@ -25,19 +25,9 @@ use glam::{DMat4, DVec3};
 use crate::light::LightKind;
 use crate::mesh::Mesh;
 use crate::scene::schema::ShadowMethod;
-use crate::scene::{MeshSource, Object, Scene};
+use crate::scene::{Object, Scene};
 
-/// A built-in shape a shadow ray can be tested against exactly (the values
-/// are `glsl/shadows.glsl`'s).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Shape {
-    /// The unit sphere of the object's space.
-    Sphere = 0,
-    /// The square -1..1 of the object's XZ plane.
-    Plane = 1,
-    /// The cube -1..1.
-    Cube = 2,
-}
+pub use crate::scene::{ray_tests_of, ShadowShape as Shape, MAX_RAY_TESTS};
 
 impl Shape {
     /// The radius of a sphere about the origin that holds the shape.
@@ -53,31 +43,13 @@ impl Shape {
 /// The exact shape of `object`, if it is one a shadow ray can be tested
 /// against: a built-in sphere, plane or cube, not subdivided or simplified.
 pub fn ray_castable(object: &Object) -> Option<Shape> {
-    if object.subdivide != 0 || object.simplify.is_some() {
-        return None;
-    }
-    match object.mesh {
-        MeshSource::Sphere { .. } => Some(Shape::Sphere),
-        MeshSource::Plane { .. } => Some(Shape::Plane),
-        MeshSource::Cube => Some(Shape::Cube),
-        _ => None,
-    }
+    object.shadow_shape()
 }
 
 /// The ray tests a scene would have if every ray-castable caster were
 /// ray-cast: shadow-casting lights times those casters.
 pub fn ray_tests(scene: &Scene) -> usize {
     ray_tests_of(&scene.lights, &scene.objects)
-}
-
-/// `ray_tests` of a scene's lights and objects.
-pub fn ray_tests_of(lights: &[crate::light::Light], objects: &[Object]) -> usize {
-    let lights = lights.iter().filter(|l| l.shadow).count();
-    lights * objects.iter().filter(|o| castable(o)).count()
-}
-
-fn castable(o: &Object) -> bool {
-    o.cast_shadows && ray_castable(o).is_some()
 }
 
 /// The most ray tests `auto` makes. On lavapipe each test costs a
@@ -90,7 +62,7 @@ pub const AUTO_RAY_TESTS: usize = 8;
 /// `auto` ray-casts every caster it can unless that makes more than
 /// `AUTO_RAY_TESTS` tests, when all are mapped.
 pub fn by_rays(scene: &Scene) -> Vec<bool> {
-    let all = || scene.objects.iter().map(castable).collect();
+    let all = || scene.objects.iter().map(Object::casts_by_ray).collect();
     match scene.lighting.shadow_method {
         ShadowMethod::Map => vec![false; scene.objects.len()],
         ShadowMethod::RayCast => all(),
@@ -172,10 +144,6 @@ impl Plan {
 
 /// Most shadow-map layers a frame has: six for each light.
 pub const MAX_LAYERS: usize = 6 * crate::light::MAX_LIGHTS;
-
-/// Most ray tests (lights times ray-cast casters) a frame has: the
-/// `Shadows` uniforms of `glsl/shadows.glsl` hold so many.
-pub const MAX_RAY_TESTS: usize = 80;
 
 /// Bytes of the `Shadows` uniforms.
 pub const GPU_BYTES: usize =

@@ -164,3 +164,73 @@ fn bad_optics_keys_are_located() {
 fn bytes(c: [f64; 3]) -> [u8; 3] {
     c.map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8)
 }
+
+/// The GPU's ray-cast reflection and refraction against the analytic
+/// reference (issue 17's goal: a chrome sphere beside two coloured spheres
+/// over a plane on >= 99% of covered pixels to 4/255, a glass sphere of
+/// refract 0.9 and ior 1.5 on >= 97%), and the cases where methods fail:
+/// a reflector touching another object, grazing reflection, index 1,
+/// total internal reflection, two mirrors facing each other, the camera
+/// inside a glass sphere. No validation message, no NaN (a NaN would
+/// reach the image as a colour the reference does not have).
+#[test]
+fn ray_cast_optics_agree_with_the_analytic_reference() {
+    let Some(mut r) = common::renderer() else {
+        return;
+    };
+    let base = |material: &str, camera: &str, extra: &str| {
+        format!(
+            "[output]\nwidth = 96\nheight = 72\nbackground = [0.25, 0.35, 0.55]\n[camera]\n{camera}\n\
+             [environment]\ncolor = [0.25, 0.35, 0.55]\n\
+             [[light]]\ntype = \"point\"\nposition = [3, 5, 4]\nshadow = true\n\
+             [[object]]\nmesh = \"plane\"\nscale = [5, 1, 5]\nmaterial = \"pearl\"\n\
+             [[object]]\nsurface = \"ray-cast\"\ntranslate = [0, 1, 0]\nmaterial = {{ {material} }}\n\
+             [[object]]\nsurface = \"ray-cast\"\ntranslate = [-2.2, 0.7, 0.6]\nscale = [0.7, 0.7, 0.7]\nmaterial = \"ruby\"\n\
+             [[object]]\nsurface = \"ray-cast\"\ntranslate = [2.2, 0.7, 0.6]\nscale = [0.7, 0.7, 0.7]\nmaterial = \"emerald\"\n{extra}"
+        )
+    };
+    let front = "eye = [0, 2.2, 6.5]\ntarget = [0, 0.6, 0]";
+    let chrome =
+        "diffuse = [0.1, 0.1, 0.1], specular = [0.8, 0.8, 0.8], shininess = 100, reflect = 0.8";
+    let glass = "diffuse = [0.1, 0.1, 0.1], specular = [0.8, 0.8, 0.8], shininess = 100, refract = 0.9, ior = 1.5";
+    let cases: Vec<(&str, String, f64)> = vec![
+        ("chrome", base(chrome, front, ""), 0.99),
+        ("glass", base(glass, front, ""), 0.97),
+        (
+            "a reflector touching another object",
+            base(chrome, front, "[[object]]\nsurface = \"ray-cast\"\ntranslate = [1.2, 1.0, 0]\nscale = [0.2, 0.2, 0.2]\nmaterial = \"gold\"\n"),
+            0.97,
+        ),
+        ("grazing reflection", base(chrome, "eye = [0, 1.0, 9]\ntarget = [0, 1.0, 0]", ""), 0.97),
+        ("index 1", base("refract = 0.9, ior = 1.0", front, ""), 0.99),
+        ("total internal reflection", base("refract = 1.0, ior = 3.0", front, ""), 0.97),
+        (
+            "two mirrors facing each other",
+            base(chrome, front, "[[object]]\nmesh = \"plane\"\nrotate = [90, 0, 0]\ntranslate = [0, 1, -2]\nscale = [3, 1, 2]\nmaterial = { reflect = 1.0 }\n"),
+            0.97,
+        ),
+        ("the camera inside a glass sphere", base(glass, "eye = [0, 1.2, 0.3]\ntarget = [0, 0.6, 3]", ""), 0.97),
+    ];
+    for (name, text, share) in cases {
+        let scene = common::parse("optics.toml", &text);
+        let exact = analytic::render(&scene).unwrap();
+        let gpu = r.render_scene(&scene);
+        let (mut covered, mut agree) = (0, 0);
+        for i in 0..96 * 72 {
+            if exact.object[i] < 0 {
+                continue;
+            }
+            covered += 1;
+            agree += usize::from(
+                (0..3).all(|c| exact.image.rgba[4 * i + c].abs_diff(gpu.rgba[4 * i + c]) <= 4),
+            );
+        }
+        eprintln!("{name}: {agree} of {covered} covered pixels agree to 4/255");
+        assert!(covered > 1000, "{name}: {covered} pixels covered");
+        assert!(
+            agree as f64 >= share * covered as f64,
+            "{name}: {agree} of {covered} agree"
+        );
+    }
+    assert!(r.finish().is_empty());
+}

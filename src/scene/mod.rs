@@ -105,6 +105,29 @@ pub struct Lighting {
     pub shadow_method: schema::ShadowMethod,
 }
 
+/// A built-in shape a shadow ray can be tested against exactly
+/// (`crate::shadows`; the values are `glsl/shadows.glsl`'s).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ShadowShape {
+    /// The unit sphere of the object's space.
+    Sphere = 0,
+    /// The square -1..1 of the object's XZ plane.
+    Plane = 1,
+    /// The cube -1..1.
+    Cube = 2,
+}
+
+/// Most ray tests (lights times ray-cast casters) a frame has: the
+/// `Shadows` uniforms of `glsl/shadows.glsl` hold so many.
+pub const MAX_RAY_TESTS: usize = 80;
+
+/// The ray tests a scene's lights and objects would make if every
+/// ray-castable caster were ray-cast: shadow-casting lights times those.
+pub fn ray_tests_of(lights: &[Light], objects: &[Object]) -> usize {
+    let lights = lights.iter().filter(|l| l.shadow).count();
+    lights * objects.iter().filter(|o| o.casts_by_ray()).count()
+}
+
 /// The sizes a shadow map may have, texels a side.
 pub const SHADOW_MAP_SIZES: std::ops::RangeInclusive<u32> = 16..=8192;
 
@@ -223,6 +246,25 @@ pub struct Object {
 }
 
 impl Object {
+    /// The exact shape of a built-in sphere, plane or cube (not subdivided
+    /// or simplified), which a shadow ray can be tested against.
+    pub fn shadow_shape(&self) -> Option<ShadowShape> {
+        if self.subdivide != 0 || self.simplify.is_some() {
+            return None;
+        }
+        match self.mesh {
+            MeshSource::Sphere { .. } => Some(ShadowShape::Sphere),
+            MeshSource::Plane { .. } => Some(ShadowShape::Plane),
+            MeshSource::Cube => Some(ShadowShape::Cube),
+            _ => None,
+        }
+    }
+
+    /// It casts shadows and its shape can be ray-cast.
+    pub fn casts_by_ray(&self) -> bool {
+        self.cast_shadows && self.shadow_shape().is_some()
+    }
+
     /// The viewport in an image of `width` x `height`.
     pub fn viewport_in(&self, width: u32, height: u32) -> [u32; 4] {
         self.viewport.unwrap_or([0, 0, width, height])
@@ -587,33 +629,7 @@ impl Resolver<'_> {
             }
             objects.push(object);
         }
-        if lighting.shadow_method == schema::ShadowMethod::RayCast {
-            let tests = crate::shadows::ray_tests_of(&lights, &objects);
-            if tests > crate::shadows::MAX_RAY_TESTS {
-                return Err(self.err(
-                    raw.lighting.shadow_method.span(),
-                    format!(
-                        "shadow_method = \"ray-cast\" tests at most {} casters (summed over the shadow-casting lights), \
-                         this scene has {tests}: use \"auto\" or \"map\"",
-                        crate::shadows::MAX_RAY_TESTS
-                    ),
-                ));
-            }
-            let cannot = objects
-                .iter()
-                .position(|o| o.cast_shadows && crate::shadows::ray_castable(o).is_none());
-            if let Some(i) = cannot {
-                return Err(self.err(
-                    raw.lighting.shadow_method.span(),
-                    format!(
-                        "shadow_method = \"ray-cast\" casts the shadows of built-in spheres, planes and cubes \
-                         (not subdivided) only; object {} is {}: give it cast_shadows = false, or use \"auto\"",
-                        i + 1,
-                        objects[i].mesh.describe()
-                    ),
-                ));
-            }
-        }
+        self.check_shadow_method(&raw, &lighting, &lights, &objects)?;
         let environment = match raw.environment.color {
             Some(c) => c.0,
             None if output.alpha => DVec3::ZERO,
@@ -630,6 +646,45 @@ impl Resolver<'_> {
             environment,
             warnings: Vec::new(),
         })
+    }
+
+    /// `shadow_method = "ray-cast"` needs every caster to be a shape it
+    /// can test, and no more tests than the uniforms hold.
+    fn check_shadow_method(
+        &self,
+        raw: &RawScene,
+        lighting: &Lighting,
+        lights: &[Light],
+        objects: &[Object],
+    ) -> Result<()> {
+        if lighting.shadow_method == schema::ShadowMethod::RayCast {
+            let tests = ray_tests_of(lights, objects);
+            if tests > MAX_RAY_TESTS {
+                return Err(self.err(
+                raw.lighting.shadow_method.span(),
+                format!(
+                    "shadow_method = \"ray-cast\" tests at most {} casters (summed over the shadow-casting lights), \
+                     this scene has {tests}: use \"auto\" or \"map\"",
+                    MAX_RAY_TESTS
+                ),
+            ));
+            }
+            let cannot = objects
+                .iter()
+                .position(|o| o.cast_shadows && o.shadow_shape().is_none());
+            if let Some(i) = cannot {
+                return Err(self.err(
+                raw.lighting.shadow_method.span(),
+                format!(
+                    "shadow_method = \"ray-cast\" casts the shadows of built-in spheres, planes and cubes \
+                     (not subdivided) only; object {} is {}: give it cast_shadows = false, or use \"auto\"",
+                    i + 1,
+                    objects[i].mesh.describe()
+                ),
+            ));
+            }
+        }
+        Ok(())
     }
 
     fn samples(&self, v: &toml::Spanned<u32>) -> Result<u32> {

@@ -93,6 +93,7 @@ impl Gpu {
         frame: &[u8],
         objects: &[u8],
         shadows: &[u8],
+        traced: &[u8],
         draws: &[Draw],
     ) -> Result<()> {
         assert!(
@@ -104,6 +105,7 @@ impl Gpu {
             "frame uniforms' size"
         );
         assert!(objects.len() as u64 <= r.objects.size, "objects' size");
+        assert!(traced.len() as u64 <= r.traced.size, "traced objects' size");
         assert_eq!(draws.len(), r.draws.len(), "one draw per draw");
         for (new, old) in draws.iter().zip(&r.draws) {
             assert_eq!(
@@ -116,6 +118,7 @@ impl Gpu {
         r.frame_ubo.mapped_mut()[..frame.len()].copy_from_slice(frame);
         r.objects.mapped_mut()[..objects.len()].copy_from_slice(objects);
         r.shadows.mapped_mut()[..shadows.len()].copy_from_slice(shadows);
+        r.traced.mapped_mut()[..traced.len()].copy_from_slice(traced);
         r.draws = draws.to_vec();
         Ok(())
     }

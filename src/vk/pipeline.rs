@@ -59,6 +59,8 @@ pub struct PipelineKey {
     /// The shapes ray-cast shadows are tested against, a bit each
     /// (`crate::shadows::Shape`); the others' tests are compiled out.
     pub shadow_shapes: u32,
+    /// The draw reflects or refracts: it traces rays (`glsl/optics.glsl`).
+    pub optics: bool,
 }
 
 /// A light compiled into a pipeline: its values (as f32 bits, so the key
@@ -201,7 +203,8 @@ pub fn render_pass(
 /// matrices (storage, indexed by the push constants), binding 2 the shadow
 /// layers and ray-cast casters (uniform: lavapipe reads storage buffers a
 /// lane at a time, and every shadowed fragment reads these), binding 3 the
-/// shadow maps. Push constants: `GpuDraw`.
+/// shadow maps, binding 4 the objects as traced rays see them (uniform).
+/// Push constants: `GpuDraw`.
 pub fn layouts(device: &Arc<Device>) -> Result<(DescriptorSetLayout, PipelineLayout)> {
     let bindings = [
         vk::DescriptorSetLayoutBinding::default()
@@ -225,6 +228,12 @@ pub fn layouts(device: &Arc<Device>) -> Result<(DescriptorSetLayout, PipelineLay
             .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
             .descriptor_count(1)
             .stage_flags(vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT),
+        // The objects reflected and refracted rays are traced against (`glsl/optics.glsl`).
+        vk::DescriptorSetLayoutBinding::default()
+            .binding(4)
+            .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+            .descriptor_count(1)
+            .stage_flags(vk::ShaderStageFlags::FRAGMENT),
     ];
     let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
     // SAFETY: the create info points only at locals.
@@ -286,7 +295,7 @@ impl Vertex {
 /// The specialization constants of the mesh shaders, in `constant_id`
 /// order, 4 bytes each (booleans as VkBool32): ids 0-2, 8-11 and 14-37 are
 /// `glsl/lighting.glsl`'s, 3-7 `glsl/output.glsl`'s, 12-13 `glsl/objects.glsl`'s,
-/// 38-41 `glsl/shadows.glsl`'s.
+/// 38-41 `glsl/shadows.glsl`'s, 42 `glsl/optics.glsl`'s.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct SpecConstants {
@@ -314,11 +323,12 @@ pub struct SpecConstants {
     pub shadow_pcf: u32,
     pub shadow_maps: u32,
     pub shadow_shapes: u32,
+    pub optics: u32,
 }
 
 impl SpecConstants {
     /// (constant_id, the GLSL constant's name and type, offset) of each field.
-    pub const FIELDS: [(u32, &'static str, &'static str, usize); 42] = {
+    pub const FIELDS: [(u32, &'static str, &'static str, usize); 43] = {
         use std::mem::offset_of;
         [
             (0, "LIGHT_COUNT", "int", offset_of!(Self, light_count)),
@@ -373,6 +383,7 @@ impl SpecConstants {
             (39, "SHADOW_PCF", "bool", offset_of!(Self, shadow_pcf)),
             (40, "SHADOW_MAPS", "bool", offset_of!(Self, shadow_maps)),
             (41, "SHADOW_SHAPES", "int", offset_of!(Self, shadow_shapes)),
+            (42, "OPTICS", "bool", offset_of!(Self, optics)),
         ]
     };
 
@@ -402,10 +413,11 @@ impl SpecConstants {
             shadow_pcf: key.shadow_pcf.into(),
             shadow_maps: key.shadow_maps.into(),
             shadow_shapes: key.shadow_shapes,
+            optics: key.optics.into(),
         }
     }
 
-    fn map_entries() -> [vk::SpecializationMapEntry; 42] {
+    fn map_entries() -> [vk::SpecializationMapEntry; 43] {
         Self::FIELDS.map(|(constant_id, _, _, offset)| vk::SpecializationMapEntry {
             constant_id,
             offset: offset as u32,
@@ -430,7 +442,14 @@ pub fn graphics_pipeline(
             false,
         )
     } else {
-        crate::shaders::mesh(key.shading, key.interpolation, None, key.shadows)
+        // Flat and Gouraud draws that shadows fall on or that trace rays
+        // carry the fragment's point and normal (the SHADOWED variants).
+        crate::shaders::mesh(
+            key.shading,
+            key.interpolation,
+            None,
+            key.shadows || key.optics,
+        )
     };
     let vert = ShaderModule::new(device, vert_spv)?;
     let frag = ShaderModule::new(device, frag_spv)?;
@@ -704,6 +723,6 @@ mod tests {
                 "constant {id} is 4 bytes after the one before"
             );
         }
-        assert_eq!(std::mem::size_of::<SpecConstants>(), 42 * 4);
+        assert_eq!(std::mem::size_of::<SpecConstants>(), 43 * 4);
     }
 }

@@ -37,6 +37,8 @@ pub struct Resident {
     pub(crate) objects: Buffer,
     /// The shadow layers' matrices (host-visible, as the camera moves them).
     pub(crate) shadows: Buffer,
+    /// The objects traced rays meet (host-visible, as the camera moves them).
+    pub(crate) traced: Buffer,
     pub(crate) shadow_maps: ShadowMaps,
     /// What the shadow pass draws into every layer.
     pub(crate) shadow_draws: Vec<ShadowDraw>,
@@ -95,13 +97,14 @@ fn descriptor_set(
     frame_ubo: &Buffer,
     objects: &Buffer,
     shadows: &Buffer,
+    traced: &Buffer,
     maps: &ShadowMaps,
 ) -> Result<(DescriptorPool, vk::DescriptorSet)> {
     let d = &device.raw;
     let pool_sizes = [
         vk::DescriptorPoolSize {
             ty: vk::DescriptorType::UNIFORM_BUFFER,
-            descriptor_count: 2,
+            descriptor_count: 3,
         },
         vk::DescriptorPoolSize {
             ty: vk::DescriptorType::STORAGE_BUFFER,
@@ -135,6 +138,7 @@ fn descriptor_set(
     };
     let (ubo_info, object_info) = (whole(frame_ubo), whole(objects));
     let shadow_info = whole(shadows);
+    let traced_info = whole(traced);
     let map_info = [vk::DescriptorImageInfo {
         sampler: maps.sampler.raw,
         image_view: maps.image.array_view,
@@ -146,6 +150,11 @@ fn descriptor_set(
             .dst_binding(2)
             .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
             .buffer_info(&shadow_info),
+        vk::WriteDescriptorSet::default()
+            .dst_set(set)
+            .dst_binding(4)
+            .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+            .buffer_info(&traced_info),
         vk::WriteDescriptorSet::default()
             .dst_set(set)
             .dst_binding(3)
@@ -197,6 +206,8 @@ pub struct FrameInput<'a> {
     pub samples: u32,
     /// The `Shadows` uniform buffer (`glsl/shadows.glsl`).
     pub shadows: &'a [u8],
+    /// The `Traced` uniform buffer (`glsl/optics.glsl`).
+    pub traced: &'a [u8],
     /// Shadow-map layers (0: none) and their texels a side.
     pub shadow_layers: u32,
     pub shadow_size: u32,
@@ -245,6 +256,12 @@ pub(crate) fn upload(
         input.shadows,
         vk::BufferUsageFlags::UNIFORM_BUFFER,
     )?;
+    let traced = Buffer::with_data(
+        device,
+        "traced objects",
+        input.traced,
+        vk::BufferUsageFlags::UNIFORM_BUFFER,
+    )?;
     let shadow_maps = ShadowMaps::new(
         device,
         commands,
@@ -258,6 +275,7 @@ pub(crate) fn upload(
         &frame_ubo,
         &objects,
         &shadows,
+        &traced,
         &shadow_maps,
     )?;
 
@@ -305,6 +323,7 @@ pub(crate) fn upload(
         frame_ubo,
         objects,
         shadows,
+        traced,
         shadow_maps,
         shadow_draws: input.shadow_draws.to_vec(),
     })

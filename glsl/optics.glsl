@@ -1,0 +1,182 @@
+// Reflection and refraction by ray casting (src/optics.rs), one bounce, as
+// src/reference/optics.rs and the analytic reference have them:
+//   colour = (1 - reflect - refract) lit + reflect R + refract T,
+// R and T the nearest other object's lit colour where the mirror or the
+// refracted ray (Snell in, through the solid, out; total internal
+// reflection reflects inside) meets it, seen along the ray, or the
+// environment. Every object is a built-in sphere or plane (a plane is a
+// thin sheet: a ray leaves it as it came).
+
+// The draw reflects or refracts (the rest compile this out).
+layout(constant_id = 42) const bool OPTICS = false;
+
+#define MAX_TRACED 64
+#define MAX_INTERNAL 8
+
+struct Traced {
+    mat4 eye_to_object;
+    vec4 ambient;  // w: the specular exponent
+    vec4 diffuse;  // w: shape (0 sphere, 1 plane)
+    vec4 specular; // w: 1 for the Phong specular model, 0 Blinn-Phong
+    vec4 emission; // w: 1 if shadows fall on it
+    uvec4 lights;  // x: first light, y: light count
+};
+
+layout(std140, set = 0, binding = 4) uniform TracedObjects {
+    vec4 environment; // rgb; w: the object count
+    Traced traced[MAX_TRACED];
+} world;
+
+// The nearest hit at t > t_min of the ray o + t d (object space) with a
+// shape, both sides: its t (or -1) and object-space normal.
+float shape_hit(bool plane, vec3 o, vec3 d, float t_min, out vec3 n) {
+    n = vec3(0.0, 1.0, 0.0);
+    if (plane) {
+        if (d.y == 0.0) {
+            return -1.0;
+        }
+        float t = -o.y / d.y;
+        vec3 q = o + t * d;
+        return (t > t_min && abs(q.x) <= 1.0 && abs(q.z) <= 1.0) ? t : -1.0;
+    }
+    float a = dot(d, d);
+    float t0 = -dot(o, d) / a;
+    vec3 closest = o + t0 * d;
+    float h2 = 1.0 - dot(closest, closest);
+    if (h2 < 0.0) {
+        return -1.0;
+    }
+    float h = sqrt(h2 / a);
+    float t = t0 - h > t_min ? t0 - h : t0 + h;
+    n = o + t * d;
+    return t > t_min ? t : -1.0;
+}
+
+// Object k's eye-space unit normal from its object-space normal: the
+// inverse transpose of model-view is the transpose of eye_to_object.
+vec3 traced_normal(int k, vec3 n_object) {
+    return safe_normalize(transpose(mat3(world.traced[k].eye_to_object)) * n_object);
+}
+
+// The formula at eye-space P (unit normal N) on object k, seen from the
+// unit direction V, with its shadows: light_sum with object k's material.
+vec3 lit_seen(int k, vec3 P, vec3 N, vec3 V) {
+    Traced o = world.traced[k];
+    vec3 color = o.emission.rgb + frame.global_ambient.rgb * o.ambient.rgb;
+    for (uint i = 0u; i < o.lights.y; ++i) {
+        int index = int(o.lights.x + i);
+        Light light = frame.lights[index];
+        vec3 L;
+        float att = 1.0;
+        float spot = 1.0;
+        if (light.position.w == 0.0) {
+            L = light.position.xyz;
+        } else {
+            vec3 to_light = light.position.xyz - P;
+            L = safe_normalize(to_light);
+            float d = length(to_light);
+            float denominator = light.attenuation.x + light.attenuation.y * d + light.attenuation.z * d * d;
+            att = denominator > 1.0 ? 1.0 / denominator : 1.0;
+            if (light.spot.w >= -1.0) {
+                float c = dot(-L, light.spot.xyz);
+                spot = c >= light.spot.w ? spec_pow(max(c, 0.0), light.attenuation.w) : 0.0;
+            }
+        }
+        float n_dot_l = dot(N, L);
+        vec3 term = light.ambient.rgb * o.ambient.rgb;
+        if (n_dot_l > 0.0) {
+            float s = o.specular.w > 0.5 ? dot(reflect(-L, N), V) : dot(N, safe_normalize(L + V));
+            vec3 direct = n_dot_l * light.diffuse.rgb * o.diffuse.rgb
+                + spec_pow(s, o.ambient.w) * light.specular.rgb * o.specular.rgb;
+            if (SHADOWS && o.emission.w > 0.5 && light_casts_shadows(index)) {
+                direct *= shadow_visibility(index, light.position, P, N, L, k);
+            }
+            term += direct;
+        }
+        color += (att * spot) * term;
+    }
+    return clamp(color, 0.0, 1.0);
+}
+
+// What the ray from eye-space `origin` along unit `dir` sees: the nearest
+// object but `skip`, lit there as seen along the ray, or the environment.
+vec3 seen(vec3 origin, vec3 dir, int skip) {
+    float t_min = 1e-5 * (1.0 + length(origin));
+    float best = 3.0e38;
+    int hit = -1;
+    vec3 hit_normal = vec3(0.0);
+    int count = int(world.environment.w);
+    for (int k = 0; k < count; ++k) {
+        if (k == skip) {
+            continue;
+        }
+        mat4 m = world.traced[k].eye_to_object;
+        vec3 n;
+        float t = shape_hit(world.traced[k].diffuse.w > 0.5, (m * vec4(origin, 1.0)).xyz, mat3(m) * dir, t_min, n);
+        if (t > 0.0 && t < best) {
+            best = t;
+            hit = k;
+            hit_normal = n;
+        }
+    }
+    if (hit < 0) {
+        return world.environment.rgb;
+    }
+    vec3 P = origin + best * dir;
+    return lit_seen(hit, P, traced_normal(hit, hit_normal), -dir);
+}
+
+// The refracted ray through object k (a sphere), entered at P (unit
+// normal N, outward) along unit I: what it sees once out, or black if
+// it stays trapped.
+vec3 through(int k, vec3 P, vec3 N, vec3 I, float ior) {
+    vec3 origin = P;
+    vec3 dir = I;
+    if (dot(N, I) < 0.0) {
+        dir = refract(I, N, 1.0 / ior);
+        if (dot(dir, dir) == 0.0) {
+            return vec3(0.0);
+        }
+        dir = normalize(dir);
+    }
+    mat4 m = world.traced[k].eye_to_object;
+    for (int bounce = 0; bounce <= MAX_INTERNAL; ++bounce) {
+        // The far root: where the ray leaves the sphere.
+        vec3 o = (m * vec4(origin, 1.0)).xyz;
+        vec3 d = mat3(m) * dir;
+        float a = dot(d, d);
+        float t0 = -dot(o, d) / a;
+        vec3 closest = o + t0 * d;
+        float t = t0 + sqrt(max(1.0 - dot(closest, closest), 0.0) / a);
+        vec3 q = origin + t * dir;
+        vec3 out_normal = traced_normal(k, o + t * d);
+        vec3 out_dir = refract(dir, -out_normal, ior);
+        if (dot(out_dir, out_dir) > 0.0) {
+            return seen(q, normalize(out_dir), k);
+        }
+        dir = normalize(reflect(dir, -out_normal));
+        origin = q;
+    }
+    return vec3(0.0);
+}
+
+// A fragment's colour with its material's reflect and refract shares:
+// `lit` its lit colour at eye-space P (unit normal N), I the unit ray from
+// the eye (or the view direction) to P.
+vec3 with_optics(vec3 lit, vec3 P, vec3 N, vec3 I) {
+    if (!OPTICS) {
+        return lit;
+    }
+    int k = int(draw.lights.z);
+    float r = draw.optics.x;
+    float t = draw.optics.y;
+    vec3 c = (1.0 - r - t) * lit;
+    if (r > 0.0) {
+        c += r * seen(P, normalize(reflect(I, N)), k);
+    }
+    if (t > 0.0) {
+        bool plane = world.traced[k].diffuse.w > 0.5;
+        c += t * (plane ? seen(P, I, k) : through(k, P, N, I, draw.optics.z));
+    }
+    return clamp(c, 0.0, 1.0);
+}
