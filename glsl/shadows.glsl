@@ -48,10 +48,81 @@ layout(std140, set = 0, binding = 2) uniform Shadows {
 
 layout(set = 0, binding = 3) uniform sampler2DArrayShadow shadow_maps;
 
+// Round spheres' ray tests compiled into the pipeline (src/shadows.rs
+// SpecRay): eye-space centre, radius, and object * 32 + 16 (if the light
+// is inside the sphere) + light, as
+// specialization constants 100 + 5k .. 104 + 5k, so that no test reads a
+// uniform; SPEC_RAYS of the 32 are live, the rest compile out.
+layout(constant_id = 43) const int SPEC_RAYS = 0;
+#define SPEC_RAY_CONSTANTS(k) layout(constant_id = 100 + 5 * k) const float SR_X##k = 0.0; layout(constant_id = 101 + 5 * k) const float SR_Y##k = 0.0; layout(constant_id = 102 + 5 * k) const float SR_Z##k = 0.0; layout(constant_id = 103 + 5 * k) const float SR_R##k = 0.0; layout(constant_id = 104 + 5 * k) const int SR_ID##k = 0;
+SPEC_RAY_CONSTANTS(0)
+SPEC_RAY_CONSTANTS(1)
+SPEC_RAY_CONSTANTS(2)
+SPEC_RAY_CONSTANTS(3)
+SPEC_RAY_CONSTANTS(4)
+SPEC_RAY_CONSTANTS(5)
+SPEC_RAY_CONSTANTS(6)
+SPEC_RAY_CONSTANTS(7)
+SPEC_RAY_CONSTANTS(8)
+SPEC_RAY_CONSTANTS(9)
+SPEC_RAY_CONSTANTS(10)
+SPEC_RAY_CONSTANTS(11)
+SPEC_RAY_CONSTANTS(12)
+SPEC_RAY_CONSTANTS(13)
+SPEC_RAY_CONSTANTS(14)
+SPEC_RAY_CONSTANTS(15)
+SPEC_RAY_CONSTANTS(16)
+SPEC_RAY_CONSTANTS(17)
+SPEC_RAY_CONSTANTS(18)
+SPEC_RAY_CONSTANTS(19)
+SPEC_RAY_CONSTANTS(20)
+SPEC_RAY_CONSTANTS(21)
+SPEC_RAY_CONSTANTS(22)
+SPEC_RAY_CONSTANTS(23)
+SPEC_RAY_CONSTANTS(24)
+SPEC_RAY_CONSTANTS(25)
+SPEC_RAY_CONSTANTS(26)
+SPEC_RAY_CONSTANTS(27)
+SPEC_RAY_CONSTANTS(28)
+SPEC_RAY_CONSTANTS(29)
+SPEC_RAY_CONSTANTS(30)
+SPEC_RAY_CONSTANTS(31)
+#undef SPEC_RAY_CONSTANTS
+
+// Whether the segment P + t D, 0 <= t <= t_max (inv_a = 1 / D.D), meets
+// the ball of centre c and radius r: the same as meeting its surface
+// when the light is outside the ball (src/shadows.rs compiles the exact
+// test below for a light inside), at about half the cost.
+bool ball_blocks(vec3 c, float r, vec3 P, vec3 D, float inv_a, float t_max) {
+    vec3 v = c - P;
+    float t = clamp(dot(v, D) * inv_a, 0.0, t_max);
+    vec3 d = v - t * D;
+    return dot(d, d) < r * r;
+}
+
+// Whether the segment P + t D, t_min < t < t_max (inv_a = 1 / D.D), meets
+// the sphere of centre c and radius r at its surface.
+bool sphere_blocks(vec3 c, float r, vec3 P, vec3 D, float inv_a, float t_min, float t_max) {
+    vec3 v = c - P;
+    float t0 = dot(v, D) * inv_a;
+    vec3 q = v - t0 * D;
+    float h2 = (r * r - dot(q, q)) * inv_a;
+    float h = sqrt(max(h2, 0.0));
+    // Without short-circuits, which would branch: lavapipe runs every
+    // branch anyway, and pays for the masks.
+    bvec2 near_root = bvec2(t0 - h > t_min, t0 - h < t_max);
+    bvec2 far_root = bvec2(t0 + h > t_min, t0 + h < t_max);
+    return all(bvec2(h2 >= 0.0, any(bvec2(all(near_root), all(far_root)))));
+}
+
 // Whether light `index` casts shadows (by map or by ray).
 bool light_casts_shadows(int index) {
     ivec4 ll = shadows.light_layers[index];
-    return ll.y > 0 || ll.w > 0;
+    bool spec = false;
+#define SPEC_LIGHT(k) spec = spec || (SPEC_RAYS > k && (SR_ID##k & 15) == index);
+    SPEC_LIGHT(0) SPEC_LIGHT(1) SPEC_LIGHT(2) SPEC_LIGHT(3) SPEC_LIGHT(4) SPEC_LIGHT(5) SPEC_LIGHT(6) SPEC_LIGHT(7) SPEC_LIGHT(8) SPEC_LIGHT(9) SPEC_LIGHT(10) SPEC_LIGHT(11) SPEC_LIGHT(12) SPEC_LIGHT(13) SPEC_LIGHT(14) SPEC_LIGHT(15) SPEC_LIGHT(16) SPEC_LIGHT(17) SPEC_LIGHT(18) SPEC_LIGHT(19) SPEC_LIGHT(20) SPEC_LIGHT(21) SPEC_LIGHT(22) SPEC_LIGHT(23) SPEC_LIGHT(24) SPEC_LIGHT(25) SPEC_LIGHT(26) SPEC_LIGHT(27) SPEC_LIGHT(28) SPEC_LIGHT(29) SPEC_LIGHT(30) SPEC_LIGHT(31)
+#undef SPEC_LIGHT
+    return spec || ll.y > 0 || ll.w > 0;
 }
 
 // Whether the exact shape (0 sphere, 1 plane, 2 cube; object space) is met
@@ -130,6 +201,54 @@ bool ray_blocked(int index, vec4 light_position, vec3 P, int self_object) {
     vec3 D = directional ? normalize(light_position.xyz) : light_position.xyz - P;
     float len = length(D);
     float t_min = 1e-5 * (1.0 + length(P)) / max(len, 1e-30);
+    float t_max = directional ? 3.0e38 : 1.0;
+    float inv_a = 1.0 / max(len * len, 1e-30);
+    int blocked = 0;
+#define SPEC_TEST(k) \
+    if (SPEC_RAYS > k) { \
+        bool hit = (SR_ID##k & 16) != 0 \
+            ? sphere_blocks(vec3(SR_X##k, SR_Y##k, SR_Z##k), SR_R##k, P, D, inv_a, t_min, t_max) \
+            : ball_blocks(vec3(SR_X##k, SR_Y##k, SR_Z##k), SR_R##k, P, D, inv_a, t_max); \
+        blocked |= int((SR_ID##k & 15) == index) & int((SR_ID##k >> 5) != self_object) & int(hit); \
+    }
+    SPEC_TEST(0)
+    SPEC_TEST(1)
+    SPEC_TEST(2)
+    SPEC_TEST(3)
+    SPEC_TEST(4)
+    SPEC_TEST(5)
+    SPEC_TEST(6)
+    SPEC_TEST(7)
+    SPEC_TEST(8)
+    SPEC_TEST(9)
+    SPEC_TEST(10)
+    SPEC_TEST(11)
+    SPEC_TEST(12)
+    SPEC_TEST(13)
+    SPEC_TEST(14)
+    SPEC_TEST(15)
+    SPEC_TEST(16)
+    SPEC_TEST(17)
+    SPEC_TEST(18)
+    SPEC_TEST(19)
+    SPEC_TEST(20)
+    SPEC_TEST(21)
+    SPEC_TEST(22)
+    SPEC_TEST(23)
+    SPEC_TEST(24)
+    SPEC_TEST(25)
+    SPEC_TEST(26)
+    SPEC_TEST(27)
+    SPEC_TEST(28)
+    SPEC_TEST(29)
+    SPEC_TEST(30)
+    SPEC_TEST(31)
+#undef SPEC_TEST
+    if (blocked != 0 || SHADOW_SHAPES == 0) {
+        // (Without tests from the uniforms the loop is compiled out: lavapipe
+        // would run its body once even for no iterations.)
+        return blocked != 0;
+    }
     for (int i = ll.z; i < ll.z + ll.w; ++i) {
         if (ray_test_blocks(i, directional, P, D, len, t_min, self_object)) {
             return true;
@@ -143,7 +262,8 @@ bool ray_blocked(int index, vec4 light_position, vec3 P, int self_object) {
 // vector towards the light there, on object `self_object`.
 float shadow_visibility(int index, vec4 light_position, vec3 P, vec3 N, vec3 L, int self_object) {
     ivec4 ll = shadows.light_layers[index];
-    if (SHADOW_SHAPES != 0 && ll.w > 0 && ray_blocked(index, light_position, P, self_object)) {
+    if ((SPEC_RAYS > 0 || (SHADOW_SHAPES != 0 && ll.w > 0))
+        && ray_blocked(index, light_position, P, self_object)) {
         return 0.0;
     }
     if (!SHADOW_MAPS || ll.y == 0) {

@@ -64,6 +64,9 @@ pub struct Options {
     pub dither: bool,
     /// Samples a pixel (multisampled anti-aliasing): 4 by default.
     pub samples: u32,
+    /// Each sphere rests over a floor and the light casts shadows, seen
+    /// from above and in front (`gallery --shadows`).
+    pub shadows: bool,
 }
 
 impl Default for Options {
@@ -84,6 +87,7 @@ impl Default for Options {
             format: OutputFormat::Rgba8,
             dither: false,
             samples: 4,
+            shadows: false,
         }
     }
 }
@@ -202,13 +206,25 @@ pub fn cell_scene_text(o: &Options, m: &Material, v: &Variant, size: u32) -> Str
             toml_vec(-p)
         ),
     };
+    // With shadows: seen from above and in front, over a grey floor just
+    // below the sphere, the light casting shadows.
+    let (camera, shadow, floor) = if o.shadows {
+        (
+            "eye = [0.0, 2.0, 4.0]\ntarget = [0.0, -0.2, 0.0]\nprojection = \"orthographic\"\nheight = 3.3",
+            "shadow = true\n",
+            "[[object]]\nmesh = \"plane\"\nscale = [3.0, 1.0, 3.0]\ntranslate = [0.0, -1.0, 0.0]\n\
+             material = { ambient = [0.3, 0.3, 0.3], diffuse = [0.6, 0.6, 0.6] }\n",
+        )
+    } else {
+        ("projection = \"orthographic\"\nheight = 2.4", "", "")
+    };
     format!(
         "[output]\nwidth = {size}\nheight = {size}\nbackground = {bg}\nformat = \"{format}\"\ndither = {dither}\nsamples = {samples}\n\
-         [camera]\nprojection = \"orthographic\"\nheight = 2.4\n\
+         [camera]\n{camera}\n\
          [lighting]\nshading = \"{shading}\"\nmodel = \"{model}\"\n\
-         [[light]]\n{light}\n\
+         [[light]]\n{light}\n{shadow}\
          [[object]]\nsegments = {segments}\n\
-         material = {{ ambient = {a}, diffuse = {d}, specular = {s}, emission = {e}, shininess = {n:?} }}\n",
+         material = {{ ambient = {a}, diffuse = {d}, specular = {s}, emission = {e}, shininess = {n:?} }}\n{floor}",
         bg = toml_vec(o.background),
         format = v.format.name(),
         dither = o.dither,
@@ -352,10 +368,13 @@ pub fn gallery_scene(o: &Options, layout: &Layout) -> Result<Scene> {
                 s.lights.len() - 1
             }
         };
-        let mut object = single.objects.remove(0);
-        object.viewport = Some(cell.viewport);
-        object.lights = Some(index..index + 1);
-        s.objects.push(object);
+        // The sphere (and with shadows its floor): every cell's objects lie
+        // in the one world, each drawn in its cell's viewport only.
+        for mut object in single.objects.drain(..) {
+            object.viewport = Some(cell.viewport);
+            object.lights = Some(index..index + 1);
+            s.objects.push(object);
+        }
     }
     let mut scene = scene.expect("at least one cell");
     if o.compare == Some(Axis::Depth) {

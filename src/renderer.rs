@@ -425,20 +425,13 @@ impl Renderer {
         let mut shadow_draws = Vec::new();
         let by_rays = crate::shadows::by_rays(scene);
         let shadowed = shadows.any();
+        let spec_ray_values = crate::shadows::spec_values(&shadows, &scene.camera.view());
         for (index, (object, mesh)) in scene.objects.iter().zip(meshes).enumerate() {
             // Counted, not measured: without `geometry` nothing is laid out.
             let (first_index, base_vertex) = (index_base, vertex_base);
             vertex_base += mesh.positions.len() as i32;
             if geometry {
-                vertices.extend(
-                    mesh.positions
-                        .iter()
-                        .zip(&mesh.normals)
-                        .map(|(p, n)| Vertex {
-                            position: p.as_vec3().to_array(),
-                            normal: n.as_vec3().to_array(),
-                        }),
-                );
+                vertices.extend(vertices_of(mesh));
             }
             let transforms = scene.transforms(object);
             let viewport = object.viewport_in(width, height);
@@ -507,6 +500,8 @@ impl Renderer {
                         == crate::scene::schema::ShadowFilter::Pcf,
                     shadow_maps: !shadows.layers.is_empty(),
                     optics: object.material.reflect > 0.0 || object.material.refract > 0.0,
+                    spec_rays: shadows.spec.len() as u32,
+                    spec_ray_values,
                     shadow_shapes: crate::shadows::shape_bits(&shadows),
                 },
                 first_index,
@@ -594,16 +589,7 @@ fn ray_cast_casters(
         return Vec::new();
     }
     let sphere = crate::mesh::shadow_sphere();
-    vertices.extend(
-        sphere
-            .positions
-            .iter()
-            .zip(&sphere.normals)
-            .map(|(p, n)| Vertex {
-                position: p.as_vec3().to_array(),
-                normal: n.as_vec3().to_array(),
-            }),
-    );
+    vertices.extend(vertices_of(&sphere));
     indices.extend_from_slice(&sphere.indices);
     casters
         .into_iter()
@@ -641,6 +627,17 @@ fn mapped_caster(
         object: index as u32,
         layers: crate::shadows::layers_seeing(plan, centre, radius),
     })
+}
+
+/// A mesh's vertices as the GPU takes them.
+fn vertices_of(mesh: &Mesh) -> impl Iterator<Item = Vertex> + '_ {
+    mesh.positions
+        .iter()
+        .zip(&mesh.normals)
+        .map(|(p, n)| Vertex {
+            position: p.as_vec3().to_array(),
+            normal: n.as_vec3().to_array(),
+        })
 }
 
 /// A sphere holding an object's mesh in world space (the centre of its

@@ -58,17 +58,95 @@ pub fn ray_tests(scene: &Scene) -> usize {
 /// cheaper (`examples/shadow-bench.toml`, README "Shadows").
 pub const AUTO_RAY_TESTS: usize = 8;
 
+/// Most round spheres' ray tests compiled into a pipeline as
+/// specialization constants (`glsl/shadows.glsl` SPEC_RAYS), and their
+/// constants (centre, radius, object * 32 + 16 if the light is inside +
+/// light, each).
+pub const MAX_SPEC_RAYS: usize = 32;
+pub const SPEC_RAY_VALUES: usize = 5 * MAX_SPEC_RAYS;
+
+/// A round sphere's ray test, compiled into the pipeline: no uniform read,
+/// about 1 ms a test on a 1024 x 1024 frame on lavapipe (against 11 ms
+/// read from uniforms). Only for a scene prepared for one camera: the
+/// constants are in eye space.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpecRay {
+    pub light: usize,
+    pub object: usize,
+    /// World space.
+    pub centre: DVec3,
+    pub radius: f64,
+    /// The light is inside the sphere (or on it): the exact test is
+    /// compiled, not the cheaper ball test.
+    pub light_inside: bool,
+}
+
+/// The centre and radius of a sphere object scaled alike on every axis
+/// (the linear part a multiple of a rotation).
+fn round_sphere(o: &Object) -> Option<(DVec3, f64)> {
+    if o.shadow_shape() != Some(Shape::Sphere) {
+        return None;
+    }
+    let m = glam::DMat3::from_mat4(o.transform);
+    let gram = m.transpose() * m;
+    let s2 = gram.x_axis.x;
+    let round = (0..3).all(|i| {
+        (0..3).all(|j| {
+            let expected = if i == j { s2 } else { 0.0 };
+            (gram.col(i)[j] - expected).abs() <= 1e-12 * s2
+        })
+    });
+    (round && s2 > 0.0).then(|| (o.transform.transform_point3(DVec3::ZERO), s2.sqrt()))
+}
+
+/// (compiled in, read from uniforms): how the ray tests of a scene whose
+/// every castable caster is ray-cast would split. Compiled-in tests need a
+/// scene prepared for one camera (`Lighting::constant_lights`).
+fn test_split(scene: &Scene) -> (usize, usize) {
+    let lights = scene.lights.iter().filter(|l| l.shadow).count();
+    let round = if scene.lighting.constant_lights {
+        scene
+            .objects
+            .iter()
+            .filter(|o| o.cast_shadows && round_sphere(o).is_some())
+            .count()
+    } else {
+        0
+    };
+    let spec = (lights * round).min(MAX_SPEC_RAYS);
+    (spec, ray_tests(scene) - spec)
+}
+
 /// Per object: whether its shadow is ray-cast (rather than drawn into maps).
-/// `auto` ray-casts every caster it can unless that makes more than
-/// `AUTO_RAY_TESTS` tests, when all are mapped.
+/// `auto` ray-casts every caster it can unless more than `AUTO_RAY_TESTS`
+/// tests would read their shapes from uniforms (round spheres, up to
+/// `MAX_SPEC_RAYS`, are compiled in), when all are mapped.
 pub fn by_rays(scene: &Scene) -> Vec<bool> {
     let all = || scene.objects.iter().map(Object::casts_by_ray).collect();
     match scene.lighting.shadow_method {
         ShadowMethod::Map => vec![false; scene.objects.len()],
         ShadowMethod::RayCast => all(),
-        ShadowMethod::Auto if ray_tests(scene) <= AUTO_RAY_TESTS => all(),
+        ShadowMethod::Auto if test_split(scene).1 <= AUTO_RAY_TESTS => all(),
         ShadowMethod::Auto => vec![false; scene.objects.len()],
     }
+}
+
+/// The plan's compiled-in tests as `PipelineKey::spec_ray_values`, for the
+/// camera's `view`.
+pub fn spec_values(plan: &Plan, view: &DMat4) -> [u32; SPEC_RAY_VALUES] {
+    let mut values = [0u32; SPEC_RAY_VALUES];
+    for (k, r) in plan.spec.iter().enumerate() {
+        let c = view.transform_point3(r.centre);
+        let id = (r.object * 32 + usize::from(r.light_inside) * 16 + r.light) as i32;
+        values[5 * k..5 * k + 5].copy_from_slice(&[
+            (c.x as f32).to_bits(),
+            (c.y as f32).to_bits(),
+            (c.z as f32).to_bits(),
+            (r.radius as f32).to_bits(),
+            id as u32,
+        ]);
+    }
+    values
 }
 
 /// The shapes (a bit each, `Shape as u32`) the plan's ray tests meet.
@@ -133,12 +211,14 @@ pub struct Plan {
     pub rays: Vec<RayTest>,
     /// Per scene light: its first test in `rays` and its test count.
     pub light_rays: Vec<(u32, u32)>,
+    /// The round spheres' tests compiled into the pipelines.
+    pub spec: Vec<SpecRay>,
 }
 
 impl Plan {
     /// Whether some light casts a shadow, by map or by ray.
     pub fn any(&self) -> bool {
-        !self.layers.is_empty() || !self.rays.is_empty()
+        !self.layers.is_empty() || !self.rays.is_empty() || !self.spec.is_empty()
     }
 }
 
@@ -181,15 +261,27 @@ pub fn plan(scene: &Scene, meshes: &[Mesh]) -> Plan {
     for (index, light) in scene.lights.iter().enumerate() {
         let first = plan.rays.len() as u32;
         if light.shadow {
-            plan.rays.extend(
-                scene
-                    .objects
-                    .iter()
-                    .enumerate()
-                    .filter(|(i, _)| by_rays[*i])
-                    .filter(|(i, _)| may_shadow(scene, meshes, *i, &light.kind))
-                    .filter_map(|(i, o)| ray_test(i, o, &light.kind)),
-            );
+            for (i, o) in scene.objects.iter().enumerate() {
+                if !by_rays[i] || !may_shadow(scene, meshes, i, &light.kind) {
+                    continue;
+                }
+                let compiled = scene.lighting.constant_lights && plan.spec.len() < MAX_SPEC_RAYS;
+                match round_sphere(o).filter(|_| compiled) {
+                    Some((centre, radius)) => plan.spec.push(SpecRay {
+                        light: index,
+                        object: i,
+                        centre,
+                        radius,
+                        light_inside: match light.kind {
+                            LightKind::Directional { .. } => false,
+                            LightKind::Point { position } | LightKind::Spot { position, .. } => {
+                                position.distance(centre) <= radius * (1.0 + 1e-6)
+                            }
+                        },
+                    }),
+                    None => plan.rays.extend(ray_test(i, o, &light.kind)),
+                }
+            }
         }
         plan.light_rays
             .push((first, plan.rays.len() as u32 - first));

@@ -467,3 +467,47 @@ fn comparisons_keep_the_material_grid() {
         );
     }
 }
+
+#[test]
+fn shadows_put_each_sphere_over_a_floor_with_its_exact_shadow() {
+    let Some(mut r) = common::renderer() else {
+        return;
+    };
+    let options = Options {
+        shadows: true,
+        samples: 1,
+        width: 384,
+        labels: false,
+        ..Options::default()
+    };
+    let layout = gallery::layout(&options).unwrap();
+    let scene = gallery::gallery_scene(&options, &layout).unwrap();
+    assert_eq!(scene.objects.len(), 48, "a sphere and a floor a cell");
+    let gpu = r
+        .render_with_depth(&scene, &mesh::build_all(&scene).unwrap())
+        .unwrap();
+    // The exact spheres and floors, with exact shadow rays.
+    let exact = shadelab::reference::analytic::render(&scene).unwrap();
+    let mut unlit = scene.clone();
+    unlit.lights[0].shadow = false;
+    let without = shadelab::reference::analytic::render(&unlit).unwrap();
+    let (mut covered, mut agree, mut shadowed) = (0, 0, 0);
+    for i in 0..exact.object.len() {
+        if exact.object[i] < 0 {
+            continue;
+        }
+        covered += 1;
+        let px = |img: &[u8]| [img[4 * i], img[4 * i + 1], img[4 * i + 2]];
+        let (a, b) = (px(&exact.image.rgba), px(&gpu.rgba));
+        agree += usize::from((0..3).all(|c| a[c].abs_diff(b[c]) <= 2));
+        shadowed += usize::from(a != px(&without.image.rgba));
+    }
+    eprintln!("{agree} of {covered} covered pixels agree to 2/255, {shadowed} in shadow");
+    // Off by more only at the tessellated spheres' silhouettes.
+    assert!(agree * 100 >= covered * 97, "{agree} of {covered} agree");
+    assert!(
+        shadowed > 24 * 50,
+        "every cell shows a shadow: {shadowed} pixels"
+    );
+    assert!(r.finish().is_empty());
+}

@@ -497,3 +497,79 @@ fn stability_case(r: &mut common::Checked, name: &str, text: &str) {
         );
     }
 }
+
+/// The ray tests read from uniforms (shapes other than round spheres): an
+/// ellipsoid and a square plane floating over the floor, ray-cast, against
+/// the analytic reference's exact shadows: every pixel off the 1.5-px band
+/// agrees to 2/255, and all but 0.5% of the band.
+#[test]
+fn ellipsoids_and_planes_cast_exact_ray_cast_shadows() {
+    let Some(mut r) = common::renderer() else {
+        return;
+    };
+    let size = 128;
+    for light in [
+        "type = \"point\"\nposition = [1.5, 5, 1]",
+        "type = \"directional\"\nto_light = [0.3, 1, -0.2]",
+    ] {
+        let text = |shadow: bool| {
+            format!(
+                "[output]\nwidth = {size}\nheight = {size}\n[lighting]\nshadow_method = \"ray-cast\"\n\
+                 [camera]\neye = [0, 6, 8]\ntarget = [0, 0, 0]\n\
+                 [[light]]\n{light}\nshadow = {shadow}\n\
+                 [[object]]\nmesh = \"plane\"\nscale = [4, 1, 4]\n\
+                 [[object]]\nsurface = \"ray-cast\"\nscale = [1.2, 0.6, 0.8]\nrotate = [0, 30, 20]\ntranslate = [-1, 1, 0]\n\
+                 [[object]]\nmesh = \"plane\"\nscale = [0.7, 1, 0.5]\nrotate = [20, 0, 10]\ntranslate = [1.5, 1.8, 0.5]\n"
+            )
+        };
+        let scene = common::parse("ellipsoid.toml", &text(true));
+        let exact = analytic::render(&scene).unwrap();
+        let unshadowed = analytic::render(&common::parse("lit.toml", &text(false))).unwrap();
+        let gpu = r.render_scene(&scene);
+        let n = size as usize;
+        let px = |img: &[u8], i: usize| [img[4 * i], img[4 * i + 1], img[4 * i + 2]];
+        let shadowed: Vec<bool> = (0..n * n)
+            .map(|i| px(&exact.image.rgba, i) != px(&unshadowed.image.rgba, i))
+            .collect();
+        let band = |i: usize| {
+            let (x, y) = ((i % n) as i64, (i / n) as i64);
+            (-1..=1).any(|dy| {
+                (-1..=1).any(|dx| {
+                    let (u, v) = (x + dx, y + dy);
+                    u >= 0
+                        && v >= 0
+                        && u < n as i64
+                        && v < n as i64
+                        && shadowed[v as usize * n + u as usize] != shadowed[i]
+                })
+            })
+        };
+        let (mut off, mut off_agree, mut on, mut on_agree) = (0, 0, 0, 0);
+        for i in 0..n * n {
+            if exact.object[i] < 0 {
+                continue;
+            }
+            let (a, b) = (px(&exact.image.rgba, i), px(&gpu.rgba, i));
+            let ok = usize::from((0..3).all(|c| a[c].abs_diff(b[c]) <= 2));
+            if band(i) {
+                on += 1;
+                on_agree += ok;
+            } else {
+                off += 1;
+                off_agree += ok;
+            }
+        }
+        let dark = shadowed.iter().filter(|s| **s).count();
+        eprintln!(
+            "{}: {off_agree}/{off} agree, {on_agree}/{on} in the band, {dark} shadowed",
+            light.replace('\n', " ")
+        );
+        assert!(dark > 200, "{light}: both cast a shadow");
+        assert_eq!(off_agree, off, "{light}: exact off the band");
+        assert!(
+            on_agree * 200 >= on * 199,
+            "{light}: {on_agree} of {on} in the band"
+        );
+    }
+    assert!(r.finish().is_empty());
+}

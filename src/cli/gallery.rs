@@ -58,6 +58,9 @@ pub struct Args {
     /// Samples a pixel for anti-aliasing (multisampling): 1, 2, 4 or 8.
     #[arg(long, default_value_t = 4, value_parser = super::parse_samples)]
     samples: u32,
+    /// Each sphere over a floor, with its shadow (seen from above and in front).
+    #[arg(long)]
+    shadows: bool,
     /// Also write one PNG per cell into this folder.
     #[arg(long, value_name = "DIR")]
     each: Option<PathBuf>,
@@ -108,6 +111,7 @@ impl Args {
             format: self.format.unwrap_or(OutputFormat::Rgba8),
             dither: self.dither,
             samples: self.samples,
+            shadows: self.shadows,
             ..gallery::Options::default()
         };
         if let Some(c) = self.cell {

@@ -61,6 +61,10 @@ pub struct PipelineKey {
     pub shadow_shapes: u32,
     /// The draw reflects or refracts: it traces rays (`glsl/optics.glsl`).
     pub optics: bool,
+    /// Round spheres' shadow-ray tests compiled in (`glsl/shadows.glsl`
+    /// SPEC_RAYS): how many, and their constants 100.. in order.
+    pub spec_rays: u32,
+    pub spec_ray_values: [u32; crate::shadows::SPEC_RAY_VALUES],
 }
 
 /// A light compiled into a pipeline: its values (as f32 bits, so the key
@@ -295,7 +299,8 @@ impl Vertex {
 /// The specialization constants of the mesh shaders, in `constant_id`
 /// order, 4 bytes each (booleans as VkBool32): ids 0-2, 8-11 and 14-37 are
 /// `glsl/lighting.glsl`'s, 3-7 `glsl/output.glsl`'s, 12-13 `glsl/objects.glsl`'s,
-/// 38-41 `glsl/shadows.glsl`'s, 42 `glsl/optics.glsl`'s.
+/// 38-41 and 43 `glsl/shadows.glsl`'s, 42 `glsl/optics.glsl`'s; then
+/// ids 100.. the round spheres' shadow-ray tests (`PipelineKey::spec_ray_values`).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct SpecConstants {
@@ -324,11 +329,12 @@ pub struct SpecConstants {
     pub shadow_maps: u32,
     pub shadow_shapes: u32,
     pub optics: u32,
+    pub spec_rays: u32,
 }
 
 impl SpecConstants {
     /// (constant_id, the GLSL constant's name and type, offset) of each field.
-    pub const FIELDS: [(u32, &'static str, &'static str, usize); 43] = {
+    pub const FIELDS: [(u32, &'static str, &'static str, usize); 44] = {
         use std::mem::offset_of;
         [
             (0, "LIGHT_COUNT", "int", offset_of!(Self, light_count)),
@@ -384,6 +390,7 @@ impl SpecConstants {
             (40, "SHADOW_MAPS", "bool", offset_of!(Self, shadow_maps)),
             (41, "SHADOW_SHAPES", "int", offset_of!(Self, shadow_shapes)),
             (42, "OPTICS", "bool", offset_of!(Self, optics)),
+            (43, "SPEC_RAYS", "int", offset_of!(Self, spec_rays)),
         ]
     };
 
@@ -414,10 +421,11 @@ impl SpecConstants {
             shadow_maps: key.shadow_maps.into(),
             shadow_shapes: key.shadow_shapes,
             optics: key.optics.into(),
+            spec_rays: key.spec_rays,
         }
     }
 
-    fn map_entries() -> [vk::SpecializationMapEntry; 43] {
+    fn map_entries() -> [vk::SpecializationMapEntry; 44] {
         Self::FIELDS.map(|(constant_id, _, _, offset)| vk::SpecializationMapEntry {
             constant_id,
             offset: offset as u32,
@@ -455,10 +463,20 @@ pub fn graphics_pipeline(
     let frag = ShaderModule::new(device, frag_spv)?;
 
     let constants = SpecConstants::of(key);
-    let entries = SpecConstants::map_entries();
+    let mut entries = SpecConstants::map_entries().to_vec();
+    let base = std::mem::size_of::<SpecConstants>();
+    entries.extend(
+        (0..key.spec_ray_values.len()).map(|j| vk::SpecializationMapEntry {
+            constant_id: 100 + j as u32,
+            offset: (base + 4 * j) as u32,
+            size: 4,
+        }),
+    );
+    let mut data = bytemuck::bytes_of(&constants).to_vec();
+    data.extend_from_slice(bytemuck::cast_slice(&key.spec_ray_values));
     let spec = vk::SpecializationInfo::default()
         .map_entries(&entries)
-        .data(bytemuck::bytes_of(&constants));
+        .data(&data);
     let stages = [
         vk::PipelineShaderStageCreateInfo::default()
             .stage(vk::ShaderStageFlags::VERTEX)
@@ -723,6 +741,6 @@ mod tests {
                 "constant {id} is 4 bytes after the one before"
             );
         }
-        assert_eq!(std::mem::size_of::<SpecConstants>(), 43 * 4);
+        assert_eq!(std::mem::size_of::<SpecConstants>(), 44 * 4);
     }
 }
