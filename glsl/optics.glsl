@@ -19,13 +19,33 @@ struct Traced {
     vec4 diffuse;  // w: shape (0 sphere, 1 plane)
     vec4 specular; // w: 1 for the Phong specular model, 0 Blinn-Phong
     vec4 emission; // w: 1 if shadows fall on it
-    uvec4 lights;  // x: first light, y: light count
+    uvec4 lights;  // x: first light, y: light count, z: its viewport's group
 };
 
 layout(std140, set = 0, binding = 4) uniform TracedObjects {
-    vec4 environment; // rgb; w: the object count
+    vec4 environment;    // rgb; w: the object count
+    uvec4 environment_image; // width, height, 1 if there is one
     Traced traced[MAX_TRACED];
 } world;
+
+// The environment image (src/scene/mod.rs EnvironmentImage), read texel by texel.
+layout(set = 0, binding = 5) uniform sampler2D environment_map;
+
+// What a ray along eye-space unit `d` sees when it meets nothing: the
+// environment image's texel in that world direction (nearest), or the
+// environment colour.
+vec3 environment_seen(vec3 d) {
+    uvec4 image = world.environment_image;
+    if (image.z == 0u) {
+        return world.environment.rgb;
+    }
+    vec3 w = normalize(mat3(shadows.eye_to_world) * d);
+    float u = 0.5 + atan(w.x, -w.z) / 6.28318530718;
+    float v = acos(clamp(w.y, -1.0, 1.0)) / 3.14159265359;
+    uint x = min(uint(max(floor(u * float(image.x)), 0.0)), image.x - 1u);
+    uint y = min(uint(max(floor(v * float(image.y)), 0.0)), image.y - 1u);
+    return texelFetch(environment_map, ivec2(x, y), 0).rgb;
+}
 
 // The nearest hit at t > t_min of the ray o + t d (object space) with a
 // shape, both sides: its t (or -1) and object-space normal.
@@ -99,15 +119,17 @@ vec3 lit_seen(int k, vec3 P, vec3 N, vec3 V) {
 }
 
 // What the ray from eye-space `origin` along unit `dir` sees: the nearest
-// object but `skip`, lit there as seen along the ray, or the environment.
+// object but `skip` drawn in `skip`'s viewport, lit there as seen along
+// the ray, or the environment.
 vec3 seen(vec3 origin, vec3 dir, int skip) {
+    uint group = world.traced[skip].lights.z;
     float t_min = 1e-5 * (1.0 + length(origin));
     float best = 3.0e38;
     int hit = -1;
     vec3 hit_normal = vec3(0.0);
     int count = int(world.environment.w);
     for (int k = 0; k < count; ++k) {
-        if (k == skip) {
+        if (k == skip || world.traced[k].lights.z != group) {
             continue;
         }
         mat4 m = world.traced[k].eye_to_object;
@@ -120,7 +142,7 @@ vec3 seen(vec3 origin, vec3 dir, int skip) {
         }
     }
     if (hit < 0) {
-        return world.environment.rgb;
+        return environment_seen(dir);
     }
     vec3 P = origin + best * dir;
     return lit_seen(hit, P, traced_normal(hit, hit_normal), -dir);

@@ -67,6 +67,9 @@ pub struct Options {
     /// Each sphere rests over a floor and the light casts shadows, seen
     /// from above and in front (`gallery --shadows`).
     pub shadows: bool,
+    /// `gallery --environment`: every material reflects this environment,
+    /// by the mean of its specular colour (as MTL's `illum 3` maps).
+    pub environment: Option<std::sync::Arc<crate::scene::EnvironmentImage>>,
 }
 
 impl Default for Options {
@@ -88,6 +91,7 @@ impl Default for Options {
             dither: false,
             samples: 4,
             shadows: false,
+            environment: None,
         }
     }
 }
@@ -188,10 +192,18 @@ fn toml_vec(v: DVec3) -> String {
 pub fn cell_scene(o: &Options, m: &Material, v: &Variant, size: u32) -> Result<Scene> {
     // The cell's values come from the options and the materials (checked
     // where they are read), so an error here names the options.
-    Scene::parse(
+    let mut scene = Scene::parse(
         Path::new("gallery options (--light-position, --light)"),
         &cell_scene_text(o, m, v, size),
-    )
+    )?;
+    scene.environment_image = o.environment.clone();
+    Ok(scene)
+}
+
+/// The share of the environment a material reflects in
+/// `gallery --environment`: the mean of its specular colour.
+pub fn gallery_reflect(m: &Material) -> f64 {
+    (m.specular.x + m.specular.y + m.specular.z) / 3.0
 }
 
 /// `cell_scene` as scene-file text.
@@ -224,7 +236,7 @@ pub fn cell_scene_text(o: &Options, m: &Material, v: &Variant, size: u32) -> Str
          [lighting]\nshading = \"{shading}\"\nmodel = \"{model}\"\n\
          [[light]]\n{light}\n{shadow}\
          [[object]]\nsegments = {segments}\n\
-         material = {{ ambient = {a}, diffuse = {d}, specular = {s}, emission = {e}, shininess = {n:?} }}\n{floor}",
+         material = {{ ambient = {a}, diffuse = {d}, specular = {s}, emission = {e}, shininess = {n:?}, reflect = {r:?}, refract = {t:?}, ior = {i:?} }}\n{floor}",
         bg = toml_vec(o.background),
         format = v.format.name(),
         dither = o.dither,
@@ -237,6 +249,13 @@ pub fn cell_scene_text(o: &Options, m: &Material, v: &Variant, size: u32) -> Str
         s = toml_vec(m.specular),
         e = toml_vec(m.emission),
         n = m.shininess,
+        r = if o.environment.is_some() {
+            gallery_reflect(m).clamp(0.0, 1.0 - m.refract)
+        } else {
+            m.reflect
+        },
+        t = m.refract,
+        i = m.ior,
     )
 }
 

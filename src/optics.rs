@@ -16,9 +16,9 @@ use crate::scene::{MeshSource, Scene, SpecularModel};
 /// Most objects the `Traced` uniforms of `glsl/optics.glsl` hold.
 pub const MAX_TRACED: usize = 64;
 
-/// Bytes of the `Traced` uniforms: the environment, then `MAX_TRACED`
-/// objects of 144 bytes.
-pub const GPU_BYTES: usize = 16 + 144 * MAX_TRACED;
+/// Bytes of the `Traced` uniforms: the environment and its image's size,
+/// then `MAX_TRACED` objects of 144 bytes.
+pub const GPU_BYTES: usize = 32 + 144 * MAX_TRACED;
 
 /// Whether some object reflects or refracts.
 pub fn any(scene: &Scene) -> bool {
@@ -61,6 +61,15 @@ pub fn check(scene: &Scene) -> Result<()> {
     Ok(())
 }
 
+/// The environment image `glsl/optics.glsl` reads, where a scene reflects
+/// or refracts: width, height and RGBA texels (none: empty).
+pub fn environment_texels(scene: &Scene) -> (u32, u32, &[u8]) {
+    match &scene.environment_image {
+        Some(image) if any(scene) => (image.width, image.height, &image.rgba),
+        _ => (0, 0, &[]),
+    }
+}
+
 /// `Traced` of `glsl/optics.glsl`, std140.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
@@ -85,7 +94,22 @@ pub fn gpu_bytes(scene: &Scene, view: &DMat4) -> Vec<u8> {
         env.z as f32,
         count as f32,
     ]));
+    let (w, h) = scene
+        .environment_image
+        .as_ref()
+        .map_or((0, 0), |i| (i.width, i.height));
+    bytes.extend_from_slice(bytemuck::cast_slice(&[w, h, u32::from(w > 0), 0]));
+    // Objects drawn into different viewports are different pictures (the
+    // gallery's cells): a ray sees only those of its own.
+    let mut viewports: Vec<Option<[u32; 4]>> = Vec::new();
     for o in scene.objects.iter().take(MAX_TRACED) {
+        let group = viewports
+            .iter()
+            .position(|v| *v == o.viewport)
+            .unwrap_or_else(|| {
+                viewports.push(o.viewport);
+                viewports.len() - 1
+            });
         let m = &o.material;
         let v = |c: glam::DVec3, w: f32| [c.x as f32, c.y as f32, c.z as f32, w];
         let plane = matches!(o.mesh, MeshSource::Plane { .. });
@@ -106,7 +130,7 @@ pub fn gpu_bytes(scene: &Scene, view: &DMat4) -> Vec<u8> {
                 },
             ),
             emission: v(m.emission, if o.receive_shadows { 1.0 } else { 0.0 }),
-            lights: [lights.start as u32, lights.len() as u32, 0, 0],
+            lights: [lights.start as u32, lights.len() as u32, group as u32, 0],
         };
         bytes.extend_from_slice(bytemuck::bytes_of(&traced));
     }

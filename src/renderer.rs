@@ -320,6 +320,15 @@ impl Renderer {
         };
         check_shadow_receivers(scene)?;
         crate::optics::check(scene)?;
+        let (w, h, _) = crate::optics::environment_texels(scene);
+        let side = self.gpu.device().max_image_side();
+        if w > side || h > side {
+            return Err(Error::Usage(format!(
+                "{}: the environment image is {w}x{h}; this device's images are at most \
+                 {side} a side: use a smaller image",
+                scene.path.display()
+            )));
+        }
         let (width, height) = (scene.output.width, scene.output.height);
         let limit = self.gpu.device().max_image_side();
         if width > limit || height > limit {
@@ -369,6 +378,7 @@ impl Renderer {
             draws: &draws,
             shadows: &crate::shadows::gpu_bytes(&shadows, &scene.camera.view()),
             traced: &crate::optics::gpu_bytes(scene, &scene.camera.view()),
+            environment: crate::optics::environment_texels(scene),
             shadow_layers: shadows.layers.len() as u32,
             shadow_size: shadows.size,
             shadow_draws: &shadow_draws,

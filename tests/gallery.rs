@@ -511,3 +511,45 @@ fn shadows_put_each_sphere_over_a_floor_with_its_exact_shadow() {
     );
     assert!(r.finish().is_empty());
 }
+
+#[test]
+fn an_environment_makes_every_material_reflect_it() {
+    let Some(mut r) = common::renderer() else {
+        return;
+    };
+    let sky =
+        shadelab::scene::EnvironmentImage::read(std::path::Path::new("scenes/sky.png")).unwrap();
+    let options = Options {
+        environment: Some(std::sync::Arc::new(sky)),
+        samples: 1,
+        width: 384,
+        labels: false,
+        ..Options::default()
+    };
+    let layout = gallery::layout(&options).unwrap();
+    let scene = gallery::gallery_scene(&options, &layout).unwrap();
+    for (o, (_, m)) in scene.objects.iter().zip(&options.materials) {
+        assert_eq!(o.material.reflect, gallery::gallery_reflect(m));
+    }
+    let gpu = r
+        .render_with_depth(&scene, &mesh::build_all(&scene).unwrap())
+        .unwrap();
+    // The exact spheres, each reflecting the sky (and not its neighbours,
+    // which share its place in another viewport).
+    let exact = shadelab::reference::analytic::render(&scene).unwrap();
+    let (mut covered, mut agree) = (0, 0);
+    for i in 0..exact.object.len() {
+        if exact.object[i] < 0 {
+            continue;
+        }
+        covered += 1;
+        agree += usize::from(
+            (0..3).all(|c| exact.image.rgba[4 * i + c].abs_diff(gpu.rgba[4 * i + c]) <= 4),
+        );
+    }
+    eprintln!("{agree} of {covered} covered pixels agree to 4/255");
+    // The rest: the 64-segment spheres' interpolated normals against the
+    // exact ones, which the mirror magnifies near the outlines.
+    assert!(agree * 100 >= covered * 98, "{agree} of {covered} agree");
+    assert!(r.finish().is_empty());
+}

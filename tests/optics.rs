@@ -234,3 +234,75 @@ fn ray_cast_optics_agree_with_the_analytic_reference() {
     }
     assert!(r.finish().is_empty());
 }
+
+/// `[environment] image`: a mirror sphere's centre pixel shows the texel
+/// straight back past the eye; a 1 x 1 image is one colour everywhere and
+/// a 16384 x 8192 one is read whole; GPU and analytic reference agree. A
+/// missing or corrupt image is a located input error.
+#[test]
+fn environment_images_from_one_texel_to_16384_by_8192() {
+    let dir = common::temp_dir("environment-images");
+    let write = |name: &str, w: u32, h: u32, f: &dyn Fn(u32, u32) -> [u8; 3]| {
+        let image = image::RgbImage::from_fn(w, h, |x, y| image::Rgb(f(x, y)));
+        let path = dir.join(name);
+        image.save(&path).unwrap();
+        path
+    };
+    write("one.png", 1, 1, &|_, _| [51, 102, 153]);
+    write("huge.png", 16384, 8192, &|_, y| {
+        if y < 4096 {
+            [40, 80, 200]
+        } else {
+            [90, 70, 50]
+        }
+    });
+    write("bands.png", 64, 32, &|x, y| {
+        [(x * 4) as u8, (y * 8) as u8, 128]
+    });
+    std::fs::write(dir.join("corrupt.png"), b"\x89PNG\r\n\x1a\nnot a png").unwrap();
+    let text = |image: &str| {
+        format!(
+            "[output]\nwidth = 64\nheight = 48\n[camera]\neye = [0, 0.5, 6]\ntarget = [0, 0, 0]\n\
+             [environment]\nimage = \"{image}\"\n\
+             [[light]]\ntype = \"point\"\nposition = [2, 4, 5]\n\
+             [[object]]\nsurface = \"ray-cast\"\nmaterial = {{ reflect = 1.0 }}\n"
+        )
+    };
+    let scene = |image: &str| {
+        let path = dir.join("env.toml");
+        std::fs::write(&path, text(image)).unwrap();
+        Scene::load(&path)
+    };
+    // One texel: the whole mirror shows it.
+    let one = analytic::render(&scene("one.png").unwrap()).unwrap();
+    let i = 4 * (24 * 64 + 32);
+    assert_eq!(&one.image.rgba[i..i + 3], &[51, 102, 153]);
+    let e = scene("missing.png").unwrap_err().to_string();
+    assert!(e.contains("env.toml:8:9: environment image:"), "{e}");
+    assert!(e.contains("missing.png"), "{e}");
+    let e = scene("corrupt.png").unwrap_err();
+    assert!(e.is_input(), "{e}");
+    let e = e.to_string();
+    assert!(e.contains("env.toml:8:9: environment image:"), "{e}");
+    assert!(e.contains("not a readable PNG"), "{e}");
+    let Some(mut r) = common::renderer() else {
+        return;
+    };
+    for image in ["one.png", "bands.png", "huge.png"] {
+        let s = scene(image).unwrap();
+        let exact = analytic::render(&s).unwrap();
+        let gpu = r.render_scene(&s);
+        let (mut covered, mut agree) = (0, 0);
+        for p in 0..64 * 48 {
+            if exact.object[p] >= 0 {
+                covered += 1;
+                agree += usize::from(
+                    (0..3).all(|c| exact.image.rgba[4 * p + c].abs_diff(gpu.rgba[4 * p + c]) <= 2),
+                );
+            }
+        }
+        eprintln!("{image}: {agree} of {covered} covered pixels agree to 2/255");
+        assert!(agree * 100 >= covered * 99, "{image}: {agree} of {covered}");
+    }
+    assert!(r.finish().is_empty());
+}

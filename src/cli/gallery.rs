@@ -61,6 +61,9 @@ pub struct Args {
     /// Each sphere over a floor, with its shadow (seen from above and in front).
     #[arg(long)]
     shadows: bool,
+    /// An equirectangular PNG every sphere reflects, by the mean of its specular colour.
+    #[arg(long, value_name = "IMAGE.png")]
+    environment: Option<PathBuf>,
     /// Also write one PNG per cell into this folder.
     #[arg(long, value_name = "DIR")]
     each: Option<PathBuf>,
@@ -112,6 +115,12 @@ impl Args {
             dither: self.dither,
             samples: self.samples,
             shadows: self.shadows,
+            environment: match &self.environment {
+                Some(p) => Some(std::sync::Arc::new(
+                    shadelab::scene::EnvironmentImage::read(p)?,
+                )),
+                None => None,
+            },
             ..gallery::Options::default()
         };
         if let Some(c) = self.cell {
@@ -141,7 +150,11 @@ fn is_material_file(value: &str) -> bool {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let material_file = args.materials.as_deref().filter(|m| is_material_file(m));
-    let inputs: Vec<&Path> = material_file.map(Path::new).into_iter().collect();
+    let inputs: Vec<&Path> = material_file
+        .map(Path::new)
+        .into_iter()
+        .chain(args.environment.as_deref())
+        .collect();
     output::check_png_path(&args.output, &inputs)?;
     let options = args.options()?;
     if args.light_position.length() < 1e-12 {

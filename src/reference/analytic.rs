@@ -186,13 +186,14 @@ fn sphere_exit(o: &Object, origin: DVec3, dir: DVec3) -> Option<(DVec3, DVec3)> 
 }
 
 /// What a ray from eye-space `origin` along the unit `dir` sees: the
-/// nearest object but `skip`, lit there as seen along the ray (with its
+/// nearest object but `skip` of those drawn in `skip`'s viewport (another
+/// viewport is another picture), lit there as seen along the ray (with its
 /// shadows), or the environment.
 fn seen(scene: &Scene, objects: &[Object], origin: DVec3, dir: DVec3, skip: usize) -> DVec3 {
     let t_min = 1e-9 * (1.0 + origin.length());
     let mut best: Option<(f64, usize, DVec3)> = None;
     for (i, o) in objects.iter().enumerate() {
-        if i == skip {
+        if i == skip || o.viewport != objects[skip].viewport {
             continue;
         }
         let (oo, d) = (
@@ -206,7 +207,7 @@ fn seen(scene: &Scene, objects: &[Object], origin: DVec3, dir: DVec3, skip: usiz
         }
     }
     let Some((t, i, n_obj)) = best else {
-        return scene.environment;
+        return scene.environment_seen(dir);
     };
     let p = origin + t * dir;
     let n = safe_normalize(objects[i].normal * n_obj);

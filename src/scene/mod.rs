@@ -128,6 +128,65 @@ pub fn ray_tests_of(lights: &[Light], objects: &[Object]) -> usize {
     lights * objects.iter().filter(|o| o.casts_by_ray()).count()
 }
 
+/// An equirectangular environment: texel (x, y) holds the colour seen in
+/// the world-space direction of longitude 2 pi (x + 0.5) / width - pi
+/// (0 looking down -z, growing towards +x) and polar angle pi (y + 0.5) /
+/// height from +y. Its values are linear colours, as every colour of a
+/// scene is (the default linear output writes them back as they are).
+#[derive(Clone, PartialEq)]
+pub struct EnvironmentImage {
+    pub width: u32,
+    pub height: u32,
+    /// RGBA, 8 bits a channel, rows from the top.
+    pub rgba: Vec<u8>,
+}
+
+impl std::fmt::Debug for EnvironmentImage {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        write!(f, "EnvironmentImage({}x{})", self.width, self.height)
+    }
+}
+
+impl EnvironmentImage {
+    /// The largest side an environment image may have.
+    pub const MAX_SIDE: u32 = 16384;
+
+    /// A PNG file read whole, at most `MAX_SIDE` a side.
+    pub fn read(path: &Path) -> Result<EnvironmentImage> {
+        let image = crate::input::read_png(path)?;
+        let max = Self::MAX_SIDE;
+        if image.width > max || image.height > max {
+            return Err(Error::Usage(format!(
+                "{} is {}x{}: at most {max} a side",
+                path.display(),
+                image.width,
+                image.height
+            )));
+        }
+        Ok(EnvironmentImage {
+            width: image.width,
+            height: image.height,
+            rgba: image.rgba,
+        })
+    }
+
+    /// The texel seen along world-space direction `d` (nearest; as
+    /// `glsl/optics.glsl` `environment_seen` has it).
+    pub fn seen(&self, d: DVec3) -> DVec3 {
+        let d = d.normalize_or_zero();
+        let u = 0.5 + d.x.atan2(-d.z) / std::f64::consts::TAU;
+        let v = d.y.clamp(-1.0, 1.0).acos() / std::f64::consts::PI;
+        let x = ((u * f64::from(self.width)).floor().max(0.0) as u32).min(self.width - 1);
+        let y = ((v * f64::from(self.height)).floor().max(0.0) as u32).min(self.height - 1);
+        let i = 4 * (y as usize * self.width as usize + x as usize);
+        DVec3::new(
+            f64::from(self.rgba[i]),
+            f64::from(self.rgba[i + 1]),
+            f64::from(self.rgba[i + 2]),
+        ) / 255.0
+    }
+}
+
 /// The sizes a shadow map may have, texels a side.
 pub const SHADOW_MAP_SIZES: std::ops::RangeInclusive<u32> = 16..=8192;
 
@@ -306,12 +365,23 @@ pub struct Scene {
     pub objects: Vec<Object>,
     /// What a reflected or refracted ray sees when it meets nothing (linear RGB).
     pub environment: DVec3,
+    /// `[environment] image`: what such a ray sees in each direction instead.
+    pub environment_image: Option<std::sync::Arc<EnvironmentImage>>,
     /// What was read past or stood in for (MTL keys shadelab does not use,
     /// a missing material library, ...), one line each, for the user.
     pub warnings: Vec<String>,
 }
 
 impl Scene {
+    /// What a ray along eye-space direction `d` sees when it meets nothing:
+    /// the environment image's texel that way, or the environment colour.
+    pub fn environment_seen(&self, d: DVec3) -> DVec3 {
+        match &self.environment_image {
+            Some(image) => image.seen(self.camera.view().inverse().transform_vector3(d)),
+            None => self.environment,
+        }
+    }
+
     /// Reads and checks a scene file.
     pub fn load(path: &Path) -> Result<Scene> {
         let text = crate::input::read_text(path, "scene", crate::input::MAX_SCENE_BYTES)?;
@@ -635,6 +705,10 @@ impl Resolver<'_> {
             None if output.alpha => DVec3::ZERO,
             None => output.background,
         };
+        let environment_image = match &raw.environment.image {
+            None => None,
+            Some(name) => Some(std::sync::Arc::new(self.environment_image(name)?)),
+        };
         Ok(Scene {
             path: self.path.to_owned(),
             output,
@@ -644,6 +718,7 @@ impl Resolver<'_> {
             lights,
             objects,
             environment,
+            environment_image,
             warnings: Vec::new(),
         })
     }
@@ -685,6 +760,14 @@ impl Resolver<'_> {
             }
         }
         Ok(())
+    }
+
+    /// `[environment] image`: a PNG relative to the scene's folder, read
+    /// whole (errors at the key), at most `EnvironmentImage::MAX_SIDE` a side.
+    fn environment_image(&self, name: &toml::Spanned<String>) -> Result<EnvironmentImage> {
+        let dir = self.path.parent().unwrap_or(Path::new(""));
+        EnvironmentImage::read(&dir.join(name.get_ref()))
+            .map_err(|e| self.err(name.span(), format!("environment image: {e}")))
     }
 
     fn samples(&self, v: &toml::Spanned<u32>) -> Result<u32> {

@@ -62,6 +62,9 @@ pub struct RawScene {
 pub struct RawEnvironment {
     /// Default: the output's background (black, if it is transparent).
     pub color: Option<Color>,
+    /// An equirectangular PNG, relative to the scene file: what a ray sees
+    /// in each direction (world space), instead of `color`.
+    pub image: Option<Spanned<String>>,
 }
 
 #[derive(Debug, Deserialize)]

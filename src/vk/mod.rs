@@ -18,6 +18,7 @@
 mod command;
 pub(crate) mod conv;
 mod device;
+mod environment;
 #[cfg(feature = "fault-injection")]
 mod fault;
 mod frame;

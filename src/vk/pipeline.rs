@@ -207,7 +207,8 @@ pub fn render_pass(
 /// matrices (storage, indexed by the push constants), binding 2 the shadow
 /// layers and ray-cast casters (uniform: lavapipe reads storage buffers a
 /// lane at a time, and every shadowed fragment reads these), binding 3 the
-/// shadow maps, binding 4 the objects as traced rays see them (uniform).
+/// shadow maps, binding 4 the objects as traced rays see them (uniform),
+/// binding 5 the environment image.
 /// Push constants: `GpuDraw`.
 pub fn layouts(device: &Arc<Device>) -> Result<(DescriptorSetLayout, PipelineLayout)> {
     let bindings = [
@@ -232,10 +233,16 @@ pub fn layouts(device: &Arc<Device>) -> Result<(DescriptorSetLayout, PipelineLay
             .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
             .descriptor_count(1)
             .stage_flags(vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT),
-        // The objects reflected and refracted rays are traced against (`glsl/optics.glsl`).
+        // The objects reflected and refracted rays are traced against, and
+        // the environment image's texels (`glsl/optics.glsl`).
         vk::DescriptorSetLayoutBinding::default()
             .binding(4)
             .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+            .descriptor_count(1)
+            .stage_flags(vk::ShaderStageFlags::FRAGMENT),
+        vk::DescriptorSetLayoutBinding::default()
+            .binding(5)
+            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
             .descriptor_count(1)
             .stage_flags(vk::ShaderStageFlags::FRAGMENT),
     ];

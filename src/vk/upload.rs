@@ -10,6 +10,7 @@ use ash::vk;
 use super::command;
 use super::command::Commands;
 use super::device::Device;
+use super::environment::EnvironmentMap;
 use super::memory::{Buffer, MemoryLocation};
 use super::objects::{DescriptorPool, DescriptorSetLayout};
 use super::pipeline::PipelineKey;
@@ -39,6 +40,8 @@ pub struct Resident {
     pub(crate) shadows: Buffer,
     /// The objects traced rays meet (host-visible, as the camera moves them).
     pub(crate) traced: Buffer,
+    /// The environment image (bound in `set`, kept alive here).
+    _environment: EnvironmentMap,
     pub(crate) shadow_maps: ShadowMaps,
     /// What the shadow pass draws into every layer.
     pub(crate) shadow_draws: Vec<ShadowDraw>,
@@ -98,6 +101,7 @@ fn descriptor_set(
     objects: &Buffer,
     shadows: &Buffer,
     traced: &Buffer,
+    environment: &EnvironmentMap,
     maps: &ShadowMaps,
 ) -> Result<(DescriptorPool, vk::DescriptorSet)> {
     let d = &device.raw;
@@ -112,7 +116,7 @@ fn descriptor_set(
         },
         vk::DescriptorPoolSize {
             ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-            descriptor_count: 1,
+            descriptor_count: 2,
         },
     ];
     let pool_info = vk::DescriptorPoolCreateInfo::default()
@@ -139,6 +143,11 @@ fn descriptor_set(
     let (ubo_info, object_info) = (whole(frame_ubo), whole(objects));
     let shadow_info = whole(shadows);
     let traced_info = whole(traced);
+    let environment_info = [vk::DescriptorImageInfo {
+        sampler: environment.sampler.raw,
+        image_view: environment.image.view,
+        image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+    }];
     let map_info = [vk::DescriptorImageInfo {
         sampler: maps.sampler.raw,
         image_view: maps.image.array_view,
@@ -150,6 +159,11 @@ fn descriptor_set(
             .dst_binding(2)
             .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
             .buffer_info(&shadow_info),
+        vk::WriteDescriptorSet::default()
+            .dst_set(set)
+            .dst_binding(5)
+            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+            .image_info(&environment_info),
         vk::WriteDescriptorSet::default()
             .dst_set(set)
             .dst_binding(4)
@@ -208,6 +222,8 @@ pub struct FrameInput<'a> {
     pub shadows: &'a [u8],
     /// The `Traced` uniform buffer (`glsl/optics.glsl`).
     pub traced: &'a [u8],
+    /// The environment image: width, height and RGBA texels (none: empty).
+    pub environment: (u32, u32, &'a [u8]),
     /// Shadow-map layers (0: none) and their texels a side.
     pub shadow_layers: u32,
     pub shadow_size: u32,
@@ -262,6 +278,8 @@ pub(crate) fn upload(
         input.traced,
         vk::BufferUsageFlags::UNIFORM_BUFFER,
     )?;
+    let (w, h, texels) = input.environment;
+    let environment = EnvironmentMap::new(device, commands, w, h, texels)?;
     let shadow_maps = ShadowMaps::new(
         device,
         commands,
@@ -276,6 +294,7 @@ pub(crate) fn upload(
         &objects,
         &shadows,
         &traced,
+        &environment,
         &shadow_maps,
     )?;
 
@@ -324,6 +343,7 @@ pub(crate) fn upload(
         objects,
         shadows,
         traced,
+        _environment: environment,
         shadow_maps,
         shadow_draws: input.shadow_draws.to_vec(),
     })
