@@ -91,19 +91,33 @@ fn staged(
     Ok((staging, local))
 }
 
+/// What a frame's descriptor set binds.
+struct Bound<'a> {
+    frame_ubo: &'a Buffer,
+    objects: &'a Buffer,
+    shadows: &'a Buffer,
+    traced: &'a Buffer,
+    environment: &'a EnvironmentMap,
+    maps: &'a ShadowMaps,
+}
+
 /// One descriptor set from its own pool: binding 0 the frame uniforms,
 /// binding 1 the objects' storage buffer, binding 2 the shadows' uniforms,
-/// binding 3 the shadow maps (see `pipeline::layouts`).
+/// binding 3 the shadow maps, binding 4 the traced objects' uniforms,
+/// binding 5 the environment image (see `pipeline::layouts`).
 fn descriptor_set(
     device: &Arc<Device>,
     layout: &DescriptorSetLayout,
-    frame_ubo: &Buffer,
-    objects: &Buffer,
-    shadows: &Buffer,
-    traced: &Buffer,
-    environment: &EnvironmentMap,
-    maps: &ShadowMaps,
+    bound: Bound,
 ) -> Result<(DescriptorPool, vk::DescriptorSet)> {
+    let Bound {
+        frame_ubo,
+        objects,
+        shadows,
+        traced,
+        environment,
+        maps,
+    } = bound;
     let d = &device.raw;
     let pool_sizes = [
         vk::DescriptorPoolSize {
@@ -290,12 +304,14 @@ pub(crate) fn upload(
     let (pool, set) = descriptor_set(
         device,
         set_layout,
-        &frame_ubo,
-        &objects,
-        &shadows,
-        &traced,
-        &environment,
-        &shadow_maps,
+        Bound {
+            frame_ubo: &frame_ubo,
+            objects: &objects,
+            shadows: &shadows,
+            traced: &traced,
+            environment: &environment,
+            maps: &shadow_maps,
+        },
     )?;
 
     if !input.indices.is_empty() {
