@@ -1,6 +1,7 @@
 //! Lists of custom materials from a file, for the gallery: TOML (a table per
 //! material, with the fields of a scene's `[materials.NAME]`) or MTL (read by
-//! tobj: Ka, Kd, Ks, Ke and Ns of each `newmtl`). Errors name the file, line
+//! tobj: Ka, Kd, Ks, Ke and Ns of each `newmtl`; `illum 3` reflects by Ks's
+//! mean, `d` below 1 (or `Tr` above 0) refracts the rest, `Ni` the index). Errors name the file, line
 //! and column; materials keep the file's order.
 
 use std::path::Path;
@@ -65,7 +66,8 @@ fn parse_toml(path: &Path, text: &str) -> Result<Vec<(String, Material)>> {
 /// grey), Ns one. Returns the text tobj is to read (one-number colours
 /// written out as three; the `spectral` and `xyz` colour forms, which
 /// shadelab does not read, left out) and the keywords not used (`map_Kd`,
-/// `d`, `illum`, `Kd spectral`, ...), each once in order of first appearance.
+/// `Kd spectral`, ...), each once in order of first appearance. `d`, `Tr`,
+/// `Ni` and `illum` give reflection and refraction (`parse_mtl`).
 fn check_mtl(path: &Path, text: &str) -> Result<(String, Vec<String>)> {
     let mut ignored: Vec<String> = Vec::new();
     let mut ignore = |what: String| {
@@ -76,6 +78,7 @@ fn check_mtl(path: &Path, text: &str) -> Result<(String, Vec<String>)> {
     let mut clean = String::with_capacity(text.len());
     let mut offset = 0;
     let mut in_material = false;
+    let mut optics = MtlOptics::default();
     for line in text.split_inclusive('\n') {
         let start = offset;
         offset += line.len();
@@ -92,6 +95,27 @@ fn check_mtl(path: &Path, text: &str) -> Result<(String, Vec<String>)> {
             )
         };
         let args: Vec<&str> = words.collect();
+        if matches!(keyword, "d" | "Tr" | "Ni" | "illum") {
+            // Reflection and refraction (`optics_key`): Tr, the
+            // transparency, is written out as d = 1 - Tr for tobj.
+            let v = optics_key(keyword, &args, in_material, &at)?;
+            match keyword {
+                "Tr" => {
+                    clean.push_str(&format!("d {}\n", 1.0 - v));
+                    optics.dissolve = Some(1.0 - v);
+                }
+                "d" => {
+                    clean.push_str(&format!("d {v}\n"));
+                    optics.dissolve = Some(v);
+                }
+                "Ni" => {
+                    clean.push_str(&format!("Ni {v}\n"));
+                    optics.ior = Some((v, at(keyword)));
+                }
+                _ => clean.push_str(&format!("illum {v}\n")),
+            }
+            continue;
+        }
         let colour = matches!(keyword, "Ka" | "Kd" | "Ks" | "Ke");
         if colour && matches!(args.first(), Some(&"spectral" | &"xyz")) {
             ignore(format!("{keyword} {}", args[0]));
@@ -108,6 +132,7 @@ fn check_mtl(path: &Path, text: &str) -> Result<(String, Vec<String>)> {
                 if args.is_empty() {
                     return Err(Error::input(at(keyword), "newmtl needs a name"));
                 }
+                std::mem::take(&mut optics).check()?;
                 in_material = true;
             }
             "Ka" | "Kd" | "Ks" | "Ke" | "Ns" => {
@@ -153,7 +178,66 @@ fn check_mtl(path: &Path, text: &str) -> Result<(String, Vec<String>)> {
             other => ignore(other.to_string()),
         }
     }
+    optics.check()?;
     Ok((clean, ignored))
+}
+
+/// One MTL material's `d` (or `Tr`) and `Ni`, checked together at its end.
+#[derive(Default)]
+struct MtlOptics {
+    dissolve: Option<f64>,
+    ior: Option<(f64, FileLoc)>,
+}
+
+impl MtlOptics {
+    /// A material that refracts (d < 1) needs Ni within shadelab's range;
+    /// one that does not has its Ni unused, whatever it is.
+    fn check(self) -> Result<()> {
+        let refracts = self.dissolve.is_some_and(|d| d < 1.0);
+        match self.ior {
+            Some((ior, at)) if refracts && !(1.0..=3.0).contains(&ior) => Err(Error::input(
+                at,
+                format!("Ni must be 1 to 3 for a material that refracts (d < 1), found {ior}"),
+            )),
+            _ => Ok(()),
+        }
+    }
+}
+
+/// `d` and `Tr` (0..1), `Ni` (a finite non-negative number) and `illum`
+/// (an integer 0..10), each one number inside a material: its value.
+fn optics_key(
+    keyword: &str,
+    args: &[&str],
+    in_material: bool,
+    at: &dyn Fn(&str) -> FileLoc,
+) -> Result<f64> {
+    if !in_material {
+        return Err(Error::input(
+            at(keyword),
+            format!("{keyword} before any newmtl"),
+        ));
+    }
+    let [a] = args else {
+        return Err(Error::input(
+            at(keyword),
+            format!("{keyword} takes 1 number, found {}", args.len()),
+        ));
+    };
+    let v = a.parse::<f64>().ok().filter(|v| v.is_finite());
+    let ok = match keyword {
+        "d" | "Tr" => v.filter(|v| (0.0..=1.0).contains(v)),
+        "illum" => v.filter(|v| v.fract() == 0.0 && (0.0..=10.0).contains(v)),
+        _ => v.filter(|v| *v >= 0.0),
+    };
+    ok.ok_or_else(|| {
+        let rule = match keyword {
+            "d" | "Tr" => "a number 0 to 1",
+            "illum" => "an integer 0 to 10",
+            _ => "a non-negative number",
+        };
+        Error::input(at(a), format!("{keyword}: \"{a}\" is not {rule}"))
+    })
 }
 
 /// MTL text with CR-only and CR LF line ends as LF, as editors show them.
@@ -191,14 +275,33 @@ fn parse_mtl(path: &Path, text: &str) -> Result<Vec<(String, Material)>> {
     Ok(materials
         .into_iter()
         .map(|m| {
+            let specular = rgb(m.specular, default.specular);
+            // d < 1 refracts the rest; illum 3 reflects by Ks's mean, within
+            // what refraction leaves; Ni is the index (checked where it
+            // matters, by `MtlOptics::check`).
+            let refract = m
+                .dissolve
+                .map_or(0.0, |d| 1.0 - f64::from(d).clamp(0.0, 1.0));
+            let reflect = if m.illumination_model == Some(3) {
+                (specular.element_sum() / 3.0).clamp(0.0, 1.0 - refract)
+            } else {
+                0.0
+            };
+            let ior = m
+                .optical_density
+                .map(f64::from)
+                .filter(|n| refract > 0.0 && (1.0..=3.0).contains(n))
+                .unwrap_or(crate::material::DEFAULT_IOR);
             let material = Material {
                 ambient: rgb(m.ambient, default.ambient),
                 diffuse: rgb(m.diffuse, default.diffuse),
-                specular: rgb(m.specular, default.specular),
+                specular,
                 emission: rgb(m.emissive, DVec3::ZERO),
                 // MTL's Ns is the specular exponent itself.
                 shininess: m.shininess.map_or(default.shininess, f64::from),
-                ..Material::default()
+                reflect,
+                refract,
+                ior,
             };
             (m.name, material)
         })

@@ -447,7 +447,7 @@ fn obj_usemtl_groups_take_their_mtl_materials() {
     assert_eq!(
         scene.warnings,
         [format!(
-            "{}: not used by shadelab (it reads Ka, Kd, Ks, Ke, Ns): illum, map_Kd, d",
+            "{}: not used by shadelab (it reads Ka, Kd, Ks, Ke, Ns, d, Tr, Ni, illum): map_Kd",
             dir.join("two.mtl").display()
         )]
     );

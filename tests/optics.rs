@@ -306,3 +306,66 @@ fn environment_images_from_one_texel_to_16384_by_8192() {
     }
     assert!(r.finish().is_empty());
 }
+
+/// MTL's reflection and refraction: `illum 3` reflects by the mean of Ks,
+/// `d` below 1 (or `Tr` above 0) refracts the rest, `Ni` is the index; a
+/// refracting material's Ni out of 1..3 and a bad value are located errors.
+#[test]
+fn mtl_files_map_illum_3_d_tr_and_ni() {
+    let dir = common::temp_dir("mtl-optics");
+    let path = dir.join("optics.mtl");
+    std::fs::write(
+        &path,
+        "newmtl mirror\nKs 0.6 0.9 0.9\nillum 3\n\
+         newmtl glass\nKs 0.3 0.3 0.3\nillum 3\nd 0.25\nNi 1.6\n\
+         newmtl tinted\nTr 0.4\nNi 1.33\n\
+         newmtl plain\nKs 0.5 0.5 0.5\nillum 2\nNi 0.0\n",
+    )
+    .unwrap();
+    let materials = shadelab::material_file::load(&path).unwrap();
+    let get = |name: &str| &materials.iter().find(|(n, _)| n == name).unwrap().1;
+    let close = |a: f64, b: f64| (a - b).abs() < 1e-6;
+    let mirror = get("mirror");
+    assert!(
+        close(mirror.reflect, 0.8) && mirror.refract == 0.0,
+        "{mirror:?}"
+    );
+    let glass = get("glass");
+    assert!(
+        close(glass.refract, 0.75) && close(glass.reflect, 0.25),
+        "{glass:?}"
+    );
+    assert!(close(glass.ior, 1.6), "{glass:?}");
+    let tinted = get("tinted");
+    assert!(
+        close(tinted.refract, 0.4) && close(tinted.ior, 1.33),
+        "{tinted:?}"
+    );
+    // Opaque: its Ni, whatever it is, is unused.
+    let plain = get("plain");
+    assert!(
+        plain.reflect == 0.0 && plain.refract == 0.0 && plain.ior == 1.5,
+        "{plain:?}"
+    );
+    for (text, expected) in [
+        (
+            "newmtl a\nd 0.5\nNi 0.5\n",
+            "bad.mtl:3:1: Ni must be 1 to 3 for a material that refracts",
+        ),
+        (
+            "newmtl a\nd 1.5\n",
+            "bad.mtl:2:3: d: \"1.5\" is not a number 0 to 1",
+        ),
+        (
+            "newmtl a\nillum 3.5\n",
+            "bad.mtl:2:7: illum: \"3.5\" is not an integer 0 to 10",
+        ),
+        ("Tr 0.5\n", "bad.mtl:1:1: Tr before any newmtl"),
+    ] {
+        let bad = dir.join("bad.mtl");
+        std::fs::write(&bad, text).unwrap();
+        let e = shadelab::material_file::load(&bad).unwrap_err().to_string();
+        let e = e.rsplit('/').next().unwrap().to_string();
+        assert!(e.starts_with(expected), "{e}\nexpected {expected}");
+    }
+}

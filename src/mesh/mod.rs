@@ -287,13 +287,26 @@ pub fn split_by_file_material(scene: &mut Scene) -> Result<()> {
         }
         for (slot, p) in materials.parts.iter().enumerate() {
             if p.used {
+                let mut material = p.material;
+                if material.reflect > 0.0 || material.refract > 0.0 {
+                    // Only built-in spheres and planes are traced so far
+                    // (`crate::optics`): a mesh file's reflecting material
+                    // is drawn lit only, and said so.
+                    scene.warnings.push(format!(
+                        "{}: material \"{}\" reflects or refracts (illum 3, d, Tr); \
+                         drawn without it: only built-in spheres and planes are traced so far",
+                        path.display(),
+                        p.name
+                    ));
+                    (material.reflect, material.refract) = (0.0, 0.0);
+                }
                 objects.push(Object {
                     mesh: MeshSource::File {
                         path: path.clone(),
                         format: *format,
                         part: Some(slot as u32),
                     },
-                    material: p.material,
+                    material,
                     ..o.clone()
                 });
             }

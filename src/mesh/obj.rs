@@ -170,7 +170,7 @@ fn resolve(path: &Path, groups: &Groups) -> Result<(FileMaterials, Vec<u32>)> {
         let (materials, ignored) = crate::material_file::load_mtl(&lib_path)?;
         if !ignored.is_empty() {
             out.warnings.push(format!(
-                "{}: not used by shadelab (it reads Ka, Kd, Ks, Ke, Ns): {}",
+                "{}: not used by shadelab (it reads Ka, Kd, Ks, Ke, Ns, d, Tr, Ni, illum): {}",
                 lib_path.display(),
                 ignored.join(", ")
             ));
