@@ -194,7 +194,24 @@ pub fn resolve(scene: &mut Scene) -> crate::error::Result<Vec<Choice>> {
         }
     }
     let tolerance = scene.lighting.tolerance;
-    Ok(apply(scene, tolerance, false))
+    let choices = apply(scene, tolerance, false);
+    if !choices.is_empty() {
+        auto_shadows(&mut scene.lighting);
+    }
+    Ok(choices)
+}
+
+/// With an object auto: shadow maps read with one comparison (the exact
+/// shadow is hard: PCF's softened edge is further from it, as the study's
+/// shadow sweep measures) and sized to the view (`crate::shadows::plan`),
+/// where the scene gives neither itself.
+pub fn auto_shadows(lighting: &mut crate::scene::Lighting) {
+    if !lighting.shadow_filter_given {
+        lighting.shadow_filter = crate::scene::schema::ShadowFilter::None;
+    }
+    if !lighting.shadow_map_given {
+        lighting.shadow_map_auto = true;
+    }
 }
 
 /// Chooses shading and tessellation for every object marked auto (or all,

@@ -573,3 +573,46 @@ fn ellipsoids_and_planes_cast_exact_ray_cast_shadows() {
     }
     assert!(r.finish().is_empty());
 }
+
+/// `quality = "auto"` (here `--tolerance`, 1/255) reads the torus scene's
+/// map with one comparison, sized to the view: the P99 error against the
+/// CPU reference's exact shadow rays, shadow edges included, stays within
+/// the tolerance, with maps no larger than the default's and fewer pixels
+/// off than the default's.
+#[test]
+fn quality_auto_chooses_maps_within_the_tolerance() {
+    let Some(mut r) = common::renderer() else {
+        return;
+    };
+    let path = std::path::Path::new("scenes/shadow-directional-torus.toml");
+    let measure = |r: &mut common::Checked, auto: bool| {
+        let mut s = Scene::load(path).unwrap();
+        if auto {
+            s.set_auto_quality(1.0 / 255.0).unwrap();
+        }
+        shadelab::quality::resolve(&mut s).unwrap();
+        let meshes = mesh::build_all(&s).unwrap();
+        let size = shadelab::shadows::plan(&s, &meshes).size;
+        let gpu = r.render_with_depth(&s, &meshes).unwrap();
+        let cpu = raster::render(&s, &meshes);
+        let (m, _) = shadelab::reference::compare::against(&gpu, &cpu, 2.0);
+        (s.lighting.shadow_filter, size, m)
+    };
+    let (filter, size, auto) = measure(&mut r, true);
+    let (_, default_size, default) = measure(&mut r, false);
+    eprintln!(
+        "auto: {filter:?} {size} texels, P99 {}, {:.4}% over 2/255; default: {default_size} texels, P99 {}, {:.4}%",
+        auto.p99,
+        auto.frac_over * 100.0,
+        default.p99,
+        default.frac_over * 100.0
+    );
+    assert_eq!(filter, shadelab::scene::schema::ShadowFilter::None);
+    assert!(auto.p99 <= 1.0, "P99 {} beyond the tolerance", auto.p99);
+    assert!(
+        size <= default_size,
+        "{size} texels, more than the default's"
+    );
+    assert!(auto.frac_over < default.frac_over);
+    assert!(r.finish().is_empty());
+}

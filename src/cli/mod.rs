@@ -341,6 +341,9 @@ impl Overrides {
         if !self.explain {
             return;
         }
+        for line in shadelab::shadows::explain(scene, meshes) {
+            eprintln!("shadows: {line}");
+        }
         for (i, (o, m)) in scene.objects.iter().zip(meshes).enumerate() {
             if o.cull == shadelab::scene::Cull::Auto {
                 let why = if m.closed {

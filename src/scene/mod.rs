@@ -103,6 +103,13 @@ pub struct Lighting {
     pub shadow_map: u32,
     pub shadow_filter: schema::ShadowFilter,
     pub shadow_method: schema::ShadowMethod,
+    /// `quality = "auto"` sizes the shadow maps (`crate::shadows::plan`):
+    /// set where some object is auto and the scene does not give `shadow_map`.
+    pub shadow_map_auto: bool,
+    /// Whether the scene gives `shadow_map` and `shadow_filter` itself
+    /// (`quality = "auto"` chooses them otherwise).
+    pub shadow_map_given: bool,
+    pub shadow_filter_given: bool,
 }
 
 /// A built-in shape a shadow ray can be tested against exactly
@@ -637,8 +644,11 @@ impl Resolver<'_> {
                 }
                 n
             },
-            shadow_filter: raw.lighting.shadow_filter,
+            shadow_filter: raw.lighting.shadow_filter.unwrap_or_default(),
             shadow_method: *raw.lighting.shadow_method.get_ref(),
+            shadow_map_auto: false,
+            shadow_map_given: !raw.lighting.shadow_map.span().is_empty(),
+            shadow_filter_given: raw.lighting.shadow_filter.is_some(),
         };
         if raw.lights.len() > MAX_LIGHTS {
             let span = raw.lights[MAX_LIGHTS].span();

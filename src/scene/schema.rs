@@ -290,7 +290,7 @@ pub struct RawLighting {
     pub tolerance: Spanned<Num>,
     /// Texels a side of each shadow map (each cube face for a point light).
     pub shadow_map: Spanned<u32>,
-    pub shadow_filter: ShadowFilter,
+    pub shadow_filter: Option<ShadowFilter>,
     pub shadow_method: Spanned<ShadowMethod>,
 }
 
@@ -379,7 +379,7 @@ impl Default for RawLighting {
             quality: Quality::Fixed,
             tolerance: spanned(Num(1.0 / 255.0)),
             shadow_map: spanned(2048),
-            shadow_filter: ShadowFilter::Pcf,
+            shadow_filter: None,
             shadow_method: spanned(ShadowMethod::Auto),
         }
     }
