@@ -6,7 +6,8 @@
 
 mod common;
 
-use shadelab::reference::analytic;
+use shadelab::mesh;
+use shadelab::reference::{analytic, raster};
 use shadelab::Scene;
 
 const SIZE: u32 = 64;
@@ -367,5 +368,67 @@ fn mtl_files_map_illum_3_d_tr_and_ni() {
         let e = shadelab::material_file::load(&bad).unwrap_err().to_string();
         let e = e.rsplit('/').next().unwrap().to_string();
         assert!(e.starts_with(expected), "{e}\nexpected {expected}");
+    }
+}
+
+/// The CPU reference's one bounce against triangles: tessellated chrome
+/// and glass spheres (256 segments) against the analytic reference's exact
+/// ones, and the GPU (which traces the exact shapes) against both.
+#[test]
+fn the_cpu_reference_traces_triangles_as_the_analytic_one_traces_spheres() {
+    let text = |material: &str| {
+        format!(
+            "[output]\nwidth = 96\nheight = 72\n[camera]\neye = [0, 2.2, 6.5]\ntarget = [0, 0.6, 0]\n\
+             [environment]\ncolor = [0.25, 0.35, 0.55]\n\
+             [[light]]\ntype = \"point\"\nposition = [3, 5, 4]\nshadow = true\n\
+             [[object]]\nmesh = \"plane\"\nscale = [5, 1, 5]\nmaterial = \"pearl\"\n\
+             [[object]]\nsegments = 256\ntranslate = [0, 1, 0]\nmaterial = {{ {material} }}\n\
+             [[object]]\nsegments = 256\ntranslate = [-2.2, 0.7, 0.6]\nscale = [0.7, 0.7, 0.7]\nmaterial = \"ruby\"\n"
+        )
+    };
+    let share = |a: &[u8], b: &[u8], object: &[i32], tolerance: u8| {
+        let (mut covered, mut agree) = (0, 0);
+        for (i, o) in object.iter().enumerate() {
+            if *o >= 0 {
+                covered += 1;
+                agree +=
+                    usize::from((0..3).all(|c| a[4 * i + c].abs_diff(b[4 * i + c]) <= tolerance));
+            }
+        }
+        agree as f64 / covered as f64
+    };
+    let mut r = common::renderer();
+    for (name, material) in [
+        (
+            "chrome",
+            "specular = [0.8, 0.8, 0.8], shininess = 100, reflect = 0.8",
+        ),
+        (
+            "glass",
+            "specular = [0.8, 0.8, 0.8], shininess = 100, refract = 0.9, ior = 1.5",
+        ),
+    ] {
+        let scene = common::parse("tessellated.toml", &text(material));
+        let meshes = mesh::build_all(&scene).unwrap();
+        let cpu = raster::render(&scene, &meshes);
+        let exact = analytic::render(&scene).unwrap();
+        let cpu_exact = share(&cpu.image.rgba, &exact.image.rgba, &exact.object, 4);
+        eprintln!(
+            "{name}: CPU against analytic {:.2}% within 4/255",
+            cpu_exact * 100.0
+        );
+        assert!(cpu_exact >= 0.995, "{name}: {cpu_exact}");
+        if let Some(r) = r.as_mut() {
+            let gpu = r.render_scene(&scene);
+            let gpu_cpu = share(&gpu.rgba, &cpu.image.rgba, &cpu.object, 4);
+            eprintln!(
+                "{name}: GPU against CPU {:.2}% within 4/255",
+                gpu_cpu * 100.0
+            );
+            assert!(gpu_cpu >= 0.995, "{name}: {gpu_cpu}");
+        }
+    }
+    if let Some(r) = r {
+        assert!(r.finish().is_empty());
     }
 }

@@ -189,13 +189,9 @@ fn gpu_matches_the_cpu_reference_for_every_scene_and_mode() {
     for path in &paths {
         let mut s = Scene::load(path).unwrap();
         if shadelab::optics::any(&s) {
-            // The CPU reference does not trace reflection and refraction
-            // yet: these scenes are measured against the analytic one
-            // (tests/optics.rs, and `compare --against analytic`).
-            eprintln!(
-                "{}: reflects or refracts, left to tests/optics.rs",
-                path.display()
-            );
+            // The GPU traces reflected and refracted rays against the exact
+            // spheres and planes, the CPU reference against their triangles:
+            // two models, compared in tests/optics.rs.
             continue;
         }
         s.set_size(Some(s.output.width / 2), Some(s.output.height / 2))

@@ -145,14 +145,6 @@ fn compare_scene(args: &Args, path: &Path) -> anyhow::Result<compare::Metrics> {
         ))
         .into());
     }
-    if args.against == Against::Cpu && shadelab::optics::any(&scene) {
-        return Err(Error::Usage(format!(
-            "{}: the CPU reference does not trace reflection and refraction yet; \
-             compare with --against analytic",
-            path.display()
-        ))
-        .into());
-    }
     let reference = match args.against {
         Against::Cpu => raster::render(&scene, &meshes),
         Against::Analytic => analytic::render(&scene)?,

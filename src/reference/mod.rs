@@ -15,6 +15,7 @@ pub mod lighting;
 mod occluders;
 pub mod optics;
 pub mod raster;
+mod traced;
 
 use glam::DVec3;
 

@@ -17,7 +17,9 @@ use crate::scene::{Interpolation, Scene, Shading};
 /// the eye-space position (Phong), 1 the normal (Phong); for a per-vertex
 /// draw that shadows fall on, 0 the colour without the shadow-casting
 /// lights' direct terms, 2 the eye-space position, 4..8 those direct terms
-/// (`glsl/interface.glsl` SHADOWED; an exact ray needs no normal).
+/// (`glsl/interface.glsl` SHADOWED; an exact ray needs no normal); for a
+/// per-vertex draw that reflects or refracts, 2 the eye-space position and
+/// 3 the normal, where its rays start.
 const ATTRS: usize = 8;
 
 /// A vertex in clip space with what the fragment stage interpolates.
@@ -73,6 +75,9 @@ struct Fragments<'a> {
     /// (attributes 4..8), each scaled by its light's visibility at the
     /// fragment's eye-space point and normal.
     shadowed: Option<ShadowedTerms<'a>>,
+    /// A draw that reflects or refracts: its colour from the eye-space
+    /// point, unit normal and lit colour (`super::traced`).
+    optics: Option<&'a dyn Fn(DVec3, DVec3, DVec3) -> DVec3>,
 }
 
 /// The direct terms set apart, scaled by their lights' visibility at an
@@ -182,6 +187,19 @@ fn rasterise(target: &mut Target, v: [&ClipVertex; 3], provoking: &ClipVertex, f
                 };
                 color = (color + shadowed(eye, &parts)).clamp(DVec3::ZERO, DVec3::ONE);
             }
+            if let Some(optics) = f.optics {
+                // Per-vertex draws start their rays at the perspective-correct
+                // point and normal, as the GPU's SHADOWED variants do.
+                let (eye, normal) = if f.shading == Shading::Phong {
+                    (attr(0), safe_normalize(attr(1)))
+                } else {
+                    let q = [l[0] * s[0][3], l[1] * s[1][3], l[2] * s[2][3]];
+                    let sum = q[0] + q[1] + q[2];
+                    let b = q.map(|qk| qk / sum);
+                    (with(b, 2), safe_normalize(with(b, 3)))
+                };
+                color = optics(eye, normal, color);
+            }
             target.depth[i] = z;
             target.color[i] = color;
             target.object[i] = f.object;
@@ -208,6 +226,8 @@ pub fn render(scene: &Scene, meshes: &[Mesh]) -> Reference {
         .iter()
         .any(|l| l.shadow)
         .then(|| super::occluders::Occluders::of(scene, meshes));
+    let traced = crate::optics::any(scene)
+        .then(|| super::traced::Traced::new(scene, meshes, occluders.as_ref()));
     for (index, (o, mesh)) in scene.objects.iter().zip(meshes).enumerate() {
         let t = scene.transforms(o);
         let model = LightModel {
@@ -234,6 +254,10 @@ pub fn render(scene: &Scene, meshes: &[Mesh]) -> Reference {
                 .filter(|(l, _)| lit(p, l))
                 .map(|(_, part)| *part)
                 .sum::<DVec3>()
+        };
+        let optics = |p: DVec3, n: DVec3, lit: DVec3| match &traced {
+            Some(t) => t.color(index, p, n, lit),
+            None => lit,
         };
         // The vertex stage.
         let vertices: Vec<ClipVertex> = mesh
@@ -263,6 +287,10 @@ pub fn render(scene: &Scene, meshes: &[Mesh]) -> Reference {
                 } else {
                     attrs[0] = light(eye, normal);
                 }
+                if o.shading != Shading::Phong {
+                    attrs[2] = eye;
+                    attrs[3] = normal;
+                }
                 ClipVertex {
                     clip: t.mvp * p.extend(1.0),
                     attrs,
@@ -279,6 +307,10 @@ pub fn render(scene: &Scene, meshes: &[Mesh]) -> Reference {
                 .map(f64::from),
             light: &light,
             shadowed: split.then_some(&shadowed as ShadowedTerms),
+            optics: traced
+                .as_ref()
+                .filter(|_| o.material.reflect > 0.0 || o.material.refract > 0.0)
+                .map(|_| &optics as &dyn Fn(DVec3, DVec3, DVec3) -> DVec3),
         };
         for tri in mesh.triangles() {
             let poly = tri.map(|k| vertices[k]);
