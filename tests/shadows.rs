@@ -234,19 +234,7 @@ fn shadows_agree(r: &mut common::Checked, method: &str) {
         let shadowed: Vec<bool> = (0..n * n)
             .map(|i| px(&exact.image.rgba, i) != px(&unshadowed.image.rgba, i))
             .collect();
-        let near_boundary = |i: usize| {
-            let (x, y) = ((i % n) as i64, (i / n) as i64);
-            (-1..=1).any(|dy| {
-                (-1..=1).any(|dx| {
-                    let (u, v) = (x + dx, y + dy);
-                    u >= 0
-                        && v >= 0
-                        && u < n as i64
-                        && v < n as i64
-                        && shadowed[v as usize * n + u as usize] != shadowed[i]
-                })
-            })
-        };
+        let near_boundary = |i: usize| in_band(&shadowed, n, i);
         let (mut counted, mut agree, mut lit, mut acne) = (0, 0, 0, 0);
         let (mut dark, mut dark_agree) = (0, 0);
         let (mut band, mut band_agree) = (0, 0);
@@ -531,19 +519,7 @@ fn ellipsoids_and_planes_cast_exact_ray_cast_shadows() {
         let shadowed: Vec<bool> = (0..n * n)
             .map(|i| px(&exact.image.rgba, i) != px(&unshadowed.image.rgba, i))
             .collect();
-        let band = |i: usize| {
-            let (x, y) = ((i % n) as i64, (i / n) as i64);
-            (-1..=1).any(|dy| {
-                (-1..=1).any(|dx| {
-                    let (u, v) = (x + dx, y + dy);
-                    u >= 0
-                        && v >= 0
-                        && u < n as i64
-                        && v < n as i64
-                        && shadowed[v as usize * n + u as usize] != shadowed[i]
-                })
-            })
-        };
+        let band = |i: usize| in_band(&shadowed, n, i);
         let (mut off, mut off_agree, mut on, mut on_agree) = (0, 0, 0, 0);
         for i in 0..n * n {
             if exact.object[i] < 0 {
@@ -615,4 +591,21 @@ fn quality_auto_chooses_maps_within_the_tolerance() {
     );
     assert!(auto.frac_over < default.frac_over);
     assert!(r.finish().is_empty());
+}
+
+/// Whether pixel `i` of an `n` x `n` image lies within 1.5 px (its 3 x 3
+/// neighbourhood) of the exact shadow's boundary: a neighbour's shadowing
+/// differs from its own.
+fn in_band(shadowed: &[bool], n: usize, i: usize) -> bool {
+    let (x, y) = ((i % n) as i64, (i / n) as i64);
+    (-1..=1).any(|dy| {
+        (-1..=1).any(|dx| {
+            let (u, v) = (x + dx, y + dy);
+            u >= 0
+                && v >= 0
+                && u < n as i64
+                && v < n as i64
+                && shadowed[v as usize * n + u as usize] != shadowed[i]
+        })
+    })
 }

@@ -57,6 +57,40 @@ impl Commands {
     }
 }
 
+/// The two layout changes of an image written once by a transfer and then
+/// only sampled: undefined to transfer destination (before the write),
+/// then to shader-read-only (the write made visible to shader reads).
+pub(crate) fn write_then_sample_barriers(
+    image: vk::Image,
+    range: vk::ImageSubresourceRange,
+) -> [vk::ImageMemoryBarrier<'static>; 2] {
+    let barrier = |old, new, src, dst| {
+        vk::ImageMemoryBarrier::default()
+            .old_layout(old)
+            .new_layout(new)
+            .src_access_mask(src)
+            .dst_access_mask(dst)
+            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .image(image)
+            .subresource_range(range)
+    };
+    [
+        barrier(
+            vk::ImageLayout::UNDEFINED,
+            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            vk::AccessFlags::empty(),
+            vk::AccessFlags::TRANSFER_WRITE,
+        ),
+        barrier(
+            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+            vk::AccessFlags::TRANSFER_WRITE,
+            vk::AccessFlags::SHADER_READ,
+        ),
+    ]
+}
+
 /// Makes `access`-writes of `src` stages to whole buffers visible to
 /// `dst_access` in `dst` stages: one `vkCmdPipelineBarrier` for all of them.
 ///
