@@ -40,12 +40,6 @@ impl Shape {
     }
 }
 
-/// The exact shape of `object`, if it is one a shadow ray can be tested
-/// against: a built-in sphere, plane or cube, not subdivided or simplified.
-pub fn ray_castable(object: &Object) -> Option<Shape> {
-    object.shadow_shape()
-}
-
 /// The ray tests a scene would have if every ray-castable caster were
 /// ray-cast: shadow-casting lights times those casters.
 pub fn ray_tests(scene: &Scene) -> usize {
@@ -358,7 +352,7 @@ pub fn plan(scene: &Scene, meshes: &[Mesh]) -> Plan {
 /// receiver lies on the light's side, the plane's test is left out.
 fn may_shadow(scene: &Scene, meshes: &[Mesh], index: usize, kind: &LightKind) -> bool {
     let caster = &scene.objects[index];
-    if ray_castable(caster) != Some(Shape::Plane) {
+    if caster.shadow_shape() != Some(Shape::Plane) {
         return true;
     }
     let m = caster.transform;
@@ -386,7 +380,7 @@ fn may_shadow(scene: &Scene, meshes: &[Mesh], index: usize, kind: &LightKind) ->
             if i == index || !o.receive_shadows {
                 return false;
             }
-            let nearest = if ray_castable(o) == Some(Shape::Sphere) {
+            let nearest = if o.shadow_shape() == Some(Shape::Sphere) {
                 // The ellipsoid M u (|u| = 1) reaches -|M^T n| along n.
                 let centre = o.transform.transform_point3(DVec3::ZERO);
                 let linear = glam::DMat3::from_mat4(o.transform);
@@ -403,7 +397,7 @@ fn may_shadow(scene: &Scene, meshes: &[Mesh], index: usize, kind: &LightKind) ->
 
 /// Light `kind`'s test of object `index`'s exact shape.
 fn ray_test(index: usize, object: &Object, kind: &LightKind) -> Option<RayTest> {
-    let shape = ray_castable(object)?;
+    let shape = object.shadow_shape()?;
     let m = object.transform;
     let centre = m.transform_point3(DVec3::ZERO);
     // The Frobenius norm of the linear part bounds how far it moves a unit

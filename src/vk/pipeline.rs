@@ -203,6 +203,25 @@ pub fn render_pass(
     Ok(RenderPass::from_raw(device, raw))
 }
 
+/// Set 0's bindings, one descriptor each: (binding, type, stages). The
+/// layout (`layouts`) and the descriptor pool (`upload::descriptor_set`)
+/// are both made from it.
+pub const SET_0: [(u32, vk::DescriptorType, vk::ShaderStageFlags); 6] = {
+    use vk::DescriptorType as T;
+    let both = vk::ShaderStageFlags::from_raw(
+        vk::ShaderStageFlags::VERTEX.as_raw() | vk::ShaderStageFlags::FRAGMENT.as_raw(),
+    );
+    let fragment = vk::ShaderStageFlags::FRAGMENT;
+    [
+        (0, T::UNIFORM_BUFFER, both),             // the frame's lights
+        (1, T::STORAGE_BUFFER, both),             // the objects' matrices
+        (2, T::UNIFORM_BUFFER, both),             // the shadow layers and ray tests
+        (3, T::COMBINED_IMAGE_SAMPLER, both),     // the shadow maps
+        (4, T::UNIFORM_BUFFER, fragment),         // the objects traced rays meet
+        (5, T::COMBINED_IMAGE_SAMPLER, fragment), // the environment image
+    ]
+};
+
 /// Set 0: binding 0 the frame's lights (uniform), binding 1 the objects'
 /// matrices (storage, indexed by the push constants), binding 2 the shadow
 /// layers and ray-cast casters (uniform: lavapipe reads storage buffers a
@@ -211,41 +230,13 @@ pub fn render_pass(
 /// binding 5 the environment image.
 /// Push constants: `GpuDraw`.
 pub fn layouts(device: &Arc<Device>) -> Result<(DescriptorSetLayout, PipelineLayout)> {
-    let bindings = [
+    let bindings = SET_0.map(|(binding, ty, stages)| {
         vk::DescriptorSetLayoutBinding::default()
-            .binding(0)
-            .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+            .binding(binding)
+            .descriptor_type(ty)
             .descriptor_count(1)
-            .stage_flags(vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT),
-        vk::DescriptorSetLayoutBinding::default()
-            .binding(1)
-            .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
-            .descriptor_count(1)
-            .stage_flags(vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT),
-        // The shadow layers' matrices, and the shadow maps (`glsl/shadows.glsl`).
-        vk::DescriptorSetLayoutBinding::default()
-            .binding(2)
-            .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
-            .descriptor_count(1)
-            .stage_flags(vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT),
-        vk::DescriptorSetLayoutBinding::default()
-            .binding(3)
-            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-            .descriptor_count(1)
-            .stage_flags(vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT),
-        // The objects reflected and refracted rays are traced against, and
-        // the environment image's texels (`glsl/optics.glsl`).
-        vk::DescriptorSetLayoutBinding::default()
-            .binding(4)
-            .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
-            .descriptor_count(1)
-            .stage_flags(vk::ShaderStageFlags::FRAGMENT),
-        vk::DescriptorSetLayoutBinding::default()
-            .binding(5)
-            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-            .descriptor_count(1)
-            .stage_flags(vk::ShaderStageFlags::FRAGMENT),
-    ];
+            .stage_flags(stages)
+    });
     let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
     // SAFETY: the create info points only at locals.
     let raw = unsafe { device.raw.create_descriptor_set_layout(&info, None) }

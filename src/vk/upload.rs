@@ -120,19 +120,17 @@ fn descriptor_set(
     } = bound;
     let d = &device.raw;
     let pool_sizes = [
-        vk::DescriptorPoolSize {
-            ty: vk::DescriptorType::UNIFORM_BUFFER,
-            descriptor_count: 3,
-        },
-        vk::DescriptorPoolSize {
-            ty: vk::DescriptorType::STORAGE_BUFFER,
-            descriptor_count: 1,
-        },
-        vk::DescriptorPoolSize {
-            ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-            descriptor_count: 2,
-        },
-    ];
+        vk::DescriptorType::UNIFORM_BUFFER,
+        vk::DescriptorType::STORAGE_BUFFER,
+        vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+    ]
+    .map(|ty| vk::DescriptorPoolSize {
+        ty,
+        descriptor_count: super::pipeline::SET_0
+            .iter()
+            .filter(|(_, t, _)| *t == ty)
+            .count() as u32,
+    });
     let pool_info = vk::DescriptorPoolCreateInfo::default()
         .max_sets(1)
         .pool_sizes(&pool_sizes);
