@@ -64,7 +64,27 @@ pub struct Renderer {
     /// frame holds this device's handles and must not reach another.
     id: u64,
     timings: Timings,
+    /// What the last `quality = "auto"` shadow-map fit measured.
+    shadow_fit: Option<ShadowFit>,
 }
+
+/// How `quality = "auto"` chose a shadow map size by measuring
+/// (`Renderer::prepare`): each size tried, with the share of covered pixels
+/// on which the frame at that size and at twice it differ by more than the
+/// tolerance.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShadowFit {
+    pub tried: Vec<(u32, f64)>,
+    pub chosen: u32,
+}
+
+/// The share of covered pixels a shadow map's error may take under
+/// `quality = "auto"`: half the 1% a P99 within the tolerance allows, the
+/// other half left to tessellation and shading. A map's edge moves by up to a
+/// texel, and halves with each doubling, so its error is taken as twice what
+/// the frame changes when the map doubles (the error of the finer map is at
+/// most about as large again, and so on, halving).
+pub const SHADOW_ERROR_SHARE: f64 = 0.005;
 
 /// Where a renderer's host time went, in ms, summed over its frames: what a
 /// command reports with `--timings`.
@@ -107,6 +127,7 @@ impl Renderer {
                 device_ms: ms_since(start),
                 ..Timings::default()
             },
+            shadow_fit: None,
         })
     }
 
@@ -287,7 +308,10 @@ impl Renderer {
     pub fn set_view(&mut self, p: &mut Prepared, scene: &Scene, meshes: &[Mesh]) -> Result<()> {
         self.check_owner(p)?;
         assert!(p.views, "set_view needs a scene from prepare_views");
-        let scene = for_views(scene);
+        let mut scene = for_views(scene);
+        if let Some(size) = p.shadow_map {
+            scene = with_shadow_map(&scene, size);
+        }
         let layout = self.layout(&scene, meshes, p.target, p.on_device, false);
         self.gpu.set_view(
             &mut p.resident,
@@ -303,6 +327,14 @@ impl Renderer {
     /// and builds its pipelines, ready to be drawn any number of times.
     pub fn prepare(&mut self, scene: &Scene, meshes: &[Mesh]) -> Result<Prepared> {
         assert_eq!(scene.objects.len(), meshes.len(), "one mesh per object");
+        let fitted;
+        let scene = if scene.lighting.shadow_map_auto && crate::shadows::needs_maps(scene) {
+            let size = self.fit_shadow_map(scene, meshes)?;
+            fitted = with_shadow_map(scene, size);
+            &fitted
+        } else {
+            scene
+        };
         // With shadows, casters draw every face into the maps: none is left
         // out on the host for the camera.
         let unculled;
@@ -404,7 +436,39 @@ impl Renderer {
             draws: draws.len(),
             views: false,
             on_device,
+            shadow_map: shadows.any().then_some(shadows.size),
         })
+    }
+
+    /// What the last shadow-map fit of `quality = "auto"` measured, if any.
+    pub fn shadow_fit(&self) -> Option<&ShadowFit> {
+        self.shadow_fit.as_ref()
+    }
+
+    /// The smallest shadow map size (256..`shadows::AUTO_MAX_SIZE`, powers of
+    /// two) whose error, estimated as twice what doubling the map changes in
+    /// the frame, stays within `SHADOW_ERROR_SHARE` of the covered pixels at
+    /// the scene's tolerance. Renders the frame at each size tried.
+    fn fit_shadow_map(&mut self, scene: &Scene, meshes: &[Mesh]) -> Result<u32> {
+        let budget = scene.lighting.tolerance * 255.0;
+        let mut size = 256;
+        let mut coarse = self.render_with_depth(&with_shadow_map(scene, size), meshes)?;
+        let mut tried = Vec::new();
+        while size < crate::shadows::AUTO_MAX_SIZE {
+            let fine = self.render_with_depth(&with_shadow_map(scene, size * 2), meshes)?;
+            let share = differing_share(&coarse, &fine, budget);
+            tried.push((size, share));
+            if 2.0 * share <= SHADOW_ERROR_SHARE {
+                break;
+            }
+            size *= 2;
+            coarse = fine;
+        }
+        self.shadow_fit = Some(ShadowFit {
+            tried,
+            chosen: size,
+        });
+        Ok(size)
     }
     /// Lays out a scene for the GPU: vertices and indices (with `geometry`;
     /// without, only the draws' ranges, for a new camera on a prepared
@@ -557,6 +621,41 @@ impl Renderer {
 
 /// A scene as `prepare_views` lays it out: nothing depends on the camera
 /// but the matrices and the eye-space lights.
+/// `scene` with shadow maps `size` texels a side, not fitted.
+fn with_shadow_map(scene: &Scene, size: u32) -> Scene {
+    let mut s = scene.clone();
+    s.lighting.shadow_map = size;
+    s.lighting.shadow_map_auto = false;
+    s
+}
+
+/// The share of the pixels either image covers where `coarse` and `fine`
+/// differ by more than `budget` (0..255) in a colour channel.
+fn differing_share(coarse: &RenderedImage, fine: &RenderedImage, budget: f64) -> f64 {
+    let (a, b) = (coarse.coverage(), fine.coverage());
+    let covered = |i: usize| a.as_ref().is_none_or(|c| c[i]) || b.as_ref().is_none_or(|c| c[i]);
+    let (mut differ, mut total) = (0usize, 0usize);
+    for (i, (p, q)) in coarse
+        .rgba
+        .chunks_exact(4)
+        .zip(fine.rgba.chunks_exact(4))
+        .enumerate()
+    {
+        if !covered(i) {
+            continue;
+        }
+        total += 1;
+        if p[..3]
+            .iter()
+            .zip(&q[..3])
+            .any(|(x, y)| f64::from(x.abs_diff(*y)) > budget)
+        {
+            differ += 1;
+        }
+    }
+    differ as f64 / total.max(1) as f64
+}
+
 fn for_views(scene: &Scene) -> Scene {
     let mut s = scene.clone();
     s.lighting.cull_on_host = false;
@@ -744,4 +843,6 @@ pub struct Prepared {
     views: bool,
     /// The target is the scene's own format (no quantising on the host).
     on_device: bool,
+    /// The shadow maps' size, where the scene has maps: `set_view` keeps it.
+    shadow_map: Option<u32>,
 }

@@ -247,12 +247,7 @@ fn depth_range(eye: DVec3, centre: DVec3, radius: f64) -> (f64, f64) {
 pub fn plan(scene: &Scene, meshes: &[Mesh]) -> Plan {
     let bounds = crate::mesh::world_bounds(scene, meshes);
     let mut plan = Plan {
-        size: match bounds {
-            Some((centre, radius)) if scene.lighting.shadow_map_auto => {
-                auto_size(scene, centre, radius)
-            }
-            _ => scene.lighting.shadow_map,
-        },
+        size: scene.lighting.shadow_map,
         ..Plan::default()
     };
     let by_rays = by_rays(scene);
@@ -452,15 +447,17 @@ pub fn explain(scene: &Scene, meshes: &[Mesh]) -> Vec<String> {
             let maps = if layers == 0 {
                 "no maps".to_string()
             } else {
-                format!(
-                    "{layers} map layer(s) of {} texels ({}), filter {filter}",
-                    plan.size,
-                    if scene.lighting.shadow_map_auto {
-                        "sized to the view by quality = \"auto\""
-                    } else {
-                        "shadow_map"
-                    }
-                )
+                if scene.lighting.shadow_map_auto {
+                    format!(
+                        "{layers} map layer(s), filter {filter}, sized by quality = \"auto\" \
+                         when rendered (the smallest whose measured error is within the tolerance)"
+                    )
+                } else {
+                    format!(
+                        "{layers} map layer(s) of {} texels (shadow_map), filter {filter}",
+                        plan.size
+                    )
+                }
             };
             format!(
                 "light {}: method {}: {compiled} ray test(s) compiled in, {read} read from uniforms, {maps}",
@@ -471,46 +468,10 @@ pub fn explain(scene: &Scene, meshes: &[Mesh]) -> Vec<String> {
         .collect()
 }
 
-/// Most texels a side `auto_size` gives: a point light's six 4096-texel
-/// faces are 400 MB of depth.
+/// Most texels a side `quality = "auto"` gives a map (`Renderer::prepare`
+/// fits the size by measuring): a point light's six 4096-texel faces are
+/// 400 MB of depth.
 pub const AUTO_MAX_SIZE: u32 = 4096;
-
-/// The smallest power-of-two map size (256..`AUTO_MAX_SIZE`) whose texels
-/// are at most the screen pixel at the centre of the scene's bounding
-/// sphere (`centre`, `radius`; texels at their largest, anywhere in it),
-/// for every light with maps: a hard shadow's edge then falls within about a pixel of the exact
-/// one, so its error is a band a pixel wide along the edge, which a P99
-/// tolerates while shadow edges are under 1% of the covered pixels.
-pub fn auto_size(scene: &Scene, centre: DVec3, radius: f64) -> u32 {
-    let camera = &scene.camera;
-    let pixels = f64::from(scene.output.height.max(1));
-    // A world-space pixel at the scene's centre.
-    let pixel = match camera.lens {
-        crate::scene::camera::Lens::Orthographic { height } => height / pixels,
-        crate::scene::camera::Lens::Perspective { fov_y } => {
-            let z = camera.eye.distance(centre).max(camera.near);
-            2.0 * z * (fov_y.to_radians() / 2.0).tan() / pixels
-        }
-    };
-    let mut needed: f64 = 256.0;
-    for light in scene.lights.iter().filter(|l| l.shadow) {
-        // World units one texel of a map `texels` across spans, at worst.
-        let span = match light.kind {
-            LightKind::Directional { .. } => 2.0 * radius,
-            LightKind::Spot {
-                position, cutoff, ..
-            } if cutoff <= MAX_SPOT_CUTOFF => {
-                (position.distance(centre) + radius) * 2.0 * (cutoff + 2.0).to_radians().tan()
-            }
-            LightKind::Point { position } | LightKind::Spot { position, .. } => {
-                (position.distance(centre) + radius) * 2.0
-            }
-        };
-        needed = needed.max(span / pixel);
-    }
-    let size = (needed.ceil().min(f64::from(AUTO_MAX_SIZE)) as u32).next_power_of_two();
-    size.clamp(256, AUTO_MAX_SIZE)
-}
 
 /// The layers (a bit each) whose view a sphere of world-space `centre` and
 /// `radius` may be seen in: a caster is drawn into those only.

@@ -550,46 +550,82 @@ fn ellipsoids_and_planes_cast_exact_ray_cast_shadows() {
     assert!(r.finish().is_empty());
 }
 
-/// `quality = "auto"` (here `--tolerance`, 1/255) reads the torus scene's
-/// map with one comparison, sized to the view: the P99 error against the
-/// CPU reference's exact shadow rays, shadow edges included, stays within
-/// the tolerance, with maps no larger than the default's and fewer pixels
-/// off than the default's.
+/// Sixty small spheres over a floor under a low directional light, shadows
+/// mapped: shadow edges are 7% of the covered pixels with a 256-texel map.
+fn many_casters() -> Scene {
+    let mut text = String::from(
+        "[output]\nwidth = 480\nheight = 320\n\
+         [camera]\neye = [0, 6, 2]\ntarget = [0, 0, 0]\nfov_y = 45\n\
+         [lighting]\nshadow_method = \"map\"\n\
+         [[light]]\ntype = \"directional\"\nto_light = [-1, 0.5, 0.3]\nshadow = true\n\
+         [[object]]\nmesh = \"plane\"\nscale = [4, 1, 3]\nmaterial = \"pearl\"\n",
+    );
+    for i in 0..10 {
+        for j in 0..6 {
+            let (x, z) = (-2.7 + 0.6 * f64::from(i), -1.5 + 0.6 * f64::from(j));
+            text += &format!(
+                "[[object]]\nmesh = \"sphere\"\nsegments = 16\ntranslate = [{x}, 0.3, {z}]\n\
+                 scale = [0.12, 0.12, 0.12]\nmaterial = \"ruby\"\n"
+            );
+        }
+    }
+    common::parse("many-casters.toml", &text)
+}
+
+/// `quality = "auto"` sizes the maps by measuring the frame at doubling
+/// sizes: the P99 against the CPU reference (shadow rays against the
+/// torus's triangles) or the analytic one (exact spheres) stays within the
+/// tolerance, with a map no larger than the
+/// default where that is enough (the torus) and larger where a small one
+/// is not (sixty casters, whose 256-texel map is far beyond it).
 #[test]
-fn quality_auto_chooses_maps_within_the_tolerance() {
+fn quality_auto_fits_the_maps_to_the_tolerance() {
     let Some(mut r) = common::renderer() else {
         return;
     };
-    let path = std::path::Path::new("scenes/shadow-directional-torus.toml");
-    let measure = |r: &mut common::Checked, auto: bool| {
-        let mut s = Scene::load(path).unwrap();
-        if auto {
-            s.set_auto_quality(1.0 / 255.0).unwrap();
-        }
+    let torus = Scene::load(std::path::Path::new("scenes/shadow-directional-torus.toml")).unwrap();
+    let tolerance = 1.0 / 255.0;
+    // Under quality = auto, the map size (fitted, or `size` if given) and
+    // the P99 against the CPU reference, or the analytic one.
+    let measure = |r: &mut common::Checked, mut s: Scene, size: Option<u32>, exact: bool| {
+        s.set_auto_quality(tolerance).unwrap();
         shadelab::quality::resolve(&mut s).unwrap();
+        if let Some(size) = size {
+            s.lighting.shadow_map = size;
+            s.lighting.shadow_map_auto = false;
+        }
         let meshes = mesh::build_all(&s).unwrap();
-        let size = shadelab::shadows::plan(&s, &meshes).size;
         let gpu = r.render_with_depth(&s, &meshes).unwrap();
-        let cpu = raster::render(&s, &meshes);
-        let (m, _) = shadelab::reference::compare::against(&gpu, &cpu, 2.0);
-        (s.lighting.shadow_filter, size, m)
+        let reference = if exact {
+            analytic::render(&s).unwrap()
+        } else {
+            raster::render(&s, &meshes)
+        };
+        let (m, _) = shadelab::reference::compare::against(&gpu, &reference, 1.0);
+        let fitted = r.shadow_fit().map(|f| f.chosen);
+        (size.or(fitted).expect("fitted"), m)
     };
-    let (filter, size, auto) = measure(&mut r, true);
-    let (_, default_size, default) = measure(&mut r, false);
+    let (torus_size, torus_auto) = measure(&mut r, torus.clone(), None, false);
+    let (many_size, many_auto) = measure(&mut r, many_casters(), None, true);
+    let (_, many_small) = measure(&mut r, many_casters(), Some(256), true);
     eprintln!(
-        "auto: {filter:?} {size} texels, P99 {}, {:.4}% over 2/255; default: {default_size} texels, P99 {}, {:.4}%",
-        auto.p99,
-        auto.frac_over * 100.0,
-        default.p99,
-        default.frac_over * 100.0
+        "torus: {torus_size} texels, P99 {}, {:.3}% over 1/255; sixty casters: {many_size} texels, \
+         P99 {}, {:.3}% (256 texels: P99 {}, {:.3}%)",
+        torus_auto.p99,
+        torus_auto.frac_over * 100.0,
+        many_auto.p99,
+        many_auto.frac_over * 100.0,
+        many_small.p99,
+        many_small.frac_over * 100.0
     );
-    assert_eq!(filter, shadelab::scene::schema::ShadowFilter::None);
-    assert!(auto.p99 <= 1.0, "P99 {} beyond the tolerance", auto.p99);
+    assert!(torus_auto.p99 <= 1.0, "torus P99 {}", torus_auto.p99);
+    assert!(many_auto.p99 <= 1.0, "sixty casters P99 {}", many_auto.p99);
+    assert!(torus_size <= torus.lighting.shadow_map);
     assert!(
-        size <= default_size,
-        "{size} texels, more than the default's"
+        many_small.p99 > 1.0,
+        "256 texels were enough: nothing to fit"
     );
-    assert!(auto.frac_over < default.frac_over);
+    assert!(many_size > 256);
     assert!(r.finish().is_empty());
 }
 

@@ -92,6 +92,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let (device, b) = with_renderer(&args.device, |r| {
         let b = timed(r, &[(&scene, &meshes[..])], &args)?.remove(0);
+        args.overrides.explain_shadow_fit(r);
         Ok((r.device_info().name.clone(), b))
     })?;
     if args.json {

@@ -149,7 +149,11 @@ fn compare_scene(args: &Args, path: &Path) -> anyhow::Result<compare::Metrics> {
         Against::Cpu => raster::render(&scene, &meshes),
         Against::Analytic => analytic::render(&scene)?,
     };
-    let gpu = with_renderer(&args.device, |r| Ok(r.render_with_depth(&scene, &meshes)?))?;
+    let gpu = with_renderer(&args.device, |r| {
+        let image = r.render_with_depth(&scene, &meshes)?;
+        args.overrides.explain_shadow_fit(r);
+        Ok(image)
+    })?;
     let (metrics, mask) = compare::against(&gpu, &reference, args.threshold);
     if let Some(d) = &args.diff {
         output::write_png(d, &compare::diff_image(&gpu, &reference.image, &mask))?;

@@ -336,6 +336,26 @@ impl Overrides {
         Ok(scene)
     }
 
+    /// With `--explain`: the shadow map sizes `quality = "auto"` measured, if
+    /// the renderer fitted one.
+    pub fn explain_shadow_fit(&self, renderer: &Renderer) {
+        let Some(fit) = renderer.shadow_fit().filter(|_| self.explain) else {
+            return;
+        };
+        for (size, share) in &fit.tried {
+            eprintln!(
+                "shadows: map {size} against {}: {:.3}% of covered pixels differ beyond the tolerance",
+                size * 2,
+                share * 100.0
+            );
+        }
+        eprintln!(
+            "shadows: maps of {} texels: the smallest whose estimated error (twice that) is within {}% of covered pixels",
+            fit.chosen,
+            shadelab::renderer::SHADOW_ERROR_SHARE * 100.0
+        );
+    }
+
     /// With `--explain`: what `cull = "auto"` chose for each mesh file.
     pub fn explain_meshes(&self, scene: &Scene, meshes: &[shadelab::mesh::Mesh]) {
         if !self.explain {

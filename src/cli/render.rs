@@ -63,7 +63,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     super::check_not_an_input(&out, &scene)?;
     let meshes = mesh::build_all(&scene)?;
     args.overrides.explain_meshes(&scene, &meshes);
-    let image = with_renderer(&args.device, |r| Ok(r.render(&scene, &meshes)?))?;
+    let image = with_renderer(&args.device, |r| {
+        let image = r.render(&scene, &meshes)?;
+        args.overrides.explain_shadow_fit(r);
+        Ok(image)
+    })?;
     let provenance = super::provenance(Some(&args.scene), scene.output.color_space);
     super::timed_write(&args.device, || {
         Ok(output::write_png_with(&out, &image, &provenance)?)
@@ -105,6 +109,7 @@ fn turntable(args: &Args, frames: u32) -> anyhow::Result<()> {
         let log = r.log();
         let start = std::time::Instant::now();
         let mut prepared = r.prepare_views(&scene, &meshes)?;
+        args.overrides.explain_shadow_fit(r);
         let steps = super::Steps::new(frames as usize, "frames");
         let (mut rendering, mut writing) = (0.0, 0.0);
         let mut view = scene.clone();
