@@ -7,6 +7,13 @@
 // environment. Every object is a built-in sphere or plane (a plane is a
 // thin sheet: a ray leaves it as it came).
 
+#if !defined(ADVANCED)
+// Without the lecture's advanced shading (build.rs's plain variants): no
+// reflection or refraction.
+vec3 with_optics(vec3 lit, vec3 P, vec3 N, vec3 I) {
+    return lit;
+}
+#else
 // The draw reflects or refracts (the rest compile this out).
 layout(constant_id = 42) const bool OPTICS = false;
 
@@ -202,3 +209,4 @@ vec3 with_optics(vec3 lit, vec3 P, vec3 N, vec3 I) {
     }
     return clamp(c, 0.0, 1.0);
 }
+#endif

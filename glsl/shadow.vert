@@ -2,6 +2,8 @@
 // The shadow pass: a caster's vertices into one shadow-map layer, depth only
 // (the layer is draw.lights.w, the object draw.lights.z).
 
+// The shadow maps are advanced shading: their uniforms are compiled in.
+#define ADVANCED
 #include "lighting.glsl"
 
 layout(location = 0) in vec3 in_position;

@@ -10,6 +10,17 @@
 // RayTest): the segment from the point to the light meets their exact
 // shapes or not, as in the analytic reference.
 
+#if !defined(ADVANCED)
+// Without the lecture's advanced shading (build.rs's plain variants): no
+// shadows, and none of their code for the driver to compile.
+const bool SHADOWS = false;
+bool light_casts_shadows(int index) {
+    return false;
+}
+float shadow_visibility(int index, vec4 light_position, vec3 P, vec3 N, vec3 L, int self_object) {
+    return 1.0;
+}
+#else
 // Some light of the frame casts shadows (the buffers are bound either way).
 layout(constant_id = 38) const bool SHADOWS = false;
 layout(constant_id = 39) const bool SHADOW_PCF = true;
@@ -317,3 +328,4 @@ float shadow_visibility(int index, vec4 light_position, vec3 P, vec3 N, vec3 L, 
     }
     return lit / 9.0;
 }
+#endif

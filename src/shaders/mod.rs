@@ -39,25 +39,27 @@ fn shading_macro(shading: Shading) -> &'static str {
 /// ray-cast sphere is Phong-shaded with perspective-correct interpolation.
 /// `ray_cast`: None for a mesh, Some(back) for a ray-cast sphere drawn
 /// through its bound's front (false) or back (true) faces.
-/// `shadowed`: a flat or Gouraud draw that shadows fall on.
+/// `advanced`: shadows fall on the draw or it traces rays (reflection,
+/// refraction); a flat or Gouraud draw then carries its fragment's point
+/// and normal (the SHADOWED variants).
 pub fn mesh(
     shading: Shading,
     interpolation: Interpolation,
     ray_cast: Option<bool>,
-    shadowed: bool,
+    advanced: bool,
 ) -> (&'static [u8], &'static [u8]) {
-    MESH_SPIRV[variant(shading, interpolation, ray_cast, shadowed)]
+    MESH_SPIRV[variant(shading, interpolation, ray_cast, advanced)]
 }
 
 fn variant(
     shading: Shading,
     interpolation: Interpolation,
     ray_cast: Option<bool>,
-    shadowed: bool,
+    advanced: bool,
 ) -> usize {
     let screen = interpolation == Interpolation::Screen;
     // Phong shading looks shadows up where it lights: no variant of its own.
-    let shadowed = shadowed && shading != Shading::Phong;
+    let shadowed = advanced && shading != Shading::Phong;
     MESH_VARIANTS
         .iter()
         .position(|v| {
@@ -66,9 +68,10 @@ fn variant(
                 && v.ray_cast == ray_cast.is_some()
                 && v.back == ray_cast.unwrap_or(false)
                 && v.shadowed == shadowed
+                && v.advanced == advanced
         })
         .unwrap_or_else(|| {
-            panic!("no shader variant for {shading:?} {interpolation:?}, ray cast {ray_cast:?}, shadowed {shadowed}")
+            panic!("no shader variant for {shading:?} {interpolation:?}, ray cast {ray_cast:?}, advanced {advanced}")
         })
 }
 
@@ -81,18 +84,20 @@ mod tests {
         let mut used = vec![false; MESH_VARIANTS.len()];
         for shading in Shading::ALL {
             for interpolation in [Interpolation::Perspective, Interpolation::Screen] {
-                for shadowed in [false, true] {
-                    used[variant(shading, interpolation, None, shadowed)] = true;
+                for advanced in [false, true] {
+                    used[variant(shading, interpolation, None, advanced)] = true;
                 }
             }
         }
         for back in [false, true] {
-            used[variant(
-                Shading::Phong,
-                Interpolation::Perspective,
-                Some(back),
-                false,
-            )] = true;
+            for advanced in [false, true] {
+                used[variant(
+                    Shading::Phong,
+                    Interpolation::Perspective,
+                    Some(back),
+                    advanced,
+                )] = true;
+            }
         }
         assert!(used.iter().all(|u| *u), "{used:?}");
         for (vert, frag) in MESH_SPIRV {

@@ -445,7 +445,7 @@ pub fn graphics_pipeline(
             key.shading,
             key.interpolation,
             Some(key.ray_cast_back),
-            false,
+            key.shadows || key.optics,
         )
     } else {
         // Flat and Gouraud draws that shadows fall on or that trace rays
