@@ -7,9 +7,9 @@
 // environment. Every object is a built-in sphere or plane (a plane is a
 // thin sheet: a ray leaves it as it came).
 
-#if !defined(ADVANCED)
-// Without the lecture's advanced shading (build.rs's plain variants): no
-// reflection or refraction.
+#if !defined(TRACED)
+// Without reflection and refraction compiled in (build.rs's variants
+// without TRACED): none of their code for the driver to compile.
 vec3 with_optics(vec3 lit, vec3 P, vec3 N, vec3 I) {
     return lit;
 }
@@ -156,15 +156,15 @@ vec3 seen(vec3 origin, vec3 dir, int skip) {
 }
 
 // The refracted ray through object k (a sphere), entered at P (unit
-// normal N, outward) along unit I: what it sees once out, or black if
-// it stays trapped.
-vec3 through(int k, vec3 P, vec3 N, vec3 I, float ior) {
-    vec3 origin = P;
-    vec3 dir = I;
+// normal N, outward) along unit I: where it leaves (`origin`, unit `dir`),
+// or false if it stays trapped (and is black).
+bool exit_ray(int k, vec3 P, vec3 N, vec3 I, float ior, out vec3 origin, out vec3 dir) {
+    origin = P;
+    dir = I;
     if (dot(N, I) < 0.0) {
         dir = refract(I, N, 1.0 / ior);
         if (dot(dir, dir) == 0.0) {
-            return vec3(0.0);
+            return false;
         }
         dir = normalize(dir);
     }
@@ -180,13 +180,14 @@ vec3 through(int k, vec3 P, vec3 N, vec3 I, float ior) {
         vec3 q = origin + t * dir;
         vec3 out_normal = traced_normal(k, o + t * d);
         vec3 out_dir = refract(dir, -out_normal, ior);
+        origin = q;
         if (dot(out_dir, out_dir) > 0.0) {
-            return seen(q, normalize(out_dir), k);
+            dir = normalize(out_dir);
+            return true;
         }
         dir = normalize(reflect(dir, -out_normal));
-        origin = q;
     }
-    return vec3(0.0);
+    return false;
 }
 
 // A fragment's colour with its material's reflect and refract shares:
@@ -200,12 +201,22 @@ vec3 with_optics(vec3 lit, vec3 P, vec3 N, vec3 I) {
     float r = draw.optics.x;
     float t = draw.optics.y;
     vec3 c = (1.0 - r - t) * lit;
-    if (r > 0.0) {
-        c += r * seen(P, normalize(reflect(I, N)), k);
+    // The refracted ray as it leaves the object (a plane, a thin sheet,
+    // lets it through as it came).
+    vec3 t_origin = P;
+    vec3 t_dir = I;
+    if (t > 0.0 && world.traced[k].diffuse.w <= 0.5
+        && !exit_ray(k, P, N, I, draw.optics.z, t_origin, t_dir)) {
+        t = 0.0;
     }
-    if (t > 0.0) {
-        bool plane = world.traced[k].diffuse.w > 0.5;
-        c += t * (plane ? seen(P, I, k) : through(k, P, N, I, draw.optics.z));
+    // The mirror ray, then the refracted one, through one `seen`: its code
+    // (every shadow test of what the rays meet) is in the shader once.
+    vec3 r_dir = normalize(reflect(I, N));
+    for (int j = 0; j < 2; ++j) {
+        float share = j == 0 ? r : t;
+        if (share > 0.0) {
+            c += share * seen(j == 0 ? P : t_origin, j == 0 ? r_dir : t_dir, k);
+        }
     }
     return clamp(c, 0.0, 1.0);
 }

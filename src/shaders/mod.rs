@@ -41,14 +41,15 @@ fn shading_macro(shading: Shading) -> &'static str {
 /// through its bound's front (false) or back (true) faces.
 /// `advanced`: shadows fall on the draw or it traces rays (reflection,
 /// refraction); a flat or Gouraud draw then carries its fragment's point
-/// and normal (the SHADOWED variants).
+/// and normal (the SHADOWED variants). `traced`: it traces rays.
 pub fn mesh(
     shading: Shading,
     interpolation: Interpolation,
     ray_cast: Option<bool>,
     advanced: bool,
+    traced: bool,
 ) -> (&'static [u8], &'static [u8]) {
-    MESH_SPIRV[variant(shading, interpolation, ray_cast, advanced)]
+    MESH_SPIRV[variant(shading, interpolation, ray_cast, advanced, traced)]
 }
 
 fn variant(
@@ -56,7 +57,9 @@ fn variant(
     interpolation: Interpolation,
     ray_cast: Option<bool>,
     advanced: bool,
+    traced: bool,
 ) -> usize {
+    let advanced = advanced || traced;
     let screen = interpolation == Interpolation::Screen;
     // Phong shading looks shadows up where it lights: no variant of its own.
     let shadowed = advanced && shading != Shading::Phong;
@@ -69,9 +72,10 @@ fn variant(
                 && v.back == ray_cast.unwrap_or(false)
                 && v.shadowed == shadowed
                 && v.advanced == advanced
+                && v.traced == traced
         })
         .unwrap_or_else(|| {
-            panic!("no shader variant for {shading:?} {interpolation:?}, ray cast {ray_cast:?}, advanced {advanced}")
+            panic!("no shader variant for {shading:?} {interpolation:?}, ray cast {ray_cast:?}, advanced {advanced}, traced {traced}")
         })
 }
 
@@ -84,18 +88,19 @@ mod tests {
         let mut used = vec![false; MESH_VARIANTS.len()];
         for shading in Shading::ALL {
             for interpolation in [Interpolation::Perspective, Interpolation::Screen] {
-                for advanced in [false, true] {
-                    used[variant(shading, interpolation, None, advanced)] = true;
+                for (advanced, traced) in [(false, false), (true, false), (true, true)] {
+                    used[variant(shading, interpolation, None, advanced, traced)] = true;
                 }
             }
         }
         for back in [false, true] {
-            for advanced in [false, true] {
+            for (advanced, traced) in [(false, false), (true, false), (true, true)] {
                 used[variant(
                     Shading::Phong,
                     Interpolation::Perspective,
                     Some(back),
                     advanced,
+                    traced,
                 )] = true;
             }
         }

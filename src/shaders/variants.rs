@@ -18,12 +18,13 @@ pub struct MeshVariant {
     /// SHADOWED: lit per vertex with shadows looked up per fragment (flat
     /// and Gouraud; Phong looks them up where it lights).
     pub shadowed: bool,
-    /// ADVANCED: shadows, reflection and refraction compiled in (the
-    /// lecture's "Advanced Shading"). Without it the shaders have none of
-    /// their code, which drivers would otherwise parse and optimise away
-    /// at every pipeline (on lavapipe a frame's pipeline took 73-108 ms
-    /// with it, against 4-5 ms without).
+    /// ADVANCED: shadows compiled in (the lecture's "Advanced Shading").
+    /// Without it the shaders have none of their code, which drivers would
+    /// otherwise parse and optimise away at every pipeline (on lavapipe a
+    /// frame's pipeline took 73-108 ms with it, against 4-5 ms without).
     pub advanced: bool,
+    /// TRACED: reflection and refraction compiled in too (with ADVANCED).
+    pub traced: bool,
 }
 
 impl MeshVariant {
@@ -45,25 +46,36 @@ impl MeshVariant {
         if self.advanced {
             m.push("ADVANCED");
         }
+        if self.traced {
+            m.push("TRACED");
+        }
         m
     }
 }
 
 pub const MESH_VARIANTS: &[MeshVariant] = &[
-    MeshVariant { name: "flat", shading: "SHADING_FLAT", screen: false, ray_cast: false, back: false, shadowed: false, advanced: false },
-    MeshVariant { name: "gouraud", shading: "SHADING_GOURAUD", screen: false, ray_cast: false, back: false, shadowed: false, advanced: false },
-    MeshVariant { name: "phong", shading: "SHADING_PHONG", screen: false, ray_cast: false, back: false, shadowed: false, advanced: false },
-    MeshVariant { name: "flat_screen", shading: "SHADING_FLAT", screen: true, ray_cast: false, back: false, shadowed: false, advanced: false },
-    MeshVariant { name: "gouraud_screen", shading: "SHADING_GOURAUD", screen: true, ray_cast: false, back: false, shadowed: false, advanced: false },
-    MeshVariant { name: "phong_screen", shading: "SHADING_PHONG", screen: true, ray_cast: false, back: false, shadowed: false, advanced: false },
-    MeshVariant { name: "phong_ray_cast", shading: "SHADING_PHONG", screen: false, ray_cast: true, back: false, shadowed: false, advanced: false },
-    MeshVariant { name: "phong_ray_cast_back", shading: "SHADING_PHONG", screen: false, ray_cast: true, back: true, shadowed: false, advanced: false },
-    MeshVariant { name: "phong_advanced", shading: "SHADING_PHONG", screen: false, ray_cast: false, back: false, shadowed: false, advanced: true },
-    MeshVariant { name: "phong_screen_advanced", shading: "SHADING_PHONG", screen: true, ray_cast: false, back: false, shadowed: false, advanced: true },
-    MeshVariant { name: "phong_ray_cast_advanced", shading: "SHADING_PHONG", screen: false, ray_cast: true, back: false, shadowed: false, advanced: true },
-    MeshVariant { name: "phong_ray_cast_back_advanced", shading: "SHADING_PHONG", screen: false, ray_cast: true, back: true, shadowed: false, advanced: true },
-    MeshVariant { name: "flat_shadowed", shading: "SHADING_FLAT", screen: false, ray_cast: false, back: false, shadowed: true, advanced: true },
-    MeshVariant { name: "gouraud_shadowed", shading: "SHADING_GOURAUD", screen: false, ray_cast: false, back: false, shadowed: true, advanced: true },
-    MeshVariant { name: "flat_screen_shadowed", shading: "SHADING_FLAT", screen: true, ray_cast: false, back: false, shadowed: true, advanced: true },
-    MeshVariant { name: "gouraud_screen_shadowed", shading: "SHADING_GOURAUD", screen: true, ray_cast: false, back: false, shadowed: true, advanced: true },
+    MeshVariant { name: "flat", shading: "SHADING_FLAT", screen: false, ray_cast: false, back: false, shadowed: false, advanced: false, traced: false },
+    MeshVariant { name: "gouraud", shading: "SHADING_GOURAUD", screen: false, ray_cast: false, back: false, shadowed: false, advanced: false, traced: false },
+    MeshVariant { name: "flat_screen", shading: "SHADING_FLAT", screen: true, ray_cast: false, back: false, shadowed: false, advanced: false, traced: false },
+    MeshVariant { name: "gouraud_screen", shading: "SHADING_GOURAUD", screen: true, ray_cast: false, back: false, shadowed: false, advanced: false, traced: false },
+    MeshVariant { name: "phong", shading: "SHADING_PHONG", screen: false, ray_cast: false, back: false, shadowed: false, advanced: false, traced: false },
+    MeshVariant { name: "phong_screen", shading: "SHADING_PHONG", screen: true, ray_cast: false, back: false, shadowed: false, advanced: false, traced: false },
+    MeshVariant { name: "phong_ray_cast", shading: "SHADING_PHONG", screen: false, ray_cast: true, back: false, shadowed: false, advanced: false, traced: false },
+    MeshVariant { name: "phong_ray_cast_back", shading: "SHADING_PHONG", screen: false, ray_cast: true, back: true, shadowed: false, advanced: false, traced: false },
+    MeshVariant { name: "phong_advanced", shading: "SHADING_PHONG", screen: false, ray_cast: false, back: false, shadowed: false, advanced: true, traced: false },
+    MeshVariant { name: "phong_screen_advanced", shading: "SHADING_PHONG", screen: true, ray_cast: false, back: false, shadowed: false, advanced: true, traced: false },
+    MeshVariant { name: "phong_ray_cast_advanced", shading: "SHADING_PHONG", screen: false, ray_cast: true, back: false, shadowed: false, advanced: true, traced: false },
+    MeshVariant { name: "phong_ray_cast_back_advanced", shading: "SHADING_PHONG", screen: false, ray_cast: true, back: true, shadowed: false, advanced: true, traced: false },
+    MeshVariant { name: "phong_traced", shading: "SHADING_PHONG", screen: false, ray_cast: false, back: false, shadowed: false, advanced: true, traced: true },
+    MeshVariant { name: "phong_screen_traced", shading: "SHADING_PHONG", screen: true, ray_cast: false, back: false, shadowed: false, advanced: true, traced: true },
+    MeshVariant { name: "phong_ray_cast_traced", shading: "SHADING_PHONG", screen: false, ray_cast: true, back: false, shadowed: false, advanced: true, traced: true },
+    MeshVariant { name: "phong_ray_cast_back_traced", shading: "SHADING_PHONG", screen: false, ray_cast: true, back: true, shadowed: false, advanced: true, traced: true },
+    MeshVariant { name: "flat_shadowed", shading: "SHADING_FLAT", screen: false, ray_cast: false, back: false, shadowed: true, advanced: true, traced: false },
+    MeshVariant { name: "gouraud_shadowed", shading: "SHADING_GOURAUD", screen: false, ray_cast: false, back: false, shadowed: true, advanced: true, traced: false },
+    MeshVariant { name: "flat_screen_shadowed", shading: "SHADING_FLAT", screen: true, ray_cast: false, back: false, shadowed: true, advanced: true, traced: false },
+    MeshVariant { name: "gouraud_screen_shadowed", shading: "SHADING_GOURAUD", screen: true, ray_cast: false, back: false, shadowed: true, advanced: true, traced: false },
+    MeshVariant { name: "flat_shadowed_traced", shading: "SHADING_FLAT", screen: false, ray_cast: false, back: false, shadowed: true, advanced: true, traced: true },
+    MeshVariant { name: "gouraud_shadowed_traced", shading: "SHADING_GOURAUD", screen: false, ray_cast: false, back: false, shadowed: true, advanced: true, traced: true },
+    MeshVariant { name: "flat_screen_shadowed_traced", shading: "SHADING_FLAT", screen: true, ray_cast: false, back: false, shadowed: true, advanced: true, traced: true },
+    MeshVariant { name: "gouraud_screen_shadowed_traced", shading: "SHADING_GOURAUD", screen: true, ray_cast: false, back: false, shadowed: true, advanced: true, traced: true },
 ];

@@ -446,6 +446,7 @@ pub fn graphics_pipeline(
             key.interpolation,
             Some(key.ray_cast_back),
             key.shadows || key.optics,
+            key.optics,
         )
     } else {
         // Flat and Gouraud draws that shadows fall on or that trace rays
@@ -455,6 +456,7 @@ pub fn graphics_pipeline(
             key.interpolation,
             None,
             key.shadows || key.optics,
+            key.optics,
         )
     };
     let vert = ShaderModule::new(device, vert_spv)?;
