@@ -196,6 +196,7 @@ fn obj_paths_resolve_against_the_scene_folder() {
         }
     );
     assert_eq!(s.objects[0].cull, Cull::Auto);
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

@@ -14,14 +14,43 @@ use shadelab::{mesh, RenderedImage, Renderer, RendererOptions, Scene};
 use shadelab::{MessageLog, Validation};
 
 /// A fresh folder of this test process's own under the system's temp folder
-/// (emptied if an earlier run left it), named for the test that uses it.
-pub fn temp_dir(name: &str) -> PathBuf {
+/// (emptied if an earlier run left it), named for the test that uses it, and
+/// removed when the test drops it (files worth keeping go to `kept_dir`).
+pub fn temp_dir(name: &str) -> TempDir {
     let exe = std::env::current_exe().unwrap();
     let binary = exe.file_stem().unwrap().to_string_lossy();
     let dir = std::env::temp_dir().join(format!("shadelab-{binary}-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    dir
+    TempDir(dir)
+}
+
+/// A folder `temp_dir` made, removed with what it holds when dropped.
+pub struct TempDir(PathBuf);
+
+impl Deref for TempDir {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl AsRef<std::ffi::OsStr> for TempDir {
+    fn as_ref(&self) -> &std::ffi::OsStr {
+        self.0.as_os_str()
+    }
+}
+
+impl AsRef<Path> for TempDir {
+    fn as_ref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
 }
 
 /// Parses scene text (`name` names it in messages), panicking with the
