@@ -57,10 +57,56 @@ impl Commands {
     }
 }
 
+impl Commands {
+    /// Writes an image once for sampling: `write` records one transfer into
+    /// `image` (its `range`, in `TRANSFER_DST_OPTIMAL`), between the layout
+    /// change from undefined and the one to shader-read-only that makes the
+    /// write visible to the `readers` stages; submitted and waited for.
+    pub(crate) fn write_then_sample(
+        &self,
+        image: vk::Image,
+        range: vk::ImageSubresourceRange,
+        readers: vk::PipelineStageFlags,
+        write: impl FnOnce(vk::CommandBuffer),
+    ) -> Result<()> {
+        let [to_write, to_read] = write_then_sample_barriers(image, range);
+        let d = &self.device.raw;
+        self.submit_once(|cmd| {
+            // SAFETY: the caller's image is live and not in use; this
+            // barrier orders the write after the layout change.
+            unsafe {
+                d.cmd_pipeline_barrier(
+                    cmd,
+                    vk::PipelineStageFlags::TOP_OF_PIPE,
+                    vk::PipelineStageFlags::TRANSFER,
+                    vk::DependencyFlags::empty(),
+                    &[],
+                    &[],
+                    &[to_write],
+                );
+            }
+            write(cmd);
+            // SAFETY: as above; this one orders the write before any read
+            // by `readers`.
+            unsafe {
+                d.cmd_pipeline_barrier(
+                    cmd,
+                    vk::PipelineStageFlags::TRANSFER,
+                    readers,
+                    vk::DependencyFlags::empty(),
+                    &[],
+                    &[],
+                    &[to_read],
+                );
+            }
+        })
+    }
+}
+
 /// The two layout changes of an image written once by a transfer and then
 /// only sampled: undefined to transfer destination (before the write),
 /// then to shader-read-only (the write made visible to shader reads).
-pub(crate) fn write_then_sample_barriers(
+fn write_then_sample_barriers(
     image: vk::Image,
     range: vk::ImageSubresourceRange,
 ) -> [vk::ImageMemoryBarrier<'static>; 2] {

@@ -49,7 +49,6 @@ impl EnvironmentMap {
             vk::BufferUsageFlags::TRANSFER_SRC,
         )?;
         let range = subresource_range(vk::ImageAspectFlags::COLOR);
-        let [to_copy, to_read] = super::command::write_then_sample_barriers(image.raw, range);
         let region = vk::BufferImageCopy::default()
             .image_subresource(vk::ImageSubresourceLayers {
                 aspect_mask: vk::ImageAspectFlags::COLOR,
@@ -62,37 +61,24 @@ impl EnvironmentMap {
                 height,
                 depth: 1,
             });
-        // SAFETY: the image and the staging buffer are live and not in use;
-        // the barriers order the copy after the layout change and before
-        // any fragment shader reads it; submit_once waits for the copy.
-        commands.submit_once(|cmd| unsafe {
-            let d = &device.raw;
-            d.cmd_pipeline_barrier(
-                cmd,
-                vk::PipelineStageFlags::TOP_OF_PIPE,
-                vk::PipelineStageFlags::TRANSFER,
-                vk::DependencyFlags::empty(),
-                &[],
-                &[],
-                &[to_copy],
-            );
-            d.cmd_copy_buffer_to_image(
-                cmd,
-                staging.raw,
-                image.raw,
-                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                &[region],
-            );
-            d.cmd_pipeline_barrier(
-                cmd,
-                vk::PipelineStageFlags::TRANSFER,
-                vk::PipelineStageFlags::FRAGMENT_SHADER,
-                vk::DependencyFlags::empty(),
-                &[],
-                &[],
-                &[to_read],
-            );
-        })?;
+        commands.write_then_sample(
+            image.raw,
+            range,
+            vk::PipelineStageFlags::FRAGMENT_SHADER,
+            |cmd| {
+                // SAFETY: the staging buffer is live and holds every texel;
+                // the image is in the layout the copy names.
+                unsafe {
+                    device.raw.cmd_copy_buffer_to_image(
+                        cmd,
+                        staging.raw,
+                        image.raw,
+                        vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                        &[region],
+                    );
+                }
+            },
+        )?;
         let info = vk::SamplerCreateInfo::default()
             .mag_filter(vk::Filter::NEAREST)
             .min_filter(vk::Filter::NEAREST)

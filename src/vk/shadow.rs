@@ -61,41 +61,27 @@ impl ShadowMaps {
                 base_array_layer: 0,
                 layer_count: 1,
             };
-            let [to_clear, to_read] = super::command::write_then_sample_barriers(image.raw, range);
             let far = vk::ClearDepthStencilValue {
                 depth: 1.0,
                 stencil: 0,
             };
-            // SAFETY: the image is live and not in use; the barriers order
-            // the clear before any read.
-            commands.submit_once(|cmd| unsafe {
-                let d = &device.raw;
-                d.cmd_pipeline_barrier(
-                    cmd,
-                    vk::PipelineStageFlags::TOP_OF_PIPE,
-                    vk::PipelineStageFlags::TRANSFER,
-                    vk::DependencyFlags::empty(),
-                    &[],
-                    &[],
-                    &[to_clear],
-                );
-                d.cmd_clear_depth_stencil_image(
-                    cmd,
-                    image.raw,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    &far,
-                    &[range],
-                );
-                d.cmd_pipeline_barrier(
-                    cmd,
-                    vk::PipelineStageFlags::TRANSFER,
-                    vk::PipelineStageFlags::VERTEX_SHADER | vk::PipelineStageFlags::FRAGMENT_SHADER,
-                    vk::DependencyFlags::empty(),
-                    &[],
-                    &[],
-                    &[to_read],
-                );
-            })?;
+            commands.write_then_sample(
+                image.raw,
+                range,
+                vk::PipelineStageFlags::VERTEX_SHADER | vk::PipelineStageFlags::FRAGMENT_SHADER,
+                |cmd| {
+                    // SAFETY: the image is live and in the layout the clear names.
+                    unsafe {
+                        device.raw.cmd_clear_depth_stencil_image(
+                            cmd,
+                            image.raw,
+                            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                            &far,
+                            &[range],
+                        );
+                    }
+                },
+            )?;
         }
         // Depth comparisons, bilinear (four of them, weighted) where the
         // format allows; outside the map everything is lit.
