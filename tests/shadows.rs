@@ -225,15 +225,9 @@ fn shadows_agree(r: &mut common::Checked, method: &str) {
                  [[object]]\nmesh = \"sphere\"\nsurface = \"ray-cast\"\nmaterial = \"ruby\"\ntranslate = [0, 1, 0]\n"
             )
         };
-        let scene = common::parse("shadowed.toml", &text(true));
-        let exact = analytic::render(&scene).unwrap();
-        let unshadowed = analytic::render(&common::parse("lit.toml", &text(false))).unwrap();
+        let (scene, exact, shadowed) = exact_shadows("shadowed.toml", &text);
         let gpu = r.render_scene(&scene);
         let n = size as usize;
-        let px = |img: &[u8], i: usize| [img[4 * i], img[4 * i + 1], img[4 * i + 2]];
-        let shadowed: Vec<bool> = (0..n * n)
-            .map(|i| px(&exact.image.rgba, i) != px(&unshadowed.image.rgba, i))
-            .collect();
         let near_boundary = |i: usize| in_band(&shadowed, n, i);
         let (mut counted, mut agree, mut lit, mut acne) = (0, 0, 0, 0);
         let (mut dark, mut dark_agree) = (0, 0);
@@ -510,15 +504,9 @@ fn ellipsoids_and_planes_cast_exact_ray_cast_shadows() {
                  [[object]]\nmesh = \"plane\"\nscale = [0.7, 1, 0.5]\nrotate = [20, 0, 10]\ntranslate = [1.5, 1.8, 0.5]\n"
             )
         };
-        let scene = common::parse("ellipsoid.toml", &text(true));
-        let exact = analytic::render(&scene).unwrap();
-        let unshadowed = analytic::render(&common::parse("lit.toml", &text(false))).unwrap();
+        let (scene, exact, shadowed) = exact_shadows("ellipsoid.toml", &text);
         let gpu = r.render_scene(&scene);
         let n = size as usize;
-        let px = |img: &[u8], i: usize| [img[4 * i], img[4 * i + 1], img[4 * i + 2]];
-        let shadowed: Vec<bool> = (0..n * n)
-            .map(|i| px(&exact.image.rgba, i) != px(&unshadowed.image.rgba, i))
-            .collect();
         let band = |i: usize| in_band(&shadowed, n, i);
         let (mut off, mut off_agree, mut on, mut on_agree) = (0, 0, 0, 0);
         for i in 0..n * n {
@@ -627,6 +615,27 @@ fn quality_auto_fits_the_maps_to_the_tolerance() {
     );
     assert!(many_size > 256);
     assert!(r.finish().is_empty());
+}
+
+/// The scene `text(true)` describes (named `name`), its analytic reference,
+/// and the pixels that reference shadows: those that differ from the same
+/// scene with its light's shadows off (`text(false)`).
+fn exact_shadows(
+    name: &str,
+    text: &dyn Fn(bool) -> String,
+) -> (Scene, shadelab::reference::Reference, Vec<bool>) {
+    let scene = common::parse(name, &text(true));
+    let exact = analytic::render(&scene).unwrap();
+    let unshadowed = analytic::render(&common::parse("lit.toml", &text(false))).unwrap();
+    let shadowed = (0..exact.image.rgba.len() / 4)
+        .map(|i| px(&exact.image.rgba, i) != px(&unshadowed.image.rgba, i))
+        .collect();
+    (scene, exact, shadowed)
+}
+
+/// Pixel `i`'s colour in RGBA8 `img`.
+fn px(img: &[u8], i: usize) -> [u8; 3] {
+    [img[4 * i], img[4 * i + 1], img[4 * i + 2]]
 }
 
 /// Whether pixel `i` of an `n` x `n` image lies within 1.5 px (its 3 x 3
