@@ -352,17 +352,17 @@ impl Renderer {
         };
         check_shadow_receivers(scene)?;
         crate::optics::check(scene)?;
-        let (w, h, _) = crate::optics::environment_texels(scene);
-        let side = self.gpu.device().max_image_side();
-        if w > side || h > side {
+        let limit = self.gpu.device().max_image_side();
+        let environment = crate::optics::environment_texels(scene);
+        let (w, h, _) = environment;
+        if w > limit || h > limit {
             return Err(Error::Usage(format!(
                 "{}: the environment image is {w}x{h}; this device's images are at most \
-                 {side} a side: use a smaller image",
+                 {limit} a side: use a smaller image",
                 scene.path.display()
             )));
         }
         let (width, height) = (scene.output.width, scene.output.height);
-        let limit = self.gpu.device().max_image_side();
         if width > limit || height > limit {
             return Err(Error::input(
                 scene.output.size_at.clone(),
@@ -410,7 +410,7 @@ impl Renderer {
             draws: &draws,
             shadows: &crate::shadows::gpu_bytes(&shadows, &scene.camera.view()),
             traced: &crate::optics::gpu_bytes(scene, &scene.camera.view()),
-            environment: crate::optics::environment_texels(scene),
+            environment,
             shadow_layers: shadows.layers.len() as u32,
             shadow_size: shadows.size,
             shadow_draws: &shadow_draws,
@@ -619,8 +619,6 @@ impl Renderer {
     }
 }
 
-/// A scene as `prepare_views` lays it out: nothing depends on the camera
-/// but the matrices and the eye-space lights.
 /// `scene` with shadow maps `size` texels a side, not fitted.
 fn with_shadow_map(scene: &Scene, size: u32) -> Scene {
     let mut s = scene.clone();
@@ -656,6 +654,8 @@ fn differing_share(coarse: &RenderedImage, fine: &RenderedImage, budget: f64) ->
     differ as f64 / total.max(1) as f64
 }
 
+/// A scene as `prepare_views` lays it out: nothing depends on the camera
+/// but the matrices and the eye-space lights.
 fn for_views(scene: &Scene) -> Scene {
     let mut s = scene.clone();
     s.lighting.cull_on_host = false;
