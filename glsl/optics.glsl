@@ -35,8 +35,13 @@ layout(std140, set = 0, binding = 4) uniform TracedObjects {
     Traced traced[MAX_TRACED];
 } world;
 
-// The environment image (src/scene/mod.rs EnvironmentImage), read texel by texel.
-layout(set = 0, binding = 5) uniform sampler2D environment_map;
+// The environment image (src/scene/mod.rs EnvironmentImage), read texel by
+// texel; the cube-map faces (bilinear) and the planar views, six and two
+// layers a reflector (src/optics.rs ViewImages: premultiplied, alpha the
+// coverage).
+layout(set = 0, binding = 5) uniform sampler2DArray environment_map;
+layout(set = 0, binding = 6) uniform sampler2DArray cube_faces;
+layout(set = 0, binding = 7) uniform sampler2DArray planar_views;
 
 // What a ray along eye-space unit `d` sees when it meets nothing: the
 // environment image's texel in that world direction (nearest), or the
@@ -51,7 +56,7 @@ vec3 environment_seen(vec3 d) {
     float v = acos(clamp(w.y, -1.0, 1.0)) / 3.14159265359;
     uint x = min(uint(max(floor(u * float(image.x)), 0.0)), image.x - 1u);
     uint y = min(uint(max(floor(v * float(image.y)), 0.0)), image.y - 1u);
-    return texelFetch(environment_map, ivec2(x, y), 0).rgb;
+    return texelFetch(environment_map, ivec3(x, y, 0), 0).rgb;
 }
 
 // The nearest hit at t > t_min of the ray o + t d (object space) with a
@@ -155,6 +160,44 @@ vec3 seen(vec3 origin, vec3 dir, int skip) {
     return lit_seen(hit, P, traced_normal(hit, hit_normal), -dir);
 }
 
+// What a ray from the centre of the cube map of layers base.. along
+// eye-space unit `d` sees: the face its largest world component points at
+// (src/optics.rs CUBE_FACES), read bilinearly, over the environment.
+vec3 cube_seen(int base, vec3 d) {
+    vec3 w = mat3(shadows.eye_to_world) * d;
+    vec3 a = abs(w);
+    int face;
+    vec3 forward;
+    vec3 up = vec3(0.0, 1.0, 0.0);
+    if (a.x >= a.y && a.x >= a.z) {
+        face = w.x >= 0.0 ? 0 : 1;
+        forward = vec3(w.x >= 0.0 ? 1.0 : -1.0, 0.0, 0.0);
+    } else if (a.y >= a.z) {
+        face = w.y >= 0.0 ? 2 : 3;
+        forward = vec3(0.0, w.y >= 0.0 ? 1.0 : -1.0, 0.0);
+        up = vec3(0.0, 0.0, forward.y);
+    } else {
+        face = w.z >= 0.0 ? 4 : 5;
+        forward = vec3(0.0, 0.0, w.z >= 0.0 ? 1.0 : -1.0);
+    }
+    vec3 right = cross(forward, up);
+    // Right is +x, up is the top row: the face's view, 90 degrees square.
+    vec2 uv = vec2(dot(w, right), -dot(w, up)) / max(dot(w, forward), 1e-20) * 0.5 + 0.5;
+    vec4 c = texture(cube_faces, vec3(uv, float(base + face)));
+    return c.rgb + (1.0 - c.a) * environment_seen(d);
+}
+
+// What a planar reflector's view `layer` shows at this fragment's pixel
+// (its mirror view flipped left to right), over the environment along `d`.
+vec3 planar_seen(int layer, bool mirror, vec3 d) {
+    ivec2 p = ivec2(gl_FragCoord.xy);
+    if (mirror) {
+        p.x = textureSize(planar_views, 0).x - 1 - p.x;
+    }
+    vec4 c = texelFetch(planar_views, ivec3(p, layer), 0);
+    return c.rgb + (1.0 - c.a) * environment_seen(d);
+}
+
 // The refracted ray through object k (a sphere), entered at P (unit
 // normal N, outward) along unit I: where it leaves (`origin`, unit `dir`),
 // or false if it stays trapped (and is black).
@@ -200,18 +243,43 @@ vec3 with_optics(vec3 lit, vec3 P, vec3 N, vec3 I) {
     int k = int(draw.lights.z);
     float r = draw.optics.x;
     float t = draw.optics.y;
+    // src/optics.rs codes: 0 ray-cast, 1 + n the n-th cube map, -(1 + n) the
+    // n-th planar reflector.
+    int method = int(draw.optics.w);
     vec3 c = (1.0 - r - t) * lit;
-    // The refracted ray as it leaves the object (a plane, a thin sheet,
-    // lets it through as it came).
+    vec3 r_dir = normalize(reflect(I, N));
+    if (method < 0) {
+        int layer = 2 * (-method - 1);
+        c += r * planar_seen(layer, true, r_dir) + t * planar_seen(layer + 1, false, I);
+        return clamp(c, 0.0, 1.0);
+    }
+    // The refracted ray as it leaves the object: through a sphere exactly,
+    // a plane (a thin sheet) lets it through as it came, and any other mesh
+    // (cube-mapped) bends it where it enters only.
+    float shape = k < MAX_TRACED ? world.traced[k].diffuse.w : 2.0;
     vec3 t_origin = P;
     vec3 t_dir = I;
-    if (t > 0.0 && world.traced[k].diffuse.w <= 0.5
-        && !exit_ray(k, P, N, I, draw.optics.z, t_origin, t_dir)) {
-        t = 0.0;
+    if (t > 0.0 && shape < 0.5) {
+        if (!exit_ray(k, P, N, I, draw.optics.z, t_origin, t_dir)) {
+            t = 0.0;
+        }
+    } else if (t > 0.0 && shape > 1.5) {
+        t_dir = refract(I, N, 1.0 / draw.optics.z);
+        if (dot(t_dir, t_dir) == 0.0) {
+            t = 0.0;
+        }
+        t_dir = safe_normalize(t_dir);
+    }
+    if (method > 0) {
+        int base = 6 * (method - 1);
+        c += r * cube_seen(base, r_dir);
+        if (t > 0.0) {
+            c += t * cube_seen(base, t_dir);
+        }
+        return clamp(c, 0.0, 1.0);
     }
     // The mirror ray, then the refracted one, through one `seen`: its code
     // (every shadow test of what the rays meet) is in the shader once.
-    vec3 r_dir = normalize(reflect(I, N));
     for (int j = 0; j < 2; ++j) {
         float share = j == 0 ? r : t;
         if (share > 0.0) {

@@ -1,20 +1,33 @@
-//! Reflection and refraction on the GPU (issue 17): the `ray-cast` method.
-//! A fragment of a reflecting or refracting material traces its mirror and
-//! refracted rays against the exact shapes of the scene's objects, which
-//! must all be built-in spheres and planes (not subdivided), and lights
-//! the nearest hit with that object's material, as `reference::optics`
-//! and the analytic reference do in f64 (`glsl/optics.glsl`).
+//! Reflection and refraction on the GPU (issue 17), by three methods
+//! (`[lighting] reflection_method`, `Method`):
+//! - `ray-cast`: a fragment of a reflecting or refracting material traces
+//!   its mirror and refracted rays against the exact shapes of the scene's
+//!   objects, which must all be built-in spheres and planes (not
+//!   subdivided), and lights the nearest hit with that object's material,
+//!   as `reference::optics` and the analytic reference do in f64
+//!   (`glsl/optics.glsl`);
+//! - `cube-map`: the scene is rendered (lit, nothing reflecting) in six
+//!   90-degree views from the reflector's centre, and the rays look up what
+//!   they see there by direction: what a ray from the surface would meet is
+//!   taken to be what the ray from the centre meets (the method's parallax
+//!   error, which grows as neighbours come close);
+//! - `planar`: for a built-in plane, the scene rendered from the camera
+//!   mirrored in it is exactly what its mirror rays see, pixel for pixel,
+//!   and the scene rendered without it what its refracted rays see (a thin
+//!   sheet lets them through as they came).
 //!
-//! Not yet built: cube maps and planar mirrors for scenes of other meshes,
-//! environment images. A scene that needs them is refused with its reason.
+//! `Views` lists the views a scene needs; `Renderer::prepare` renders them
+//! and `ViewImages` packs them for the GPU.
 
-use glam::DMat4;
+use glam::{DMat4, DVec3};
 
 use crate::error::{Error, Result};
-use crate::scene::{MeshSource, Scene, SpecularModel};
+use crate::mesh::Mesh;
+use crate::scene::camera::{Camera, Lens};
+use crate::scene::schema::ReflectionMethod;
+use crate::scene::{ColorSpace, MeshSource, Object, OutputFormat, Scene, SpecularModel};
 
-/// Most objects the `Traced` uniforms of `glsl/optics.glsl` hold.
-pub const MAX_TRACED: usize = 64;
+pub use crate::scene::MAX_TRACED;
 
 /// Bytes of the `Traced` uniforms: the environment and its image's size,
 /// then `MAX_TRACED` objects of 144 bytes.
@@ -22,18 +35,112 @@ pub const GPU_BYTES: usize = 32 + 144 * MAX_TRACED;
 
 /// Whether some object reflects or refracts.
 pub fn any(scene: &Scene) -> bool {
+    scene.objects.iter().any(optical)
+}
+
+/// Whether an object reflects or refracts.
+pub fn optical(o: &Object) -> bool {
+    o.optical()
+}
+
+/// How a reflecting or refracting object's rays find what they see.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    RayCast,
+    CubeMap,
+    Planar,
+}
+
+impl Method {
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::RayCast => "ray-cast",
+            Method::CubeMap => "cube-map",
+            Method::Planar => "planar",
+        }
+    }
+}
+
+fn traceable(o: &Object) -> bool {
+    o.traceable()
+}
+
+fn flat(o: &Object) -> bool {
+    o.flat()
+}
+
+/// Each object's method (none where it neither reflects nor refracts).
+/// `auto` ray-casts where every object is an exact shape (exact, and no
+/// views to render), else mirrors planes (exact too) and cube-maps the rest.
+pub fn methods(scene: &Scene) -> Vec<Option<Method>> {
+    let rays = scene.objects.len() <= MAX_TRACED && scene.objects.iter().all(traceable);
     scene
         .objects
         .iter()
-        .any(|o| o.material.reflect > 0.0 || o.material.refract > 0.0)
+        .map(|o| {
+            optical(o).then(|| match scene.lighting.reflection_method {
+                ReflectionMethod::RayCast => Method::RayCast,
+                ReflectionMethod::CubeMap => Method::CubeMap,
+                ReflectionMethod::Planar => Method::Planar,
+                ReflectionMethod::Auto if rays => Method::RayCast,
+                ReflectionMethod::Auto if flat(o) => Method::Planar,
+                ReflectionMethod::Auto => Method::CubeMap,
+            })
+        })
+        .collect()
+}
+
+/// What `--explain` says of each reflecting or refracting object: the
+/// method its rays take, and why.
+pub fn explain(scene: &Scene) -> Vec<String> {
+    let asked = scene.lighting.reflection_method;
+    let mut lines = Vec::new();
+    for (i, (o, method)) in scene.objects.iter().zip(methods(scene)).enumerate() {
+        let Some(method) = method else { continue };
+        let why = match (asked, method) {
+            (ReflectionMethod::Auto, Method::RayCast) => {
+                "auto: every object is a built-in sphere or plane, so its rays are traced exactly"
+                    .to_string()
+            }
+            (ReflectionMethod::Auto, Method::Planar) => format!(
+                "auto: {}, and a plane's mirror view is exact",
+                not_traced(scene)
+            ),
+            (ReflectionMethod::Auto, _) => format!(
+                "auto: {}, and this is not a plane: six views of {1} x {1} texels from its centre",
+                not_traced(scene),
+                scene.lighting.cube_map
+            ),
+            _ => "as [lighting] reflection_method says".to_string(),
+        };
+        lines.push(format!(
+            "object {} ({}): {} ({why})",
+            i + 1,
+            o.mesh.describe(),
+            method.name()
+        ));
+    }
+    lines
+}
+
+/// Why `auto` casts no rays in `scene`.
+fn not_traced(scene: &Scene) -> String {
+    match scene.objects.iter().position(|o| !traceable(o)) {
+        Some(i) => format!(
+            "object {} is {}, not a built-in sphere or plane",
+            i + 1,
+            scene.objects[i].mesh.describe()
+        ),
+        None => format!("rays are cast among at most {MAX_TRACED} objects"),
+    }
 }
 
 /// Refuses a scene with reflection or refraction that the GPU cannot trace:
-/// an object not a built-in sphere or plane, or too many objects. (Flat
-/// and Gouraud objects are lit per vertex and trace their rays per
-/// fragment.)
+/// with `ray-cast` chosen, an object not a built-in sphere or plane, or too
+/// many objects. (Flat and Gouraud objects are lit per vertex and trace
+/// their rays per fragment.)
 pub fn check(scene: &Scene) -> Result<()> {
-    if !any(scene) {
+    if !methods(scene).contains(&Some(Method::RayCast)) {
         return Ok(());
     }
     if scene.objects.len() > MAX_TRACED {
@@ -43,15 +150,12 @@ pub fn check(scene: &Scene) -> Result<()> {
         ));
     }
     for (i, o) in scene.objects.iter().enumerate() {
-        let shape = matches!(o.mesh, MeshSource::Sphere { .. } | MeshSource::Plane { .. })
-            && o.subdivide == 0
-            && o.simplify.is_none();
-        if !shape {
+        if !traceable(o) {
             return Err(Error::input(
                 o.at.clone(),
                 format!(
                     "object {}: reflection and refraction are ray-cast against built-in spheres and \
-                     planes only (cube maps and planar mirrors are not built yet); this object is {}",
+                     planes only (reflection_method = \"cube-map\" serves any mesh); this object is {}",
                     i + 1,
                     o.mesh.describe()
                 ),
@@ -112,7 +216,13 @@ pub fn gpu_bytes(scene: &Scene, view: &DMat4) -> Vec<u8> {
             });
         let m = &o.material;
         let v = |c: glam::DVec3, w: f32| [c.x as f32, c.y as f32, c.z as f32, w];
-        let plane = matches!(o.mesh, MeshSource::Plane { .. });
+        // The shape exit rays and traced rays take: 0 a sphere, 1 a plane,
+        // 2 any other mesh (cube-mapped, refracted at its surface only).
+        let shape = match o.mesh {
+            MeshSource::Sphere { .. } => 0.0,
+            MeshSource::Plane { .. } => 1.0,
+            _ => 2.0,
+        };
         let lights = o.light_range(scene.lights.len());
         let traced = GpuTraced {
             eye_to_object: (*view * o.transform)
@@ -120,7 +230,7 @@ pub fn gpu_bytes(scene: &Scene, view: &DMat4) -> Vec<u8> {
                 .to_cols_array()
                 .map(|x| x as f32),
             ambient: v(m.ambient, m.shininess as f32),
-            diffuse: v(m.diffuse, if plane { 1.0 } else { 0.0 }),
+            diffuse: v(m.diffuse, shape),
             specular: v(
                 m.specular,
                 if o.model == SpecularModel::Phong {
@@ -136,4 +246,328 @@ pub fn gpu_bytes(scene: &Scene, view: &DMat4) -> Vec<u8> {
     }
     bytes.resize(GPU_BYTES, 0);
     bytes
+}
+
+/// The six faces of a cube map, as `glsl/optics.glsl` `CUBE_FACES` has
+/// them: each face's forward and up direction in world space (its right is
+/// forward x up). Face i covers the directions whose largest component is
+/// along axis i / 2, positive for even i.
+pub const CUBE_FACES: [([f64; 3], [f64; 3]); 6] = [
+    ([1.0, 0.0, 0.0], [0.0, 1.0, 0.0]),
+    ([-1.0, 0.0, 0.0], [0.0, 1.0, 0.0]),
+    ([0.0, 1.0, 0.0], [0.0, 0.0, 1.0]),
+    ([0.0, -1.0, 0.0], [0.0, 0.0, -1.0]),
+    ([0.0, 0.0, 1.0], [0.0, 1.0, 0.0]),
+    ([0.0, 0.0, -1.0], [0.0, 1.0, 0.0]),
+];
+
+/// What one rendered view is for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ViewKind {
+    /// Face `0..6` of the cube map of the reflector.
+    Face(usize),
+    /// What a planar reflector's mirror rays see: the scene from the camera
+    /// mirrored in its plane (the image is that view flipped left to right).
+    Mirror,
+    /// What a planar sheet's refracted rays see: the scene without it.
+    Through,
+}
+
+/// A view to render for a reflector: its own scene (nothing in it reflects
+/// or refracts: one bounce) and which of the scene's objects it keeps.
+#[derive(Debug, Clone)]
+pub struct View {
+    pub object: usize,
+    pub kind: ViewKind,
+    pub scene: Scene,
+    pub kept: Vec<usize>,
+}
+
+impl View {
+    /// The meshes of the view's objects.
+    pub fn meshes(&self, meshes: &[Mesh]) -> Vec<Mesh> {
+        self.kept.iter().map(|&i| meshes[i].clone()).collect()
+    }
+}
+
+/// The views a scene's cube-mapped and planar reflectors need, in the
+/// order `codes` numbers them: six faces per cube-mapped object, then a
+/// mirror and a through view per planar one (each only where its share is
+/// not zero; a skipped view's layer is left clear).
+pub fn views(scene: &Scene, meshes: &[Mesh]) -> Vec<View> {
+    let methods = methods(scene);
+    let mut views = Vec::new();
+    for (k, method) in methods.iter().enumerate() {
+        if *method != Some(Method::CubeMap) {
+            continue;
+        }
+        let (centre, radius) = bounds(&scene.objects[k], &meshes[k]);
+        for (face, (f, up)) in CUBE_FACES.iter().enumerate() {
+            // The reflector stays in its views, unseen: it casts shadows there.
+            let near = (radius * 0.01).max(1e-6);
+            let far = near + 2.0 * scene_extent(scene, meshes, centre);
+            let camera = Camera {
+                eye: centre,
+                target: centre + DVec3::from(*f),
+                up: DVec3::from(*up),
+                lens: Lens::Perspective { fov_y: 90.0 },
+                near,
+                far,
+                aspect: 1.0,
+                clip: None,
+            };
+            let kept = same_picture(scene, k, |_| true);
+            let size = scene.lighting.cube_map;
+            views.push(view_of(
+                scene,
+                k,
+                ViewKind::Face(face),
+                camera,
+                kept,
+                (size, size),
+            ));
+        }
+    }
+    for (k, method) in methods.iter().enumerate() {
+        if *method != Some(Method::Planar) {
+            continue;
+        }
+        let o = &scene.objects[k];
+        let size = (scene.output.width, scene.output.height);
+        if o.material.reflect > 0.0 {
+            let (point, normal) = plane_of(o);
+            let m = DMat4::from_cols_array(&reflection(point, normal));
+            let c = &scene.camera;
+            let side = (c.eye - point).dot(normal).signum();
+            let camera = Camera {
+                eye: m.transform_point3(c.eye),
+                target: m.transform_point3(c.target),
+                up: m.transform_vector3(c.up),
+                // What lies behind the mirror is not in it.
+                clip: Some((normal * side).extend(-(normal * side).dot(point))),
+                ..*c
+            };
+            // Every object stays (what lies behind the mirror is clipped,
+            // and still casts its shadows).
+            let kept = same_picture(scene, k, |_| true);
+            views.push(view_of(scene, k, ViewKind::Mirror, camera, kept, size));
+        }
+        if o.material.refract > 0.0 {
+            let kept = same_picture(scene, k, |_| true);
+            views.push(view_of(
+                scene,
+                k,
+                ViewKind::Through,
+                scene.camera,
+                kept,
+                size,
+            ));
+        }
+    }
+    views
+}
+
+/// The scene's objects drawn in object `k`'s picture (its viewport) that
+/// `keep` accepts, and `k` itself (unseen in its own views, but casting its
+/// shadows there).
+fn same_picture(scene: &Scene, k: usize, keep: impl Fn(usize) -> bool) -> Vec<usize> {
+    (0..scene.objects.len())
+        .filter(|&i| scene.objects[i].viewport == scene.objects[k].viewport)
+        .filter(|&i| i == k || keep(i))
+        .collect()
+}
+
+/// A view's scene: `kept` objects (`k` unseen), nothing reflecting or refracting,
+/// linear 16-bit colour with coverage as alpha, one sample, no dither.
+fn view_of(
+    scene: &Scene,
+    k: usize,
+    kind: ViewKind,
+    camera: Camera,
+    kept: Vec<usize>,
+    (width, height): (u32, u32),
+) -> View {
+    let mut s = scene.clone();
+    s.camera = camera;
+    s.fit_camera = false;
+    s.objects = kept.iter().map(|&i| scene.objects[i].clone()).collect();
+    for (o, &i) in s.objects.iter_mut().zip(&kept) {
+        o.visible = i != k;
+        o.material.reflect = 0.0;
+        o.material.refract = 0.0;
+        // A planar view covers the whole frame, mirrored left to right for a
+        // mirror: a cell's picture lands where its flip reads it.
+        if let Some([x, y, w, h]) = o.viewport {
+            o.viewport = match kind {
+                ViewKind::Mirror => Some([scene.output.width - x - w, y, w, h]),
+                ViewKind::Through => Some([x, y, w, h]),
+                ViewKind::Face(_) => None,
+            };
+        }
+    }
+    s.output.width = width;
+    s.output.height = height;
+    s.output.samples = 1;
+    s.output.alpha = true;
+    s.output.dither = false;
+    s.output.format = OutputFormat::Rgba16;
+    s.output.color_space = ColorSpace::Linear;
+    s.output.background = DVec3::ZERO;
+    s.lighting.shadow_map_auto = false;
+    s.lighting.floor = false;
+    View {
+        object: k,
+        kind,
+        scene: s,
+        kept,
+    }
+}
+
+/// An object's bounding sphere in world space: the centre of its vertices'
+/// box and the farthest vertex from it.
+pub fn bounds(o: &Object, mesh: &Mesh) -> (DVec3, f64) {
+    let points: Vec<DVec3> = mesh
+        .positions
+        .iter()
+        .map(|p| o.transform.transform_point3(*p))
+        .collect();
+    let lo = points.iter().fold(DVec3::INFINITY, |a, p| a.min(*p));
+    let hi = points.iter().fold(DVec3::NEG_INFINITY, |a, p| a.max(*p));
+    if points.is_empty() {
+        return (o.transform.transform_point3(DVec3::ZERO), 0.0);
+    }
+    let centre = (lo + hi) / 2.0;
+    let radius = points
+        .iter()
+        .map(|p| p.distance(centre))
+        .fold(0.0, f64::max);
+    (centre, radius)
+}
+
+/// How far the scene reaches from `centre`: the farthest object bound, and
+/// the camera.
+fn scene_extent(scene: &Scene, meshes: &[Mesh], centre: DVec3) -> f64 {
+    scene
+        .objects
+        .iter()
+        .zip(meshes)
+        .map(|(o, m)| {
+            let (c, r) = bounds(o, m);
+            c.distance(centre) + r
+        })
+        .fold(scene.camera.eye.distance(centre), f64::max)
+        .max(1e-3)
+}
+
+/// A built-in plane's point and unit normal in world space (object space:
+/// y = 0, normal +y).
+fn plane_of(o: &Object) -> (DVec3, DVec3) {
+    let point = o.transform.transform_point3(DVec3::ZERO);
+    let normal = o
+        .transform
+        .inverse()
+        .transpose()
+        .transform_vector3(DVec3::Y)
+        .normalize_or_zero();
+    (point, normal)
+}
+
+/// The reflection in the plane through `point` with unit `normal`, as a
+/// column-major 4x4 matrix.
+fn reflection(point: DVec3, n: DVec3) -> [f64; 16] {
+    let d = -n.dot(point);
+    [
+        1.0 - 2.0 * n.x * n.x,
+        -2.0 * n.x * n.y,
+        -2.0 * n.x * n.z,
+        0.0,
+        -2.0 * n.y * n.x,
+        1.0 - 2.0 * n.y * n.y,
+        -2.0 * n.y * n.z,
+        0.0,
+        -2.0 * n.z * n.x,
+        -2.0 * n.z * n.y,
+        1.0 - 2.0 * n.z * n.z,
+        0.0,
+        -2.0 * d * n.x,
+        -2.0 * d * n.y,
+        -2.0 * d * n.z,
+        1.0,
+    ]
+}
+
+/// Each object's entry in `GpuDraw::optics`'s w (`glsl/optics.glsl`):
+/// 0 ray-cast (or nothing), 1 + slot for the cube map of layers 6 slot ..,
+/// -(1 + slot) for the planar views of layers 2 slot (mirror) and 2 slot + 1
+/// (through).
+pub fn codes(scene: &Scene) -> Vec<f32> {
+    let methods = methods(scene);
+    let (mut cubes, mut planes) = (0.0, 0.0);
+    let mut codes = vec![0.0; methods.len()];
+    for (code, m) in codes.iter_mut().zip(&methods) {
+        if *m == Some(Method::CubeMap) {
+            cubes += 1.0;
+            *code = cubes;
+        }
+    }
+    for (code, m) in codes.iter_mut().zip(&methods) {
+        if *m == Some(Method::Planar) {
+            planes += 1.0;
+            *code = -planes;
+        }
+    }
+    codes
+}
+
+/// Rendered views packed for the GPU: the cube faces as one layered image
+/// (6 layers a cube-mapped object) and the planar views as another (2 a
+/// planar object), RGBA16 with premultiplied coverage in alpha, so that a
+/// ray that meets nothing there sees the environment.
+#[derive(Debug, Clone, Default)]
+pub struct ViewImages {
+    pub cube_size: u32,
+    pub cube_layers: u32,
+    pub cube: Vec<u16>,
+    pub planar_size: (u32, u32),
+    pub planar_layers: u32,
+    pub planar: Vec<u16>,
+}
+
+impl ViewImages {
+    /// Room for the views `scene` needs, every layer clear.
+    pub fn new(scene: &Scene) -> ViewImages {
+        let methods = methods(scene);
+        let count = |m| methods.iter().filter(|x| **x == Some(m)).count() as u32;
+        let (cubes, planes) = (count(Method::CubeMap), count(Method::Planar));
+        let size = scene.lighting.cube_map;
+        let (w, h) = (scene.output.width, scene.output.height);
+        ViewImages {
+            cube_size: size,
+            cube_layers: 6 * cubes,
+            cube: vec![0; (size * size * 4 * 6 * cubes) as usize],
+            planar_size: (w, h),
+            planar_layers: 2 * planes,
+            planar: vec![0; (w as usize) * (h as usize) * 4 * 2 * planes as usize],
+        }
+    }
+
+    /// Stores view `view` of `scene` (straight RGBA16, alpha coverage) in
+    /// its layer, premultiplied.
+    pub fn store(&mut self, scene: &Scene, view: &View, rgba16: &[u16]) {
+        let code = codes(scene)[view.object];
+        let (target, layer) = match view.kind {
+            ViewKind::Face(f) => (&mut self.cube, 6 * (code as usize - 1) + f),
+            ViewKind::Mirror => (&mut self.planar, 2 * (-code as usize - 1)),
+            ViewKind::Through => (&mut self.planar, 2 * (-code as usize - 1) + 1),
+        };
+        let len = rgba16.len();
+        let out = &mut target[layer * len..(layer + 1) * len];
+        for (o, p) in out.chunks_exact_mut(4).zip(rgba16.chunks_exact(4)) {
+            let a = u32::from(p[3]);
+            for c in 0..3 {
+                o[c] = ((u32::from(p[c]) * a + 32767) / 65535) as u16;
+            }
+            o[3] = p[3];
+        }
+    }
 }

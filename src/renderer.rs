@@ -14,6 +14,7 @@ use crate::light::LightKind;
 use crate::light::{GpuFrame, GpuLight};
 use crate::material::{GpuDraw, GpuMaterial};
 use crate::mesh::Mesh;
+use crate::optics::{ViewImages, ViewKind};
 use crate::quantize;
 use crate::rendered::RenderedImage;
 use crate::scene::camera::Lens;
@@ -297,6 +298,13 @@ impl Renderer {
     /// scene prepared for it alone would give.
     pub fn prepare_views(&mut self, scene: &Scene, meshes: &[Mesh]) -> Result<Prepared> {
         let scene = for_views(scene);
+        if crate::optics::methods(&scene).contains(&Some(crate::optics::Method::Planar)) {
+            return Err(Error::Usage(format!(
+                "{}: a planar reflector's views follow the camera, so this scene is prepared anew \
+                 for each view; set [lighting] reflection_method = \"cube-map\" to keep it prepared",
+                scene.path.display()
+            )));
+        }
         let mut p = self.prepare(&scene, meshes)?;
         p.views = true;
         Ok(p)
@@ -352,6 +360,7 @@ impl Renderer {
         };
         check_shadow_receivers(scene)?;
         crate::optics::check(scene)?;
+        let (views, views_gpu_ms) = self.reflection_views(scene, meshes)?;
         let limit = self.gpu.device().max_image_side();
         let environment = crate::optics::environment_texels(scene);
         let (w, h, _) = environment;
@@ -411,6 +420,18 @@ impl Renderer {
             shadows: &crate::shadows::gpu_bytes(&shadows, &scene.camera.view()),
             traced: &crate::optics::gpu_bytes(scene, &scene.camera.view()),
             environment,
+            cube_faces: (
+                views.cube_size,
+                views.cube_size,
+                views.cube_layers,
+                bytemuck::cast_slice(&views.cube),
+            ),
+            planar_views: (
+                views.planar_size.0,
+                views.planar_size.1,
+                views.planar_layers,
+                bytemuck::cast_slice(&views.planar),
+            ),
             shadow_layers: shadows.layers.len() as u32,
             shadow_size: shadows.size,
             shadow_draws: &shadow_draws,
@@ -437,7 +458,42 @@ impl Renderer {
             views: false,
             on_device,
             shadow_map: shadows.any().then_some(shadows.size),
+            views_gpu_ms,
         })
+    }
+
+    /// Renders the views a scene's cube-mapped and planar reflectors look
+    /// their rays up in (`optics::views`), each a frame of its own (a cube
+    /// map's six faces one prepared frame seen from six cameras). Returns
+    /// them packed, and their GPU time in ms.
+    fn reflection_views(&mut self, scene: &Scene, meshes: &[Mesh]) -> Result<(ViewImages, f64)> {
+        let mut images = ViewImages::new(scene);
+        let mut gpu_ms = 0.0;
+        let mut cube: Option<(Prepared, Vec<Mesh>)> = None;
+        for view in crate::optics::views(scene, meshes) {
+            let image = match view.kind {
+                ViewKind::Face(face) => {
+                    if face == 0 {
+                        let m = view.meshes(meshes);
+                        cube = Some((self.prepare_views(&view.scene, &m)?, m));
+                    }
+                    let (prepared, m) = cube.as_mut().expect("face 0 comes first");
+                    if face > 0 {
+                        self.set_view(prepared, &view.scene, m)?;
+                    }
+                    self.read(prepared, true)?
+                }
+                ViewKind::Mirror | ViewKind::Through => {
+                    self.render_with_depth(&view.scene, &view.meshes(meshes))?
+                }
+            };
+            gpu_ms += image.gpu_ms.unwrap_or(0.0);
+            let texels = image.rgba16.as_ref().ok_or_else(|| {
+                Error::Misuse("a reflection view must be read back with 16 bits a channel".into())
+            })?;
+            images.store(scene, &view, texels);
+        }
+        Ok((images, gpu_ms))
     }
 
     /// What the last shadow-map fit of `quality = "auto"` measured, if any.
@@ -500,6 +556,7 @@ impl Renderer {
         let by_rays = crate::shadows::by_rays(scene);
         let shadowed = shadows.any();
         let spec_ray_values = crate::shadows::spec_values(&shadows, &scene.camera.view());
+        let codes = crate::optics::codes(scene);
         for (index, (object, mesh)) in scene.objects.iter().zip(meshes).enumerate() {
             // Counted, not measured: without `geometry` nothing is laid out.
             let (first_index, base_vertex) = (index_base, vertex_base);
@@ -534,7 +591,7 @@ impl Renderer {
             let lights = object.light_range(scene.lights.len());
             let kinds = &scene.lights[lights.clone()];
             let general = !scene.lighting.specialize;
-            draws.push(Draw {
+            let draw = Draw {
                 key: PipelineKey {
                     shading: object.shading,
                     interpolation: match object.surface {
@@ -581,18 +638,13 @@ impl Renderer {
                 first_index,
                 index_count,
                 vertex_offset: base_vertex,
-                constants: GpuDraw {
-                    material: GpuMaterial::from(&object.material),
-                    lights: [
-                        lights.start as u32,
-                        lights.len() as u32,
-                        index as u32,
-                        u32::from(object.receive_shadows && shadowed),
-                    ],
-                    optics: GpuDraw::optics_of(&object.material),
-                },
+                constants: draw_constants(object, index, &lights, shadowed, codes[index]),
                 viewport,
-            });
+            };
+            // An unseen object (a reflector in its own cube map) only casts shadows.
+            if object.visible {
+                draws.push(draw);
+            }
         }
         if !shadows.layers.is_empty() && geometry {
             let (first_index, vertex_offset) = (index_base, vertex_base);
@@ -661,6 +713,29 @@ fn for_views(scene: &Scene) -> Scene {
     s.lighting.cull_on_host = false;
     s.lighting.constant_lights = false;
     s
+}
+
+/// Object `index`'s push constants: its material, lights (`lights` of the
+/// frame's), whether shadows fall on it, its reflect and refract shares,
+/// index of refraction and reflection method (`optics::codes`).
+fn draw_constants(
+    object: &crate::scene::Object,
+    index: usize,
+    lights: &std::ops::Range<usize>,
+    shadowed: bool,
+    code: f32,
+) -> GpuDraw {
+    let [reflect, refract, ior, _] = GpuDraw::optics_of(&object.material);
+    GpuDraw {
+        material: GpuMaterial::from(&object.material),
+        lights: [
+            lights.start as u32,
+            lights.len() as u32,
+            index as u32,
+            u32::from(object.receive_shadows && shadowed),
+        ],
+        optics: [reflect, refract, ior, code],
+    }
 }
 
 /// What `Renderer::layout` makes of a scene for the GPU.
@@ -845,4 +920,7 @@ pub struct Prepared {
     on_device: bool,
     /// The shadow maps' size, where the scene has maps: `set_view` keeps it.
     shadow_map: Option<u32>,
+    /// GPU time of the views cube maps and planar reflectors were rendered
+    /// from, in ms (what a frame would add to redraw them).
+    pub views_gpu_ms: f64,
 }

@@ -364,6 +364,9 @@ impl Overrides {
         for line in shadelab::shadows::explain(scene, meshes) {
             eprintln!("shadows: {line}");
         }
+        for line in shadelab::optics::explain(scene) {
+            eprintln!("reflection: {line}");
+        }
         for (i, (o, m)) in scene.objects.iter().zip(meshes).enumerate() {
             if o.cull == shadelab::scene::Cull::Auto {
                 let why = if m.closed {

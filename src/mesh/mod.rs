@@ -288,13 +288,15 @@ pub fn split_by_file_material(scene: &mut Scene) -> Result<()> {
         for (slot, p) in materials.parts.iter().enumerate() {
             if p.used {
                 let mut material = p.material;
-                if material.reflect > 0.0 || material.refract > 0.0 {
-                    // Only built-in spheres and planes are traced so far
-                    // (`crate::optics`): a mesh file's reflecting material
-                    // is drawn lit only, and said so.
+                let ray_cast = scene.lighting.reflection_method
+                    == crate::scene::schema::ReflectionMethod::RayCast;
+                if (material.reflect > 0.0 || material.refract > 0.0) && ray_cast {
+                    // Rays are cast against built-in spheres and planes only
+                    // (`crate::optics`): with that method asked for, a mesh
+                    // file's reflecting material is drawn lit only, and said so.
                     scene.warnings.push(format!(
-                        "{}: material \"{}\" reflects or refracts (illum 3, d, Tr); \
-                         drawn without it: only built-in spheres and planes are traced so far",
+                        "{}: material \"{}\" reflects or refracts (illum 3, d, Tr); drawn without it: \
+                         reflection_method = \"ray-cast\" traces built-in spheres and planes only",
                         path.display(),
                         p.name
                     ));

@@ -23,6 +23,35 @@ pub struct Camera {
     pub far: f64,
     /// Width over height of the image.
     pub aspect: f64,
+    /// A world-space plane (a, b, c, d: a x + b y + c z + d = 0, the kept
+    /// side positive) that replaces the near plane: what lies behind it is
+    /// clipped. The view from a mirrored camera keeps only what is in front
+    /// of the mirror this way.
+    pub clip: Option<DVec4>,
+}
+
+/// `projection` (Vulkan clip space, depth 0..1) with its near plane moved
+/// onto the eye-space `plane` (kept side positive, the eye behind it):
+/// depth z = plane . v scaled so that the far corner of the view volume on
+/// the kept side still maps to depth 1 (E. Lengyel's oblique near-plane
+/// clipping, for depth 0..1).
+fn oblique(projection: DMat4, plane: DVec4) -> DMat4 {
+    let rows = projection.transpose();
+    let inverse = projection.inverse();
+    // The view volume's corner farthest along the plane's normal.
+    let corner = inverse
+        * DVec4::new(
+            if plane.x >= 0.0 { 1.0 } else { -1.0 },
+            if plane.y >= 0.0 { -1.0 } else { 1.0 },
+            1.0,
+            1.0,
+        );
+    let along = plane.dot(corner);
+    if along.abs() < 1e-300 || !along.is_finite() {
+        return projection;
+    }
+    let z = plane * (rows.w_axis.dot(corner) / along);
+    DMat4::from_cols(rows.x_axis, rows.y_axis, z, rows.w_axis).transpose()
 }
 
 /// An object's matrices for one camera.
@@ -53,7 +82,11 @@ impl Camera {
                 DMat4::orthographic_rh(-w, w, -h, h, self.near, self.far)
             }
         };
-        DMat4::from_diagonal(DVec4::new(1.0, -1.0, 1.0, 1.0)) * gl_like
+        let vulkan = DMat4::from_diagonal(DVec4::new(1.0, -1.0, 1.0, 1.0)) * gl_like;
+        match self.clip {
+            Some(plane) => oblique(vulkan, self.view().inverse().transpose() * plane),
+            None => vulkan,
+        }
     }
 
     /// Places the camera along its current viewing direction so that a
@@ -129,6 +162,7 @@ mod tests {
 
     fn camera(lens: Lens) -> Camera {
         Camera {
+            clip: None,
             eye: DVec3::new(0.0, 0.0, 5.0),
             target: DVec3::ZERO,
             up: DVec3::Y,

@@ -103,6 +103,9 @@ pub struct Lighting {
     pub shadow_map: u32,
     pub shadow_filter: schema::ShadowFilter,
     pub shadow_method: schema::ShadowMethod,
+    pub reflection_method: schema::ReflectionMethod,
+    /// Texels a side of each cube-map face (`CUBE_MAP_SIZES`).
+    pub cube_map: u32,
     /// `quality = "auto"` sizes the shadow maps (`crate::shadows::plan`):
     /// set where some object is auto and the scene does not give `shadow_map`.
     pub shadow_map_auto: bool,
@@ -196,6 +199,14 @@ impl EnvironmentImage {
 
 /// The sizes a shadow map may have, texels a side.
 pub const SHADOW_MAP_SIZES: std::ops::RangeInclusive<u32> = 16..=8192;
+
+/// Most objects reflected and refracted rays are traced among (the
+/// `Traced` uniforms of `glsl/optics.glsl`).
+pub const MAX_TRACED: usize = 64;
+
+/// The sizes `[lighting] cube_map` accepts: texels a side of each face
+/// (at 2048, six RGBA16 faces take 192 MiB a reflector).
+pub const CUBE_MAP_SIZES: std::ops::RangeInclusive<u32> = 8..=2048;
 
 /// The geometry an object is made of, before tessellation and normals.
 #[derive(Debug, Clone, PartialEq)]
@@ -306,6 +317,9 @@ pub struct Object {
     /// A mesh file's level of detail: simplified towards this many triangles
     /// (`mesh::lod`). Not a scene key: `quality = "auto"` sets it.
     pub simplify: Option<usize>,
+    /// Drawn by the camera (false: it only casts shadows, as a reflector
+    /// does in the views of its own cube map).
+    pub visible: bool,
     /// Where the object is in the scene file (its `[[object]]` table), for
     /// errors found after parsing: its mesh, its budget.
     pub at: FileLoc,
@@ -324,6 +338,26 @@ impl Object {
             MeshSource::Cube => Some(ShadowShape::Cube),
             _ => None,
         }
+    }
+
+    /// It reflects or refracts.
+    pub fn optical(&self) -> bool {
+        self.material.reflect > 0.0 || self.material.refract > 0.0
+    }
+
+    /// An exact shape reflected and refracted rays can be traced against: a
+    /// built-in sphere or plane, not subdivided or simplified.
+    pub fn traceable(&self) -> bool {
+        matches!(
+            self.mesh,
+            MeshSource::Sphere { .. } | MeshSource::Plane { .. }
+        ) && self.subdivide == 0
+            && self.simplify.is_none()
+    }
+
+    /// A flat reflector: a built-in plane (subdivided or not).
+    pub fn flat(&self) -> bool {
+        matches!(self.mesh, MeshSource::Plane { .. })
     }
 
     /// It casts shadows and its shape can be ray-cast.
@@ -630,22 +664,11 @@ impl Resolver<'_> {
                     self.err(raw.lighting.tolerance.span(), format!("tolerance {e}"))
                 })?
             },
-            shadow_map: {
-                let n = *raw.lighting.shadow_map.get_ref();
-                if !SHADOW_MAP_SIZES.contains(&n) {
-                    return Err(self.err(
-                        raw.lighting.shadow_map.span(),
-                        format!(
-                            "shadow_map must be {} to {} texels a side, found {n}",
-                            SHADOW_MAP_SIZES.start(),
-                            SHADOW_MAP_SIZES.end()
-                        ),
-                    ));
-                }
-                n
-            },
+            shadow_map: self.shadow_map(&raw.lighting)?,
             shadow_filter: raw.lighting.shadow_filter.unwrap_or_default(),
             shadow_method: *raw.lighting.shadow_method.get_ref(),
+            reflection_method: *raw.lighting.reflection_method.get_ref(),
+            cube_map: self.cube_map(&raw.lighting)?,
             shadow_map_auto: false,
             shadow_map_given: !raw.lighting.shadow_map.span().is_empty(),
             shadow_filter_given: raw.lighting.shadow_filter.is_some(),
@@ -710,6 +733,8 @@ impl Resolver<'_> {
             objects.push(object);
         }
         self.check_shadow_method(&raw, &lighting, &lights, &objects)?;
+        check_reflection_method(lighting.reflection_method, &objects)
+            .map_err(|e| self.err(raw.lighting.reflection_method.span(), e))?;
         let environment = match raw.environment.color {
             Some(c) => c.0,
             None if output.alpha => DVec3::ZERO,
@@ -731,6 +756,38 @@ impl Resolver<'_> {
             environment_image,
             warnings: Vec::new(),
         })
+    }
+
+    /// `[lighting] shadow_map`, within `SHADOW_MAP_SIZES`.
+    fn shadow_map(&self, lighting: &schema::RawLighting) -> Result<u32> {
+        let n = *lighting.shadow_map.get_ref();
+        if !SHADOW_MAP_SIZES.contains(&n) {
+            return Err(self.err(
+                lighting.shadow_map.span(),
+                format!(
+                    "shadow_map must be {} to {} texels a side, found {n}",
+                    SHADOW_MAP_SIZES.start(),
+                    SHADOW_MAP_SIZES.end()
+                ),
+            ));
+        }
+        Ok(n)
+    }
+
+    /// `[lighting] cube_map`, within `CUBE_MAP_SIZES`.
+    fn cube_map(&self, lighting: &schema::RawLighting) -> Result<u32> {
+        let n = *lighting.cube_map.get_ref();
+        if !CUBE_MAP_SIZES.contains(&n) {
+            return Err(self.err(
+                lighting.cube_map.span(),
+                format!(
+                    "cube_map must be {} to {} texels a side, found {n}",
+                    CUBE_MAP_SIZES.start(),
+                    CUBE_MAP_SIZES.end()
+                ),
+            ));
+        }
+        Ok(n)
     }
 
     /// `shadow_method = "ray-cast"` needs every caster to be a shape it
@@ -853,6 +910,7 @@ impl Resolver<'_> {
             }
         };
         Ok(Camera {
+            clip: None,
             eye,
             target,
             up,
@@ -1066,6 +1124,7 @@ impl Resolver<'_> {
             MeshSource::Sphere { .. } | MeshSource::Cube | MeshSource::Torus { .. }
         );
         Ok(Object {
+            visible: true,
             mesh,
             subdivide,
             normals: o.normals,
@@ -1113,3 +1172,45 @@ impl Resolver<'_> {
 
 #[cfg(test)]
 mod tests;
+
+/// Whether `method` can serve these objects; the message says why not.
+fn check_reflection_method(
+    method: schema::ReflectionMethod,
+    objects: &[Object],
+) -> std::result::Result<(), String> {
+    use schema::ReflectionMethod;
+    if !objects.iter().any(Object::optical) {
+        return Ok(());
+    }
+    match method {
+        ReflectionMethod::RayCast => {
+            if objects.len() > MAX_TRACED {
+                return Err(format!(
+                    "reflection_method = \"ray-cast\" traces among at most {MAX_TRACED} objects, \
+                     this scene has {}: use \"auto\" or \"cube-map\"",
+                    objects.len()
+                ));
+            }
+            if let Some(i) = objects.iter().position(|o| !o.traceable()) {
+                return Err(format!(
+                    "reflection_method = \"ray-cast\" traces built-in spheres and planes (not subdivided) \
+                     only; object {} is {}: use \"auto\" or \"cube-map\"",
+                    i + 1,
+                    objects[i].mesh.describe()
+                ));
+            }
+        }
+        ReflectionMethod::Planar => {
+            if let Some(i) = objects.iter().position(|o| o.optical() && !o.flat()) {
+                return Err(format!(
+                    "reflection_method = \"planar\" mirrors built-in planes only; object {} reflects or \
+                     refracts and is {}: use \"auto\" or \"cube-map\"",
+                    i + 1,
+                    objects[i].mesh.describe()
+                ));
+            }
+        }
+        ReflectionMethod::CubeMap | ReflectionMethod::Auto => {}
+    }
+    Ok(())
+}

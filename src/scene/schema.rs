@@ -292,6 +292,37 @@ pub struct RawLighting {
     pub shadow_map: Spanned<u32>,
     pub shadow_filter: Option<ShadowFilter>,
     pub shadow_method: Spanned<ShadowMethod>,
+    pub reflection_method: Spanned<ReflectionMethod>,
+    /// Texels a side of each face of a reflector's cube map.
+    pub cube_map: Spanned<u32>,
+}
+
+/// How reflected and refracted rays find what they see (`crate::optics`):
+/// `ray-cast` traces them against the exact shapes (every object must be a
+/// built-in sphere or plane); `cube-map` looks them up in six views rendered
+/// from each reflector's centre; `planar` looks the mirror ray up in the
+/// scene rendered from the camera mirrored in the reflector (a built-in
+/// plane); `auto` ray-casts where it can, else mirrors planes and cube-maps
+/// the rest.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ReflectionMethod {
+    #[default]
+    Auto,
+    CubeMap,
+    Planar,
+    RayCast,
+}
+
+impl ReflectionMethod {
+    pub fn name(self) -> &'static str {
+        match self {
+            ReflectionMethod::Auto => "auto",
+            ReflectionMethod::CubeMap => "cube-map",
+            ReflectionMethod::Planar => "planar",
+            ReflectionMethod::RayCast => "ray-cast",
+        }
+    }
 }
 
 /// How shadows are found: `map` draws every caster into shadow maps;
@@ -381,6 +412,8 @@ impl Default for RawLighting {
             shadow_map: spanned(2048),
             shadow_filter: None,
             shadow_method: spanned(ShadowMethod::Auto),
+            reflection_method: spanned(ReflectionMethod::Auto),
+            cube_map: spanned(256),
         }
     }
 }

@@ -256,23 +256,41 @@ impl LayeredImage {
         size: u32,
         layers: u32,
     ) -> Result<LayeredImage> {
+        let usage = vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
+            | vk::ImageUsageFlags::SAMPLED
+            | vk::ImageUsageFlags::TRANSFER_DST;
+        let extent = vk::Extent2D {
+            width: size,
+            height: size,
+        };
+        let aspect = vk::ImageAspectFlags::DEPTH;
+        LayeredImage::new(device, name, format, extent, layers, usage, aspect)
+    }
+
+    /// `layers` layers of `extent` texels, with a view of them all (2D
+    /// array) and one of each layer.
+    pub fn new(
+        device: &Arc<Device>,
+        name: &str,
+        format: vk::Format,
+        extent: vk::Extent2D,
+        layers: u32,
+        usage: vk::ImageUsageFlags,
+        aspect: vk::ImageAspectFlags,
+    ) -> Result<LayeredImage> {
         let info = vk::ImageCreateInfo::default()
             .image_type(vk::ImageType::TYPE_2D)
             .format(format)
             .extent(vk::Extent3D {
-                width: size,
-                height: size,
+                width: extent.width,
+                height: extent.height,
                 depth: 1,
             })
             .mip_levels(1)
             .array_layers(layers)
             .samples(vk::SampleCountFlags::TYPE_1)
             .tiling(vk::ImageTiling::OPTIMAL)
-            .usage(
-                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
-                    | vk::ImageUsageFlags::SAMPLED
-                    | vk::ImageUsageFlags::TRANSFER_DST,
-            )
+            .usage(usage)
             .sharing_mode(vk::SharingMode::EXCLUSIVE)
             .initial_layout(vk::ImageLayout::UNDEFINED);
         // SAFETY: a valid create info on a live device.
@@ -293,7 +311,7 @@ impl LayeredImage {
                 .subresource_range(vk::ImageSubresourceRange {
                     base_array_layer,
                     layer_count,
-                    ..subresource_range(vk::ImageAspectFlags::DEPTH)
+                    ..subresource_range(aspect)
                 });
             // SAFETY: the image is bound and the range within its layers.
             unsafe { device.raw.create_image_view(&info, None) }.check("vkCreateImageView")

@@ -18,7 +18,6 @@
 mod command;
 pub(crate) mod conv;
 mod device;
-mod environment;
 #[cfg(feature = "fault-injection")]
 mod fault;
 mod frame;
@@ -28,6 +27,7 @@ mod objects;
 mod pipeline;
 mod shadow;
 mod target;
+mod texture;
 mod upload;
 
 /// Colour formats are chosen outside `vk` (by the output's colour depth).

@@ -206,7 +206,7 @@ pub fn render_pass(
 /// Set 0's bindings, one descriptor each: (binding, type, stages). The
 /// layout (`layouts`) and the descriptor pool (`upload::descriptor_set`)
 /// are both made from it.
-pub const SET_0: [(u32, vk::DescriptorType, vk::ShaderStageFlags); 6] = {
+pub const SET_0: [(u32, vk::DescriptorType, vk::ShaderStageFlags); 8] = {
     use vk::DescriptorType as T;
     let both = vk::ShaderStageFlags::from_raw(
         vk::ShaderStageFlags::VERTEX.as_raw() | vk::ShaderStageFlags::FRAGMENT.as_raw(),
@@ -219,6 +219,8 @@ pub const SET_0: [(u32, vk::DescriptorType, vk::ShaderStageFlags); 6] = {
         (3, T::COMBINED_IMAGE_SAMPLER, both),     // the shadow maps
         (4, T::UNIFORM_BUFFER, fragment),         // the objects traced rays meet
         (5, T::COMBINED_IMAGE_SAMPLER, fragment), // the environment image
+        (6, T::COMBINED_IMAGE_SAMPLER, fragment), // the cube-map faces
+        (7, T::COMBINED_IMAGE_SAMPLER, fragment), // the planar views
     ]
 };
 
@@ -227,7 +229,8 @@ pub const SET_0: [(u32, vk::DescriptorType, vk::ShaderStageFlags); 6] = {
 /// layers and ray-cast casters (uniform: lavapipe reads storage buffers a
 /// lane at a time, and every shadowed fragment reads these), binding 3 the
 /// shadow maps, binding 4 the objects as traced rays see them (uniform),
-/// binding 5 the environment image.
+/// binding 5 the environment image, 6 the cube-map faces (bilinear), 7 the
+/// planar reflectors' views (2D arrays, `vk::texture`).
 /// Push constants: `GpuDraw`.
 pub fn layouts(device: &Arc<Device>) -> Result<(DescriptorSetLayout, PipelineLayout)> {
     let bindings = SET_0.map(|(binding, ty, stages)| {

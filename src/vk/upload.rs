@@ -10,11 +10,11 @@ use ash::vk;
 use super::command;
 use super::command::Commands;
 use super::device::Device;
-use super::environment::EnvironmentMap;
 use super::memory::{Buffer, MemoryLocation};
 use super::objects::{DescriptorPool, DescriptorSetLayout};
 use super::pipeline::PipelineKey;
 use super::shadow::ShadowMaps;
+use super::texture::{Texture, TextureData};
 use crate::error::{Result, VkCheck};
 use crate::material::GpuDraw;
 
@@ -40,8 +40,9 @@ pub struct Resident {
     pub(crate) shadows: Buffer,
     /// The objects traced rays meet (host-visible, as the camera moves them).
     pub(crate) traced: Buffer,
-    /// The environment image (bound in `set`, kept alive here).
-    _environment: EnvironmentMap,
+    /// The environment image, the cube-map faces and the planar views
+    /// (bound in `set`, kept alive here).
+    _textures: [Texture; 3],
     pub(crate) shadow_maps: ShadowMaps,
     /// What the shadow pass draws into every layer.
     pub(crate) shadow_draws: Vec<ShadowDraw>,
@@ -97,14 +98,16 @@ struct Bound<'a> {
     objects: &'a Buffer,
     shadows: &'a Buffer,
     traced: &'a Buffer,
-    environment: &'a EnvironmentMap,
+    /// Bindings 5, 6 and 7.
+    textures: &'a [Texture; 3],
     maps: &'a ShadowMaps,
 }
 
 /// One descriptor set from its own pool: binding 0 the frame uniforms,
 /// binding 1 the objects' storage buffer, binding 2 the shadows' uniforms,
 /// binding 3 the shadow maps, binding 4 the traced objects' uniforms,
-/// binding 5 the environment image (see `pipeline::layouts`).
+/// binding 5 the environment image, 6 the cube-map faces, 7 the planar
+/// views (see `pipeline::layouts`).
 fn descriptor_set(
     device: &Arc<Device>,
     layout: &DescriptorSetLayout,
@@ -115,7 +118,7 @@ fn descriptor_set(
         objects,
         shadows,
         traced,
-        environment,
+        textures,
         maps,
     } = bound;
     let d = &device.raw;
@@ -155,11 +158,13 @@ fn descriptor_set(
     let (ubo_info, object_info) = (whole(frame_ubo), whole(objects));
     let shadow_info = whole(shadows);
     let traced_info = whole(traced);
-    let environment_info = [vk::DescriptorImageInfo {
-        sampler: environment.sampler.raw,
-        image_view: environment.image.view,
-        image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-    }];
+    let texture_info = textures.each_ref().map(|t| {
+        [vk::DescriptorImageInfo {
+            sampler: t.sampler.raw,
+            image_view: t.image.array_view,
+            image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+        }]
+    });
     let map_info = [vk::DescriptorImageInfo {
         sampler: maps.sampler.raw,
         image_view: maps.image.array_view,
@@ -175,7 +180,17 @@ fn descriptor_set(
             .dst_set(set)
             .dst_binding(5)
             .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-            .image_info(&environment_info),
+            .image_info(&texture_info[0]),
+        vk::WriteDescriptorSet::default()
+            .dst_set(set)
+            .dst_binding(6)
+            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+            .image_info(&texture_info[1]),
+        vk::WriteDescriptorSet::default()
+            .dst_set(set)
+            .dst_binding(7)
+            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+            .image_info(&texture_info[2]),
         vk::WriteDescriptorSet::default()
             .dst_set(set)
             .dst_binding(4)
@@ -236,6 +251,10 @@ pub struct FrameInput<'a> {
     pub traced: &'a [u8],
     /// The environment image: width, height and RGBA texels (none: empty).
     pub environment: (u32, u32, &'a [u8]),
+    /// The cube-map faces and the planar views (`crate::optics::ViewImages`):
+    /// width, height, layers and RGBA16 texels (none: empty).
+    pub cube_faces: (u32, u32, u32, &'a [u8]),
+    pub planar_views: (u32, u32, u32, &'a [u8]),
     /// Shadow-map layers (0: none) and their texels a side.
     pub shadow_layers: u32,
     pub shadow_size: u32,
@@ -291,7 +310,33 @@ pub(crate) fn upload(
         vk::BufferUsageFlags::UNIFORM_BUFFER,
     )?;
     let (w, h, texels) = input.environment;
-    let environment = EnvironmentMap::new(device, commands, w, h, texels)?;
+    let views = |name, (width, height, layers, bytes), filter| TextureData {
+        name,
+        format: vk::Format::R16G16B16A16_UNORM,
+        width,
+        height,
+        layers,
+        bytes,
+        filter,
+    };
+    let [environment, cube_faces, planar_views] = [
+        TextureData {
+            name: "environment image",
+            format: vk::Format::R8G8B8A8_UNORM,
+            width: w,
+            height: h,
+            layers: 1,
+            bytes: texels,
+            filter: vk::Filter::NEAREST,
+        },
+        views("cube-map faces", input.cube_faces, vk::Filter::LINEAR),
+        views("planar views", input.planar_views, vk::Filter::NEAREST),
+    ];
+    let textures = [
+        Texture::new(device, commands, &environment)?,
+        Texture::new(device, commands, &cube_faces)?,
+        Texture::new(device, commands, &planar_views)?,
+    ];
     let shadow_maps = ShadowMaps::new(
         device,
         commands,
@@ -307,7 +352,7 @@ pub(crate) fn upload(
             objects: &objects,
             shadows: &shadows,
             traced: &traced,
-            environment: &environment,
+            textures: &textures,
             maps: &shadow_maps,
         },
     )?;
@@ -357,7 +402,7 @@ pub(crate) fn upload(
         objects,
         shadows,
         traced,
-        _environment: environment,
+        _textures: textures,
         shadow_maps,
         shadow_draws: input.shadow_draws.to_vec(),
     })
