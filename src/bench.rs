@@ -48,6 +48,9 @@ pub struct Bench {
     pub pixels: u64,
     /// Upload and pipeline creation, once.
     pub prepare_ms: f64,
+    /// GPU time of the views cube maps and planar reflectors were rendered
+    /// from while preparing (0 without them).
+    pub views_gpu_ms: f64,
 }
 
 /// Times `frames` frames of `scene` after `warmup` untimed ones.
@@ -118,6 +121,7 @@ pub fn interleaved_reporting(
             triangles: p.triangles,
             pixels: u64::from(p.width) * u64::from(p.height),
             prepare_ms: prepare_ms[k],
+            views_gpu_ms: p.views_gpu_ms,
         })
         .collect())
 }

@@ -287,12 +287,37 @@ pub fn scaling(
     x_desc: &str,
     path: &Path,
 ) -> Result<()> {
+    let time = Axis {
+        value: &|p: &Point| p.gpu_ms,
+        desc: "GPU time per frame (ms, log)",
+    };
+    against(points, x, time, series, log_x, title, x_desc, path)
+}
+
+/// A chart's y axis (log scale): what it plots of a point, and its label.
+pub struct Axis<'a> {
+    pub value: &'a dyn Fn(&Point) -> f64,
+    pub desc: &'a str,
+}
+
+/// `y` against `x`, one series per `series` key.
+#[allow(clippy::too_many_arguments)]
+pub fn against(
+    points: &[&Point],
+    x: impl Fn(&Point) -> f64,
+    y: Axis,
+    series: impl Fn(&Point) -> String,
+    log_x: bool,
+    title: &str,
+    x_desc: &str,
+    path: &Path,
+) -> Result<()> {
     register_font();
     let e = |err| plot_err(path, err);
     let root = Shaped(BitMapBackend::new(path, SIZE)).into_drawing_area();
     root.fill(&WHITE).map_err(e)?;
     let (x0, x1) = range(points.iter().map(|p| x(p)));
-    let (y0, y1) = range(points.iter().map(|p| p.gpu_ms));
+    let (y0, y1) = range(points.iter().map(|p| (y.value)(p)));
     let mut names: Vec<String> = points.iter().map(|p| series(p)).collect();
     names.sort();
     names.dedup();
@@ -302,7 +327,7 @@ pub fn scaling(
             chart
                 .configure_mesh()
                 .x_desc(x_desc)
-                .y_desc("GPU time per frame (ms, log)")
+                .y_desc(y.desc)
                 .x_labels(12)
                 .x_label_formatter(&|v: &f64| {
                     if log_x {
@@ -320,7 +345,7 @@ pub fn scaling(
                 let mut s: Vec<(f64, f64)> = points
                     .iter()
                     .filter(|p| series(p) == *name)
-                    .map(|p| (x(p), p.gpu_ms))
+                    .map(|p| (x(p), (y.value)(p)))
                     .collect();
                 s.sort_by(|a, b| a.0.total_cmp(&b.0));
                 chart
@@ -336,7 +361,7 @@ pub fn scaling(
                     .draw_series(s.iter().map(|&p| Circle::new(p, 5, c.filled())))
                     .map_err(e)?;
             }
-            let plotted: Vec<(f64, f64)> = points.iter().map(|p| (x(p), p.gpu_ms)).collect();
+            let plotted: Vec<(f64, f64)> = points.iter().map(|p| (x(p), (y.value)(p))).collect();
             let size = legend_size(names.iter().map(String::as_str));
             legend(
                 &mut chart,
@@ -394,6 +419,62 @@ fn swept(points: &[&Point], of: impl Fn(&Point) -> u32) -> String {
     v.iter().map(u32::to_string).collect::<Vec<_>>().join(", ")
 }
 
+/// The reflection sweep's error-against-time charts (one per scene) and
+/// the parallax chart: the cube map's error on the mirror as its neighbour
+/// comes close, against ray casting.
+fn reflection_charts<'a>(
+    of: &dyn Fn(&str) -> Vec<&'a Point>,
+    out: &mut dyn FnMut(&str) -> PathBuf,
+) -> Result<()> {
+    let reflections = of("reflections");
+    for (scene, file) in [
+        ("chrome sphere", "error_vs_time_reflections_sphere.png"),
+        ("mirror floor", "error_vs_time_reflections_floor.png"),
+    ] {
+        let points: Vec<&Point> = reflections
+            .iter()
+            .copied()
+            .filter(|p| p.scene == scene)
+            .collect();
+        if points.is_empty() {
+            continue;
+        }
+        error_vs_time(
+            &points,
+            &format!(
+                "Reflection, {scene}: error against time, views included (cube maps {})",
+                swept(
+                    &points
+                        .iter()
+                        .copied()
+                        .filter(|p| p.cube_map > 0)
+                        .collect::<Vec<_>>(),
+                    |p| p.cube_map
+                )
+            ),
+            &out(file),
+        )?;
+    }
+    let parallax = of("parallax");
+    if !parallax.is_empty() {
+        let share = |p: &Point| (p.reflector_over * 100.0).max(0.01);
+        against(
+            &parallax,
+            |p| p.distance,
+            Axis {
+                value: &share,
+                desc: "mirror pixels beyond 4/255 (%, log; 0 drawn at 0.01)",
+            },
+            |p| p.shading.clone(),
+            true,
+            "Cube map (256) parallax as a neighbour nears a chrome sphere; auto ray-casts it",
+            "distance between centres (log)",
+            &out("parallax_cube_map.png"),
+        )?;
+    }
+    Ok(())
+}
+
 /// Every chart of the study, into `dir`.
 pub fn all(points: &[Point], dir: &Path) -> Result<Vec<PathBuf>> {
     let of = |sweep: &str| {
@@ -437,6 +518,7 @@ pub fn all(points: &[Point], dir: &Path) -> Result<Vec<PathBuf>> {
             &out("error_vs_time_shadows.png"),
         )?;
     }
+    reflection_charts(&of, &mut out)?;
     let tris: Vec<&Point> = tess
         .iter()
         .copied()

@@ -41,6 +41,54 @@ pub const SHADOWED: &str = "[output]\nwidth = 256\nheight = 256\n\
     [[object]]\nmesh = \"plane\"\nscale = [4.0, 1.0, 4.0]\n\
     [[object]]\nmesh = \"sphere\"\nsurface = \"ray-cast\"\ntranslate = [0.0, 1.0, 0.0]\nmaterial = \"ruby\"\n";
 
+/// The reflection sweep's scene (`scenes/mirror.toml`'s, 256 x 192): a
+/// sphere of material `SPHERE` between a ruby and an emerald sphere over a
+/// floor of material `FLOOR`, under a shadow-casting point light.
+pub const REFLECTING: &str = "[output]\nwidth = 256\nheight = 192\nbackground = [0.25, 0.35, 0.55]\n\
+    [camera]\neye = [0.0, 2.2, 6.5]\ntarget = [0.0, 0.6, 0.0]\nfov_y = 40.0\n\
+    [environment]\ncolor = [0.25, 0.35, 0.55]\n\
+    [[light]]\ntype = \"point\"\nposition = [3.0, 5.0, 4.0]\nshadow = true\n\
+    [[object]]\nmesh = \"plane\"\nscale = [5.0, 1.0, 5.0]\nmaterial = FLOOR\n\
+    [[object]]\nsurface = \"ray-cast\"\ntranslate = [0.0, 1.0, 0.0]\nmaterial = SPHERE\n\
+    [[object]]\nsurface = \"ray-cast\"\ntranslate = [-2.2, 0.7, 0.6]\nscale = [0.7, 0.7, 0.7]\nmaterial = \"ruby\"\n\
+    [[object]]\nsurface = \"ray-cast\"\ntranslate = [2.2, 0.7, 0.6]\nscale = [0.7, 0.7, 0.7]\nmaterial = \"emerald\"\n";
+
+/// `scenes/mirror.toml`'s chrome.
+const CHROME: &str = "{ ambient = [0.05, 0.05, 0.05], diffuse = [0.1, 0.1, 0.1], \
+    specular = [0.8, 0.8, 0.8], shininess = 100.0, reflect = 0.8 }";
+
+/// A floor that mirrors.
+const MIRROR_FLOOR: &str =
+    "{ diffuse = [0.3, 0.3, 0.3], specular = [0.5, 0.5, 0.5], shininess = 60.0, reflect = 0.6 }";
+
+/// The parallax sweep's scene: a chrome sphere at the origin and a ruby
+/// sphere of radius 0.5 at distance `DIST` from its centre.
+pub const PARALLAX: &str = "[output]\nwidth = 192\nheight = 192\nbackground = [0.25, 0.35, 0.55]\n\
+    [camera]\neye = [0.0, 0.0, 7.0]\ntarget = [0.0, 0.0, 0.0]\nfov_y = 30.0\n\
+    [environment]\ncolor = [0.25, 0.35, 0.55]\n\
+    [[light]]\ntype = \"point\"\nposition = [3.0, 5.0, 4.0]\nshadow = true\n\
+    [[object]]\nsurface = \"ray-cast\"\nmaterial = CHROME\n\
+    [[object]]\nsurface = \"ray-cast\"\ntranslate = [X, 0.0, Z]\nscale = [0.5, 0.5, 0.5]\nmaterial = \"ruby\"\n";
+
+/// The parallax sweep's distances from the mirror's centre to the
+/// neighbour's.
+fn parallax_distances(quick: bool) -> &'static [f64] {
+    if quick {
+        &[2.0, 8.0]
+    } else {
+        &[1.6, 2.0, 2.5, 3.0, 4.0, 6.0, 8.0, 12.0, 16.0]
+    }
+}
+
+/// The reflection sweep's cube-map sizes, texels a side.
+fn cube_sizes(quick: bool) -> &'static [u32] {
+    if quick {
+        &[64, 256]
+    } else {
+        &[32, 64, 128, 256, 512, 1024]
+    }
+}
+
 /// The shadow sweep's lights: (kind, its keys).
 const SHADOW_LIGHTS: [(&str, &str); 3] = [
     (
@@ -93,6 +141,15 @@ pub struct Point {
     pub pixels_compared: usize,
     /// Texels a side of the shadow maps (the shadow sweep; 0 elsewhere).
     pub shadow_map: u32,
+    /// Texels a side of each cube-map face (cube-mapped points of the
+    /// reflection and parallax sweeps; 0 elsewhere).
+    pub cube_map: u32,
+    /// The parallax sweep's distance from the mirror's centre to its
+    /// neighbour's (NaN elsewhere).
+    pub distance: f64,
+    /// The share of the reflector's pixels beyond 4/255 of the analytic
+    /// reference (the reflection and parallax sweeps; NaN elsewhere).
+    pub reflector_over: f64,
 }
 
 impl Point {
@@ -120,6 +177,9 @@ impl Point {
             flip_mean: 0.0,
             pixels_compared: 1,
             shadow_map: 0,
+            cube_map: 0,
+            distance: f64::NAN,
+            reflector_over: f64::NAN,
         }
     }
 
@@ -160,10 +220,16 @@ impl Study<'_> {
         timed: bool,
     ) -> Result<()> {
         let o = &scene.objects[0];
-        // The analytic image depends on all but the shading and tessellation.
+        // The analytic image depends on all but the shading, tessellation
+        // and methods.
+        let placed: Vec<_> = scene
+            .objects
+            .iter()
+            .map(|o| (o.material, o.transform))
+            .collect();
         let key = format!(
-            "{name} {:?} {:?} {}x{} {:?}",
-            o.model, o.material, scene.output.width, scene.output.height, scene.lights
+            "{name} {:?} {placed:?} {}x{} {:?}",
+            o.model, scene.output.width, scene.output.height, scene.lights
         );
         if !self.references.contains_key(&key) {
             self.references
@@ -173,7 +239,8 @@ impl Study<'_> {
         let meshes = mesh::build_all(scene)?;
         let (gpu_ms, wall_ms) = if timed {
             let b = bench::run(self.renderer, scene, &meshes, self.frames, 2)?;
-            (b.gpu_ms.median, b.wall_ms.median)
+            // A reflector's views are drawn again for each frame that moves.
+            (b.gpu_ms.median + b.views_gpu_ms, b.wall_ms.median)
         } else {
             (f64::NAN, f64::NAN)
         };
@@ -185,7 +252,15 @@ impl Study<'_> {
             MeshSource::Sphere { segments } => (segments, o.subdivide),
             _ => (0, o.subdivide),
         };
-        let (shading, model) = if sweep == "shadows" {
+        let optics = sweep == "reflections" || sweep == "parallax";
+        let (shading, model) = if optics {
+            let method = crate::optics::methods(scene)
+                .into_iter()
+                .flatten()
+                .next()
+                .map_or("none", crate::optics::Method::name);
+            (method.to_string(), name.to_string())
+        } else if sweep == "shadows" {
             // A series per light kind and filter.
             let (kind, _) = SHADOW_LIGHTS[self.shadow_light];
             let filter = match scene.lighting.shadow_filter {
@@ -225,7 +300,85 @@ impl Study<'_> {
             } else {
                 0
             },
+            cube_map: if optics && cube_mapped(scene) {
+                scene.lighting.cube_map
+            } else {
+                0
+            },
+            distance: f64::NAN,
+            reflector_over: if optics {
+                reflector_over(&image, reference, scene)
+            } else {
+                f64::NAN
+            },
         });
+        Ok(())
+    }
+
+    /// The reflection sweep: a chrome sphere (ray-cast or cube-mapped) and a
+    /// mirror floor (ray-cast, planar or cube-mapped), each cube map at
+    /// every size.
+    fn reflection_sweep(&mut self, sizes: &[u32], step: &mut dyn FnMut(String)) -> Result<()> {
+        use crate::scene::schema::ReflectionMethod as M;
+        let scenes = [
+            (
+                "chrome sphere",
+                "\"pearl\"",
+                CHROME,
+                &[M::RayCast, M::CubeMap][..],
+            ),
+            (
+                "mirror floor",
+                MIRROR_FLOOR,
+                "\"gold\"",
+                &[M::RayCast, M::Planar, M::CubeMap][..],
+            ),
+        ];
+        for (name, floor, sphere, methods) in scenes {
+            for &method in methods {
+                let sizes = if method == M::CubeMap {
+                    sizes
+                } else {
+                    &sizes[..1]
+                };
+                for &size in sizes {
+                    let text = REFLECTING.replace("FLOOR", floor).replace("SPHERE", sphere);
+                    let mut scene = parse("reflecting", &text);
+                    scene.lighting.reflection_method = method;
+                    scene.lighting.cube_map = size;
+                    step(format!("reflection {name} {} {size}", method.name()));
+                    self.measure("reflections", name, "chrome", &scene, true)?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The parallax sweep: the chrome sphere's error with a neighbour at each
+    /// distance, cube-mapped (256 texels) and ray-cast.
+    fn parallax_sweep(&mut self, distances: &[f64], step: &mut dyn FnMut(String)) -> Result<()> {
+        use crate::scene::schema::ReflectionMethod as M;
+        for &d in distances {
+            for method in [M::RayCast, M::CubeMap] {
+                let text = PARALLAX
+                    .replace("CHROME", CHROME)
+                    .replace("X", &format!("{:.4}", 0.8 * d))
+                    .replace("Z", &format!("{:.4}", 0.6 * d));
+                let mut scene = parse("parallax", &text);
+                scene.lighting.reflection_method = method;
+                step(format!("parallax {d} {}", method.name()));
+                self.measure(
+                    "parallax",
+                    "chrome sphere and a neighbour",
+                    "chrome",
+                    &scene,
+                    false,
+                )?;
+                if let Some(p) = self.points.last_mut() {
+                    p.distance = d;
+                }
+            }
+        }
         Ok(())
     }
 
@@ -245,6 +398,29 @@ impl Study<'_> {
         }
         Ok(())
     }
+}
+
+/// Whether `scene`'s reflectors are cube-mapped.
+fn cube_mapped(scene: &Scene) -> bool {
+    crate::optics::methods(scene).contains(&Some(crate::optics::Method::CubeMap))
+}
+
+/// The share of the first reflecting object's pixels (in `reference`)
+/// where `image` is beyond 4/255 in a channel.
+fn reflector_over(image: &RenderedImage, reference: &Reference, scene: &Scene) -> f64 {
+    let Some(k) = scene.objects.iter().position(crate::optics::optical) else {
+        return f64::NAN;
+    };
+    let (mut pixels, mut over) = (0usize, 0usize);
+    for (i, &o) in reference.object.iter().enumerate() {
+        if o == k as i32 {
+            pixels += 1;
+            let beyond =
+                (0..3).any(|c| image.rgba[4 * i + c].abs_diff(reference.image.rgba[4 * i + c]) > 4);
+            over += usize::from(beyond);
+        }
+    }
+    over as f64 / pixels.max(1) as f64
 }
 
 /// Renders `scene` on the GPU and measures it against the analytic reference
@@ -295,14 +471,16 @@ pub fn run(
         &CALIBRATION_SEGMENTS
     };
     let models = [SpecularModel::BlinnPhong, SpecularModel::Phong];
-    let total = SHADOW_LIGHTS.len() * SHADOW_FILTERS.len() * shadow_sizes(options.quick).len() + Shading::ALL.len() * models.len() * (segments.len() + levels.len())
+    let total = SHADOW_LIGHTS.len() * SHADOW_FILTERS.len() * shadow_sizes(options.quick).len()
+        + Shading::ALL.len() * models.len() * (segments.len() + levels.len())
         + sizes.len() * Shading::ALL.len()
         + light_counts.len() * 2
         + materials.len() * Shading::ALL.len() * calibration_segments.len()
         // The ray-cast sphere: per model, per size, per material.
-        + models.len()
-        + sizes.len()
-        + materials.len();
+        + models.len() + sizes.len() + materials.len()
+        // Reflections: the chrome sphere's 1 + cubes, the floor's 2 + cubes;
+        // parallax: two methods a distance.
+        + 3 + 2 * cube_sizes(options.quick).len() + 2 * parallax_distances(options.quick).len();
     let mut study = Study {
         renderer,
         frames: options.frames,
@@ -384,6 +562,8 @@ pub fn run(
         }
     }
     study.shadow_sweep(shadow_sizes(options.quick), &mut step)?;
+    study.reflection_sweep(cube_sizes(options.quick), &mut step)?;
+    study.parallax_sweep(parallax_distances(options.quick), &mut step)?;
     for entry in &materials {
         for shading in Shading::ALL {
             for &s in calibration_segments {
@@ -419,11 +599,11 @@ pub fn write_csv(points: &[Point], path: &Path) -> Result<()> {
         }
     };
     let mut out = String::from(
-        "sweep,scene,material,shading,model,segments,subdivide,lights,specialized,width,height,triangles,gpu_ms,wall_ms,mean_abs,p99,max_abs,flip_mean,pixels_compared,shadow_map\n",
+        "sweep,scene,material,shading,model,segments,subdivide,lights,specialized,width,height,triangles,gpu_ms,wall_ms,mean_abs,p99,max_abs,flip_mean,pixels_compared,shadow_map,cube_map,distance,reflector_over\n",
     );
     for p in points {
         out += &format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.4},{},{},{:.5},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.4},{},{},{:.5},{},{},{},{},{}\n",
             p.sweep,
             p.scene,
             p.material,
@@ -443,7 +623,10 @@ pub fn write_csv(points: &[Point], path: &Path) -> Result<()> {
             p.max_abs,
             p.flip_mean,
             p.pixels_compared,
-            p.shadow_map
+            p.shadow_map,
+            p.cube_map,
+            ms(p.distance),
+            ms(p.reflector_over)
         );
     }
     crate::output::write_atomically(path, out.as_bytes())
