@@ -427,9 +427,17 @@ fn reflection_charts<'a>(
     out: &mut dyn FnMut(&str) -> PathBuf,
 ) -> Result<()> {
     let reflections = of("reflections");
-    for (scene, file) in [
-        ("chrome sphere", "error_vs_time_reflections_sphere.png"),
-        ("mirror floor", "error_vs_time_reflections_floor.png"),
+    for (scene, title, file) in [
+        (
+            "chrome sphere",
+            "Chrome sphere",
+            "error_vs_time_reflections_sphere.png",
+        ),
+        (
+            "mirror floor",
+            "Mirror floor",
+            "error_vs_time_reflections_floor.png",
+        ),
     ] {
         let points: Vec<&Point> = reflections
             .iter()
@@ -442,7 +450,7 @@ fn reflection_charts<'a>(
         error_vs_time(
             &points,
             &format!(
-                "Reflection, {scene}: error against time, views included (cube maps {})",
+                "{title}: error against time, views included (cube maps {})",
                 swept(
                     &points
                         .iter()

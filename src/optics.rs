@@ -70,8 +70,10 @@ fn flat(o: &Object) -> bool {
 }
 
 /// Each object's method (none where it neither reflects nor refracts).
-/// `auto` ray-casts where every object is an exact shape (exact, and no
-/// views to render), else mirrors planes (exact too) and cube-maps the rest.
+/// `auto` mirrors planes by the planar method (exact; measured a little
+/// cheaper than casting the rays), ray-casts the rest where every object is
+/// an exact shape (exact, and no views to render) and cube-maps them
+/// otherwise.
 pub fn methods(scene: &Scene) -> Vec<Option<Method>> {
     let rays = scene.objects.len() <= MAX_TRACED && scene.objects.iter().all(traceable);
     scene
@@ -82,8 +84,8 @@ pub fn methods(scene: &Scene) -> Vec<Option<Method>> {
                 ReflectionMethod::RayCast => Method::RayCast,
                 ReflectionMethod::CubeMap => Method::CubeMap,
                 ReflectionMethod::Planar => Method::Planar,
-                ReflectionMethod::Auto if rays => Method::RayCast,
                 ReflectionMethod::Auto if flat(o) => Method::Planar,
+                ReflectionMethod::Auto if rays => Method::RayCast,
                 ReflectionMethod::Auto => Method::CubeMap,
             })
         })
@@ -102,10 +104,10 @@ pub fn explain(scene: &Scene) -> Vec<String> {
                 "auto: every object is a built-in sphere or plane, so its rays are traced exactly"
                     .to_string()
             }
-            (ReflectionMethod::Auto, Method::Planar) => format!(
-                "auto: {}, and a plane's mirror view is exact",
-                not_traced(scene)
-            ),
+            (ReflectionMethod::Auto, Method::Planar) => {
+                "auto: a plane's mirror view is exact, and cheaper than casting its rays"
+                    .to_string()
+            }
             (ReflectionMethod::Auto, _) => format!(
                 "auto: {}, and this is not a plane: six views of {1} x {1} texels from its centre",
                 not_traced(scene),

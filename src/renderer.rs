@@ -300,8 +300,9 @@ impl Renderer {
         let scene = for_views(scene);
         if crate::optics::methods(&scene).contains(&Some(crate::optics::Method::Planar)) {
             return Err(Error::Usage(format!(
-                "{}: a planar reflector's views follow the camera, so this scene is prepared anew \
-                 for each view; set [lighting] reflection_method = \"cube-map\" to keep it prepared",
+                "{}: a planar reflector's views follow the camera, so a scene with one cannot be \
+                 prepared once for several cameras: prepare it for each, or set [lighting] \
+                 reflection_method = \"cube-map\"",
                 scene.path.display()
             )));
         }

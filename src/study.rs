@@ -239,8 +239,19 @@ impl Study<'_> {
         let meshes = mesh::build_all(scene)?;
         let (gpu_ms, wall_ms) = if timed {
             let b = bench::run(self.renderer, scene, &meshes, self.frames, 2)?;
-            // A reflector's views are drawn again for each frame that moves.
-            (b.gpu_ms.median + b.views_gpu_ms, b.wall_ms.median)
+            // A reflector's views are drawn again for each frame that moves:
+            // their GPU time (the median of three preparations, the first
+            // one's compiling aside) is the frame's too.
+            let views = if b.views_gpu_ms > 0.0 {
+                let mut ms = Vec::new();
+                for _ in 0..3 {
+                    ms.push(self.renderer.prepare(scene, &meshes)?.views_gpu_ms);
+                }
+                bench::Stats::of(&ms).median
+            } else {
+                0.0
+            };
+            (b.gpu_ms.median + views, b.wall_ms.median)
         } else {
             (f64::NAN, f64::NAN)
         };

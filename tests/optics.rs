@@ -182,6 +182,7 @@ fn ray_cast_optics_agree_with_the_analytic_reference() {
     let base = |material: &str, camera: &str, extra: &str| {
         format!(
             "[output]\nwidth = 96\nheight = 72\nbackground = [0.25, 0.35, 0.55]\n[camera]\n{camera}\n\
+             [lighting]\nreflection_method = \"ray-cast\"\n\
              [environment]\ncolor = [0.25, 0.35, 0.55]\n\
              [[light]]\ntype = \"point\"\nposition = [3, 5, 4]\nshadow = true\n\
              [[object]]\nmesh = \"plane\"\nscale = [5, 1, 5]\nmaterial = \"pearl\"\n\

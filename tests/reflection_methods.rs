@@ -315,10 +315,11 @@ fn cube_map_stability_cases() {
     assert!(r.finish().is_empty());
 }
 
-/// `auto` casts rays where every object is a built-in sphere or plane,
-/// mirrors planes by the planar method otherwise and cube-maps the rest.
+/// `auto` mirrors planes by the planar method, casts the rays of the rest
+/// where every object is a built-in sphere or plane, and cube-maps them
+/// otherwise.
 #[test]
-fn auto_picks_rays_then_planar_mirrors_then_cube_maps() {
+fn auto_mirrors_planes_casts_rays_among_shapes_and_cube_maps_the_rest() {
     let shapes = scene(
         "",
         FRONT,
@@ -326,7 +327,7 @@ fn auto_picks_rays_then_planar_mirrors_then_cube_maps() {
     );
     assert_eq!(
         methods(&shapes),
-        [Some(Method::RayCast), Some(Method::RayCast)]
+        [Some(Method::Planar), Some(Method::RayCast)]
     );
     let with_mesh = scene(
         "",
@@ -373,5 +374,38 @@ fn bad_reflection_keys_are_located() {
             .unwrap_err()
             .to_string();
         assert!(e.starts_with(expected), "{e}\nexpected {expected}");
+    }
+}
+
+/// A mesh file's own reflecting material (MTL `illum 3`) is kept and
+/// cube-mapped; with `reflection_method = "ray-cast"` it is drawn lit only,
+/// and a warning says so.
+#[test]
+fn a_mesh_files_reflecting_material_is_cube_mapped() {
+    let dir = common::temp_dir("mtl-cube-map");
+    std::fs::write(
+        dir.join("m.mtl"),
+        "newmtl chrome\nKd 0.1 0.1 0.1\nKs 0.8 0.8 0.8\nillum 3\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("quad.obj"),
+        "mtllib m.mtl\nv -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\nusemtl chrome\nf 1 3 2\nf 1 4 3\n",
+    )
+    .unwrap();
+    for (lighting, method, warnings) in [
+        ("", Some(Method::CubeMap), 0),
+        ("reflection_method = \"ray-cast\"", None, 1),
+    ] {
+        let mut scene = scene_in(
+            dir.join("s.toml").to_str().unwrap(),
+            "",
+            lighting,
+            FRONT,
+            "[[object]]\nmesh = \"quad.obj\"\n",
+        );
+        shadelab::quality::resolve(&mut scene).unwrap();
+        assert_eq!(methods(&scene), [method], "{lighting}");
+        assert_eq!(scene.warnings.len(), warnings, "{:?}", scene.warnings);
     }
 }

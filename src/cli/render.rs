@@ -108,7 +108,15 @@ fn turntable(args: &Args, frames: u32) -> anyhow::Result<()> {
     with_renderer(&args.device, |r| {
         let log = r.log();
         let start = std::time::Instant::now();
-        let mut prepared = r.prepare_views(&scene, &meshes)?;
+        // Planar reflections follow the camera: such a scene is prepared
+        // anew for each frame.
+        let planar =
+            shadelab::optics::methods(&scene).contains(&Some(shadelab::optics::Method::Planar));
+        let mut prepared = if planar {
+            None
+        } else {
+            Some(r.prepare_views(&scene, &meshes)?)
+        };
         args.overrides.explain_shadow_fit(r);
         let steps = super::Steps::new(frames as usize, "frames");
         let (mut rendering, mut writing) = (0.0, 0.0);
@@ -117,8 +125,13 @@ fn turntable(args: &Args, frames: u32) -> anyhow::Result<()> {
             let t = std::time::Instant::now();
             view.camera = scene.camera;
             view.camera.turn(360.0 * f64::from(k) / f64::from(frames));
-            r.set_view(&mut prepared, &view, &meshes)?;
-            let image = r.read(&prepared, false)?;
+            let image = match prepared.as_mut() {
+                Some(p) => {
+                    r.set_view(p, &view, &meshes)?;
+                    r.read(p, false)?
+                }
+                None => r.render(&view, &meshes)?,
+            };
             super::check_log(&log)?;
             rendering += t.elapsed().as_secs_f64();
             let t = std::time::Instant::now();

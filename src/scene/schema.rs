@@ -302,8 +302,8 @@ pub struct RawLighting {
 /// built-in sphere or plane); `cube-map` looks them up in six views rendered
 /// from each reflector's centre; `planar` looks the mirror ray up in the
 /// scene rendered from the camera mirrored in the reflector (a built-in
-/// plane); `auto` ray-casts where it can, else mirrors planes and cube-maps
-/// the rest.
+/// plane); `auto` mirrors planes, ray-casts the rest where it can, and
+/// cube-maps them otherwise.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ReflectionMethod {
