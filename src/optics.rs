@@ -536,6 +536,18 @@ pub struct ViewImages {
 }
 
 impl ViewImages {
+    /// Bytes the packed views of `scene` take (on the host, and again on
+    /// the device): cube-mapped objects and planar ones.
+    pub fn bytes_for(scene: &Scene) -> (u64, usize, usize) {
+        let methods = methods(scene);
+        let count = |m| methods.iter().filter(|x| **x == Some(m)).count();
+        let (cubes, planes) = (count(Method::CubeMap), count(Method::Planar));
+        let size = u64::from(scene.lighting.cube_map);
+        let pixels = u64::from(scene.output.width) * u64::from(scene.output.height);
+        let bytes = 8 * (6 * cubes as u64 * size * size + 2 * planes as u64 * pixels);
+        (bytes, cubes, planes)
+    }
+
     /// Room for the views `scene` needs, every layer clear.
     pub fn new(scene: &Scene) -> ViewImages {
         let methods = methods(scene);

@@ -105,6 +105,10 @@ pub struct Timings {
     pub readback_ms: f64,
 }
 
+/// The most bytes a frame's reflection views may take (they are packed on
+/// the host, then uploaded): 1 GiB, 21 cube maps of 1024 texels.
+pub const MAX_VIEW_BYTES: u64 = 1 << 30;
+
 /// The next `Renderer::id`.
 static NEXT_RENDERER: AtomicU64 = AtomicU64::new(0);
 
@@ -215,6 +219,26 @@ impl Renderer {
         let samples = u64::from(scene.output.samples);
         let images = pixels * (2 + if samples > 1 { samples } else { 0 }) * (8 + 4);
         let available = self.gpu.device().device_local_bytes() / 2;
+        let (views, cubes, planes) = ViewImages::bytes_for(scene);
+        // Every device has at least 256 layers an image.
+        if 6 * cubes > 256 {
+            return Err(Error::Usage(format!(
+                "{}: {cubes} objects are cube-mapped; at most 42 are (six layers each of one \
+                 256-layer image): give fewer objects reflect or refract",
+                scene.path.display()
+            )));
+        }
+        if views > available.min(MAX_VIEW_BYTES) {
+            return Err(Error::Usage(format!(
+                "{}: the reflection views need {} MiB ({cubes} cube-mapped object(s), 6 faces of \
+                 {2} x {2} each; {planes} planar one(s), 2 views of the image size each); the \
+                 budget is {3} MiB: lower [lighting] cube_map, or the image size",
+                scene.path.display(),
+                views >> 20,
+                scene.lighting.cube_map,
+                available.min(MAX_VIEW_BYTES) >> 20
+            )));
+        }
         if geometry + images > available {
             return Err(Error::input(
                 scene.output.size_at.clone(),
@@ -361,7 +385,6 @@ impl Renderer {
         };
         check_shadow_receivers(scene)?;
         crate::optics::check(scene)?;
-        let (views, views_gpu_ms) = self.reflection_views(scene, meshes)?;
         let limit = self.gpu.device().max_image_side();
         let environment = crate::optics::environment_texels(scene);
         let (w, h, _) = environment;
@@ -380,6 +403,7 @@ impl Renderer {
             ));
         }
         self.check_device_memory(scene, meshes)?;
+        let (views, views_gpu_ms) = self.reflection_views(scene, meshes)?;
 
         let format = scene.output.format;
         let samples = scene.output.samples;

@@ -409,3 +409,48 @@ fn a_mesh_files_reflecting_material_is_cube_mapped() {
         assert_eq!(scene.warnings.len(), warnings, "{:?}", scene.warnings);
     }
 }
+
+/// Views that would not fit are refused before anything is rendered: more
+/// cube-mapped objects than one image's 256 layers hold, and views over the
+/// 1 GiB budget. Exit 2, the reason, no output file.
+#[test]
+fn views_too_many_or_too_large_are_refused() {
+    let dir = common::temp_dir("views-refused");
+    let cubes = |n: usize, size: u32| {
+        let objects: String = (0..n)
+            .map(|i| format!("[[object]]\nmesh = \"cube\"\ntranslate = [{}, 0, 0]\nmaterial = {{ reflect = 0.5 }}\n", 2.5 * i as f64))
+            .collect();
+        format!(
+            "[output]\nwidth = 32\nheight = 32\n[camera]\neye = [0, 5, 40]\n[lighting]\ncube_map = {size}\n\
+             [[light]]\ntype = \"point\"\nposition = [0, 10, 10]\n{objects}"
+        )
+    };
+    for (name, text, expected) in [
+        (
+            "many.toml",
+            cubes(43, 8),
+            "43 objects are cube-mapped; at most 42 are",
+        ),
+        (
+            "large.toml",
+            cubes(6, 2048),
+            "the reflection views need 1152 MiB",
+        ),
+    ] {
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        let out = dir.join("out.png");
+        let Some(run) = common::shadelab_gpu(&[
+            "render",
+            path.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ]) else {
+            return;
+        };
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(2), "{stderr}");
+        assert!(stderr.contains(expected), "{stderr}");
+        assert!(!out.exists());
+    }
+}
