@@ -86,7 +86,7 @@ layout(push_constant) uniform Draw {
     vec4 emission;
     uvec4 lights;  // x: first light, y: light count (read by the general pipeline), z: object,
                    // w: 1 if shadows fall on the object (the shadow pass: its layer)
-    vec4 optics;   // reflect, refract, ior (glsl/optics.glsl)
+    vec4 optics;   // reflect, refract, ior, the method (src/optics.rs codes; glsl/optics.glsl)
 } draw;
 
 #include "shadows.glsl"

@@ -1,11 +1,13 @@
-// Reflection and refraction by ray casting (src/optics.rs), one bounce, as
+// Reflection and refraction (src/optics.rs), one bounce, as
 // src/reference/optics.rs and the analytic reference have them:
 //   colour = (1 - reflect - refract) lit + reflect R + refract T,
 // R and T the nearest other object's lit colour where the mirror or the
 // refracted ray (Snell in, through the solid, out; total internal
 // reflection reflects inside) meets it, seen along the ray, or the
-// environment. Every object is a built-in sphere or plane (a plane is a
-// thin sheet: a ray leaves it as it came).
+// environment. Three methods find it: rays cast against the exact shapes
+// (every object a built-in sphere or plane; a plane is a thin sheet: a ray
+// leaves it as it came), a cube map of six views from the object's centre,
+// or a plane's views from the mirrored camera and through it.
 
 #if !defined(TRACED)
 // Without reflection and refraction compiled in (build.rs's variants
@@ -23,7 +25,7 @@ layout(constant_id = 42) const bool OPTICS = false;
 struct Traced {
     mat4 eye_to_object;
     vec4 ambient;  // w: the specular exponent
-    vec4 diffuse;  // w: shape (0 sphere, 1 plane)
+    vec4 diffuse;  // w: shape (0 sphere, 1 plane, 2 any other mesh)
     vec4 specular; // w: 1 for the Phong specular model, 0 Blinn-Phong
     vec4 emission; // w: 1 if shadows fall on it
     uvec4 lights;  // x: first light, y: light count, z: its viewport's group
@@ -183,7 +185,8 @@ vec3 cube_seen(int base, vec3 d) {
     vec3 right = cross(forward, up);
     // Right is +x, up is the top row: the face's view, 90 degrees square.
     vec2 uv = vec2(dot(w, right), -dot(w, up)) / max(dot(w, forward), 1e-20) * 0.5 + 0.5;
-    vec4 c = texture(cube_faces, vec3(uv, float(base + face)));
+    // Level 0 explicitly: this runs in non-uniform control flow.
+    vec4 c = textureLod(cube_faces, vec3(uv, float(base + face)), 0.0);
     return c.rgb + (1.0 - c.a) * environment_seen(d);
 }
 
@@ -264,7 +267,9 @@ vec3 with_optics(vec3 lit, vec3 P, vec3 N, vec3 I) {
             t = 0.0;
         }
     } else if (t > 0.0 && shape > 1.5) {
-        t_dir = refract(I, N, 1.0 / draw.optics.z);
+        // Into the mesh through a front face, out of it through a back one.
+        bool entering = dot(N, I) < 0.0;
+        t_dir = entering ? refract(I, N, 1.0 / draw.optics.z) : refract(I, -N, draw.optics.z);
         if (dot(t_dir, t_dir) == 0.0) {
             t = 0.0;
         }

@@ -153,7 +153,8 @@ pub struct GpuDraw {
     pub material: GpuMaterial,
     /// x: the draw's first light in the frame's lights, y: its light count, z: its object.
     pub lights: [u32; 4],
-    /// The material's reflect, refract and ior.
+    /// The material's reflect, refract and ior, and the object's reflection
+    /// method and views (`optics::codes`).
     pub optics: [f32; 4],
 }
 

@@ -83,6 +83,8 @@ pub fn methods(scene: &Scene) -> Vec<Option<Method>> {
             optical(o).then(|| match scene.lighting.reflection_method {
                 ReflectionMethod::RayCast => Method::RayCast,
                 ReflectionMethod::CubeMap => Method::CubeMap,
+                // A mesh file's mirror that is no plane (`check` refuses it).
+                ReflectionMethod::Planar if !flat(o) => Method::CubeMap,
                 ReflectionMethod::Planar => Method::Planar,
                 ReflectionMethod::Auto if flat(o) => Method::Planar,
                 ReflectionMethod::Auto if rays => Method::RayCast,
@@ -142,6 +144,19 @@ fn not_traced(scene: &Scene) -> String {
 /// many objects. (Flat and Gouraud objects are lit per vertex and trace
 /// their rays per fragment.)
 pub fn check(scene: &Scene) -> Result<()> {
+    if scene.lighting.reflection_method == ReflectionMethod::Planar {
+        // A mesh file's own material may reflect (MTL illum 3).
+        if let Some(o) = scene.objects.iter().find(|o| optical(o) && !flat(o)) {
+            return Err(Error::input(
+                o.at.clone(),
+                format!(
+                    "reflection_method = \"planar\" mirrors built-in planes only; {} reflects or \
+                     refracts (its file's material): use \"auto\" or \"cube-map\"",
+                    o.mesh.describe()
+                ),
+            ));
+        }
+    }
     if !methods(scene).contains(&Some(Method::RayCast)) {
         return Ok(());
     }
@@ -318,7 +333,7 @@ pub fn views(scene: &Scene, meshes: &[Mesh]) -> Vec<View> {
                 aspect: 1.0,
                 clip: None,
             };
-            let kept = same_picture(scene, k, |_| true);
+            let kept = same_picture(scene, k);
             let size = scene.lighting.cube_map;
             views.push(view_of(
                 scene,
@@ -347,15 +362,20 @@ pub fn views(scene: &Scene, meshes: &[Mesh]) -> Vec<View> {
                 up: m.transform_vector3(c.up),
                 // What lies behind the mirror is not in it.
                 clip: Some((normal * side).extend(-(normal * side).dot(point))),
+                // A reflected path is longer than a direct one, and the
+                // oblique near plane tilts the far one: reach the whole scene.
+                far: c
+                    .far
+                    .max(2.0 * scene_extent(scene, meshes, m.transform_point3(c.eye))),
                 ..*c
             };
             // Every object stays (what lies behind the mirror is clipped,
             // and still casts its shadows).
-            let kept = same_picture(scene, k, |_| true);
+            let kept = same_picture(scene, k);
             views.push(view_of(scene, k, ViewKind::Mirror, camera, kept, size));
         }
         if o.material.refract > 0.0 {
-            let kept = same_picture(scene, k, |_| true);
+            let kept = same_picture(scene, k);
             views.push(view_of(
                 scene,
                 k,
@@ -369,13 +389,11 @@ pub fn views(scene: &Scene, meshes: &[Mesh]) -> Vec<View> {
     views
 }
 
-/// The scene's objects drawn in object `k`'s picture (its viewport) that
-/// `keep` accepts, and `k` itself (unseen in its own views, but casting its
-/// shadows there).
-fn same_picture(scene: &Scene, k: usize, keep: impl Fn(usize) -> bool) -> Vec<usize> {
+/// The scene's objects drawn in object `k`'s picture (its viewport), `k`
+/// among them (unseen in its own views, but casting its shadows there).
+fn same_picture(scene: &Scene, k: usize) -> Vec<usize> {
     (0..scene.objects.len())
         .filter(|&i| scene.objects[i].viewport == scene.objects[k].viewport)
-        .filter(|&i| i == k || keep(i))
         .collect()
 }
 
@@ -395,6 +413,11 @@ fn view_of(
     s.objects = kept.iter().map(|&i| scene.objects[i].clone()).collect();
     for (o, &i) in s.objects.iter_mut().zip(&kept) {
         o.visible = i != k;
+        // The mirror's clip plane may cut a ray-cast sphere's bounding
+        // polyhedron: its back faces then find the sphere's front.
+        if kind == ViewKind::Mirror && o.surface == crate::scene::Surface::RayCast {
+            o.cull = crate::scene::Cull::None;
+        }
         o.material.reflect = 0.0;
         o.material.refract = 0.0;
         // A planar view covers the whole frame, mirrored left to right for a
@@ -536,8 +559,9 @@ pub struct ViewImages {
 }
 
 impl ViewImages {
-    /// Bytes the packed views of `scene` take (on the host, and again on
-    /// the device): cube-mapped objects and planar ones.
+    /// Bytes the packed views of `scene` take (held on the host while they
+    /// are packed, then uploaded), with the counts of cube-mapped and planar
+    /// objects.
     pub fn bytes_for(scene: &Scene) -> (u64, usize, usize) {
         let methods = methods(scene);
         let count = |m| methods.iter().filter(|x| **x == Some(m)).count();
@@ -558,7 +582,7 @@ impl ViewImages {
         ViewImages {
             cube_size: size,
             cube_layers: 6 * cubes,
-            cube: vec![0; (size * size * 4 * 6 * cubes) as usize],
+            cube: vec![0; size as usize * size as usize * 4 * 6 * cubes as usize],
             planar_size: (w, h),
             planar_layers: 2 * planes,
             planar: vec![0; (w as usize) * (h as usize) * 4 * 2 * planes as usize],

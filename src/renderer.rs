@@ -220,12 +220,15 @@ impl Renderer {
         let images = pixels * (2 + if samples > 1 { samples } else { 0 }) * (8 + 4);
         let available = self.gpu.device().device_local_bytes() / 2;
         let (views, cubes, planes) = ViewImages::bytes_for(scene);
-        // Every device has at least 256 layers an image.
-        if 6 * cubes > 256 {
+        let layers = self.gpu.device().max_image_layers();
+        if 6 * cubes as u32 > layers || 2 * planes as u32 > layers {
             return Err(Error::Usage(format!(
-                "{}: {cubes} objects are cube-mapped; at most 42 are (six layers each of one \
-                 256-layer image): give fewer objects reflect or refract",
-                scene.path.display()
+                "{}: {cubes} objects are cube-mapped (six layers each) and {planes} planar (two \
+                 each); this device's images hold {layers} layers, so at most {} and {}: let \
+                 fewer objects reflect or refract",
+                scene.path.display(),
+                layers / 6,
+                layers / 2
             )));
         }
         if views > available.min(MAX_VIEW_BYTES) {

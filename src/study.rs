@@ -62,13 +62,13 @@ const MIRROR_FLOOR: &str =
     "{ diffuse = [0.3, 0.3, 0.3], specular = [0.5, 0.5, 0.5], shininess = 60.0, reflect = 0.6 }";
 
 /// The parallax sweep's scene: a chrome sphere at the origin and a ruby
-/// sphere of radius 0.5 at distance `DIST` from its centre.
+/// sphere of radius 0.5 at (`NEIGHBOUR_X`, 0, `NEIGHBOUR_Z`).
 pub const PARALLAX: &str = "[output]\nwidth = 192\nheight = 192\nbackground = [0.25, 0.35, 0.55]\n\
     [camera]\neye = [0.0, 0.0, 7.0]\ntarget = [0.0, 0.0, 0.0]\nfov_y = 30.0\n\
     [environment]\ncolor = [0.25, 0.35, 0.55]\n\
     [[light]]\ntype = \"point\"\nposition = [3.0, 5.0, 4.0]\nshadow = true\n\
     [[object]]\nsurface = \"ray-cast\"\nmaterial = CHROME\n\
-    [[object]]\nsurface = \"ray-cast\"\ntranslate = [X, 0.0, Z]\nscale = [0.5, 0.5, 0.5]\nmaterial = \"ruby\"\n";
+    [[object]]\nsurface = \"ray-cast\"\ntranslate = [NEIGHBOUR_X, 0.0, NEIGHBOUR_Z]\nscale = [0.5, 0.5, 0.5]\nmaterial = \"ruby\"\n";
 
 /// The parallax sweep's distances from the mirror's centre to the
 /// neighbour's.
@@ -334,18 +334,20 @@ impl Study<'_> {
         let scenes = [
             (
                 "chrome sphere",
+                "chrome",
                 "\"pearl\"",
                 CHROME,
                 &[M::RayCast, M::CubeMap][..],
             ),
             (
                 "mirror floor",
+                "mirror",
                 MIRROR_FLOOR,
                 "\"gold\"",
                 &[M::RayCast, M::Planar, M::CubeMap][..],
             ),
         ];
-        for (name, floor, sphere, methods) in scenes {
+        for (name, reflector, floor, sphere, methods) in scenes {
             for &method in methods {
                 let sizes = if method == M::CubeMap {
                     sizes
@@ -358,7 +360,7 @@ impl Study<'_> {
                     scene.lighting.reflection_method = method;
                     scene.lighting.cube_map = size;
                     step(format!("reflection {name} {} {size}", method.name()));
-                    self.measure("reflections", name, "chrome", &scene, true)?;
+                    self.measure("reflections", name, reflector, &scene, true)?;
                 }
             }
         }
@@ -373,8 +375,8 @@ impl Study<'_> {
             for method in [M::RayCast, M::CubeMap] {
                 let text = PARALLAX
                     .replace("CHROME", CHROME)
-                    .replace("X", &format!("{:.4}", 0.8 * d))
-                    .replace("Z", &format!("{:.4}", 0.6 * d));
+                    .replace("NEIGHBOUR_X", &format!("{:.4}", 0.8 * d))
+                    .replace("NEIGHBOUR_Z", &format!("{:.4}", 0.6 * d));
                 let mut scene = parse("parallax", &text);
                 scene.lighting.reflection_method = method;
                 step(format!("parallax {d} {}", method.name()));

@@ -99,13 +99,13 @@ fn on_object(gpu: &RenderedImage, reference: &Reference, object: i32) -> f64 {
 }
 
 /// The pixels of `a` and `b` that differ by more than 1/255, away from
-/// `object` (not its pixels in `reference`, nor their 8 neighbours: the
-/// silhouette band a sphere's edge pixels mix into).
+/// `objects` (not their pixels in `reference`, nor those pixels' 8
+/// neighbours: the silhouette band a sphere's edge pixels mix into).
 fn differ_away_from(
     a: &RenderedImage,
     b: &RenderedImage,
     reference: &Reference,
-    object: i32,
+    objects: &[i32],
 ) -> usize {
     let (w, h) = (a.width as i64, a.height as i64);
     let near = |x: i64, y: i64| {
@@ -116,7 +116,7 @@ fn differ_away_from(
                     && v >= 0
                     && u < w
                     && v < h
-                    && reference.object[(v * w + u) as usize] == object
+                    && objects.contains(&reference.object[(v * w + u) as usize])
             })
         })
     };
@@ -143,7 +143,11 @@ fn planar_mirrors_and_sheets_agree_with_the_analytic_reference() {
     let spheres = sphere([0.0, 1.0, 0.0], 1.0, "\"gold\"")
         + &sphere([-2.2, 0.7, 0.6], 0.7, "\"ruby\"")
         + &sphere([2.2, 0.7, 0.6], 0.7, "\"emerald\"");
-    let mirror_floor = floor("{ diffuse = [0.3, 0.3, 0.3], reflect = 0.6 }") + &spheres;
+    // A sphere under the floor, behind the mirror: the mirror's clip plane
+    // must keep it out of the reflection.
+    let mirror_floor = floor("{ diffuse = [0.3, 0.3, 0.3], reflect = 0.6 }")
+        + &spheres
+        + &sphere([0.0, -1.5, 1.0], 0.7, "\"turquoise\"");
     let sheet = floor("\"pearl\"")
         + &spheres
         + "[[object]]\nmesh = \"plane\"\nrotate = [90, 0, 0]\ntranslate = [0, 1, 2.5]\nscale = [3, 1, 1.2]\n\
@@ -154,12 +158,15 @@ fn planar_mirrors_and_sheets_agree_with_the_analytic_reference() {
         let exact = analytic::render(&scene).unwrap();
         let gpu = r.render_scene(&scene);
         let (all, others) = agreement(&gpu, &exact, object);
+        let reflector = on_object(&gpu, &exact, object);
         eprintln!(
-            "{name}: {:.2}% of covered pixels within 4/255 ({:.2}% of the rest)",
+            "{name}: {:.2}% of covered pixels within 4/255 ({:.2}% of the reflector's, {:.2}% of the rest)",
             all * 100.0,
+            reflector * 100.0,
             others * 100.0
         );
-        assert!(all >= 0.99, "{name}: {all}");
+        assert!(reflector >= 0.99, "{name}: {reflector}");
+        assert!(others >= 0.99, "{name}: {others}");
     }
     assert!(r.finish().is_empty());
 }
@@ -248,9 +255,10 @@ fn a_mesh_reflects_by_cube_map_as_the_cpu_reference_traces_it() {
 /// Where methods fail, with cube maps: a reflector touching another object,
 /// grazing reflection, the camera inside the cube map's centre object, ior
 /// 1, total internal reflection, two mirrors facing each other. No
-/// validation message; away from the cube-mapped sphere the image is the
-/// exact ray-cast one (a 1-pixel band at its silhouette aside); on it, the
-/// agreement with the analytic reference is printed (the parallax error).
+/// validation message; away from the cube-mapped objects the image is the
+/// exact ray-cast one (a 1-pixel band at their silhouettes aside); on the
+/// sphere, the agreement with the analytic reference is printed, not
+/// asserted (the parallax error, which the parallax test bounds).
 #[test]
 fn cube_map_stability_cases() {
     let Some(mut r) = common::renderer() else {
@@ -303,14 +311,15 @@ fn cube_map_stability_cases() {
             all * 100.0,
             inside.map(|s| format!("{:.2}%", s * 100.0))
         );
-        // A second mirror is cube-mapped too: it differs from the rays.
-        if methods(&cube).iter().flatten().count() == 1 {
-            let differ = differ_away_from(&gpu, &traced, &exact, 1);
-            assert_eq!(
-                differ, 0,
-                "{name}: {differ} pixels away from the sphere differ"
-            );
-        }
+        // Away from every cube-mapped object, the rays' image.
+        let mapped: Vec<i32> = (0..cube.objects.len() as i32)
+            .filter(|&i| methods(&cube)[i as usize].is_some())
+            .collect();
+        let differ = differ_away_from(&gpu, &traced, &exact, &mapped);
+        assert_eq!(
+            differ, 0,
+            "{name}: {differ} pixels away from {mapped:?} differ"
+        );
     }
     assert!(r.finish().is_empty());
 }
@@ -379,7 +388,7 @@ fn bad_reflection_keys_are_located() {
 
 /// A mesh file's own reflecting material (MTL `illum 3`) is kept and
 /// cube-mapped; with `reflection_method = "ray-cast"` it is drawn lit only,
-/// and a warning says so.
+/// and a warning says so; `"planar"` refuses it (it is not a plane).
 #[test]
 fn a_mesh_files_reflecting_material_is_cube_mapped() {
     let dir = common::temp_dir("mtl-cube-map");
@@ -407,12 +416,28 @@ fn a_mesh_files_reflecting_material_is_cube_mapped() {
         shadelab::quality::resolve(&mut scene).unwrap();
         assert_eq!(methods(&scene), [method], "{lighting}");
         assert_eq!(scene.warnings.len(), warnings, "{:?}", scene.warnings);
+        assert!(shadelab::optics::check(&scene).is_ok());
     }
+    // The planar method has no plane to mirror it in: refused at the object.
+    let mut scene = scene_in(
+        dir.join("s.toml").to_str().unwrap(),
+        "",
+        "reflection_method = \"planar\"",
+        FRONT,
+        "[[object]]\nmesh = \"quad.obj\"\n",
+    );
+    shadelab::quality::resolve(&mut scene).unwrap();
+    let e = shadelab::optics::check(&scene).unwrap_err().to_string();
+    assert!(
+        e.contains("s.toml:")
+            && e.contains("reflection_method = \"planar\" mirrors built-in planes only"),
+        "{e}"
+    );
 }
 
 /// Views that would not fit are refused before anything is rendered: more
-/// cube-mapped objects than one image's 256 layers hold, and views over the
-/// 1 GiB budget. Exit 2, the reason, no output file.
+/// cube-mapped objects than the device's image layers hold, and views over
+/// the 1 GiB budget. Exit 2, the reason, no output file.
 #[test]
 fn views_too_many_or_too_large_are_refused() {
     let dir = common::temp_dir("views-refused");
@@ -426,10 +451,11 @@ fn views_too_many_or_too_large_are_refused() {
         )
     };
     for (name, text, expected) in [
+        // More than the layers of any device's images hold (16384 / 6).
         (
             "many.toml",
-            cubes(43, 8),
-            "43 objects are cube-mapped; at most 42 are",
+            cubes(2800, 8),
+            "2800 objects are cube-mapped (six layers each)",
         ),
         (
             "large.toml",

@@ -320,6 +320,16 @@ impl Device {
 
     /// Whether a depth `format` can be sampled with linear filtering (PCF's
     /// bilinear comparisons).
+    /// Most layers an image may have.
+    pub fn max_image_layers(&self) -> u32 {
+        self.limits.max_image_array_layers
+    }
+
+    /// Whether images of `format` can be sampled with linear filtering.
+    pub fn supports_linear_filter(&self, format: vk::Format) -> bool {
+        self.supports_linear_depth_filter(format)
+    }
+
     pub fn supports_linear_depth_filter(&self, format: vk::Format) -> bool {
         // SAFETY: a plain query on this device's physical device.
         let p = unsafe {

@@ -329,7 +329,17 @@ pub(crate) fn upload(
             bytes: texels,
             filter: vk::Filter::NEAREST,
         },
-        views("cube-map faces", input.cube_faces, vk::Filter::LINEAR),
+        // Bilinear where the device filters 16-bit UNORM (optional in
+        // Vulkan), else nearest.
+        views(
+            "cube-map faces",
+            input.cube_faces,
+            if device.supports_linear_filter(vk::Format::R16G16B16A16_UNORM) {
+                vk::Filter::LINEAR
+            } else {
+                vk::Filter::NEAREST
+            },
+        ),
         views("planar views", input.planar_views, vk::Filter::NEAREST),
     ];
     let textures = [
