@@ -261,6 +261,50 @@ pub struct FrameInput<'a> {
     pub shadow_draws: &'a [ShadowDraw],
 }
 
+/// The frame's sampled images: the environment (nearest), the cube-map
+/// faces (bilinear where the device filters RGBA16 UNORM) and the planar
+/// views (bindings 5, 6, 7).
+fn textures(device: &Arc<Device>, commands: &Commands, input: &FrameInput) -> Result<[Texture; 3]> {
+    let (w, h, texels) = input.environment;
+    let views = |name, (width, height, layers, bytes), filter| TextureData {
+        name,
+        format: vk::Format::R16G16B16A16_UNORM,
+        width,
+        height,
+        layers,
+        bytes,
+        filter,
+    };
+    let [environment, cube_faces, planar_views] = [
+        TextureData {
+            name: "environment image",
+            format: vk::Format::R8G8B8A8_UNORM,
+            width: w,
+            height: h,
+            layers: 1,
+            bytes: texels,
+            filter: vk::Filter::NEAREST,
+        },
+        // Bilinear where the device filters 16-bit UNORM (optional in
+        // Vulkan), else nearest.
+        views(
+            "cube-map faces",
+            input.cube_faces,
+            if device.supports_linear_filter(vk::Format::R16G16B16A16_UNORM) {
+                vk::Filter::LINEAR
+            } else {
+                vk::Filter::NEAREST
+            },
+        ),
+        views("planar views", input.planar_views, vk::Filter::NEAREST),
+    ];
+    Ok([
+        Texture::new(device, commands, &environment)?,
+        Texture::new(device, commands, &cube_faces)?,
+        Texture::new(device, commands, &planar_views)?,
+    ])
+}
+
 /// Uploads a frame's data: vertices and indices through staging into
 /// device-local buffers (waiting for the copies), uniforms and matrices into
 /// host-visible ones, and the descriptor set that binds them.
@@ -309,44 +353,7 @@ pub(crate) fn upload(
         input.traced,
         vk::BufferUsageFlags::UNIFORM_BUFFER,
     )?;
-    let (w, h, texels) = input.environment;
-    let views = |name, (width, height, layers, bytes), filter| TextureData {
-        name,
-        format: vk::Format::R16G16B16A16_UNORM,
-        width,
-        height,
-        layers,
-        bytes,
-        filter,
-    };
-    let [environment, cube_faces, planar_views] = [
-        TextureData {
-            name: "environment image",
-            format: vk::Format::R8G8B8A8_UNORM,
-            width: w,
-            height: h,
-            layers: 1,
-            bytes: texels,
-            filter: vk::Filter::NEAREST,
-        },
-        // Bilinear where the device filters 16-bit UNORM (optional in
-        // Vulkan), else nearest.
-        views(
-            "cube-map faces",
-            input.cube_faces,
-            if device.supports_linear_filter(vk::Format::R16G16B16A16_UNORM) {
-                vk::Filter::LINEAR
-            } else {
-                vk::Filter::NEAREST
-            },
-        ),
-        views("planar views", input.planar_views, vk::Filter::NEAREST),
-    ];
-    let textures = [
-        Texture::new(device, commands, &environment)?,
-        Texture::new(device, commands, &cube_faces)?,
-        Texture::new(device, commands, &planar_views)?,
-    ];
+    let textures = textures(device, commands, input)?;
     let shadow_maps = ShadowMaps::new(
         device,
         commands,
