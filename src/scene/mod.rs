@@ -664,11 +664,11 @@ impl Resolver<'_> {
                     self.err(raw.lighting.tolerance.span(), format!("tolerance {e}"))
                 })?
             },
-            shadow_map: self.shadow_map(&raw.lighting)?,
+            shadow_map: self.texels(&raw.lighting.shadow_map, "shadow_map", SHADOW_MAP_SIZES)?,
             shadow_filter: raw.lighting.shadow_filter.unwrap_or_default(),
             shadow_method: *raw.lighting.shadow_method.get_ref(),
             reflection_method: *raw.lighting.reflection_method.get_ref(),
-            cube_map: self.cube_map(&raw.lighting)?,
+            cube_map: self.texels(&raw.lighting.cube_map, "cube_map", CUBE_MAP_SIZES)?,
             shadow_map_auto: false,
             shadow_map_given: !raw.lighting.shadow_map.span().is_empty(),
             shadow_filter_given: raw.lighting.shadow_filter.is_some(),
@@ -758,32 +758,22 @@ impl Resolver<'_> {
         })
     }
 
-    /// `[lighting] shadow_map`, within `SHADOW_MAP_SIZES`.
-    fn shadow_map(&self, lighting: &schema::RawLighting) -> Result<u32> {
-        let n = *lighting.shadow_map.get_ref();
-        if !SHADOW_MAP_SIZES.contains(&n) {
+    /// A `[lighting]` size in texels a side (`key`: `shadow_map`,
+    /// `cube_map`), within `sizes`.
+    fn texels(
+        &self,
+        value: &toml::Spanned<u32>,
+        key: &str,
+        sizes: std::ops::RangeInclusive<u32>,
+    ) -> Result<u32> {
+        let n = *value.get_ref();
+        if !sizes.contains(&n) {
             return Err(self.err(
-                lighting.shadow_map.span(),
+                value.span(),
                 format!(
-                    "shadow_map must be {} to {} texels a side, found {n}",
-                    SHADOW_MAP_SIZES.start(),
-                    SHADOW_MAP_SIZES.end()
-                ),
-            ));
-        }
-        Ok(n)
-    }
-
-    /// `[lighting] cube_map`, within `CUBE_MAP_SIZES`.
-    fn cube_map(&self, lighting: &schema::RawLighting) -> Result<u32> {
-        let n = *lighting.cube_map.get_ref();
-        if !CUBE_MAP_SIZES.contains(&n) {
-            return Err(self.err(
-                lighting.cube_map.span(),
-                format!(
-                    "cube_map must be {} to {} texels a side, found {n}",
-                    CUBE_MAP_SIZES.start(),
-                    CUBE_MAP_SIZES.end()
+                    "{key} must be {} to {} texels a side, found {n}",
+                    sizes.start(),
+                    sizes.end()
                 ),
             ));
         }
