@@ -70,6 +70,11 @@ pub struct Options {
     /// `gallery --environment`: every material reflects this environment,
     /// by the mean of its specular colour (as MTL's `illum 3` maps).
     pub environment: Option<std::sync::Arc<crate::scene::EnvironmentImage>>,
+    /// Phong cells draw exact spheres (`surface = "ray-cast"`), as
+    /// `quality = "auto"` chooses for spheres of a cell's size: the default.
+    /// The command line turns it off where a shading method is asked for
+    /// (`--shading`, `--compare shading`), to show that method's mesh.
+    pub ray_cast: bool,
 }
 
 impl Default for Options {
@@ -92,6 +97,7 @@ impl Default for Options {
             samples: 4,
             shadows: false,
             environment: None,
+            ray_cast: true,
         }
     }
 }
@@ -235,7 +241,7 @@ pub fn cell_scene_text(o: &Options, m: &Material, v: &Variant, size: u32) -> Str
          [camera]\n{camera}\n\
          [lighting]\nshading = \"{shading}\"\nmodel = \"{model}\"\n\
          [[light]]\n{light}\n{shadow}\
-         [[object]]\nsegments = {segments}\n\
+         [[object]]\n{surface}segments = {segments}\n\
          material = {{ ambient = {a}, diffuse = {d}, specular = {s}, emission = {e}, shininess = {n:?}, reflect = {r:?}, refract = {t:?}, ior = {i:?} }}\n{floor}",
         bg = toml_vec(o.background),
         format = v.format.name(),
@@ -244,6 +250,11 @@ pub fn cell_scene_text(o: &Options, m: &Material, v: &Variant, size: u32) -> Str
         shading = v.shading.name(),
         model = v.model.name(),
         segments = o.segments,
+        surface = if o.ray_cast && v.shading == Shading::Phong {
+            "surface = \"ray-cast\"\n"
+        } else {
+            ""
+        },
         a = toml_vec(m.ambient),
         d = toml_vec(m.diffuse),
         s = toml_vec(m.specular),

@@ -548,8 +548,29 @@ fn an_environment_makes_every_material_reflect_it() {
         );
     }
     eprintln!("{agree} of {covered} covered pixels agree to 4/255");
-    // The rest: the 64-segment spheres' interpolated normals against the
-    // exact ones, which the mirror magnifies near the outlines.
-    assert!(agree * 100 >= covered * 98, "{agree} of {covered} agree");
+    // The default cells are exact spheres: their mirror rays are the
+    // reference's (measured: every pixel).
+    assert!(agree * 1000 >= covered * 999, "{agree} of {covered} agree");
     assert!(r.finish().is_empty());
+}
+
+/// The default gallery draws exact spheres (ray-cast, as `quality = "auto"`
+/// picks for spheres of a cell's size); a shading method asked for
+/// (`ray_cast` off, as `--shading` and `--compare shading` set it) draws
+/// its tessellated mesh.
+#[test]
+fn default_cells_are_exact_spheres_and_an_asked_for_shading_is_a_mesh() {
+    use shadelab::scene::Surface;
+    for (ray_cast, surface) in [(true, Surface::RayCast), (false, Surface::Mesh)] {
+        let options = Options {
+            ray_cast,
+            ..Options::default()
+        };
+        let layout = gallery::layout(&options).unwrap();
+        let scene = gallery::gallery_scene(&options, &layout).unwrap();
+        assert!(
+            scene.objects.iter().all(|o| o.surface == surface),
+            "ray_cast {ray_cast}"
+        );
+    }
 }

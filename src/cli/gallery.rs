@@ -121,6 +121,9 @@ impl Args {
                 )),
                 None => None,
             },
+            // A shading method asked for is shown on its mesh; else the
+            // spheres are exact.
+            ray_cast: self.shading.is_none() && self.compare != Some(Axis::Shading),
             ..gallery::Options::default()
         };
         if let Some(c) = self.cell {
