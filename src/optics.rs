@@ -35,12 +35,7 @@ pub const GPU_BYTES: usize = 32 + 144 * MAX_TRACED;
 
 /// Whether some object reflects or refracts.
 pub fn any(scene: &Scene) -> bool {
-    scene.objects.iter().any(optical)
-}
-
-/// Whether an object reflects or refracts.
-pub fn optical(o: &Object) -> bool {
-    o.optical()
+    scene.objects.iter().any(Object::optical)
 }
 
 /// How a reflecting or refracting object's rays find what they see.
@@ -61,32 +56,24 @@ impl Method {
     }
 }
 
-fn traceable(o: &Object) -> bool {
-    o.traceable()
-}
-
-fn flat(o: &Object) -> bool {
-    o.flat()
-}
-
 /// Each object's method (none where it neither reflects nor refracts).
 /// `auto` mirrors planes by the planar method (exact; measured a little
 /// cheaper than casting the rays), ray-casts the rest where every object is
 /// an exact shape (exact, and no views to render) and cube-maps them
 /// otherwise.
 pub fn methods(scene: &Scene) -> Vec<Option<Method>> {
-    let rays = scene.objects.len() <= MAX_TRACED && scene.objects.iter().all(traceable);
+    let rays = scene.objects.len() <= MAX_TRACED && scene.objects.iter().all(Object::traceable);
     scene
         .objects
         .iter()
         .map(|o| {
-            optical(o).then(|| match scene.lighting.reflection_method {
+            o.optical().then(|| match scene.lighting.reflection_method {
                 ReflectionMethod::RayCast => Method::RayCast,
                 ReflectionMethod::CubeMap => Method::CubeMap,
                 // A mesh file's mirror that is no plane (`check` refuses it).
-                ReflectionMethod::Planar if !flat(o) => Method::CubeMap,
+                ReflectionMethod::Planar if !o.flat() => Method::CubeMap,
                 ReflectionMethod::Planar => Method::Planar,
-                ReflectionMethod::Auto if flat(o) => Method::Planar,
+                ReflectionMethod::Auto if o.flat() => Method::Planar,
                 ReflectionMethod::Auto if rays => Method::RayCast,
                 ReflectionMethod::Auto => Method::CubeMap,
             })
@@ -129,7 +116,7 @@ pub fn explain(scene: &Scene) -> Vec<String> {
 
 /// Why `auto` casts no rays in `scene`.
 fn not_traced(scene: &Scene) -> String {
-    match scene.objects.iter().position(|o| !traceable(o)) {
+    match scene.objects.iter().position(|o| !o.traceable()) {
         Some(i) => format!(
             "object {} is {}, not a built-in sphere or plane",
             i + 1,
@@ -139,47 +126,13 @@ fn not_traced(scene: &Scene) -> String {
     }
 }
 
-/// Refuses a scene with reflection or refraction that the GPU cannot trace:
-/// with `ray-cast` chosen, an object not a built-in sphere or plane, or too
-/// many objects. (Flat and Gouraud objects are lit per vertex and trace
-/// their rays per fragment.)
+/// Refuses a scene whose reflection method cannot serve its objects, as
+/// `Scene::parse` does, again once a mesh file's own materials may have made
+/// more objects reflect (`scene::check_reflection_method`): located at the
+/// object. (`auto` ray-casts only where it can.)
 pub fn check(scene: &Scene) -> Result<()> {
-    if scene.lighting.reflection_method == ReflectionMethod::Planar {
-        // A mesh file's own material may reflect (MTL illum 3).
-        if let Some(o) = scene.objects.iter().find(|o| optical(o) && !flat(o)) {
-            return Err(Error::input(
-                o.at.clone(),
-                format!(
-                    "reflection_method = \"planar\" mirrors built-in planes only; {} reflects or \
-                     refracts (its file's material): use \"auto\" or \"cube-map\"",
-                    o.mesh.describe()
-                ),
-            ));
-        }
-    }
-    if !methods(scene).contains(&Some(Method::RayCast)) {
-        return Ok(());
-    }
-    if scene.objects.len() > MAX_TRACED {
-        return Err(Error::input(
-            scene.objects[MAX_TRACED].at.clone(),
-            format!("reflection and refraction are ray-cast among at most {MAX_TRACED} objects"),
-        ));
-    }
-    for (i, o) in scene.objects.iter().enumerate() {
-        if !traceable(o) {
-            return Err(Error::input(
-                o.at.clone(),
-                format!(
-                    "object {}: reflection and refraction are ray-cast against built-in spheres and \
-                     planes only (reflection_method = \"cube-map\" serves any mesh); this object is {}",
-                    i + 1,
-                    o.mesh.describe()
-                ),
-            ));
-        }
-    }
-    Ok(())
+    crate::scene::check_reflection_method(scene.lighting.reflection_method, &scene.objects)
+        .map_err(|(i, message)| Error::input(scene.objects[i].at.clone(), message))
 }
 
 /// The environment image `glsl/optics.glsl` reads, where a scene reflects
@@ -298,6 +251,8 @@ pub struct View {
     pub kind: ViewKind,
     pub scene: Scene,
     pub kept: Vec<usize>,
+    /// Its layer in `ViewImages`' cube faces or planar views.
+    pub layer: usize,
 }
 
 impl View {
@@ -386,6 +341,16 @@ pub fn views(scene: &Scene, meshes: &[Mesh]) -> Vec<View> {
             ));
         }
     }
+    // Each view's layer, as `codes` numbers its object's.
+    let codes = codes(scene);
+    for v in &mut views {
+        let code = codes[v.object];
+        v.layer = match v.kind {
+            ViewKind::Face(f) => 6 * (code as usize - 1) + f,
+            ViewKind::Mirror => 2 * (-code as usize - 1),
+            ViewKind::Through => 2 * (-code as usize - 1) + 1,
+        };
+    }
     views
 }
 
@@ -445,6 +410,8 @@ fn view_of(
         kind,
         scene: s,
         kept,
+        // Set once every view is listed (`views`).
+        layer: 0,
     }
 }
 
@@ -574,9 +541,8 @@ impl ViewImages {
 
     /// Room for the views `scene` needs, every layer clear.
     pub fn new(scene: &Scene) -> ViewImages {
-        let methods = methods(scene);
-        let count = |m| methods.iter().filter(|x| **x == Some(m)).count() as u32;
-        let (cubes, planes) = (count(Method::CubeMap), count(Method::Planar));
+        let (_, cubes, planes) = Self::bytes_for(scene);
+        let (cubes, planes) = (cubes as u32, planes as u32);
         let size = scene.lighting.cube_map;
         let (w, h) = (scene.output.width, scene.output.height);
         ViewImages {
@@ -589,14 +555,12 @@ impl ViewImages {
         }
     }
 
-    /// Stores view `view` of `scene` (straight RGBA16, alpha coverage) in
-    /// its layer, premultiplied.
-    pub fn store(&mut self, scene: &Scene, view: &View, rgba16: &[u16]) {
-        let code = codes(scene)[view.object];
+    /// Stores `view`'s image (straight RGBA16, alpha coverage) in its
+    /// layer, premultiplied.
+    pub fn store(&mut self, view: &View, rgba16: &[u16]) {
         let (target, layer) = match view.kind {
-            ViewKind::Face(f) => (&mut self.cube, 6 * (code as usize - 1) + f),
-            ViewKind::Mirror => (&mut self.planar, 2 * (-code as usize - 1)),
-            ViewKind::Through => (&mut self.planar, 2 * (-code as usize - 1) + 1),
+            ViewKind::Face(_) => (&mut self.cube, view.layer),
+            ViewKind::Mirror | ViewKind::Through => (&mut self.planar, view.layer),
         };
         let len = rgba16.len();
         let out = &mut target[layer * len..(layer + 1) * len];

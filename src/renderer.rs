@@ -519,7 +519,7 @@ impl Renderer {
             let texels = image.rgba16.as_ref().ok_or_else(|| {
                 Error::Misuse("a reflection view must be read back with 16 bits a channel".into())
             })?;
-            images.store(scene, &view, texels);
+            images.store(&view, texels);
         }
         Ok((images, gpu_ms))
     }

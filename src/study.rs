@@ -421,7 +421,7 @@ fn cube_mapped(scene: &Scene) -> bool {
 /// The share of the first reflecting object's pixels (in `reference`)
 /// where `image` is beyond 4/255 in a channel.
 fn reflector_over(image: &RenderedImage, reference: &Reference, scene: &Scene) -> f64 {
-    let Some(k) = scene.objects.iter().position(crate::optics::optical) else {
+    let Some(k) = scene.objects.iter().position(crate::scene::Object::optical) else {
         return f64::NAN;
     };
     let (mut pixels, mut over) = (0usize, 0usize);

@@ -734,7 +734,7 @@ impl Resolver<'_> {
         }
         self.check_shadow_method(&raw, &lighting, &lights, &objects)?;
         check_reflection_method(lighting.reflection_method, &objects)
-            .map_err(|e| self.err(raw.lighting.reflection_method.span(), e))?;
+            .map_err(|(_, e)| self.err(raw.lighting.reflection_method.span(), e))?;
         let environment = match raw.environment.color {
             Some(c) => c.0,
             None if output.alpha => DVec3::ZERO,
@@ -1163,11 +1163,12 @@ impl Resolver<'_> {
 #[cfg(test)]
 mod tests;
 
-/// Whether `method` can serve these objects; the message says why not.
-fn check_reflection_method(
+/// Whether `method` can serve these objects; if not, the object at fault
+/// and why.
+pub fn check_reflection_method(
     method: schema::ReflectionMethod,
     objects: &[Object],
-) -> std::result::Result<(), String> {
+) -> std::result::Result<(), (usize, String)> {
     use schema::ReflectionMethod;
     if !objects.iter().any(Object::optical) {
         return Ok(());
@@ -1175,29 +1176,32 @@ fn check_reflection_method(
     match method {
         ReflectionMethod::RayCast => {
             if objects.len() > MAX_TRACED {
-                return Err(format!(
-                    "reflection_method = \"ray-cast\" traces among at most {MAX_TRACED} objects, \
-                     this scene has {}: use \"auto\" or \"cube-map\"",
-                    objects.len()
+                return Err((
+                    MAX_TRACED,
+                    format!(
+                        "reflection_method = \"ray-cast\" traces among at most {MAX_TRACED} objects, \
+                         this scene has {}: use \"auto\" or \"cube-map\"",
+                        objects.len()
+                    ),
                 ));
             }
             if let Some(i) = objects.iter().position(|o| !o.traceable()) {
-                return Err(format!(
+                return Err((i, format!(
                     "reflection_method = \"ray-cast\" traces built-in spheres and planes (not subdivided) \
                      only; object {} is {}: use \"auto\" or \"cube-map\"",
                     i + 1,
                     objects[i].mesh.describe()
-                ));
+                )));
             }
         }
         ReflectionMethod::Planar => {
             if let Some(i) = objects.iter().position(|o| o.optical() && !o.flat()) {
-                return Err(format!(
+                return Err((i, format!(
                     "reflection_method = \"planar\" mirrors built-in planes only; object {} reflects or \
                      refracts and is {}: use \"auto\" or \"cube-map\"",
                     i + 1,
                     objects[i].mesh.describe()
-                ));
+                )));
             }
         }
         ReflectionMethod::CubeMap | ReflectionMethod::Auto => {}
