@@ -210,7 +210,7 @@ pub fn error_vs_time(points: &[&Point], title: &str, path: &Path) -> Result<()> 
         let c = color(k);
         // Joined in order of tessellation, so each line reads as "more triangles".
         let mut of: Vec<&&Point> = points.iter().filter(|p| p.method() == *m).collect();
-        of.sort_by_key(|p| (p.segments, p.subdivide));
+        of.sort_by_key(|p| (p.segments, p.subdivide, p.triangles));
         let series: Vec<(f64, f64)> = of
             .iter()
             .map(|p| (p.gpu_ms, p.mean_abs.max(FLOOR)))
@@ -527,6 +527,21 @@ pub fn all(points: &[Point], dir: &Path) -> Result<Vec<PathBuf>> {
         )?;
     }
     reflection_charts(&of, &mut out)?;
+    let lod = of("mesh-lod");
+    if !lod.is_empty() {
+        let mut divisors: Vec<u32> = lod.iter().map(|p| p.lod).collect();
+        divisors.sort_unstable();
+        divisors.dedup();
+        let levels: Vec<String> = divisors.iter().map(|d| format!("1/{d}")).collect();
+        error_vs_time(
+            &lod,
+            &format!(
+                "65k-triangle OBJ sphere: error against time by level of detail ({})",
+                levels.join(", ")
+            ),
+            &out("error_vs_time_mesh_lod.png"),
+        )?;
+    }
     let tris: Vec<&Point> = tess
         .iter()
         .copied()

@@ -19,6 +19,8 @@ use crate::renderer::Renderer;
 use crate::scene::{MeshSource, Scene, Shading, SpecularModel, Surface};
 use crate::{bench, material, mesh};
 
+pub mod meshes;
+
 /// A sphere with a small, sharp highlight (exponent 100) under a point light.
 pub const SPHERE: &str = "[output]\nwidth = 256\nheight = 256\n\
     [camera]\nprojection = \"orthographic\"\nheight = 2.4\n\
@@ -150,6 +152,27 @@ pub struct Point {
     /// The share of the reflector's pixels beyond 4/255 of the analytic
     /// reference (the reflection and parallax sweeps; NaN elsewhere).
     pub reflector_over: f64,
+    /// The mesh file's level of detail, as a divisor of its triangles (1:
+    /// the full mesh; the mesh sweeps; 0 elsewhere).
+    pub lod: u32,
+    /// What the mesh-effects sweep changed from the scene as written
+    /// (`meshes::VARIANTS`; empty elsewhere).
+    pub variant: String,
+}
+
+/// One configuration to time and measure.
+struct Case<'s> {
+    sweep: &'s str,
+    name: &'s str,
+    material: &'s str,
+    scene: &'s Scene,
+    /// The scene the analytic reference renders: `scene` itself, or the same
+    /// with built-in spheres where `scene` draws a mesh file of a sphere.
+    exact: &'s Scene,
+    order: mesh::Order,
+    variant: &'s str,
+    lod: u32,
+    timed: bool,
 }
 
 impl Point {
@@ -180,6 +203,8 @@ impl Point {
             cube_map: 0,
             distance: f64::NAN,
             reflector_over: f64::NAN,
+            lod: 0,
+            variant: String::new(),
         }
     }
 
@@ -210,15 +235,37 @@ struct Study<'a> {
 }
 
 impl Study<'_> {
-    /// Times and measures one configuration.
+    /// Times and measures one configuration of a scene of built-in shapes.
     fn measure(
         &mut self,
         sweep: &str,
         name: &str,
-        material_name: &str,
+        material: &str,
         scene: &Scene,
         timed: bool,
     ) -> Result<()> {
+        self.measure_case(&Case {
+            sweep,
+            name,
+            material,
+            scene,
+            exact: scene,
+            order: mesh::Order::VertexCache,
+            variant: "",
+            lod: 0,
+            timed,
+        })
+    }
+
+    /// Times and measures one configuration.
+    fn measure_case(&mut self, case: &Case) -> Result<()> {
+        let Case {
+            sweep,
+            name,
+            material: material_name,
+            scene,
+            ..
+        } = *case;
         let o = &scene.objects[0];
         // The analytic image depends on all but the shading, tessellation
         // and methods.
@@ -233,11 +280,11 @@ impl Study<'_> {
         );
         if !self.references.contains_key(&key) {
             self.references
-                .insert(key.clone(), analytic::render(scene)?);
+                .insert(key.clone(), analytic::render(case.exact)?);
         }
         let reference = &self.references[&key];
-        let meshes = mesh::build_all(scene)?;
-        let (gpu_ms, wall_ms) = if timed {
+        let meshes = mesh::build_all_as(scene, case.order)?;
+        let (gpu_ms, wall_ms) = if case.timed {
             let b = bench::run(self.renderer, scene, &meshes, self.frames, 2)?;
             // A reflector's views are drawn again for each frame that moves:
             // their GPU time (the median of three preparations, the first
@@ -317,6 +364,8 @@ impl Study<'_> {
                 0
             },
             distance: f64::NAN,
+            lod: case.lod,
+            variant: case.variant.into(),
             reflector_over: if optics {
                 reflector_over(&image, reference, scene)
             } else {
@@ -390,6 +439,34 @@ impl Study<'_> {
                 if let Some(p) = self.points.last_mut() {
                     p.distance = d;
                 }
+            }
+        }
+        Ok(())
+    }
+
+    /// The lights sweep: Phong lit by 1 to 16 point lights, with and
+    /// without specialised pipelines.
+    fn lights_sweep(&mut self, counts: &[usize], step: &mut dyn FnMut(String)) -> Result<()> {
+        for &n in counts {
+            for specialize in [true, false] {
+                let mut scene = parse("sphere", SPHERE);
+                scene.set_shading(Shading::Phong);
+                let light = scene.lights[0];
+                scene.lights = (0..n)
+                    .map(|k| {
+                        let mut l = light;
+                        let a = k as f64 / n as f64 * std::f64::consts::TAU;
+                        l.kind = crate::light::LightKind::Point {
+                            position: glam::DVec3::new(3.0 * a.cos(), 3.0 * a.sin(), 4.0),
+                        };
+                        l.diffuse = glam::DVec3::splat(1.0 / n as f64);
+                        l.specular = l.diffuse;
+                        l
+                    })
+                    .collect();
+                scene.lighting.specialize = specialize;
+                step(format!("sphere with {n} lights, specialised {specialize}"));
+                self.measure("lights", "sphere", "sharp highlight", &scene, true)?;
             }
         }
         Ok(())
@@ -493,7 +570,8 @@ pub fn run(
         + models.len() + sizes.len() + materials.len()
         // Reflections: the chrome sphere's 1 + cubes, the floor's 2 + cubes;
         // parallax: two methods a distance.
-        + 3 + 2 * cube_sizes(options.quick).len() + 2 * parallax_distances(options.quick).len();
+        + 3 + 2 * cube_sizes(options.quick).len() + 2 * parallax_distances(options.quick).len()
+        + meshes::points(options.quick);
     let mut study = Study {
         renderer,
         frames: options.frames,
@@ -552,31 +630,11 @@ pub fn run(
         step(format!("sphere ray-cast at {size}x{size}"));
         study.measure("pixels", "sphere", "sharp highlight", &scene, true)?;
     }
-    for &n in light_counts {
-        for specialize in [true, false] {
-            let mut scene = parse("sphere", SPHERE);
-            scene.set_shading(Shading::Phong);
-            let light = scene.lights[0];
-            scene.lights = (0..n)
-                .map(|k| {
-                    let mut l = light;
-                    let a = k as f64 / n as f64 * std::f64::consts::TAU;
-                    l.kind = crate::light::LightKind::Point {
-                        position: glam::DVec3::new(3.0 * a.cos(), 3.0 * a.sin(), 4.0),
-                    };
-                    l.diffuse = glam::DVec3::splat(1.0 / n as f64);
-                    l.specular = l.diffuse;
-                    l
-                })
-                .collect();
-            scene.lighting.specialize = specialize;
-            step(format!("sphere with {n} lights, specialised {specialize}"));
-            study.measure("lights", "sphere", "sharp highlight", &scene, true)?;
-        }
-    }
+    study.lights_sweep(light_counts, &mut step)?;
     study.shadow_sweep(shadow_sizes(options.quick), &mut step)?;
     study.reflection_sweep(cube_sizes(options.quick), &mut step)?;
     study.parallax_sweep(parallax_distances(options.quick), &mut step)?;
+    study.mesh_sweeps(options.quick, &mut step)?;
     for entry in &materials {
         for shading in Shading::ALL {
             for &s in calibration_segments {
@@ -612,11 +670,11 @@ pub fn write_csv(points: &[Point], path: &Path) -> Result<()> {
         }
     };
     let mut out = String::from(
-        "sweep,scene,material,shading,model,segments,subdivide,lights,specialized,width,height,triangles,gpu_ms,wall_ms,mean_abs,p99,max_abs,flip_mean,pixels_compared,shadow_map,cube_map,distance,reflector_over\n",
+        "sweep,scene,material,shading,model,segments,subdivide,lights,specialized,width,height,triangles,gpu_ms,wall_ms,mean_abs,p99,max_abs,flip_mean,pixels_compared,shadow_map,cube_map,distance,reflector_over,lod,variant\n",
     );
     for p in points {
         out += &format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.4},{},{},{:.5},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.4},{},{},{:.5},{},{},{},{},{},{},{}\n",
             p.sweep,
             p.scene,
             p.material,
@@ -639,7 +697,9 @@ pub fn write_csv(points: &[Point], path: &Path) -> Result<()> {
             p.shadow_map,
             p.cube_map,
             ms(p.distance),
-            ms(p.reflector_over)
+            ms(p.reflector_over),
+            p.lod,
+            p.variant
         );
     }
     crate::output::write_atomically(path, out.as_bytes())

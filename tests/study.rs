@@ -94,9 +94,12 @@ fn study_writes_its_csv_and_charts() {
         "pixels",
         "lights",
         "calibration",
+        "mesh-lod",
+        "mesh-effects",
     ] {
         assert!(csv.lines().any(|l| l.starts_with(sweep)), "no {sweep} rows");
     }
+    mesh_sweeps_hold(&csv);
     // Times not measured (the calibration rows) are empty, never NaN.
     assert!(!csv.contains("NaN"), "{csv}");
     assert!(csv
@@ -109,12 +112,56 @@ fn study_writes_its_csv_and_charts() {
         "scaling_triangles.png",
         "scaling_pixels.png",
         "scaling_lights.png",
+        "error_vs_time_mesh_lod.png",
     ] {
         let img = image::open(dir.join(chart)).unwrap_or_else(|e| panic!("{chart}: {e}"));
         assert_eq!((img.width(), img.height()), (960, 640));
     }
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.contains("Pareto front"), "{stdout}");
+}
+
+/// The mesh sweeps' rows say what they measured: the full OBJ sphere lit
+/// per fragment is within 1/255 (P99) of the exact sphere and a coarser
+/// level has fewer triangles; every effect undone but the floor draws the
+/// very image the frame as written does (the same error to the last digit),
+/// and the floor (one constant colour) does not.
+fn mesh_sweeps_hold(csv: &str) {
+    type Row<'a> = std::collections::HashMap<&'a str, &'a str>;
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let rows: Vec<Row> = lines
+        .map(|l| header.iter().copied().zip(l.split(',')).collect())
+        .collect();
+    let of = |sweep: &str| -> Vec<&Row> { rows.iter().filter(|r| r["sweep"] == sweep).collect() };
+    let phong_lod = |lod: &str| -> &Row {
+        of("mesh-lod")
+            .into_iter()
+            .find(|r| r["shading"] == "phong" && r["lod"] == lod)
+            .unwrap_or_else(|| panic!("no Phong row at lod {lod}"))
+    };
+    let (full, coarse) = (phong_lod("1"), phong_lod("16"));
+    assert!(full["p99"].parse::<f64>().unwrap() <= 1.0, "{full:?}");
+    let triangles = |r: &Row| r["triangles"].parse::<usize>().unwrap();
+    assert!(
+        triangles(coarse) * 8 < triangles(full),
+        "{coarse:?} {full:?}"
+    );
+    let error = |r: &Row| [r["mean_abs"], r["p99"], r["max_abs"]].map(str::to_owned);
+    let effects = of("mesh-effects");
+    let written = effects
+        .iter()
+        .find(|r| r["variant"] == "as written")
+        .unwrap();
+    let variants: Vec<&str> = effects.iter().map(|r| r["variant"]).collect();
+    assert_eq!(variants, shadelab::study::meshes::VARIANTS);
+    for r in &effects {
+        if r["variant"] == "floor" {
+            assert_ne!(error(r), error(written), "{r:?}");
+        } else {
+            assert_eq!(error(r), error(written), "{r:?}");
+        }
+    }
 }
 
 /// The performance bar's scene with `--tolerance 1/255`: P99 within one

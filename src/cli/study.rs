@@ -54,22 +54,57 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ("tessellation", "sphere"),
         ("subdivision", "square under a close light"),
         ("shadows", "shadow maps, sphere on a plane"),
+        ("mesh-lod", "65k-triangle OBJ sphere by level of detail"),
     ] {
         let of: Vec<&study::Point> = points.iter().filter(|p| p.sweep == sweep).collect();
         outln!("Pareto front, {title} (GPU ms, mean |d|, P99):")?;
         for i in study::pareto(&of) {
             let p = of[i];
             outln!(
-                "  {:<28} segments {:>3} subdivide {} map {:>4} : {:8.3} ms  {:7.3}  {:4}",
+                "  {:<28} segments {:>3} subdivide {} map {:>4} lod {:<5} : {:8.3} ms  {:7.3}  {:4}",
                 p.method(),
                 p.segments,
                 p.subdivide,
                 p.shadow_map,
+                if p.lod > 0 {
+                    format!("1/{}", p.lod)
+                } else {
+                    "-".into()
+                },
                 p.gpu_ms,
                 p.mean_abs,
                 p.p99
             )?;
         }
+    }
+    mesh_effects(&points)
+}
+
+/// The effects sweep as a table: each variant's GPU time as a ratio to the
+/// frame as written, measured in the same study run.
+fn mesh_effects(points: &[study::Point]) -> anyhow::Result<()> {
+    let of: Vec<&study::Point> = points
+        .iter()
+        .filter(|p| p.sweep == "mesh-effects")
+        .collect();
+    if of.is_empty() {
+        return Ok(());
+    }
+    outln!("Mesh effects (GPU ms; ratio to the frame as written; mean |d| vs analytic):")?;
+    for p in &of {
+        let written = of
+            .iter()
+            .find(|q| q.scene == p.scene && q.shading == p.shading && q.variant == "as written")
+            .map_or(f64::NAN, |q| q.gpu_ms);
+        outln!(
+            "  {:<26} {:<8} {:<24} {:8.3} ms {:6.2}x  {:7.3}",
+            p.scene,
+            p.shading,
+            p.variant,
+            p.gpu_ms,
+            p.gpu_ms / written,
+            p.mean_abs
+        )?;
     }
     Ok(())
 }

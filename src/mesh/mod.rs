@@ -21,6 +21,7 @@ use glam::DVec3;
 
 use crate::error::Result;
 pub use facing::front_facing;
+pub use obj::exported_uv_sphere;
 
 use crate::scene::{Cull, MeshFormat, MeshSource, Normals, Object, Scene, Shading, Surface};
 use std::path::Path;

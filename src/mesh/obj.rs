@@ -362,6 +362,45 @@ fn substr_offset(haystack: &str, needle: &str) -> usize {
     needle.as_ptr() as usize - haystack.as_ptr() as usize
 }
 
+/// A unit UV sphere as an exporter writes one, as OBJ text: `segments`
+/// slices and `segments / 2` stacks, a seam column and a pole vertex per
+/// slice of its own (so closed only once welded by position), positions and
+/// normals at six decimals, `f a//a b//b c//c` faces counter-clockwise from
+/// outside: 2 * segments * (segments / 2 - 1) triangles. The benchmarks'
+/// and the study's imported mesh.
+pub fn exported_uv_sphere(segments: u32) -> String {
+    use std::f64::consts::{PI, TAU};
+    use std::fmt::Write as _;
+    let (slices, stacks) = (segments, segments / 2);
+    let mut out = String::new();
+    for j in 0..=stacks {
+        let theta = PI * f64::from(j) / f64::from(stacks);
+        for i in 0..=slices {
+            let phi = TAU * f64::from(i) / f64::from(slices);
+            let (x, y, z) = (
+                theta.sin() * phi.cos(),
+                theta.cos(),
+                -theta.sin() * phi.sin(),
+            );
+            // Writing to a String cannot fail.
+            let _ = writeln!(out, "v {x:.6} {y:.6} {z:.6}\nvn {x:.6} {y:.6} {z:.6}");
+        }
+    }
+    let at = |i: u32, j: u32| j * (slices + 1) + i + 1;
+    for j in 0..stacks {
+        for i in 0..slices {
+            let (a, b, c, d) = (at(i, j), at(i, j + 1), at(i + 1, j + 1), at(i + 1, j));
+            if j > 0 {
+                let _ = writeln!(out, "f {a}//{a} {b}//{b} {d}//{d}");
+            }
+            if j + 1 < stacks {
+                let _ = writeln!(out, "f {b}//{b} {c}//{c} {d}//{d}");
+            }
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -15,73 +15,16 @@
 #[path = "frames.rs"]
 mod frames;
 
-use std::fmt::Write as _;
 use std::path::Path;
 
 use shadelab::scene::Cull;
 use shadelab::{bench, mesh, Renderer, RendererOptions, Scene};
 
-/// A UV sphere of `segments` slices and segments / 2 stacks, as exporters
-/// write one: a seam column and a pole vertex per slice of its own.
-fn uv_sphere_obj(segments: u32) -> String {
-    use std::f64::consts::{PI, TAU};
-    let (slices, stacks) = (segments, segments / 2);
-    let mut out = String::new();
-    for j in 0..=stacks {
-        let theta = PI * f64::from(j) / f64::from(stacks);
-        for i in 0..=slices {
-            let phi = TAU * f64::from(i) / f64::from(slices);
-            let (x, y, z) = (
-                theta.sin() * phi.cos(),
-                theta.cos(),
-                -theta.sin() * phi.sin(),
-            );
-            // Six decimals, as exporters write them: the seam and poles then weld.
-            writeln!(out, "v {x:.6} {y:.6} {z:.6}\nvn {x:.6} {y:.6} {z:.6}").unwrap();
-        }
-    }
-    let at = |i: u32, j: u32| j * (slices + 1) + i + 1;
-    for j in 0..stacks {
-        for i in 0..slices {
-            let (a, b, c, d) = (at(i, j), at(i, j + 1), at(i + 1, j + 1), at(i + 1, j));
-            if j > 0 {
-                writeln!(out, "f {a}//{a} {b}//{b} {d}//{d}").unwrap();
-            }
-            if j + 1 < stacks {
-                writeln!(out, "f {b}//{b} {c}//{c} {d}//{d}").unwrap();
-            }
-        }
-    }
-    out
-}
+use shadelab::study::meshes::grid_positions;
 
-/// The grid's sphere centres, in the material table's order.
-fn grid_positions() -> impl Iterator<Item = (f64, f64, &'static shadelab::material::TableEntry)> {
-    shadelab::material::TABLE
-        .iter()
-        .enumerate()
-        .map(|(k, entry)| {
-            let (col, row) = (k % 6, k / 6);
-            (-5.0 + 2.0 * col as f64, 3.0 - 2.0 * row as f64, entry)
-        })
-}
-
+/// Issue 13's frame at 1024x1024 (the study's `mesh-effects` scene).
 fn grid_text(obj: &str, shading: &str) -> String {
-    let mut text = format!(
-        "[output]\nwidth = 1024\nheight = 1024\n\
-         [camera]\nprojection = \"orthographic\"\nheight = 12.4\n\
-         [lighting]\nshading = \"{shading}\"\nmodel = \"blinn-phong\"\n\
-         [[light]]\ntype = \"point\"\nposition = [4.0, 6.0, 10.0]\n"
-    );
-    for (x, y, entry) in grid_positions() {
-        writeln!(
-            text,
-            "[[object]]\nmesh = \"{obj}\"\ntranslate = [{x}, {y}, 0.0]\nmaterial = \"{}\"",
-            entry.name
-        )
-        .unwrap();
-    }
-    text
+    shadelab::study::meshes::grid(obj, shading, 1024)
 }
 
 fn grid_scene(dir: &Path, obj: &str, shading: &str) -> Scene {
@@ -130,7 +73,7 @@ fn main() {
     for segments in [64, 256] {
         std::fs::write(
             dir.join(format!("uv{segments}.obj")),
-            uv_sphere_obj(segments),
+            mesh::exported_uv_sphere(segments),
         )
         .unwrap();
     }
