@@ -59,7 +59,8 @@ pub use vk::Fault;
 /// The Vulkan devices and the validation layers, as a user of the library
 /// sees them; the Vulkan objects themselves stay inside the crate.
 pub use vk::{
-    keep_large_allocations, version_string, DeviceInfo, Message, MessageLog, Severity, Validation,
+    keep_large_allocations, version_string, DeviceInfo, Message, MessageLog, ResolveMethod,
+    Severity, Validation,
 };
 
 pub use error::{Error, Result};

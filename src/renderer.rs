@@ -56,6 +56,9 @@ pub struct RendererOptions {
     pub validation: Validation,
     /// `--device N|NAME`; `None` picks the best suitable device.
     pub device: Option<String>,
+    /// How multisampled frames are resolved (`vk::ResolveMethod` says which
+    /// suits what).
+    pub resolve: vk::ResolveMethod,
 }
 
 pub struct Renderer {
@@ -122,7 +125,7 @@ impl Renderer {
         let instance_ms = ms_since(start);
         let start = Instant::now();
         let device = vk::Device::new(instance, info)?;
-        let gpu = Gpu::new(device)?;
+        let gpu = Gpu::new(device, options.resolve)?;
         Ok(Renderer {
             gpu,
             log,

@@ -138,6 +138,8 @@ pub fn run(
             ..validation
         },
         device: device.map(str::to_owned),
+        // Each run draws its scene once.
+        resolve: crate::ResolveMethod::Subpass,
     };
     let mut rows = Vec::new();
     let mut push = |row: Row, rows: &mut Vec<Row>| {

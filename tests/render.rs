@@ -403,6 +403,65 @@ fn multisampling_smooths_only_silhouettes() {
     }
 }
 
+/// The two multisample resolves (`shadelab::ResolveMethod`): shadelab's
+/// subpass gives each pixel the mean of its four samples rounded to the
+/// nearest level, so a white object on black resolves to one of 0, 64, 128,
+/// 191 and 255 (0/4 ... 4/4 of 255, 127.5 rounding to even); and the driver's
+/// resolve attachment agrees with it to 1/255 on every pixel of every output
+/// format, alpha included (Vulkan leaves the conversion's rounding to the
+/// implementation; on lavapipe they agree exactly).
+#[test]
+fn both_resolves_give_the_same_pixels() {
+    use shadelab::{ResolveMethod, Validation};
+    let white = "[output]\nwidth = 64\nheight = 48\nsamples = 4\n\
+                 [lighting]\nglobal_ambient = [1.0, 1.0, 1.0]\n\
+                 [[object]]\nmaterial = { ambient = [1.0, 1.0, 1.0] }\n";
+    let Some(mut subpass) =
+        common::renderer_resolving(Validation::STANDARD, ResolveMethod::Subpass)
+    else {
+        return;
+    };
+    let mut attachment =
+        common::renderer_resolving(Validation::STANDARD, ResolveMethod::Attachment)
+            .expect("a second renderer on the device the first found");
+    let image = subpass.render_text("white.toml", white);
+    let levels: std::collections::BTreeSet<u8> = image.rgba.chunks_exact(4).map(|p| p[0]).collect();
+    assert!(levels.len() > 2, "{levels:?}");
+    assert!(
+        levels.iter().all(|v| [0, 64, 128, 191, 255].contains(v)),
+        "{levels:?}"
+    );
+    let lit = "[output]\nwidth = 64\nheight = 48\nsamples = 4\nFORMAT\n\
+               [[light]]\ntype = \"point\"\nposition = [2.0, 3.0, 4.0]\n\
+               [[object]]\nmaterial = \"ruby\"\n\
+               [[object]]\nmesh = \"cube\"\ntranslate = [1.2, -0.5, -1.0]\nmaterial = \"jade\"\n";
+    for format in [
+        "format = \"rgba8\"",
+        "format = \"rgba8\"\nalpha = true",
+        "format = \"rgb565\"",
+        "format = \"rgb5a1\"",
+        "format = \"rgba16\"\nalpha = true",
+    ] {
+        let text = lit.replace("FORMAT", format);
+        let (a, b) = (
+            subpass.render_text("lit.toml", &text),
+            attachment.render_text("lit.toml", &text),
+        );
+        let near = |x: &[u8], y: &[u8]| x.iter().zip(y).all(|(p, q)| p.abs_diff(*q) <= 1);
+        assert!(near(&a.rgba, &b.rgba), "{format}: 8-bit pixels");
+        if let (Some(x), Some(y)) = (&a.rgba16, &b.rgba16) {
+            assert!(
+                x.iter().zip(y).all(|(p, q)| p.abs_diff(*q) <= 257),
+                "{format}: 16-bit pixels"
+            );
+        }
+        let exact = a.rgba.iter().zip(&b.rgba).filter(|(p, q)| p == q).count();
+        eprintln!("{format:?}: {exact} of {} channels equal", a.rgba.len());
+    }
+    assert!(subpass.finish().is_empty());
+    assert!(attachment.finish().is_empty());
+}
+
 /// `weld` (the default for a mesh file without normals) merges coincident
 /// vertices before smooth normals are derived: a cube written with four
 /// vertices of its own per face gets averaged corner normals, as a shared

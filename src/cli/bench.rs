@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use shadelab::bench::{self, Bench};
 use shadelab::mesh;
 
-use super::{with_renderer, DeviceArgs, Overrides};
+use super::{with_renderer_resolving, DeviceArgs, Overrides};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -29,6 +29,12 @@ pub struct Args {
     /// of nothing drawn).
     #[arg(long, conflicts_with_all = ["general", "against_general"])]
     floor: bool,
+    /// How multisampled frames are resolved: "attachment" (the driver's
+    /// resolve, the cheaper one frame after frame) or "subpass" (shadelab's
+    /// own, the cheaper for a cold process's single frame, as `render` and
+    /// `gallery` use it).
+    #[arg(long, value_enum, default_value_t = Resolve::Attachment)]
+    resolve: Resolve,
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
@@ -36,6 +42,12 @@ pub struct Args {
     overrides: Overrides,
     #[command(flatten)]
     device: DeviceArgs,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum Resolve {
+    Attachment,
+    Subpass,
 }
 
 /// The scenes timed side by side, each phase a step of the progress shown.
@@ -57,6 +69,10 @@ fn timed(
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    let resolve = match args.resolve {
+        Resolve::Attachment => shadelab::ResolveMethod::Attachment,
+        Resolve::Subpass => shadelab::ResolveMethod::Subpass,
+    };
     let path = args.scene.display().to_string();
     let mut scene = args.overrides.load(&args.scene)?;
     if args.general {
@@ -69,7 +85,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         unlit.lighting.floor = true;
         let mut empty = scene.clone();
         empty.objects.clear();
-        let (device, all) = with_renderer(&args.device, |r| {
+        let (device, all) = with_renderer_resolving(&args.device, resolve, |r| {
             let frames = [
                 (&scene, &meshes[..]),
                 (&unlit, &meshes[..]),
@@ -83,14 +99,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.against_general {
         let mut general = scene.clone();
         general.lighting.specialize = false;
-        let (device, both) = with_renderer(&args.device, |r| {
+        let (device, both) = with_renderer_resolving(&args.device, resolve, |r| {
             let frames = [(&scene, &meshes[..]), (&general, &meshes[..])];
             let both = timed(r, &frames, &args)?;
             Ok((r.device_info().name.clone(), both))
         })?;
         return print_against_general(&path, &device, &both, &args);
     }
-    let (device, b) = with_renderer(&args.device, |r| {
+    let (device, b) = with_renderer_resolving(&args.device, resolve, |r| {
         let b = timed(r, &[(&scene, &meshes[..])], &args)?.remove(0);
         args.overrides.explain_shadow_fit(r);
         Ok((r.device_info().name.clone(), b))

@@ -27,7 +27,7 @@ use std::io::Write;
 use std::path::Path;
 
 use shadelab::scene::{ColorSpace, OutputFormat, Shading, SpecularModel};
-use shadelab::{MessageLog, Validation};
+use shadelab::{MessageLog, ResolveMethod, Validation};
 use shadelab::{Renderer, RendererOptions, Scene};
 
 #[derive(clap::Args)]
@@ -50,7 +50,7 @@ impl DeviceArgs {
         !self.validation && self.device.is_none() && !self.timings
     }
 
-    fn options(&self) -> RendererOptions {
+    fn options(&self, resolve: ResolveMethod) -> RendererOptions {
         RendererOptions {
             validation: if self.validation {
                 Validation::STANDARD
@@ -58,6 +58,7 @@ impl DeviceArgs {
                 Validation::OFF
             },
             device: self.device.clone(),
+            resolve,
         }
     }
 }
@@ -109,7 +110,17 @@ pub fn with_renderer<T>(
     device: &DeviceArgs,
     work: impl FnOnce(&mut Renderer) -> anyhow::Result<T>,
 ) -> anyhow::Result<T> {
-    let mut renderer = Renderer::new(&device.options())?;
+    with_renderer_resolving(device, ResolveMethod::Subpass, work)
+}
+
+/// `with_renderer`, with the multisample resolve chosen: a command that
+/// draws each scene many times takes `ResolveMethod::Attachment`.
+pub fn with_renderer_resolving<T>(
+    device: &DeviceArgs,
+    resolve: ResolveMethod,
+    work: impl FnOnce(&mut Renderer) -> anyhow::Result<T>,
+) -> anyhow::Result<T> {
+    let mut renderer = Renderer::new(&device.options(resolve))?;
     let log = renderer.log();
     inject_fault(&mut renderer)?;
     let result = work(&mut renderer);

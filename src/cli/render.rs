@@ -105,7 +105,8 @@ fn turntable(args: &Args, frames: u32) -> anyhow::Result<()> {
     let meshes = mesh::build_all(&scene)?;
     args.overrides.explain_meshes(&scene, &meshes);
     let provenance = super::provenance(Some(&args.scene), scene.output.color_space);
-    with_renderer(&args.device, |r| {
+    // Every frame of the turntable draws the scene again.
+    super::with_renderer_resolving(&args.device, shadelab::ResolveMethod::Attachment, |r| {
         let log = r.log();
         let start = std::time::Instant::now();
         // Planar reflections follow the camera: such a scene is prepared

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use shadelab::{chart, study};
 
-use super::{with_renderer, DeviceArgs, Steps};
+use super::{with_renderer_resolving, DeviceArgs, Steps};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -28,7 +28,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         frames: args.frames as usize,
         quick: args.quick,
     };
-    let (device, points) = with_renderer(&args.device, |renderer| {
+    let (device, points) = // Each point draws its scene many times.
+    with_renderer_resolving(&args.device, shadelab::ResolveMethod::Attachment, |renderer| {
         let mut steps: Option<Steps> = None;
         let points = study::run(renderer, &options, |what, total| {
             steps

@@ -113,7 +113,7 @@ fn absolute(p: &Path) -> PathBuf {
 }
 
 pub fn run(args: &Watch) -> anyhow::Result<()> {
-    let mut renderer = Renderer::new(&args.device.options())?;
+    let mut renderer = Renderer::new(&args.device.options(shadelab::ResolveMethod::Subpass))?;
     let (tx, rx) = mpsc::channel();
     let mut watcher = notify::recommended_watcher(move |event| {
         // The receiver outlives the watcher; a send cannot fail but at exit.

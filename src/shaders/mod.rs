@@ -22,6 +22,16 @@ pub fn floor() -> (&'static [u8], &'static [u8]) {
     )
 }
 
+/// The (vertex, fragment) SPIR-V of the multisample resolve: a triangle
+/// over the viewport, each pixel the mean of its samples
+/// (`glsl/resolve.{vert,frag}`).
+pub fn resolve() -> (&'static [u8], &'static [u8]) {
+    (
+        include_bytes!(concat!(env!("OUT_DIR"), "/resolve.vert.spv")),
+        include_bytes!(concat!(env!("OUT_DIR"), "/resolve.frag.spv")),
+    )
+}
+
 /// The shadow pass's vertex SPIR-V (`glsl/shadow.vert`): depth only.
 pub fn shadow() -> &'static [u8] {
     include_bytes!(concat!(env!("OUT_DIR"), "/shadow.vert.spv"))

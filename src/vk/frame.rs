@@ -14,6 +14,7 @@ use super::conv;
 use super::device::Device;
 use super::objects::{DescriptorSetLayout, Pipeline, PipelineLayout, QueryPool, RenderPass};
 use super::pipeline::{self, PipelineKey};
+use super::resolve::ResolveMethod;
 use super::target::{Readback, TargetCache};
 use super::upload::{self, Draw, FrameInput, Resident};
 use crate::error::Result;
@@ -43,12 +44,12 @@ pub struct Gpu {
 }
 
 impl Gpu {
-    pub fn new(device: Arc<Device>) -> Result<Gpu> {
+    pub fn new(device: Arc<Device>, resolve: ResolveMethod) -> Result<Gpu> {
         let (set_layout, pipeline_layout) = pipeline::layouts(&device)?;
         Ok(Gpu {
             pipelines: HashMap::new(),
             shadow: None,
-            targets: TargetCache::new(&device),
+            targets: TargetCache::new(&device, resolve),
             queries: QueryPool::timestamps(&device, 2)?,
             commands: Commands::new(&device)?,
             pipeline_ms: 0.0,
@@ -176,7 +177,8 @@ impl Gpu {
         let mut depth_readback = read_depth
             .then(|| Readback::new(&device, "depth readback", depth_texel, size))
             .transpose()?;
-        let targets = self.targets.get(extent, r.format, r.samples)?;
+        self.targets.get(extent, r.format, r.samples)?;
+        let targets = self.targets.current().expect("made above");
         let (framebuffer, color, depth) = (
             targets.framebuffer.raw,
             targets.color.raw,
@@ -186,7 +188,7 @@ impl Gpu {
         // waited for the GPU; the commands are valid for the render pass,
         // pipelines and buffers made by `upload`.
         self.submit_once(|cmd| unsafe {
-            self.record_pass(cmd, r, render_pass, framebuffer);
+            self.record_pass(cmd, r, (render_pass, framebuffer), targets.resolve.as_ref());
             let d = &device.raw;
             if let Some(rb) = &color_readback {
                 rb.record(d, cmd, color, vk::ImageAspectFlags::COLOR);
@@ -232,13 +234,14 @@ impl Gpu {
     ///
     /// # Safety
     /// `cmd` is recording, outside a render pass; `render_pass` and
-    /// `framebuffer` are this frame's targets, made for `r`'s format and extent.
+    /// `framebuffer` are this frame's targets, made for `r`'s format and
+    /// extent, and `resolve` (with samples) is bound to them.
     unsafe fn record_pass(
         &self,
         cmd: vk::CommandBuffer,
         r: &Resident,
-        render_pass: vk::RenderPass,
-        framebuffer: vk::Framebuffer,
+        (render_pass, framebuffer): (vk::RenderPass, vk::Framebuffer),
+        resolve: Option<&super::resolve::Bound>,
     ) {
         let d = &self.device.raw;
         let clear = [
@@ -280,6 +283,9 @@ impl Gpu {
             d.cmd_begin_render_pass(cmd, &pass, vk::SubpassContents::INLINE);
             if r.has_geometry {
                 self.record_draws(cmd, r);
+            }
+            if let Some(resolve) = resolve {
+                resolve.record(d, cmd, area.extent);
             }
             d.cmd_end_render_pass(cmd);
             if timed {

@@ -11,7 +11,8 @@
 //! - `command`: submission and the barrier helpers;
 //! - `upload`: staging and the buffers a frame keeps resident; `shadow`: its
 //!   shadow maps;
-//! - `target`: render targets and readback;
+//! - `target`: render targets and readback; `resolve`: the multisample
+//!   resolve, a subpass of the main render pass;
 //! - `conv`: format conversion and texel decoding;
 //! - `frame`: the recording of one frame.
 
@@ -25,6 +26,7 @@ mod instance;
 mod memory;
 mod objects;
 mod pipeline;
+mod resolve;
 mod shadow;
 mod target;
 mod texture;
@@ -38,4 +40,5 @@ pub use fault::Fault;
 pub(crate) use frame::Gpu;
 pub use instance::{keep_large_allocations, Instance, Message, MessageLog, Severity, Validation};
 pub(crate) use pipeline::{ConstantLight, PipelineKey, Vertex};
+pub use resolve::ResolveMethod;
 pub(crate) use upload::{Draw, FrameInput, Resident, ShadowDraw};

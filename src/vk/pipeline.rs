@@ -10,6 +10,7 @@ use ash::vk;
 
 use super::device::Device;
 use super::objects::{DescriptorSetLayout, Pipeline, PipelineLayout, RenderPass, ShaderModule};
+use super::resolve::ResolveMethod;
 use crate::error::{Result, VkCheck};
 use crate::material::GpuDraw;
 use crate::scene::{Interpolation, Shading};
@@ -80,22 +81,30 @@ pub struct ConstantLight {
 
 /// Colour and depth, both cleared, kept and left ready for the copy to the
 /// host (depth gives the coverage the image comparisons need); one subpass.
-/// With `samples` > 1 both are multisampled and only resolved: the colour
-/// into a single-sample image for the copy (attachment 2), the samples
-/// themselves not kept, and depth not read back (coverage then comes from
-/// the resolved alpha).
+/// With `samples` > 1 both are multisampled and only resolved into a
+/// single-sample image for the copy (attachment 2), the samples themselves
+/// not kept, and depth not read back (coverage then comes from the resolved
+/// alpha). `resolve` says how: by the subpass's resolve attachment, or by a
+/// second subpass that reads the samples as an input attachment
+/// (`super::resolve`).
 pub fn render_pass(
     device: &Arc<Device>,
     color_format: vk::Format,
     depth_format: vk::Format,
     samples: u32,
+    resolve: ResolveMethod,
 ) -> Result<RenderPass> {
     let multisampled = samples > 1;
+    let by_subpass = multisampled && resolve == ResolveMethod::Subpass;
     let count = vk::SampleCountFlags::from_raw(samples);
     let (store, final_layout) = if multisampled {
         (
             vk::AttachmentStoreOp::DONT_CARE,
-            vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+            if by_subpass {
+                vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL
+            } else {
+                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL
+            },
         )
     } else {
         (
@@ -148,22 +157,48 @@ pub fn render_pass(
         attachment: 1,
         layout: vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
     };
-    let resolve_ref = [vk::AttachmentReference {
+    let samples_ref = [vk::AttachmentReference {
+        attachment: 0,
+        layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+    }];
+    let resolved_ref = [vk::AttachmentReference {
         attachment: 2,
         layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
     }];
-    let mut subpass = vk::SubpassDescription::default()
+    let mut first = vk::SubpassDescription::default()
         .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
         .color_attachments(&color_ref)
         .depth_stencil_attachment(&depth_ref);
-    if multisampled {
-        subpass = subpass.resolve_attachments(&resolve_ref);
+    if multisampled && !by_subpass {
+        first = first.resolve_attachments(&resolved_ref);
     }
-    let subpasses = [subpass];
+    let mut subpasses = vec![first];
+    if by_subpass {
+        subpasses.push(
+            vk::SubpassDescription::default()
+                .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
+                .input_attachments(&samples_ref)
+                .color_attachments(&resolved_ref),
+        );
+    }
+    let dependencies = main_pass_dependencies(subpasses.len() as u32 - 1, by_subpass);
+    let info = vk::RenderPassCreateInfo::default()
+        .attachments(&attachments)
+        .subpasses(&subpasses)
+        .dependencies(&dependencies);
+    // SAFETY: the create info points only at locals.
+    let raw = unsafe { device.raw.create_render_pass(&info, None) }.check("vkCreateRenderPass")?;
+    Ok(RenderPass::from_raw(device, raw))
+}
+
+/// The main render pass's dependencies: with the frame before and the copy
+/// after, and with the resolve subpass (`by_subpass`) between the two
+/// subpasses; `last` is the last subpass.
+fn main_pass_dependencies(last: u32, by_subpass: bool) -> Vec<vk::SubpassDependency> {
     let attachment_stages = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT
         | vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS
         | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS;
-    let dependencies = [
+    let mut dependencies = vec![
         // Earlier use of the attachments (a previous frame's copy, its depth
         // tests) finishes before this frame clears them.
         vk::SubpassDependency::default()
@@ -184,7 +219,7 @@ pub fn render_pass(
         // Colour (resolved, with samples) and depth are written before they
         // are copied to host buffers.
         vk::SubpassDependency::default()
-            .src_subpass(0)
+            .src_subpass(last)
             .dst_subpass(vk::SUBPASS_EXTERNAL)
             .src_stage_mask(attachment_stages)
             .dst_stage_mask(vk::PipelineStageFlags::TRANSFER)
@@ -194,13 +229,29 @@ pub fn render_pass(
             )
             .dst_access_mask(vk::AccessFlags::TRANSFER_READ),
     ];
-    let info = vk::RenderPassCreateInfo::default()
-        .attachments(&attachments)
-        .subpasses(&subpasses)
-        .dependencies(&dependencies);
-    // SAFETY: the create info points only at locals.
-    let raw = unsafe { device.raw.create_render_pass(&info, None) }.check("vkCreateRenderPass")?;
-    Ok(RenderPass::from_raw(device, raw))
+    if by_subpass {
+        dependencies.extend([
+            // The previous frame's copy of the resolved image finishes
+            // before the resolve writes it again.
+            vk::SubpassDependency::default()
+                .src_subpass(vk::SUBPASS_EXTERNAL)
+                .dst_subpass(1)
+                .src_stage_mask(vk::PipelineStageFlags::TRANSFER)
+                .dst_stage_mask(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)
+                .src_access_mask(vk::AccessFlags::TRANSFER_READ)
+                .dst_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE),
+            // Every sample is written before the resolve reads its pixel's.
+            vk::SubpassDependency::default()
+                .src_subpass(0)
+                .dst_subpass(1)
+                .src_stage_mask(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)
+                .dst_stage_mask(vk::PipelineStageFlags::FRAGMENT_SHADER)
+                .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
+                .dst_access_mask(vk::AccessFlags::INPUT_ATTACHMENT_READ)
+                .dependency_flags(vk::DependencyFlags::BY_REGION),
+        ]);
+    }
+    dependencies
 }
 
 /// Set 0's bindings, one descriptor each: (binding, type, stages). The

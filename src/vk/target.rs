@@ -14,6 +14,7 @@ use super::device::Device;
 use super::memory::{Buffer, Image, MemoryLocation};
 use super::objects::{Framebuffer, RenderPass};
 use super::pipeline;
+use super::resolve::{self, Resolve, ResolveMethod};
 use crate::error::{Result, VkCheck};
 
 /// The images one frame renders into.
@@ -28,6 +29,8 @@ pub(crate) struct Targets {
     /// Single-sample depth, read back for coverage; with multisampling the
     /// multisampled depth, never read back.
     pub(crate) depth: Image,
+    /// With multisampling: the resolve subpass, bound to the samples.
+    pub(crate) resolve: Option<resolve::Bound>,
     /// With multisampling: the multisampled colour target.
     _samples: Option<Image>,
 }
@@ -35,7 +38,7 @@ pub(crate) struct Targets {
 impl Targets {
     fn new(
         d: &Arc<Device>,
-        render_pass: vk::RenderPass,
+        (render_pass, resolver): (vk::RenderPass, Option<&Resolve>),
         extent: vk::Extent2D,
         format: vk::Format,
         samples: u32,
@@ -46,12 +49,18 @@ impl Targets {
         } else {
             (vk::ImageUsageFlags::TRANSFER_SRC, false)
         };
+        // With samples, the resolve subpass reads them as an input attachment.
+        let input = if resolver.is_some() {
+            vk::ImageUsageFlags::INPUT_ATTACHMENT
+        } else {
+            vk::ImageUsageFlags::empty()
+        };
         let target = Image::multisampled(
             d,
             "colour target",
             format,
             extent,
-            vk::ImageUsageFlags::COLOR_ATTACHMENT | usage,
+            vk::ImageUsageFlags::COLOR_ATTACHMENT | usage | input,
             vk::ImageAspectFlags::COLOR,
             samples,
         )?;
@@ -92,6 +101,10 @@ impl Targets {
             .layers(1);
         // SAFETY: the views match the render pass's attachments and extent.
         let raw = unsafe { d.raw.create_framebuffer(&info, None) }.check("vkCreateFramebuffer")?;
+        let resolve = match (resolver, &samples_image) {
+            (Some(r), Some(s)) => Some(r.bind(s.view)?),
+            _ => None,
+        };
         Ok(Targets {
             extent,
             format,
@@ -99,24 +112,28 @@ impl Targets {
             framebuffer: Framebuffer::from_raw(d, raw),
             color,
             depth,
+            resolve,
             _samples: samples_image,
         })
     }
 }
 
-/// The render pass per colour format and the current targets, remade only
-/// when a frame's size or format differs from the last one's.
+/// The render pass (and with samples its resolve) per colour format and
+/// sample count, and the current targets, remade only when a frame's size
+/// or format differs from the last one's.
 pub(crate) struct TargetCache {
     current: Option<Targets>,
-    render_passes: HashMap<(vk::Format, u32), RenderPass>,
+    render_passes: HashMap<(vk::Format, u32), (RenderPass, Option<Resolve>)>,
+    resolve: ResolveMethod,
     device: Arc<Device>,
 }
 
 impl TargetCache {
-    pub(crate) fn new(device: &Arc<Device>) -> TargetCache {
+    pub(crate) fn new(device: &Arc<Device>, resolve: ResolveMethod) -> TargetCache {
         TargetCache {
             current: None,
             render_passes: HashMap::new(),
+            resolve,
             device: device.clone(),
         }
     }
@@ -127,13 +144,35 @@ impl TargetCache {
         format: vk::Format,
         samples: u32,
     ) -> Result<vk::RenderPass> {
+        Ok(self.pass_and_resolve(format, samples)?.0)
+    }
+
+    fn pass_and_resolve(
+        &mut self,
+        format: vk::Format,
+        samples: u32,
+    ) -> Result<(vk::RenderPass, Option<&Resolve>)> {
         let key = (format, samples);
         if !self.render_passes.contains_key(&key) {
-            let pass =
-                pipeline::render_pass(&self.device, format, self.device.depth_format(), samples)?;
-            self.render_passes.insert(key, pass);
+            let pass = pipeline::render_pass(
+                &self.device,
+                format,
+                self.device.depth_format(),
+                samples,
+                self.resolve,
+            )?;
+            let resolve = (samples > 1 && self.resolve == ResolveMethod::Subpass)
+                .then(|| Resolve::new(&self.device, pass.raw, format, samples))
+                .transpose()?;
+            self.render_passes.insert(key, (pass, resolve));
         }
-        Ok(self.render_passes[&key].raw)
+        let (pass, resolve) = &self.render_passes[&key];
+        Ok((pass.raw, resolve.as_ref()))
+    }
+
+    /// The targets `get` made last.
+    pub(crate) fn current(&self) -> Option<&Targets> {
+        self.current.as_ref()
     }
 
     /// Targets of this extent, format and sample count, made (or remade)
@@ -150,14 +189,9 @@ impl TargetCache {
             .is_none_or(|t| t.extent != extent || t.format != format || t.samples != samples);
         if stale {
             self.current = None;
-            let render_pass = self.render_pass(format, samples)?;
-            self.current = Some(Targets::new(
-                &self.device,
-                render_pass,
-                extent,
-                format,
-                samples,
-            )?);
+            let device = self.device.clone();
+            let pass = self.pass_and_resolve(format, samples)?;
+            self.current = Some(Targets::new(&device, pass, extent, format, samples)?);
         }
         Ok(self.current.as_ref().expect("made above"))
     }

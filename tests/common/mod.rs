@@ -116,9 +116,18 @@ pub fn renderer() -> Option<Checked> {
 }
 
 pub fn renderer_with(validation: Validation) -> Option<Checked> {
+    renderer_resolving(validation, shadelab::ResolveMethod::default())
+}
+
+/// A validated renderer that resolves multisampled frames by `resolve`.
+pub fn renderer_resolving(
+    validation: Validation,
+    resolve: shadelab::ResolveMethod,
+) -> Option<Checked> {
     let options = RendererOptions {
         validation,
         device: std::env::var("SHADELAB_DEVICE").ok(),
+        resolve,
     };
     match Renderer::new(&options) {
         Ok(renderer) => {
