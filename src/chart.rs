@@ -529,15 +529,13 @@ pub fn all(points: &[Point], dir: &Path) -> Result<Vec<PathBuf>> {
     reflection_charts(&of, &mut out)?;
     let lod = of("mesh-lod");
     if !lod.is_empty() {
-        let mut divisors: Vec<u32> = lod.iter().map(|p| p.lod).collect();
-        divisors.sort_unstable();
-        divisors.dedup();
-        let levels: Vec<String> = divisors.iter().map(|d| format!("1/{d}")).collect();
+        let (coarsest, finest) = lod
+            .iter()
+            .fold((1, u32::MAX), |(c, f), p| (c.max(p.lod), f.min(p.lod)));
         error_vs_time(
             &lod,
             &format!(
-                "65k-triangle OBJ sphere: error against time by level of detail ({})",
-                levels.join(", ")
+                "65k-triangle OBJ sphere, levels 1/{finest} to 1/{coarsest}: error against time"
             ),
             &out("error_vs_time_mesh_lod.png"),
         )?;

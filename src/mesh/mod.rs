@@ -195,11 +195,32 @@ fn build_within(object: &Object, used: u64, limit: u64, objs: &mut ObjCache) -> 
         _ => None,
     };
     if object.shading == Shading::Flat || normals == Normals::Flat {
-        let mesh = Mesh {
-            closed,
-            ..flat(&geometry)
-        };
-        return Ok(select_part(mesh, &geometry.parts, part));
+        // The part, and the level `quality = "auto"` chose, before the faces
+        // are split: split faces share no vertex for the simplifier to merge.
+        let vertices = geometry.positions.len();
+        let mut faces = select_part(
+            Mesh {
+                positions: geometry.positions,
+                normals: vec![DVec3::ZERO; vertices],
+                indices: geometry.indices,
+                closed,
+            },
+            &geometry.parts,
+            part,
+        );
+        if let Some(target) = object.simplify.filter(|&t| t < faces.triangle_count()) {
+            faces = lod::simplify(&faces, target);
+        }
+        let split = flat(&Geometry {
+            positions: faces.positions,
+            indices: faces.indices,
+            file_normals: None,
+            parts: Vec::new(),
+        });
+        return Ok(Mesh {
+            closed: faces.closed,
+            ..split
+        });
     }
     let normals = match (normals, geometry.file_normals.take()) {
         (Normals::File, Some(n)) => n,

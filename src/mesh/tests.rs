@@ -277,3 +277,33 @@ fn vertex_cache_order_drops_unused_vertices() {
     after.sort_by_key(key);
     assert_eq!(before, after);
 }
+
+/// A level of detail applies to flat shading too: the faces are simplified
+/// before they are split (split faces share no vertex to merge), each keeps
+/// its face normal, and with no level the flat mesh is the whole one.
+#[test]
+fn flat_shading_draws_the_chosen_level() {
+    let scene = Scene::parse(
+        std::path::Path::new("flat.toml"),
+        "[lighting]\nshading = \"flat\"\n[[object]]\nsegments = 64\n",
+    )
+    .unwrap();
+    let mut object = scene.objects[0].clone();
+    let full = build(&object).unwrap();
+    assert_eq!(full.triangle_count(), 2 * 64 * 31);
+    object.simplify = Some(full.triangle_count() / 8);
+    let level = build(&object).unwrap();
+    let t = level.triangle_count();
+    assert!(t > 0 && t <= full.triangle_count() / 8 + 8, "{t} triangles");
+    for tri in level.indices.chunks_exact(3) {
+        let [a, b, c] = [0, 1, 2].map(|k| tri[k] as usize);
+        let n = level.normals[a];
+        assert!(
+            n == level.normals[b] && n == level.normals[c],
+            "one normal a face"
+        );
+        let p = [a, b, c].map(|k| level.positions[k]);
+        let face = face_normal(p[0], p[1], p[2]).normalize_or_zero();
+        assert!((n - face).length() < 1e-9, "the face's own normal");
+    }
+}

@@ -6,13 +6,15 @@
 //!
 //! Why not the render pass's own resolve attachment: lavapipe (Mesa 22.3)
 //! carries that out with its internal blitter, whose shaders are compiled
-//! again in every process, outside Mesa's shader cache. In a cold process
-//! that cost 85-90 ms of the first multisampled frame (an empty 1024x1024
-//! frame at 4 samples: 114-128 ms with the resolve attachment, 29-37 ms
-//! with none). This shader is one of ours, compiled once and cached with the
-//! rest. The mean is what a resolve computes anyway; rounding it here
-//! makes the result the nearest level on every driver, where Vulkan leaves
-//! the conversion's rounding to the implementation.
+//! again in every process, outside Mesa's shader cache. Measured in cold
+//! processes (`bench --frames 1 --warmup 0 --resolve ...`, six each,
+//! interleaved), the first frame at 1024x1024 and 4 samples took 125-137 ms
+//! empty and 150-178 ms for the 24 ray-cast spheres with the attachment,
+//! against 56-78 and 93-113 ms with this subpass. This shader is one of
+//! ours, compiled once and then taken from Mesa's cache. The mean is what a
+//! resolve computes anyway; rounding it here makes the result the nearest
+//! level on every driver, where Vulkan leaves the conversion's rounding to
+//! the implementation.
 
 use std::sync::Arc;
 
@@ -25,9 +27,10 @@ use crate::error::{Result, VkCheck};
 /// How a multisampled frame's colour is resolved into the image the host
 /// reads. Both give the same pixels (`tests/render.rs` checks); they
 /// differ in cost. On lavapipe here (1024x1024, 4 samples) the subpass
-/// saves 40-50 ms of a cold process's first frame, and costs 3-5 ms more on
-/// every later frame than the driver's resolve does, so commands that draw
-/// a scene once (render, gallery, compare, validate) take the subpass and
+/// saves about 70 ms of a cold process's first frame and costs about 2 ms
+/// more on every later one (steady medians 14.6 against 12.8 ms empty, 38.9
+/// against 36.7 ms for the ray-cast grid), so commands that draw a scene
+/// once (render, gallery, compare, validate, watch) take the subpass, and
 /// those that draw it many times (bench, study, turntables) the attachment.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
 pub enum ResolveMethod {
