@@ -29,6 +29,16 @@ layout(location = 0) flat IO vec3 v_color;
 #elif defined(SHADING_GOURAUD)
 layout(location = 0) INTERP IO vec3 v_color;
 #elif defined(SHADING_PHONG)
+// The draw's material, read from the push constants by the vertex stage and
+// passed on flat (lighting.glsl, draw_material): lavapipe reads a flat input
+// once a triangle, where it loads push constants again for every fragment.
+layout(location = 14) flat IO vec3 v_base; // emission + global ambient * ambient
+layout(location = 15) flat IO vec3 v_ambient;
+layout(location = 16) flat IO vec3 v_diffuse;
+layout(location = 17) flat IO vec4 v_specular; // w: the specular exponent
+#if !defined(VERTEX_STAGE)
+#define MATERIAL_FROM_VERTEX
+#endif
 layout(location = 0) INTERP IO vec3 v_position;
 #if !defined(RAY_CAST)
 layout(location = 1) INTERP IO vec3 v_normal;

@@ -114,6 +114,27 @@ float spec_pow(float x, float n) {
     return x > 0.0 ? pow(x, n) : 0.0;
 }
 
+// A draw's material, with the terms that do not depend on the lights summed
+// (base: emission + global ambient * ambient).
+struct Material {
+    vec3 base;
+    vec3 ambient;
+    vec3 diffuse;
+    vec3 specular;
+    float exponent;
+};
+
+// The draw's material: from the push constants, or in a Phong fragment from
+// the flat inputs its vertex stage wrote with this function (interface.glsl).
+Material draw_material() {
+#if defined(MATERIAL_FROM_VERTEX)
+    return Material(v_base, v_ambient, v_diffuse, v_specular.rgb, v_specular.w);
+#else
+    return Material(draw.emission.rgb + frame.global_ambient.rgb * draw.ambient.rgb,
+                    draw.ambient.rgb, draw.diffuse.rgb, draw.specular.rgb, draw.ambient.w);
+#endif
+}
+
 // The formula's sum, unclamped, at eye-space point P with unit (or zero)
 // normal N. With `split` (a per-vertex draw that shadows fall on), the direct
 // terms of the first four shadow-casting lights go to `parts` (a column
@@ -124,7 +145,8 @@ vec3 light_sum(vec3 P, vec3 N, bool split, out mat4x3 parts) {
     parts = mat4x3(0.0);
     int slot = 0;
     vec3 V = LOCAL_VIEWER ? safe_normalize(-P) : vec3(0.0, 0.0, 1.0);
-    vec3 color = draw.emission.rgb + frame.global_ambient.rgb * draw.ambient.rgb;
+    Material m = draw_material();
+    vec3 color = m.base;
     int count = GENERAL ? int(draw.lights.y) : LIGHT_COUNT;
     for (int i = 0; i < count; ++i) {
         Light light;
@@ -152,22 +174,22 @@ vec3 light_sum(vec3 P, vec3 N, bool split, out mat4x3 parts) {
             }
         }
         float n_dot_l = dot(N, L);
-        vec3 term = (!CONST_LIGHT || LIGHT_AMBIENT) ? light.ambient.rgb * draw.ambient.rgb : vec3(0.0);
+        vec3 term = (!CONST_LIGHT || LIGHT_AMBIENT) ? light.ambient.rgb * m.ambient : vec3(0.0);
         int index = GENERAL ? int(draw.lights.x) + i : FIRST_LIGHT + i;
         bool shadowed = SHADOWS && draw.lights.w != 0u && light_casts_shadows(index);
         if (split && shadowed && slot < 4) {
             // Its direct terms, for the fragment to scale by its visibility.
             if (n_dot_l > 0.0) {
                 float s = SPECULAR_PHONG ? dot(reflect(-L, N), V) : dot(N, safe_normalize(L + V));
-                vec3 direct = n_dot_l * light.diffuse.rgb * draw.diffuse.rgb
-                    + spec_pow(s, draw.ambient.w) * light.specular.rgb * draw.specular.rgb;
+                vec3 direct = n_dot_l * light.diffuse.rgb * m.diffuse
+                    + spec_pow(s, m.exponent) * light.specular.rgb * m.specular;
                 parts[slot] = (att * spot) * direct;
             }
             ++slot;
         } else if (n_dot_l > 0.0) {
             float s = SPECULAR_PHONG ? dot(reflect(-L, N), V) : dot(N, safe_normalize(L + V));
-            vec3 diffuse = n_dot_l * light.diffuse.rgb * draw.diffuse.rgb;
-            vec3 specular = spec_pow(s, draw.ambient.w) * light.specular.rgb * draw.specular.rgb;
+            vec3 diffuse = n_dot_l * light.diffuse.rgb * m.diffuse;
+            vec3 specular = spec_pow(s, m.exponent) * light.specular.rgb * m.specular;
             if (shadowed && !split) {
                 // In shadow, the light's diffuse and specular terms are dropped.
                 term += shadow_visibility(index, light.position, P, N, L, int(draw.lights.z)) * (diffuse + specular);

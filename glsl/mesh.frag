@@ -1,6 +1,6 @@
 #version 450
-#include "lighting.glsl"
 #include "interface.glsl"
+#include "lighting.glsl"
 #include "output.glsl"
 
 layout(location = 0) out vec4 out_color;

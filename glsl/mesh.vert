@@ -4,8 +4,8 @@
 // transpose of the model-view matrix (lecture: "Normal Transformation").
 
 #define VERTEX_STAGE
-#include "lighting.glsl"
 #include "interface.glsl"
+#include "lighting.glsl"
 
 layout(location = 0) in vec3 in_position;
 layout(location = 1) in vec3 in_normal;
@@ -27,6 +27,11 @@ void main() {
     float w = 1.0;
 #endif
 #if defined(SHADING_PHONG)
+    Material m = draw_material();
+    v_base = m.base;
+    v_ambient = m.ambient;
+    v_diffuse = m.diffuse;
+    v_specular = vec4(m.specular, m.exponent);
     v_position = P * w;
 #if !defined(RAY_CAST)
     v_normal = N * w;
