@@ -32,10 +32,15 @@ layout(location = 0) INTERP IO vec3 v_color;
 // The draw's material, read from the push constants by the vertex stage and
 // passed on flat (lighting.glsl, draw_material): lavapipe reads a flat input
 // once a triangle, where it loads push constants again for every fragment.
-layout(location = 14) flat IO vec3 v_base; // emission + global ambient * ambient
-layout(location = 15) flat IO vec3 v_ambient;
-layout(location = 16) flat IO vec3 v_diffuse;
-layout(location = 17) flat IO vec4 v_specular; // w: the specular exponent
+// Locations 8-11: no Phong variant is SHADOWED, whose inputs they are
+// otherwise, and Vulkan guarantees locations 0-15 only.
+layout(location = 8) flat IO vec3 v_base; // emission + global ambient * ambient
+layout(location = 9) flat IO vec3 v_ambient;
+layout(location = 10) flat IO vec3 v_diffuse;
+layout(location = 11) flat IO vec4 v_specular; // w: the specular exponent
+#if defined(SHADOWED)
+#error "SHADOWED's inputs share locations 8-11 with the Phong material"
+#endif
 #if !defined(VERTEX_STAGE)
 #define MATERIAL_FROM_VERTEX
 #endif

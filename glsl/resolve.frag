@@ -1,6 +1,6 @@
 #version 450
 // The multisampled colour resolved: each pixel the mean of its samples,
-// rounded to the nearest of the target format's levels (src/vk/resolve.rs
+// rounded to the nearest of the target format's levels, ties to even (src/vk/resolve.rs
 // says why shadelab resolves here rather than through the render pass).
 
 layout(constant_id = 0) const int SAMPLES = 4;
@@ -20,6 +20,7 @@ void main() {
         sum += subpassLoad(samples, i);
     }
     vec4 levels = vec4(LEVELS_R, LEVELS_G, LEVELS_B, LEVELS_A);
-    // A level converts to itself, whichever way the driver rounds.
-    out_color = round(clamp(sum / float(SAMPLES), 0.0, 1.0) * levels) / levels;
+    // The nearest level, ties to even (round() leaves ties to the driver); a
+    // level converts to itself, whichever way the driver rounds.
+    out_color = roundEven(clamp(sum / float(SAMPLES), 0.0, 1.0) * levels) / levels;
 }

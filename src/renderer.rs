@@ -57,7 +57,8 @@ pub struct RendererOptions {
     /// `--device N|NAME`; `None` picks the best suitable device.
     pub device: Option<String>,
     /// How multisampled frames are resolved (`vk::ResolveMethod` says which
-    /// suits what).
+    /// suits what). The default, `Subpass`, suits a scene drawn once; a
+    /// caller that draws one many times should take `Attachment`.
     pub resolve: vk::ResolveMethod,
 }
 

@@ -571,7 +571,7 @@ pub fn run(
         // Reflections: the chrome sphere's 1 + cubes, the floor's 2 + cubes;
         // parallax: two methods a distance.
         + 3 + 2 * cube_sizes(options.quick).len() + 2 * parallax_distances(options.quick).len()
-        + meshes::points(options.quick);
+        + meshes::steps(options.quick);
     let mut study = Study {
         renderer,
         frames: options.frames,

@@ -409,7 +409,7 @@ fn multisampling_smooths_only_silhouettes() {
 /// 191 and 255 (0/4 ... 4/4 of 255, 127.5 rounding to even); and the driver's
 /// resolve attachment agrees with it to 1/255 on every pixel of every output
 /// format, alpha included (Vulkan leaves the conversion's rounding to the
-/// implementation; on lavapipe they agree exactly).
+/// implementation), and exactly on lavapipe.
 #[test]
 fn both_resolves_give_the_same_pixels() {
     use shadelab::{ResolveMethod, Validation};
@@ -424,6 +424,7 @@ fn both_resolves_give_the_same_pixels() {
     let mut attachment =
         common::renderer_resolving(Validation::STANDARD, ResolveMethod::Attachment)
             .expect("a second renderer on the device the first found");
+    let lavapipe = subpass.device_info().name.contains("llvmpipe");
     let image = subpass.render_text("white.toml", white);
     let levels: std::collections::BTreeSet<u8> = image.rgba.chunks_exact(4).map(|p| p[0]).collect();
     assert!(levels.len() > 2, "{levels:?}");
@@ -457,6 +458,12 @@ fn both_resolves_give_the_same_pixels() {
         }
         let exact = a.rgba.iter().zip(&b.rgba).filter(|(p, q)| p == q).count();
         eprintln!("{format:?}: {exact} of {} channels equal", a.rgba.len());
+        if lavapipe {
+            assert!(
+                a.rgba == b.rgba && a.rgba16 == b.rgba16,
+                "{format}: exact on lavapipe"
+            );
+        }
     }
     assert!(subpass.finish().is_empty());
     assert!(attachment.finish().is_empty());

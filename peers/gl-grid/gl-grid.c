@@ -51,6 +51,12 @@ static void fail(const char *what, const char *detail) {
     exit(1);
 }
 
+static void *grown(void *p, size_t bytes) {
+    void *q = realloc(p, bytes);
+    if (!q) fail("out of memory", NULL);
+    return q;
+}
+
 static void read_frame(const char *path, struct frame *f) {
     FILE *file = fopen(path, "r");
     if (!file) fail("cannot open", path);
@@ -68,8 +74,9 @@ static void read_frame(const char *path, struct frame *f) {
         if (sscanf(line, "global_ambient %f %f %f", &f->global_ambient[0],
                    &f->global_ambient[1], &f->global_ambient[2]) == 3)
             continue;
-        if (f->objects < MAX_OBJECTS &&
-            sscanf(line, "object %f %f %f %f %f %f %f %f %f %f %f %f %f", &o->translate[0],
+        if (!strncmp(line, "object ", 7) && f->objects == MAX_OBJECTS)
+            fail("more objects than gl-grid holds (256)", path);
+        if (sscanf(line, "object %f %f %f %f %f %f %f %f %f %f %f %f %f", &o->translate[0],
                    &o->translate[1], &o->translate[2], &o->ambient[0], &o->ambient[1],
                    &o->ambient[2], &o->diffuse[0], &o->diffuse[1], &o->diffuse[2],
                    &o->specular[0], &o->specular[1], &o->specular[2], &o->exponent) == 13) {
@@ -89,8 +96,8 @@ static void read_obj(const char *path, float **vertices, int *vertex_count, uint
     FILE *file = fopen(path, "r");
     if (!file) fail("cannot open", path);
     int positions = 0, normals = 0, capacity = 1024, index_capacity = 1024;
-    float *v = malloc(sizeof(float) * 6 * capacity);
-    uint32_t *ix = malloc(sizeof(uint32_t) * index_capacity);
+    float *v = grown(NULL, sizeof(float) * 6 * capacity);
+    uint32_t *ix = grown(NULL, sizeof(uint32_t) * index_capacity);
     *index_count = 0;
     char line[1024];
     while (fgets(line, sizeof line, file)) {
@@ -98,7 +105,7 @@ static void read_obj(const char *path, float **vertices, int *vertex_count, uint
         if (line[0] == 'v' && line[1] == ' ' && sscanf(line + 2, "%f %f %f", &x, &y, &z) == 3) {
             if (positions == capacity) {
                 capacity *= 2;
-                v = realloc(v, sizeof(float) * 6 * capacity);
+                v = grown(v, sizeof(float) * 6 * capacity);
             }
             v[6 * positions] = x, v[6 * positions + 1] = y, v[6 * positions + 2] = z;
             positions++;
@@ -114,7 +121,7 @@ static void read_obj(const char *path, float **vertices, int *vertex_count, uint
                 fail("faces must be `f a//a b//b c//c`", path);
             if (*index_count + 3 > index_capacity) {
                 index_capacity *= 2;
-                ix = realloc(ix, sizeof(uint32_t) * index_capacity);
+                ix = grown(ix, sizeof(uint32_t) * index_capacity);
             }
             ix[(*index_count)++] = a - 1, ix[(*index_count)++] = b - 1;
             ix[(*index_count)++] = c - 1;
@@ -122,6 +129,8 @@ static void read_obj(const char *path, float **vertices, int *vertex_count, uint
     }
     fclose(file);
     if (positions != normals) fail("one normal per position expected", path);
+    for (int i = 0; i < *index_count; i++)
+        if (ix[i] >= (uint32_t)positions) fail("a face index past the last vertex", path);
     *vertices = v, *vertex_count = positions, *indices = ix;
 }
 
@@ -154,7 +163,7 @@ static void chunk(FILE *out, const char *type, const unsigned char *data, uint32
 /* An 8-bit RGB PNG of the frame, top row first. */
 static void write_png(const char *path, int width, int height) {
     size_t row = 3 * (size_t)width;
-    unsigned char *pixels = malloc(row * height), *raw = malloc((row + 1) * height);
+    unsigned char *pixels = grown(NULL, row * height), *raw = grown(NULL, (row + 1) * height);
     glPixelStorei(GL_PACK_ALIGNMENT, 1);
     glReadPixels(0, 0, width, height, GL_RGB, GL_UNSIGNED_BYTE, pixels);
     for (int y = 0; y < height; y++) {
@@ -162,7 +171,7 @@ static void write_png(const char *path, int width, int height) {
         memcpy(raw + y * (row + 1) + 1, pixels + (size_t)(height - 1 - y) * row, row);
     }
     uLongf packed_length = compressBound((row + 1) * height);
-    unsigned char *packed = malloc(packed_length);
+    unsigned char *packed = grown(NULL, packed_length);
     if (compress(packed, &packed_length, raw, (row + 1) * height) != Z_OK) fail("zlib", NULL);
     FILE *out = fopen(path, "wb");
     if (!out) fail("cannot write", path);
@@ -264,6 +273,7 @@ int main(int argc, char **argv) {
     if (argc < 2) fail("usage: gl-grid FRAME.txt [--frames N] [--warmup W] [--png OUT]", NULL);
     int frames = 20, warmup = 3;
     const char *png = NULL;
+    if (argc % 2) fail("every option takes a value", argv[argc - 1]);
     for (int i = 2; i + 1 < argc; i += 2) {
         if (!strcmp(argv[i], "--frames")) frames = atoi(argv[i + 1]);
         else if (!strcmp(argv[i], "--warmup")) warmup = atoi(argv[i + 1]);
@@ -299,7 +309,7 @@ int main(int argc, char **argv) {
         draw(&f, index_count);
         glFinish();
     }
-    double *times = malloc(sizeof(double) * frames);
+    double *times = grown(NULL, sizeof(double) * frames);
     for (int i = 0; i < frames; i++) {
         double start = now_ms();
         draw(&f, index_count);

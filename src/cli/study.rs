@@ -28,19 +28,23 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         frames: args.frames as usize,
         quick: args.quick,
     };
-    let (device, points) = // Each point draws its scene many times.
-    with_renderer_resolving(&args.device, shadelab::ResolveMethod::Attachment, |renderer| {
-        let mut steps: Option<Steps> = None;
-        let points = study::run(renderer, &options, |what, total| {
-            steps
-                .get_or_insert_with(|| Steps::new(total, "points"))
-                .step(what);
-        })?;
-        if let Some(s) = steps {
-            s.finish();
-        }
-        Ok((renderer.device_info().name.clone(), points))
-    })?;
+    // Each point draws its scene many times: the driver's resolve.
+    let (device, points) = with_renderer_resolving(
+        &args.device,
+        shadelab::ResolveMethod::Attachment,
+        |renderer| {
+            let mut steps: Option<Steps> = None;
+            let points = study::run(renderer, &options, |what, total| {
+                steps
+                    .get_or_insert_with(|| Steps::new(total, "points"))
+                    .step(what);
+            })?;
+            if let Some(s) = steps {
+                s.finish();
+            }
+            Ok((renderer.device_info().name.clone(), points))
+        },
+    )?;
     study::write_csv(&points, &dir.join("study.csv"))?;
     let charts = chart::all(&points, &dir)?;
     outln!(

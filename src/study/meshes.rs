@@ -53,8 +53,9 @@ fn effect_frames(quick: bool) -> &'static [(u32, Shading, u32)] {
     }
 }
 
-/// The number of points the mesh sweeps measure.
-pub fn points(quick: bool) -> usize {
+/// The progress steps of the mesh sweeps: one a point, and one for each
+/// frame's interleaved timing.
+pub fn steps(quick: bool) -> usize {
     lod_divisors(quick).len() * Shading::ALL.len()
         + effect_frames(quick).len() * (1 + VARIANTS.len())
 }

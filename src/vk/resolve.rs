@@ -12,9 +12,9 @@
 //! empty and 150-178 ms for the 24 ray-cast spheres with the attachment,
 //! against 56-78 and 93-113 ms with this subpass. This shader is one of
 //! ours, compiled once and then taken from Mesa's cache. The mean is what a
-//! resolve computes anyway; rounding it here makes the result the nearest
-//! level on every driver, where Vulkan leaves the conversion's rounding to
-//! the implementation.
+//! resolve computes anyway; rounding it here (to the nearest level, ties to
+//! even) makes the result the same on every driver, where Vulkan leaves the
+//! conversion's rounding to the implementation.
 
 use std::sync::Arc;
 

@@ -59,7 +59,12 @@ fn main() {
         .iter()
         .map(|(_, s, _)| mesh::build_all(s).unwrap())
         .collect();
-    let mut renderer = Renderer::new(&RendererOptions::default()).expect("a Vulkan device");
+    // Each frame is drawn many times: the driver's resolve (shadelab::ResolveMethod).
+    let options = RendererOptions {
+        resolve: shadelab::ResolveMethod::Attachment,
+        ..RendererOptions::default()
+    };
+    let mut renderer = Renderer::new(&options).expect("a Vulkan device");
     let pairs: Vec<(&Scene, &[mesh::Mesh])> = cases
         .iter()
         .zip(&meshes)

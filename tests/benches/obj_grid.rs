@@ -102,7 +102,12 @@ fn main() {
         println!("wrote the frames to {}", out.display());
         return;
     }
-    let mut renderer = Renderer::new(&RendererOptions::default()).expect("a Vulkan device");
+    // Each frame is drawn many times: the driver's resolve (shadelab::ResolveMethod).
+    let options = RendererOptions {
+        resolve: shadelab::ResolveMethod::Attachment,
+        ..RendererOptions::default()
+    };
+    let mut renderer = Renderer::new(&options).expect("a Vulkan device");
     let device = renderer.device_info().name.clone();
     println!("{device}, {frames} frames each, interleaved (median ms)");
     println!(
