@@ -109,6 +109,30 @@ pub struct Timings {
     pub readback_ms: f64,
 }
 
+impl Timings {
+    /// Adds `t`'s phases to these (a total over several renderers).
+    pub fn add(&mut self, t: &Timings) {
+        self.instance_ms += t.instance_ms;
+        self.device_ms += t.device_ms;
+        self.pipelines_ms += t.pipelines_ms;
+        self.upload_ms += t.upload_ms;
+        self.draw_ms += t.draw_ms;
+        self.readback_ms += t.readback_ms;
+    }
+
+    /// Each phase with its name, in the order a frame goes through them.
+    pub fn phases(&self) -> [(&'static str, f64); 6] {
+        [
+            ("instance", self.instance_ms),
+            ("device", self.device_ms),
+            ("pipelines", self.pipelines_ms),
+            ("upload", self.upload_ms),
+            ("draw", self.draw_ms),
+            ("readback", self.readback_ms),
+        ]
+    }
+}
+
 /// The most bytes a frame's reflection views may take (they are packed on
 /// the host, then uploaded): 1 GiB, 21 cube maps of 1024 texels.
 pub const MAX_VIEW_BYTES: u64 = 1 << 30;

@@ -10,6 +10,7 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
+use crate::renderer::Timings;
 use crate::scene::{Scene, Shading, Surface};
 use crate::vk::{Message, Severity, Validation};
 use crate::{mesh, Renderer, RendererOptions};
@@ -126,12 +127,15 @@ pub fn scene_paths(args: &[PathBuf]) -> Result<Vec<PathBuf>> {
 /// is done. A scene that is bad input (it does not parse, a mesh file is
 /// bad, it exceeds a limit) becomes a row with its error and the others go
 /// on; a failure of Vulkan itself ends the run.
+/// Validates every scene of `paths` in every mode; returns the rows and the
+/// renderers' time split summed over the scenes.
 pub fn run(
     paths: &[PathBuf],
     validation: Validation,
     device: Option<&str>,
     mut on_row: impl FnMut(&Row),
-) -> Result<Vec<Row>> {
+) -> Result<(Vec<Row>, Timings)> {
+    let mut timings = Timings::default();
     let options = RendererOptions {
         validation: Validation {
             enabled: true,
@@ -192,11 +196,12 @@ pub fn run(
                 Err(e) => return Err(e),
             }
         }
+        timings.add(&renderer.timings());
         drop(renderer);
         let rest = log.take();
         if !rest.is_empty() {
             push(Row::new(path, "teardown", 0.0, rest), &mut rows);
         }
     }
-    Ok(rows)
+    Ok((rows, timings))
 }

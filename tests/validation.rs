@@ -129,7 +129,7 @@ fn every_scene_validates_clean_with_best_practices() {
         best_practices: true,
         ..Validation::STANDARD
     };
-    let rows = match shadelab::validate::run(&paths, validation, None, |row| {
+    let (rows, _) = match shadelab::validate::run(&paths, validation, None, |row| {
         eprintln!(
             "{} {}: {} errors, {} warnings, {} performance, {} allowed, {:.1} ms",
             row.scene,

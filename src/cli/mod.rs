@@ -125,15 +125,7 @@ pub fn with_renderer_resolving<T>(
     inject_fault(&mut renderer)?;
     let result = work(&mut renderer);
     if device.timings {
-        let t = renderer.timings();
-        for (what, ms) in [
-            ("instance", t.instance_ms),
-            ("device", t.device_ms),
-            ("pipelines", t.pipelines_ms),
-            ("upload", t.upload_ms),
-            ("draw", t.draw_ms),
-            ("readback", t.readback_ms),
-        ] {
+        for (what, ms) in renderer.timings().phases() {
             eprintln!("timings: {what:<10} {ms:8.2} ms");
         }
     }

@@ -24,6 +24,10 @@ pub struct Args {
     /// Print one JSON object instead of the table.
     #[arg(long)]
     json: bool,
+    /// Print where the time went, summed over the scenes (instance, device,
+    /// pipelines, upload, draw, readback, and the rest), on stderr.
+    #[arg(long)]
+    timings: bool,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -69,7 +73,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut write_error = None;
     let progress = super::Steps::new(paths.len(), "scenes");
     let mut last_scene = String::new();
-    let rows = validate::run(&paths, validation, args.device.as_deref(), |row| {
+    let start = std::time::Instant::now();
+    let (rows, timings) = validate::run(&paths, validation, args.device.as_deref(), |row| {
         if row.scene != last_scene {
             last_scene.clone_from(&row.scene);
             progress.step(&row.scene);
@@ -94,6 +99,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     progress.finish();
     if let Some(e) = write_error {
         return Err(e.into());
+    }
+    if args.timings {
+        // Summed over the scenes' renderers; "other" is the rest of the wall
+        // time (loading scenes, building meshes, teardown).
+        let total = start.elapsed().as_secs_f64() * 1e3;
+        let phases = timings.phases();
+        for (what, ms) in phases {
+            eprintln!("timings: {what:<10} {ms:9.1} ms");
+        }
+        let other = total - phases.iter().map(|(_, ms)| ms).sum::<f64>();
+        eprintln!("timings: {:<10} {other:9.1} ms", "other");
+        eprintln!("timings: {:<10} {total:9.1} ms", "total");
     }
     let clean = rows.iter().all(Row::clean);
     if json {
