@@ -39,6 +39,6 @@ pub use device::{choose, enumerate, version_string, Device, DeviceInfo};
 pub use fault::Fault;
 pub(crate) use frame::Gpu;
 pub use instance::{keep_large_allocations, Instance, Message, MessageLog, Severity, Validation};
+pub use pipeline::ResolveMethod;
 pub(crate) use pipeline::{ConstantLight, PipelineKey, Vertex};
-pub use resolve::ResolveMethod;
 pub(crate) use upload::{Draw, FrameInput, Resident, ShadowDraw};

@@ -10,7 +10,6 @@ use ash::vk;
 
 use super::device::Device;
 use super::objects::{DescriptorSetLayout, Pipeline, PipelineLayout, RenderPass, ShaderModule};
-use super::resolve::ResolveMethod;
 use crate::error::{Result, VkCheck};
 use crate::material::GpuDraw;
 use crate::scene::{Interpolation, Shading};
@@ -77,6 +76,23 @@ pub struct ConstantLight {
     pub attenuated: bool,
     /// The light's ambient term is not zero.
     pub ambient: bool,
+}
+
+/// How a multisampled frame's colour is resolved into the image the host
+/// reads (`super::resolve` has the subpass). Both give the same pixels (`tests/render.rs` checks); they
+/// differ in cost. On lavapipe here (1024x1024, 4 samples) the subpass
+/// saves about 70 ms of a cold process's first frame and costs about 2 ms
+/// more on every later one (steady medians 14.6 against 12.8 ms empty, 38.9
+/// against 36.7 ms for the ray-cast grid), so commands that draw a scene
+/// once (render, gallery, compare, validate, watch) take the subpass, and
+/// those that draw it many times (bench, study, turntables) the attachment.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
+pub enum ResolveMethod {
+    /// The render pass's second subpass, with this module's shader.
+    #[default]
+    Subpass,
+    /// The subpass's resolve attachment: the driver's own resolve.
+    Attachment,
 }
 
 /// Colour and depth, both cleared, kept and left ready for the copy to the
@@ -569,30 +585,44 @@ pub fn graphics_pipeline(
         })
         .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
         .line_width(1.0);
+    let output = Output {
+        render_pass,
+        subpass: 0,
+        samples: key.samples,
+        color: true,
+        depth: true,
+    };
     create(
         device,
         layout,
-        render_pass,
+        &output,
         &stages,
         &vertex_input,
         &rasterization,
-        key.samples,
-        true,
     )
 }
 
-/// A triangle-list pipeline with depth test and write (less), the viewport
-/// and scissor dynamic, and, with `color`, one colour attachment written.
-#[allow(clippy::too_many_arguments)]
-fn create(
+/// What a pipeline draws into: a subpass of a render pass, its sample
+/// count, and whether it writes one colour attachment and tests and writes
+/// depth.
+pub(super) struct Output {
+    pub render_pass: vk::RenderPass,
+    pub subpass: u32,
+    pub samples: u32,
+    pub color: bool,
+    pub depth: bool,
+}
+
+/// A triangle-list pipeline with the viewport and scissor dynamic; with
+/// `output.depth` a depth test and write (less), with `output.color` one
+/// colour attachment written.
+pub(super) fn create(
     device: &Arc<Device>,
     layout: &PipelineLayout,
-    render_pass: vk::RenderPass,
+    output: &Output,
     stages: &[vk::PipelineShaderStageCreateInfo],
     vertex_input: &vk::PipelineVertexInputStateCreateInfo,
     rasterization: &vk::PipelineRasterizationStateCreateInfo,
-    samples: u32,
-    color: bool,
 ) -> Result<Pipeline> {
     let input_assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
         .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
@@ -600,33 +630,35 @@ fn create(
         .viewport_count(1)
         .scissor_count(1);
     let multisample = vk::PipelineMultisampleStateCreateInfo::default()
-        .rasterization_samples(vk::SampleCountFlags::from_raw(samples));
+        .rasterization_samples(vk::SampleCountFlags::from_raw(output.samples));
     let depth = vk::PipelineDepthStencilStateCreateInfo::default()
         .depth_test_enable(true)
         .depth_write_enable(true)
         .depth_compare_op(vk::CompareOp::LESS);
     let blend_attachments = [vk::PipelineColorBlendAttachmentState::default()
         .color_write_mask(vk::ColorComponentFlags::RGBA)];
-    let blend = if color {
+    let blend = if output.color {
         vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments)
     } else {
         vk::PipelineColorBlendStateCreateInfo::default()
     };
     let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
     let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
-    let info = vk::GraphicsPipelineCreateInfo::default()
+    let mut info = vk::GraphicsPipelineCreateInfo::default()
         .stages(stages)
         .vertex_input_state(vertex_input)
         .input_assembly_state(&input_assembly)
         .viewport_state(&viewport)
         .rasterization_state(rasterization)
         .multisample_state(&multisample)
-        .depth_stencil_state(&depth)
         .color_blend_state(&blend)
         .dynamic_state(&dynamic)
         .layout(layout.raw)
-        .render_pass(render_pass)
-        .subpass(0);
+        .render_pass(output.render_pass)
+        .subpass(output.subpass);
+    if output.depth {
+        info = info.depth_stencil_state(&depth);
+    }
     // SAFETY: every referenced object is live for the call; the shader
     // modules may be destroyed once the pipeline exists.
     let raw = unsafe {
@@ -717,15 +749,20 @@ pub fn shadow_pipeline(
         .cull_mode(vk::CullModeFlags::NONE)
         .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
         .line_width(1.0);
+    let output = Output {
+        render_pass,
+        subpass: 0,
+        samples: 1,
+        color: false,
+        depth: true,
+    };
     create(
         device,
         layout,
-        render_pass,
+        &output,
         &stages,
         &vertex_input,
         &rasterization,
-        1,
-        false,
     )
 }
 

@@ -22,24 +22,8 @@ use ash::vk;
 
 use super::device::Device;
 use super::objects::{DescriptorPool, DescriptorSetLayout, Pipeline, PipelineLayout, ShaderModule};
+use super::pipeline;
 use crate::error::{Result, VkCheck};
-
-/// How a multisampled frame's colour is resolved into the image the host
-/// reads. Both give the same pixels (`tests/render.rs` checks); they
-/// differ in cost. On lavapipe here (1024x1024, 4 samples) the subpass
-/// saves about 70 ms of a cold process's first frame and costs about 2 ms
-/// more on every later one (steady medians 14.6 against 12.8 ms empty, 38.9
-/// against 36.7 ms for the ray-cast grid), so commands that draw a scene
-/// once (render, gallery, compare, validate, watch) take the subpass, and
-/// those that draw it many times (bench, study, turntables) the attachment.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
-pub enum ResolveMethod {
-    /// The render pass's second subpass, with this module's shader.
-    #[default]
-    Subpass,
-    /// The subpass's resolve attachment: the driver's own resolve.
-    Attachment,
-}
 
 /// The resolve's pipeline for one colour format and sample count.
 pub(crate) struct Resolve {
@@ -123,43 +107,28 @@ impl Resolve {
                 .name(c"main")
                 .specialization_info(&spec),
         ];
-        let vertex_input = vk::PipelineVertexInputStateCreateInfo::default();
-        let input_assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
-            .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
-        let viewport = vk::PipelineViewportStateCreateInfo::default()
-            .viewport_count(1)
-            .scissor_count(1);
         let rasterization = vk::PipelineRasterizationStateCreateInfo::default()
             .polygon_mode(vk::PolygonMode::FILL)
             .cull_mode(vk::CullModeFlags::NONE)
             .line_width(1.0);
-        let multisample = vk::PipelineMultisampleStateCreateInfo::default()
-            .rasterization_samples(vk::SampleCountFlags::TYPE_1);
-        let blend_attachments = [vk::PipelineColorBlendAttachmentState::default()
-            .color_write_mask(vk::ColorComponentFlags::RGBA)];
-        let blend =
-            vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
-        let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
-        let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
-        let info = vk::GraphicsPipelineCreateInfo::default()
-            .stages(&stages)
-            .vertex_input_state(&vertex_input)
-            .input_assembly_state(&input_assembly)
-            .viewport_state(&viewport)
-            .rasterization_state(&rasterization)
-            .multisample_state(&multisample)
-            .color_blend_state(&blend)
-            .dynamic_state(&dynamic)
-            .layout(layout.raw)
-            .render_pass(render_pass)
-            .subpass(1);
-        // SAFETY: every referenced object is live for the call; the shader
-        // modules may be destroyed once the pipeline exists.
-        let raw = unsafe { d.create_graphics_pipelines(vk::PipelineCache::null(), &[info], None) }
-            .map_err(|(_, r)| r)
-            .check("vkCreateGraphicsPipelines")?[0];
+        // Subpass 1 has no depth attachment.
+        let output = pipeline::Output {
+            render_pass,
+            subpass: 1,
+            samples: 1,
+            color: true,
+            depth: false,
+        };
+        let pipeline = pipeline::create(
+            device,
+            &layout,
+            &output,
+            &stages,
+            &vk::PipelineVertexInputStateCreateInfo::default(),
+            &rasterization,
+        )?;
         Ok(Resolve {
-            pipeline: Pipeline::from_raw(device, raw),
+            pipeline,
             layout,
             set_layout,
             device: device.clone(),

@@ -14,7 +14,8 @@ use super::device::Device;
 use super::memory::{Buffer, Image, MemoryLocation};
 use super::objects::{Framebuffer, RenderPass};
 use super::pipeline;
-use super::resolve::{self, Resolve, ResolveMethod};
+use super::pipeline::ResolveMethod;
+use super::resolve::{self, Resolve};
 use crate::error::{Result, VkCheck};
 
 /// The images one frame renders into.
