@@ -169,7 +169,9 @@ struct Case<'s> {
     /// The scene the analytic reference renders: `scene` itself, or the same
     /// with built-in spheres where `scene` draws a mesh file of a sphere.
     exact: &'s Scene,
-    order: mesh::Order,
+    /// `scene`'s meshes where they are built already (in an order of their
+    /// own); else they are built here, in vertex-cache order.
+    meshes: Option<&'s [mesh::Mesh]>,
     variant: &'s str,
     lod: u32,
     timed: bool,
@@ -250,7 +252,7 @@ impl Study<'_> {
             material,
             scene,
             exact: scene,
-            order: mesh::Order::VertexCache,
+            meshes: None,
             variant: "",
             lod: 0,
             timed,
@@ -283,16 +285,23 @@ impl Study<'_> {
                 .insert(key.clone(), analytic::render(case.exact)?);
         }
         let reference = &self.references[&key];
-        let meshes = mesh::build_all_as(scene, case.order)?;
+        let built;
+        let meshes = match case.meshes {
+            Some(m) => m,
+            None => {
+                built = mesh::build_all(scene)?;
+                &built
+            }
+        };
         let (gpu_ms, wall_ms) = if case.timed {
-            let b = bench::run(self.renderer, scene, &meshes, self.frames, 2)?;
+            let b = bench::run(self.renderer, scene, meshes, self.frames, 2)?;
             // A reflector's views are drawn again for each frame that moves:
             // their GPU time (the median of three preparations, the first
             // one's compiling aside) is the frame's too.
             let views = if b.views_gpu_ms > 0.0 {
                 let mut ms = Vec::new();
                 for _ in 0..3 {
-                    ms.push(self.renderer.prepare(scene, &meshes)?.views_gpu_ms);
+                    ms.push(self.renderer.prepare(scene, meshes)?.views_gpu_ms);
                 }
                 bench::Stats::of(&ms).median
             } else {
@@ -302,7 +311,7 @@ impl Study<'_> {
         } else {
             (f64::NAN, f64::NAN)
         };
-        let image = self.renderer.render_with_depth(scene, &meshes)?;
+        let image = self.renderer.render_with_depth(scene, meshes)?;
         let m = compare::against(&image, reference, 2.0).0;
         let (segments, subdivide) = match o.mesh {
             // A ray-cast sphere has no tessellation.

@@ -160,7 +160,7 @@ impl Study<'_> {
                     material: "sharp highlight",
                     scene: &scene,
                     exact: &exact,
-                    order: Order::VertexCache,
+                    meshes: None,
                     variant: "",
                     lod: d,
                     timed: true,
@@ -201,7 +201,8 @@ impl Study<'_> {
             ));
             // Three times the frames: these ratios are the point of the sweep.
             let benches = bench::interleaved(self.renderer, &timed, 3 * self.frames, 2)?;
-            for ((variant, (scene, order)), b) in VARIANTS.iter().zip(&variants).zip(benches) {
+            let measured = VARIANTS.iter().zip(&variants).zip(&meshes).zip(benches);
+            for (((variant, (scene, _)), meshes), b) in measured {
                 step(format!("mesh effects: {frame}, {variant}"));
                 self.measure_case(&Case {
                     sweep: "mesh-effects",
@@ -209,7 +210,7 @@ impl Study<'_> {
                     material: "the 24 materials",
                     scene,
                     exact: &exact,
-                    order: *order,
+                    meshes: Some(meshes),
                     variant,
                     lod: 1,
                     timed: false,
