@@ -49,8 +49,12 @@ void main() {
 #endif
 #elif defined(SHADOWED)
     // Unclamped: the fragment adds the shadowed lights' terms, then clamps.
+    // Split is a constant here: a light counts as shadowed only where shadows
+    // fall on the draw, so `draw.lights.w != 0u` would mean the same, but the
+    // compiler could not see that the per-vertex shadow lookup is then never
+    // taken, and kept it: 55 of this stage's 76 KB of SPIR-V.
     mat4x3 parts;
-    v_color = light_sum(P, N, draw.lights.w != 0u, parts) * w;
+    v_color = light_sum(P, N, true, parts) * w;
     v_shadowed0 = parts[0] * w;
     v_shadowed1 = parts[1] * w;
     v_shadowed2 = parts[2] * w;
