@@ -10,6 +10,8 @@
 // RayTest): the segment from the point to the light meets their exact
 // shapes or not, as in the analytic reference.
 
+#extension GL_EXT_control_flow_attributes : require
+
 #if !defined(ADVANCED)
 // Without the lecture's advanced shading (build.rs's plain variants): no
 // shadows, and none of their code for the driver to compile.
@@ -99,6 +101,28 @@ SPEC_RAY_CONSTANTS(29)
 SPEC_RAY_CONSTANTS(30)
 SPEC_RAY_CONSTANTS(31)
 #undef SPEC_RAY_CONSTANTS
+// The same constants as arrays, for loops over the tests. A loop's count,
+// SPEC_RAYS, is a constant, so the driver unrolls it and each test's values
+// fold into its code, as if written out. Written out here, the 32 tests
+// made Phong's fragment shader with shadows 75 KB of SPIR-V instead of 29,
+// and the validation layer re-optimises and re-validates a shader's whole
+// SPIR-V at every pipeline made from it.
+#define MAX_SPEC_RAYS 32 // src/shadows.rs MAX_SPEC_RAYS
+#define SR_BALL(k) vec4(SR_X##k, SR_Y##k, SR_Z##k, SR_R##k)
+#define SR_BALLS vec4[](\
+    SR_BALL(0), SR_BALL(1), SR_BALL(2), SR_BALL(3),\
+    SR_BALL(4), SR_BALL(5), SR_BALL(6), SR_BALL(7),\
+    SR_BALL(8), SR_BALL(9), SR_BALL(10), SR_BALL(11),\
+    SR_BALL(12), SR_BALL(13), SR_BALL(14), SR_BALL(15),\
+    SR_BALL(16), SR_BALL(17), SR_BALL(18), SR_BALL(19),\
+    SR_BALL(20), SR_BALL(21), SR_BALL(22), SR_BALL(23),\
+    SR_BALL(24), SR_BALL(25), SR_BALL(26), SR_BALL(27),\
+    SR_BALL(28), SR_BALL(29), SR_BALL(30), SR_BALL(31))
+#define SR_IDS int[](\
+    SR_ID0, SR_ID1, SR_ID2, SR_ID3, SR_ID4, SR_ID5, SR_ID6, SR_ID7,\
+    SR_ID8, SR_ID9, SR_ID10, SR_ID11, SR_ID12, SR_ID13, SR_ID14, SR_ID15,\
+    SR_ID16, SR_ID17, SR_ID18, SR_ID19, SR_ID20, SR_ID21, SR_ID22, SR_ID23,\
+    SR_ID24, SR_ID25, SR_ID26, SR_ID27, SR_ID28, SR_ID29, SR_ID30, SR_ID31)
 
 // Whether the segment P + t D, 0 <= t <= t_max (inv_a = 1 / D.D), meets
 // the ball of centre c and radius r: the same as meeting its surface
@@ -130,9 +154,10 @@ bool sphere_blocks(vec3 c, float r, vec3 P, vec3 D, float inv_a, float t_min, fl
 bool light_casts_shadows(int index) {
     ivec4 ll = shadows.light_layers[index];
     bool spec = false;
-#define SPEC_LIGHT(k) spec = spec || (SPEC_RAYS > k && (SR_ID##k & 15) == index);
-    SPEC_LIGHT(0) SPEC_LIGHT(1) SPEC_LIGHT(2) SPEC_LIGHT(3) SPEC_LIGHT(4) SPEC_LIGHT(5) SPEC_LIGHT(6) SPEC_LIGHT(7) SPEC_LIGHT(8) SPEC_LIGHT(9) SPEC_LIGHT(10) SPEC_LIGHT(11) SPEC_LIGHT(12) SPEC_LIGHT(13) SPEC_LIGHT(14) SPEC_LIGHT(15) SPEC_LIGHT(16) SPEC_LIGHT(17) SPEC_LIGHT(18) SPEC_LIGHT(19) SPEC_LIGHT(20) SPEC_LIGHT(21) SPEC_LIGHT(22) SPEC_LIGHT(23) SPEC_LIGHT(24) SPEC_LIGHT(25) SPEC_LIGHT(26) SPEC_LIGHT(27) SPEC_LIGHT(28) SPEC_LIGHT(29) SPEC_LIGHT(30) SPEC_LIGHT(31)
-#undef SPEC_LIGHT
+    int ids[MAX_SPEC_RAYS] = SR_IDS;
+    [[unroll]] for (int k = 0; k < SPEC_RAYS; ++k) {
+        spec = spec || (ids[k] & 15) == index;
+    }
     return spec || ll.y > 0 || ll.w > 0;
 }
 
@@ -215,46 +240,16 @@ bool ray_blocked(int index, vec4 light_position, vec3 P, int self_object) {
     float t_max = directional ? 3.0e38 : 1.0;
     float inv_a = 1.0 / max(len * len, 1e-30);
     int blocked = 0;
-#define SPEC_TEST(k) \
-    if (SPEC_RAYS > k) { \
-        bool hit = (SR_ID##k & 16) != 0 \
-            ? sphere_blocks(vec3(SR_X##k, SR_Y##k, SR_Z##k), SR_R##k, P, D, inv_a, t_min, t_max) \
-            : ball_blocks(vec3(SR_X##k, SR_Y##k, SR_Z##k), SR_R##k, P, D, inv_a, t_max); \
-        blocked |= int((SR_ID##k & 15) == index) & int((SR_ID##k >> 5) != self_object) & int(hit); \
+    vec4 balls[MAX_SPEC_RAYS] = SR_BALLS;
+    int ids[MAX_SPEC_RAYS] = SR_IDS;
+    [[unroll]] for (int k = 0; k < SPEC_RAYS; ++k) {
+        vec4 ball = balls[k];
+        int id = ids[k];
+        bool hit = (id & 16) != 0
+            ? sphere_blocks(ball.xyz, ball.w, P, D, inv_a, t_min, t_max)
+            : ball_blocks(ball.xyz, ball.w, P, D, inv_a, t_max);
+        blocked |= int((id & 15) == index) & int((id >> 5) != self_object) & int(hit);
     }
-    SPEC_TEST(0)
-    SPEC_TEST(1)
-    SPEC_TEST(2)
-    SPEC_TEST(3)
-    SPEC_TEST(4)
-    SPEC_TEST(5)
-    SPEC_TEST(6)
-    SPEC_TEST(7)
-    SPEC_TEST(8)
-    SPEC_TEST(9)
-    SPEC_TEST(10)
-    SPEC_TEST(11)
-    SPEC_TEST(12)
-    SPEC_TEST(13)
-    SPEC_TEST(14)
-    SPEC_TEST(15)
-    SPEC_TEST(16)
-    SPEC_TEST(17)
-    SPEC_TEST(18)
-    SPEC_TEST(19)
-    SPEC_TEST(20)
-    SPEC_TEST(21)
-    SPEC_TEST(22)
-    SPEC_TEST(23)
-    SPEC_TEST(24)
-    SPEC_TEST(25)
-    SPEC_TEST(26)
-    SPEC_TEST(27)
-    SPEC_TEST(28)
-    SPEC_TEST(29)
-    SPEC_TEST(30)
-    SPEC_TEST(31)
-#undef SPEC_TEST
     if (blocked != 0 || SHADOW_SHAPES == 0) {
         // (Without tests from the uniforms the loop is compiled out: lavapipe
         // would run its body once even for no iterations.)

@@ -834,4 +834,24 @@ mod tests {
         }
         assert_eq!(std::mem::size_of::<SpecConstants>(), 44 * 4);
     }
+
+    #[test]
+    fn the_compiled_in_ray_tests_match_the_shaders() {
+        let glsl = std::fs::read_to_string("glsl/shadows.glsl").unwrap();
+        let max = crate::shadows::MAX_SPEC_RAYS;
+        assert!(glsl.contains(&format!("#define MAX_SPEC_RAYS {max} ")));
+        for k in 0..max {
+            assert!(
+                glsl.contains(&format!("\nSPEC_RAY_CONSTANTS({k})\n")),
+                "test {k}'s constants are declared"
+            );
+            assert!(glsl.contains(&format!("SR_BALL({k})")), "test {k} in SR_BALLS");
+            let id = format!("SR_ID{k}");
+            assert!(
+                glsl.contains(&format!("{id},")) || glsl.contains(&format!("{id})")),
+                "test {k} in SR_IDS"
+            );
+        }
+        assert!(!glsl.contains(&format!("SPEC_RAY_CONSTANTS({max})")));
+    }
 }
