@@ -18,6 +18,12 @@ vec3 with_optics(vec3 lit, vec3 P, vec3 N, vec3 I) {
 #else
 // The draw reflects or refracts (the rest compile this out).
 layout(constant_id = 42) const bool OPTICS = false;
+// How its rays find what they see (src/vk/pipeline.rs OpticsPath): 1 rays
+// cast against the shapes, 2 its cube map, 3 its planar views, or 0 the
+// method its draw names (the general pipeline); the others compile out.
+layout(constant_id = 44) const int OPTICS_PATH = 0;
+// It refracts (the refracted ray compiles out where it does not).
+layout(constant_id = 45) const bool REFRACTS = true;
 
 #define MAX_TRACED 64
 #define MAX_INTERNAL 8
@@ -245,13 +251,15 @@ vec3 with_optics(vec3 lit, vec3 P, vec3 N, vec3 I) {
     }
     int k = int(draw.lights.z);
     float r = draw.optics.x;
-    float t = draw.optics.y;
+    float t = REFRACTS ? draw.optics.y : 0.0;
     // src/optics.rs codes: 0 ray-cast, 1 + n the n-th cube map, -(1 + n) the
     // n-th planar reflector.
     int method = int(draw.optics.w);
+    bool planar = OPTICS_PATH == 0 ? method < 0 : OPTICS_PATH == 3;
+    bool cube = OPTICS_PATH == 0 ? method > 0 : OPTICS_PATH == 2;
     vec3 c = (1.0 - r - t) * lit;
     vec3 r_dir = normalize(reflect(I, N));
-    if (method < 0) {
+    if (planar) {
         int layer = 2 * (-method - 1);
         c += r * planar_seen(layer, true, r_dir) + t * planar_seen(layer + 1, false, I);
         return clamp(c, 0.0, 1.0);
@@ -275,7 +283,7 @@ vec3 with_optics(vec3 lit, vec3 P, vec3 N, vec3 I) {
         }
         t_dir = safe_normalize(t_dir);
     }
-    if (method > 0) {
+    if (cube) {
         int base = 6 * (method - 1);
         c += r * cube_seen(base, r_dir);
         if (t > 0.0) {

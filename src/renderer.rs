@@ -647,6 +647,7 @@ impl Renderer {
             let lights = object.light_range(scene.lights.len());
             let kinds = &scene.lights[lights.clone()];
             let general = !scene.lighting.specialize;
+            let optics = object.material.reflect > 0.0 || object.material.refract > 0.0;
             let draw = Draw {
                 key: PipelineKey {
                     shading: object.shading,
@@ -686,7 +687,13 @@ impl Renderer {
                     shadow_pcf: scene.lighting.shadow_filter
                         == crate::scene::schema::ShadowFilter::Pcf,
                     shadow_maps: !shadows.layers.is_empty(),
-                    optics: object.material.reflect > 0.0 || object.material.refract > 0.0,
+                    optics,
+                    optics_path: if optics {
+                        optics_path(general, codes[index])
+                    } else {
+                        vk::OpticsPath::Any
+                    },
+                    refracts: general || object.material.refract > 0.0,
                     spec_rays: shadows.spec.len() as u32,
                     spec_ray_values,
                     shadow_shapes: crate::shadows::shape_bits(&shadows),
@@ -979,4 +986,19 @@ pub struct Prepared {
     /// GPU time of the views cube maps and planar reflectors were rendered
     /// from, in ms (what a frame would add to redraw them).
     pub views_gpu_ms: f64,
+}
+
+/// The optics path a reflecting or refracting draw's pipeline compiles in,
+/// from its `optics::codes` entry (0 ray-cast, positive a cube map,
+/// negative planar views); the general pipeline keeps them all.
+fn optics_path(general: bool, code: f32) -> vk::OpticsPath {
+    if general {
+        vk::OpticsPath::Any
+    } else if code > 0.0 {
+        vk::OpticsPath::CubeMap
+    } else if code < 0.0 {
+        vk::OpticsPath::Planar
+    } else {
+        vk::OpticsPath::RayCast
+    }
 }

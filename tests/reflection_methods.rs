@@ -480,3 +480,71 @@ fn views_too_many_or_too_large_are_refused() {
         assert!(!out.exists());
     }
 }
+
+/// The specialised pipelines compile in their draw's method only (and the
+/// refracted ray only where the draw refracts); the general pipeline
+/// (`specialize = false`) keeps every method and takes the draw's at run
+/// time. Both draw each method's picture alike: planar views and rays cast
+/// among shapes (a refracting sphere among them), and cube maps.
+#[test]
+fn the_general_pipeline_draws_every_method_as_the_specialised_ones_do() {
+    let Some(mut r) = common::renderer() else {
+        return;
+    };
+    let objects = |optics: bool, mesh: bool| {
+        let (mirror, glass) = if optics {
+            ("reflect = 0.8", "refract = 0.7, ior = 1.5")
+        } else {
+            ("reflect = 0.0", "refract = 0.0")
+        };
+        let mut text = floor(&format!("{{ {mirror} }}"))
+            + &sphere([-1.2, 1.0, 0.0], 0.8, &format!("{{ {mirror} }}"))
+            + &sphere([1.2, 1.0, 0.0], 0.8, &format!("{{ {glass} }}"));
+        if mesh {
+            text += &format!(
+                "[[object]]\nmesh = \"cube\"\ntranslate = [0, 0.5, 1.6]\nscale = [0.4, 0.4, 0.4]\n\
+                 material = {{ {mirror} }}\n"
+            );
+        }
+        text
+    };
+    let (planar, rays, cube) = (
+        Some(Method::Planar),
+        Some(Method::RayCast),
+        Some(Method::CubeMap),
+    );
+    let cases = [
+        (false, vec![planar, rays, rays]),
+        (true, vec![planar, cube, cube, cube]),
+    ];
+    for (mesh, expected) in cases {
+        let specialised = scene("", FRONT, &objects(true, mesh));
+        assert_eq!(methods(&specialised), expected);
+        let general = scene("specialize = false", FRONT, &objects(true, mesh));
+        let plain = scene("", FRONT, &objects(false, mesh));
+        let (a, b) = (r.render_scene(&specialised), r.render_scene(&general));
+        let apart = a
+            .rgba
+            .iter()
+            .zip(&b.rgba)
+            .filter(|(p, q)| p.abs_diff(**q) > 1);
+        assert_eq!(
+            apart.count(),
+            0,
+            "{expected:?}: channels more than 1/255 apart"
+        );
+        // The rays were traced: without them the picture differs.
+        let c = r.render_scene(&plain);
+        let changed = a
+            .rgba
+            .chunks(4)
+            .zip(c.rgba.chunks(4))
+            .filter(|(p, q)| p != q)
+            .count();
+        assert!(
+            changed > (W * H / 20) as usize,
+            "{expected:?}: {changed} pixels show optics"
+        );
+    }
+    assert!(r.finish().is_empty());
+}

@@ -61,10 +61,26 @@ pub struct PipelineKey {
     pub shadow_shapes: u32,
     /// The draw reflects or refracts: it traces rays (`glsl/optics.glsl`).
     pub optics: bool,
+    /// How the draw's rays find what they see (`glsl/optics.glsl`
+    /// OPTICS_PATH); the other methods' code is compiled out.
+    pub optics_path: OpticsPath,
+    /// The draw refracts (without, the refracted ray's code is compiled out).
+    pub refracts: bool,
     /// Round spheres' shadow-ray tests compiled in (`glsl/shadows.glsl`
     /// SPEC_RAYS): how many, and their constants 100.. in order.
     pub spec_rays: u32,
     pub spec_ray_values: [u32; crate::shadows::SPEC_RAY_VALUES],
+}
+
+/// How a reflecting or refracting draw's rays find what they see, as the
+/// shader's OPTICS_PATH: one method compiled in, or (`Any`: the general
+/// pipeline, and draws without optics) the one `GpuDraw::optics` names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum OpticsPath {
+    Any = 0,
+    RayCast = 1,
+    CubeMap = 2,
+    Planar = 3,
 }
 
 /// A light compiled into a pipeline: its values (as f32 bits, so the key
@@ -398,11 +414,13 @@ pub struct SpecConstants {
     pub shadow_shapes: u32,
     pub optics: u32,
     pub spec_rays: u32,
+    pub optics_path: u32,
+    pub refracts: u32,
 }
 
 impl SpecConstants {
     /// (constant_id, the GLSL constant's name and type, offset) of each field.
-    pub const FIELDS: [(u32, &'static str, &'static str, usize); 44] = {
+    pub const FIELDS: [(u32, &'static str, &'static str, usize); 46] = {
         use std::mem::offset_of;
         [
             (0, "LIGHT_COUNT", "int", offset_of!(Self, light_count)),
@@ -459,6 +477,8 @@ impl SpecConstants {
             (41, "SHADOW_SHAPES", "int", offset_of!(Self, shadow_shapes)),
             (42, "OPTICS", "bool", offset_of!(Self, optics)),
             (43, "SPEC_RAYS", "int", offset_of!(Self, spec_rays)),
+            (44, "OPTICS_PATH", "int", offset_of!(Self, optics_path)),
+            (45, "REFRACTS", "bool", offset_of!(Self, refracts)),
         ]
     };
 
@@ -490,10 +510,12 @@ impl SpecConstants {
             shadow_shapes: key.shadow_shapes,
             optics: key.optics.into(),
             spec_rays: key.spec_rays,
+            optics_path: key.optics_path as u32,
+            refracts: key.refracts.into(),
         }
     }
 
-    fn map_entries() -> [vk::SpecializationMapEntry; 44] {
+    fn map_entries() -> [vk::SpecializationMapEntry; 46] {
         Self::FIELDS.map(|(constant_id, _, _, offset)| vk::SpecializationMapEntry {
             constant_id,
             offset: offset as u32,
@@ -832,7 +854,7 @@ mod tests {
                 "constant {id} is 4 bytes after the one before"
             );
         }
-        assert_eq!(std::mem::size_of::<SpecConstants>(), 44 * 4);
+        assert_eq!(std::mem::size_of::<SpecConstants>(), 46 * 4);
     }
 
     #[test]
@@ -845,7 +867,10 @@ mod tests {
                 glsl.contains(&format!("\nSPEC_RAY_CONSTANTS({k})\n")),
                 "test {k}'s constants are declared"
             );
-            assert!(glsl.contains(&format!("SR_BALL({k})")), "test {k} in SR_BALLS");
+            assert!(
+                glsl.contains(&format!("SR_BALL({k})")),
+                "test {k} in SR_BALLS"
+            );
             let id = format!("SR_ID{k}");
             assert!(
                 glsl.contains(&format!("{id},")) || glsl.contains(&format!("{id})")),
