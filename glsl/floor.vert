@@ -1,4 +1,5 @@
 #version 450
+#extension GL_EXT_control_flow_attributes : require // [[unroll]] in shadows.glsl
 // The cost floor of a scene's triangles (`shadelab bench --floor`): the same
 // vertex fetch and transform as mesh.vert, nothing lit, nothing passed on.
 

@@ -1,4 +1,5 @@
 #version 450
+#extension GL_EXT_control_flow_attributes : require // [[unroll]] in shadows.glsl
 #include "interface.glsl"
 #include "lighting.glsl"
 #include "output.glsl"

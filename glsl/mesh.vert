@@ -1,4 +1,5 @@
 #version 450
+#extension GL_EXT_control_flow_attributes : require // [[unroll]] in shadows.glsl
 // Object space -> eye space (lighting) and clip space (rasterisation).
 // Matrices are computed on the CPU in f64, the normal matrix as the inverse
 // transpose of the model-view matrix (lecture: "Normal Transformation").

@@ -1,4 +1,5 @@
 #version 450
+#extension GL_EXT_control_flow_attributes : require // [[unroll]] in shadows.glsl
 // The shadow pass: a caster's vertices into one shadow-map layer, depth only
 // (the layer is draw.lights.w, the object draw.lights.z).
 

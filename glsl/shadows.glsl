@@ -9,8 +9,10 @@
 // Built-in spheres, planes and cubes cast by ray instead (src/shadows.rs
 // RayTest): the segment from the point to the light meets their exact
 // shapes or not, as in the analytic reference.
-
-#extension GL_EXT_control_flow_attributes : require
+//
+// Its loops' [[unroll]] needs GL_EXT_control_flow_attributes, which every
+// stage that includes this file requires after its #version (a directive
+// for the whole shader goes before any other token).
 
 #if !defined(ADVANCED)
 // Without the lecture's advanced shading (build.rs's plain variants): no

@@ -1002,3 +1002,22 @@ fn optics_path(general: bool, code: f32) -> vk::OpticsPath {
         vk::OpticsPath::RayCast
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_optics_code_compiles_in_its_method_and_the_general_pipeline_all() {
+        // `optics::codes`: 0 ray-cast, 1 + n the n-th cube map, -(1 + n) the
+        // n-th planar reflector.
+        assert_eq!(optics_path(false, 0.0), vk::OpticsPath::RayCast);
+        assert_eq!(optics_path(false, 1.0), vk::OpticsPath::CubeMap);
+        assert_eq!(optics_path(false, 3.0), vk::OpticsPath::CubeMap);
+        assert_eq!(optics_path(false, -1.0), vk::OpticsPath::Planar);
+        assert_eq!(optics_path(false, -2.0), vk::OpticsPath::Planar);
+        for code in [0.0, 2.0, -2.0] {
+            assert_eq!(optics_path(true, code), vk::OpticsPath::Any);
+        }
+    }
+}

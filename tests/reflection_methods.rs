@@ -484,20 +484,28 @@ fn views_too_many_or_too_large_are_refused() {
 /// The specialised pipelines compile in their draw's method only (and the
 /// refracted ray only where the draw refracts); the general pipeline
 /// (`specialize = false`) keeps every method and takes the draw's at run
-/// time. Both draw each method's picture alike: planar views and rays cast
-/// among shapes (a refracting sphere among them), and cube maps.
+/// time. What is compiled out must not change the picture: both draw each
+/// method alike, planar views (of a sheet that reflects and refracts), rays
+/// cast among shapes (a refracting sphere among them) and cube maps, in
+/// Phong and in Gouraud (rays traced from a per-vertex draw). And every
+/// object shows its optics: against the scene without them, most of its
+/// pixels change.
 #[test]
 fn the_general_pipeline_draws_every_method_as_the_specialised_ones_do() {
     let Some(mut r) = common::renderer() else {
         return;
     };
     let objects = |optics: bool, mesh: bool| {
-        let (mirror, glass) = if optics {
-            ("reflect = 0.8", "refract = 0.7, ior = 1.5")
+        let (sheet, mirror, glass) = if optics {
+            (
+                "reflect = 0.5, refract = 0.3",
+                "reflect = 0.8",
+                "refract = 0.7, ior = 1.5",
+            )
         } else {
-            ("reflect = 0.0", "refract = 0.0")
+            ("reflect = 0.0", "reflect = 0.0", "refract = 0.0")
         };
-        let mut text = floor(&format!("{{ {mirror} }}"))
+        let mut text = floor(&format!("{{ {sheet} }}"))
             + &sphere([-1.2, 1.0, 0.0], 0.8, &format!("{{ {mirror} }}"))
             + &sphere([1.2, 1.0, 0.0], 0.8, &format!("{{ {glass} }}"));
         if mesh {
@@ -514,14 +522,23 @@ fn the_general_pipeline_draws_every_method_as_the_specialised_ones_do() {
         Some(Method::CubeMap),
     );
     let cases = [
-        (false, vec![planar, rays, rays]),
-        (true, vec![planar, cube, cube, cube]),
+        ("", false, vec![planar, rays, rays]),
+        ("", true, vec![planar, cube, cube, cube]),
+        (
+            "shading = \"gouraud\"",
+            true,
+            vec![planar, cube, cube, cube],
+        ),
     ];
-    for (mesh, expected) in cases {
-        let specialised = scene("", FRONT, &objects(true, mesh));
+    for (lighting, mesh, expected) in cases {
+        let specialised = scene(lighting, FRONT, &objects(true, mesh));
         assert_eq!(methods(&specialised), expected);
-        let general = scene("specialize = false", FRONT, &objects(true, mesh));
-        let plain = scene("", FRONT, &objects(false, mesh));
+        let general = scene(
+            &format!("{lighting}\nspecialize = false"),
+            FRONT,
+            &objects(true, mesh),
+        );
+        let plain = scene(lighting, FRONT, &objects(false, mesh));
         let (a, b) = (r.render_scene(&specialised), r.render_scene(&general));
         let apart = a
             .rgba
@@ -531,20 +548,22 @@ fn the_general_pipeline_draws_every_method_as_the_specialised_ones_do() {
         assert_eq!(
             apart.count(),
             0,
-            "{expected:?}: channels more than 1/255 apart"
+            "{lighting} {expected:?}: channels more than 1/255 apart"
         );
-        // The rays were traced: without them the picture differs.
         let c = r.render_scene(&plain);
-        let changed = a
-            .rgba
-            .chunks(4)
-            .zip(c.rgba.chunks(4))
-            .filter(|(p, q)| p != q)
-            .count();
-        assert!(
-            changed > (W * H / 20) as usize,
-            "{expected:?}: {changed} pixels show optics"
-        );
+        let ids = raster::render(&plain, &mesh::build_all(&plain).unwrap()).object;
+        for object in 0..expected.len() as i32 {
+            let pixels: Vec<usize> = (0..ids.len()).filter(|&i| ids[i] == object).collect();
+            let changed = pixels
+                .iter()
+                .filter(|&&i| a.rgba[4 * i..4 * i + 3] != c.rgba[4 * i..4 * i + 3])
+                .count();
+            assert!(
+                !pixels.is_empty() && changed * 2 > pixels.len(),
+                "{lighting} {expected:?}: object {object} changed {changed} of {} pixels",
+                pixels.len()
+            );
+        }
     }
     assert!(r.finish().is_empty());
 }

@@ -383,7 +383,7 @@ impl Vertex {
 /// The specialization constants of the mesh shaders, in `constant_id`
 /// order, 4 bytes each (booleans as VkBool32): ids 0-2, 8-11 and 14-37 are
 /// `glsl/lighting.glsl`'s, 3-7 `glsl/output.glsl`'s, 12-13 `glsl/objects.glsl`'s,
-/// 38-41 and 43 `glsl/shadows.glsl`'s, 42 `glsl/optics.glsl`'s; then
+/// 38-41 and 43 `glsl/shadows.glsl`'s, 42 and 44-45 `glsl/optics.glsl`'s; then
 /// ids 100.. the round spheres' shadow-ray tests (`PipelineKey::spec_ray_values`).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
@@ -862,21 +862,36 @@ mod tests {
         let glsl = std::fs::read_to_string("glsl/shadows.glsl").unwrap();
         let max = crate::shadows::MAX_SPEC_RAYS;
         assert!(glsl.contains(&format!("#define MAX_SPEC_RAYS {max} ")));
-        for k in 0..max {
-            assert!(
-                glsl.contains(&format!("\nSPEC_RAY_CONSTANTS({k})\n")),
-                "test {k}'s constants are declared"
-            );
-            assert!(
-                glsl.contains(&format!("SR_BALL({k})")),
-                "test {k} in SR_BALLS"
-            );
-            let id = format!("SR_ID{k}");
-            assert!(
-                glsl.contains(&format!("{id},")) || glsl.contains(&format!("{id})")),
-                "test {k} in SR_IDS"
-            );
-        }
-        assert!(!glsl.contains(&format!("SPEC_RAY_CONSTANTS({max})")));
+        // Each test's constants declared, and listed in order in both arrays.
+        let declared: Vec<String> = glsl
+            .lines()
+            .filter_map(|l| l.strip_prefix("SPEC_RAY_CONSTANTS("))
+            .map(|rest| rest.trim_end_matches(')').to_owned())
+            .collect();
+        let numbers: Vec<String> = (0..max).map(|k| k.to_string()).collect();
+        assert_eq!(declared, numbers);
+        // The macro's lines: its first, and each after a line ending in `\`.
+        let listed = |array: &str, item: &str| -> Vec<String> {
+            let start = glsl.find(&format!("#define {array} ")).unwrap();
+            let mut body = String::new();
+            for line in glsl[start..].lines() {
+                body.push_str(line);
+                if !line.ends_with('\\') {
+                    break;
+                }
+            }
+            let items = &body[body.find("[](").unwrap() + 3..];
+            items
+                .split(item)
+                .skip(1)
+                .map(|rest| {
+                    rest.chars()
+                        .take_while(|c| c.is_ascii_digit())
+                        .collect::<String>()
+                })
+                .collect()
+        };
+        assert_eq!(listed("SR_BALLS", "SR_BALL("), numbers);
+        assert_eq!(listed("SR_IDS", "SR_ID"), numbers);
     }
 }
