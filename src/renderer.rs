@@ -647,7 +647,7 @@ impl Renderer {
             let lights = object.light_range(scene.lights.len());
             let kinds = &scene.lights[lights.clone()];
             let general = !scene.lighting.specialize;
-            let optics = object.material.reflect > 0.0 || object.material.refract > 0.0;
+            let optics = object.optical();
             let draw = Draw {
                 key: PipelineKey {
                     shading: object.shading,

@@ -214,11 +214,21 @@ pub fn render_pass(
         );
     }
     let dependencies = main_pass_dependencies(subpasses.len() as u32 - 1, by_subpass);
+    create_render_pass(device, &attachments, &subpasses, &dependencies)
+}
+
+/// A render pass of these attachments, subpasses and dependencies.
+fn create_render_pass(
+    device: &Arc<Device>,
+    attachments: &[vk::AttachmentDescription],
+    subpasses: &[vk::SubpassDescription],
+    dependencies: &[vk::SubpassDependency],
+) -> Result<RenderPass> {
     let info = vk::RenderPassCreateInfo::default()
-        .attachments(&attachments)
-        .subpasses(&subpasses)
-        .dependencies(&dependencies);
-    // SAFETY: the create info points only at locals.
+        .attachments(attachments)
+        .subpasses(subpasses)
+        .dependencies(dependencies);
+    // SAFETY: the create info points only at the caller's slices, live for the call.
     let raw = unsafe { device.raw.create_render_pass(&info, None) }.check("vkCreateRenderPass")?;
     Ok(RenderPass::from_raw(device, raw))
 }
@@ -736,13 +746,7 @@ pub fn shadow_render_pass(device: &Arc<Device>, format: vk::Format) -> Result<Re
             .src_access_mask(vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE)
             .dst_access_mask(vk::AccessFlags::SHADER_READ),
     ];
-    let info = vk::RenderPassCreateInfo::default()
-        .attachments(&attachments)
-        .subpasses(&subpasses)
-        .dependencies(&dependencies);
-    // SAFETY: the create info points only at locals.
-    let raw = unsafe { device.raw.create_render_pass(&info, None) }.check("vkCreateRenderPass")?;
-    Ok(RenderPass::from_raw(device, raw))
+    create_render_pass(device, &attachments, &subpasses, &dependencies)
 }
 
 /// The shadow pass's pipeline: positions only, depth test and write, no
