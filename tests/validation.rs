@@ -188,6 +188,39 @@ fn validate_exits_zero_and_prints_json_when_clean() {
     assert_eq!(modes, ["flat", "gouraud", "phong"]);
 }
 
+/// `validate` runs llvmpipe without LLVM's optimisation passes unless the
+/// user has set GALLIVM_PERF (empty keeps llvmpipe's defaults), and says
+/// which in its time split.
+#[test]
+fn validate_skips_llvms_passes_only_where_the_user_did_not_choose() {
+    let run = |perf: Option<&str>| {
+        let mut command = Command::new(common::shadelab_exe());
+        command.args(["validate", "scenes/flat-gouraud-phong.toml", "--timings"]);
+        match perf {
+            Some(value) => command.env("GALLIVM_PERF", value),
+            None => command.env_remove("GALLIVM_PERF"),
+        };
+        let o = command.output().unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
+        if o.status.code() == Some(1) && !common::require_gpu() {
+            eprintln!("skipped: {}", stderr.trim());
+            return None;
+        }
+        assert!(o.status.success(), "{stderr}");
+        Some(stderr)
+    };
+    let note = "shaders compiled with GALLIVM_PERF=nopt";
+    let Some(unset) = run(None) else {
+        return;
+    };
+    assert!(unset.contains(note), "{unset}");
+    for chosen in ["", "no_quad_lod"] {
+        let stderr = run(Some(chosen)).expect("a device, as the first run had");
+        assert!(stderr.contains("timings: total"), "{stderr}");
+        assert!(!stderr.contains(note), "GALLIVM_PERF={chosen:?}: {stderr}");
+    }
+}
+
 #[test]
 fn validate_rejects_a_bad_scene_with_status_2() {
     let dir = common::temp_dir("validate-bad");

@@ -30,7 +30,26 @@ pub struct Args {
     timings: bool,
 }
 
+/// The driver variable that tells llvmpipe (lavapipe's compiler) which of
+/// its speed trade-offs to make, and the value `validate` sets when it is
+/// unset.
+const LLVMPIPE_PERF: (&str, &str) = ("GALLIVM_PERF", "nopt");
+
 pub fn run(args: Args) -> anyhow::Result<()> {
+    // Llvmpipe compiles a pipeline's shaders with LLVM at its first draw, and
+    // validate draws each pipeline once, so on a cold Mesa shader cache that
+    // compile is most of the run. `nopt` skips LLVM's optimisation passes:
+    // measured, the cold draw phase 0.53-0.59x, the warm one unchanged, the
+    // images the same to the byte (README, Validation). Mesa keys its shader
+    // cache on this variable, so the unoptimised code is never reused by
+    // other runs. Other drivers do not read it; a value the user set
+    // (an empty one keeps llvmpipe's defaults) is left alone.
+    let (perf_var, perf_value) = LLVMPIPE_PERF;
+    let set_perf = std::env::var_os(perf_var).is_none();
+    if set_perf {
+        // Before any Vulkan library is loaded, on the only thread there is.
+        std::env::set_var(perf_var, perf_value);
+    }
     let paths = if args.paths.is_empty() {
         let here = PathBuf::from("scenes");
         if !here.is_dir() {
@@ -111,6 +130,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let other = total - phases.iter().map(|(_, ms)| ms).sum::<f64>();
         eprintln!("timings: {:<10} {other:9.1} ms", "other");
         eprintln!("timings: {:<10} {total:9.1} ms", "total");
+        if set_perf {
+            eprintln!(
+                "timings: shaders compiled with {perf_var}={perf_value} \
+                 (llvmpipe: LLVM's optimisation passes skipped; set {perf_var} to choose)"
+            );
+        }
     }
     let clean = rows.iter().all(Row::clean);
     if json {
