@@ -42,6 +42,10 @@ enum Command {
     Materials(cli::materials::Args),
     /// Render scenes in every shading mode under the validation layers and
     /// count the messages; exit status 0 only when there are none.
+    ///
+    /// On lavapipe, shaders are compiled without LLVM's optimisation passes
+    /// (GALLIVM_PERF=nopt) unless GALLIVM_PERF is set: each pipeline draws
+    /// once, so the compile is the cost (README, Validation).
     Validate(cli::validate::Args),
     /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
     Completions {
