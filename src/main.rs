@@ -99,7 +99,11 @@ fn man_page() -> anyhow::Result<()> {
     clap_mangen::Man::new(command.clone()).render(&mut out)?;
     // Each command's own section: what it does, then its arguments and options.
     for sub in command.get_subcommands() {
-        let about = sub.get_about().map(ToString::to_string).unwrap_or_default();
+        let about = sub
+            .get_long_about()
+            .or(sub.get_about())
+            .map(ToString::to_string)
+            .unwrap_or_default();
         out.extend(
             format!(
                 ".SH \"SHADELAB {}\"\n{about}\n",

@@ -202,14 +202,14 @@ fn validate_skips_llvms_passes_only_where_the_user_did_not_choose() {
         };
         let o = command.output().unwrap();
         let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
-        if o.status.code() == Some(1) && !common::require_gpu() {
+        if o.status.code() == Some(1) && stderr.contains("no Vulkan") && !common::require_gpu() {
             eprintln!("skipped: {}", stderr.trim());
             return None;
         }
         assert!(o.status.success(), "{stderr}");
         Some(stderr)
     };
-    let note = "shaders compiled with GALLIVM_PERF=nopt";
+    let note = "GALLIVM_PERF=nopt set";
     let Some(unset) = run(None) else {
         return;
     };

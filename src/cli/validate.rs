@@ -39,8 +39,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // Llvmpipe compiles a pipeline's shaders with LLVM at its first draw, and
     // validate draws each pipeline once, so on a cold Mesa shader cache that
     // compile is most of the run. `nopt` skips LLVM's optimisation passes:
-    // measured, the cold draw phase 0.53-0.59x, the warm one unchanged, the
-    // images the same to the byte (README, Validation). Mesa keys its shader
+    // measured, the cold draw phase 0.51-0.64x of what it was without, the
+    // warm run unchanged, the images the same to the byte (README,
+    // Validation). Mesa keys its shader
     // cache on this variable, so the unoptimised code is never reused by
     // other runs. Other drivers do not read it; a value the user set
     // (an empty one keeps llvmpipe's defaults) is left alone.
@@ -132,8 +133,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         eprintln!("timings: {:<10} {total:9.1} ms", "total");
         if set_perf {
             eprintln!(
-                "timings: shaders compiled with {perf_var}={perf_value} \
-                 (llvmpipe: LLVM's optimisation passes skipped; set {perf_var} to choose)"
+                "timings: {perf_var}={perf_value} set (read by llvmpipe only: \
+                 LLVM's optimisation passes skipped; set {perf_var} to choose)"
             );
         }
     }
