@@ -623,21 +623,26 @@ impl Renderer {
             let transforms = scene.transforms(object);
             let viewport = object.viewport_in(width, height);
             let cull_back = crate::mesh::culls_back(object, mesh);
-            // The camera is fixed once prepared: back faces the GPU would
-            // cull are left out of the index buffer, their vertices unshaded.
-            // (A ray-cast sphere's proxy mesh is drawn as it is.)
-            let index_count =
-                if cull_back && object.surface == Surface::Mesh && scene.lighting.cull_on_host {
-                    let front = crate::mesh::front_facing(mesh, &transforms.mvp, viewport);
-                    let n = front.len() as u32;
-                    indices.extend(front);
-                    n
-                } else {
-                    if geometry {
-                        indices.extend_from_slice(&mesh.indices);
-                    }
-                    mesh.indices.len() as u32
-                };
+            // The camera is fixed once prepared: triangles the GPU would draw
+            // nothing of (back faces it culls, and, single-sampled, those that
+            // cover no pixel centre) are left out of the index buffer, their
+            // vertices unshaded. (A ray-cast sphere's proxy mesh is drawn as
+            // it is.)
+            let left_out = crate::mesh::LeftOut {
+                back_faces: cull_back,
+                coverless: samples == 1,
+            };
+            let index_count = if object.surface == Surface::Mesh && scene.lighting.cull_on_host {
+                let kept = crate::mesh::drawn(mesh, &transforms.mvp, viewport, left_out);
+                let n = kept.len() as u32;
+                indices.extend(kept);
+                n
+            } else {
+                if geometry {
+                    indices.extend_from_slice(&mesh.indices);
+                }
+                mesh.indices.len() as u32
+            };
             index_base += index_count;
             if object.cast_shadows && !by_rays[index] && object.surface == Surface::Mesh {
                 let range = (first_index, index_count, base_vertex);

@@ -249,6 +249,62 @@ fn auto_culling_keeps_open_meshes_visible_from_both_sides() {
     assert!(a.rgba == b.rgba, "culling a closed mesh changed the image");
 }
 
+/// Triangles left out on the host because they cover no pixel centre
+/// change nothing: dense meshes far smaller than their triangles (a culled
+/// sphere, an open plane drawn from both sides, a torus cut by the image's
+/// edge and the near plane) give the same colour and depth, to the bit, as
+/// with every triangle sent to the GPU (`cull_on_host` off); and the host
+/// did leave many out.
+#[test]
+fn triangles_that_cover_no_pixel_centre_are_left_out_unseen() {
+    let text = "[output]\nwidth = 48\nheight = 40\n[camera]\neye = [0.0, 0.6, 3.2]\nnear = 1.5\n\
+                [[light]]\ntype = \"point\"\nposition = [2.0, 3.0, 4.0]\n\
+                [[object]]\nmesh = \"sphere\"\nsegments = 256\nmaterial = \"ruby\"\nshading = \"phong\"\n\
+                translate = [-0.9, 0.2, 0.0]\nscale = [0.4, 0.4, 0.4]\n\
+                [[object]]\nmesh = \"plane\"\nsegments = 200\nmaterial = \"jade\"\n\
+                translate = [0.0, -0.5, 0.0]\n\
+                [[object]]\nmesh = \"torus\"\nsegments = 128\nmaterial = \"gold\"\nshading = \"flat\"\n\
+                translate = [1.3, 0.3, 1.4]\nrotate = [70.0, 0.0, 0.0]\n";
+    let scene = common::parse("coverless.toml", text);
+    let meshes = shadelab::mesh::build_all(&scene).unwrap();
+    let mut all_sent = scene.clone();
+    all_sent.lighting.cull_on_host = false;
+    // What the host keeps, as the renderer asks for it.
+    let mut left_out = 0;
+    for (object, mesh) in scene.objects.iter().zip(&meshes) {
+        let t = scene.transforms(object);
+        let kept = shadelab::mesh::drawn(
+            mesh,
+            &t.mvp,
+            object.viewport_in(48, 40),
+            shadelab::mesh::LeftOut {
+                back_faces: false,
+                coverless: true,
+            },
+        );
+        left_out += mesh.triangle_count() - kept.len() / 3;
+    }
+    let total: usize = meshes.iter().map(|m| m.triangle_count()).sum();
+    assert!(left_out > total / 2, "{left_out} of {total} left out");
+    let Some(mut r) = renderer() else { return };
+    let a = r.render_with_depth(&scene, &meshes).unwrap();
+    let b = r.render_with_depth(&all_sent, &meshes).unwrap();
+    assert!(
+        a.rgba == b.rgba,
+        "leaving coverless triangles out changed the colours"
+    );
+    assert!(a.depth.is_some() && a.depth == b.depth, "or the depths");
+    // Every object shows.
+    assert!(
+        a.rgba
+            .chunks_exact(4)
+            .filter(|p| p[..3] != [0, 0, 0])
+            .count()
+            > 48 * 40 / 4
+    );
+    assert!(r.finish().is_empty());
+}
+
 /// An OBJ file of the built-in sphere of `segments`, with its exact normals:
 /// a dense mesh as a user might bring one.
 fn sphere_obj(segments: u32) -> String {

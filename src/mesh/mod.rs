@@ -20,7 +20,7 @@ use std::collections::HashMap;
 use glam::DVec3;
 
 use crate::error::Result;
-pub use facing::front_facing;
+pub use facing::{drawn, LeftOut};
 pub use obj::exported_uv_sphere;
 
 use crate::scene::{Cull, MeshFormat, MeshSource, Normals, Object, Scene, Shading, Surface};

@@ -193,12 +193,12 @@ fn vertex_cache_order_keeps_the_triangles_and_reuses_vertices() {
     assert!(after < 0.8, "ACMR {after}");
 }
 
-/// `front_facing` against geometry: for a sphere in a perspective and an
+/// `drawn` leaving out back faces only (`LeftOut::back_faces`): for a sphere in a perspective and an
 /// orthographic view, a triangle is dropped only where the eye (or the view
 /// direction) is clearly behind its plane, and every triangle facing the
 /// eye is kept.
 #[test]
-fn front_facing_drops_only_back_faces() {
+fn drawn_drops_only_back_faces() {
     for camera in [
         "eye = [1.0, 2.0, 4.0]",
         "eye = [0.0, 0.0, 5.0]\nprojection = \"orthographic\"",
@@ -210,7 +210,11 @@ fn front_facing_drops_only_back_faces() {
         let object = &scene.objects[0];
         let mesh = build(object).unwrap();
         let t = scene.transforms(object);
-        let kept = front_facing(&mesh, &t.mvp, [0, 0, 256, 256]);
+        let back_faces = LeftOut {
+            back_faces: true,
+            coverless: false,
+        };
+        let kept = drawn(&mesh, &t.mvp, [0, 0, 256, 256], back_faces);
         let kept: std::collections::HashSet<&[u32]> = kept.chunks_exact(3).collect();
         let orthographic = camera.contains("orthographic");
         let (mut dropped, mut facing) = (0usize, 0);
@@ -240,6 +244,81 @@ fn front_facing_drops_only_back_faces() {
             "{camera}: dropped {dropped}"
         );
     }
+}
+
+/// `drawn` leaving out coverless triangles: a 256-segment sphere 40 pixels
+/// across loses most of its small ones; no triangle dropped comes near a
+/// pixel centre, by a search independent of the code's (every centre of the
+/// viewport against the triangle's barycentric coordinates, on a grid of
+/// points within 1/16 pixel of it); and a triangle with a corner outside the
+/// clip volume is kept, however small.
+#[test]
+fn drawn_drops_only_triangles_that_cover_no_pixel_centre() {
+    let text = "[camera]\neye = [0.0, 0.0, 5.0]\nprojection = \"orthographic\"\nheight = 6.0\n\
+                [[object]]\nmesh = \"sphere\"\nsegments = 256\n";
+    let scene = Scene::parse(std::path::Path::new("cover.toml"), text).unwrap();
+    let object = &scene.objects[0];
+    let mesh = build(object).unwrap();
+    let t = scene.transforms(object);
+    let size = 120u32;
+    let viewport = [0, 0, size, size];
+    let coverless = LeftOut {
+        back_faces: false,
+        coverless: true,
+    };
+    let kept = drawn(&mesh, &t.mvp, viewport, coverless);
+    let kept: std::collections::HashSet<&[u32]> = kept.chunks_exact(3).collect();
+    let pixels = |p: DVec3| {
+        let c = t.mvp * p.extend(1.0);
+        let s = f64::from(size);
+        glam::DVec2::new((c.x / c.w + 1.0) * 0.5 * s, (c.y / c.w + 1.0) * 0.5 * s)
+    };
+    // Points within 1/16 pixel of a centre, on a 1/128-pixel grid.
+    let offsets: Vec<glam::DVec2> = (-8..=8)
+        .flat_map(|i| (-8..=8).map(move |j| glam::DVec2::new(i as f64, j as f64) / 128.0))
+        .filter(|o| o.length() <= 1.0 / 16.0)
+        .collect();
+    let mut dropped = 0;
+    for tri in mesh.indices.chunks_exact(3) {
+        if kept.contains(tri) {
+            continue;
+        }
+        dropped += 1;
+        let [a, b, c] = [0, 1, 2].map(|k| pixels(mesh.positions[tri[k] as usize]));
+        let area = (b - a).perp_dot(c - a);
+        assert!(area != 0.0, "a degenerate sphere triangle");
+        // Centres farther than a pixel from the triangle's box are farther
+        // than 1/16 pixel from the triangle.
+        let (lo, hi) = (a.min(b).min(c).floor() - 1.0, a.max(b).max(c).ceil() + 1.0);
+        for y in lo.y as i32..=hi.y as i32 {
+            for x in lo.x as i32..=hi.x as i32 {
+                let centre = glam::DVec2::new(f64::from(x) + 0.5, f64::from(y) + 0.5);
+                for o in &offsets {
+                    let p = centre + *o;
+                    let u = (b - p).perp_dot(c - p) / area;
+                    let v = (c - p).perp_dot(a - p) / area;
+                    let w = 1.0 - u - v;
+                    assert!(
+                        u < 0.0 || v < 0.0 || w < 0.0,
+                        "dropped triangle {tri:?} reaches the centre ({x}, {y})"
+                    );
+                }
+            }
+        }
+    }
+    // Tens of thousands of triangles over about 1,260 pixels: many cover none.
+    assert!(
+        dropped > mesh.triangle_count() / 3,
+        "dropped {dropped} of {}",
+        mesh.triangle_count()
+    );
+    // Moved beyond the far plane, every corner is outside the clip volume:
+    // nothing is dropped as coverless, as the clipper decides there.
+    let beyond = glam::DMat4::from_translation(DVec3::Z * 10.0) * t.mvp;
+    assert_eq!(
+        drawn(&mesh, &beyond, viewport, coverless).len(),
+        mesh.indices.len()
+    );
 }
 
 /// Vertex-cache order drops vertices no triangle uses (a simplified level

@@ -93,8 +93,9 @@ pub struct Lighting {
     /// Every draw writes one constant colour, unlit: the cost floor of the
     /// scene's triangles (`bench --floor`). Not a scene key.
     pub floor: bool,
-    /// Back faces of culled meshes are left out of the index buffer at
-    /// prepare (`mesh::front_facing`), not only culled by the GPU. Not a
+    /// Triangles the GPU would draw nothing of (back faces of culled meshes
+    /// and, single-sampled, triangles that cover no pixel centre) are left
+    /// out of the index buffer at prepare (`mesh::drawn`). Not a
     /// scene key: on unless a benchmark turns it off to measure it.
     pub cull_on_host: bool,
     /// The tolerance of `quality = "auto"` (a fraction of full scale).
