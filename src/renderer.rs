@@ -623,25 +623,18 @@ impl Renderer {
             let transforms = scene.transforms(object);
             let viewport = object.viewport_in(width, height);
             let cull_back = crate::mesh::culls_back(object, mesh);
-            // The camera is fixed once prepared: triangles the GPU would draw
-            // nothing of (back faces it culls, and, single-sampled, those that
-            // cover no pixel centre) are left out of the index buffer, their
-            // vertices unshaded. (A ray-cast sphere's proxy mesh is drawn as
-            // it is.)
-            let left_out = crate::mesh::LeftOut {
-                back_faces: cull_back,
-                coverless: samples == 1,
-            };
-            let index_count = if object.surface == Surface::Mesh && scene.lighting.cull_on_host {
-                let kept = crate::mesh::drawn(mesh, &transforms.mvp, viewport, left_out);
-                let n = kept.len() as u32;
-                indices.extend(kept);
-                n
-            } else {
-                if geometry {
-                    indices.extend_from_slice(&mesh.indices);
+            let index_count = match kept_on_host(scene, object, mesh, &transforms.mvp, cull_back) {
+                Some(kept) => {
+                    let n = kept.len() as u32;
+                    indices.extend(kept);
+                    n
                 }
-                mesh.indices.len() as u32
+                None => {
+                    if geometry {
+                        indices.extend_from_slice(&mesh.indices);
+                    }
+                    mesh.indices.len() as u32
+                }
             };
             index_base += index_count;
             if object.cast_shadows && !by_rays[index] && object.surface == Surface::Mesh {
@@ -878,6 +871,28 @@ fn mapped_caster(
         vertex_offset,
         object: index as u32,
         layers: crate::shadows::layers_seeing(plan, centre, radius),
+    })
+}
+
+/// The camera is fixed once prepared, so the triangles the GPU would draw
+/// nothing of (back faces it culls, and, single-sampled, those that cover
+/// no pixel centre) can be left out of the index buffer, their vertices
+/// unshaded: the object's triangles that are kept, or `None` where all are
+/// sent (a ray-cast sphere's proxy mesh, or host culling off).
+fn kept_on_host(
+    scene: &Scene,
+    object: &crate::scene::Object,
+    mesh: &Mesh,
+    mvp: &glam::DMat4,
+    cull_back: bool,
+) -> Option<Vec<u32>> {
+    (object.surface == Surface::Mesh && scene.lighting.cull_on_host).then(|| {
+        let left_out = crate::mesh::LeftOut {
+            back_faces: cull_back,
+            coverless: scene.output.samples == 1,
+        };
+        let viewport = object.viewport_in(scene.output.width, scene.output.height);
+        crate::mesh::drawn(mesh, mvp, viewport, left_out)
     })
 }
 
