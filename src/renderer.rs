@@ -347,7 +347,8 @@ impl Renderer {
     }
 
     /// `prepare` for a scene to be seen from several cameras (`set_view`):
-    /// back faces are culled by the GPU rather than left out on the host,
+    /// back faces are culled by the GPU rather than left out on the host
+    /// (and triangles that cover no pixel centre are sent),
     /// and lights are uniforms rather than pipeline constants, since both
     /// depend on the camera. The image from each camera is the same as a
     /// scene prepared for it alone would give.
@@ -510,6 +511,7 @@ impl Renderer {
             samples,
             background: [bg.x, bg.y, bg.z],
             triangles: meshes.iter().map(Mesh::triangle_count).sum(),
+            triangles_sent: draws.iter().map(|d| d.index_count as usize).sum::<usize>() / 3,
             draws: draws.len(),
             views: false,
             on_device,
@@ -623,19 +625,21 @@ impl Renderer {
             let transforms = scene.transforms(object);
             let viewport = object.viewport_in(width, height);
             let cull_back = crate::mesh::culls_back(object, mesh);
-            let index_count = match kept_on_host(scene, object, mesh, &transforms.mvp, cull_back) {
-                Some(kept) => {
-                    let n = kept.len() as u32;
-                    indices.extend(kept);
-                    n
-                }
-                None => {
-                    if geometry {
-                        indices.extend_from_slice(&mesh.indices);
+            let precision = self.gpu.device().centre_sampled_precision();
+            let index_count =
+                match kept_on_host(scene, object, mesh, &transforms.mvp, cull_back, precision) {
+                    Some(kept) => {
+                        let n = kept.len() as u32;
+                        indices.extend(kept);
+                        n
                     }
-                    mesh.indices.len() as u32
-                }
-            };
+                    None => {
+                        if geometry {
+                            indices.extend_from_slice(&mesh.indices);
+                        }
+                        mesh.indices.len() as u32
+                    }
+                };
             index_base += index_count;
             if object.cast_shadows && !by_rays[index] && object.surface == Surface::Mesh {
                 let range = (first_index, index_count, base_vertex);
@@ -875,8 +879,9 @@ fn mapped_caster(
 }
 
 /// The camera is fixed once prepared, so the triangles the GPU would draw
-/// nothing of (back faces it culls, and, single-sampled, those that cover
-/// no pixel centre) can be left out of the index buffer, their vertices
+/// nothing of (back faces it culls, and, single-sampled on a device that
+/// samples at the pixel's centre with `precision` sub-pixel bits, those that
+/// cover no centre) can be left out of the index buffer, their vertices
 /// unshaded: the object's triangles that are kept, or `None` where all are
 /// sent (a ray-cast sphere's proxy mesh, or host culling off).
 fn kept_on_host(
@@ -885,11 +890,13 @@ fn kept_on_host(
     mesh: &Mesh,
     mvp: &glam::DMat4,
     cull_back: bool,
+    precision: Option<u32>,
 ) -> Option<Vec<u32>> {
     (object.surface == Surface::Mesh && scene.lighting.cull_on_host).then(|| {
+        let single = scene.output.samples == 1 && scene.lighting.coverless_on_host;
         let left_out = crate::mesh::LeftOut {
             back_faces: cull_back,
-            coverless: scene.output.samples == 1,
+            coverless: precision.filter(|_| single),
         };
         let viewport = object.viewport_in(scene.output.width, scene.output.height);
         crate::mesh::drawn(mesh, mvp, viewport, left_out)
@@ -996,6 +1003,9 @@ pub struct Prepared {
     /// The clear colour as stored (0..1), to take out of resolved edges.
     background: [f64; 3],
     pub triangles: usize,
+    /// The triangles in its draws' index ranges: `triangles` less those the
+    /// host left out (`mesh::drawn`).
+    pub triangles_sent: usize,
     pub draws: usize,
     /// Made by `prepare_views`: `set_view` may move its camera.
     views: bool,

@@ -253,8 +253,8 @@ fn auto_culling_keeps_open_meshes_visible_from_both_sides() {
 /// change nothing: dense meshes far smaller than their triangles (a culled
 /// sphere, an open plane drawn from both sides, a torus cut by the image's
 /// edge and the near plane) give the same colour and depth, to the bit, as
-/// with every triangle sent to the GPU (`cull_on_host` off); and the host
-/// did leave many out.
+/// with those triangles sent (`coverless_on_host` off); and the renderer
+/// did leave many out, single-sampled only.
 #[test]
 fn triangles_that_cover_no_pixel_centre_are_left_out_unseen() {
     let text = "[output]\nwidth = 48\nheight = 40\n[camera]\neye = [0.0, 0.6, 3.2]\nnear = 1.5\n\
@@ -268,25 +268,23 @@ fn triangles_that_cover_no_pixel_centre_are_left_out_unseen() {
     let scene = common::parse("coverless.toml", text);
     let meshes = shadelab::mesh::build_all(&scene).unwrap();
     let mut all_sent = scene.clone();
-    all_sent.lighting.cull_on_host = false;
-    // What the host keeps, as the renderer asks for it.
-    let mut left_out = 0;
-    for (object, mesh) in scene.objects.iter().zip(&meshes) {
-        let t = scene.transforms(object);
-        let kept = shadelab::mesh::drawn(
-            mesh,
-            &t.mvp,
-            object.viewport_in(48, 40),
-            shadelab::mesh::LeftOut {
-                back_faces: false,
-                coverless: true,
-            },
-        );
-        left_out += mesh.triangle_count() - kept.len() / 3;
-    }
-    let total: usize = meshes.iter().map(|m| m.triangle_count()).sum();
-    assert!(left_out > total / 2, "{left_out} of {total} left out");
+    all_sent.lighting.coverless_on_host = false;
     let Some(mut r) = renderer() else { return };
+    // What the renderer sent: less than half the triangles, and fewer than
+    // with back faces alone left out.
+    let total: usize = meshes.iter().map(|m| m.triangle_count()).sum();
+    let sent = r.prepare(&scene, &meshes).unwrap().triangles_sent;
+    let back_faces_only = r.prepare(&all_sent, &meshes).unwrap().triangles_sent;
+    assert!(sent < total / 2, "{sent} of {total} sent");
+    assert!(
+        sent < back_faces_only * 3 / 4,
+        "{sent} against {back_faces_only}"
+    );
+    // Multisampled, samples are not at the centre: only back faces go.
+    let mut multisampled = scene.clone();
+    multisampled.output.samples = 4;
+    let ms = r.prepare(&multisampled, &meshes).unwrap().triangles_sent;
+    assert_eq!(ms, back_faces_only);
     let a = r.render_with_depth(&scene, &meshes).unwrap();
     let b = r.render_with_depth(&all_sent, &meshes).unwrap();
     assert!(

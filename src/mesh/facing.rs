@@ -9,7 +9,7 @@
 //! correctness; a triangle is dropped only by a margin no rounding of the
 //! GPU's can overturn.
 
-use glam::{DMat4, DVec2, DVec4};
+use glam::{DMat4, DVec2, DVec3, DVec4};
 
 use crate::mesh::Mesh;
 
@@ -19,18 +19,29 @@ pub struct LeftOut {
     /// Back faces (Vulkan's clockwise in framebuffer coordinates): for an
     /// object whose back faces the GPU culls.
     pub back_faces: bool,
-    /// Triangles that cover no pixel centre: for a single-sampled target,
-    /// whose one sample is the pixel's centre.
-    pub coverless: bool,
+    /// Triangles that cover no pixel centre, given the device's sub-pixel
+    /// precision in bits (`subPixelPrecisionBits`): for a single-sampled
+    /// target whose one sample is at the pixel's centre
+    /// (`standardSampleLocations`).
+    pub coverless: Option<u32>,
 }
 
-/// A centre this close to a triangle (pixels) counts as covered. Snapping
-/// corners to the coarsest sub-pixel grid Vulkan allows (4 bits, 1/16 pixel)
-/// moves each corner at most sqrt(2)/32 = 0.044 pixel, and the snapped
-/// triangle lies within that distance of this one (each of its points is the
-/// same convex combination of moved corners); f32 transforms add about 1e-4
-/// pixel at 16384 pixels.
-const COVER_MARGIN: f64 = 1.0 / 16.0;
+/// How far (pixels) the GPU's f32 transform of a corner may stray from the
+/// host's f64 one for the corner to count: a corner whose bound (below) is
+/// larger keeps its triangles. With the viewport transform's own rounding
+/// (under 0.002 pixel at 16384) it stays under `F32_SLACK`.
+const F32_ERROR: f64 = 1.0 / 128.0;
+const F32_SLACK: f64 = 1.0 / 64.0;
+
+/// A centre this close to a triangle (pixels) counts as covered: however a
+/// GPU with `bits` of sub-pixel precision snaps the corners (to nearest or
+/// by truncation), each moves less than sqrt(2) * 2^-bits, and every point of
+/// the snapped triangle, the same convex combination of moved corners, moves
+/// no more; plus the f32 slack. 0.104 pixel at Vulkan's minimum of 4 bits,
+/// 0.021 at lavapipe's 8.
+fn cover_margin(bits: u32) -> f64 {
+    std::f64::consts::SQRT_2 * 0.5f64.powi(bits.min(16) as i32) + F32_SLACK
+}
 
 /// Candidate centres beyond which a triangle is kept without looking: one
 /// with a box this large covers some centre in all but sliver cases, and
@@ -39,7 +50,8 @@ const MAX_CENTRES: f64 = 16.0;
 
 /// The indices of `mesh`'s triangles that the rasteriser may draw under
 /// `mvp` into the viewport `[x, y, width, height]`, in their order: all but
-/// those `left_out` names.
+/// those `left_out` names. Corners are projected from the f32 values the
+/// GPU is given (positions and matrix), in f64.
 ///
 /// A triangle is a back face when all three corners are in front of the eye
 /// (w > 0) and its signed area in pixels, by the spec's formula, is below
@@ -47,24 +59,35 @@ const MAX_CENTRES: f64 = 16.0;
 /// snapping corners to lavapipe's (or any GPU's) 1/256-pixel grid can change
 /// the area, plus 1e-3 px² for f32 rounding. It is coverless when all three
 /// corners are inside the clip volume (so no clipping is involved and the
-/// triangle lies in its viewport) and every pixel centre near its box is more
-/// than `COVER_MARGIN` from it. Everything else is kept.
+/// triangle lies in its viewport) with f32 error bounds under `F32_ERROR`,
+/// and every pixel centre near its box is more than `cover_margin` from it.
+/// Everything else is kept.
 pub fn drawn(mesh: &Mesh, mvp: &DMat4, viewport: [u32; 4], left_out: LeftOut) -> Vec<u32> {
     let [x, y, w, h] = viewport.map(f64::from);
-    let to_pixels = |p: DVec4| -> Option<Corner> {
-        (p.w > 0.0).then(|| Corner {
-            at: DVec2::new(
-                x + (p.x / p.w + 1.0) * 0.5 * w,
-                y + (p.y / p.w + 1.0) * 0.5 * h,
-            ),
-            unclipped: p.x.abs() <= p.w && p.y.abs() <= p.w && p.z >= 0.0 && p.z <= p.w,
+    let mvp = mvp.as_mat4().as_dmat4();
+    let abs = DMat4::from_cols(
+        mvp.x_axis.abs(),
+        mvp.y_axis.abs(),
+        mvp.z_axis.abs(),
+        mvp.w_axis.abs(),
+    );
+    let to_pixels = |p: DVec3| -> Option<Corner> {
+        let p = p.as_vec3().as_dvec3().extend(1.0);
+        let c = mvp * p;
+        (c.w > 0.0).then(|| {
+            let ndc = DVec2::new(c.x / c.w, c.y / c.w);
+            Corner {
+                at: DVec2::new(x + (ndc.x + 1.0) * 0.5 * w, y + (ndc.y + 1.0) * 0.5 * h),
+                unclipped: c.x.abs() <= c.w
+                    && c.y.abs() <= c.w
+                    && c.z >= 0.0
+                    && c.z <= c.w
+                    && f32_error(abs * p.abs(), ndc, c.w, [w, h]) <= F32_ERROR,
+            }
         })
     };
-    let projected: Vec<Option<Corner>> = mesh
-        .positions
-        .iter()
-        .map(|p| to_pixels(*mvp * p.extend(1.0)))
-        .collect();
+    let projected: Vec<Option<Corner>> = mesh.positions.iter().map(|p| to_pixels(*p)).collect();
+    let margin = left_out.coverless.map(cover_margin);
     let mut kept = Vec::with_capacity(mesh.indices.len());
     for t in mesh.indices.chunks_exact(3) {
         let corners = [0, 1, 2].map(|k| projected[t[k] as usize]);
@@ -72,11 +95,9 @@ pub fn drawn(mesh: &Mesh, mvp: &DMat4, viewport: [u32; 4], left_out: LeftOut) ->
             [Some(a), Some(b), Some(c)] => {
                 let at = [a.at, b.at, c.at];
                 (left_out.back_faces && back_facing(at))
-                    || (left_out.coverless
-                        && a.unclipped
-                        && b.unclipped
-                        && c.unclipped
-                        && covers_no_centre(at))
+                    || margin.is_some_and(|m| {
+                        a.unclipped && b.unclipped && c.unclipped && covers_no_centre(at, m)
+                    })
             }
             _ => false,
         };
@@ -85,6 +106,19 @@ pub fn drawn(mesh: &Mesh, mvp: &DMat4, viewport: [u32; 4], left_out: LeftOut) ->
         }
     }
     kept
+}
+
+/// A bound, in pixels along each axis summed, on how far the GPU's f32
+/// `mvp * p` and divide put a corner from the exact projection of the same
+/// f32 inputs: each clip coordinate, a sum of four products, is off by at
+/// most 4 * 2^-24 times the sum of the products' magnitudes (`magnitudes`),
+/// and the divide adds its own rounding and the error of w.
+fn f32_error(magnitudes: DVec4, ndc: DVec2, clip_w: f64, [w, h]: [f64; 2]) -> f64 {
+    let eps = 0.5f64.powi(24);
+    let axis = |m: f64, n: f64, half: f64| {
+        half * ((4.0 * eps * (m + n.abs() * magnitudes.w)) / clip_w + eps * n.abs())
+    };
+    axis(magnitudes.x, ndc.x, 0.5 * w) + axis(magnitudes.y, ndc.y, 0.5 * h)
 }
 
 /// A corner in framebuffer pixels, and whether it is inside the clip volume.
@@ -102,12 +136,12 @@ fn back_facing([a, b, c]: [DVec2; 3]) -> bool {
 }
 
 /// Whether every pixel centre (k + 0.5) near the triangle's box is more than
-/// `COVER_MARGIN` from the triangle; false for a box with more than
-/// `MAX_CENTRES` centres, which is not searched.
-fn covers_no_centre(corners: [DVec2; 3]) -> bool {
+/// `margin` from the triangle; false for a box with more than `MAX_CENTRES`
+/// centres, which is not searched.
+fn covers_no_centre(corners: [DVec2; 3], margin: f64) -> bool {
     let [a, b, c] = corners;
-    let lo = a.min(b).min(c) - DVec2::splat(COVER_MARGIN);
-    let hi = a.max(b).max(c) + DVec2::splat(COVER_MARGIN);
+    let lo = a.min(b).min(c) - DVec2::splat(margin);
+    let hi = a.max(b).max(c) + DVec2::splat(margin);
     let (x0, x1) = ((lo.x - 0.5).ceil(), (hi.x - 0.5).floor());
     let (y0, y1) = ((lo.y - 0.5).ceil(), (hi.y - 0.5).floor());
     if x1 < x0 || y1 < y0 {
@@ -120,7 +154,7 @@ fn covers_no_centre(corners: [DVec2; 3]) -> bool {
     while py <= y1 {
         let mut px = x0;
         while px <= x1 {
-            if near(corners, DVec2::new(px + 0.5, py + 0.5)) {
+            if near(corners, DVec2::new(px + 0.5, py + 0.5), margin) {
                 return false;
             }
             px += 1.0;
@@ -130,18 +164,17 @@ fn covers_no_centre(corners: [DVec2; 3]) -> bool {
     true
 }
 
-/// Whether `p` is in the (closed, solid) triangle or within `COVER_MARGIN`
-/// of it. Outside, the nearest point of a triangle lies on an edge whose
+/// Whether `p` is in the (closed, solid) triangle or within `margin` of it. Outside, the nearest point of a triangle lies on an edge whose
 /// line has `p` on its outer side (a vertex nearest is on two edges, and `p`
 /// is outside at least one of them), so only those edges are measured; a
 /// degenerate triangle is its segments, all measured.
-fn near([a, b, c]: [DVec2; 3], p: DVec2) -> bool {
+fn near([a, b, c]: [DVec2; 3], p: DVec2, margin: f64) -> bool {
     let orientation = (b - a).perp_dot(c - a);
     let mut outside = false;
     for (u, v) in [(a, b), (b, c), (c, a)] {
         if orientation == 0.0 || (v - u).perp_dot(p - u) * orientation < 0.0 {
             outside = true;
-            if to_segment_squared(u, v, p) <= COVER_MARGIN * COVER_MARGIN {
+            if to_segment_squared(u, v, p) <= margin * margin {
                 return true;
             }
         }
@@ -159,4 +192,74 @@ fn to_segment_squared(u: DVec2, v: DVec2, p: DVec2) -> f64 {
         0.0
     };
     p.distance_squared(u + t * d)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A sliver along the diagonal through the centre (0.5, 0.5), moved
+    /// `d` pixels off it (either side) and 0.05 pixel thick away from it:
+    /// its box holds the centre, its nearest point to it is |d| away.
+    fn sliver(d: f64) -> [DVec2; 3] {
+        let n = DVec2::new(1.0, -1.0).normalize();
+        let away = d + 0.05 * if d < 0.0 { -1.0 } else { 1.0 };
+        [
+            DVec2::ZERO + d * n,
+            DVec2::ONE + d * n,
+            DVec2::ONE + away * n,
+        ]
+    }
+
+    #[test]
+    fn a_triangle_counts_as_covering_a_centre_within_the_margin() {
+        for bits in [4, 8] {
+            let m = cover_margin(bits);
+            assert!(!covers_no_centre(sliver(0.0), m), "through the centre");
+            assert!(
+                !covers_no_centre(sliver(0.9 * m), m),
+                "{bits} bits: 0.9 margin"
+            );
+            assert!(
+                covers_no_centre(sliver(1.1 * m), m),
+                "{bits} bits: 1.1 margin"
+            );
+            // On the other side of the centre, wound the other way.
+            let [a, b, c] = sliver(-1.1 * m);
+            assert!(covers_no_centre([a, c, b], m), "{bits} bits: -1.1 margin");
+            // Degenerate: a segment through the centre, and one beside it.
+            let [a, b, _] = sliver(0.0);
+            assert!(!covers_no_centre([a, b, b], m));
+            let [a, b, _] = sliver(1.5 * m);
+            assert!(covers_no_centre([a, b, a], m));
+        }
+        // The margin covers what snapping can move a corner, at any
+        // precision Vulkan allows, and more.
+        assert!(cover_margin(4) > std::f64::consts::SQRT_2 / 16.0 + F32_SLACK - 1e-12);
+        assert!((cover_margin(8) - (std::f64::consts::SQRT_2 / 256.0 + F32_SLACK)).abs() < 1e-12);
+    }
+
+    /// A large triangle's box is not searched (kept), and a tiny one with
+    /// no centre in its box is dropped without a search.
+    #[test]
+    fn boxes_too_large_are_kept_and_empty_ones_dropped() {
+        let m = cover_margin(8);
+        // Along x - y = 0.5, halfway between centres: it covers none, but
+        // its box holds hundreds.
+        let far = [
+            DVec2::new(0.5, 0.0),
+            DVec2::new(30.5, 30.0),
+            DVec2::new(30.51, 30.0),
+        ];
+        assert!(
+            !covers_no_centre(far, m),
+            "a 30-pixel sliver is kept unsearched"
+        );
+        let tiny = [
+            DVec2::new(0.6, 0.6),
+            DVec2::new(0.9, 0.6),
+            DVec2::new(0.9, 0.9),
+        ];
+        assert!(covers_no_centre(tiny, m));
+    }
 }

@@ -212,7 +212,7 @@ fn drawn_drops_only_back_faces() {
         let t = scene.transforms(object);
         let back_faces = LeftOut {
             back_faces: true,
-            coverless: false,
+            coverless: None,
         };
         let kept = drawn(&mesh, &t.mvp, [0, 0, 256, 256], back_faces);
         let kept: std::collections::HashSet<&[u32]> = kept.chunks_exact(3).collect();
@@ -246,79 +246,91 @@ fn drawn_drops_only_back_faces() {
     }
 }
 
-/// `drawn` leaving out coverless triangles: a 256-segment sphere 40 pixels
-/// across loses most of its small ones; no triangle dropped comes near a
-/// pixel centre, by a search independent of the code's (every centre of the
-/// viewport against the triangle's barycentric coordinates, on a grid of
-/// points within 1/16 pixel of it); and a triangle with a corner outside the
-/// clip volume is kept, however small.
+/// `drawn` leaving out coverless triangles: a 256-segment sphere about 40
+/// pixels across, in perspective, into an offset, non-square viewport, loses
+/// many of its triangles; no triangle dropped comes near a pixel centre, by a
+/// search independent of the code's: every centre near the triangle against
+/// its barycentric coordinates, on a grid of points within the distance
+/// snapping to the device's sub-pixel grid can move a corner (sqrt(2) *
+/// 2^-bits), for Vulkan's coarsest 4 bits and lavapipe's 8; and a triangle
+/// with a corner outside the clip volume is kept, however small.
 #[test]
 fn drawn_drops_only_triangles_that_cover_no_pixel_centre() {
-    let text = "[camera]\neye = [0.0, 0.0, 5.0]\nprojection = \"orthographic\"\nheight = 6.0\n\
-                [[object]]\nmesh = \"sphere\"\nsegments = 256\n";
+    let text = "[camera]\neye = [0.0, 0.0, 5.0]\nfov_y = 30.0\n\
+                [[object]]\nmesh = \"sphere\"\nsegments = 256\ntranslate = [0.2, -0.1, 0.0]\n";
     let scene = Scene::parse(std::path::Path::new("cover.toml"), text).unwrap();
     let object = &scene.objects[0];
     let mesh = build(object).unwrap();
     let t = scene.transforms(object);
-    let size = 120u32;
-    let viewport = [0, 0, size, size];
-    let coverless = LeftOut {
-        back_faces: false,
-        coverless: true,
+    let viewport = [7, 3, 96, 80];
+    let pixels = |m: &glam::DMat4, p: DVec3| {
+        let c = *m * p.extend(1.0);
+        let [x, y, w, h] = viewport.map(f64::from);
+        glam::DVec2::new(
+            x + (c.x / c.w + 1.0) * 0.5 * w,
+            y + (c.y / c.w + 1.0) * 0.5 * h,
+        )
     };
-    let kept = drawn(&mesh, &t.mvp, viewport, coverless);
-    let kept: std::collections::HashSet<&[u32]> = kept.chunks_exact(3).collect();
-    let pixels = |p: DVec3| {
-        let c = t.mvp * p.extend(1.0);
-        let s = f64::from(size);
-        glam::DVec2::new((c.x / c.w + 1.0) * 0.5 * s, (c.y / c.w + 1.0) * 0.5 * s)
-    };
-    // Points within 1/16 pixel of a centre, on a 1/128-pixel grid.
-    let offsets: Vec<glam::DVec2> = (-8..=8)
-        .flat_map(|i| (-8..=8).map(move |j| glam::DVec2::new(i as f64, j as f64) / 128.0))
-        .filter(|o| o.length() <= 1.0 / 16.0)
-        .collect();
-    let mut dropped = 0;
-    for tri in mesh.indices.chunks_exact(3) {
-        if kept.contains(tri) {
-            continue;
-        }
-        dropped += 1;
-        let [a, b, c] = [0, 1, 2].map(|k| pixels(mesh.positions[tri[k] as usize]));
-        let area = (b - a).perp_dot(c - a);
-        assert!(area != 0.0, "a degenerate sphere triangle");
-        // Centres farther than a pixel from the triangle's box are farther
-        // than 1/16 pixel from the triangle.
-        let (lo, hi) = (a.min(b).min(c).floor() - 1.0, a.max(b).max(c).ceil() + 1.0);
-        for y in lo.y as i32..=hi.y as i32 {
-            for x in lo.x as i32..=hi.x as i32 {
-                let centre = glam::DVec2::new(f64::from(x) + 0.5, f64::from(y) + 0.5);
-                for o in &offsets {
-                    let p = centre + *o;
-                    let u = (b - p).perp_dot(c - p) / area;
-                    let v = (c - p).perp_dot(a - p) / area;
-                    let w = 1.0 - u - v;
-                    assert!(
-                        u < 0.0 || v < 0.0 || w < 0.0,
-                        "dropped triangle {tri:?} reaches the centre ({x}, {y})"
-                    );
+    for bits in [4, 8] {
+        let coverless = LeftOut {
+            back_faces: false,
+            coverless: Some(bits),
+        };
+        let kept = drawn(&mesh, &t.mvp, viewport, coverless);
+        let kept: std::collections::HashSet<&[u32]> = kept.chunks_exact(3).collect();
+        let reach = std::f64::consts::SQRT_2 * 0.5f64.powi(bits as i32);
+        let offsets: Vec<glam::DVec2> = (-8..=8)
+            .flat_map(|i| (-8..=8).map(move |j| glam::DVec2::new(f64::from(i), f64::from(j))))
+            .map(|o| o * reach / 8.0)
+            .filter(|o| o.length() <= reach)
+            .collect();
+        let mut dropped = 0;
+        for tri in mesh.indices.chunks_exact(3) {
+            if kept.contains(tri) {
+                continue;
+            }
+            dropped += 1;
+            let [a, b, c] = [0, 1, 2].map(|k| pixels(&t.mvp, mesh.positions[tri[k] as usize]));
+            let area = (b - a).perp_dot(c - a);
+            assert!(area != 0.0, "a degenerate sphere triangle");
+            // Centres farther than a pixel from the triangle's box are
+            // farther than `reach` from the triangle.
+            let (lo, hi) = (a.min(b).min(c).floor() - 1.0, a.max(b).max(c).ceil() + 1.0);
+            for y in lo.y as i32..=hi.y as i32 {
+                for x in lo.x as i32..=hi.x as i32 {
+                    let centre = glam::DVec2::new(f64::from(x) + 0.5, f64::from(y) + 0.5);
+                    for o in &offsets {
+                        let p = centre + *o;
+                        let u = (b - p).perp_dot(c - p) / area;
+                        let v = (c - p).perp_dot(a - p) / area;
+                        let w = 1.0 - u - v;
+                        assert!(
+                            u < 0.0 || v < 0.0 || w < 0.0,
+                            "{bits} bits: dropped triangle {tri:?} reaches the centre ({x}, {y})"
+                        );
+                    }
                 }
             }
         }
+        // Tens of thousands of triangles over about 1,300 pixels.
+        assert!(
+            dropped > mesh.triangle_count() / 4,
+            "{bits} bits: dropped {dropped} of {}",
+            mesh.triangle_count()
+        );
+        // Moved beyond the far plane, or beyond the viewport's right edge,
+        // every corner is outside the clip volume: nothing is dropped as
+        // coverless, as the clipper decides there.
+        for shift in [DVec3::Z * 10.0, DVec3::X * 10.0] {
+            // Clip space c + shift * c.w: ndc moved by `shift`.
+            let moved = glam::DMat4::from_translation(shift) * t.mvp;
+            assert_eq!(
+                drawn(&mesh, &moved, viewport, coverless).len(),
+                mesh.indices.len(),
+                "{bits} bits, clip space moved by {shift}"
+            );
+        }
     }
-    // Tens of thousands of triangles over about 1,260 pixels: many cover none.
-    assert!(
-        dropped > mesh.triangle_count() / 3,
-        "dropped {dropped} of {}",
-        mesh.triangle_count()
-    );
-    // Moved beyond the far plane, every corner is outside the clip volume:
-    // nothing is dropped as coverless, as the clipper decides there.
-    let beyond = glam::DMat4::from_translation(DVec3::Z * 10.0) * t.mvp;
-    assert_eq!(
-        drawn(&mesh, &beyond, viewport, coverless).len(),
-        mesh.indices.len()
-    );
 }
 
 /// Vertex-cache order drops vertices no triangle uses (a simplified level

@@ -94,10 +94,15 @@ pub struct Lighting {
     /// scene's triangles (`bench --floor`). Not a scene key.
     pub floor: bool,
     /// Triangles the GPU would draw nothing of (back faces of culled meshes
-    /// and, single-sampled, triangles that cover no pixel centre) are left
-    /// out of the index buffer at prepare (`mesh::drawn`). Not a
-    /// scene key: on unless a benchmark turns it off to measure it.
+    /// and, with `coverless_on_host`, triangles that cover no pixel centre)
+    /// are left out of the index buffer at prepare (`mesh::drawn`). Not a
+    /// scene key: on unless the camera may move, shadow maps are drawn, or a
+    /// benchmark turns it off to measure it.
     pub cull_on_host: bool,
+    /// With `cull_on_host`, single-sampled: triangles that cover no pixel
+    /// centre are left out too. Not a scene key: on unless a benchmark turns
+    /// it off to measure it.
+    pub coverless_on_host: bool,
     /// The tolerance of `quality = "auto"` (a fraction of full scale).
     pub tolerance: f64,
     /// Texels a side of each shadow map (a cube face's, for a point light).
@@ -659,6 +664,7 @@ impl Resolver<'_> {
             constant_lights: true,
             floor: false,
             cull_on_host: true,
+            coverless_on_host: true,
             tolerance: {
                 let t = raw.lighting.tolerance.get_ref().0;
                 check_tolerance(t).map_err(|e| {

@@ -22,8 +22,9 @@ use crate::scene::{Cull, Scene, Shading};
 
 /// The effects sweep's variants: the scene as written, each measure undone
 /// in turn, and the floor (every draw one constant colour, unlit).
-pub const VARIANTS: [&str; 6] = [
+pub const VARIANTS: [&str; 7] = [
     "as written",
+    "coverless triangles sent",
     "culled by the GPU only",
     "no culling",
     "order as built",
@@ -231,6 +232,9 @@ fn undone(written: &Scene, variant: &str) -> (Scene, Order) {
     let mut scene = written.clone();
     let mut order = Order::VertexCache;
     match variant {
+        // Triangles that cover no pixel centre sent to the GPU; then every
+        // triangle sent, back faces culled by the GPU.
+        "coverless triangles sent" => scene.lighting.coverless_on_host = false,
         "culled by the GPU only" => scene.lighting.cull_on_host = false,
         "no culling" => {
             for o in &mut scene.objects {

@@ -282,6 +282,14 @@ impl Device {
             .min(self.limits.max_framebuffer_height)
     }
 
+    /// The sub-pixel precision corners are snapped to, in bits, where a
+    /// single-sampled pixel's sample is at its centre (the standard sample
+    /// locations); `None` where it may not be.
+    pub fn centre_sampled_precision(&self) -> Option<u32> {
+        (self.limits.standard_sample_locations == vk::TRUE)
+            .then_some(self.limits.sub_pixel_precision_bits)
+    }
+
     /// Nanoseconds per timestamp tick.
     pub fn timestamp_period(&self) -> f64 {
         f64::from(self.limits.timestamp_period)

@@ -111,8 +111,9 @@ fn main() {
     let device = renderer.device_info().name.clone();
     println!("{device}, {frames} frames each, interleaved (median ms)");
     println!(
-        "now: cull auto, back faces left out on the host, vertex-cache order, the light as constants; \
-         GPU-culled: the same, back faces culled by the GPU only; \
+        "now: cull auto, back faces and coverless triangles left out on the host, vertex-cache order, \
+         the light as constants; \
+         GPU-culled: the same, every triangle sent and back faces culled by the GPU only; \
          before: no culling, order as built, the light read from the uniform buffer"
     );
     println!(
