@@ -1003,8 +1003,9 @@ pub struct Prepared {
     /// The clear colour as stored (0..1), to take out of resolved edges.
     background: [f64; 3],
     pub triangles: usize,
-    /// The triangles in its draws' index ranges: `triangles` less those the
-    /// host left out (`mesh::drawn`).
+    /// The triangles in its draws' index ranges: those of the objects drawn
+    /// (`triangles` counts every mesh), less those the host left out
+    /// (`mesh::drawn`).
     pub triangles_sent: usize,
     pub draws: usize,
     /// Made by `prepare_views`: `set_view` may move its camera.

@@ -27,9 +27,9 @@ pub struct LeftOut {
 }
 
 /// How far (pixels) the GPU's f32 transform of a corner may stray from the
-/// host's f64 one for the corner to count: a corner whose bound (below) is
-/// larger keeps its triangles. With the viewport transform's own rounding
-/// (under 0.002 pixel at 16384) it stays under `F32_SLACK`.
+/// host's f64 one for the corner to count: a corner whose bound
+/// (`f32_error`, the viewport transform's rounding included) is larger keeps
+/// its triangles. `F32_SLACK`, in the margin, is twice that.
 const F32_ERROR: f64 = 1.0 / 128.0;
 const F32_SLACK: f64 = 1.0 / 64.0;
 
@@ -76,13 +76,14 @@ pub fn drawn(mesh: &Mesh, mvp: &DMat4, viewport: [u32; 4], left_out: LeftOut) ->
         let c = mvp * p;
         (c.w > 0.0).then(|| {
             let ndc = DVec2::new(c.x / c.w, c.y / c.w);
+            let at = DVec2::new(x + (ndc.x + 1.0) * 0.5 * w, y + (ndc.y + 1.0) * 0.5 * h);
             Corner {
-                at: DVec2::new(x + (ndc.x + 1.0) * 0.5 * w, y + (ndc.y + 1.0) * 0.5 * h),
+                at,
                 unclipped: c.x.abs() <= c.w
                     && c.y.abs() <= c.w
                     && c.z >= 0.0
                     && c.z <= c.w
-                    && f32_error(abs * p.abs(), ndc, c.w, [w, h]) <= F32_ERROR,
+                    && f32_error(abs * p.abs(), ndc, c.w, at, [w, h]) <= F32_ERROR,
             }
         })
     };
@@ -109,19 +110,24 @@ pub fn drawn(mesh: &Mesh, mvp: &DMat4, viewport: [u32; 4], left_out: LeftOut) ->
 }
 
 /// A bound, in pixels along each axis summed, on how far the GPU's f32
-/// `mvp * p` and divide put a corner from the exact projection of the same
-/// f32 inputs: each clip coordinate, a sum of four products, is off by at
-/// most 4 * 2^-24 times the sum of the products' magnitudes (`magnitudes`),
-/// and the divide adds its own rounding and the error of w.
-fn f32_error(magnitudes: DVec4, ndc: DVec2, clip_w: f64, [w, h]: [f64; 2]) -> f64 {
-    let eps = 0.5f64.powi(24);
-    let axis = |m: f64, n: f64, half: f64| {
-        half * ((4.0 * eps * (m + n.abs() * magnitudes.w)) / clip_w + eps * n.abs())
+/// `mvp * p`, divide and viewport transform put a corner (at pixel `at`)
+/// from the exact projection of the same f32 inputs. Vulkan lets each f32
+/// operation round either way unless a shader asks for round-to-nearest, so
+/// the unit is 2^-23: each clip coordinate, a sum of four products, is off
+/// by at most 4 units times the sum of the products' magnitudes
+/// (`magnitudes`); the divide adds a unit and carries w's error; the
+/// viewport's scale and offset add two units of the pixel coordinate.
+fn f32_error(magnitudes: DVec4, ndc: DVec2, clip_w: f64, at: DVec2, [w, h]: [f64; 2]) -> f64 {
+    let unit = 0.5f64.powi(23);
+    let axis = |m: f64, n: f64, half: f64, pixel: f64| {
+        half * ((4.0 * unit * (m + n.abs() * magnitudes.w)) / clip_w + unit * n.abs())
+            + 2.0 * unit * pixel.abs()
     };
-    axis(magnitudes.x, ndc.x, 0.5 * w) + axis(magnitudes.y, ndc.y, 0.5 * h)
+    axis(magnitudes.x, ndc.x, 0.5 * w, at.x) + axis(magnitudes.y, ndc.y, 0.5 * h, at.y)
 }
 
-/// A corner in framebuffer pixels, and whether it is inside the clip volume.
+/// A corner in framebuffer pixels, and whether it may decide a drop: inside
+/// the clip volume, with its f32 error bound under `F32_ERROR`.
 #[derive(Clone, Copy)]
 struct Corner {
     at: DVec2,
@@ -164,9 +170,10 @@ fn covers_no_centre(corners: [DVec2; 3], margin: f64) -> bool {
     true
 }
 
-/// Whether `p` is in the (closed, solid) triangle or within `margin` of it. Outside, the nearest point of a triangle lies on an edge whose
-/// line has `p` on its outer side (a vertex nearest is on two edges, and `p`
-/// is outside at least one of them), so only those edges are measured; a
+/// Whether `p` is in the (closed, solid) triangle or within `margin` of it.
+/// Outside, the nearest point of a triangle lies on an edge whose line has
+/// `p` on its outer side (a vertex nearest is on two edges, and `p` is
+/// outside at least one of them), so only those edges are measured; a
 /// degenerate triangle is its segments, all measured.
 fn near([a, b, c]: [DVec2; 3], p: DVec2, margin: f64) -> bool {
     let orientation = (b - a).perp_dot(c - a);
@@ -237,6 +244,36 @@ mod tests {
         // precision Vulkan allows, and more.
         assert!(cover_margin(4) > std::f64::consts::SQRT_2 / 16.0 + F32_SLACK - 1e-12);
         assert!((cover_margin(8) - (std::f64::consts::SQRT_2 / 256.0 + F32_SLACK)).abs() < 1e-12);
+    }
+
+    /// Corners whose f32 error bound is too large decide nothing: a dense
+    /// sphere a million units from the origin, brought back by the matrix,
+    /// projects to the same pixels, but keeps every triangle.
+    #[test]
+    fn corners_far_from_the_origin_keep_their_triangles() {
+        let sphere = crate::mesh::primitives::sphere(128);
+        let mesh = |offset: DVec3| Mesh {
+            positions: sphere.positions.iter().map(|p| *p + offset).collect(),
+            normals: sphere.positions.clone(),
+            indices: sphere.indices.clone(),
+            ..Mesh::default()
+        };
+        let mvp = DMat4::orthographic_rh(-4.0, 4.0, -4.0, 4.0, -4.0, 4.0);
+        let coverless = LeftOut {
+            back_faces: false,
+            coverless: Some(8),
+        };
+        let viewport = [0, 0, 96, 96];
+        let near = drawn(&mesh(DVec3::ZERO), &mvp, viewport, coverless);
+        assert!(
+            near.len() < sphere.indices.len() / 2,
+            "{} kept",
+            near.len() / 3
+        );
+        let offset = DVec3::new(1e6, 0.0, 0.0);
+        let back = mvp * DMat4::from_translation(-offset);
+        let far = drawn(&mesh(offset), &back, viewport, coverless);
+        assert_eq!(far.len(), sphere.indices.len());
     }
 
     /// A large triangle's box is not searched (kept), and a tiny one with

@@ -236,6 +236,8 @@ fn undone(written: &Scene, variant: &str) -> (Scene, Order) {
         // triangle sent, back faces culled by the GPU.
         "coverless triangles sent" => scene.lighting.coverless_on_host = false,
         "culled by the GPU only" => scene.lighting.cull_on_host = false,
+        // No back faces culled (triangles that cover no centre are still
+        // left out).
         "no culling" => {
             for o in &mut scene.objects {
                 o.cull = Cull::None;
