@@ -44,6 +44,9 @@ pub struct Bench {
     pub wall_ms: Stats,
     pub frames: usize,
     pub triangles: usize,
+    /// The triangles drawn: `triangles` less those the host left out
+    /// (back faces and triangles that cover no pixel centre, `mesh::drawn`).
+    pub triangles_sent: usize,
     /// Pixels in the image.
     pub pixels: u64,
     /// Upload and pipeline creation, once.
@@ -119,6 +122,7 @@ pub fn interleaved_reporting(
             wall_ms: Stats::of(&wall[k]),
             frames,
             triangles: p.triangles,
+            triangles_sent: p.triangles_sent,
             pixels: u64::from(p.width) * u64::from(p.height),
             prepare_ms: prepare_ms[k],
             views_gpu_ms: p.views_gpu_ms,

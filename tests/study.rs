@@ -51,6 +51,10 @@ fn bench_prints_the_documented_json() {
         3 * (2 * 16 * 7),
         "three 16-segment spheres (flat's own vertices, same triangles)"
     );
+    // Culled spheres under a fixed camera: the host leaves their back faces
+    // (and any triangle that covers no pixel centre) out.
+    let sent = v["triangles_sent"].as_u64().unwrap();
+    assert!(sent > 0 && sent < 3 * (2 * 16 * 7), "{sent} sent");
     let both = shadelab(&[
         "bench",
         "scenes/ambient-only.toml",
@@ -224,6 +228,11 @@ fn bench_floor_times_the_scene_against_its_constant_color_frame() {
     assert_eq!(
         v["scene_frame"]["triangles"],
         v["constant_color"]["triangles"]
+    );
+    // The floor draws the very triangles the scene does.
+    assert_eq!(
+        v["scene_frame"]["triangles_sent"],
+        v["constant_color"]["triangles_sent"]
     );
     assert_eq!(v["empty"]["triangles"], 0);
     for key in ["over_constant_color_gpu", "over_constant_color_wall"] {

@@ -119,9 +119,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         return Ok(());
     }
     outln!(
-        "{path}: {} frames on {device}, {} triangles, {} pixels",
+        "{path}: {} frames on {device}, {} triangles ({} sent), {} pixels",
         b.frames,
         b.triangles,
+        b.triangles_sent,
         b.pixels
     )?;
     outln!(
