@@ -615,6 +615,7 @@ impl Renderer {
         let shadowed = shadows.any();
         let spec_ray_values = crate::shadows::spec_values(&shadows, &scene.camera.view());
         let codes = crate::optics::codes(scene);
+        let precision = self.gpu.device().centre_sampled_precision();
         for (index, (object, mesh)) in scene.objects.iter().zip(meshes).enumerate() {
             // Counted, not measured: without `geometry` nothing is laid out.
             let (first_index, base_vertex) = (index_base, vertex_base);
@@ -625,21 +626,14 @@ impl Renderer {
             let transforms = scene.transforms(object);
             let viewport = object.viewport_in(width, height);
             let cull_back = crate::mesh::culls_back(object, mesh);
-            let precision = self.gpu.device().centre_sampled_precision();
-            let index_count =
-                match kept_on_host(scene, object, mesh, &transforms.mvp, cull_back, precision) {
-                    Some(kept) => {
-                        let n = kept.len() as u32;
-                        indices.extend(kept);
-                        n
-                    }
-                    None => {
-                        if geometry {
-                            indices.extend_from_slice(&mesh.indices);
-                        }
-                        mesh.indices.len() as u32
-                    }
-                };
+            let mvp = &transforms.mvp;
+            let kept = kept_on_host(scene, object, mesh, mvp, viewport, cull_back, precision);
+            let index_count = kept.as_ref().map_or(mesh.indices.len(), Vec::len) as u32;
+            match kept {
+                Some(kept) => indices.extend(kept),
+                None if geometry => indices.extend_from_slice(&mesh.indices),
+                None => {}
+            }
             index_base += index_count;
             if object.cast_shadows && !by_rays[index] && object.surface == Surface::Mesh {
                 let range = (first_index, index_count, base_vertex);
@@ -882,13 +876,15 @@ fn mapped_caster(
 /// nothing of (back faces it culls, and, single-sampled on a device that
 /// samples at the pixel's centre with `precision` sub-pixel bits, those that
 /// cover no centre) can be left out of the index buffer, their vertices
-/// unshaded: the object's triangles that are kept, or `None` where all are
+/// unshaded: the object's triangles that are kept (under `mvp` into its
+/// `viewport`), or `None` where all are
 /// sent (a ray-cast sphere's proxy mesh, or host culling off).
 fn kept_on_host(
     scene: &Scene,
     object: &crate::scene::Object,
     mesh: &Mesh,
     mvp: &glam::DMat4,
+    viewport: [u32; 4],
     cull_back: bool,
     precision: Option<u32>,
 ) -> Option<Vec<u32>> {
@@ -898,7 +894,6 @@ fn kept_on_host(
             back_faces: cull_back,
             coverless: precision.filter(|_| single),
         };
-        let viewport = object.viewport_in(scene.output.width, scene.output.height);
         crate::mesh::drawn(mesh, mvp, viewport, left_out)
     })
 }

@@ -41,10 +41,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // compile is most of the run. `nopt` skips LLVM's optimisation passes:
     // measured, the cold draw phase 0.51-0.64x of what it was without, the
     // warm run unchanged, the images the same to the byte (README,
-    // Validation). Mesa keys its shader
-    // cache on this variable, so the unoptimised code is never reused by
-    // other runs. Other drivers do not read it; a value the user set
-    // (an empty one keeps llvmpipe's defaults) is left alone.
+    // Validation). Mesa keys its shader cache on this variable, so the
+    // unoptimised code is never reused by other runs. Other drivers do not
+    // read it; a value the user set (an empty one keeps llvmpipe's
+    // defaults) is left alone.
     let (perf_var, perf_value) = LLVMPIPE_PERF;
     let set_perf = std::env::var_os(perf_var).is_none();
     if set_perf {

@@ -65,12 +65,8 @@ const MAX_CENTRES: f64 = 16.0;
 pub fn drawn(mesh: &Mesh, mvp: &DMat4, viewport: [u32; 4], left_out: LeftOut) -> Vec<u32> {
     let [x, y, w, h] = viewport.map(f64::from);
     let mvp = mvp.as_mat4().as_dmat4();
-    let abs = DMat4::from_cols(
-        mvp.x_axis.abs(),
-        mvp.y_axis.abs(),
-        mvp.z_axis.abs(),
-        mvp.w_axis.abs(),
-    );
+    let abs = mvp.abs();
+    let margin = left_out.coverless.map(cover_margin);
     let to_pixels = |p: DVec3| -> Option<Corner> {
         let p = p.as_vec3().as_dvec3().extend(1.0);
         let c = mvp * p;
@@ -79,7 +75,8 @@ pub fn drawn(mesh: &Mesh, mvp: &DMat4, viewport: [u32; 4], left_out: LeftOut) ->
             let at = DVec2::new(x + (ndc.x + 1.0) * 0.5 * w, y + (ndc.y + 1.0) * 0.5 * h);
             Corner {
                 at,
-                unclipped: c.x.abs() <= c.w
+                unclipped: margin.is_some()
+                    && c.x.abs() <= c.w
                     && c.y.abs() <= c.w
                     && c.z >= 0.0
                     && c.z <= c.w
@@ -88,7 +85,6 @@ pub fn drawn(mesh: &Mesh, mvp: &DMat4, viewport: [u32; 4], left_out: LeftOut) ->
         })
     };
     let projected: Vec<Option<Corner>> = mesh.positions.iter().map(|p| to_pixels(*p)).collect();
-    let margin = left_out.coverless.map(cover_margin);
     let mut kept = Vec::with_capacity(mesh.indices.len());
     for t in mesh.indices.chunks_exact(3) {
         let corners = [0, 1, 2].map(|k| projected[t[k] as usize]);
@@ -126,8 +122,9 @@ fn f32_error(magnitudes: DVec4, ndc: DVec2, clip_w: f64, at: DVec2, [w, h]: [f64
     axis(magnitudes.x, ndc.x, 0.5 * w, at.x) + axis(magnitudes.y, ndc.y, 0.5 * h, at.y)
 }
 
-/// A corner in framebuffer pixels, and whether it may decide a drop: inside
-/// the clip volume, with its f32 error bound under `F32_ERROR`.
+/// A corner in framebuffer pixels, and whether it may decide a coverless
+/// drop: inside the clip volume, with its f32 error bound under `F32_ERROR`
+/// (not worked out where coverless triangles are kept).
 #[derive(Clone, Copy)]
 struct Corner {
     at: DVec2,
