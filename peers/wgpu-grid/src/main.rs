@@ -25,7 +25,8 @@ struct Frame {
     mesh: String,
     width: u32,
     height: u32,
-    /// "gouraud" or "phong".
+    /// "gouraud", "phong", or "floor" (the same triangles, one constant
+    /// colour: the cost floor, as `shadelab bench --floor` draws it).
     shading: String,
     /// The orthographic view's height in world units; the camera looks down
     /// -z from `eye`.
@@ -128,6 +129,10 @@ fn transform(i: In) -> Out {
 @fragment fn fs_phong(o: Out) -> @location(0) vec4f {
     return vec4f(lit(o.eye_position, o.normal, o.ambient, o.diffuse, o.specular), 1.0);
 }
+
+// The floor: the same triangles transformed, one constant colour, unlit.
+@vertex fn vs_floor(i: In) -> @builtin(position) vec4f { return transform(i).clip; }
+@fragment fn fs_floor() -> @location(0) vec4f { return vec4f(1.0); }
 "#;
 
 fn read_obj(path: &str) -> (Vec<Vertex>, Vec<u32>) {
@@ -268,7 +273,8 @@ fn main() {
     let (vs, fs) = match frame.shading.as_str() {
         "gouraud" => ("vs_gouraud", "fs_gouraud"),
         "phong" => ("vs_phong", "fs_phong"),
-        other => panic!("shading {other}: gouraud or phong"),
+        "floor" => ("vs_floor", "fs_floor"),
+        other => panic!("shading {other}: gouraud, phong or floor"),
     };
     let color_format = wgpu::TextureFormat::Rgba8Unorm;
     let depth_format = wgpu::TextureFormat::Depth32Float;
