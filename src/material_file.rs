@@ -23,7 +23,7 @@ pub fn load(path: &Path) -> Result<Vec<(String, Material)>> {
         .as_deref()
     {
         Some("toml") => parse_toml(path, &text),
-        Some("mtl") => Ok(load_mtl(path)?.0),
+        Some("mtl") => Ok(load_mtl(path, AboveOne::Refuse)?.materials),
         _ => Err(Error::Usage(format!(
             "{}: a materials file must be .toml or .mtl",
             path.display()
@@ -64,11 +64,12 @@ fn parse_toml(path: &Path, text: &str) -> Result<Vec<(String, Material)>> {
 
 /// MTL colour statements (Ka, Kd, Ks, Ke) take three numbers or one (a
 /// grey), Ns one. Returns the text tobj is to read (one-number colours
-/// written out as three; the `spectral` and `xyz` colour forms, which
-/// shadelab does not read, left out) and the keywords not used (`map_Kd`,
-/// `Kd spectral`, ...), each once in order of first appearance. `d`, `Tr`,
+/// written out as three; the keywords shadelab does not read, and the
+/// `spectral` and `xyz` colour forms, left out) and the keywords not used
+/// (`map_Kd`, `Kd spectral`, ...), each once in order of first appearance. `d`, `Tr`,
 /// `Ni` and `illum` give reflection and refraction (`parse_mtl`).
-fn check_mtl(path: &Path, text: &str) -> Result<(String, Vec<String>)> {
+fn check_mtl(path: &Path, text: &str, above_one: AboveOne) -> Result<CheckedMtl> {
+    let mut clamped: Vec<String> = Vec::new();
     let mut ignored: Vec<String> = Vec::new();
     let mut ignore = |what: String| {
         if !ignored.contains(&what) {
@@ -121,7 +122,25 @@ fn check_mtl(path: &Path, text: &str) -> Result<(String, Vec<String>)> {
             ignore(format!("{keyword} {}", args[0]));
             continue;
         }
-        if colour && args.len() == 1 {
+        if !colour && !matches!(keyword, "newmtl" | "Ns") {
+            // Not used, so not given to tobj either (a bare `map_Kd` is an
+            // error there, and one without a location).
+            ignore(keyword.to_string());
+            continue;
+        }
+        // Above 1, a colour is refused or read as 1 (`AboveOne`).
+        let over = |a: &&str| a.parse::<f64>().is_ok_and(|v| v > 1.0);
+        if colour && above_one == AboveOne::Clamp && args.iter().any(over) {
+            let first = args.iter().find(|a| over(a)).expect("one is over 1");
+            clamped.push(format!("{}: {keyword} {first} read as 1", at(first)));
+            let read: Vec<&str> = args.iter().map(|a| if over(a) { "1" } else { a }).collect();
+            let read = if read.len() == 1 {
+                vec![read[0]; 3]
+            } else {
+                read
+            };
+            clean.push_str(&format!("{keyword} {}\n", read.join(" ")));
+        } else if colour && args.len() == 1 {
             clean.push_str(&format!("{keyword} {0} {0} {0}\n", args[0]));
         } else {
             clean.push_str(body.trim_end_matches(['\n', '\r']));
@@ -159,6 +178,12 @@ fn check_mtl(path: &Path, text: &str) -> Result<(String, Vec<String>)> {
                 }
                 for a in &args {
                     match a.parse::<f64>() {
+                        Ok(v) if colour && v > 1.0 && above_one == AboveOne::Refuse => {
+                            return Err(Error::input(
+                                at(a),
+                                format!("{keyword}: {a} is above 1 (colours are 0 to 1)"),
+                            ))
+                        }
                         Ok(v) if v >= 0.0 && crate::scene::schema::fits_f32(v) => {}
                         Ok(v) if v >= 0.0 => {
                             return Err(Error::input(
@@ -175,11 +200,35 @@ fn check_mtl(path: &Path, text: &str) -> Result<(String, Vec<String>)> {
                     }
                 }
             }
-            other => ignore(other.to_string()),
+            _ => unreachable!("only newmtl, the colours and Ns get here"),
         }
     }
     optics.check()?;
-    Ok((clean, ignored))
+    Ok(CheckedMtl {
+        clean,
+        ignored,
+        clamped,
+    })
+}
+
+/// What `check_mtl` makes of an MTL file.
+struct CheckedMtl {
+    /// The text tobj is to read.
+    clean: String,
+    /// The keywords not used, each once.
+    ignored: Vec<String>,
+    /// Each colour read as 1, at its place (`AboveOne::Clamp`).
+    clamped: Vec<String>,
+}
+
+/// What an MTL colour above 1 (shadelab's colours are 0 to 1) gets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AboveOne {
+    /// An error at its place: a materials file given to the gallery.
+    Refuse,
+    /// Read as 1, with a warning: an OBJ file's library, as exporters
+    /// write it (Blender writes Ke as the colour times its strength).
+    Clamp,
 }
 
 /// One MTL material's `d` (or `Tr`) and `Ni`, checked together at its end.
@@ -246,14 +295,23 @@ fn mtl_text(path: &Path) -> Result<String> {
     Ok(text.replace("\r\n", "\n").replace('\r', "\n"))
 }
 
-/// An MTL file's materials in file order, and the keywords it has that are
-/// not used (a caller warns of them).
-pub type Mtl = (Vec<(String, Material)>, Vec<String>);
+/// An MTL file's materials in file order, and what a caller warns of.
+pub struct Mtl {
+    pub materials: Vec<(String, Material)>,
+    /// The keywords it has that are not used, each once.
+    pub ignored: Vec<String>,
+    /// Each colour above 1 read as 1 (`AboveOne::Clamp`), at its place.
+    pub clamped: Vec<String>,
+}
 
 /// Reads an MTL file (`Mtl`).
-pub fn load_mtl(path: &Path) -> Result<Mtl> {
-    let (clean, ignored) = check_mtl(path, &mtl_text(path)?)?;
-    Ok((parse_mtl(path, &clean)?, ignored))
+pub fn load_mtl(path: &Path, above_one: AboveOne) -> Result<Mtl> {
+    let checked = check_mtl(path, &mtl_text(path)?, above_one)?;
+    Ok(Mtl {
+        materials: parse_mtl(path, &checked.clean)?,
+        ignored: checked.ignored,
+        clamped: checked.clamped,
+    })
 }
 
 /// Reads MTL text that `check_mtl` has passed.
@@ -352,6 +410,28 @@ mod tests {
             e.ends_with("bad2.mtl:2:6: Ks: \"x\" is not a non-negative number"),
             "{e}"
         );
+        // A key not used is read past, whatever follows it.
+        let p = write("bare.mtl", "newmtl a\nKd 0.5\nmap_Kd\n");
+        assert!((load(&p).unwrap()[0].1.diffuse - DVec3::splat(0.5)).length() < 1e-6);
+        // Colours above 1 (a sweep found Ka 3e38 and Kd 5 read as given).
+        let p = write("bad3.mtl", "newmtl a\nKd 0.5\nKa 0.1 3e38 0\n");
+        let e = load(&p).unwrap_err().to_string();
+        assert!(
+            e.ends_with("bad3.mtl:3:8: Ka: 3e38 is above 1 (colours are 0 to 1)"),
+            "{e}"
+        );
+        // An OBJ file's library reads them as 1, and says where.
+        let mtl = load_mtl(&p, AboveOne::Clamp).unwrap();
+        assert!((mtl.materials[0].1.ambient - DVec3::new(0.1, 1.0, 0.0)).length() < 1e-6);
+        assert_eq!(mtl.clamped.len(), 1);
+        assert!(
+            mtl.clamped[0].ends_with("bad3.mtl:3:8: Ka 3e38 read as 1"),
+            "{:?}",
+            mtl.clamped
+        );
+        let p = write("glow.mtl", "newmtl a\nKe 2.5\n");
+        let mtl = load_mtl(&p, AboveOne::Clamp).unwrap();
+        assert_eq!(mtl.materials[0].1.emission, DVec3::ONE);
         let p = write("bad.toml", "[a]\ndiffuse = [1.0, 1.0]\n");
         let e = load(&p).unwrap_err().to_string();
         assert!(e.contains("bad.toml:2:11:"), "{e}");

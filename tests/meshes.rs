@@ -563,6 +563,49 @@ fn gltf_materials_map_by_the_documented_rule() {
     let meshes = mesh::build_all(&scene).unwrap();
     assert_eq!(meshes[0].triangle_count(), t.len());
     assert_eq!(meshes[1].triangle_count(), t.len());
+
+    // Factors outside glTF's 0 to 1 are refused, an infinite one included.
+    for (factor, expected) in [
+        (
+            r#""baseColorFactor":[5,-1,0.5,1]"#,
+            "materials[0].pbrMetallicRoughness.baseColorFactor has 5",
+        ),
+        (
+            r#""metallicFactor":7"#,
+            "materials[0].pbrMetallicRoughness.metallicFactor has 7",
+        ),
+        (
+            r#""roughnessFactor":-3"#,
+            "materials[0].pbrMetallicRoughness.roughnessFactor has -3",
+        ),
+    ] {
+        let bad = json_with_material(&dir, &format!(r#"{{"pbrMetallicRoughness":{{{factor}}}}}"#));
+        let e = bad.unwrap_err();
+        assert!(e.is_input() && e.to_string().contains(expected), "{e}");
+    }
+    let e = json_with_material(&dir, r#"{"emissiveFactor":[1e40,0,0]}"#).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("materials[0].emissiveFactor has inf, outside 0 to 1"),
+        "{e}"
+    );
+}
+
+/// The sphere as glTF with one material, `material` (JSON), resolved.
+fn json_with_material(dir: &Path, material: &str) -> shadelab::Result<Scene> {
+    let (p, t) = sphere(8, 4);
+    let (json, bin) = gltf_json(&p, &t, Some("one.bin"), Vec3::ZERO);
+    let json = json
+        .replace(r#""indices":1}"#, r#""indices":1,"material":0}"#)
+        .replace(
+            r#""buffers""#,
+            &format!(r#""materials":[{material}],"buffers""#),
+        );
+    write(dir, "one.gltf", json);
+    write(dir, "one.bin", bin);
+    let mut scene = Scene::parse(&dir.join("s.toml"), "[[object]]\nmesh = \"one.gltf\"\n")?;
+    quality::resolve(&mut scene)?;
+    Ok(scene)
 }
 
 proptest::proptest! {
@@ -685,6 +728,47 @@ fn hostile_gltf_files_are_input_errors() {
     }
 }
 
+/// A small file whose nodes place one mesh many times is refused before
+/// its triangles are made: 100 nodes of 100,000 triangles (one byte an
+/// index) are over the budget of 2^23, and once aborted on allocation.
+#[test]
+fn gltf_instancing_over_the_budget_is_refused_before_building() {
+    let dir = common::temp_dir("gltf-instances");
+    let corners = 300_000;
+    let mut bin = vec![0u8; 36];
+    bin[12..16].copy_from_slice(&1f32.to_le_bytes());
+    bin[28..32].copy_from_slice(&1f32.to_le_bytes());
+    bin.extend((0..corners).map(|k| (k % 3) as u8));
+    write(&dir, "many.bin", &bin);
+    let nodes: Vec<String> = (0..100)
+        .map(|k| format!(r#"{{"mesh":0,"translation":[{k},0,0]}}"#))
+        .collect();
+    let roots: Vec<String> = (0..100).map(|k| k.to_string()).collect();
+    let json = format!(
+        r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[{}]}}],"nodes":[{}],
+"meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}},"indices":1}}]}}],
+"accessors":[{{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]}},
+{{"bufferView":1,"componentType":5121,"count":{corners},"type":"SCALAR"}}],
+"bufferViews":[{{"buffer":0,"byteOffset":0,"byteLength":36}},{{"buffer":0,"byteOffset":36,"byteLength":{corners}}}],
+"buffers":[{{"byteLength":{},"uri":"many.bin"}}]}}"#,
+        roots.join(","),
+        nodes.join(","),
+        bin.len()
+    );
+    write(&dir, "many.gltf", json);
+    let scene = Scene::parse(&dir.join("s.toml"), "[[object]]\nmesh = \"many.gltf\"\n").unwrap();
+    let Err(e) = mesh::build_all(&scene) else {
+        panic!("over the budget")
+    };
+    assert!(e.is_input(), "{e}");
+    assert!(e.to_string().contains("many.gltf"), "{e}");
+    assert!(
+        e.to_string().contains("the scene's nodes place more than"),
+        "{e}"
+    );
+    assert!(e.to_string().contains("triangles, over the budget"), "{e}");
+}
+
 /// OBJ, MTL and STL forms the sweep found refused or misread: line
 /// statements among faces, a tab after `usemtl`, two libraries on one
 /// `mtllib`, a one-number colour, keywords in capitals, two solids.
@@ -716,6 +800,22 @@ fn valid_but_unusual_obj_mtl_and_stl_forms_are_read() {
         (meshes[0].triangle_count(), meshes[1].triangle_count()),
         (1, 1)
     );
+
+    // A one-number vt (v defaults to 0) and a w that divides x, y and z.
+    write(
+        &dir,
+        "uv.obj",
+        "v 0 0 0 2\nv 2 0 0 2\nv 0 2 0 2\nvt 0.5\nf 1/1 2/1 3/1\n",
+    );
+    let scene = Scene::parse(&dir.join("s.toml"), "[[object]]\nmesh = \"uv.obj\"\n").unwrap();
+    let uv = &mesh::build_all(&scene).unwrap()[0];
+    assert_eq!(uv.triangle_count(), 1);
+    let largest = uv
+        .positions
+        .iter()
+        .map(|p| p.max_element())
+        .fold(0.0, f64::max);
+    assert!((largest - 1.0).abs() < 1e-12, "x / w: {:?}", uv.positions);
 
     let facet =
         "facet normal 0 0 1 outer loop vertex 0 0 0 vertex 1 0 0 vertex 0 1 0 endloop endfacet";

@@ -431,9 +431,11 @@ fn buffers(path: &Path, gltf: &::gltf::Gltf) -> Result<Vec<Vec<u8>>> {
 pub fn load(path: &Path) -> Result<Geometry> {
     let gltf = open(path)?;
     let buffers = buffers(path, &gltf)?;
-    // Instancing can multiply a small file's vertices: bound them before
-    // they are made (three a triangle of the scene budget).
-    let limit = 3 * super::budget::triangle_limit();
+    // Instancing can multiply a small file's vertices and triangles: bound
+    // both before they are made (the scene budget's triangles, and three
+    // vertices a triangle).
+    let triangle_limit = super::budget::triangle_limit();
+    let limit = 3 * triangle_limit;
     let mut g = Geometry::default();
     let mut normals = Vec::new();
     let mut all_normals = true;
@@ -456,6 +458,20 @@ pub fn load(path: &Path) -> Result<Geometry> {
                         ),
                     ));
                 }
+            }
+            let corners = match primitive.indices() {
+                Some(a) => a.count(),
+                None => primitive
+                    .get(&::gltf::Semantic::Positions)
+                    .map_or(0, |a| a.count()),
+            };
+            if (g.parts.len() + triangle_count(primitive.mode(), corners)) as u64 > triangle_limit {
+                return Err(Error::input(
+                    FileLoc::file(path),
+                    format!(
+                        "the scene's nodes place more than {triangle_limit} triangles, over the budget"
+                    ),
+                ));
             }
             let positions: Vec<DVec3> = reader
                 .read_positions()
@@ -507,6 +523,46 @@ pub fn load(path: &Path) -> Result<Geometry> {
     }
     g.file_normals = (all_normals && normals.len() == g.positions.len()).then_some(normals);
     Ok(g)
+}
+
+/// A material's factors are within 0 to 1, as glTF defines them (so no
+/// reflectance above 1, nor an infinite emission, reaches the GPU).
+fn check_factors(path: &Path, m: &::gltf::Material) -> Result<()> {
+    let pbr = m.pbr_metallic_roughness();
+    let index = m.index().unwrap_or(0);
+    let factors: [(&str, Vec<f32>); 4] = [
+        (
+            "pbrMetallicRoughness.baseColorFactor",
+            pbr.base_color_factor().to_vec(),
+        ),
+        (
+            "pbrMetallicRoughness.metallicFactor",
+            vec![pbr.metallic_factor()],
+        ),
+        (
+            "pbrMetallicRoughness.roughnessFactor",
+            vec![pbr.roughness_factor()],
+        ),
+        ("emissiveFactor", m.emissive_factor().to_vec()),
+    ];
+    for (name, values) in factors {
+        if let Some(v) = values.iter().find(|v| !(0.0..=1.0).contains(*v)) {
+            return Err(Error::input(
+                FileLoc::file(path),
+                format!("invalid glTF: materials[{index}].{name} has {v}, outside 0 to 1"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// How many triangles `triangulate` makes of `corners` indices.
+fn triangle_count(mode: ::gltf::mesh::Mode, corners: usize) -> usize {
+    use ::gltf::mesh::Mode;
+    match mode {
+        Mode::TriangleStrip | Mode::TriangleFan => corners.saturating_sub(2),
+        _ => corners / 3,
+    }
 }
 
 /// A primitive's triangles, counter-clockwise as glTF winds them.
@@ -567,6 +623,7 @@ pub fn materials(path: &Path) -> Result<FileMaterials> {
     let mut textures = std::collections::BTreeSet::new();
     for m in gltf.document.materials() {
         let pbr = m.pbr_metallic_roughness();
+        check_factors(path, &m)?;
         let [r, g, b, _] = pbr.base_color_factor().map(f64::from);
         let base = DVec3::new(r, g, b);
         let metallic = f64::from(pbr.metallic_factor()).clamp(0.0, 1.0);

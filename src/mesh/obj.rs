@@ -167,15 +167,20 @@ fn resolve(path: &Path, groups: &Groups) -> Result<(FileMaterials, Vec<u32>)> {
             ));
             continue;
         }
-        let (materials, ignored) = crate::material_file::load_mtl(&lib_path)?;
-        if !ignored.is_empty() {
+        let mtl = crate::material_file::load_mtl(&lib_path, crate::material_file::AboveOne::Clamp)?;
+        if !mtl.ignored.is_empty() {
             out.warnings.push(format!(
                 "{}: not used by shadelab (it reads Ka, Kd, Ks, Ke, Ns, d, Tr, Ni, illum): {}",
                 lib_path.display(),
-                ignored.join(", ")
+                mtl.ignored.join(", ")
             ));
         }
-        defined.extend(materials);
+        out.warnings.extend(
+            mtl.clamped
+                .into_iter()
+                .map(|c| format!("{c} (shadelab's colours are 0 to 1)")),
+        );
+        defined.extend(mtl.materials);
     }
     let mut missing = Vec::new();
     let slot_of = groups
@@ -277,21 +282,23 @@ fn check(path: &Path, text: &str) -> Result<String> {
             }
             _ => continue,
         };
-        // v: x y z, optionally w or a colour; vt: u [v [w]]; vn: x y z.
-        let (least, most) = [(3, 7), (1, 3), (3, 3)][slot];
-        if args.len() < least || args.len() > most {
+        // v: x y z, optionally w or a colour (as tobj reads them); vt: u
+        // [v [w]]; vn: x y z.
+        let (counts_read, expected) = [
+            (&[3, 4, 6][..], "3, 4 (x y z w) or 6 (x y z r g b)"),
+            (&[1, 2, 3][..], "1 to 3"),
+            (&[3][..], "3"),
+        ][slot];
+        if !counts_read.contains(&args.len()) {
             return Err(Error::input(
                 at(keyword),
-                format!(
-                    "{keyword} takes {least}{} numbers, found {}",
-                    if most > least {
-                        format!(" to {most}")
-                    } else {
-                        String::new()
-                    },
-                    args.len()
-                ),
+                format!("{keyword} takes {expected} numbers, found {}", args.len()),
             ));
+        }
+        if keyword == "vt" && args.len() == 1 {
+            // v defaults to 0; tobj wants it written.
+            clean.truncate(clean.len() - body.trim_end_matches('\n').len() - 1);
+            clean.push_str(&format!("vt {} 0\n", args[0]));
         }
         for word in &args {
             match word.parse::<f64>() {
@@ -308,6 +315,22 @@ fn check(path: &Path, text: &str) -> Result<String> {
                         format!("{keyword}: \"{word}\" is not a number"),
                     ))
                 }
+            }
+        }
+        if keyword == "v" && args.len() == 4 {
+            // tobj divides x, y and z by w, in f32.
+            let w: f32 = args[3].parse().unwrap_or(0.0);
+            let mut scaled = args[..3]
+                .iter()
+                .map(|a| a.parse::<f32>().unwrap_or(0.0) / w);
+            if w == 0.0 || !scaled.all(f32::is_finite) {
+                return Err(Error::input(
+                    at(args[3]),
+                    format!(
+                        "v: w = {} makes x / w, y / w or z / w not finite in the GPU's 32-bit floats",
+                        args[3]
+                    ),
+                ));
             }
         }
         counts[slot] += 1;
@@ -450,7 +473,27 @@ mod tests {
             (
                 "short.obj",
                 "v 0 0\n".to_string(),
-                ":1:1: v takes 3 to 7 numbers, found 2",
+                ":1:1: v takes 3, 4 (x y z w) or 6 (x y z r g b) numbers, found 2",
+            ),
+            (
+                "five.obj",
+                format!("{tri}v 0 0 0 1 1\nf 1 2 3\n"),
+                ":4:1: v takes 3, 4 (x y z w) or 6 (x y z r g b) numbers, found 5",
+            ),
+            (
+                "w0.obj",
+                format!("{tri}v 1 1 1 0\nf 1 2 3\n"),
+                ":4:9: v: w = 0 makes x / w",
+            ),
+            (
+                "w-underflow.obj",
+                format!("{tri}v 0 0 0 1e-50\nf 1 2 3\n"),
+                ":4:9: v: w = 1e-50 makes x / w",
+            ),
+            (
+                "w-tiny.obj",
+                format!("{tri}v 1e38 1e38 1e38 1e-5\nf 1 2 3\n"),
+                ":4:18: v: w = 1e-5 makes x / w",
             ),
             (
                 "word.obj",
