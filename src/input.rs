@@ -75,10 +75,15 @@ pub fn read_bytes(path: &Path, what: &str, limit: u64) -> Result<Vec<u8>> {
 /// The largest PNG file `read_png` reads.
 pub const MAX_IMAGE_BYTES: u64 = 1 << 30;
 
+/// The most pixels a PNG read may have: an environment image's largest,
+/// 16384 a side (renders larger than that are written, not read back).
+pub const MAX_PNG_PIXELS: u64 = 16384 * 16384;
+
 /// A PNG file as 8-bit RGBA (16-bit channels keep their high byte, grey and
-/// RGB gain opaque alpha), for comparing images. Its size is checked against
-/// 65536 a side before it is decoded, so a small file claiming a huge image
-/// is refused rather than allocated.
+/// RGB gain opaque alpha), for comparing images and as environments. Its
+/// size is checked against 65536 a side and `MAX_PNG_PIXELS` before it is
+/// decoded, so a small file claiming a huge image is refused rather than
+/// allocated.
 pub fn read_png(path: &Path) -> Result<crate::RenderedImage> {
     let bytes = read_bytes(path, "image", MAX_IMAGE_BYTES)?;
     let bad =
@@ -88,8 +93,23 @@ pub fn read_png(path: &Path) -> Result<crate::RenderedImage> {
     let mut limits = image::Limits::default();
     limits.max_image_width = Some(65536);
     limits.max_image_height = Some(65536);
+    // At most MAX_PNG_PIXELS, read from the header before anything is
+    // decoded; the decoder may then take what that many 16-bit RGBA pixels
+    // need (2 GiB), and the RGBA8 copy 1 GiB more.
+    limits.max_alloc = Some(MAX_PNG_PIXELS * 8);
     reader.limits(limits);
-    let image = reader.decode().map_err(bad)?.into_rgba8();
+    let decoder = reader.into_decoder().map_err(bad)?;
+    let (width, height) = image::ImageDecoder::dimensions(&decoder);
+    if u64::from(width) * u64::from(height) > MAX_PNG_PIXELS {
+        return Err(Error::Usage(format!(
+            "{}: {width}x{height} pixels is more than the {MAX_PNG_PIXELS} (16384 x 16384) \
+             shadelab reads",
+            path.display()
+        )));
+    }
+    let image = image::DynamicImage::from_decoder(decoder)
+        .map_err(bad)?
+        .into_rgba8();
     let (width, height) = image.dimensions();
     Ok(crate::RenderedImage::from_rgba(
         width,
@@ -113,6 +133,64 @@ mod tests {
         assert!(e.is_input() && e.to_string().contains("a folder"), "{e}");
         let e = read_text(Path::new("/dev/zero"), "scene", 100).unwrap_err();
         assert!(e.to_string().contains("not a regular file"), "{e}");
+    }
+
+    /// The PNG chunk checksum (CRC-32, ISO 3309).
+    fn crc32(bytes: &[u8]) -> u32 {
+        let mut crc = !0u32;
+        for b in bytes {
+            crc ^= u32::from(*b);
+            for _ in 0..8 {
+                crc = if crc & 1 != 0 {
+                    (crc >> 1) ^ 0xEDB8_8320
+                } else {
+                    crc >> 1
+                };
+            }
+        }
+        !crc
+    }
+
+    /// Images larger than the image crate's default 512 MiB decode (a sweep
+    /// found a 16384 x 16384 RGB environment image refused).
+    #[test]
+    fn pngs_over_half_a_gibibyte_decoded_are_read() {
+        let (width, height) = (16384u32, 10923u32); // 537 MB of RGB
+        let p = crate::testing::temp_file("big.png", "");
+        let file = std::io::BufWriter::new(std::fs::File::create(&p).unwrap());
+        let mut encoder = png::Encoder::new(file, width, height);
+        encoder.set_color(png::ColorType::Rgb);
+        let mut writer = encoder.write_header().unwrap();
+        let row = vec![7u8; 3 * width as usize];
+        let mut stream = writer.stream_writer().unwrap();
+        for _ in 0..height {
+            std::io::Write::write_all(&mut stream, &row).unwrap();
+        }
+        stream.finish().unwrap();
+        writer.finish().unwrap();
+        let image = read_png(&p).unwrap();
+        assert_eq!((image.width, image.height), (width, height));
+        assert_eq!(&image.rgba[..4], &[7, 7, 7, 255]);
+        std::fs::remove_file(&p).unwrap();
+        // A small file claiming 65536 x 32768 grey pixels (2 GiB to decode,
+        // 8 GiB as RGBA) is refused from its header: a 1 x 1 PNG with its
+        // header's size (bytes 16..24) and checksum written anew.
+        let mut bytes = Vec::new();
+        let mut encoder = png::Encoder::new(&mut bytes, 1, 1);
+        encoder.set_color(png::ColorType::Grayscale);
+        encoder
+            .write_header()
+            .unwrap()
+            .write_image_data(&[0])
+            .unwrap();
+        bytes[16..20].copy_from_slice(&65536u32.to_be_bytes());
+        bytes[20..24].copy_from_slice(&32768u32.to_be_bytes());
+        let crc = crc32(&bytes[12..29]);
+        bytes[29..33].copy_from_slice(&crc.to_be_bytes());
+        let p = crate::testing::temp_file("claims.png", "");
+        std::fs::write(&p, &bytes).unwrap();
+        let e = read_png(&p).unwrap_err().to_string();
+        assert!(e.contains("65536x32768 pixels is more than"), "{e}");
     }
 
     #[test]
