@@ -136,33 +136,9 @@ fn report(e: &anyhow::Error) -> ExitCode {
         eprintln!("failed: {why}");
         return ExitCode::from(3);
     }
-    // The library's errors carry their cause in their own text; printing the
-    // chain as well would say an OS error twice.
-    let text = match e.downcast_ref::<Error>() {
-        Some(err) => err.to_string(),
-        None => format!("{e:#}"),
-    };
+    eprintln!("error: {}", cli::error_text(e));
     let input = e.downcast_ref::<Error>().is_some_and(Error::is_input);
-    // Input errors echo what the user gave: one line, whatever it held. (A
-    // device error may list the devices, one a line.)
-    let text = if input { one_line(&text) } else { text };
-    eprintln!("error: {text}");
     ExitCode::from(if input { 2 } else { 1 })
-}
-
-/// Control characters (a newline, an escape sequence) in a value echoed from
-/// the input are shown escaped, so an error stays one line and never reaches
-/// the terminal as a command.
-fn one_line(text: &str) -> String {
-    text.chars()
-        .map(|c| {
-            if c.is_control() {
-                c.escape_default().to_string()
-            } else {
-                c.to_string()
-            }
-        })
-        .collect()
 }
 
 #[cfg(test)]

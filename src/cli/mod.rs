@@ -97,6 +97,33 @@ pub fn write_stdout(args: fmt::Arguments) -> Result<(), StdoutError> {
         .map_err(StdoutError)
 }
 
+/// A command's error as its `error:` line says it. The library's errors
+/// carry their cause in their own text; printing the chain as well would
+/// say an OS error twice. Input errors echo what the user gave: one line,
+/// whatever it held (a device error may list the devices, one a line).
+pub fn error_text(e: &anyhow::Error) -> String {
+    match e.downcast_ref::<shadelab::Error>() {
+        Some(err) if err.is_input() => one_line(&err.to_string()),
+        Some(err) => err.to_string(),
+        None => format!("{e:#}"),
+    }
+}
+
+/// Control characters (a newline, an escape sequence) in a value echoed from
+/// the input are shown escaped, so an error or warning stays one line and
+/// never reaches the terminal as a command.
+pub fn one_line(text: &str) -> String {
+    text.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
+}
+
 /// Flushes stdout at the end of a command, its error reported like a write's.
 pub fn flush_stdout() -> Result<(), StdoutError> {
     std::io::stdout().flush().map_err(StdoutError)
@@ -326,7 +353,7 @@ impl Overrides {
         scene.set_view(&self.view.view())?;
         let choices = shadelab::quality::resolve(&mut scene)?;
         for w in &scene.warnings {
-            eprintln!("warning: {w}");
+            eprintln!("warning: {}", one_line(w));
         }
         if self.explain {
             if choices.is_empty() {

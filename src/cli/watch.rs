@@ -147,7 +147,7 @@ pub fn run(args: &Watch) -> anyhow::Result<()> {
                 false
             }
             Outcome::Failed(e) => {
-                eprintln!("[{}] error: {e:#}", now());
+                eprintln!("[{}] error: {}", now(), super::error_text(e));
                 false
             }
             Outcome::Moved => {

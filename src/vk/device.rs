@@ -195,9 +195,13 @@ pub fn choose(devices: &[DeviceInfo], wanted: Option<&str>) -> Result<DeviceInfo
                 }
             };
             let Some(d) = found else {
+                // One line, as every input error is: the devices by ` | `
+                // (a device's own reasons are joined by `; `).
+                let listed = list();
+                let devices: Vec<&str> = listed.lines().map(str::trim).collect();
                 return Err(Error::Usage(format!(
-                    "no device matches --device {w}; devices:\n{}",
-                    list()
+                    "no device matches --device {w}; the devices are {}",
+                    devices.join(" | ")
                 )));
             };
             if !d.unsuitable.is_empty() {
