@@ -41,6 +41,37 @@ pub fn check_not_input(path: &Path, inputs: &[&Path]) -> Result<()> {
     Ok(())
 }
 
+/// Whether writing `a` and `b` would write one file: the same existing
+/// file, or the same name in the same folder (for files not made yet). A
+/// folder not made yet is placed from its nearest existing ancestor, its
+/// `.` and `..` taken as written (as `create_dir_all` will make it).
+pub fn same_destination(a: &Path, b: &Path) -> bool {
+    let place = |p: &Path| Some((folder_place(p.parent()?)?, p.file_name()?.to_owned()));
+    same_file(a, b) || place(a).is_some_and(|x| Some(x) == place(b))
+}
+
+/// Where folder `f` is or will be: its canonical path, or its nearest
+/// existing ancestor's with the rest joined on as written.
+fn folder_place(f: &Path) -> Option<std::path::PathBuf> {
+    let f = if f.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        f
+    };
+    if let Ok(found) = std::fs::canonicalize(f) {
+        return Some(found);
+    }
+    let mut place = folder_place(f.parent()?)?;
+    match f.components().next_back()? {
+        std::path::Component::Normal(name) => place.push(name),
+        std::path::Component::ParentDir => {
+            place.pop();
+        }
+        _ => {}
+    }
+    Some(place)
+}
+
 /// Whether two paths name one existing file.
 fn same_file(a: &Path, b: &Path) -> bool {
     use std::os::unix::fs::MetadataExt;
@@ -249,4 +280,21 @@ pub fn encode_png_with(
     writer.write_image_data(&bytes).map_err(bad)?;
     writer.finish().map_err(bad)?;
     Ok(encoded)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_destination_is_placed_through_folders_not_made_yet() {
+        let file = crate::testing::temp_file("grid.png", "");
+        let dir = file.parent().unwrap();
+        assert!(same_destination(&dir.join("grid.png"), &dir.join("./grid.png")));
+        // `new` does not exist: new/.. is `dir` once made.
+        assert!(same_destination(&dir.join("new/../grid.png"), &file));
+        assert!(same_destination(&dir.join("new/../cell.png"), &dir.join("cell.png")));
+        assert!(!same_destination(&dir.join("new/grid.png"), &file));
+        assert!(!same_destination(&dir.join("cell.png"), &file));
+    }
 }

@@ -191,6 +191,11 @@ pub fn resolve(scene: &mut Scene) -> crate::error::Result<Vec<Choice>> {
         // the meshes it draws; the camera is then left as it is.
         if let Ok(meshes) = mesh::build_all(scene) {
             mesh::fit_camera(scene, &meshes);
+            mesh::check_eye_reach(
+                scene,
+                &mesh::boxes(&meshes),
+                "the camera fitted to the objects",
+            )?;
         }
     }
     let tolerance = scene.lighting.tolerance;

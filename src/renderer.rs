@@ -283,6 +283,25 @@ impl Renderer {
                 ),
             ));
         }
+        // Shadow maps: a layer each, six for a point light's cube (and a
+        // wide spot's), as the plan lays them out.
+        if crate::shadows::needs_maps(scene) {
+            let layers = crate::shadows::plan(scene, meshes).layers.len() as u64;
+            let side = u64::from(scene.lighting.shadow_map);
+            let maps = layers * side * side * 4;
+            if geometry + images + maps > available {
+                return Err(Error::Usage(format!(
+                    "{}: the shadow maps need {} MiB ({layers} layer(s) of {side} x {side}) beside \
+                     {} MiB of geometry and images; the budget is half the device's {} MiB: lower \
+                     [lighting] shadow_map (with quality = \"auto\", raise the tolerance), or let \
+                     fewer lights cast shadows",
+                    scene.path.display(),
+                    maps >> 20,
+                    (geometry + images) >> 20,
+                    (available * 2) >> 20
+                )));
+            }
+        }
         Ok(())
     }
 
@@ -377,6 +396,7 @@ impl Renderer {
         if let Some(size) = p.shadow_map {
             scene = with_shadow_map(&scene, size);
         }
+        crate::mesh::check_eye_reach(&scene, &p.boxes, "this view's camera")?;
         let layout = self.layout(&scene, meshes, p.target, p.on_device, false);
         self.gpu.set_view(
             &mut p.resident,
@@ -416,6 +436,8 @@ impl Renderer {
             scene
         };
         check_shadow_receivers(scene)?;
+        let boxes = crate::mesh::boxes(meshes);
+        crate::mesh::check_eye_reach(scene, &boxes, "the scene's camera")?;
         crate::optics::check(scene)?;
         let limit = self.gpu.device().max_image_side();
         let environment = crate::optics::environment_texels(scene);
@@ -517,6 +539,7 @@ impl Renderer {
             on_device,
             shadow_map: shadows.any().then_some(shadows.size),
             views_gpu_ms,
+            boxes,
         })
     }
 
@@ -1009,6 +1032,8 @@ pub struct Prepared {
     on_device: bool,
     /// The shadow maps' size, where the scene has maps: `set_view` keeps it.
     shadow_map: Option<u32>,
+    /// Each mesh's box (`mesh::boxes`), for `set_view`'s reach check.
+    boxes: Vec<Option<(DVec3, DVec3)>>,
     /// GPU time of the views cube maps and planar reflectors were rendered
     /// from, in ms (what a frame would add to redraw them).
     pub views_gpu_ms: f64,

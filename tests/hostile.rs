@@ -130,6 +130,28 @@ fn the_output_never_replaces_an_input_or_follows_a_planted_link() {
     let o = shadelab(&["render", s, "-o", alias.to_str().unwrap()]);
     assert_bad_input(&o, "would replace an input");
     assert_eq!(std::fs::read(&scene).unwrap(), before);
+    // The scene's environment image is an input too.
+    let sky = dir.join("sky.png");
+    std::fs::copy("scenes/sky.png", &sky).unwrap();
+    let sky_before = std::fs::read(&sky).unwrap();
+    let with_sky = dir.join("sky.toml");
+    std::fs::write(
+        &with_sky,
+        "[environment]\nimage = \"sky.png\"\n[[object]]\nmesh = \"sphere\"\n",
+    )
+    .unwrap();
+    let o = shadelab(&[
+        "render",
+        with_sky.to_str().unwrap(),
+        "-o",
+        sky.to_str().unwrap(),
+    ]);
+    assert_bad_input(&o, "would replace an input");
+    assert_eq!(
+        std::fs::read(&sky).unwrap(),
+        sky_before,
+        "the image was changed"
+    );
 
     // A planted link where an old implementation put its temporary file
     // (`.NAME.PID.tmp`) or anywhere else: the render writes only its output.
@@ -214,6 +236,20 @@ fn gallery_each_writes_nothing_when_cell_names_collide() {
     // "my gold" and "my-gold" both make my-gold.png.
     assert_bad_input(&o, "would both be written");
     assert!(!out.exists() && !each.exists(), "nothing may be written");
+    // A cell written where the grid goes (here through `.`) would replace it.
+    std::fs::create_dir(&each).unwrap();
+    let grid = each.join("ruby.png");
+    let o = shadelab(&[
+        "gallery",
+        "-o",
+        grid.to_str().unwrap(),
+        "--materials",
+        "ruby,jade",
+        "--each",
+        each.join(".").to_str().unwrap(),
+    ]);
+    assert_bad_input(&o, "the grid's own output");
+    assert!(!grid.exists(), "nothing may be written");
 }
 
 #[test]
@@ -384,6 +420,54 @@ fn values_that_overflow_the_gpus_floats_are_refused_at_their_place() {
         std::fs::write(dir.join("n.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
         assert_bad_input(&render_in(&dir, text), expected);
     }
+    // The same checks hold for a camera the options move or the fit places.
+    let dir = temp_dir("view-options");
+    let scene = dir.join("s.toml");
+    // Valid as written; the eye moved to -6e17 puts the light 1.1e18 away,
+    // and --fov 1e-40 overflows the projection.
+    let text =
+        "[[object]]\nmesh = \"sphere\"\n[[light]]\ntype = \"point\"\nposition = [5e17, 0.0, 0.0]\n";
+    std::fs::write(&scene, text).unwrap();
+    let out = dir.join("out.png");
+    for (option, value, expected) in [
+        (
+            "--fov",
+            "1e-40",
+            "s.toml:1:1: this object's matrices overflow or are singular seen from the camera the options give",
+        ),
+        (
+            "--eye",
+            "-6e17,0,0",
+            "light 1 seen from the camera the options give: it is 1.10e18 units from the eye",
+        ),
+    ] {
+        let args = [
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ];
+        let o = shadelab(&[&args[..], &[option, value]].concat());
+        assert_bad_input(&o, expected);
+        assert!(!out.exists());
+    }
+    // A fit that places the eye where the object reaches past 1e18.
+    let fitted = dir.join("fit.toml");
+    let text =
+        "[camera]\nfit = true\n[[light]]\ntype = \"directional\"\ndirection = [0.0, 0.0, 1.0]\n\
+                [[object]]\nmesh = \"sphere\"\nscale = [1e37, 1e37, 1e37]\n";
+    std::fs::write(&fitted, text).unwrap();
+    let o = shadelab(&[
+        "render",
+        fitted.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_bad_input(
+        &o,
+        "fit.toml:6:1: seen from the camera fitted to the objects, this object reaches",
+    );
+
     let dir = temp_dir("mtl-overflow");
     let mtl = dir.join("m.mtl");
     std::fs::write(&mtl, "newmtl a\nNs 1e39\n").unwrap();

@@ -142,6 +142,35 @@ fn objects_can_opt_out_of_casting_and_receiving() {
     assert!(plane_pixels(&s, &cpu).iter().all(|(d, _)| !d));
 }
 
+/// Shadow maps count in the device-memory budget: sixteen point lights'
+/// cubes of 8192-texel faces (24 GiB) are refused before anything is
+/// allocated (a sweep found them failing in vkAllocateMemory, exit 1).
+#[test]
+fn shadow_maps_over_the_memory_budget_are_refused() {
+    let Some(mut r) = common::renderer() else {
+        return;
+    };
+    let mut text = String::from(
+        "[lighting]\nshadow_map = 8192\nshadow_method = \"map\"\n[[object]]\nmesh = \"sphere\"\n",
+    );
+    for k in 0..16 {
+        text.push_str(&format!(
+            "[[light]]\ntype = \"point\"\nposition = [{k}, 3, 3]\nshadow = true\n"
+        ));
+    }
+    text.push_str("[[object]]\nmesh = \"plane\"\ntranslate = [0, -1, 0]\n");
+    let scene = Scene::parse(std::path::Path::new("maps.toml"), &text).unwrap();
+    let meshes = mesh::build_all(&scene).unwrap();
+    let e = r.render(&scene, &meshes).unwrap_err();
+    assert!(e.is_input(), "{e}");
+    assert!(
+        e.to_string()
+            .contains("the shadow maps need 24576 MiB (96 layer(s) of 8192 x 8192)"),
+        "{e}"
+    );
+    assert!(r.finish().is_empty());
+}
+
 #[test]
 fn bad_shadow_keys_are_located() {
     let light = "[[light]]\ntype = \"point\"\n";

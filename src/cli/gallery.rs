@@ -166,7 +166,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // Bad options are found before any device is needed.
     let layout = gallery::layout(&options)?;
     if let Some(dir) = &args.each {
-        check_cell_names(&layout, dir, &inputs)?;
+        check_cell_names(&layout, dir, &args.output, &inputs)?;
     }
     let (image, singles) = with_renderer(&args.device, |renderer| {
         let (image, layout) = gallery::render(renderer, &options)?;
@@ -215,8 +215,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 }
 
 /// `--each DIR`: every cell needs a file name of its own (two materials of
-/// one name would overwrite each other), and none may replace an input.
-fn check_cell_names(layout: &gallery::Layout, dir: &Path, inputs: &[&Path]) -> anyhow::Result<()> {
+/// one name would overwrite each other, or one the grid), and none may
+/// replace an input.
+fn check_cell_names(
+    layout: &gallery::Layout,
+    dir: &Path,
+    grid: &Path,
+    inputs: &[&Path],
+) -> anyhow::Result<()> {
     let mut seen = std::collections::HashMap::new();
     for (k, cell) in layout.cells.iter().enumerate() {
         let name = gallery::cell_file_name(cell);
@@ -229,7 +235,16 @@ fn check_cell_names(layout: &gallery::Layout, dir: &Path, inputs: &[&Path]) -> a
             ))
             .into());
         }
-        output::check_not_input(&dir.join(&name), inputs)?;
+        let path = dir.join(&name);
+        if output::same_destination(&path, grid) {
+            return Err(Error::Usage(format!(
+                "--each: cell {} would be written to {}, the grid's own output (-o)",
+                k + 1,
+                path.display()
+            ))
+            .into());
+        }
+        output::check_not_input(&path, inputs)?;
     }
     Ok(())
 }

@@ -104,6 +104,14 @@ fn turntable(args: &Args, frames: u32) -> anyhow::Result<()> {
     }
     let meshes = mesh::build_all(&scene)?;
     args.overrides.explain_meshes(&scene, &meshes);
+    // Every frame's camera is checked before any frame is drawn or written.
+    let boxes = mesh::boxes(&meshes);
+    let mut view = scene.clone();
+    for k in 0..frames {
+        view.camera = scene.camera;
+        view.camera.turn(360.0 * f64::from(k) / f64::from(frames));
+        mesh::check_eye_reach(&view, &boxes, &format!("turntable frame {k}'s camera"))?;
+    }
     let provenance = super::provenance(Some(&args.scene), scene.output.color_space);
     // Every frame of the turntable draws the scene again.
     super::with_renderer_resolving(&args.device, shadelab::ResolveMethod::Attachment, |r| {

@@ -19,7 +19,7 @@ use std::collections::HashMap;
 
 use glam::DVec3;
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 pub use facing::{drawn, LeftOut};
 pub use obj::exported_uv_sphere;
 
@@ -92,12 +92,15 @@ pub fn file_materials(path: &Path) -> Result<file::FileMaterials> {
     }
 }
 
-/// Every file a scene reads: the scene file, its mesh files and what they
-/// read in turn (an OBJ's material libraries, a glTF's buffers), each
-/// once, in order. A mesh file that cannot be read is listed alone (it
+/// Every file a scene reads: the scene file, its environment image, its
+/// mesh files and what they read in turn (an OBJ's material libraries, a
+/// glTF's buffers), each once, in order. A mesh file that cannot be read is listed alone (it
 /// is what a watcher waits on, to be fixed).
 pub fn inputs(scene: &Scene) -> Vec<std::path::PathBuf> {
     let mut out = vec![scene.path.clone()];
+    if let Some(image) = &scene.environment_image {
+        out.push(image.path.clone());
+    }
     for o in &scene.objects {
         let MeshSource::File { path, format, .. } = &o.mesh else {
             continue;
@@ -466,6 +469,59 @@ pub fn world_bounds(scene: &Scene, meshes: &[Mesh]) -> Option<(DVec3, f64)> {
     let centre = (lo + hi) / 2.0;
     let radius = world().map(|p| p.distance(centre)).fold(0.0, f64::max);
     Some((centre, radius))
+}
+
+/// Each mesh's box in object space (lowest and highest corner); `None`
+/// for a mesh with no vertices.
+pub fn boxes(meshes: &[Mesh]) -> Vec<Option<(DVec3, DVec3)>> {
+    meshes
+        .iter()
+        .map(|m| {
+            let mut points = m.positions.iter();
+            let first = *points.next()?;
+            Some(points.fold((first, first), |(lo, hi), p| (lo.min(*p), hi.max(*p))))
+        })
+        .collect()
+}
+
+/// Refuses a scene, seen from its camera as it is (`camera_is` says
+/// which), whose lights or objects (their meshes' `boxes`) reach farther
+/// from the eye than `scene::MAX_EYE_REACH`, where the shaders' squared
+/// distances would overflow, or whose values overflow the GPU's floats
+/// (`Scene::check_view_fits_f32`).
+pub fn check_eye_reach(
+    scene: &Scene,
+    boxes: &[Option<(DVec3, DVec3)>],
+    camera_is: &str,
+) -> Result<()> {
+    scene.check_view_fits_f32(camera_is)?;
+    let view = scene.camera.view();
+    for (object, bounds) in scene.objects.iter().zip(boxes) {
+        let Some((lo, hi)) = bounds else { continue };
+        let model_view = view * object.transform;
+        let reach = (0..8)
+            .map(|k| {
+                let corner = DVec3::select(
+                    glam::BVec3::new(k & 1 != 0, k & 2 != 0, k & 4 != 0),
+                    *hi,
+                    *lo,
+                );
+                model_view.transform_point3(corner).length()
+            })
+            .fold(0.0, f64::max);
+        if !reach.is_finite() || reach > crate::scene::MAX_EYE_REACH {
+            return Err(Error::input(
+                object.at.clone(),
+                format!(
+                    "seen from {camera_is}, this object reaches {reach:.2e} units from the eye, \
+                     beyond {:.0e}: the GPU squares eye-space distances in 32-bit floats; scale \
+                     the scene down",
+                    crate::scene::MAX_EYE_REACH
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// `[camera] fit` or `--fit`: the camera placed along its viewing direction

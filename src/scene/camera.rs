@@ -95,7 +95,9 @@ impl Camera {
     /// and near and far close in around the sphere.
     pub fn fit(&mut self, centre: DVec3, radius: f64, margin: f64) {
         let direction = (self.target - self.eye).normalize();
-        let r = radius.max(1e-9) * margin;
+        // Not below 1e-12: eye-space distances under about 1e-15 square to
+        // under the shaders' 1e-30, where `safe_normalize` gives zero.
+        let r = radius.max(1e-12) * margin;
         let distance = match &mut self.lens {
             Lens::Perspective { fov_y } => {
                 let half_y = fov_y.to_radians() / 2.0;
@@ -151,14 +153,53 @@ impl Camera {
 }
 
 /// The inverse transpose of the upper 3x3 of `m`: what keeps normals
-/// perpendicular to transformed tangents.
+/// perpendicular to transformed tangents (`well_scaled`).
 pub fn normal_matrix(m: &DMat4) -> DMat3 {
-    DMat3::from_mat4(*m).inverse().transpose()
+    well_scaled(DMat3::from_mat4(*m).inverse().transpose())
+}
+
+/// A matrix that transforms normals, times a power of two that brings its
+/// largest entry near 1 (within a factor of sqrt 2) where it is beyond
+/// about 2^±10.5; left as it is otherwise, bit for bit. Normals are
+/// normalised after it, so only their direction counts; without it a model
+/// scaled by 1e17 would have normals of length 1e-17, which square to under
+/// the shaders' 1e-30 and read as zero.
+pub fn well_scaled(m: DMat3) -> DMat3 {
+    let largest = m.abs().to_cols_array().into_iter().fold(0.0, f64::max);
+    if !(largest.is_finite() && largest > 0.0) {
+        return m;
+    }
+    let k = largest.log2().round();
+    if k.abs() <= 10.0 {
+        m
+    } else {
+        m * 2f64.powi(-(k as i32))
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn normal_matrices_are_brought_to_unit_scale_by_a_power_of_two() {
+        let rotated = DMat3::from_rotation_y(0.3) * DMat3::from_diagonal(DVec3::new(2.0, 0.5, 3.0));
+        assert_eq!(
+            well_scaled(rotated),
+            rotated,
+            "ordinary scales kept bit for bit"
+        );
+        for scale in [1e-17, 1e17, 1e-300] {
+            let m = rotated * scale;
+            let w = well_scaled(m);
+            let largest = w.abs().to_cols_array().into_iter().fold(0.0, f64::max);
+            assert!((0.5..=2.0).contains(&largest), "{scale}: {largest}");
+            let n = DVec3::new(0.2, -0.7, 0.4);
+            let (a, b) = ((rotated * n).normalize(), (w * n).normalize());
+            assert!(a.distance(b) < 1e-15, "{scale}: the direction is kept");
+        }
+        assert_eq!(well_scaled(DMat3::ZERO), DMat3::ZERO);
+    }
 
     fn camera(lens: Lens) -> Camera {
         Camera {

@@ -155,6 +155,8 @@ pub struct EnvironmentImage {
     pub height: u32,
     /// RGBA, 8 bits a channel, rows from the top.
     pub rgba: Vec<u8>,
+    /// The file it was read from (an input no output may replace).
+    pub path: PathBuf,
 }
 
 impl std::fmt::Debug for EnvironmentImage {
@@ -183,6 +185,7 @@ impl EnvironmentImage {
             width: image.width,
             height: image.height,
             rgba: image.rgba,
+            path: path.to_owned(),
         })
     }
 
@@ -514,6 +517,42 @@ impl Scene {
         if view.fit {
             self.fit_camera = true;
         }
+        // A fit places the camera anew: its own check follows it.
+        if !self.fit_camera {
+            self.check_view_fits_f32("the camera the options give")?;
+        }
+        Ok(())
+    }
+
+    /// What the scene file's checks say of its lights and objects, again for
+    /// the camera as it is now (`camera_is` says which: options, a fit or a
+    /// turntable moved it): the first light beyond `MAX_EYE_REACH` or whose
+    /// values overflow the GPU's 32-bit floats, or object whose matrices do.
+    pub fn check_view_fits_f32(&self, camera_is: &str) -> Result<()> {
+        for (k, light) in self.lights.iter().enumerate() {
+            let why = match light_beyond_reach(light, &self.camera) {
+                Some(d) => light_reach_message(d),
+                None if !light_fits_f32(light, &self.camera) => {
+                    "its values overflow the GPU's 32-bit floats".to_string()
+                }
+                None => continue,
+            };
+            return Err(Error::Usage(format!(
+                "{}: light {} seen from {camera_is}: {why}",
+                self.path.display(),
+                k + 1
+            )));
+        }
+        if let Some(o) = self
+            .objects
+            .iter()
+            .find(|o| !object_fits_f32(o, &self.camera))
+        {
+            return Err(Error::input(
+                o.at.clone(),
+                format!("this object's matrices overflow or are singular seen from {camera_is}"),
+            ));
+        }
         Ok(())
     }
 
@@ -573,7 +612,7 @@ impl Scene {
     pub fn transforms(&self, o: &Object) -> camera::Transforms {
         let mut t = self.camera.transforms(&o.transform);
         if o.normal_matrix == schema::NormalMatrix::ModelView {
-            t.normal = glam::DMat3::from_mat4(t.model_view);
+            t.normal = camera::well_scaled(glam::DMat3::from_mat4(t.model_view));
         }
         t
     }
@@ -690,19 +729,13 @@ impl Resolver<'_> {
             .map(|l| self.light(l))
             .collect::<Result<_>>()?;
         for (light, raw_light) in lights.iter().zip(&raw.lights) {
-            let eye = light.to_eye(&camera.view());
-            let values = [
-                eye.position,
-                eye.ambient,
-                eye.diffuse,
-                eye.specular,
-                eye.spot_direction,
-                eye.attenuation,
-            ];
-            if !values
-                .iter()
-                .all(|v| v.to_array().iter().all(|x| (*x as f32).is_finite()))
-            {
+            if let Some(d) = light_beyond_reach(light, &camera) {
+                return Err(self.err(
+                    raw_light.span(),
+                    format!("this light: {}", light_reach_message(d)),
+                ));
+            }
+            if !light_fits_f32(light, &camera) {
                 return Err(self.err(
                     raw_light.span(),
                     "this light's values overflow the GPU's 32-bit floats",
@@ -721,12 +754,7 @@ impl Resolver<'_> {
             object.at = self.loc(spanned_object.span());
             // No NaN or Inf may reach a pixel: every matrix must be finite, in
             // the f32 the GPU gets as well as in f64.
-            let t = camera.transforms(&object.transform);
-            let fits = |v: &[f64]| v.iter().all(|x| (*x as f32).is_finite());
-            if !(fits(&t.mvp.to_cols_array())
-                && fits(&t.model_view.to_cols_array())
-                && fits(&t.normal.to_cols_array()))
-            {
+            if !object_fits_f32(&object, &camera) {
                 return Err(self.err(
                     given(&[
                         o.translate.span(),
@@ -1054,7 +1082,10 @@ impl Resolver<'_> {
         }
         let scale = v3(*o.scale.get_ref());
         if scale.abs().min_element() < 1e-12 {
-            return Err(self.err(o.scale.span(), "scale must not be zero on any axis"));
+            return Err(self.err(
+                o.scale.span(),
+                "scale must be at least 1e-12 in size on every axis (zero would flatten the object)",
+            ));
         }
         self.gpu_vec3(&o.translate, "translate")?;
         let rotate = v3(*o.rotate.get_ref());
@@ -1165,6 +1196,57 @@ impl Resolver<'_> {
             surface,
         })
     }
+}
+
+/// How far from the eye a light or a vertex may be: the shaders square
+/// eye-space distances in f32 (`safe_normalize`), which overflows past
+/// about 1.8e19; under 1e18, a difference of two such points squares to
+/// under 4e36.
+pub const MAX_EYE_REACH: f64 = 1e18;
+
+/// A positional light's distance from the eye, where it is beyond
+/// `MAX_EYE_REACH` (or not finite).
+fn light_beyond_reach(light: &Light, camera: &Camera) -> Option<f64> {
+    let eye = light.to_eye(&camera.view());
+    let d = eye.position.length();
+    (!eye.directional && (!d.is_finite() || d > MAX_EYE_REACH)).then_some(d)
+}
+
+fn light_reach_message(d: f64) -> String {
+    format!(
+        "it is {d:.2e} units from the eye, beyond {MAX_EYE_REACH:.0e}: the GPU squares eye-space \
+         distances in 32-bit floats; move it nearer or make it directional"
+    )
+}
+
+/// Whether every f64 value in `v` is finite in the GPU's f32.
+fn all_fit_f32(v: &[f64]) -> bool {
+    v.iter().all(|x| (*x as f32).is_finite())
+}
+
+/// Whether a light's eye-space values, seen from `camera`, fit the GPU's
+/// 32-bit floats.
+fn light_fits_f32(light: &Light, camera: &Camera) -> bool {
+    let eye = light.to_eye(&camera.view());
+    [
+        eye.position,
+        eye.ambient,
+        eye.diffuse,
+        eye.specular,
+        eye.spot_direction,
+        eye.attenuation,
+    ]
+    .iter()
+    .all(|v| all_fit_f32(&v.to_array()))
+}
+
+/// Whether an object's matrices, seen from `camera`, are finite in the
+/// f32 the GPU gets as well as in f64 (no NaN or Inf may reach a pixel).
+fn object_fits_f32(object: &Object, camera: &Camera) -> bool {
+    let t = camera.transforms(&object.transform);
+    all_fit_f32(&t.mvp.to_cols_array())
+        && all_fit_f32(&t.model_view.to_cols_array())
+        && all_fit_f32(&t.normal.to_cols_array())
 }
 
 #[cfg(test)]

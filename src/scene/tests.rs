@@ -296,7 +296,13 @@ fn output_formats_parse() {
 #[test]
 fn extreme_transforms_are_rejected_rather_than_reaching_a_pixel() {
     assert!(error("[[object]]\nscale = [1e300, 1e300, 1e300]\n").contains("matrices overflow"));
-    assert!(error("[[light]]\nposition = [1e39, 0.0, 0.0]\n").contains("overflow"));
+    assert!(error("[[light]]\nposition = [1e39, 0.0, 0.0]\n").contains("units from the eye"));
+    // Within f32, but its squared distance is not (a sweep found it lit nothing).
+    assert!(
+        error("[[light]]\nposition = [1e20, 0.0, 0.0]\n").starts_with(
+            "scenes/test.toml:1:1: this light: it is 1.00e20 units from the eye, beyond 1e18"
+        )
+    );
     // Finite in f64 but not in the f32 the GPU receives.
     assert!(error("[[object]]\ntranslate = [1e39, 0.0, 0.0]\n")
         .starts_with("scenes/test.toml:2:13: translate overflows the GPU's 32-bit floats"));
