@@ -290,10 +290,16 @@ mod tests {
     fn a_destination_is_placed_through_folders_not_made_yet() {
         let file = crate::testing::temp_file("grid.png", "");
         let dir = file.parent().unwrap();
-        assert!(same_destination(&dir.join("grid.png"), &dir.join("./grid.png")));
+        assert!(same_destination(
+            &dir.join("grid.png"),
+            &dir.join("./grid.png")
+        ));
         // `new` does not exist: new/.. is `dir` once made.
         assert!(same_destination(&dir.join("new/../grid.png"), &file));
-        assert!(same_destination(&dir.join("new/../cell.png"), &dir.join("cell.png")));
+        assert!(same_destination(
+            &dir.join("new/../cell.png"),
+            &dir.join("cell.png")
+        ));
         assert!(!same_destination(&dir.join("new/grid.png"), &file));
         assert!(!same_destination(&dir.join("cell.png"), &file));
     }
