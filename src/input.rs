@@ -44,7 +44,7 @@ pub fn read_bytes(path: &Path, what: &str, limit: u64) -> Result<Vec<u8>> {
         };
         return Err(Error::input(
             FileLoc::file(path),
-            format!("{kind}: a {what} must be a regular file"),
+            format!("{kind}: {} {what} must be a regular file", article(what)),
         ));
     }
     let too_big = || {
@@ -74,6 +74,15 @@ pub fn read_bytes(path: &Path, what: &str, limit: u64) -> Result<Vec<u8>> {
 
 /// The largest PNG file `read_png` reads.
 pub const MAX_IMAGE_BYTES: u64 = 1 << 30;
+
+/// "a" or "an", as `word` begins.
+fn article(word: &str) -> &'static str {
+    if word.starts_with(['a', 'e', 'i', 'o', 'u']) {
+        "an"
+    } else {
+        "a"
+    }
+}
 
 /// The most pixels a PNG read may have: an environment image's largest,
 /// 16384 a side (renders larger than that are written, not read back).
@@ -131,6 +140,11 @@ mod tests {
         let dir = p.parent().unwrap();
         let e = read_text(dir, "scene", 100).unwrap_err();
         assert!(e.is_input() && e.to_string().contains("a folder"), "{e}");
+        let e = read_bytes(dir, "image", 100).unwrap_err().to_string();
+        assert!(
+            e.ends_with("a folder: an image must be a regular file"),
+            "{e}"
+        );
         let e = read_text(Path::new("/dev/zero"), "scene", 100).unwrap_err();
         assert!(e.to_string().contains("not a regular file"), "{e}");
     }

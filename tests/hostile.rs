@@ -480,3 +480,28 @@ fn gallery_errors_name_the_options() {
     let o = shadelab(&["gallery", "--light-position", "1e39,0,0"]);
     assert_bad_input(&o, "--light-position");
 }
+
+/// A size the options give, over the device's limit, is blamed on the
+/// options, not on the scene file's `width` and `height`.
+#[test]
+fn a_size_from_the_options_is_blamed_on_the_options() {
+    let dir = temp_dir("size-options");
+    let out = dir.join("out.png");
+    let Some(o) = common::shadelab_gpu(&[
+        "render",
+        "scenes/light-point.toml",
+        "-o",
+        out.to_str().unwrap(),
+        "--width",
+        "65536",
+        "--height",
+        "16",
+    ]) else {
+        return;
+    };
+    assert_bad_input(
+        &o,
+        "--width, --height: image size 65536x16 exceeds this device's limit",
+    );
+    assert!(!out.exists());
+}

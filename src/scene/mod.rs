@@ -566,6 +566,10 @@ impl Scene {
                 }
             }
         }
+        if width.is_some() || height.is_some() {
+            // Errors of the size name the options, not the file's keys.
+            self.output.size_at = FileLoc::file("--width, --height");
+        }
         self.output.width = width.unwrap_or(self.output.width);
         self.output.height = height.unwrap_or(self.output.height);
         self.camera.aspect = f64::from(self.output.width) / f64::from(self.output.height);
@@ -694,6 +698,14 @@ impl Resolver<'_> {
                     c.target.span(),
                 ]),
                 "the camera's matrices overflow: its values are too large",
+            ));
+        }
+        if !all_fit_f32(&camera.projection().to_cols_array()) {
+            let c = &raw.camera;
+            return Err(self.err(
+                given(&[c.fov_y.span(), c.height.span(), c.near.span(), c.far.span()]),
+                "the camera's projection overflows the GPU's 32-bit floats: fov_y or height is \
+                 too small, or near and far too close",
             ));
         }
         let lighting = Lighting {

@@ -297,6 +297,13 @@ fn output_formats_parse() {
 fn extreme_transforms_are_rejected_rather_than_reaching_a_pixel() {
     assert!(error("[[object]]\nscale = [1e300, 1e300, 1e300]\n").contains("matrices overflow"));
     assert!(error("[[light]]\nposition = [1e39, 0.0, 0.0]\n").contains("units from the eye"));
+    // The lens, not the object, is named when the projection overflows.
+    assert!(error("[camera]\nfov_y = 1e-40\n[[object]]\n")
+        .starts_with("scenes/test.toml:2:9: the camera's projection overflows"));
+    assert!(
+        error("[camera]\nprojection = \"orthographic\"\nheight = 1e-40\n[[object]]\n")
+            .starts_with("scenes/test.toml:3:10: the camera's projection overflows")
+    );
     // Within f32, but its squared distance is not (a sweep found it lit nothing).
     assert!(
         error("[[light]]\nposition = [1e20, 0.0, 0.0]\n").starts_with(
