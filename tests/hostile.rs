@@ -290,6 +290,67 @@ fn errors_say_the_os_error_once_and_stay_on_one_line() {
         stderr.contains("\\n") && stderr.contains("\\u{1b}"),
         "{stderr}"
     );
+
+    // Warnings too: a material name from an OBJ file (printed on reading,
+    // before any device is needed).
+    std::fs::write(
+        dir.join("m.obj"),
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl \u{1b}[31mred\nf 1 2 3\n",
+    )
+    .unwrap();
+    std::fs::write(&scene, "[[object]]\nmesh = \"m.obj\"\n").unwrap();
+    let out = dir.join("warned.png");
+    let o = shadelab(&[
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("warning: ") && stderr.contains("\\u{1b}[31mred"),
+        "{stderr}"
+    );
+    assert!(
+        !stderr.contains('\u{1b}'),
+        "an escape reached the terminal: {stderr:?}"
+    );
+
+    // `render --watch` says the OS error once too.
+    let mut child = Command::new(common::shadelab_exe())
+        .args(["render", "--watch", "no-such-scene.toml", "-o", "x.png"])
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Its first attempt fails at once; it then waits for the file.
+    std::thread::sleep(Duration::from_secs(3));
+    child.kill().unwrap();
+    let o = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(stderr.matches("os error 2").count(), 1, "{stderr}");
+}
+
+/// `--device` that matches none lists the devices on one line.
+#[test]
+fn an_unknown_device_is_one_line_listing_the_devices() {
+    let Some(o) = common::shadelab_gpu(&[
+        "render",
+        "scenes/light-point.toml",
+        "-o",
+        "x.png",
+        "--device",
+        "99",
+    ]) else {
+        return;
+    };
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(
+        stderr.contains("no device matches --device 99; the devices are 0: "),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("\\n"), "{stderr}");
 }
 
 #[test]
