@@ -1,19 +1,26 @@
-//! The study's charts (plotters, PNG): error against GPU time on log axes
-//! with the Pareto front marked, and time against triangles, pixels and
-//! lights. Text uses the font bundled in epaint_default_fonts.
+//! The study's charts (plotters, PNG): error against GPU time with the
+//! Pareto front marked, and time against triangles, pixels and lights, all
+//! on log axes. One drawing function (`draw`) takes a `Spec` of what to
+//! plot; `all` says what each chart of the study plots. The legend sits
+//! beside the plot, so it never covers data; exact points sit on a floor
+//! labelled "exact"; each point is labelled with the setting it stands for.
+//! Text uses the font bundled in epaint_default_fonts.
 
 use std::path::{Path, PathBuf};
 use std::sync::Once;
 
+use plotters::coord::Shift;
 use plotters::prelude::*;
 
+pub mod report;
 mod shaped;
 use shaped::Shaped;
 
 use crate::error::{Error, Result};
-use crate::study::{pareto, Point};
+use crate::study::{pareto_by, Point};
 
-const SIZE: (u32, u32) = (960, 640);
+/// Pixels of every chart: the plot, and the legend to its right.
+pub const SIZE: (u32, u32) = (1120, 640);
 
 pub(crate) fn register_font() {
     static ONCE: Once = Once::new();
@@ -33,7 +40,7 @@ fn plot_err(path: &Path, e: impl std::fmt::Display) -> Error {
 
 /// A colour for series `k`.
 fn color(k: usize) -> RGBColor {
-    const C: [RGBColor; 8] = [
+    const C: [RGBColor; 12] = [
         RGBColor(31, 119, 180),
         RGBColor(255, 127, 14),
         RGBColor(44, 160, 44),
@@ -42,38 +49,67 @@ fn color(k: usize) -> RGBColor {
         RGBColor(140, 86, 75),
         RGBColor(227, 119, 194),
         RGBColor(127, 127, 127),
+        RGBColor(23, 190, 207),
+        RGBColor(188, 189, 34),
+        RGBColor(0, 0, 128),
+        RGBColor(128, 0, 0),
     ];
     C[k % C.len()]
 }
 
-/// The legend, in one style for every chart.
-fn legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
-    chart: &mut ChartContext<'a, DB, CT>,
-    position: SeriesLabelPosition,
-) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 16))
-        .position(position)
-        .draw()
+/// Where an axis has its ticks.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Ticks {
+    /// 1, 2 and 5 times each power of ten (1 ... 9 where that gives fewer
+    /// than three), the range widened to a tick at or beyond each end.
+    OneTwoFive,
+    /// At the values the data has (a sweep of 1, 2, 4, 8, 16 lights), the
+    /// range a little wider than the data.
+    Data,
 }
 
-/// Error floor for log axes: exact points (error below it: 0, or f32
-/// rounding) are drawn on it, with their own marker and legend entry.
-const FLOOR: f64 = 1e-3;
+/// How an axis's tick values are written: one format per axis.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Format {
+    /// "0.002", "50", or with k and M once some tick reaches 10,000
+    /// ("5k", "20k", "1M").
+    Number,
+    /// A square image's pixels by its side: "256²".
+    Square,
+    /// A percentage: "0.5%".
+    Percent,
+}
 
-/// Tick values for a log axis over `lo..hi`: 1, 2 and 5 times each power of
-/// ten inside it, so every decade is labelled down to the smallest value
-/// (and, with at most three a decade, labels never crowd); 1 ... 9 where a
-/// range is too short for three of those.
+/// One axis of a chart (log scale).
+pub struct Axis<'a> {
+    pub value: &'a dyn Fn(&Point) -> f64,
+    pub desc: String,
+    pub ticks: Ticks,
+    pub format: Format,
+}
+
+/// What a chart plots.
+pub struct Spec<'a> {
+    pub title: String,
+    pub x: Axis<'a>,
+    pub y: Axis<'a>,
+    /// Which points are exact (drawn on the floor, below the y axis's
+    /// lowest value, labelled "exact"); None: no point is.
+    pub exact: Option<&'a dyn Fn(&Point) -> bool>,
+    /// What the floor stands for, in the legend: "exact (mean |error|
+    /// below 0.001)".
+    pub exact_means: String,
+    /// Whether the (x, y) Pareto front is drawn.
+    pub pareto: bool,
+}
+
+/// Tick values over `lo..hi` for `OneTwoFive`.
 fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
     let of = |mantissas: &[f64]| -> Vec<f64> {
         let (first, last) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
         (first..=last)
             .flat_map(|k| mantissas.iter().map(move |m| m * 10f64.powi(k)))
-            .filter(|v| (lo..=hi).contains(v))
+            .filter(|v| *v >= lo * (1.0 - 1e-9) && *v <= hi * (1.0 + 1e-9))
             .collect()
     };
     let ticks = of(&[1.0, 2.0, 5.0]);
@@ -84,610 +120,627 @@ fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
     }
 }
 
-/// A tick label: as short as the value allows ("0.002", "50", "1e6").
-fn tick_label(v: &f64) -> String {
-    if *v >= 1e4 {
-        format!("{v:e}")
-    } else {
-        // Three significant digits at most, trailing zeros dropped.
-        let s = format!(
-            "{:.*}",
-            (3 - v.log10().floor() as i32).clamp(0, 8) as usize,
-            v
-        );
-        if s.contains('.') {
-            s.trim_end_matches('0').trim_end_matches('.').to_owned()
-        } else {
-            s
-        }
-    }
-}
-
-/// A tick label on a linear axis of counts (lights): integers only, no
-/// "4.0 lights" and no "1.5 lights" (those ticks stay unlabelled).
-fn count_label(v: &f64) -> String {
-    if v.fract() == 0.0 {
-        format!("{v:.0}")
-    } else {
-        String::new()
-    }
-}
-
-/// The corner for the legend: the one whose legend-sized rectangle (`size`
-/// as fractions of the plot's width and height) covers the fewest points
-/// (positions on log axes compared in log), upper right first on a tie.
-fn quiet_corner(
-    points: &[(f64, f64)],
-    x: (f64, f64),
-    y: (f64, f64),
-    log_x: bool,
-    size: (f64, f64),
-) -> SeriesLabelPosition {
-    let at = |v: f64, (lo, hi): (f64, f64), log: bool| {
-        if log {
-            (v.ln() - lo.ln()) / (hi.ln() - lo.ln())
-        } else {
-            (v - lo) / (hi - lo)
-        }
-    };
-    let count = |right: bool, upper: bool| {
-        points
+/// The 1-2-5 value at or below `v` (`down`), or at or above it.
+fn snap(v: f64, down: bool) -> f64 {
+    let k = v.log10().floor();
+    let base = 10f64.powf(k);
+    let steps = [1.0, 2.0, 5.0, 10.0];
+    let m = v / base;
+    if down {
+        steps
             .iter()
-            .filter(|&&(px, py)| {
-                let (u, v) = (at(px, x, log_x), at(py, y, true));
-                let inside_x = if right { u > 1.0 - size.0 } else { u < size.0 };
-                let inside_y = if upper { v > 1.0 - size.1 } else { v < size.1 };
-                inside_x && inside_y
-            })
-            .count()
-    };
-    [
-        (SeriesLabelPosition::UpperRight, count(true, true)),
-        (SeriesLabelPosition::UpperLeft, count(false, true)),
-        (SeriesLabelPosition::LowerRight, count(true, false)),
-        (SeriesLabelPosition::LowerLeft, count(false, false)),
-    ]
-    .into_iter()
-    .min_by_key(|(_, n)| *n)
-    .map(|(corner, _)| corner)
-    .expect("four corners")
-}
-
-/// The legend's size as fractions of the plot: its longest label and a
-/// line a series, at the legend's 16-pixel text.
-fn legend_size<'a>(labels: impl IntoIterator<Item = &'a str>) -> (f64, f64) {
-    let (mut widest, mut n) = (0.0f32, 0);
-    for l in labels {
-        widest = widest.max(crate::text::width(l, 16.0));
-        n += 1;
+            .rev()
+            .find(|&&s| s <= m * (1.0 + 1e-9))
+            .unwrap_or(&1.0)
+            * base
+    } else {
+        steps
+            .iter()
+            .find(|&&s| s >= m * (1.0 - 1e-9))
+            .unwrap_or(&10.0)
+            * base
     }
-    let (plot_w, plot_h) = (f64::from(SIZE.0) - 110.0, f64::from(SIZE.1) - 120.0);
-    (
-        (f64::from(widest) + 50.0) / plot_w,
-        (f64::from(n) * 20.0 + 16.0) / plot_h,
-    )
 }
 
-fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-        (lo.min(v), hi.max(v))
-    });
-    (lo / 1.5, hi * 1.5)
+/// An axis's range and ticks for `values` (positive, finite).
+fn layout(values: &[f64], ticks: Ticks) -> (f64, f64, Vec<f64>) {
+    let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let (lo, hi) = if lo.is_finite() && hi.is_finite() && lo > 0.0 {
+        (lo, hi)
+    } else {
+        (1.0, 10.0)
+    };
+    match ticks {
+        Ticks::OneTwoFive => {
+            // A little room around the data, then out to ticks.
+            let (a, b) = (snap(lo / 1.08, true), snap(hi * 1.08, false));
+            let b = if b <= a { snap(a * 1.5, false) } else { b };
+            (a, b, log_ticks(a, b))
+        }
+        Ticks::Data => {
+            let mut t: Vec<f64> = values.to_vec();
+            t.sort_by(f64::total_cmp);
+            t.dedup();
+            let pad = if hi > lo { (hi / lo).powf(0.04) } else { 1.5 };
+            (lo / pad, hi * pad, t)
+        }
+    }
 }
 
-/// Mean |d| against the analytic reference over GPU time, one series per method.
-pub fn error_vs_time(points: &[&Point], title: &str, path: &Path) -> Result<()> {
+/// A tick label in `format`, given every tick of the axis (the format
+/// chosen once for them all).
+fn tick_text(v: f64, format: Format, all: &[f64]) -> String {
+    match format {
+        Format::Square => format!("{}²", v.sqrt().round()),
+        Format::Percent => format!("{}%", decimal(v)),
+        Format::Number if all.iter().any(|t| *t >= 1e4) => si(v),
+        Format::Number => decimal(v),
+    }
+}
+
+/// "0.002", "50", "2.5": three significant digits at most, no trailing
+/// zeros.
+fn decimal(v: f64) -> String {
+    let digits = (2 - v.abs().log10().floor() as i32).clamp(0, 8) as usize;
+    let s = format!("{v:.digits$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_owned()
+    } else {
+        s
+    }
+}
+
+/// "500", "5k", "20k", "1M".
+fn si(v: f64) -> String {
+    if v >= 1e6 {
+        format!("{}M", decimal(v / 1e6))
+    } else if v >= 1e3 {
+        format!("{}k", decimal(v / 1e3))
+    } else {
+        decimal(v)
+    }
+}
+
+/// How a legend entry is marked.
+#[derive(Clone, Copy)]
+enum Mark {
+    /// A line through a dot, as a series is drawn.
+    Series(RGBColor),
+    /// A series whose every point is exact: its triangle.
+    ExactSeries(RGBColor),
+    /// The Pareto front: a thick black line through a ring.
+    Front,
+    /// What the floor's triangles mean.
+    Exact,
+}
+
+/// Draws `points` as `spec` says into the PNG at `path`.
+pub fn draw(points: &[&Point], spec: &Spec, path: &Path) -> Result<()> {
     register_font();
     let e = |x| plot_err(path, x);
+    let mut names: Vec<String> = points.iter().map(|p| p.series()).collect();
+    names.sort();
+    names.dedup();
+    let is_exact = |p: &Point| spec.exact.is_some_and(|f| f(p));
+    let xs: Vec<f64> = points.iter().map(|p| (spec.x.value)(p)).collect();
+    let ys: Vec<f64> = points
+        .iter()
+        .filter(|p| !is_exact(p))
+        .map(|p| (spec.y.value)(p))
+        .collect();
+    let (x0, x1, x_ticks) = layout(&xs, spec.x.ticks);
+    let (mut y0, y1, mut y_ticks) = layout(&ys, spec.y.ticks);
+    // The floor: one 1-2-5 step below the lowest tick, labelled "exact".
+    let floor = points.iter().any(|p| is_exact(p)).then(|| {
+        let f = snap(y0 / 1.01, true);
+        y0 = snap(f / 1.3, true);
+        f
+    });
+    if let Some(f) = floor {
+        y_ticks.insert(0, f);
+    }
+    let y_of = |p: &Point| match floor {
+        Some(f) if is_exact(p) => f,
+        _ => (spec.y.value)(p),
+    };
+
+    let mut legend: Vec<(String, Mark)> = Vec::new();
+    for (k, name) in names.iter().enumerate() {
+        let all_exact = points
+            .iter()
+            .filter(|p| p.series() == *name)
+            .all(|p| is_exact(p));
+        let mark = if all_exact {
+            Mark::ExactSeries(color(k))
+        } else {
+            Mark::Series(color(k))
+        };
+        legend.push((name.clone(), mark));
+    }
+    if spec.pareto {
+        legend.push(("Pareto front".into(), Mark::Front));
+    }
+    if floor.is_some() {
+        legend.push((spec.exact_means.clone(), Mark::Exact));
+    }
+    let side = legend
+        .iter()
+        .map(|(l, _)| crate::text::width(l, 16.0))
+        .fold(0.0f32, f32::max)
+        .clamp(120.0, 330.0) as u32
+        + 60;
+
     let root = Shaped(BitMapBackend::new(path, SIZE)).into_drawing_area();
     root.fill(&WHITE).map_err(e)?;
-    let (x0, x1) = range(points.iter().map(|p| p.gpu_ms));
-    let (y0, y1) = range(points.iter().map(|p| p.mean_abs.max(FLOOR)));
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 26))
+    let root = root.titled(&spec.title, ("sans-serif", 24)).map_err(e)?;
+    let (plot_area, legend_area) = root.split_horizontally(SIZE.0 - side);
+    let mut chart = ChartBuilder::on(&plot_area)
         .margin(16)
         .x_label_area_size(50)
-        .y_label_area_size(70)
+        .y_label_area_size(76)
         .build_cartesian_2d(
-            (x0..x1).log_scale().with_key_points(log_ticks(x0, x1)),
-            (y0..y1).log_scale().with_key_points(log_ticks(y0, y1)),
+            (x0..x1).log_scale().with_key_points(x_ticks.clone()),
+            (y0..y1).log_scale().with_key_points(y_ticks.clone()),
         )
         .map_err(e)?;
+    let (xf, yf) = (spec.x.format, spec.y.format);
+    let y_label = |v: &f64| match floor {
+        Some(f) if (*v - f).abs() <= f * 1e-9 => "exact".to_string(),
+        _ => tick_text(*v, yf, &y_ticks),
+    };
     chart
         .configure_mesh()
-        .x_desc("GPU time per frame (ms, log)")
-        .y_desc("mean |error| vs analytic (0..255, log)")
-        .x_label_formatter(&tick_label)
-        .y_label_formatter(&tick_label)
+        .x_desc(spec.x.desc.as_str())
+        .y_desc(spec.y.desc.as_str())
+        .x_label_formatter(&|v| tick_text(*v, xf, &x_ticks))
+        .y_label_formatter(&y_label)
+        .light_line_style(TRANSPARENT)
         .label_style(("sans-serif", 16))
         .draw()
         .map_err(e)?;
-    let mut methods: Vec<String> = points.iter().map(|p| p.method()).collect();
-    methods.dedup();
-    methods.sort();
-    methods.dedup();
-    for (k, m) in methods.iter().enumerate() {
-        let c = color(k);
-        // Joined in order of tessellation, so each line reads as "more triangles".
-        let mut of: Vec<&&Point> = points.iter().filter(|p| p.method() == *m).collect();
-        of.sort_by_key(|p| (p.segments, p.subdivide, p.triangles));
-        let series: Vec<(f64, f64)> = of
-            .iter()
-            .map(|p| (p.gpu_ms, p.mean_abs.max(FLOOR)))
-            .collect();
+    if let Some(f) = floor {
         chart
-            .draw_series(LineSeries::new(series.clone(), c.stroke_width(1)))
-            .map_err(e)?
-            .label(m.as_str())
-            // A line through a dot, as the series is drawn.
-            .legend(move |(x, y)| {
-                EmptyElement::at((x, y))
-                    + PathElement::new(vec![(0, 0), (20, 0)], c.stroke_width(1))
-                    + Circle::new((10, 0), 5, c.filled())
-            });
-        chart
-            .draw_series(series.iter().map(|&p| Circle::new(p, 5, c.filled())))
+            .draw_series(DashedLineSeries::new(
+                [(x0, f), (x1, f)],
+                6,
+                4,
+                RGBColor(150, 150, 150).stroke_width(1),
+            ))
             .map_err(e)?;
     }
-    let front: Vec<(f64, f64)> = pareto(points)
-        .into_iter()
-        .map(|i| (points[i].gpu_ms, points[i].mean_abs.max(FLOOR)))
-        .collect();
-    chart
-        .draw_series(LineSeries::new(front.clone(), BLACK.stroke_width(2)))
-        .map_err(e)?
-        .label("Pareto front")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
-    chart
-        .draw_series(
-            front
-                .iter()
-                .map(|&p| Circle::new(p, 9, BLACK.stroke_width(2))),
-        )
-        .map_err(e)?;
-    let exact = exact_points(points);
-    if !exact.is_empty() {
-        chart
-            .draw_series(
-                exact
-                    .iter()
-                    .map(|&p| TriangleMarker::new(p, 9, BLACK.filled())),
-            )
-            .map_err(e)?
-            .label(format!("exact (error below {FLOOR}), drawn at {FLOOR}"))
-            .legend(|(x, y)| TriangleMarker::new((x + 10, y), 7, BLACK.filled()));
-    }
-    let plotted: Vec<(f64, f64)> = points
-        .iter()
-        .map(|p| (p.gpu_ms, p.mean_abs.max(FLOOR)))
-        .collect();
-    let exact_label = format!("exact (error below {FLOOR}), drawn at {FLOOR}");
-    let size = legend_size(
-        methods
-            .iter()
-            .map(String::as_str)
-            .chain(["Pareto front", exact_label.as_str()]),
-    );
-    legend(
-        &mut chart,
-        quiet_corner(&plotted, (x0, x1), (y0, y1), true, size),
-    )
-    .map_err(e)?;
-    root.present().map_err(e)?;
-    Ok(())
-}
-
-/// GPU time against `x`, one series per `series` key.
-pub fn scaling(
-    points: &[&Point],
-    x: impl Fn(&Point) -> f64,
-    series: impl Fn(&Point) -> String,
-    log_x: bool,
-    title: &str,
-    x_desc: &str,
-    path: &Path,
-) -> Result<()> {
-    let time = Axis {
-        value: &|p: &Point| p.gpu_ms,
-        desc: "GPU time per frame (ms, log)",
-    };
-    against(points, x, time, series, log_x, title, x_desc, path)
-}
-
-/// A chart's y axis (log scale): what it plots of a point, and its label.
-pub struct Axis<'a> {
-    pub value: &'a dyn Fn(&Point) -> f64,
-    pub desc: &'a str,
-}
-
-/// `y` against `x`, one series per `series` key.
-#[allow(clippy::too_many_arguments)]
-pub fn against(
-    points: &[&Point],
-    x: impl Fn(&Point) -> f64,
-    y: Axis,
-    series: impl Fn(&Point) -> String,
-    log_x: bool,
-    title: &str,
-    x_desc: &str,
-    path: &Path,
-) -> Result<()> {
-    register_font();
-    let e = |err| plot_err(path, err);
-    let root = Shaped(BitMapBackend::new(path, SIZE)).into_drawing_area();
-    root.fill(&WHITE).map_err(e)?;
-    let (x0, x1) = range(points.iter().map(|p| x(p)));
-    let (y0, y1) = range(points.iter().map(|p| (y.value)(p)));
-    let mut names: Vec<String> = points.iter().map(|p| series(p)).collect();
-    names.sort();
-    names.dedup();
-    macro_rules! draw {
-        ($chart:expr) => {{
-            let mut chart = $chart;
+    for (k, name) in names.iter().enumerate() {
+        let mut of: Vec<&&Point> = points.iter().filter(|p| p.series() == *name).collect();
+        of.sort_by(|a, b| (spec.x.value)(a).total_cmp(&(spec.x.value)(b)));
+        let c = color(k);
+        let line: Vec<(f64, f64)> = of.iter().map(|p| ((spec.x.value)(p), y_of(p))).collect();
+        if line.len() > 1 {
             chart
-                .configure_mesh()
-                .x_desc(x_desc)
-                .y_desc(y.desc)
-                .x_labels(12)
-                .x_label_formatter(&|v: &f64| {
-                    if log_x {
-                        tick_label(v)
-                    } else {
-                        count_label(v)
-                    }
-                })
-                .y_label_formatter(&tick_label)
-                .label_style(("sans-serif", 16))
-                .draw()
+                .draw_series(LineSeries::new(line, c.stroke_width(1)))
                 .map_err(e)?;
-            for (k, name) in names.iter().enumerate() {
-                let c = color(k);
-                let mut s: Vec<(f64, f64)> = points
-                    .iter()
-                    .filter(|p| series(p) == *name)
-                    .map(|p| (x(p), (y.value)(p)))
-                    .collect();
-                s.sort_by(|a, b| a.0.total_cmp(&b.0));
+        }
+        for p in of {
+            let at = ((spec.x.value)(p), y_of(p));
+            if is_exact(p) {
+                // A black edge: the colour over a larger black triangle.
                 chart
-                    .draw_series(LineSeries::new(s.clone(), c.stroke_width(2)))
-                    .map_err(e)?
-                    .label(name.as_str())
-                    .legend(move |(x, y)| {
-                        EmptyElement::at((x, y))
-                            + PathElement::new(vec![(0, 0), (20, 0)], c.stroke_width(2))
-                            + Circle::new((10, 0), 5, c.filled())
-                    });
+                    .draw_series([
+                        TriangleMarker::new(at, 10, BLACK.filled()),
+                        TriangleMarker::new(at, 7, c.filled()),
+                    ])
+                    .map_err(e)?;
+            } else {
                 chart
-                    .draw_series(s.iter().map(|&p| Circle::new(p, 5, c.filled())))
+                    .draw_series([Circle::new(at, 5, c.filled())])
                     .map_err(e)?;
             }
-            let plotted: Vec<(f64, f64)> = points.iter().map(|p| (x(p), (y.value)(p))).collect();
-            let size = legend_size(names.iter().map(String::as_str));
-            legend(
-                &mut chart,
-                quiet_corner(&plotted, (x0, x1), (y0, y1), log_x, size),
+            // Each point labelled with the setting it stands for.
+            if let Some(label) = p.parameter() {
+                let style = ("sans-serif", 13).into_font().color(&c);
+                chart
+                    .draw_series([EmptyElement::at(at) + Text::new(label, (7, -17), style)])
+                    .map_err(e)?;
+            }
+        }
+    }
+    if spec.pareto {
+        let front: Vec<(f64, f64)> = pareto_by(points, spec.x.value, spec.y.value)
+            .into_iter()
+            .map(|i| ((spec.x.value)(points[i]), y_of(points[i])))
+            .collect();
+        chart
+            .draw_series(LineSeries::new(front.clone(), BLACK.stroke_width(2)))
+            .map_err(e)?;
+        chart
+            .draw_series(
+                front
+                    .iter()
+                    .map(|&p| Circle::new(p, 9, BLACK.stroke_width(2))),
             )
             .map_err(e)?;
-        }};
     }
-    let builder = || {
-        let mut b = ChartBuilder::on(&root);
-        b.caption(title, ("sans-serif", 26))
-            .margin(16)
-            .x_label_area_size(50)
-            .y_label_area_size(70);
-        b
-    };
-    if log_x {
-        draw!(builder()
-            .build_cartesian_2d(
-                (x0..x1).log_scale().with_key_points(log_ticks(x0, x1)),
-                (y0..y1).log_scale().with_key_points(log_ticks(y0, y1))
-            )
-            .map_err(e)?);
-    } else {
-        draw!(builder()
-            .build_cartesian_2d(
-                x0..x1,
-                (y0..y1).log_scale().with_key_points(log_ticks(y0, y1))
-            )
-            .map_err(e)?);
-    }
+    draw_legend(&legend_area, &legend).map_err(|x| plot_err(path, x))?;
     root.present().map_err(e)?;
     Ok(())
 }
 
-/// Where exact points (error below the floor) are marked: at the floor.
-fn exact_points(points: &[&Point]) -> Vec<(f64, f64)> {
-    points
-        .iter()
-        .filter(|p| p.mean_abs < FLOOR)
-        .map(|p| (p.gpu_ms, FLOOR))
-        .collect()
+/// The legend, beside the plot: one entry a line.
+fn draw_legend(
+    area: &DrawingArea<Shaped, Shift>,
+    entries: &[(String, Mark)],
+) -> std::result::Result<(), String> {
+    let io_kind = |e: DrawingAreaErrorKind<_>| e.to_string();
+    let font = ("sans-serif", 16).into_font().color(&BLACK);
+    let (x, mut y) = (10, 40);
+    for (label, mark) in entries {
+        let at = (x + 12, y);
+        match *mark {
+            Mark::Series(c) => {
+                area.draw(&PathElement::new(
+                    vec![(x, y), (x + 24, y)],
+                    c.stroke_width(1),
+                ))
+                .map_err(io_kind)?;
+                area.draw(&Circle::new(at, 5, c.filled()))
+                    .map_err(io_kind)?;
+            }
+            Mark::ExactSeries(c) => {
+                area.draw(&TriangleMarker::new(at, 10, BLACK.filled()))
+                    .map_err(io_kind)?;
+                area.draw(&TriangleMarker::new(at, 7, c.filled()))
+                    .map_err(io_kind)?;
+            }
+            Mark::Front => {
+                area.draw(&PathElement::new(
+                    vec![(x, y), (x + 24, y)],
+                    BLACK.stroke_width(2),
+                ))
+                .map_err(io_kind)?;
+                area.draw(&Circle::new(at, 8, BLACK.stroke_width(2)))
+                    .map_err(io_kind)?;
+            }
+            Mark::Exact => {
+                area.draw(&TriangleMarker::new(at, 10, BLACK.filled()))
+                    .map_err(io_kind)?;
+                area.draw(&TriangleMarker::new(at, 7, WHITE.filled()))
+                    .map_err(io_kind)?;
+            }
+        }
+        // A long label wraps onto a second line.
+        let lines = wrap(label, 300.0);
+        for (k, line) in lines.iter().enumerate() {
+            area.draw(&Text::new(
+                line.clone(),
+                (x + 34, y - 9 + 19 * k as i32),
+                font.clone(),
+            ))
+            .map_err(io_kind)?;
+        }
+        y += 24 + 19 * (lines.len() as i32 - 1);
+    }
+    Ok(())
 }
 
-/// The values a sweep actually ran (as `--quick` or the full study chose):
-/// "8, 32, 128". Ray-cast points (0 segments) are not a tessellation.
+/// `text` in lines no wider than `width` pixels at 16 px, broken at spaces.
+fn wrap(text: &str, width: f32) -> Vec<String> {
+    let mut lines: Vec<String> = Vec::new();
+    for word in text.split(' ') {
+        match lines.last_mut() {
+            Some(l) if crate::text::width(&format!("{l} {word}"), 16.0) <= width => {
+                l.push(' ');
+                l.push_str(word);
+            }
+            _ => lines.push(word.to_owned()),
+        }
+    }
+    lines
+}
+
+/// The values a sweep ran, sorted and joined: "8, 32, 128".
 fn swept(points: &[&Point], of: impl Fn(&Point) -> u32) -> String {
-    let mut v: Vec<u32> = points
-        .iter()
-        .filter(|p| p.shading != "ray-cast")
-        .map(|p| of(p))
-        .collect();
+    let mut v: Vec<u32> = points.iter().map(|p| of(p)).filter(|v| *v > 0).collect();
     v.sort_unstable();
     v.dedup();
     v.iter().map(u32::to_string).collect::<Vec<_>>().join(", ")
 }
 
-/// The reflection sweep's error-against-time charts (one per scene) and
-/// the parallax chart: the cube map's error on the mirror as its neighbour
-/// comes close, against ray casting.
-fn reflection_charts<'a>(
-    of: &dyn Fn(&str) -> Vec<&'a Point>,
-    out: &mut dyn FnMut(&str) -> PathBuf,
-) -> Result<()> {
-    let reflections = of("reflections");
+/// A chart the study wrote: its file, the sweep (and scene) it plots, its
+/// title, and the error its y axis plots (for the report's Pareto table).
+#[derive(Debug, Clone)]
+pub struct Chart {
+    pub file: &'static str,
+    pub sweep: &'static str,
+    pub scene: Option<&'static str>,
+    pub title: String,
+    pub path: PathBuf,
+    pub error: fn(&Point) -> f64,
+}
+
+const FRAME_TIME: &str = "GPU time per frame (ms, log)";
+const MEAN_ERROR: &str = "mean |error| vs the exact image (0..255, log)";
+const EXACT: &str = "exact: mean |error| below 0.001 (0, or f32 rounding)";
+
+fn frame_ms(p: &Point) -> f64 {
+    p.frame_ms()
+}
+fn mean_abs(p: &Point) -> f64 {
+    p.mean_abs
+}
+fn exact(p: &Point) -> bool {
+    p.exact()
+}
+
+/// An error-against-time chart: mean error over frame time, log-log,
+/// exact points on the floor, the Pareto front drawn.
+fn error_vs_time(title: String) -> Spec<'static> {
+    Spec {
+        title,
+        x: Axis {
+            value: &frame_ms,
+            desc: FRAME_TIME.into(),
+            ticks: Ticks::OneTwoFive,
+            format: Format::Number,
+        },
+        y: Axis {
+            value: &mean_abs,
+            desc: MEAN_ERROR.into(),
+            ticks: Ticks::OneTwoFive,
+            format: Format::Number,
+        },
+        exact: Some(&exact),
+        exact_means: EXACT.into(),
+        pareto: true,
+    }
+}
+
+/// GPU time against `x` (no error, no front).
+fn time_against(title: String, x: Axis<'static>) -> Spec<'static> {
+    Spec {
+        title,
+        x,
+        y: Axis {
+            value: &frame_ms,
+            desc: FRAME_TIME.into(),
+            ticks: Ticks::OneTwoFive,
+            format: Format::Number,
+        },
+        exact: None,
+        exact_means: String::new(),
+        pareto: false,
+    }
+}
+
+/// The charts being written into a folder.
+struct Charts<'a> {
+    dir: &'a Path,
+    points: &'a [Point],
+    written: Vec<Chart>,
+}
+
+impl<'a> Charts<'a> {
+    /// A sweep's points (of one scene, where given).
+    fn of(&self, sweep: &str, scene: Option<&str>) -> Vec<&'a Point> {
+        self.points
+            .iter()
+            .filter(|p| p.sweep == sweep && scene.is_none_or(|s| p.scene == s))
+            .collect()
+    }
+
+    /// Draws `points` as `spec` says into `file`, unless there are none.
+    fn put(
+        &mut self,
+        file: &'static str,
+        sweep: &'static str,
+        scene: Option<&'static str>,
+        spec: Spec,
+        points: &[&Point],
+    ) -> Result<()> {
+        if points.is_empty() {
+            return Ok(());
+        }
+        let path = self.dir.join(file);
+        draw(points, &spec, &path)?;
+        self.written.push(Chart {
+            file,
+            sweep,
+            scene,
+            title: spec.title,
+            path,
+            error: if sweep == "reflections" {
+                |p| p.reflector_mean
+            } else {
+                |p| p.mean_abs
+            },
+        });
+        Ok(())
+    }
+}
+
+/// Every chart of the study, into `dir`.
+pub fn all(points: &[Point], dir: &Path) -> Result<Vec<Chart>> {
+    let mut charts = Charts {
+        dir,
+        points,
+        written: Vec::new(),
+    };
+    trade_offs(&mut charts)?;
+    costs(&mut charts)?;
+    Ok(charts.written)
+}
+
+/// The error-against-time charts, and the parallax chart.
+fn trade_offs(c: &mut Charts) -> Result<()> {
+    let tess = c.of("tessellation", None);
+    c.put(
+        "error_vs_time_sphere.png",
+        "tessellation",
+        None,
+        error_vs_time(format!(
+            "Sphere, sharp highlight, 256x256: each method by segments ({}); ray-cast exact",
+            swept(&tess, |p| p.segments)
+        )),
+        &tess,
+    )?;
+    let sub = c.of("subdivision", None);
+    c.put(
+        "error_vs_time_plane.png",
+        "subdivision",
+        None,
+        error_vs_time(format!(
+            "Square under a close light, 256x256: by subdivision level ({}); Phong at level 0",
+            levels(&sub)
+        )),
+        &sub,
+    )?;
+    let shadows = c.of("shadows", None);
+    c.put(
+        "error_vs_time_shadows.png",
+        "shadows",
+        None,
+        error_vs_time(format!(
+            "Mapped shadow of a sphere on a plane, 256x256: by map size ({} texels); rays exact",
+            swept(&shadows, |p| p.shadow_map)
+        )),
+        &shadows,
+    )?;
     for (scene, title, file) in [
         (
             "chrome sphere",
-            "Chrome sphere",
+            "Chrome sphere among neighbours, under a sky",
             "error_vs_time_reflections_sphere.png",
         ),
         (
             "mirror floor",
-            "Mirror floor",
+            "Mirror floor under three spheres and a sky",
             "error_vs_time_reflections_floor.png",
         ),
     ] {
-        let points: Vec<&Point> = reflections
-            .iter()
-            .copied()
-            .filter(|p| p.scene == scene)
-            .collect();
-        if points.is_empty() {
-            continue;
-        }
-        error_vs_time(
-            &points,
-            &format!(
-                "{title}: error against time, views included (cube maps {})",
-                swept(
-                    &points
-                        .iter()
-                        .copied()
-                        .filter(|p| p.cube_map > 0)
-                        .collect::<Vec<_>>(),
-                    |p| p.cube_map
-                )
+        let pts = c.of("reflections", Some(scene));
+        let mut spec = error_vs_time(format!(
+            "{title}: cube maps by size ({} texels), views included",
+            swept(&pts, |p| p.cube_map)
+        ));
+        spec.y.value = &|p| p.reflector_mean;
+        spec.y.desc = "mean |error| on the reflector vs the exact bounce (0..255, log)".into();
+        spec.exact = Some(&|p| p.reflector_mean < crate::study::EXACT);
+        spec.exact_means = "exact: mean |error| on the reflector below 0.001".into();
+        c.put(file, "reflections", Some(scene), spec, &pts)?;
+    }
+    let parallax = c.of("parallax", None);
+    c.put(
+        "parallax_cube_map.png",
+        "parallax",
+        None,
+        Spec {
+            title: format!(
+                "Chrome sphere, a neighbour at each distance: cube map ({} texels) against rays",
+                crate::study::PARALLAX_CUBE_MAP
             ),
-            &out(file),
-        )?;
-    }
-    let parallax = of("parallax");
-    if !parallax.is_empty() {
-        let share = |p: &Point| (p.reflector_over * 100.0).max(0.01);
-        against(
-            &parallax,
-            |p| p.distance,
-            Axis {
-                value: &share,
-                desc: "mirror pixels beyond 4/255 (%, log; 0 drawn at 0.01)",
+            x: Axis {
+                value: &|p| p.distance,
+                desc: "distance between the spheres' centres (radii 1 and 0.5, log)".into(),
+                ticks: Ticks::Data,
+                format: Format::Number,
             },
-            |p| p.shading.clone(),
-            true,
-            "Cube map (256) parallax as a neighbour nears a chrome sphere; auto ray-casts it",
-            "distance between centres (log)",
-            &out("parallax_cube_map.png"),
-        )?;
-    }
+            y: Axis {
+                value: &|p| 100.0 * p.reflector_over,
+                desc: "mirror pixels beyond 4/255 of the exact bounce (%, log)".into(),
+                ticks: Ticks::OneTwoFive,
+                format: Format::Percent,
+            },
+            exact: Some(&|p| p.reflector_over == 0.0),
+            exact_means: "exact: no mirror pixel beyond 4/255".into(),
+            pareto: false,
+        },
+        &parallax,
+    )?;
+    let lod = c.of("mesh-lod", None);
+    c.put(
+        "error_vs_time_mesh_lod.png",
+        "mesh-lod",
+        None,
+        error_vs_time(format!(
+            "65k-triangle OBJ sphere, 256x256: by level of detail ({} of the triangles)",
+            lod_levels(&lod)
+        )),
+        &lod,
+    )?;
     Ok(())
 }
 
-/// Every chart of the study, into `dir`.
-pub fn all(points: &[Point], dir: &Path) -> Result<Vec<PathBuf>> {
-    let of = |sweep: &str| {
-        points
-            .iter()
-            .filter(|p| p.sweep == sweep)
-            .collect::<Vec<_>>()
-    };
-    let mut written = Vec::new();
-    let mut out = |name: &str| {
-        let p = dir.join(name);
-        written.push(p.clone());
-        p
-    };
-    let tess = of("tessellation");
-    error_vs_time(
-        &tess,
-        &format!(
-            "Sphere with a sharp highlight: error against time (segments {})",
-            swept(&tess, |p| p.segments)
-        ),
-        &out("error_vs_time_sphere.png"),
-    )?;
-    let sub = of("subdivision");
-    error_vs_time(
-        &sub,
-        &format!(
-            "Large square under a close light: error against time (subdivide {})",
-            swept(&sub, |p| p.subdivide)
-        ),
-        &out("error_vs_time_plane.png"),
-    )?;
-    let shadows = of("shadows");
-    if !shadows.is_empty() {
-        error_vs_time(
-            &shadows,
-            &format!(
-                "Shadow maps (light / filter): error against time (texels {})",
-                swept(&shadows, |p| p.shadow_map)
-            ),
-            &out("error_vs_time_shadows.png"),
-        )?;
-    }
-    reflection_charts(&of, &mut out)?;
-    let lod = of("mesh-lod");
-    if !lod.is_empty() {
-        let (coarsest, finest) = lod
-            .iter()
-            .fold((1, u32::MAX), |(c, f), p| (c.max(p.lod), f.min(p.lod)));
-        error_vs_time(
-            &lod,
-            &format!(
-                "65k-triangle OBJ sphere, levels 1/{finest} to 1/{coarsest}: error against time"
-            ),
-            &out("error_vs_time_mesh_lod.png"),
-        )?;
-    }
+/// Time against triangles, pixels and lights.
+fn costs(c: &mut Charts) -> Result<()> {
+    let tess = c.of("tessellation", None);
     let tris: Vec<&Point> = tess
         .iter()
         .copied()
-        .filter(|p| p.model == "blinn-phong")
+        .filter(|p| p.specular == "blinn-phong" && p.shading != "ray-cast")
         .collect();
-    scaling(
+    c.put(
+        "scaling_triangles.png",
+        "tessellation",
+        None,
+        time_against(
+            "Time against triangles: sphere, 256x256, Blinn-Phong, segments as labelled".into(),
+            Axis {
+                value: &|p| p.triangles as f64,
+                desc: "triangles (log)".into(),
+                ticks: Ticks::OneTwoFive,
+                format: Format::Number,
+            },
+        ),
         &tris,
-        |p| p.triangles as f64,
-        |p| p.shading.clone(),
-        true,
-        "Time against triangles (sphere, 256x256)",
-        "triangles (log)",
-        &out("scaling_triangles.png"),
     )?;
-    let px = of("pixels");
-    scaling(
+    let px = c.of("pixels", None);
+    c.put(
+        "scaling_pixels.png",
+        "pixels",
+        None,
+        time_against(
+            "Time against pixels: sphere of 64 segments in each shading, and ray-cast".into(),
+            Axis {
+                value: &|p| f64::from(p.width) * f64::from(p.height),
+                desc: "pixels (square images, log)".into(),
+                ticks: Ticks::Data,
+                format: Format::Square,
+            },
+        ),
         &px,
-        |p| f64::from(p.width * p.height),
-        |p| p.shading.clone(),
-        true,
-        "Time against pixels (64-segment sphere)",
-        "pixels (log)",
-        &out("scaling_pixels.png"),
     )?;
-    let lights = of("lights");
-    scaling(
+    let lights = c.of("lights", None);
+    c.put(
+        "scaling_lights.png",
+        "lights",
+        None,
+        time_against(
+            "Time against lights: Phong-shaded sphere of 64 segments, 256x256".into(),
+            Axis {
+                value: &|p| p.lights as f64,
+                desc: "point lights (log)".into(),
+                ticks: Ticks::Data,
+                format: Format::Number,
+            },
+        ),
         &lights,
-        |p| p.lights as f64,
-        |p| {
-            if p.specialized {
-                "specialised pipeline".into()
-            } else {
-                "general pipeline".into()
-            }
-        },
-        false,
-        "Time against lights (Phong shading, 64-segment sphere, 256x256)",
-        "point lights",
-        &out("scaling_lights.png"),
     )?;
-    Ok(written)
+    Ok(())
+}
+
+/// The subdivision levels swept, 0 included: "0, 3".
+fn levels(points: &[&Point]) -> String {
+    let mut v: Vec<u32> = points.iter().map(|p| p.subdivide).collect();
+    v.sort_unstable();
+    v.dedup();
+    v.iter().map(u32::to_string).collect::<Vec<_>>().join(", ")
+}
+
+/// "1/1 ... 1/128" of a LOD sweep.
+fn lod_levels(points: &[&Point]) -> String {
+    let (finest, coarsest) = points
+        .iter()
+        .fold((u32::MAX, 0), |(f, c), p| (f.min(p.lod), c.max(p.lod)));
+    format!("1/{finest} to 1/{coarsest}")
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Every decade a log axis spans is labelled, down to its smallest
-    /// value, with at most three labels a decade; labels are short.
-    #[test]
-    fn log_axes_label_every_decade() {
-        let ticks = log_ticks(0.0007, 4.6);
-        for decade in [0.001, 0.01, 0.1, 1.0] {
-            let n = ticks
-                .iter()
-                .filter(|t| (decade..decade * 10.0).contains(*t))
-                .count();
-            assert!((1..=3).contains(&n), "decade {decade}: {ticks:?}");
-        }
-        assert_eq!(ticks.first(), Some(&0.001));
-        // A short range still gets three or more.
-        assert!(
-            log_ticks(0.21, 0.45).len() >= 2,
-            "{:?}",
-            log_ticks(0.21, 0.45)
-        );
-        let labels: Vec<String> = [0.002, 0.05, 1.0, 20.0, 500.0, 1e6]
-            .iter()
-            .map(tick_label)
-            .collect();
-        assert_eq!(labels, ["0.002", "0.05", "1", "20", "500", "1e6"]);
-        let counts: Vec<String> = [1.0, 1.5, 4.0, 16.0].iter().map(count_label).collect();
-        assert_eq!(counts, ["1", "", "4", "16"]);
-    }
-
-    /// The legend goes where the points are not.
-    #[test]
-    fn the_legend_takes_the_quietest_corner() {
-        let falling = [(0.2, 10.0), (0.5, 2.0), (3.0, 0.01), (4.0, 0.002)];
-        let corner = quiet_corner(&falling, (0.1, 5.0), (0.001, 20.0), true, (0.4, 0.4));
-        assert!(
-            matches!(corner, SeriesLabelPosition::UpperRight),
-            "falling points: upper right"
-        );
-        let rising = [(0.2, 0.002), (0.5, 0.01), (3.0, 2.0), (4.0, 10.0)];
-        let corner = quiet_corner(&rising, (0.1, 5.0), (0.001, 20.0), true, (0.4, 0.4));
-        assert!(
-            matches!(corner, SeriesLabelPosition::UpperLeft),
-            "rising points: upper left"
-        );
-    }
-
-    fn point(shading: &str, segments: u32, mean_abs: f64) -> Point {
-        Point {
-            sweep: "tessellation".into(),
-            shading: shading.into(),
-            model: "phong".into(),
-            segments,
-            mean_abs,
-            ..Point::sample()
-        }
-    }
-
-    /// Titles state the sweep that ran (a quick run's three tessellations,
-    /// not the full run's), ray-cast points aside; exact points, and only
-    /// they, are marked at the floor.
-    #[test]
-    fn titles_and_exact_markers_follow_the_data() {
-        let points = [
-            point("phong", 128, 0.2),
-            point("flat", 8, 12.0),
-            point("gouraud", 32, 3.0),
-            point("ray-cast", 0, 0.0),
-            point("phong", 8, 1e-5),
-        ];
-        let refs: Vec<&Point> = points.iter().collect();
-        assert_eq!(swept(&refs, |p| p.segments), "8, 32, 128");
-        assert_eq!(exact_points(&refs), vec![(1.0, FLOOR), (1.0, FLOOR)]);
-    }
-
-    /// A series drawn as a line through dots has a legend entry that shows
-    /// a line: a horizontal run of the series' colour, which the series
-    /// itself (a diagonal) cannot make.
-    #[test]
-    fn legend_entries_show_lines() {
-        let mut a = point("flat", 8, 10.0);
-        a.gpu_ms = 0.5;
-        let b = point("flat", 64, 0.1);
-        let path = std::env::temp_dir().join(format!("shadelab-legend-{}.png", std::process::id()));
-        error_vs_time(&[&a, &b], "legend", &path).unwrap();
-        let img = image::open(&path).unwrap().to_rgb8();
-        let _ = std::fs::remove_file(&path);
-        let RGBColor(r, g, bl) = color(0);
-        let longest = img
-            .rows()
-            .map(|row| {
-                let (mut run, mut best) = (0, 0);
-                for p in row {
-                    run = if p.0 == [r, g, bl] { run + 1 } else { 0 };
-                    best = best.max(run);
-                }
-                best
-            })
-            .max()
-            .unwrap();
-        assert!(
-            longest >= 18,
-            "no line in the legend: longest run {longest}"
-        );
-    }
-}
+mod tests;

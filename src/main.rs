@@ -33,8 +33,8 @@ enum Command {
     Color(cli::color::Args),
     /// Time a scene's frames: median, min and max GPU and wall ms per frame.
     Bench(cli::bench::Args),
-    /// Sweep the methods for time and error against the analytic reference;
-    /// write study.csv and charts.
+    /// Sweep the methods for time and error against the exact reference;
+    /// write study.csv, the charts and a report page (index.html).
     Study(cli::study::Args),
     /// List the Vulkan devices, and why any cannot be used.
     Devices(cli::devices::Args),

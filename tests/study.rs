@@ -73,56 +73,191 @@ fn bench_prints_the_documented_json() {
     assert!(v["speedup"].as_f64().is_some() && v["general"]["gpu_ms"]["median"].is_number());
 }
 
+/// The quick study under validation: its CSV (one meaning a column, the
+/// count printed the count written, the wall time never under the GPU's),
+/// every sweep a real trade-off (`study::check`, and the shadow maps'
+/// error falling with their size), the charts, and the report page, which
+/// a real browser loads with every image decoded.
 #[test]
-fn study_writes_its_csv_and_charts() {
+fn study_writes_its_csv_charts_and_report() {
     let dir = common::temp_dir("study");
     let Some(o) = shadelab(&[
         "study",
         "--quick",
         "--frames",
         "1",
+        "--validation",
         "-o",
         dir.to_str().unwrap(),
     ]) else {
         return;
     };
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    // Off a terminal, one line a point.
-    assert!(String::from_utf8_lossy(&o.stderr).contains("step 1/"));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
     let csv = std::fs::read_to_string(dir.join("study.csv")).unwrap();
     let header = csv.lines().next().unwrap();
-    assert!(header.starts_with("sweep,scene,material,shading,model,segments,subdivide,lights"));
+    assert_eq!(header, shadelab::study::csv::COLUMNS.join(","));
+    let points = shadelab::study::csv::parse(&csv).unwrap();
+    // Off a terminal, one line a point; the count printed is the count
+    // written.
+    let n = points.len();
+    assert!(stderr.contains(&format!("step {n}/{n}:")), "{stderr}");
+    assert!(!stderr.contains(&format!("step {}/", n + 1)), "{stderr}");
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.starts_with(&format!("{n} points on ")), "{stdout}");
     for sweep in [
         "tessellation",
         "subdivision",
         "pixels",
         "lights",
+        "shadows",
+        "reflections",
+        "parallax",
         "calibration",
         "mesh-lod",
         "mesh-effects",
     ] {
-        assert!(csv.lines().any(|l| l.starts_with(sweep)), "no {sweep} rows");
+        assert!(points.iter().any(|p| p.sweep == sweep), "no {sweep} rows");
     }
+    assert_eq!(
+        shadelab::study::check::degenerate(&points),
+        Vec::<String>::new()
+    );
+    for p in points.iter().filter(|p| p.frames > 0) {
+        assert!(p.wall_ms >= p.gpu_ms, "wall under GPU time: {p:?}");
+    }
+    shadows_fall_with_map_size(&points);
     mesh_sweeps_hold(&csv);
     // Times not measured (the calibration rows) are empty, never NaN.
     assert!(!csv.contains("NaN"), "{csv}");
-    assert!(csv
-        .lines()
-        .filter(|l| l.starts_with("calibration"))
-        .all(|l| l.contains(",,")));
+    assert!(points
+        .iter()
+        .filter(|p| p.sweep == "calibration")
+        .all(|p| p.frames == 0 && p.gpu_ms.is_nan()));
     for chart in [
         "error_vs_time_sphere.png",
         "error_vs_time_plane.png",
+        "error_vs_time_shadows.png",
+        "error_vs_time_reflections_sphere.png",
+        "error_vs_time_reflections_floor.png",
+        "parallax_cube_map.png",
         "scaling_triangles.png",
         "scaling_pixels.png",
         "scaling_lights.png",
         "error_vs_time_mesh_lod.png",
     ] {
         let img = image::open(dir.join(chart)).unwrap_or_else(|e| panic!("{chart}: {e}"));
-        assert_eq!((img.width(), img.height()), (960, 640));
+        assert_eq!((img.width(), img.height()), shadelab::chart::SIZE);
     }
-    let stdout = String::from_utf8_lossy(&o.stdout);
-    assert!(stdout.contains("Pareto front"), "{stdout}");
+    report_opens_in_a_browser(&dir);
+}
+
+/// Every map series' error falls from its smallest map to its largest,
+/// and the ray-cast shadow is exact.
+fn shadows_fall_with_map_size(points: &[shadelab::study::Point]) {
+    let shadows: Vec<_> = points.iter().filter(|p| p.sweep == "shadows").collect();
+    for p in &shadows {
+        if p.shadow_method == "ray-cast" {
+            assert!(p.exact(), "{p:?}");
+            continue;
+        }
+        let series: Vec<_> = shadows
+            .iter()
+            .filter(|q| q.series() == p.series())
+            .collect();
+        let smallest = series.iter().min_by_key(|q| q.shadow_map).unwrap();
+        let largest = series.iter().max_by_key(|q| q.shadow_map).unwrap();
+        assert!(
+            largest.mean_abs < smallest.mean_abs,
+            "{}: {} at {} against {} at {}",
+            p.series(),
+            largest.mean_abs,
+            largest.shadow_map,
+            smallest.mean_abs,
+            smallest.shadow_map
+        );
+    }
+}
+
+/// `index.html` in headless Chromium: every image it names decodes (a
+/// probe page beside it loads each and lists its size), and its screenshot
+/// is not blank. Without Chromium the check is skipped, unless the tests
+/// require everything `.ci/install-deps` installs (SHADELAB_REQUIRE_GPU=1).
+fn report_opens_in_a_browser(dir: &Path) {
+    let page = std::fs::read_to_string(dir.join("index.html")).unwrap();
+    assert!(page.contains("href=\"study.csv\""));
+    assert!(!page.contains("<script"), "the report needs no script");
+    let images: Vec<&str> = page
+        .split("<img src=\"")
+        .skip(1)
+        .map(|s| &s[..s.find('"').unwrap()])
+        .collect();
+    assert_eq!(images.len(), 10, "{images:?}");
+    let Some(chromium) = common::browser() else {
+        return;
+    };
+    let probe = format!(
+        "<!DOCTYPE html><html><body><pre id=\"out\"></pre><script>\n\
+         const names = {images:?};\n\
+         let done = 0; const out = [];\n\
+         for (const n of names) {{ const i = new Image();\n\
+           i.onload = () => {{ out.push(n + ' ' + i.naturalWidth + 'x' + i.naturalHeight); finish(); }};\n\
+           i.onerror = () => {{ out.push(n + ' failed'); finish(); }}; i.src = n; }}\n\
+         function finish() {{ if (++done == names.length) \
+           document.getElementById('out').textContent = out.sort().join('\\n') + '\\nall loaded'; }}\n\
+         </script></body></html>"
+    );
+    std::fs::write(dir.join("probe.html"), probe).unwrap();
+    let run = |args: &[&str]| {
+        let o = std::process::Command::new(&chromium)
+            .args([
+                "--headless",
+                "--no-sandbox",
+                "--disable-gpu",
+                "--hide-scrollbars",
+            ])
+            .arg("--virtual-time-budget=10000")
+            .args(args)
+            .output()
+            .expect("run chromium");
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let dom = run(&[
+        "--dump-dom",
+        &format!("file://{}", dir.join("probe.html").display()),
+    ]);
+    assert!(dom.contains("all loaded"), "{dom}");
+    let (w, h) = shadelab::chart::SIZE;
+    for name in &images {
+        assert!(
+            dom.contains(&format!("{name} {w}x{h}")),
+            "{name} did not decode: {dom}"
+        );
+    }
+    let shot = dir.join("screenshot.png");
+    run(&[
+        "--window-size=1280,2000",
+        &format!("--screenshot={}", shot.display()),
+        &format!("file://{}", dir.join("index.html").display()),
+    ]);
+    let img = image::open(&shot).unwrap().to_rgb8();
+    let inked = img
+        .pixels()
+        .filter(|p| p.0.iter().any(|&c| c < 200))
+        .count();
+    let colored = img
+        .pixels()
+        .filter(|p| {
+            let (lo, hi) = (p.0.iter().min().unwrap(), p.0.iter().max().unwrap());
+            hi - lo > 60
+        })
+        .count();
+    let total = (img.width() * img.height()) as usize;
+    assert!(
+        inked > total / 100 && colored > 500,
+        "the screenshot looks blank: {inked} inked and {colored} coloured of {total} pixels"
+    );
 }
 
 /// The mesh sweeps' rows say what they measured: the full OBJ sphere lit
@@ -238,4 +373,41 @@ fn bench_floor_times_the_scene_against_its_constant_color_frame() {
     for key in ["over_constant_color_gpu", "over_constant_color_wall"] {
         assert!(v[key].as_f64().is_some_and(|r| r > 0.0), "{key} in {v}");
     }
+}
+
+/// `docs/study.md` quotes the committed run: its generated block is what
+/// the report makes of `docs/study/study.csv` now, and so is
+/// `docs/study/summary.md`, so no figure there is copied by hand.
+#[test]
+fn the_docs_quote_the_committed_study() {
+    let csv = Path::new("docs/study/study.csv");
+    let points = shadelab::study::csv::read(csv).unwrap();
+    let dir = common::temp_dir("docs-study");
+    let charts = shadelab::chart::all(&points, &dir).unwrap();
+    let summary = shadelab::chart::report::markdown(&points, &charts);
+    let committed = std::fs::read_to_string("docs/study/summary.md").unwrap();
+    assert_eq!(
+        committed, summary,
+        "docs/study/summary.md is not what docs/study/study.csv gives: \
+         run `shadelab study --from docs/study/study.csv -o docs/study`"
+    );
+    let doc = std::fs::read_to_string("docs/study.md").unwrap();
+    let (begin, end) = ("<!-- summary.md begins -->\n", "<!-- summary.md ends -->");
+    let start = doc.find(begin).expect("the block's start marker") + begin.len();
+    let stop = doc.find(end).expect("the block's end marker");
+    assert_eq!(
+        &doc[start..stop],
+        summary,
+        "docs/study.md's block is not docs/study/summary.md"
+    );
+    // Every chart the docs show is the committed run's.
+    for c in &charts {
+        assert!(
+            doc.contains(&format!("study/{}", c.file)),
+            "{} not shown",
+            c.file
+        );
+        assert!(Path::new("docs/study").join(c.file).is_file());
+    }
+    assert!(shadelab::study::check::degenerate(&points).is_empty());
 }

@@ -1,5 +1,6 @@
 //! `shadelab study`: the methods swept for time and error against the
-//! analytic reference; writes study.csv and the charts.
+//! exact reference; writes study.csv, the charts, index.html and
+//! summary.md (`chart::report`), and fails if a sweep measured nothing (`study::check`).
 
 use std::path::PathBuf;
 
@@ -9,7 +10,7 @@ use super::{with_renderer_resolving, DeviceArgs, Steps};
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// The folder for study.csv and the charts.
+    /// The folder for study.csv, the charts, index.html and summary.md.
     #[arg(short, long, value_name = "DIR", default_value = "study")]
     output: PathBuf,
     /// Frames timed per point (1..=1000).
@@ -18,18 +19,55 @@ pub struct Args {
     /// A small sweep (a few points of each kind).
     #[arg(long)]
     quick: bool,
+    /// Measure nothing: draw the charts and the report again from a
+    /// study.csv an earlier run wrote.
+    #[arg(long, value_name = "CSV", conflicts_with_all = ["frames", "quick"])]
+    from: Option<PathBuf>,
     #[command(flatten)]
     device: DeviceArgs,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let dir = study::output_dir(&args.output)?;
+    let points = match &args.from {
+        Some(csv) => study::csv::read(csv)?,
+        None => measure(&args)?,
+    };
+    let csv = dir.join("study.csv");
+    if args.from.as_deref() != Some(csv.as_path()) {
+        study::csv::write(&points, &csv)?;
+    }
+    let charts = chart::all(&points, &dir)?;
+    chart::report::write(&dir, &points, &charts)?;
+    outln!("{}: {}", chart::report::settings(&points), csv.display())?;
+    for c in &charts {
+        outln!("  {}", c.path.display())?;
+    }
+    outln!("  {}", dir.join("index.html").display())?;
+    for c in &charts {
+        outln!("{}", c.title)?;
+        for t in chart::report::takeaways(c, &points) {
+            outln!("  {t}")?;
+        }
+    }
+    let degenerate = study::check::degenerate(&points);
+    if !degenerate.is_empty() {
+        anyhow::bail!(
+            "the study measured nothing along {} series (its files are written):\n  {}",
+            degenerate.len(),
+            degenerate.join("\n  ")
+        );
+    }
+    Ok(())
+}
+
+fn measure(args: &Args) -> anyhow::Result<Vec<study::Point>> {
     let options = study::Options {
         frames: args.frames as usize,
         quick: args.quick,
     };
     // Each point draws its scene many times: the driver's resolve.
-    let (device, points) = with_renderer_resolving(
+    with_renderer_resolving(
         &args.device,
         shadelab::ResolveMethod::Attachment,
         |renderer| {
@@ -42,74 +80,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             if let Some(s) = steps {
                 s.finish();
             }
-            Ok((renderer.device_info().name.clone(), points))
+            Ok(points)
         },
-    )?;
-    study::write_csv(&points, &dir.join("study.csv"))?;
-    let charts = chart::all(&points, &dir)?;
-    outln!(
-        "{} points on {device}: {}",
-        points.len(),
-        dir.join("study.csv").display()
-    )?;
-    for c in &charts {
-        outln!("  {}", c.display())?;
-    }
-    for (sweep, title) in [
-        ("tessellation", "sphere"),
-        ("subdivision", "square under a close light"),
-        ("shadows", "shadow maps, sphere on a plane"),
-        ("mesh-lod", "65k-triangle OBJ sphere by level of detail"),
-    ] {
-        let of: Vec<&study::Point> = points.iter().filter(|p| p.sweep == sweep).collect();
-        outln!("Pareto front, {title} (GPU ms, mean |d|, P99):")?;
-        for i in study::pareto(&of) {
-            let p = of[i];
-            outln!(
-                "  {:<28} segments {:>3} subdivide {} map {:>4} lod {:<5} : {:8.3} ms  {:7.3}  {:4}",
-                p.method(),
-                p.segments,
-                p.subdivide,
-                p.shadow_map,
-                if p.lod > 0 {
-                    format!("1/{}", p.lod)
-                } else {
-                    "-".into()
-                },
-                p.gpu_ms,
-                p.mean_abs,
-                p.p99
-            )?;
-        }
-    }
-    mesh_effects(&points)
-}
-
-/// The effects sweep as a table: each variant's GPU time as a ratio to the
-/// frame as written, measured in the same study run.
-fn mesh_effects(points: &[study::Point]) -> anyhow::Result<()> {
-    let of: Vec<&study::Point> = points
-        .iter()
-        .filter(|p| p.sweep == "mesh-effects")
-        .collect();
-    if of.is_empty() {
-        return Ok(());
-    }
-    outln!("Mesh effects (GPU ms; ratio to the frame as written; mean |d| vs analytic):")?;
-    for p in &of {
-        let written = of
-            .iter()
-            .find(|q| q.scene == p.scene && q.shading == p.shading && q.variant == "as written")
-            .map_or(f64::NAN, |q| q.gpu_ms);
-        outln!(
-            "  {:<26} {:<8} {:<24} {:8.3} ms {:6.2}x  {:7.3}",
-            p.scene,
-            p.shading,
-            p.variant,
-            p.gpu_ms,
-            p.gpu_ms / written,
-            p.mean_abs
-        )?;
-    }
-    Ok(())
+    )
 }

@@ -54,11 +54,9 @@ fn effect_frames(quick: bool) -> &'static [(u32, Shading, u32)] {
     }
 }
 
-/// The progress steps of the mesh sweeps: one a point, and one for each
-/// frame's interleaved timing.
-pub fn steps(quick: bool) -> usize {
-    lod_divisors(quick).len() * Shading::ALL.len()
-        + effect_frames(quick).len() * (1 + VARIANTS.len())
+/// The points of the mesh sweeps.
+pub fn points(quick: bool) -> usize {
+    (lod_divisors(quick).len() * Shading::ALL.len()) + effect_frames(quick).len() * VARIANTS.len()
 }
 
 /// The grid's sphere centres (x, y), in the material table's order.
@@ -90,20 +88,30 @@ pub fn grid(mesh: &str, shading: &str, size: u32) -> String {
     text
 }
 
-/// A folder of its own for the sweeps' mesh files, removed when dropped.
-struct MeshDir(PathBuf);
+/// A folder of its own for the files the sweeps' scenes read (the mesh
+/// sweeps' OBJ spheres, the reflection sweep's sky), removed when dropped.
+pub(super) struct Files(PathBuf);
 
-impl MeshDir {
-    fn new() -> Result<MeshDir> {
+/// `scenes/sky.png`: the reflection sweep's environment.
+const SKY: &[u8] = include_bytes!("../../scenes/sky.png");
+
+impl Files {
+    pub(super) fn new() -> Result<Files> {
         let dir = std::env::temp_dir().join(format!("shadelab-study-{}", std::process::id()));
         std::fs::create_dir_all(&dir)
             .map_err(|e| Error::Usage(format!("{}: {e}", dir.display())))?;
-        let made = MeshDir(dir);
+        let made = Files(dir);
+        let write = |path: PathBuf, bytes: &[u8]| {
+            std::fs::write(&path, bytes)
+                .map_err(|e| Error::Usage(format!("{}: {e}", path.display())))
+        };
         for segments in [64, 256] {
-            let path = made.obj(segments);
-            std::fs::write(&path, mesh::exported_uv_sphere(segments))
-                .map_err(|e| Error::Usage(format!("{}: {e}", path.display())))?;
+            write(
+                made.obj(segments),
+                mesh::exported_uv_sphere(segments).as_bytes(),
+            )?;
         }
+        write(made.0.join("sky.png"), SKY)?;
         Ok(made)
     }
 
@@ -111,12 +119,13 @@ impl MeshDir {
         self.0.join(format!("uv{segments}.obj"))
     }
 
-    fn parse(&self, text: &str) -> Scene {
+    /// A scene of the study's, its relative paths read from this folder.
+    pub(super) fn parse(&self, text: &str) -> Scene {
         Scene::parse(&self.0.join("scene.toml"), text).expect("the study's scenes are valid")
     }
 }
 
-impl Drop for MeshDir {
+impl Drop for Files {
     fn drop(&mut self) {
         // A folder left in the temporary directory is harmless.
         let _ = std::fs::remove_dir_all(&self.0);
@@ -131,27 +140,23 @@ fn name(path: &Path) -> String {
 impl Study<'_> {
     /// Both mesh sweeps.
     pub(super) fn mesh_sweeps(&mut self, quick: bool, step: &mut dyn FnMut(String)) -> Result<()> {
-        let dir = MeshDir::new()?;
-        self.lod_sweep(&dir, quick, step)?;
-        self.effects_sweep(&dir, quick, step)
+        self.lod_sweep(quick, step)?;
+        self.effects_sweep(quick, step)
     }
 
     /// The OBJ sphere at each level of detail, in each shading.
-    fn lod_sweep(
-        &mut self,
-        dir: &MeshDir,
-        quick: bool,
-        step: &mut dyn FnMut(String),
-    ) -> Result<()> {
+    fn lod_sweep(&mut self, quick: bool, step: &mut dyn FnMut(String)) -> Result<()> {
+        let dir = &self.files;
         let text = SPHERE.replace(
             "segments = 64",
             &format!("mesh = \"{}\"", name(&dir.obj(256))),
         );
         let exact = dir.parse(SPHERE);
-        let full = mesh::build(&dir.parse(&text).objects[0])?.triangle_count();
+        let written = dir.parse(&text);
+        let full = mesh::build(&written.objects[0])?.triangle_count();
         for shading in Shading::ALL {
             for &d in lod_divisors(quick) {
-                let mut scene = dir.parse(&text);
+                let mut scene = written.clone();
                 scene.set_shading(shading);
                 scene.objects[0].simplify = (d > 1).then(|| full / d as usize);
                 step(format!("mesh LOD 1/{d} {}", shading.name()));
@@ -174,14 +179,10 @@ impl Study<'_> {
     /// Issue 13's frames with each measure undone in turn, the variants of
     /// a frame timed interleaved (frame by frame in turn), as they are
     /// compared with each other.
-    fn effects_sweep(
-        &mut self,
-        dir: &MeshDir,
-        quick: bool,
-        step: &mut dyn FnMut(String),
-    ) -> Result<()> {
+    fn effects_sweep(&mut self, quick: bool, step: &mut dyn FnMut(String)) -> Result<()> {
         for &(segments, shading, size) in effect_frames(quick) {
             let frame = format!("uv{segments} {} {size}x{size}", shading.name());
+            let dir = &self.files;
             let written = dir.parse(&grid(&name(&dir.obj(segments)), shading.name(), size));
             let exact = dir.parse(&grid("sphere", shading.name(), size));
             let variants: Vec<(Scene, Order)> = VARIANTS
@@ -198,13 +199,16 @@ impl Study<'_> {
                 .map(|((scene, _), m)| (scene, m.as_slice()))
                 .collect();
             step(format!(
-                "mesh effects: {frame}, timing the variants interleaved"
+                "mesh effects: {frame}, the {} variants timed interleaved",
+                VARIANTS.len()
             ));
             // Three times the frames: these ratios are the point of the sweep.
             let benches = bench::interleaved(self.renderer, &timed, 3 * self.frames, 2)?;
             let measured = VARIANTS.iter().zip(&variants).zip(&meshes).zip(benches);
-            for (((variant, (scene, _)), meshes), b) in measured {
-                step(format!("mesh effects: {frame}, {variant}"));
+            for (k, (((variant, (scene, _)), meshes), b)) in measured.enumerate() {
+                if k > 0 {
+                    step(format!("mesh effects: {frame}, {variant}"));
+                }
                 self.measure_case(&Case {
                     sweep: "mesh-effects",
                     name: &format!("grid of uv{segments} OBJ spheres"),
@@ -217,6 +221,7 @@ impl Study<'_> {
                     timed: false,
                 })?;
                 if let Some(p) = self.points.last_mut() {
+                    p.frames = b.frames;
                     p.gpu_ms = b.gpu_ms.median;
                     p.wall_ms = b.wall_ms.median;
                 }

@@ -100,6 +100,25 @@ pub fn shadelab_gpu(args: &[&str]) -> Option<std::process::Output> {
     Some(o)
 }
 
+/// Headless Chromium (Debian's `chromium`), for tests of pages; `None`
+/// (the check skipped, with a note) where it is missing and the tests do
+/// not require everything `.ci/install-deps` installs.
+pub fn browser() -> Option<PathBuf> {
+    let path = std::env::var_os("PATH").unwrap_or_default();
+    let found = ["chromium", "chromium-browser", "google-chrome"]
+        .iter()
+        .flat_map(|name| std::env::split_paths(&path).map(move |d| d.join(name)))
+        .find(|p| p.is_file());
+    if found.is_none() {
+        assert!(
+            !require_gpu(),
+            "SHADELAB_REQUIRE_GPU=1 but no chromium on PATH: run .ci/install-deps"
+        );
+        eprintln!("skipped: no chromium on PATH (Debian: apt-get install chromium)");
+    }
+    found
+}
+
 pub fn require_gpu() -> bool {
     std::env::var("SHADELAB_REQUIRE_GPU").is_ok_and(|v| v == "1")
 }
