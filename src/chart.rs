@@ -101,6 +101,9 @@ pub struct Spec<'a> {
     pub exact_means: String,
     /// Whether the (x, y) Pareto front is drawn.
     pub pareto: bool,
+    /// Whether each point is labelled with its setting (not where the x
+    /// axis is that setting).
+    pub label_points: bool,
 }
 
 /// Tick values over `lo..hi` for `OneTwoFive`.
@@ -269,7 +272,7 @@ pub fn draw(points: &[&Point], spec: &Spec, path: &Path) -> Result<()> {
         .map(|(l, _)| crate::text::width(l, 16.0))
         .fold(0.0f32, f32::max)
         .clamp(120.0, 330.0) as u32
-        + 60;
+        + 80;
 
     let root = Shaped(BitMapBackend::new(path, SIZE)).into_drawing_area();
     root.fill(&WHITE).map_err(e)?;
@@ -311,7 +314,9 @@ pub fn draw(points: &[&Point], spec: &Spec, path: &Path) -> Result<()> {
     }
     for (k, name) in names.iter().enumerate() {
         let mut of: Vec<&&Point> = points.iter().filter(|p| p.series() == *name).collect();
-        of.sort_by(|a, b| (spec.x.value)(a).total_cmp(&(spec.x.value)(b)));
+        // Joined in the order of the setting swept, so each line reads as
+        // "more segments", "a larger map".
+        of.sort_by(|a, b| a.parameter_value().total_cmp(&b.parameter_value()));
         let c = color(k);
         let line: Vec<(f64, f64)> = of.iter().map(|p| ((spec.x.value)(p), y_of(p))).collect();
         if line.len() > 1 {
@@ -335,7 +340,7 @@ pub fn draw(points: &[&Point], spec: &Spec, path: &Path) -> Result<()> {
                     .map_err(e)?;
             }
             // Each point labelled with the setting it stands for.
-            if let Some(label) = p.parameter() {
+            if let Some(label) = p.parameter().filter(|_| spec.label_points) {
                 let style = ("sans-serif", 13).into_font().color(&c);
                 chart
                     .draw_series([EmptyElement::at(at) + Text::new(label, (7, -17), style)])
@@ -490,11 +495,13 @@ fn error_vs_time(title: String) -> Spec<'static> {
         exact: Some(&exact),
         exact_means: EXACT.into(),
         pareto: true,
+        label_points: true,
     }
 }
 
 /// GPU time against `x` (no error, no front).
 fn time_against(title: String, x: Axis<'static>) -> Spec<'static> {
+    let label_points = x.ticks == Ticks::OneTwoFive;
     Spec {
         title,
         x,
@@ -507,6 +514,7 @@ fn time_against(title: String, x: Axis<'static>) -> Spec<'static> {
         exact: None,
         exact_means: String::new(),
         pareto: false,
+        label_points,
     }
 }
 
@@ -651,6 +659,7 @@ fn trade_offs(c: &mut Charts) -> Result<()> {
             exact: Some(&|p| p.reflector_over == 0.0),
             exact_means: "exact: no mirror pixel beyond 4/255".into(),
             pareto: false,
+            label_points: false,
         },
         &parallax,
     )?;

@@ -291,6 +291,21 @@ impl Point {
         }
     }
 
+    /// The value the sweep varies, as a number to order a series by.
+    pub fn parameter_value(&self) -> f64 {
+        match self.sweep.as_str() {
+            "tessellation" | "calibration" => f64::from(self.segments),
+            "subdivision" => f64::from(self.subdivide),
+            "shadows" => f64::from(self.shadow_map),
+            "reflections" => f64::from(self.cube_map),
+            "mesh-lod" => f64::from(self.lod),
+            "pixels" => f64::from(self.width) * f64::from(self.height),
+            "lights" => self.lights as f64,
+            "parallax" => self.distance,
+            _ => 0.0,
+        }
+    }
+
     /// What the parameter is called: "segments", "texels", ...
     pub fn parameter_name(&self) -> &'static str {
         match self.sweep.as_str() {

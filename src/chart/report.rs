@@ -107,24 +107,8 @@ fn ends<'a>(points: &[&'a Point], series: &str) -> Option<(&'a Point, &'a Point)
         .copied()
         .filter(|p| p.series() == series)
         .collect();
-    of.sort_by(|a, b| parameter_value(a).total_cmp(&parameter_value(b)));
+    of.sort_by(|a, b| a.parameter_value().total_cmp(&b.parameter_value()));
     Some((*of.first()?, *of.last()?))
-}
-
-/// The swept value as a number, for ordering.
-fn parameter_value(p: &Point) -> f64 {
-    match p.sweep.as_str() {
-        "tessellation" | "calibration" => f64::from(p.segments),
-        "subdivision" => f64::from(p.subdivide),
-        "shadows" => f64::from(p.shadow_map),
-        "reflections" => f64::from(p.cube_map),
-        // Finest first: the full mesh, then fewer triangles.
-        "mesh-lod" => f64::from(p.lod),
-        "pixels" => f64::from(p.width) * f64::from(p.height),
-        "lights" => p.lights as f64,
-        "parallax" => p.distance,
-        _ => 0.0,
-    }
 }
 
 fn series_names(points: &[&Point]) -> Vec<String> {
