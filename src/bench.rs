@@ -89,7 +89,19 @@ pub fn interleaved_reporting(
     mut phase: impl FnMut(&str),
 ) -> Result<Vec<Bench>> {
     let frames = frames.max(1);
-    phase(&format!("prepare {} scene(s)", scenes.len()));
+    let frames_of = |n: usize| {
+        if n == 1 {
+            "1 frame".to_string()
+        } else {
+            format!("{n} frames")
+        }
+    };
+    let scenes_of = if scenes.len() == 1 {
+        "1 scene".to_string()
+    } else {
+        format!("{} scenes", scenes.len())
+    };
+    phase(&format!("prepare {scenes_of}"));
     let mut prepared = Vec::new();
     let mut prepare_ms = Vec::new();
     for (scene, meshes) in scenes {
@@ -97,13 +109,13 @@ pub fn interleaved_reporting(
         prepared.push(renderer.prepare(scene, meshes)?);
         prepare_ms.push(start.elapsed().as_secs_f64() * 1e3);
     }
-    phase(&format!("warm up: {warmup} frame(s) each"));
+    phase(&format!("warm up: {} each", frames_of(warmup)));
     for p in &prepared {
         for _ in 0..warmup {
             renderer.draw(p)?;
         }
     }
-    phase(&format!("time {frames} frame(s) each, interleaved"));
+    phase(&format!("time {} each, interleaved", frames_of(frames)));
     let mut gpu = vec![Vec::with_capacity(frames); scenes.len()];
     let mut wall = vec![Vec::with_capacity(frames); scenes.len()];
     for _ in 0..frames {

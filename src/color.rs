@@ -239,41 +239,120 @@ pub fn parse(s: &str) -> Result<DVec3, String> {
     if s.starts_with('#') || s.chars().next().is_some_and(char::is_alphabetic) && !s.contains('(') {
         return parse_string(s);
     }
-    let (model, body) = match s.split_once('(') {
-        Some((name, rest)) => {
-            let body = rest
-                .strip_suffix(')')
-                .ok_or_else(|| format!("\"{s}\": missing ')'"))?;
-            let model = match name.trim().to_ascii_lowercase().as_str() {
-                "rgb" => Model::Rgb,
-                "hsv" => Model::Hsv,
-                "hsl" => Model::Hsl,
-                "cmyk" => Model::Cmyk,
-                other => {
-                    return Err(format!(
-                        "\"{s}\": unknown colour model \"{other}\" (rgb, hsv, hsl, cmyk)"
-                    ))
+    let Some((name, rest)) = s.split_once('(') else {
+        // Bare components: R,G,B in 0..1.
+        let v = components(s, s, Scale::Unit)?;
+        return from_model(Model::Rgb, &v).map_err(|e| format!("\"{s}\": {e}"));
+    };
+    let body = rest
+        .strip_suffix(')')
+        .ok_or_else(|| format!("\"{s}\": missing ')'"))?;
+    let (model, scale) = match name.trim().to_ascii_lowercase().as_str() {
+        // CSS: numbers 0..255, or percentages.
+        "rgb" => (Model::Rgb, Scale::Byte),
+        "hsv" => (Model::Hsv, Scale::Unit),
+        "hsl" => (Model::Hsl, Scale::Unit),
+        "cmyk" => (Model::Cmyk, Scale::Unit),
+        "rgba" | "hsla" => {
+            return Err(format!(
+                "\"{s}\": a colour here has no alpha; give {}(...) with three components",
+                &name.trim()[..3]
+            ))
+        }
+        other => {
+            return Err(format!(
+                "\"{s}\": unknown colour model \"{other}\" (rgb, hsv, hsl, cmyk)"
+            ))
+        }
+    };
+    let v = components(s, body, scale)?;
+    if model != Model::Rgb {
+        // A hue stays in degrees: "hsl(120, 100%, 50%)".
+        if split(body).first().is_some_and(|h| h.ends_with('%')) {
+            return Err(format!("\"{s}\": a hue is in degrees, not a percentage"));
+        }
+    }
+    from_model(model, &v).map_err(|e| format!("\"{s}\": {e}"))
+}
+
+/// What a plain number means in a component: 0..1, or 0..255 (CSS's
+/// `rgb()`). A percentage is a share of the whole either way.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Scale {
+    Unit,
+    Byte,
+}
+
+/// The components of `body`, split at commas or spaces as CSS writes them.
+fn split(body: &str) -> Vec<&str> {
+    let sep = if body.contains(',') { ',' } else { ' ' };
+    body.split(sep)
+        .map(str::trim)
+        .filter(|p| !p.is_empty() || sep == ',')
+        .collect()
+}
+
+/// `body`'s components as 0..1 values (`s` names the whole in messages).
+fn components(s: &str, body: &str, scale: Scale) -> Result<Vec<f64>, String> {
+    split(body)
+        .into_iter()
+        .map(|p| {
+            let (number, percent) = match p.strip_suffix('%') {
+                Some(n) => (n.trim(), true),
+                None => (p, false),
+            };
+            let v = number
+                .parse::<f64>()
+                .map_err(|_| format!("\"{s}\": \"{p}\" is not a number"))?;
+            let range = |lo: f64, hi: f64, unit: &str| {
+                if v.is_finite() && (lo..=hi).contains(&v) {
+                    Ok(())
+                } else {
+                    Err(format!("\"{s}\": \"{p}\" is outside {lo}..{hi}{unit}"))
                 }
             };
-            (model, body)
-        }
-        None => (Model::Rgb, s),
-    };
-    let v: Vec<f64> = body
-        .split(',')
-        .map(|p| {
-            p.trim()
-                .parse::<f64>()
-                .map_err(|_| format!("\"{s}\": \"{}\" is not a number", p.trim()))
+            match (percent, scale) {
+                (true, _) => range(0.0, 100.0, "%").map(|()| v / 100.0),
+                (false, Scale::Byte) => range(0.0, 255.0, "").map(|()| v / 255.0),
+                (false, Scale::Unit) => Ok(v),
+            }
         })
-        .collect::<Result<_, _>>()?;
-    from_model(model, &v).map_err(|e| format!("\"{s}\": {e}"))
+        .collect()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    /// CSS's `rgb()`: numbers in 0..255 or percentages, commas or spaces;
+    /// bare components stay 0..1; percentages in hsl() as CSS writes them.
+    #[test]
+    fn css_rgb_and_percentages() {
+        let red = DVec3::new(1.0, 0.0, 0.0);
+        for s in [
+            "rgb(255,0,0)",
+            "rgb(255, 0, 0)",
+            "rgb(255 0 0)",
+            "rgb(100%, 0%, 0%)",
+            "1,0,0",
+        ] {
+            assert_eq!(parse(s), Ok(red), "{s}");
+        }
+        assert_eq!(parse("rgb(51, 102, 153)"), Ok(DVec3::new(0.2, 0.4, 0.6)));
+        assert_eq!(parse("rgb(50%, 25%, 0%)"), Ok(DVec3::new(0.5, 0.25, 0.0)));
+        let green = parse("hsl(120, 100%, 50%)").unwrap();
+        assert!(close(green, DVec3::new(0.0, 1.0, 0.0), 1e-12), "{green}");
+        assert_eq!(parse("hsl(120, 1, 0.5)"), Ok(green));
+        for bad in [
+            "rgb(256,0,0)",
+            "rgb(101%,0%,0%)",
+            "rgba(255,0,0,1)",
+            "hsl(50%,1,1)",
+        ] {
+            assert!(parse(bad).is_err(), "{bad}");
+        }
+    }
 
     fn close(a: DVec3, b: DVec3, tol: f64) -> bool {
         (a - b).abs().max_element() <= tol

@@ -17,6 +17,10 @@ use shadelab::Error;
 )]
 #[command(arg_required_else_help = true)]
 struct Cli {
+    /// Print no warnings, progress or summaries on stderr: only errors
+    /// (and what --explain, --timings and --validation ask for).
+    #[arg(short, long, global = true)]
+    quiet: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -29,7 +33,7 @@ enum Command {
     Compare(cli::compare::Args),
     /// Render the lecture's materials as a labelled grid of lit spheres.
     Gallery(cli::gallery::Args),
-    /// Convert a color between models: R,G,B (0..1), #rrggbb, #rgb, a CSS name, hsv(H,S,V), hsl(H,S,L), cmyk(C,M,Y,K).
+    /// Convert a color between models: R,G,B (0..1), #rrggbb, #rgb, a CSS name, rgb(255,0,0), hsv(H,S,V), hsl(H,S%,L%), cmyk(C,M,Y,K).
     Color(cli::color::Args),
     /// Time a scene's frames: median, min and max GPU and wall ms per frame.
     Bench(cli::bench::Args),
@@ -45,7 +49,7 @@ enum Command {
     ///
     /// On lavapipe, shaders are compiled without LLVM's optimisation passes
     /// (GALLIVM_PERF=nopt) unless GALLIVM_PERF is set: each pipeline draws
-    /// once, so the compile is the cost (README, Validation).
+    /// once, so the compile is the cost (docs/validation.md).
     Validate(cli::validate::Args),
     /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
     Completions {
@@ -64,6 +68,7 @@ fn main() -> ExitCode {
     // clap's whole message: the argument at fault, "did you mean", the valid
     // values, and where to find the usage (exit status 2; help and version 0).
     let cli = Cli::try_parse().unwrap_or_else(|e| e.exit());
+    cli::set_quiet(cli.quiet);
     let result = match cli.command {
         Command::Render(args) => cli::render::run(args),
         Command::Compare(args) => cli::compare::run(args),
@@ -79,7 +84,10 @@ fn main() -> ExitCode {
     };
     let result = result.and_then(|()| Ok(cli::flush_stdout()?));
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(()) => {
+            cli::flush_warnings();
+            ExitCode::SUCCESS
+        }
         Err(e) => report(&e),
     }
 }

@@ -279,10 +279,62 @@ fn materials_prints_the_table_with_exponents() {
     assert_eq!(text.lines().count(), 25);
     let emerald = text.lines().nth(1).unwrap();
     assert!(
-        emerald.starts_with("emerald") && emerald.trim_end().ends_with("76.8"),
+        emerald.starts_with("emerald") && emerald.trim_end().ends_with("76.800"),
         "{emerald}"
     );
     assert!(text.lines().last().unwrap().starts_with("yellow rubber"));
+    // Aligned: every row as long as the header, each column starting
+    // where the header's does.
+    let lines: Vec<&str> = text.lines().collect();
+    for l in &lines[1..] {
+        assert_eq!(l.len(), lines[0].len(), "{l}");
+        for column in ["ambient", "diffuse", "specular"] {
+            let at = lines[0].find(column).unwrap();
+            assert_eq!(&l[at - 1..at], " ", "{column} in {l}");
+            assert_ne!(&l[at..=at], " ", "{column} in {l}");
+        }
+    }
+}
+
+/// `-q` silences warnings and progress; errors still print.
+#[test]
+fn quiet_prints_errors_only() {
+    let dir = temp_dir("quiet");
+    let scene = dir.join("warned.toml");
+    // A light key the scene does not need draws a warning.
+    std::fs::write(
+        &scene,
+        "[output]\nwidth = 8\nheight = 8\n[[object]]\nmesh = \"sphere\"\n",
+    )
+    .unwrap();
+    let out = dir.join("out.png");
+    let loud = shadelab(&[
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    if loud.status.code() == Some(1) && !common::require_gpu() {
+        return;
+    }
+    assert!(
+        loud.status.success(),
+        "{}",
+        String::from_utf8_lossy(&loud.stderr)
+    );
+    assert!(String::from_utf8_lossy(&loud.stderr).contains("warning: "));
+    let quiet = shadelab(&[
+        "-q",
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(quiet.status.success());
+    assert_eq!(String::from_utf8_lossy(&quiet.stderr), "");
+    let missing = shadelab(&["render", "--quiet", "missing.toml"]);
+    assert_eq!(missing.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&missing.stderr).starts_with("error: "));
 }
 
 #[test]
@@ -331,7 +383,22 @@ fn color_converts_between_models() {
         serde_json::from_str(&out(&["color", "#00ff00", "--json"])).unwrap();
     assert_eq!(json["hsv"], serde_json::json!([120.0, 1.0, 1.0]));
     assert_eq!(json["hex"], "#00ff00");
-    for bad in ["1,0", "hsv(361, 1, 1)", "#ggg000", "2,0,0"] {
+    // CSS's rgb(): 0..255 or percentages, commas or spaces.
+    for css in ["rgb(255,0,0)", "rgb(255 0 0)", "rgb(100%, 0%, 0%)"] {
+        assert_eq!(out(&["color", css, "--to", "hex"]), "#ff0000", "{css}");
+    }
+    assert_eq!(
+        out(&["color", "hsl(120, 100%, 50%)", "--to", "hex"]),
+        "#00ff00"
+    );
+    for bad in [
+        "1,0",
+        "hsv(361, 1, 1)",
+        "#ggg000",
+        "2,0,0",
+        "rgb(256,0,0)",
+        "rgba(1,0,0,1)",
+    ] {
         let o = shadelab(&["color", bad]);
         assert_eq!(o.status.code(), Some(2), "{bad}");
         assert!(String::from_utf8_lossy(&o.stderr).starts_with("error: "));
@@ -523,7 +590,7 @@ fn validate_reports_a_bad_scene_as_a_row_and_fails() {
         stderr.contains("step 1/2: "),
         "a step log off a terminal: {stderr}"
     );
-    assert!(stderr.contains("1 of 2 scene(s)"), "{stderr}");
+    assert!(stderr.contains("1 of 2 scenes"), "{stderr}");
 
     let empty = temp_dir("validate-none");
     let o = shadelab_in(&empty, &["validate"]);
@@ -562,6 +629,29 @@ fn compare_two_images_gates_on_the_fraction_over() {
     assert!(o.status.success());
     let o = shadelab(&["compare", a, "README.md"]);
     assert_eq!(o.status.code(), Some(2));
+    // The order given is the order printed: A against B.
+    let o = shadelab(&["compare", a, b]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.starts_with(&format!("{a} against {b}: ")), "{text}");
+    // One PNG is not a scene: said so, exit 2.
+    let o = shadelab(&["compare", a]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.starts_with("error: ") && err.contains("two PNG files") && !err.contains("UTF-8"),
+        "{err}"
+    );
+    // Scene options with two images are refused, --against among them.
+    for option in [
+        &["--against", "analytic"][..],
+        &["--shading", "flat"],
+        &["--validation"],
+    ] {
+        let o = shadelab(&[&["compare", a, b][..], option].concat());
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{option:?}: {err}");
+        assert!(err.contains("not for two images"), "{option:?}: {err}");
+    }
 }
 
 #[test]
@@ -996,4 +1086,59 @@ fn no_output_replaces_a_material_library() {
             "newmtl a\nKd 1 0 0\n"
         );
     }
+}
+
+/// A scene without lights says so and how to light it; `--headlight` lights
+/// it from the eye: the sphere's centre, facing the eye, gets the full
+/// diffuse term (default material: 0.8 diffuse, 0.2 x 0.2 ambient).
+#[test]
+fn a_scene_without_lights_warns_and_the_headlight_lights_it() {
+    let dir = temp_dir("headlight");
+    let scene = dir.join("dark.toml");
+    std::fs::write(
+        &scene,
+        "[output]\nwidth = 33\nheight = 33\n[[object]]\nmesh = \"sphere\"\n",
+    )
+    .unwrap();
+    let centre = |args: &[&str]| {
+        let out = dir.join("out.png");
+        let o = shadelab(
+            &[
+                &[
+                    "render",
+                    scene.to_str().unwrap(),
+                    "-o",
+                    out.to_str().unwrap(),
+                ][..],
+                args,
+            ]
+            .concat(),
+        );
+        if o.status.code() == Some(1) && !common::require_gpu() {
+            return None;
+        }
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let img = image::open(&out).unwrap().to_rgb8();
+        Some((
+            img.get_pixel(16, 16).0,
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        ))
+    };
+    let Some((dark, warned)) = centre(&[]) else {
+        return;
+    };
+    assert!(dark[0] <= 11, "{dark:?}");
+    assert!(
+        warned.contains("warning: ")
+            && warned.contains("no [[light]]")
+            && warned.contains("--headlight"),
+        "{warned}"
+    );
+    let (lit, quiet) = centre(&["--headlight"]).unwrap();
+    let expected = (0.8 + 0.2 * 0.2) * 255.0;
+    assert!(
+        (f64::from(lit[0]) - expected).abs() <= 3.0,
+        "{lit:?} against {expected}"
+    );
+    assert!(!quiet.contains("no [[light]]"), "{quiet}");
 }

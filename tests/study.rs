@@ -30,10 +30,7 @@ fn bench_prints_the_documented_json() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     // Off a terminal, the phases are logged one line each on stderr.
     let stderr = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        stderr.contains("step 3/3: time 3 frame(s) each"),
-        "{stderr}"
-    );
+    assert!(stderr.contains("step 3/3: time 3 frames each"), "{stderr}");
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     for key in ["gpu_ms", "wall_ms"] {
         for stat in ["median", "min", "max"] {

@@ -239,7 +239,7 @@ fn validate_rejects_a_bad_scene_with_status_2() {
         "{stdout}"
     );
     assert!(
-        stderr.contains("1 of 1 scene(s) could not be validated"),
+        stderr.contains("1 of 1 scene could not be validated"),
         "{stderr}"
     );
 }
@@ -303,7 +303,8 @@ fn every_rendering_command_reports_validation_messages() {
             "{args:?} must print the message: {stderr}"
         );
         assert!(
-            stderr.contains("validation message(s)"),
+            stderr.contains("validation message; no image written")
+                || stderr.contains("validation messages; no image written"),
             "{args:?}: {stderr}"
         );
         assert!(

@@ -119,11 +119,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         return Ok(());
     }
     outln!(
-        "{path}: {} frames on {device}, {} triangles ({} sent), {} pixels",
-        b.frames,
-        b.triangles,
+        "{path}: {} on {device}, {} ({} sent), {}",
+        super::count(b.frames as u64, "frame"),
+        super::count(b.triangles as u64, "triangle"),
         b.triangles_sent,
-        b.pixels
+        super::count(b.pixels, "pixel")
     )?;
     outln!(
         "  gpu ms   median {:8.3}  min {:8.3}  max {:8.3}",
@@ -158,8 +158,8 @@ fn print_floor(path: &str, device: &str, all: &[Bench], args: &Args) -> anyhow::
         return Ok(());
     }
     outln!(
-        "{path}: {} frames each, interleaved, on {device}",
-        args.frames
+        "{path}: {} each, interleaved, on {device}",
+        super::count(args.frames, "frame")
     )?;
     for (name, b) in [
         ("scene", &all[0]),
@@ -196,8 +196,8 @@ fn print_against_general(
         return Ok(());
     }
     outln!(
-        "{path}: {} frames each, interleaved, on {device}",
-        args.frames
+        "{path}: {} each, interleaved, on {device}",
+        super::count(args.frames, "frame")
     )?;
     for (name, b) in [("specialized", &both[0]), ("general", &both[1])] {
         outln!(

@@ -16,7 +16,9 @@ enum ColorTo {
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// The colour: R,G,B (0..1), #rrggbb, #rgb, a CSS name, hsv(H,S,V), hsl(H,S,L) or cmyk(C,M,Y,K).
+    /// The colour: R,G,B (0..1), #rrggbb, #rgb, a CSS name, CSS's rgb(R,G,B)
+    /// (0..255 or percentages), hsv(H,S,V), hsl(H,S,L) (S, V and L in 0..1
+    /// or percentages) or cmyk(C,M,Y,K).
     #[arg(allow_hyphen_values = true)]
     color: String,
     /// The model to convert to, or all of them.

@@ -30,9 +30,10 @@ pub struct Args {
     /// files of one size, to compare with each other.
     #[arg(value_name = "SCENE | A.png B.png", num_args = 1..=2, required = true)]
     inputs: Vec<PathBuf>,
-    /// cpu: the f64 CPU reference of the same pipeline; analytic: exact spheres and planes.
-    #[arg(long, value_enum, default_value = "cpu")]
-    against: Against,
+    /// A scene's reference: cpu, the f64 CPU reference of the same pipeline
+    /// (the default); analytic, exact spheres and planes.
+    #[arg(long, value_enum)]
+    against: Option<Against>,
     /// Write |GPU - reference| x 8 here (pixels not compared are dark blue).
     #[arg(long, value_name = "OUT.png")]
     diff: Option<PathBuf>,
@@ -71,6 +72,14 @@ fn parse_fraction(s: &str) -> Result<f64, String> {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let metrics = match args.inputs.as_slice() {
         [a, b] => compare_images(&args, a, b)?,
+        [png] if is_png(png) => {
+            return Err(Error::Usage(format!(
+                "{}: compare takes a scene file, or two PNG files of one size; \
+                 give the image to compare this one with",
+                png.display()
+            ))
+            .into())
+        }
         [scene] => compare_scene(&args, scene)?,
         _ => unreachable!("clap takes one or two inputs"),
     };
@@ -86,12 +95,32 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
 }
 
-/// Two PNG files, every pixel compared (`B` against `A`).
+/// Whether `path` names a PNG file (by its extension).
+fn is_png(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"))
+}
+
+/// Two PNG files, every pixel compared: `A` against `B` (FLIP takes `B` as
+/// the reference), as a scene's GPU image is compared against its reference.
 fn compare_images(args: &Args, a: &Path, b: &Path) -> anyhow::Result<compare::Metrics> {
-    if !args.overrides.is_empty() || !args.device.is_empty() {
-        return Err(Error::Usage(
-            "scene and device options apply to `compare SCENE`, not to two images".into(),
-        )
+    let mut scene_only = Vec::new();
+    if args.against.is_some() {
+        scene_only.push("--against");
+    }
+    if !args.overrides.is_empty() {
+        scene_only.push("the scene options (--width, --shading, ...)");
+    }
+    if !args.device.is_empty() {
+        scene_only.push("the device options (--validation, --device, --timings)");
+    }
+    if !scene_only.is_empty() {
+        return Err(Error::Usage(format!(
+            "{}: for `compare SCENE` only, not for two images ({} and {})",
+            scene_only.join(", "),
+            a.display(),
+            b.display()
+        ))
         .into());
     }
     if let Some(d) = &args.diff {
@@ -110,10 +139,10 @@ fn compare_images(args: &Args, a: &Path, b: &Path) -> anyhow::Result<compare::Me
         ))
         .into());
     }
-    let mask = compare::full_mask(&first);
-    let metrics = compare::compare(&second, &first, &mask, args.threshold);
+    let mask = compare::full_mask(&second);
+    let metrics = compare::compare(&first, &second, &mask, args.threshold);
     if let Some(d) = &args.diff {
-        output::write_png(d, &compare::diff_image(&second, &first, &mask))?;
+        output::write_png(d, &compare::diff_image(&first, &second, &mask))?;
     }
     if args.json {
         let mut v = serde_json::to_value(metrics)?;
@@ -121,7 +150,7 @@ fn compare_images(args: &Args, a: &Path, b: &Path) -> anyhow::Result<compare::Me
         v["b"] = b.display().to_string().into();
         outln!("{v}")?;
     } else {
-        outln!("{} against {}: {metrics}", b.display(), a.display())?;
+        outln!("{} against {}: {metrics}", a.display(), b.display())?;
     }
     Ok(metrics)
 }
@@ -136,8 +165,9 @@ fn compare_scene(args: &Args, path: &Path) -> anyhow::Result<compare::Metrics> {
     }
     let meshes = mesh::build_all(&scene)?;
     args.overrides.explain_meshes(&scene, &meshes);
+    let against = args.against.unwrap_or(Against::Cpu);
     let ray_cast = scene.objects.iter().any(|o| o.surface == Surface::RayCast);
-    if args.against == Against::Cpu && ray_cast {
+    if against == Against::Cpu && ray_cast {
         return Err(Error::Usage(format!(
             "{}: ray-cast spheres have no triangles for the CPU rasteriser to mirror; \
              compare them with --against analytic",
@@ -145,7 +175,7 @@ fn compare_scene(args: &Args, path: &Path) -> anyhow::Result<compare::Metrics> {
         ))
         .into());
     }
-    let reference = match args.against {
+    let reference = match against {
         Against::Cpu => raster::render(&scene, &meshes),
         Against::Analytic => analytic::render(&scene)?,
     };
@@ -158,7 +188,7 @@ fn compare_scene(args: &Args, path: &Path) -> anyhow::Result<compare::Metrics> {
     if let Some(d) = &args.diff {
         output::write_png(d, &compare::diff_image(&gpu, &reference.image, &mask))?;
     }
-    let against = args.against.name();
+    let against = against.name();
     if args.json {
         let mut v = serde_json::to_value(metrics)?;
         v["scene"] = path.display().to_string().into();

@@ -36,8 +36,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         outln!("{}", serde_json::to_string_pretty(&rows)?)?;
         return Ok(());
     }
+    // Fixed decimals, so every column lines up (`--json` has every digit).
     outln!(
-        "{:<16} {:>26} {:>26} {:>26} {:>10} {:>9}",
+        "{:<16} {:<26} {:<26} {:<26} {:>9} {:>9}",
         "name",
         "ambient",
         "diffuse",
@@ -45,10 +46,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "shininess",
         "exponent"
     )?;
-    let rgb = |c: [f64; 3]| format!("{} {} {}", c[0], c[1], c[2]);
+    let rgb = |c: [f64; 3]| format!("{:.6} {:.6} {:.6}", c[0], c[1], c[2]);
     for e in table {
         outln!(
-            "{:<16} {:>26} {:>26} {:>26} {:>10} {:>9}",
+            "{:<16} {:<26} {:<26} {:<26} {:>9.6} {:>9.3}",
             e.name,
             rgb(e.ambient),
             rgb(e.diffuse),

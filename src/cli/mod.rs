@@ -187,7 +187,10 @@ pub fn check_log(log: &MessageLog) -> anyhow::Result<()> {
         eprintln!("validation: {m}");
     }
     if !messages.is_empty() {
-        anyhow::bail!("{} validation message(s); no image written", messages.len());
+        anyhow::bail!(
+            "{}; no image written",
+            count(messages.len() as u64, "validation message")
+        );
     }
     Ok(())
 }
@@ -249,6 +252,11 @@ pub struct Overrides {
     /// Print what quality = "auto" chose for each object, and why.
     #[arg(long)]
     explain: bool,
+    /// Add a white directional light from the eye towards the target (the
+    /// camera as the scene and the view options place it), as a viewer's
+    /// headlight; a turntable keeps the first frame's.
+    #[arg(long)]
+    headlight: bool,
     #[command(flatten)]
     view: ViewArgs,
 }
@@ -271,10 +279,14 @@ pub struct ViewArgs {
     /// Vertical field of view in degrees (perspective cameras).
     #[arg(long, value_name = "DEG")]
     fov: Option<f64>,
-    /// Move the eye this many degrees about the up axis, around the target.
+    /// Place the eye at this azimuth around the target, at its distance: an
+    /// absolute angle in degrees about up (0: +Z for up = +Y; 90: +X). The
+    /// elevation stays the scene's eye's unless --elevation is given.
     #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     azimuth: Option<f64>,
-    /// Move the eye this many degrees above the plane across up, around the target.
+    /// Place the eye at this elevation above the plane across up, around the
+    /// target: an absolute angle in degrees (-90..90, exclusive). The azimuth
+    /// stays the scene's eye's unless --azimuth is given.
     #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     elevation: Option<f64>,
 }
@@ -308,6 +320,7 @@ impl Overrides {
             color_space,
             tolerance,
             explain,
+            headlight,
             view,
         } = self;
         width.is_none()
@@ -321,6 +334,7 @@ impl Overrides {
             && color_space.is_none()
             && tolerance.is_none()
             && !explain
+            && !headlight
             && view.view() == shadelab::scene::View::default()
     }
 
@@ -351,9 +365,12 @@ impl Overrides {
             scene.set_auto_quality(t)?;
         }
         scene.set_view(&self.view.view())?;
+        if self.headlight {
+            scene.add_headlight()?;
+        }
         let choices = shadelab::quality::resolve(&mut scene)?;
         for w in &scene.warnings {
-            eprintln!("warning: {}", one_line(w));
+            warn(w);
         }
         if self.explain {
             if choices.is_empty() {
@@ -439,8 +456,49 @@ pub fn check_not_an_input(out: &Path, scene: &Scene) -> shadelab::Result<()> {
     shadelab::output::check_not_input(out, &inputs)
 }
 
+static QUIET: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// `-q/--quiet`: no warnings, progress or summaries on stderr.
+pub fn set_quiet(quiet: bool) {
+    QUIET.store(quiet, std::sync::atomic::Ordering::Relaxed);
+}
+
+pub fn quiet() -> bool {
+    QUIET.load(std::sync::atomic::Ordering::Relaxed)
+}
+
+static WARNINGS: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
+
+/// A warning (a control character escaped, as errors are), held until the
+/// command has done its work (`flush_warnings`): a run that fails prints
+/// its one error line and nothing else.
+pub fn warn(text: &str) {
+    if let Ok(mut held) = WARNINGS.lock() {
+        held.push(one_line(text));
+    }
+}
+
+/// Prints the warnings held, unless `--quiet`, and forgets them. A stderr
+/// that cannot be written is ignored: there is nowhere left to say so.
+pub fn flush_warnings() {
+    let held = WARNINGS.lock().map(|mut h| std::mem::take(&mut *h));
+    for w in held.unwrap_or_default() {
+        if !quiet() {
+            let _ = writeln!(std::io::stderr(), "warning: {w}");
+        }
+    }
+}
+
+/// Forgets the warnings held (a failed run's).
+pub fn drop_warnings() {
+    if let Ok(mut held) = WARNINGS.lock() {
+        held.clear();
+    }
+}
+
 /// Progress through a long run's steps, on stderr: a bar when stderr is a
-/// terminal, else one line a step (`step k/N: what`), for logs and CI.
+/// terminal, else one line a step (`step k/N: what`), for logs and CI;
+/// nothing with `--quiet`.
 pub struct Steps {
     bar: Option<indicatif::ProgressBar>,
     total: usize,
@@ -451,7 +509,7 @@ impl Steps {
     /// `total` steps of `what` ("scenes", "cells", "points").
     pub fn new(total: usize, what: &str) -> Steps {
         use std::io::IsTerminal;
-        let bar = std::io::stderr().is_terminal().then(|| {
+        let bar = (std::io::stderr().is_terminal() && !quiet()).then(|| {
             let bar = indicatif::ProgressBar::new(total as u64);
             let style = indicatif::ProgressStyle::with_template(&format!(
                 "{{bar:40}} {{pos}}/{{len}} {what} {{elapsed}} {{msg}}"
@@ -476,7 +534,19 @@ impl Steps {
                 bar.set_position(k as u64 - 1);
                 bar.set_message(what.to_owned());
             }
-            None => eprintln!("step {k}/{}: {what}", self.total),
+            None if quiet() => {}
+            None => {
+                let _ = writeln!(std::io::stderr(), "step {k}/{}: {what}", self.total);
+            }
+        }
+    }
+
+    /// Runs `f` (which prints to stdout) with the bar hidden, so a table
+    /// printed as the run goes is not drawn over.
+    pub fn suspend<R>(&self, f: impl FnOnce() -> R) -> R {
+        match &self.bar {
+            Some(bar) => bar.suspend(f),
+            None => f(),
         }
     }
 
@@ -506,6 +576,14 @@ pub fn parse_vec3(s: &str) -> Result<glam::DVec3, String> {
             "expected X,Y,Z, found {} component(s)",
             parts.len()
         )),
+    }
+}
+
+/// "1 frame", "3 frames": a count and its noun.
+pub fn count(n: impl Into<u64>, noun: &str) -> String {
+    match n.into() {
+        1 => format!("1 {noun}"),
+        n => format!("{n} {noun}s"),
     }
 }
 

@@ -152,13 +152,16 @@ fn turntable(args: &Args, frames: u32) -> anyhow::Result<()> {
         steps.finish();
         let total = start.elapsed().as_secs_f64();
         let n = f64::from(frames);
-        eprintln!(
-            "turntable: {frames} frames in {total:.2} s, {:.1} frames/s \
-             (render and read back {:.1} ms a frame, PNG {:.1} ms)",
-            n / total,
-            rendering / n * 1e3,
-            writing / n * 1e3
-        );
+        if !super::quiet() {
+            eprintln!(
+                "turntable: {} in {total:.2} s, {:.1} frames/s \
+                 (render and read back {:.1} ms a frame, PNG {:.1} ms)",
+                super::count(frames, "frame"),
+                n / total,
+                rendering / n * 1e3,
+                writing / n * 1e3
+            );
+        }
         Ok(())
     })
 }

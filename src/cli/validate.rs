@@ -102,19 +102,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         if json || write_error.is_some() {
             return;
         }
-        write_error = match &row.error {
-            Some(e) => outln!("{:<width$} {:<9} error: {e}", row.scene, row.mode),
-            None => outln!(
-                "{:<width$} {:<9} {:>6} {:>8} {:>11} {:>9.1}",
-                row.scene,
-                row.mode,
-                row.errors,
-                row.warnings,
-                row.performance_warnings,
-                row.ms
-            ),
-        }
-        .err();
+        // The bar steps aside while a row prints, so it never draws over one.
+        write_error = progress
+            .suspend(|| match &row.error {
+                Some(e) => outln!("{:<width$} {:<9} error: {e}", row.scene, row.mode),
+                None => outln!(
+                    "{:<width$} {:<9} {:>6} {:>8} {:>11} {:>9.1}",
+                    row.scene,
+                    row.mode,
+                    row.errors,
+                    row.warnings,
+                    row.performance_warnings,
+                    row.ms
+                ),
+            })
+            .err();
     })?;
     progress.finish();
     if let Some(e) = write_error {
@@ -154,8 +156,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let failed = rows.iter().filter(|r| r.error.is_some()).count();
     if failed > 0 {
         return Err(Error::Usage(format!(
-            "{failed} of {} scene(s) could not be validated (see their rows)",
-            paths.len()
+            "{failed} of {} could not be validated (see their rows)",
+            super::count(paths.len() as u64, "scene")
         ))
         .into());
     }
@@ -182,6 +184,10 @@ fn print_summary(rows: &[Row]) -> anyhow::Result<()> {
         .map(|r| r.errors + r.warnings + r.performance_warnings)
         .sum();
     let runs = rows.iter().filter(|r| r.error.is_none()).count();
-    outln!("{runs} runs, {counted} messages ({allowed} allowed: see README, Validation)")?;
+    outln!(
+        "{}, {} ({allowed} allowed: see docs/validation.md)",
+        super::count(runs as u64, "run"),
+        super::count(counted as u64, "message")
+    )?;
     Ok(())
 }

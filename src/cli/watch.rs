@@ -138,6 +138,7 @@ pub fn run(args: &Watch) -> anyhow::Result<()> {
         let moved_since = stamps(&inputs) != seen;
         let moved_while = match &result {
             Outcome::Written(took) => {
+                super::flush_warnings();
                 eprintln!(
                     "[{}] rendered {} in {} ms",
                     now(),
@@ -147,6 +148,7 @@ pub fn run(args: &Watch) -> anyhow::Result<()> {
                 false
             }
             Outcome::Failed(e) => {
+                super::drop_warnings();
                 eprintln!("[{}] error: {}", now(), super::error_text(e));
                 false
             }

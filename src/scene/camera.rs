@@ -122,6 +122,31 @@ impl Camera {
     /// distance.
     pub fn orbit(&mut self, azimuth: f64, elevation: f64) {
         let distance = (self.eye - self.target).length();
+        let (up, front, side) = self.orbit_frame();
+        let (az, el) = (azimuth.to_radians(), elevation.to_radians());
+        let around = front * az.cos() + side * az.sin();
+        self.eye = self.target + (around * el.cos() + up * el.sin()) * distance;
+    }
+
+    /// The eye's azimuth and elevation in degrees, as `orbit` takes them:
+    /// `orbit(angles())` leaves the eye where it is (an eye straight along
+    /// `up` has azimuth 0).
+    pub fn angles(&self) -> (f64, f64) {
+        let (up, front, side) = self.orbit_frame();
+        let to_eye = (self.eye - self.target).normalize_or_zero();
+        let el = to_eye.dot(up).clamp(-1.0, 1.0).asin();
+        let around = to_eye - up * to_eye.dot(up);
+        let az = if around.length() > 1e-12 {
+            around.dot(side).atan2(around.dot(front))
+        } else {
+            0.0
+        };
+        (az.to_degrees(), el.to_degrees())
+    }
+
+    /// `orbit`'s axes: up, the front the azimuth is measured from (+Z for
+    /// up = +Y), and the side at azimuth 90.
+    fn orbit_frame(&self) -> (DVec3, DVec3, DVec3) {
         let up = self.up.normalize();
         let reference = if DVec3::Z.cross(up).length() > 1e-6 {
             DVec3::Z
@@ -129,10 +154,7 @@ impl Camera {
             DVec3::X
         };
         let front = (reference - up * reference.dot(up)).normalize();
-        let side = up.cross(front);
-        let (az, el) = (azimuth.to_radians(), elevation.to_radians());
-        let around = front * az.cos() + side * az.sin();
-        self.eye = self.target + (around * el.cos() + up * el.sin()) * distance;
+        (up, front, up.cross(front))
     }
 
     /// The eye turned `degrees` about the `up` axis through the target,

@@ -401,6 +401,32 @@ pub struct View {
     pub fit: bool,
 }
 
+/// How the warning for a scene without lights begins (`Scene::add_headlight`
+/// takes it back).
+const NO_LIGHT: &str = "no [[light]]: ";
+
+/// A scene whose objects only their emission and the global ambient light
+/// looks broken (the default material's ambient under the default global
+/// ambient is 10/255): say so, and how to light it. A scene that raises
+/// the global ambient above its default lights itself so on purpose.
+fn no_light_warning(
+    path: &Path,
+    lighting: &Lighting,
+    lights: &[Light],
+    objects: &[Object],
+) -> Option<String> {
+    let dark = objects.iter().any(|o| o.material.emission == DVec3::ZERO);
+    let default_ambient = lighting.global_ambient.max_element() <= 0.2;
+    (lights.is_empty() && dark && default_ambient).then(|| {
+        format!(
+            "{}: {NO_LIGHT}only emission and the global ambient light this scene; add one \
+             ([[light]] with type = \"directional\" and to_light = [x, y, z], or a point \
+             light's position), or render with --headlight",
+            path.display()
+        )
+    })
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scene {
     /// The scene file, for messages; meshes have already been resolved against its folder.
@@ -464,6 +490,31 @@ impl Scene {
     }
 
     /// Changes the image size (the `--width` and `--height` options).
+    /// Adds a headlight: a white directional light from the eye towards
+    /// the target (as f3d's), for the camera as it is now; the warning that
+    /// the scene has no light goes.
+    pub fn add_headlight(&mut self) -> Result<()> {
+        if self.lights.len() >= MAX_LIGHTS {
+            return Err(Error::Usage(format!(
+                "{}: --headlight would make {} lights; at most {MAX_LIGHTS} are supported",
+                self.path.display(),
+                self.lights.len() + 1
+            )));
+        }
+        self.lights.push(Light {
+            kind: LightKind::Directional {
+                to_light: (self.camera.eye - self.camera.target).normalize(),
+            },
+            ambient: DVec3::ZERO,
+            diffuse: DVec3::ONE,
+            specular: DVec3::ONE,
+            attenuation: DVec3::X,
+            shadow: false,
+        });
+        self.warnings.retain(|w| !w.contains(NO_LIGHT));
+        Ok(())
+    }
+
     /// The camera's eye, target, up and field of view as options give them,
     /// then `--azimuth` and `--elevation` about the target; checked as the
     /// scene's keys are (`what` names the options in errors).
@@ -496,11 +547,13 @@ impl Scene {
             return bad("up must be a finite, non-zero vector");
         }
         if view.azimuth.is_some() || view.elevation.is_some() {
-            let elevation = view.elevation.unwrap_or(0.0);
+            // Absolute angles; the one not given is the scene's eye's.
+            let (azimuth_now, elevation_now) = c.angles();
+            let elevation = view.elevation.unwrap_or(elevation_now);
             if elevation.is_nan() || elevation.abs() >= 90.0 {
                 return bad("--elevation must be between -90 and 90 degrees (exclusive)");
             }
-            let azimuth = view.azimuth.unwrap_or(0.0);
+            let azimuth = view.azimuth.unwrap_or(azimuth_now);
             if !azimuth.is_finite() {
                 return bad("--azimuth must be a finite number of degrees");
             }
@@ -791,6 +844,9 @@ impl Resolver<'_> {
             None => None,
             Some(name) => Some(std::sync::Arc::new(self.environment_image(name)?)),
         };
+        let warnings = no_light_warning(self.path, &lighting, &lights, &objects)
+            .into_iter()
+            .collect();
         Ok(Scene {
             path: self.path.to_owned(),
             output,
@@ -801,7 +857,7 @@ impl Resolver<'_> {
             objects,
             environment,
             environment_image,
-            warnings: Vec::new(),
+            warnings,
         })
     }
 

@@ -318,3 +318,38 @@ fn extreme_transforms_are_rejected_rather_than_reaching_a_pixel() {
     assert!(error("[camera]\neye = [1e200, 0.0, 1e200]\nfar = 1e300\n")
         .starts_with("scenes/test.toml:"));
 }
+
+/// `--azimuth` and `--elevation` are absolute, and each keeps the other
+/// angle from the scene's eye.
+#[test]
+fn azimuth_and_elevation_keep_the_angle_not_given() {
+    let text = "[camera]\neye = [3.0, 4.0, 0.0]\ntarget = [0.0, 0.0, 0.0]\n";
+    let mut scene = parse(text).unwrap();
+    let (az, el) = scene.camera.angles();
+    assert!(
+        (az - 90.0).abs() < 1e-9 && (el - 53.130_102_354).abs() < 1e-6,
+        "{az} {el}"
+    );
+    let mut moved = scene.clone();
+    moved.camera.orbit(az, el);
+    assert!((moved.camera.eye - scene.camera.eye).length() < 1e-12);
+    scene
+        .set_view(&View {
+            azimuth: Some(0.0),
+            ..View::default()
+        })
+        .unwrap();
+    let (az, el) = scene.camera.angles();
+    assert!(
+        az.abs() < 1e-9 && (el - 53.130_102_354).abs() < 1e-6,
+        "{az} {el}"
+    );
+    assert!((scene.camera.eye - glam::DVec3::new(0.0, 4.0, 3.0)).length() < 1e-9);
+    scene
+        .set_view(&View {
+            elevation: Some(0.0),
+            ..View::default()
+        })
+        .unwrap();
+    assert!((scene.camera.eye - glam::DVec3::new(0.0, 0.0, 5.0)).length() < 1e-9);
+}
