@@ -430,7 +430,7 @@ fn obj_usemtl_groups_take_their_mtl_materials() {
         "two.obj",
         format!("mtllib two.mtl\n{quad}usemtl red\nf 1 2 3 4\nusemtl blue\nf 2 5 6\nf 2 6 3\n"),
     );
-    let text = "[[object]]\nmesh = \"two.obj\"\n";
+    let text = "[[light]]\n[[object]]\nmesh = \"two.obj\"\n";
     let mut scene = Scene::parse(&dir.join("s.toml"), text).unwrap();
     quality::resolve(&mut scene).unwrap();
     assert_eq!(scene.objects.len(), 2);

@@ -446,7 +446,8 @@ pub fn order_for_vertex_cache(mesh: &mut Mesh) {
     mesh.normals = normals;
 }
 
-/// Margin `fit_camera` leaves around the objects: 10% of their radius.
+/// Margin `fit_camera` leaves around the objects: a tenth of the frame's
+/// half-size each side.
 pub const FIT_MARGIN: f64 = 1.1;
 
 /// A sphere holding every vertex of every object in world space (the
@@ -524,12 +525,16 @@ pub fn check_eye_reach(
     Ok(())
 }
 
-/// `[camera] fit` or `--fit`: the camera placed along its viewing direction
-/// so the objects' bounding sphere fills the view with `FIT_MARGIN`.
+/// `[camera] fit` or `--fit`: the camera moved along and across its viewing
+/// direction so the objects' vertices fill the view, less `FIT_MARGIN`
+/// (`Camera::fit`).
 pub fn fit_camera(scene: &mut Scene, meshes: &[Mesh]) {
-    if let Some((centre, radius)) = world_bounds(scene, meshes) {
-        scene.camera.fit(centre, radius, FIT_MARGIN);
-    }
+    let points = scene.objects.iter().zip(meshes).flat_map(|(o, m)| {
+        m.positions
+            .iter()
+            .map(move |p| o.transform.transform_point3(*p))
+    });
+    scene.camera.fit(points, FIT_MARGIN);
 }
 
 /// The unit sphere a ray-cast sphere casts its shadow with: 256 segments,

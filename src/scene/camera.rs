@@ -89,31 +89,69 @@ impl Camera {
         }
     }
 
-    /// Places the camera along its current viewing direction so that a
-    /// sphere (`centre`, `radius`) fills the view with a margin (`margin`
-    /// times the radius), for either lens; the target becomes the centre,
-    /// and near and far close in around the sphere.
-    pub fn fit(&mut self, centre: DVec3, radius: f64, margin: f64) {
-        let direction = (self.target - self.eye).normalize();
-        // Not below 1e-12: eye-space distances under about 1e-15 square to
-        // under the shaders' 1e-30, where `safe_normalize` gives zero.
-        let r = radius.max(1e-12) * margin;
-        let distance = match &mut self.lens {
+    /// The camera moved along its viewing direction and across it, so that
+    /// `points` (world space) fill the view: their projection is centred and
+    /// reaches the frame's nearer edges, less `margin` (1.1: a tenth of the
+    /// frame's half-size left each side), whatever the aspect. Perspective:
+    /// the eye is placed where every point lies within the narrowed frustum
+    /// and the extreme points touch it; orthographic: the view height is set
+    /// to hold the points' box. Near and far close in around the points.
+    /// Nothing changes for no points.
+    pub fn fit(&mut self, points: impl Iterator<Item = DVec3>, margin: f64) {
+        let forward = (self.target - self.eye).normalize();
+        let right = forward.cross(self.up).normalize();
+        let up = right.cross(forward);
+        let (kx, ky) = match self.lens {
             Lens::Perspective { fov_y } => {
-                let half_y = fov_y.to_radians() / 2.0;
-                let half_x = (half_y.tan() * self.aspect).atan();
-                r / half_y.min(half_x).sin()
+                let t = (fov_y.to_radians() / 2.0).tan();
+                (t * self.aspect / margin, t / margin)
+            }
+            Lens::Orthographic { .. } => (0.0, 0.0),
+        };
+        // Per axis: the lowest and highest of x - k z and x + k z (for an
+        // orthographic camera, k = 0: the box), and the depth range.
+        let mut b = [f64::INFINITY, f64::NEG_INFINITY].repeat(4);
+        let (mut near, mut far) = (f64::INFINITY, f64::NEG_INFINITY);
+        for p in points {
+            let (x, y, z) = (p.dot(right), p.dot(up), p.dot(forward));
+            for (k, v) in [x - kx * z, x + kx * z, y - ky * z, y + ky * z]
+                .into_iter()
+                .enumerate()
+            {
+                b[2 * k] = b[2 * k].min(v);
+                b[2 * k + 1] = b[2 * k + 1].max(v);
+            }
+            (near, far) = (near.min(z), far.max(z));
+        }
+        if !near.is_finite() {
+            return;
+        }
+        // Each point's ray within the frustum: |x - u| <= kx (z - w). The
+        // extreme rays touch it where u - kx w = max(x - kx z) and
+        // u + kx w = min(x + kx z).
+        let (ax, bx, ay, by) = (b[1], b[2], b[5], b[6]);
+        let (u, v, w) = match &mut self.lens {
+            Lens::Perspective { .. } => {
+                let w = ((bx - ax) / (2.0 * kx)).min((by - ay) / (2.0 * ky));
+                ((ax + bx) / 2.0, (ay + by) / 2.0, w)
             }
             Lens::Orthographic { height } => {
-                *height = 2.0 * r * (1.0f64).max(1.0 / self.aspect);
-                3.0 * r
+                // k = 0: b[0..2] is x's range, b[4..6] y's.
+                let (x0, x1, y0, y1) = (b[0], b[1], b[4], b[5]);
+                let h = ((y1 - y0).max((x1 - x0) / self.aspect) * margin).max(1e-12);
+                *height = h;
+                let depth = far - near;
+                ((x0 + x1) / 2.0, (y0 + y1) / 2.0, near - depth.max(h))
             }
         };
-        self.target = centre;
-        self.eye = centre - direction * distance;
-        // Around the sphere, within the depth buffer's ratio.
-        self.far = distance + r;
-        self.near = (distance - r).max(self.far / 1e5);
+        // Not nearer than 1e-12: eye-space distances under about 1e-15
+        // square to under the shaders' 1e-30, where `safe_normalize` gives
+        // zero.
+        let reach = (far - w).max(1e-12);
+        self.eye = right * u + up * v + forward * w;
+        self.target = self.eye + forward * ((near + far) / 2.0 - w).max(reach / 2.0);
+        self.far = reach * 1.01;
+        self.near = ((near - w) * 0.99).max(self.far / 1e5);
     }
 
     /// The eye moved about the target: `azimuth` degrees about `up` (from
