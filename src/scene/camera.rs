@@ -110,10 +110,12 @@ impl Camera {
         };
         // Per axis: the lowest and highest of x - k z and x + k z (for an
         // orthographic camera, k = 0: the box), and the depth range.
+        let points: Vec<DVec3> = points
+            .map(|p| DVec3::new(p.dot(right), p.dot(up), p.dot(forward)))
+            .collect();
         let mut b = [f64::INFINITY, f64::NEG_INFINITY].repeat(4);
         let (mut near, mut far) = (f64::INFINITY, f64::NEG_INFINITY);
-        for p in points {
-            let (x, y, z) = (p.dot(right), p.dot(up), p.dot(forward));
+        for &DVec3 { x, y, z } in &points {
             for (k, v) in [x - kx * z, x + kx * z, y - ky * z, y + ky * z]
                 .into_iter()
                 .enumerate()
@@ -133,7 +135,11 @@ impl Camera {
         let (u, v, w) = match &mut self.lens {
             Lens::Perspective { .. } => {
                 let w = ((bx - ax) / (2.0 * kx)).min((by - ay) / (2.0 * ky));
-                ((ax + bx) / 2.0, (ay + by) / 2.0, w)
+                // The tighter axis is centred by its touching points; the
+                // other is centred where its extreme slopes balance.
+                let u = centre(&points, w, |p| p.x, ax + kx * w, bx - kx * w);
+                let v = centre(&points, w, |p| p.y, ay + ky * w, by - ky * w);
+                (u, v, w)
             }
             Lens::Orthographic { height } => {
                 // k = 0: b[0..2] is x's range, b[4..6] y's.
@@ -212,6 +218,31 @@ impl Camera {
     }
 }
 
+/// The offset `u` across the view, within `lo..=hi` (where every point is
+/// in the frame), at which the points' steepest slopes `(x - u) / (z - w)`
+/// either way are equal and opposite: the projection centred on that axis.
+fn centre(points: &[DVec3], w: f64, x: impl Fn(&DVec3) -> f64, lo: f64, hi: f64) -> f64 {
+    let balance = |u: f64| {
+        let (mut most, mut least) = (f64::NEG_INFINITY, f64::INFINITY);
+        for p in points {
+            let slope = (x(p) - u) / (p.z - w).max(1e-300);
+            (most, least) = (most.max(slope), least.min(slope));
+        }
+        most + least
+    };
+    // The balance falls as u grows: bisect.
+    let (mut lo, mut hi) = if lo <= hi { (lo, hi) } else { (hi, lo) };
+    for _ in 0..64 {
+        let mid = (lo + hi) / 2.0;
+        if balance(mid) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    (lo + hi) / 2.0
+}
+
 /// The inverse transpose of the upper 3x3 of `m`: what keeps normals
 /// perpendicular to transformed tangents (`well_scaled`).
 pub fn normal_matrix(m: &DMat4) -> DMat3 {
@@ -259,6 +290,62 @@ mod tests {
             assert!(a.distance(b) < 1e-15, "{scale}: the direction is kept");
         }
         assert_eq!(well_scaled(DMat3::ZERO), DMat3::ZERO);
+    }
+
+    /// `fit` frames the points' projection: centred, every point inside
+    /// the frame less the margin, and the extreme points on it along the
+    /// tighter axis; depth 0..1 holds them all.
+    #[test]
+    fn fit_frames_the_projected_points() {
+        // A long bar, seen from above and to the side, in a wide image.
+        let bar: Vec<DVec3> = (0..8)
+            .map(|k| {
+                DVec3::new(
+                    if k & 1 == 0 { -3.0 } else { 3.0 },
+                    f64::from(k >> 1 & 1) * 0.5,
+                    f64::from(k >> 2) * 0.5 + 1.0,
+                )
+            })
+            .collect();
+        for lens in [
+            Lens::Perspective { fov_y: 40.0 },
+            Lens::Orthographic { height: 1.0 },
+        ] {
+            for aspect in [2.0, 0.5] {
+                let mut c = Camera {
+                    aspect,
+                    eye: DVec3::new(2.0, 3.0, 9.0),
+                    ..camera(lens)
+                };
+                let before = (c.target - c.eye).normalize();
+                c.fit(bar.iter().copied(), 1.1);
+                let after = (c.target - c.eye).normalize();
+                assert!(
+                    before.distance(after) < 1e-12,
+                    "the viewing direction is kept"
+                );
+                let clip = c.projection() * c.view();
+                let ndc: Vec<DVec3> = bar.iter().map(|p| clip.project_point3(*p)).collect();
+                let (x0, x1) = ndc
+                    .iter()
+                    .fold((1e9, -1e9), |(a, b), p| (p.x.min(a), p.x.max(b)));
+                let (y0, y1) = ndc
+                    .iter()
+                    .fold((1e9, -1e9), |(a, b), p| (p.y.min(a), p.y.max(b)));
+                let limit = 1.0 / 1.1 + 1e-9;
+                assert!(
+                    x1 <= limit && -x0 <= limit && y1 <= limit && -y0 <= limit,
+                    "{lens:?} {aspect}: {x0}..{x1}, {y0}..{y1}"
+                );
+                let fills = (x1 - x0).max(y1 - y0);
+                assert!(fills > 2.0 / 1.1 - 1e-6, "{lens:?} {aspect}: fills {fills}");
+                assert!(
+                    (x0 + x1).abs() < 1e-9 && (y0 + y1).abs() < 1e-9,
+                    "centred: {x0}..{x1}, {y0}..{y1}"
+                );
+                assert!(ndc.iter().all(|p| (0.0..=1.0).contains(&p.z)), "{ndc:?}");
+            }
+        }
     }
 
     fn camera(lens: Lens) -> Camera {
