@@ -104,9 +104,31 @@ fn completions(shell: clap_complete::Shell) -> anyhow::Result<()> {
 fn man_page() -> anyhow::Result<()> {
     let mut out = Vec::new();
     let command = Cli::command();
-    clap_mangen::Man::new(command.clone()).render(&mut out)?;
-    // Each command's own section: what it does, then its arguments and options.
-    for sub in command.get_subcommands() {
+    let man = clap_mangen::Man::new(command.clone());
+    man.render_title(&mut out)?;
+    man.render_name_section(&mut out)?;
+    man.render_synopsis_section(&mut out)?;
+    man.render_description_section(&mut out)?;
+    man.render_options_section(&mut out)?;
+    // The commands are sections of this one page (there is no page per
+    // command): a list, then each command's text and options.
+    let commands: Vec<_> = command
+        .get_subcommands()
+        .filter(|c| c.get_name() != "help")
+        .collect();
+    out.extend(b".SH COMMANDS\n");
+    for sub in &commands {
+        let about = sub.get_about().map(ToString::to_string).unwrap_or_default();
+        out.extend(
+            format!(
+                ".TP\n\\fBshadelab {}\\fR\n{}\n",
+                sub.get_name(),
+                roff(&about)
+            )
+            .bytes(),
+        );
+    }
+    for sub in &commands {
         let about = sub
             .get_long_about()
             .or(sub.get_about())
@@ -114,15 +136,76 @@ fn man_page() -> anyhow::Result<()> {
             .unwrap_or_default();
         out.extend(
             format!(
-                ".SH \"SHADELAB {}\"\n{about}\n",
-                sub.get_name().to_uppercase()
+                ".SH \"SHADELAB {}\"\n{}\n",
+                sub.get_name().to_uppercase(),
+                roff(&about)
             )
             .bytes(),
         );
-        clap_mangen::Man::new(sub.clone()).render_options_section(&mut out)?;
+        clap_mangen::Man::new((*sub).clone()).render_options_section(&mut out)?;
     }
+    out.extend(MAN_SECTIONS.bytes());
+    man.render_version_section(&mut out)?;
     write_all_stdout(&out)
 }
+
+/// Text for roff: a backslash doubled, a line's leading dot or quote
+/// escaped.
+fn roff(text: &str) -> String {
+    text.replace('\\', "\\e")
+        .lines()
+        .map(|l| {
+            if l.starts_with('.') || l.starts_with('\'') {
+                format!("\\&{l}")
+            } else {
+                l.to_owned()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// The manual's closing sections: exit status, files, examples.
+const MAN_SECTIONS: &str = r#".SH "EXIT STATUS"
+.TP
+\fB0\fR
+Success.
+.TP
+\fB1\fR
+A Vulkan or machine failure: no device, a validation message, memory, a file that could not be written. The message says what to install or try.
+.TP
+\fB2\fR
+Bad input: a scene, mesh, material or image file, or an option. The one \fBerror:\fR line names the file and line:column where there is one; no output file is left behind.
+.TP
+\fB3\fR
+\fBcompare \-\-fail\-over\fR: more of the compared pixels differ than allowed.
+.SH FILES
+.TP
+\fISCENE\fR.toml
+A scene: \fB[output]\fR (width, height, background, format, colour space, samples), \fB[camera]\fR (eye, target, up, projection, fov_y or height, near, far, fit), \fB[lighting]\fR (global ambient, shading, specular model, quality, shadow and reflection methods and sizes), \fB[environment]\fR (colour, image), \fB[[light]]\fR (type directional, point or spot, colours, attenuation, shadow) and \fB[[object]]\fR (mesh: sphere, plane, cube, torus or an OBJ, PLY, STL or glTF file; transform, material, shading, surface). Materials are one of the lecture's 24 names, an inline table, or \fB[materials.NAME]\fR. Every key has a default and unknown keys are errors; docs/scene-format.md in the source lists each key with its type, default and range.
+.TP
+\fIMATERIALS\fR.toml, \fIMATERIALS\fR.mtl
+A gallery's materials (\fBgallery \-\-materials\fR): a TOML table of materials, or an MTL library.
+.SH EXAMPLES
+.TP
+\fBshadelab render scenes/several-lights.toml -o lights.png\fR
+Render a scene.
+.TP
+\fBshadelab render model.obj.toml --fit --headlight --azimuth 30 -o model.png\fR
+Frame a model, light it from the eye, and look from 30 degrees around.
+.TP
+\fBshadelab compare scenes/mirror.toml --against analytic\fR
+Measure the GPU's image against the exact one.
+.TP
+\fBshadelab gallery -o gallery.png\fR
+The lecture's 24 materials as a labelled grid.
+.TP
+\fBshadelab validate scenes\fR
+Every scene in every shading mode under the validation layers.
+.TP
+\fBshadelab study -o study\fR
+Time and error of every method; open study/index.html.
+"#;
 
 fn write_all_stdout(bytes: &[u8]) -> anyhow::Result<()> {
     use std::io::Write as _;

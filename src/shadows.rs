@@ -49,7 +49,7 @@ pub fn ray_tests(scene: &Scene) -> usize {
 /// The most ray tests `auto` makes. On lavapipe each test costs a
 /// 1024 x 1024 frame about 11 ms (every fragment runs every test) and a
 /// point light's 2048-texel maps about 70 ms: past 8 tests, maps are
-/// cheaper (`examples/shadow-bench.toml`, README "Shadows").
+/// cheaper (`examples/shadow-bench.toml`, docs/shadows.md).
 pub const AUTO_RAY_TESTS: usize = 8;
 
 /// Most round spheres' ray tests compiled into a pipeline as

@@ -22,7 +22,7 @@ pub struct Allowed {
 }
 
 /// Message ids allowed in validation runs. Adding one needs its reason here and
-/// in the README.
+/// in docs/validation.md.
 pub const ALLOWED: &[Allowed] = &[Allowed {
     id_name: "UNASSIGNED-BestPractices-vkCreateInstance-specialuse-extension-debugging",
     reason: "best practices warns that VK_EXT_debug_utils and VK_EXT_validation_features are \

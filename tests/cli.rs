@@ -697,6 +697,37 @@ fn completions_and_the_man_page() {
         "{page}"
     );
     assert!(page.contains("SHADELAB RENDER") && page.contains("\\-\\-fail\\-over"));
+    // One page: the commands are its sections, no page of their own is named.
+    assert!(
+        !page.contains("shadelab\\-"),
+        "a page that is not shipped: {page}"
+    );
+    for section in [
+        ".SH COMMANDS",
+        ".SH \"EXIT STATUS\"",
+        ".SH FILES",
+        ".SH EXAMPLES",
+    ] {
+        assert!(page.contains(section), "no {section}");
+    }
+    // Every exit status the commands use is listed.
+    for status in ["\\fB0\\fR", "\\fB1\\fR", "\\fB2\\fR", "\\fB3\\fR"] {
+        assert!(page.contains(status), "exit status {status}");
+    }
+    // The page's roff is valid: man renders it without warnings.
+    if let Ok(o) = std::process::Command::new("groff")
+        .args(["-man", "-Tutf8", "-ww", "-z"])
+        .stdin(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .and_then(|mut child| {
+            use std::io::Write as _;
+            child.stdin.take().unwrap().write_all(page.as_bytes())?;
+            child.wait_with_output()
+        })
+    {
+        assert_eq!(String::from_utf8_lossy(&o.stderr), "", "groff warns");
+    }
 }
 
 /// Every image carries an sRGB chunk (never gAMA 1.0) and says how it was

@@ -312,7 +312,7 @@ fn auto_quality_meets_its_tolerance_with_less_than_brute_tessellation() {
         let (metrics, gpu) = shadelab::study::gpu_against_analytic(r, s).unwrap();
         (metrics, gpu.triangles)
     };
-    let mut auto = Scene::load(Path::new("scenes/materials-grid.toml")).unwrap();
+    let mut auto = Scene::load(Path::new("examples/materials-grid-square.toml")).unwrap();
     auto.set_size(Some(512), Some(512)).unwrap();
     let mut brute = auto.clone();
     auto.set_auto_quality(1.0 / 255.0).unwrap();
@@ -340,7 +340,7 @@ fn auto_quality_meets_its_tolerance_with_less_than_brute_tessellation() {
 fn bench_floor_times_the_scene_against_its_constant_color_frame() {
     let Some(o) = shadelab(&[
         "bench",
-        "scenes/materials-grid.toml",
+        "examples/materials-grid-square.toml",
         "--floor",
         "--frames",
         "3",

@@ -8,7 +8,9 @@ use super::{with_renderer, DeviceArgs, Overrides};
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// The scene file (TOML; see the README's "Scenes").
+    /// The scene file: TOML tables [output], [camera], [lighting],
+    /// [environment], [[light]] and [[object]] (every key has a default;
+    /// `shadelab man`, FILES, lists them).
     scene: PathBuf,
     /// The PNG to write [default: the scene's name with .png, in the current
     /// folder]; with --turntable, `{frame}` in it is the frame's number.

@@ -39,9 +39,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // Llvmpipe compiles a pipeline's shaders with LLVM at its first draw, and
     // validate draws each pipeline once, so on a cold Mesa shader cache that
     // compile is most of the run. `nopt` skips LLVM's optimisation passes:
-    // measured, the cold draw phase 0.51-0.64x of what it was without, the
-    // warm run unchanged, the images the same to the byte (README,
-    // Validation). Mesa keys its shader cache on this variable, so the
+    // measured, the cold draw phase about half of what it is without, the
+    // warm run unchanged, the images the same to the byte
+    // (docs/performance.md). Mesa keys its shader cache on this variable, so the
     // unoptimised code is never reused by other runs. Other drivers do not
     // read it; a value the user set (an empty one keeps llvmpipe's
     // defaults) is left alone.
@@ -167,7 +167,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Every message not allowed (see README, Validation), then the counts.
+/// Every message not allowed (docs/validation.md), then the counts.
 fn print_summary(rows: &[Row]) -> anyhow::Result<()> {
     let mut allowed = 0;
     for row in rows {

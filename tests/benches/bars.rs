@@ -1,5 +1,5 @@
 //! The performance bars of the speed/accuracy issue, side by side in one run:
-//! the 24-sphere 6x4 grid at 1024x1024 (scenes/materials-grid.toml: an
+//! the 24-sphere 6x4 grid at 1024x1024 (examples/materials-grid-square.toml: an
 //! orthographic camera, one point light, the lecture's materials) as
 //! - 64-segment spheres (3968 triangles each), Gouraud;
 //! - the same, Phong;
@@ -21,7 +21,8 @@ use shadelab::{bench, mesh, Renderer, RendererOptions, Scene};
 fn main() {
     shadelab::keep_large_allocations();
     let frames = frames::from_env();
-    let base = Scene::load(Path::new("scenes/materials-grid.toml")).expect("the bundled scene");
+    let base =
+        Scene::load(Path::new("examples/materials-grid-square.toml")).expect("the bundled scene");
     let variant = |shading: Option<Shading>, segments: Option<u32>, auto: bool| {
         let mut s = base.clone();
         if let Some(sh) = shading {
