@@ -68,7 +68,7 @@ pub struct Options {
     /// from above and in front (`gallery --shadows`).
     pub shadows: bool,
     /// `gallery --environment`: every material reflects this environment,
-    /// by the mean of its specular colour (as MTL's `illum 3` maps).
+    /// by `gallery_reflect`: its specular colour, less as it is rougher.
     pub environment: Option<std::sync::Arc<crate::scene::EnvironmentImage>>,
     /// Phong cells draw exact spheres (`surface = "ray-cast"`), as
     /// `quality = "auto"` chooses for spheres of a cell's size: the default.
@@ -181,7 +181,8 @@ pub fn variants(o: &Options) -> Vec<Variant> {
         Some(Axis::Depth) => OutputFormat::ALL
             .iter()
             .map(|&f| {
-                let heading = format!("{} ({} bits)", f.name(), f.bits().iter().sum::<u32>());
+                // Two lines, so that each fits a cell.
+                let heading = format!("{}\n{} bits", f.name(), f.bits().iter().sum::<u32>());
                 with(&heading, &|v| v.format = f)
             })
             .collect(),
@@ -203,14 +204,26 @@ pub fn cell_scene(o: &Options, m: &Material, v: &Variant, size: u32) -> Result<S
         &cell_scene_text(o, m, v, size),
     )?;
     scene.environment_image = o.environment.clone();
+    if o.shadows {
+        let meshes = mesh::build_all(&scene)?;
+        mesh::fit_camera(&mut scene, &meshes);
+    }
     Ok(scene)
 }
 
 /// The share of the environment a material reflects in
-/// `gallery --environment`: the mean of its specular colour.
+/// `gallery --environment`: the mean of its specular colour, scaled by the
+/// square of its exponent over 76.8 (the table's sharpest, chrome's),
+/// capped at 1. A rough material blurs what it reflects, which a mirror
+/// bounce cannot show, so it reflects less instead: chrome 0.77, gold
+/// 0.28, a plastic 0.09, a rubber at most 0.012.
 pub fn gallery_reflect(m: &Material) -> f64 {
-    (m.specular.x + m.specular.y + m.specular.z) / 3.0
+    let gloss = (m.shininess / SHARPEST).clamp(0.0, 1.0).powi(2);
+    (m.specular.x + m.specular.y + m.specular.z) / 3.0 * gloss
 }
+
+/// The table's sharpest exponent (0.6 x 128: emerald, ruby, chrome).
+const SHARPEST: f64 = 76.8;
 
 /// `cell_scene` as scene-file text.
 pub fn cell_scene_text(o: &Options, m: &Material, v: &Variant, size: u32) -> String {
@@ -226,11 +239,14 @@ pub fn cell_scene_text(o: &Options, m: &Material, v: &Variant, size: u32) -> Str
     };
     // With shadows: seen from above and in front, over a grey floor just
     // below the sphere, the light casting shadows.
+    // The floor is large enough to hold the default light's shadow, and the
+    // camera is fitted to it (`cell_scene`), so each cell shows its whole
+    // floor with the background around it.
     let (camera, shadow, floor) = if o.shadows {
         (
             "eye = [0.0, 2.0, 4.0]\ntarget = [0.0, -0.2, 0.0]\nprojection = \"orthographic\"\nheight = 3.3",
             "shadow = true\n",
-            "[[object]]\nmesh = \"plane\"\nscale = [3.0, 1.0, 3.0]\ntranslate = [0.0, -1.0, 0.0]\n\
+            "[[object]]\nmesh = \"plane\"\nscale = [2.5, 1.0, 2.2]\ntranslate = [-0.9, -1.0, -0.7]\n\
              material = { ambient = [0.3, 0.3, 0.3], diffuse = [0.6, 0.6, 0.6] }\n",
         )
     } else {
@@ -239,7 +255,7 @@ pub fn cell_scene_text(o: &Options, m: &Material, v: &Variant, size: u32) -> Str
     format!(
         "[output]\nwidth = {size}\nheight = {size}\nbackground = {bg}\nformat = \"{format}\"\ndither = {dither}\nsamples = {samples}\n\
          [camera]\n{camera}\n\
-         [lighting]\nshading = \"{shading}\"\nmodel = \"{model}\"\n\
+         [lighting]\nshading = \"{shading}\"\nmodel = \"{model}\"\n{method}\
          [[light]]\n{light}\n{shadow}\
          [[object]]\n{surface}segments = {segments}\n\
          material = {{ ambient = {a}, diffuse = {d}, specular = {s}, emission = {e}, shininess = {n:?}, reflect = {r:?}, refract = {t:?}, ior = {i:?} }}\n{floor}",
@@ -249,6 +265,14 @@ pub fn cell_scene_text(o: &Options, m: &Material, v: &Variant, size: u32) -> Str
         samples = o.samples,
         shading = v.shading.name(),
         model = v.model.name(),
+        // Mapped: every cell's sphere lies at the one origin, each drawn in
+        // its own viewport, and an exact ray test would find a cell's twins
+        // there (a map's depth bias does not).
+        method = if o.shadows {
+            "shadow_method = \"map\"\n"
+        } else {
+            ""
+        },
         segments = o.segments,
         surface = if o.ray_cast && v.shading == Shading::Phong {
             "surface = \"ray-cast\"\n"
@@ -299,21 +323,53 @@ impl Layout {
     }
 }
 
-/// Material blocks a row. With --compare, the materials keep their grid
-/// (`columns` blocks a row, or as many as there are materials) and each
-/// block holds the material's variants side by side, so the image stays
-/// compact however many materials there are; without, a block is a cell.
+/// Material blocks a row: `columns`, or as many as there are materials, so
+/// that a gallery of a few materials has no empty columns. With --compare
+/// each block holds the material's variants side by side; without, a
+/// block is a cell.
 pub fn blocks_per_row(o: &Options) -> u32 {
-    if o.compare.is_some() {
-        o.columns.min(o.materials.len() as u32).max(1)
-    } else {
-        o.columns
-    }
+    o.columns.min(o.materials.len() as u32).max(1)
 }
 
 /// Cells a row: every block's variants.
 pub fn cells_per_row(o: &Options) -> u32 {
     blocks_per_row(o) * variants(o).len() as u32
+}
+
+/// The space between two blocks of a comparison (none without one), for
+/// cells of `cell` pixels.
+fn gutter(o: &Options, cell: u32) -> u32 {
+    if o.compare.is_some() {
+        (cell / 6).max(8)
+    } else {
+        0
+    }
+}
+
+/// The image width that gives cells of `cell` pixels, gutters included.
+pub fn width_for_cell(o: &Options, cell: u32) -> u64 {
+    let blocks = u64::from(blocks_per_row(o));
+    u64::from(cell) * u64::from(cells_per_row(o)) + u64::from(gutter(o, cell)) * (blocks - 1)
+}
+
+/// The width of a gallery whose options give none: 1024 pixels for 6
+/// cells a row (cells of 170), in proportion for fewer or more; a
+/// comparison's cells 128 pixels, gutters aside.
+pub fn default_width(o: &Options) -> u64 {
+    if o.compare.is_some() {
+        width_for_cell(o, 128)
+    } else {
+        1024 * u64::from(blocks_per_row(o)) / 6
+    }
+}
+
+/// The lines of the comparison's headings (the most any variant's has).
+fn heading_lines(variants: &[Variant]) -> u32 {
+    variants
+        .iter()
+        .map(|v| v.heading.lines().count() as u32)
+        .max()
+        .unwrap_or(0)
 }
 
 pub fn layout(o: &Options) -> Result<Layout> {
@@ -328,7 +384,9 @@ pub fn layout(o: &Options) -> Result<Layout> {
     let variants = variants(o);
     let per_block = variants.len() as u32;
     let blocks = blocks_per_row(o);
-    let cell = o.width / (blocks * per_block);
+    let rough = o.width / (blocks * per_block);
+    let gutter = gutter(o, rough);
+    let cell = o.width.saturating_sub(gutter * (blocks - 1)) / (blocks * per_block);
     if cell < 16 {
         return Err(Error::Usage(format!(
             "cells of {cell} pixels are too small: give a larger --width or --cell, or fewer --columns"
@@ -336,12 +394,13 @@ pub fn layout(o: &Options) -> Result<Layout> {
     }
     let block = cell * per_block;
     let label = if o.labels { (cell / 5).max(24) } else { 0 };
+    // A heading line as tall as a label's name, and a little space.
     let heading = if o.labels && o.compare.is_some() {
-        label
+        (label as f32 * (0.5 * heading_lines(&variants) as f32 + 0.3)) as u32
     } else {
         0
     };
-    let margin = (o.width - block * blocks) / 2;
+    let margin = (o.width - block * blocks - gutter * (blocks - 1)) / 2;
     let mut cells = Vec::new();
     for (index, (name, _)) in o.materials.iter().enumerate() {
         let (row, col) = (index as u32 / blocks, index as u32 % blocks);
@@ -351,7 +410,7 @@ pub fn layout(o: &Options) -> Result<Layout> {
                 index,
                 variant: v.clone(),
                 viewport: [
-                    margin + col * block + k as u32 * cell,
+                    margin + col * (block + gutter) + k as u32 * cell,
                     heading + row * (cell + label),
                     cell,
                     cell,
@@ -498,10 +557,12 @@ pub fn render(renderer: &mut Renderer, o: &Options) -> Result<(RenderedImage, La
             .filter(|c| c.viewport[1] == layout.heading);
         for cell in first_row.filter(|_| layout.heading > 0) {
             let x = cell.viewport[0] as f32 + layout.cell as f32 / 2.0;
-            let size = layout.heading as f32;
-            let (heading, px) =
-                text::fit(&cell.variant.heading, size * 0.5, layout.cell as f32 * 0.94);
-            text::draw_centred(&mut image, &heading, x, size * 0.2, px, ink);
+            // One line under another, each as large as fits the cell.
+            for (k, line) in cell.variant.heading.lines().enumerate() {
+                let (line, px) = text::fit(line, label * 0.42, layout.cell as f32 * 0.94);
+                let y = label * (0.15 + 0.5 * k as f32);
+                text::draw_centred(&mut image, &line, x, y, px, ink);
+            }
         }
     }
     Ok((image, layout))
@@ -515,7 +576,7 @@ pub fn cell_file_name(cell: &Cell) -> String {
             .variant
             .heading
             .chars()
-            .take_while(|c| *c != ' ')
+            .take_while(|c| !c.is_whitespace())
             .collect();
         name = format!("{name}-{}", v.to_lowercase());
     }

@@ -15,6 +15,38 @@ use crate::scene::schema::RawMaterial;
 
 /// Reads a `.toml` or `.mtl` file of materials, in file order.
 pub fn load(path: &Path) -> Result<Vec<(String, Material)>> {
+    load_warning(path).map(|(materials, _)| materials)
+}
+
+/// Named materials in file order.
+pub type Materials = Vec<(String, Material)>;
+
+/// `load`, and what a caller should warn of: an MTL file's keywords that
+/// shadelab does not read (`map_Kd`, ...), as a scene's OBJ library warns.
+pub fn load_warning(path: &Path) -> Result<(Materials, Option<String>)> {
+    let is_mtl = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("mtl"));
+    if is_mtl {
+        let mtl = load_mtl(path, AboveOne::Refuse)?;
+        let warning = unused_warning(path, &mtl.ignored);
+        return Ok((mtl.materials, warning));
+    }
+    Ok((load_any(path)?, None))
+}
+
+/// The warning for an MTL file's keywords that are not used (None: all are).
+pub fn unused_warning(path: &Path, ignored: &[String]) -> Option<String> {
+    (!ignored.is_empty()).then(|| {
+        format!(
+            "{}: not used by shadelab (it reads Ka, Kd, Ks, Ke, Ns, d, Tr, Ni, illum): {}",
+            path.display(),
+            ignored.join(", ")
+        )
+    })
+}
+
+fn load_any(path: &Path) -> Result<Vec<(String, Material)>> {
     let text = crate::input::read_text(path, "material", crate::input::MAX_MATERIAL_BYTES)?;
     match path
         .extension()

@@ -178,7 +178,98 @@ fn each_writes_one_png_per_cell() {
         let img = image::open(dir.join("cells").join(name)).unwrap();
         assert_eq!((img.width(), img.height()), (48, 48));
     }
-    assert_eq!(image::open(&out).unwrap().width(), 48 * 6);
+    // As wide as its two materials, no empty columns.
+    assert_eq!(image::open(&out).unwrap().width(), 48 * 2);
+}
+
+/// A gallery of a few materials is as wide as they are; a comparison's
+/// blocks stand apart, each variant's heading fits its cell whole, and a
+/// shadowed cell shows its whole floor inside it.
+#[test]
+fn layouts_fit_the_materials_given() {
+    let few = |names: &str, compare: Option<Axis>| Options {
+        materials: gallery::named_materials(names).unwrap(),
+        compare,
+        ..Options::default()
+    };
+    let two = few("gold,jade", None);
+    assert_eq!(gallery::blocks_per_row(&two), 2);
+    assert_eq!(gallery::default_width(&two), 341);
+    let o = Options { width: 341, ..two };
+    let l = gallery::layout(&o).unwrap();
+    assert_eq!(l.cell, 170);
+    assert!(l
+        .cells
+        .iter()
+        .all(|c| c.viewport[0] + c.viewport[2] <= l.width));
+    // Comparison blocks with a gutter between them.
+    let depth = few("gold,jade,ruby", Some(Axis::Depth));
+    let o = Options {
+        width: u32::try_from(gallery::default_width(&depth)).unwrap(),
+        ..depth
+    };
+    let l = gallery::layout(&o).unwrap();
+    assert_eq!(l.cell, 128);
+    let per_block = l.columns.len();
+    let first = &l.cells[per_block - 1].viewport;
+    let next = &l.cells[per_block].viewport;
+    let gap = next[0] - (first[0] + first[2]);
+    assert!(gap >= 8, "blocks {gap} pixels apart");
+    for v in &l.columns {
+        for line in v.heading.lines() {
+            let (fitted, _) =
+                shadelab::text::fit(line, l.label as f32 * 0.42, l.cell as f32 * 0.94);
+            assert_eq!(fitted, line, "the heading {line:?} is cut");
+        }
+    }
+    assert!(
+        l.heading as f32 >= l.label as f32 * 1.2,
+        "two heading lines: {}",
+        l.heading
+    );
+}
+
+/// `--shadows`: each cell's floor lies inside the cell (background all
+/// round it), and the shadow on it, so neighbouring floors do not touch.
+#[test]
+fn shadowed_cells_hold_their_floors() {
+    let Some(mut r) = common::renderer() else {
+        return;
+    };
+    let options = Options {
+        materials: gallery::named_materials("gold,jade,ruby").unwrap(),
+        shadows: true,
+        labels: false,
+        samples: 1,
+        width: 300,
+        ..Options::default()
+    };
+    let (image, layout) = gallery::render(&mut r, &options).unwrap();
+    let bg = [64u8, 64, 64];
+    for cell in &layout.cells {
+        let [x, y, w, h] = cell.viewport;
+        for k in 0..w {
+            for (px, py) in [(x + k, y), (x + k, y + h - 1)] {
+                assert_eq!(
+                    image.pixel(px, py)[..3],
+                    bg,
+                    "{}: edge at {px},{py}",
+                    cell.material
+                );
+            }
+        }
+        for k in 0..h {
+            for (px, py) in [(x, y + k), (x + w - 1, y + k)] {
+                assert_eq!(
+                    image.pixel(px, py)[..3],
+                    bg,
+                    "{}: edge at {px},{py}",
+                    cell.material
+                );
+            }
+        }
+    }
+    assert!(r.finish().is_empty());
 }
 
 #[test]
@@ -186,7 +277,7 @@ fn custom_materials_from_mtl_and_toml_files() {
     let dir = temp_dir("files");
     std::fs::write(
         dir.join("m.mtl"),
-        "newmtl glowing\nKd 0.2 0.2 0.2\nKe 0.3 0.1 0.0\nNs 20\n",
+        "newmtl glowing\nKd 0.2 0.2 0.2\nKe 0.3 0.1 0.0\nNs 20\nmap_Kd wood.png\n",
     )
     .unwrap();
     std::fs::write(
@@ -207,12 +298,15 @@ fn custom_materials_from_mtl_and_toml_files() {
         ]) else {
             return;
         };
-        assert!(
-            o.status.success(),
-            "{file}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{file}: {stderr}");
         assert!(out.exists());
+        // What the MTL has and the gallery does not use is said, as a
+        // scene's OBJ library says it.
+        let warned = stderr.contains("warning: ")
+            && stderr.contains("not used by shadelab")
+            && stderr.contains("map_Kd");
+        assert_eq!(warned, file == "m.mtl", "{file}: {stderr}");
     }
 }
 

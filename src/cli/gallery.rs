@@ -30,13 +30,15 @@ pub struct Args {
     /// The light's position (directional: the direction towards it), as X,Y,Z.
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, default_value = "2,3,4", allow_hyphen_values = true)]
     light_position: DVec3,
-    /// Cell size in pixels, 1..=16384 (the width is then cell x columns).
+    /// Cell size in pixels, 1..=16384 (the width is then the cells a row
+    /// take, and a comparison's gutters).
     #[arg(long, value_name = "PIXELS", conflicts_with = "width", value_parser = clap::value_parser!(u32).range(1..=16384))]
     cell: Option<u32>,
-    /// Image width in pixels.
-    #[arg(long, default_value_t = 1024, value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_IMAGE_SIDE)))]
-    width: u32,
-    /// Cells per row (1..=256) [default: 6].
+    /// Image width in pixels [default: cells of 170 pixels (128 with
+    /// --compare), as many a row as --columns and the materials give].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_IMAGE_SIDE)))]
+    width: Option<u32>,
+    /// Material blocks per row (1..=256) [default: 6, or fewer materials].
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=256))]
     columns: Option<u32>,
     /// Background colour (any colour form: R,G,B in 0..1, #rrggbb, a CSS name); the default
@@ -46,7 +48,9 @@ pub struct Args {
     /// Leave out the names, exponents and headings.
     #[arg(long)]
     no_labels: bool,
-    /// One row per material, one column per variant.
+    /// Each material a block of its variants side by side (flat, Gouraud,
+    /// Phong; ...), the blocks laid out as the grid, each variant named
+    /// above its column.
     #[arg(long, value_enum)]
     compare: Option<Axis>,
     /// Colour depth of the image [default: rgba8].
@@ -61,7 +65,10 @@ pub struct Args {
     /// Each sphere over a floor, with its shadow (seen from above and in front).
     #[arg(long)]
     shadows: bool,
-    /// An equirectangular PNG every sphere reflects, by the mean of its specular colour.
+    /// An equirectangular PNG every sphere reflects: by the mean of its
+    /// specular colour, scaled by the square of its exponent over 76.8
+    /// (chrome 0.77, gold 0.28, a plastic 0.09, a rubber 0.01: a rough
+    /// material is no mirror).
     #[arg(long, value_name = "IMAGE.png")]
     environment: Option<PathBuf>,
     /// Also write one PNG per cell into this folder.
@@ -97,7 +104,13 @@ impl Args {
         let columns = self.columns.unwrap_or(6);
         let materials = match &self.materials {
             None => gallery::table_materials(),
-            Some(m) if is_material_file(m) => material_file::load(m.as_ref())?,
+            Some(m) if is_material_file(m) => {
+                let (materials, warning) = material_file::load_warning(m.as_ref())?;
+                if let Some(w) = warning {
+                    super::warn(&w);
+                }
+                materials
+            }
             Some(list) => gallery::named_materials(list)?,
         };
         let mut options = gallery::Options {
@@ -106,7 +119,7 @@ impl Args {
             model: self.model.unwrap_or(SpecularModel::BlinnPhong),
             light: self.light.unwrap_or(LightType::Point),
             light_position: self.light_position,
-            width: self.width,
+            width: 1024,
             columns,
             background: self.background,
             labels: !self.no_labels,
@@ -126,17 +139,31 @@ impl Args {
             ray_cast: self.shading.is_none() && self.compare != Some(Axis::Shading),
             ..gallery::Options::default()
         };
-        if let Some(c) = self.cell {
-            let per_row = gallery::cells_per_row(&options);
-            options.width = c
-                .checked_mul(per_row)
-                .filter(|w| *w <= MAX_IMAGE_SIDE)
-                .ok_or_else(|| {
-                    Error::Usage(format!(
-                        "--cell {c}: {per_row} cells a row make an image wider than {MAX_IMAGE_SIDE} pixels"
-                    ))
-                })?;
-        }
+        // The width: as --width says, or what --cell's cells take, or cells
+        // of the default size, as many a row as there are materials (and
+        // variants): a gallery of two materials is two cells wide.
+        let (width, why) = match (self.width, self.cell) {
+            (Some(w), _) => (u64::from(w), None),
+            (None, Some(c)) => (
+                gallery::width_for_cell(&options, c),
+                Some(format!("--cell {c}")),
+            ),
+            (None, None) => (
+                gallery::default_width(&options),
+                Some("the default cells".into()),
+            ),
+        };
+        options.width = u32::try_from(width)
+            .ok()
+            .filter(|w| *w <= MAX_IMAGE_SIDE)
+            .ok_or_else(|| {
+                Error::Usage(format!(
+                    "{}: {} cells a row make an image wider than {MAX_IMAGE_SIDE} pixels; \
+                     give fewer --columns or a --width",
+                    why.unwrap_or_default(),
+                    gallery::cells_per_row(&options)
+                ))
+            })?;
         Ok(options)
     }
 }

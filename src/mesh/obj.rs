@@ -168,13 +168,10 @@ fn resolve(path: &Path, groups: &Groups) -> Result<(FileMaterials, Vec<u32>)> {
             continue;
         }
         let mtl = crate::material_file::load_mtl(&lib_path, crate::material_file::AboveOne::Clamp)?;
-        if !mtl.ignored.is_empty() {
-            out.warnings.push(format!(
-                "{}: not used by shadelab (it reads Ka, Kd, Ks, Ke, Ns, d, Tr, Ni, illum): {}",
-                lib_path.display(),
-                mtl.ignored.join(", ")
-            ));
-        }
+        out.warnings.extend(crate::material_file::unused_warning(
+            &lib_path,
+            &mtl.ignored,
+        ));
         out.warnings.extend(
             mtl.clamped
                 .into_iter()
