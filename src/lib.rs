@@ -9,7 +9,9 @@
 //! The modules form layers, each using only those below it (a test,
 //! `tests/structure.rs`, fails on an import cycle):
 //!
-//! 1. data: [`color`], [`material`], [`light`], [`error`];
+//! 1. data: [`color`], [`material`], [`light`], [`error`], and [`modes`]
+//!    (the colour depth, colour space, shading and interpolation the scene,
+//!    the GPU side and the image writers share);
 //! 2. [`scene`]: the TOML schema, parsed and validated, nothing more;
 //!    [`material_file`] reads material files with the same rules;
 //! 3. [`mesh`]: primitives, OBJ, normals, subdivision;
@@ -35,6 +37,7 @@ pub mod light;
 pub mod material;
 pub mod material_file;
 pub mod mesh;
+pub mod modes;
 pub mod optics;
 pub mod output;
 pub mod quality;

@@ -7,8 +7,8 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
+use crate::modes::ColorSpace;
 use crate::rendered::RenderedImage;
-use crate::scene::ColorSpace;
 
 /// Checks, before any rendering is done, that `path` names a PNG file in
 /// a folder that exists and can be written, and that it is none of the

@@ -7,7 +7,7 @@
 use glam::DVec3;
 
 use crate::color;
-use crate::scene::{ColorSpace, OutputFormat};
+use crate::modes::{ColorSpace, OutputFormat};
 
 /// The 4x4 Bayer matrix: an ordered-dither threshold in (0, 1) for pixel (x, y).
 pub fn bayer4(x: usize, y: usize) -> f64 {

@@ -3,7 +3,7 @@
 //! asked for. The GPU renderer and the CPU references both produce one;
 //! `output` writes it to a file and `reference::compare` measures two.
 
-use crate::scene::OutputFormat;
+use crate::modes::OutputFormat;
 
 /// A rendered image with what it cost.
 #[derive(Debug, Clone, PartialEq)]

@@ -224,6 +224,64 @@ fn modules_depend_on_each_other_one_way() {
     }
 }
 
+/// For each top-level module of the library, the other top-level modules
+/// it uses, each with where (file:line) it first does.
+fn top_level_uses() -> BTreeMap<String, BTreeMap<String, String>> {
+    let [lib, _] = crates();
+    let mut uses: BTreeMap<String, BTreeMap<String, String>> = BTreeMap::new();
+    for (from, (file, code)) in &lib {
+        let Some(top) = from.first() else { continue };
+        for (written, line) in paths(code) {
+            let Some(to) = resolve(&lib, from, &written) else {
+                continue;
+            };
+            if let Some(other) = to.first().filter(|t| *t != top) {
+                uses.entry(top.clone())
+                    .or_default()
+                    .entry(other.clone())
+                    .or_insert_with(|| format!("{}:{line}", file.display()));
+            }
+        }
+    }
+    uses
+}
+
+/// The layers as docs/architecture.md draws them: the Vulkan layer and the
+/// image writers take the value types they share with the scene from
+/// `modes`, never from `scene`; the CPU references use nothing of the GPU
+/// side, so an oracle cannot share the code it checks.
+#[test]
+fn the_layers_hold() {
+    let uses = top_level_uses();
+    let forbidden: [(&str, &[&str]); 5] = [
+        ("vk", &["scene", "renderer"]),
+        ("output", &["scene", "renderer", "vk"]),
+        ("quantize", &["scene", "renderer", "vk"]),
+        ("rendered", &["scene", "renderer", "vk"]),
+        (
+            "reference",
+            &[
+                "renderer", "vk", "shaders", "optics", "shadows", "bench", "study", "validate",
+            ],
+        ),
+    ];
+    for (module, never) in forbidden {
+        let used = uses
+            .get(module)
+            .unwrap_or_else(|| panic!("no module {module}"));
+        for n in never {
+            assert!(
+                !used.contains_key(*n),
+                "{module} uses {n} ({}), which the layers forbid",
+                used[*n]
+            );
+        }
+    }
+    // The rule is seen: the references do use the scene and the meshes.
+    assert!(uses["reference"].contains_key("scene") && uses["reference"].contains_key("mesh"));
+    assert!(uses["vk"].contains_key("modes"), "{:?}", uses["vk"]);
+}
+
 /// A cycle in `graph` as a closed walk (first node repeated at the end).
 fn find_cycle(graph: &BTreeMap<String, BTreeMap<String, String>>) -> Option<Vec<String>> {
     fn visit(

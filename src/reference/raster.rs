@@ -226,7 +226,10 @@ pub fn render(scene: &Scene, meshes: &[Mesh]) -> Reference {
         .iter()
         .any(|l| l.shadow)
         .then(|| super::occluders::Occluders::of(scene, meshes));
-    let traced = crate::optics::any(scene)
+    let traced = scene
+        .objects
+        .iter()
+        .any(crate::scene::Object::optical)
         .then(|| super::traced::Traced::new(scene, meshes, occluders.as_ref()));
     for (index, (o, mesh)) in scene.objects.iter().zip(meshes).enumerate() {
         let t = scene.transforms(o);

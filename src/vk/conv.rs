@@ -5,9 +5,9 @@
 use ash::vk;
 use glam::DVec3;
 
+use crate::modes::OutputFormat;
 use crate::quantize::{self, expand_to_8};
 use crate::rendered::RenderedImage;
-use crate::scene::OutputFormat;
 
 /// Bytes per texel of the colour formats shadelab renders to.
 pub fn texel_size(format: vk::Format) -> u64 {

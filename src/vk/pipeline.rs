@@ -12,7 +12,7 @@ use super::device::Device;
 use super::objects::{DescriptorSetLayout, Pipeline, PipelineLayout, RenderPass, ShaderModule};
 use crate::error::{Result, VkCheck};
 use crate::material::GpuDraw;
-use crate::scene::{Interpolation, Shading};
+use crate::modes::{Interpolation, Shading};
 
 /// Everything that selects a distinct pipeline.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
