@@ -220,7 +220,11 @@ impl Renderer {
         let native = vk_format(format);
         let has_alpha = matches!(format, OutputFormat::Rgba8 | OutputFormat::Rgba16);
         let device = self.gpu.device();
-        let on_device = device.supports_color_target(native) && (samples == 1 || has_alpha);
+        // A backdrop is laid in on the host before the image is quantised:
+        // 16 bits a channel until then.
+        let on_device = device.supports_color_target(native)
+            && (samples == 1 || has_alpha)
+            && !scene.environment_background;
         let target = if on_device {
             native
         } else {
@@ -321,11 +325,24 @@ impl Renderer {
     pub fn read(&mut self, p: &Prepared, read_depth: bool) -> Result<RenderedImage> {
         self.check_owner(p)?;
         // Alpha is coverage, from the depth buffer: exact whatever the format.
-        let read_depth = read_depth || p.dither_on_host || p.alpha;
+        let read_depth = read_depth || p.dither_on_host || p.alpha || p.backdrop.is_some();
         let start = Instant::now();
-        let out = self.gpu.draw(&p.resident, true, read_depth)?;
+        let mut out = self.gpu.draw(&p.resident, true, read_depth)?;
         self.timings.draw_ms += ms_since(start);
         let start = Instant::now();
+        // Multisampled depth is not read back: coverage is the resolved alpha.
+        let resolved = (p.samples > 1).then(|| conv::resolved_alpha(p.target, &out.color));
+        if let Some(backdrop) = &p.backdrop {
+            let coverage: Vec<f64> = match (&resolved, &out.depth) {
+                (Some(a), _) => a.clone(),
+                (None, Some(depth)) => depth
+                    .iter()
+                    .map(|&z| f64::from(u8::from(z < 1.0)))
+                    .collect(),
+                (None, None) => unreachable!("a backdrop reads depth"),
+            };
+            lay_in(&mut out.color, backdrop, &coverage, p.background);
+        }
         let mut image = RenderedImage {
             width: p.width,
             height: p.height,
@@ -340,8 +357,6 @@ impl Renderer {
             alpha: p.alpha,
             covered: None,
         };
-        // Multisampled depth is not read back: coverage is the resolved alpha.
-        let resolved = (p.samples > 1).then(|| conv::resolved_alpha(p.target, &out.color));
         image.covered = resolved
             .as_ref()
             .map(|a| a.iter().map(|&a| a > 0.0).collect());
@@ -397,6 +412,10 @@ impl Renderer {
             scene = with_shadow_map(&scene, size);
         }
         crate::mesh::check_eye_reach(&scene, &p.boxes, "this view's camera")?;
+        // The backdrop follows the camera.
+        if p.backdrop.is_some() {
+            p.backdrop = backdrop(&scene);
+        }
         let layout = self.layout(&scene, meshes, p.target, p.on_device, false);
         self.gpu.set_view(
             &mut p.resident,
@@ -532,6 +551,7 @@ impl Renderer {
             alpha: scene.output.alpha,
             samples,
             background: [bg.x, bg.y, bg.z],
+            backdrop: backdrop(scene),
             triangles: meshes.iter().map(Mesh::triangle_count).sum(),
             triangles_sent: draws.iter().map(|d| d.index_count as usize).sum::<usize>() / 3,
             draws: draws.len(),
@@ -1020,6 +1040,9 @@ pub struct Prepared {
     samples: u32,
     /// The clear colour as stored (0..1), to take out of resolved edges.
     background: [f64; 3],
+    /// `[environment] background`: each pixel's environment as stored
+    /// (encoded, 0..1), laid in where nothing was drawn (`Scene::backdrop`).
+    backdrop: Option<Vec<[f32; 3]>>,
     pub triangles: usize,
     /// The triangles in its draws' index ranges: those of the objects drawn
     /// (`triangles` counts every mesh), less those the host left out
@@ -1037,6 +1060,43 @@ pub struct Prepared {
     /// GPU time of the views cube maps and planar reflectors were rendered
     /// from, in ms (what a frame would add to redraw them).
     pub views_gpu_ms: f64,
+}
+
+/// `scene`'s backdrop as the target stores it: each pixel's environment,
+/// encoded for the output's colour space.
+fn backdrop(scene: &Scene) -> Option<Vec<[f32; 3]>> {
+    scene.backdrop().map(|colors| {
+        colors
+            .iter()
+            .map(|&c| {
+                let e = quantize::encode(c, scene.output.color_space);
+                [e.x as f32, e.y as f32, e.z as f32]
+            })
+            .collect()
+    })
+}
+
+/// Lays `backdrop` into 16-bit RGBA `texels` where nothing was drawn: a
+/// pixel of coverage `a` keeps `a` of what was drawn there (the clear
+/// colour `background` the resolve mixed in taken out again) and takes
+/// `1 - a` of the backdrop.
+fn lay_in(texels: &mut [u8], backdrop: &[[f32; 3]], coverage: &[f64], background: [f64; 3]) {
+    for ((px, b), &a) in texels.chunks_exact_mut(8).zip(backdrop).zip(coverage) {
+        if a >= 1.0 {
+            continue;
+        }
+        for c in 0..3 {
+            let stored = f64::from(u16::from_le_bytes([px[2 * c], px[2 * c + 1]])) / 65535.0;
+            let drawn = if a > 0.0 {
+                ((stored - (1.0 - a) * background[c]) / a).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let mixed = a * drawn + (1.0 - a) * f64::from(b[c]);
+            let v = (mixed.clamp(0.0, 1.0) * 65535.0).round() as u16;
+            px[2 * c..2 * c + 2].copy_from_slice(&v.to_le_bytes());
+        }
+    }
 }
 
 /// The optics path a reflecting or refracting draw's pipeline compiles in,

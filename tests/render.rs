@@ -634,3 +634,59 @@ fn a_prepared_scene_moved_to_new_cameras_renders_as_if_prepared_for_each() {
     assert_eq!(distinct.len(), 5, "every frame is a different view");
     assert!(r.finish().is_empty());
 }
+
+/// `[environment] background = true`: where nothing is drawn, the GPU's
+/// image shows the environment each pixel's ray sees, as the analytic and
+/// CPU references do (within 1/255, single-sampled and multisampled away
+/// from the silhouette), and not the plain background colour.
+#[test]
+fn the_environment_backdrop_matches_the_references() {
+    let Some(mut r) = common::renderer() else {
+        return;
+    };
+    let dir = common::temp_dir("backdrop");
+    std::fs::copy("scenes/sky.png", dir.join("sky.png")).unwrap();
+    let text = "[output]\nwidth = 96\nheight = 64\nbackground = [1.0, 0.0, 1.0]\n\
+        [camera]\neye = [0.0, 1.0, 4.0]\ntarget = [0.0, 0.5, 0.0]\nfov_y = 60.0\n\
+        [environment]\nimage = \"sky.png\"\nbackground = true\n\
+        [[light]]\ntype = \"directional\"\nto_light = [0.3, 1.0, 0.5]\n\
+        [[object]]\nsurface = \"ray-cast\"\nscale = [0.6, 0.6, 0.6]\nmaterial = \"ruby\"\n";
+    for samples in [1, 4] {
+        let mut scene = shadelab::Scene::parse(&dir.join("s.toml"), text).unwrap();
+        scene.output.samples = samples;
+        let gpu = r.render_scene(&scene);
+        let exact = shadelab::reference::analytic::render(&scene).unwrap();
+        let (w, h) = (scene.output.width as i64, scene.output.height as i64);
+        let empty = |x: i64, y: i64| {
+            (x.clamp(0, w - 1), y.clamp(0, h - 1)) == (x, y)
+                && exact.object[(y * w + x) as usize] < 0
+        };
+        let (mut compared, mut worst) = (0, 0u8);
+        let mut magenta = 0;
+        for y in 0..h {
+            for x in 0..w {
+                // Away from the silhouette: the pixel and its neighbours empty.
+                if !(-1..=1).all(|dy| (-1..=1).all(|dx| empty(x + dx, y + dy))) {
+                    continue;
+                }
+                let i = 4 * (y * w + x) as usize;
+                for c in 0..3 {
+                    worst = worst.max(gpu.rgba[i + c].abs_diff(exact.image.rgba[i + c]));
+                }
+                magenta += usize::from(gpu.rgba[i..i + 3] == [255, 0, 255]);
+                compared += 1;
+            }
+        }
+        eprintln!("{samples} samples: {compared} backdrop pixels, worst |d| {worst}");
+        assert!(compared > 4000, "{compared}");
+        assert!(
+            worst <= 1,
+            "{samples} samples: the backdrop is off by {worst}/255"
+        );
+        assert_eq!(magenta, 0, "the background colour shows through");
+        // The CPU reference lays in the same backdrop.
+        let meshes = shadelab::mesh::build_all(&scene).unwrap();
+        let cpu = shadelab::reference::raster::render(&scene, &meshes);
+        assert_eq!(cpu.image.rgba[..4], exact.image.rgba[..4]);
+    }
+}

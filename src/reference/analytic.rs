@@ -74,7 +74,9 @@ pub fn render(scene: &Scene) -> Result<Reference> {
     let (width, height) = (scene.output.width as usize, scene.output.height as usize);
     let unproject = scene.camera.projection().inverse();
     let background = scene.output.background.clamp(DVec3::ZERO, DVec3::ONE);
-    let mut color = vec![background; width * height];
+    let mut color = scene
+        .backdrop()
+        .unwrap_or_else(|| vec![background; width * height]);
     let mut ids = vec![-1; width * height];
     for y in 0..height {
         for x in 0..width {

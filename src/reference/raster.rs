@@ -210,7 +210,9 @@ fn rasterise(target: &mut Target, v: [&ClipVertex; 3], provoking: &ClipVertex, f
 /// Renders `scene` on the CPU; `meshes` are its objects' meshes (`mesh::build_all`).
 pub fn render(scene: &Scene, meshes: &[Mesh]) -> Reference {
     let (width, height) = (scene.output.width as usize, scene.output.height as usize);
-    let mut color = vec![scene.output.background; width * height];
+    let mut color = scene
+        .backdrop()
+        .unwrap_or_else(|| vec![scene.output.background; width * height]);
     let mut depth = vec![1.0; width * height];
     let mut object = vec![-1; width * height];
     let mut target = Target {

@@ -443,6 +443,9 @@ pub struct Scene {
     pub environment: DVec3,
     /// `[environment] image`: what such a ray sees in each direction instead.
     pub environment_image: Option<std::sync::Arc<EnvironmentImage>>,
+    /// `[environment] background`: where nothing is drawn, each pixel shows
+    /// the environment its ray sees (`backdrop`).
+    pub environment_background: bool,
     /// What was read past or stood in for (MTL keys shadelab does not use,
     /// a missing material library, ...), one line each, for the user.
     pub warnings: Vec<String>,
@@ -456,6 +459,32 @@ impl Scene {
             Some(image) => image.seen(self.camera.view().inverse().transform_vector3(d)),
             None => self.environment,
         }
+    }
+
+    /// What each pixel shows where nothing is drawn, linear, row by row:
+    /// with `[environment] background`, the environment its centre's ray
+    /// sees (the same lookup reflections make); else None, the output's
+    /// background colour everywhere.
+    pub fn backdrop(&self) -> Option<Vec<DVec3>> {
+        if !self.environment_background {
+            return None;
+        }
+        let (w, h) = (self.output.width as usize, self.output.height as usize);
+        let unproject = self.camera.projection().inverse();
+        let mut out = Vec::with_capacity(w * h);
+        for y in 0..h {
+            for x in 0..w {
+                let ndc_x = (x as f64 + 0.5) / w as f64 * 2.0 - 1.0;
+                let ndc_y = (y as f64 + 0.5) / h as f64 * 2.0 - 1.0;
+                let at = |z: f64| {
+                    let p = unproject * glam::DVec4::new(ndc_x, ndc_y, z, 1.0);
+                    p.truncate() / p.w
+                };
+                let d = (at(1.0) - at(0.0)).normalize_or_zero();
+                out.push(self.environment_seen(d).clamp(DVec3::ZERO, DVec3::ONE));
+            }
+        }
+        Some(out)
     }
 
     /// Reads and checks a scene file.
@@ -844,6 +873,14 @@ impl Resolver<'_> {
             None => None,
             Some(name) => Some(std::sync::Arc::new(self.environment_image(name)?)),
         };
+        let environment_background = *raw.environment.background.get_ref();
+        if environment_background && output.alpha {
+            return Err(self.err(
+                raw.environment.background.span(),
+                "background = true fills every pixel with the environment, so the image has no \
+                 transparent pixels: give [output] a background colour (alpha = false)",
+            ));
+        }
         let warnings = no_light_warning(self.path, &lighting, &lights, &objects)
             .into_iter()
             .collect();
@@ -857,6 +894,7 @@ impl Resolver<'_> {
             objects,
             environment,
             environment_image,
+            environment_background,
             warnings,
         })
     }

@@ -59,7 +59,7 @@ pub struct RawScene {
 
 /// `[environment]`: what a reflected or refracted ray sees when it meets
 /// nothing.
-#[derive(Debug, Default, Deserialize)]
+#[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RawEnvironment {
     /// Default: the output's background (black, if it is transparent).
@@ -67,6 +67,19 @@ pub struct RawEnvironment {
     /// An equirectangular PNG, relative to the scene file: what a ray sees
     /// in each direction (world space), instead of `color`.
     pub image: Option<Spanned<String>>,
+    /// Show the environment where nothing is drawn, each pixel what its
+    /// ray sees, as reflections do (instead of `[output] background`).
+    pub background: Spanned<bool>,
+}
+
+impl Default for RawEnvironment {
+    fn default() -> Self {
+        Self {
+            color: None,
+            image: None,
+            background: spanned(false),
+        }
+    }
 }
 
 #[derive(Debug, Deserialize)]

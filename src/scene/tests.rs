@@ -353,3 +353,16 @@ fn azimuth_and_elevation_keep_the_angle_not_given() {
         .unwrap();
     assert!((scene.camera.eye - glam::DVec3::new(0.0, 0.0, 5.0)).length() < 1e-9);
 }
+
+/// A backdrop fills every pixel: it needs an opaque output, and says so at
+/// the key.
+#[test]
+fn a_backdrop_needs_an_opaque_output() {
+    let e = error("[output]\nalpha = true\n[environment]\nbackground = true\n");
+    assert!(e.contains("test.toml:4:14") && e.contains("no transparent pixels"), "{e}");
+    let s = parse("[environment]\nbackground = true\n").unwrap();
+    assert!(s.environment_background);
+    let b = s.backdrop().unwrap();
+    assert_eq!(b.len(), (s.output.width * s.output.height) as usize);
+    assert!(parse("").unwrap().backdrop().is_none());
+}
