@@ -1,4 +1,4 @@
-//! Reflection and refraction on the GPU (issue 17), by three methods
+//! Reflection and refraction on the GPU (the lecture's "Advanced Shading"), by three methods
 //! (`[lighting] reflection_method`, `Method`):
 //! - `ray-cast`: a fragment of a reflecting or refracting material traces
 //!   its mirror and refracted rays against the exact shapes of the scene's

@@ -395,7 +395,7 @@ fn calibration_turns() -> &'static [f64; CALIBRATION_SEGMENTS.len()] {
 fn choose_level(scene: &Scene, i: usize, budget: f64, cache: &mut LevelCache) -> Option<Choice> {
     let o = &scene.objects[i];
     // The levels depend on the mesh alone: judged once per mesh, however
-    // many objects draw it (issue 13's grid draws one file 24 times).
+    // many objects draw it (the material grid of OBJ spheres draws one file 24 times).
     let mut smooth = o.clone();
     smooth.shading = Shading::Phong;
     smooth.simplify = None;

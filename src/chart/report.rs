@@ -440,7 +440,7 @@ pub fn html(points: &[Point], charts: &[Chart]) -> String {
     let effects = effects_rows(points);
     if !effects.is_empty() {
         h += "<section id=\"mesh-effects\">\n<h2>What each measure of the mesh effects buys</h2>\n\
-              <p>Issue 13's frame (24 OBJ spheres) as written and with each measure undone, \
+              <p>The material grid drawn from 24 OBJ spheres, as written and with each measure undone, \
               timed interleaved; every variant but the floor draws the same image.</p>\n";
         h += &html_table(EFFECTS_HEADER, &effects);
         h += "</section>\n";

@@ -1,5 +1,5 @@
 //! Reflection and refraction, one bounce, as both references trace them
-//! (the lecture's "Advanced Shading", issue 17):
+//! (the lecture's "Advanced Shading"):
 //!
 //! colour = (1 - reflect - refract) lit + reflect R + refract T,
 //!

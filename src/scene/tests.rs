@@ -359,7 +359,10 @@ fn azimuth_and_elevation_keep_the_angle_not_given() {
 #[test]
 fn a_backdrop_needs_an_opaque_output() {
     let e = error("[output]\nalpha = true\n[environment]\nbackground = true\n");
-    assert!(e.contains("test.toml:4:14") && e.contains("no transparent pixels"), "{e}");
+    assert!(
+        e.contains("test.toml:4:14") && e.contains("no transparent pixels"),
+        "{e}"
+    );
     let s = parse("[environment]\nbackground = true\n").unwrap();
     assert!(s.environment_background);
     let b = s.backdrop().unwrap();

@@ -5,7 +5,7 @@
 //!   highlight, 256x256) at each level of detail `quality = "auto"` chooses
 //!   from (meshoptimizer's simplifier, 1/1 ... 1/128 of the triangles), in
 //!   each shading, timed and measured against the exact sphere.
-//! - `mesh-effects`: issue 13's frames (24 OBJ UV spheres on a 6x4 grid, one
+//! - `mesh-effects`: the material grid's frames (24 OBJ UV spheres on a 6x4 grid, one
 //!   point light, Blinn-Phong) as written, and with each measure that makes
 //!   them cheap undone in turn (`VARIANTS`), plus their cost floor; every
 //!   variant but the floor draws the same image.
@@ -67,7 +67,7 @@ pub fn grid_positions() -> impl Iterator<Item = (f64, f64, &'static TableEntry)>
     })
 }
 
-/// Issue 13's frame as a scene: the 24 materials, each a sphere drawn from
+/// The material grid's frame as a scene: the 24 materials, each a sphere drawn from
 /// `mesh` (a mesh file, or "sphere" for the built-in one), `size` pixels
 /// square, orthographic, one point light, Blinn-Phong.
 pub fn grid(mesh: &str, shading: &str, size: u32) -> String {
@@ -176,7 +176,7 @@ impl Study<'_> {
         Ok(())
     }
 
-    /// Issue 13's frames with each measure undone in turn, the variants of
+    /// The material grid's frames with each measure undone in turn, the variants of
     /// a frame timed interleaved (frame by frame in turn), as they are
     /// compared with each other.
     fn effects_sweep(&mut self, quick: bool, step: &mut dyn FnMut(String)) -> Result<()> {
