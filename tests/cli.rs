@@ -1173,3 +1173,31 @@ fn a_scene_without_lights_warns_and_the_headlight_lights_it() {
     );
     assert!(!quiet.contains("no [[light]]"), "{quiet}");
 }
+
+/// Counts agree with their nouns: one frame is "1 frame", not "1 frames".
+#[test]
+fn counts_have_their_plurals() {
+    let Some(o) = shadelab_gpu(&[
+        "bench",
+        "scenes/ambient-only.toml",
+        "--frames",
+        "1",
+        "--warmup",
+        "0",
+        "--width",
+        "16",
+        "--height",
+        "8",
+    ]) else {
+        return;
+    };
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.contains(": 1 frame on "), "{out}");
+    assert!(out.contains(" 128 pixels"), "{out}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("prepare 1 scene") && err.contains("0 frames each"),
+        "{err}"
+    );
+}
