@@ -276,7 +276,12 @@ pub fn draw(points: &[&Point], spec: &Spec, path: &Path) -> Result<()> {
 
     let root = Shaped(BitMapBackend::new(path, SIZE)).into_drawing_area();
     root.fill(&WHITE).map_err(e)?;
-    let root = root.titled(&spec.title, ("sans-serif", 24)).map_err(e)?;
+    // The title at 24 px, smaller where it would not fit the width.
+    let room = SIZE.0 as f32 - 40.0;
+    let title_px = 24.0f32.min(24.0 * room / crate::text::width(&spec.title, 24.0).max(1.0));
+    let root = root
+        .titled(&spec.title, ("sans-serif", f64::from(title_px.floor())))
+        .map_err(e)?;
     let (plot_area, legend_area) = root.split_horizontally(SIZE.0 - side);
     let mut chart = ChartBuilder::on(&plot_area)
         .margin(16)
@@ -441,12 +446,16 @@ fn wrap(text: &str, width: f32) -> Vec<String> {
     lines
 }
 
-/// The values a sweep ran, sorted and joined: "8, 32, 128".
+/// The values a sweep ran, sorted and joined: "8, 32, 128"; more than four
+/// as their ends, "16 to 512" (the points are labelled with each).
 fn swept(points: &[&Point], of: impl Fn(&Point) -> u32) -> String {
     let mut v: Vec<u32> = points.iter().map(|p| of(p)).filter(|v| *v > 0).collect();
     v.sort_unstable();
     v.dedup();
-    v.iter().map(u32::to_string).collect::<Vec<_>>().join(", ")
+    match v.as_slice() {
+        [first, .., last] if v.len() > 4 => format!("{first} to {last}"),
+        _ => v.iter().map(u32::to_string).collect::<Vec<_>>().join(", "),
+    }
 }
 
 /// A chart the study wrote: its file, the sweep (and scene) it plots, its
@@ -740,7 +749,10 @@ fn levels(points: &[&Point]) -> String {
     let mut v: Vec<u32> = points.iter().map(|p| p.subdivide).collect();
     v.sort_unstable();
     v.dedup();
-    v.iter().map(u32::to_string).collect::<Vec<_>>().join(", ")
+    match v.as_slice() {
+        [first, .., last] if v.len() > 4 => format!("{first} to {last}"),
+        _ => v.iter().map(u32::to_string).collect::<Vec<_>>().join(", "),
+    }
 }
 
 /// "1/1 ... 1/128" of a LOD sweep.
