@@ -248,25 +248,7 @@ pub fn draw(points: &[&Point], spec: &Spec, path: &Path) -> Result<()> {
         _ => (spec.y.value)(p),
     };
 
-    let mut legend: Vec<(String, Mark)> = Vec::new();
-    for (k, name) in names.iter().enumerate() {
-        let all_exact = points
-            .iter()
-            .filter(|p| p.series() == *name)
-            .all(|p| is_exact(p));
-        let mark = if all_exact {
-            Mark::ExactSeries(color(k))
-        } else {
-            Mark::Series(color(k))
-        };
-        legend.push((name.clone(), mark));
-    }
-    if spec.pareto {
-        legend.push(("Pareto front".into(), Mark::Front));
-    }
-    if floor.is_some() {
-        legend.push((spec.exact_means.clone(), Mark::Exact));
-    }
+    let legend = legend_entries(points, &names, spec, floor.is_some());
     let side = legend
         .iter()
         .map(|(l, _)| crate::text::width(l, 16.0))
@@ -372,6 +354,37 @@ pub fn draw(points: &[&Point], spec: &Spec, path: &Path) -> Result<()> {
     draw_legend(&legend_area, &legend).map_err(|x| plot_err(path, x))?;
     root.present().map_err(e)?;
     Ok(())
+}
+
+/// The legend's entries: each series (by its triangle where every point of
+/// it is exact), the Pareto front, and what the floor means.
+fn legend_entries(
+    points: &[&Point],
+    names: &[String],
+    spec: &Spec,
+    floor: bool,
+) -> Vec<(String, Mark)> {
+    let is_exact = |p: &Point| spec.exact.is_some_and(|f| f(p));
+    let mut legend: Vec<(String, Mark)> = names
+        .iter()
+        .enumerate()
+        .map(|(k, name)| {
+            let mut of = points.iter().filter(|p| p.series() == *name);
+            let mark = if of.all(|p| is_exact(p)) {
+                Mark::ExactSeries(color(k))
+            } else {
+                Mark::Series(color(k))
+            };
+            (name.clone(), mark)
+        })
+        .collect();
+    if spec.pareto {
+        legend.push(("Pareto front".into(), Mark::Front));
+    }
+    if floor {
+        legend.push((spec.exact_means.clone(), Mark::Exact));
+    }
+    legend
 }
 
 /// The legend, beside the plot: one entry a line.
