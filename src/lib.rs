@@ -40,6 +40,7 @@ pub mod mesh;
 pub mod modes;
 pub mod optics;
 pub mod output;
+pub mod plan;
 pub mod quality;
 pub mod quantize;
 pub mod reference;

@@ -81,37 +81,24 @@ pub fn methods(scene: &Scene) -> Vec<Option<Method>> {
         .collect()
 }
 
-/// What `--explain` says of each reflecting or refracting object: the
-/// method its rays take, and why.
-pub fn explain(scene: &Scene) -> Vec<String> {
-    let asked = scene.lighting.reflection_method;
-    let mut lines = Vec::new();
-    for (i, (o, method)) in scene.objects.iter().zip(methods(scene)).enumerate() {
-        let Some(method) = method else { continue };
-        let why = match (asked, method) {
-            (ReflectionMethod::Auto, Method::RayCast) => {
-                "auto: every object is a built-in sphere or plane, so its rays are traced exactly"
-                    .to_string()
-            }
-            (ReflectionMethod::Auto, Method::Planar) => {
-                "auto: a plane's mirror view is exact, and cheaper than casting its rays"
-                    .to_string()
-            }
-            (ReflectionMethod::Auto, _) => format!(
-                "auto: {}, and this is not a plane: six views of {1} x {1} texels from its centre",
-                not_traced(scene),
-                scene.lighting.cube_map
-            ),
-            _ => "as [lighting] reflection_method says".to_string(),
-        };
-        lines.push(format!(
-            "object {} ({}): {} ({why})",
-            i + 1,
-            o.mesh.describe(),
-            method.name()
-        ));
+/// Why a reflecting or refracting object of `scene` takes `method`, as
+/// `--explain` says it.
+pub fn why(scene: &Scene, method: Method) -> String {
+    match (scene.lighting.reflection_method, method) {
+        (ReflectionMethod::Auto, Method::RayCast) => {
+            "auto: every object is a built-in sphere or plane, so its rays are traced exactly"
+                .to_string()
+        }
+        (ReflectionMethod::Auto, Method::Planar) => {
+            "auto: a plane's mirror view is exact, and cheaper than casting its rays".to_string()
+        }
+        (ReflectionMethod::Auto, _) => format!(
+            "auto: {}, and this is not a plane: six views of {1} x {1} texels from its centre",
+            not_traced(scene),
+            scene.lighting.cube_map
+        ),
+        _ => "as [lighting] reflection_method says".to_string(),
     }
-    lines
 }
 
 /// Why `auto` casts no rays in `scene`.
@@ -267,7 +254,11 @@ impl View {
 /// mirror and a through view per planar one (each only where its share is
 /// not zero; a skipped view's layer is left clear).
 pub fn views(scene: &Scene, meshes: &[Mesh]) -> Vec<View> {
-    let methods = methods(scene);
+    views_of(scene, meshes, &methods(scene))
+}
+
+/// `views`, given each object's method (`methods`).
+pub fn views_of(scene: &Scene, meshes: &[Mesh], methods: &[Option<Method>]) -> Vec<View> {
     let mut views = Vec::new();
     for (k, method) in methods.iter().enumerate() {
         if *method != Some(Method::CubeMap) {
@@ -493,16 +484,20 @@ fn reflection(point: DVec3, n: DVec3) -> [f64; 16] {
 /// -(1 + slot) for the planar views of layers 2 slot (mirror) and 2 slot + 1
 /// (through).
 pub fn codes(scene: &Scene) -> Vec<f32> {
-    let methods = methods(scene);
+    codes_of(&methods(scene))
+}
+
+/// `codes`, given each object's method (`methods`).
+pub fn codes_of(methods: &[Option<Method>]) -> Vec<f32> {
     let (mut cubes, mut planes) = (0.0, 0.0);
     let mut codes = vec![0.0; methods.len()];
-    for (code, m) in codes.iter_mut().zip(&methods) {
+    for (code, m) in codes.iter_mut().zip(methods) {
         if *m == Some(Method::CubeMap) {
             cubes += 1.0;
             *code = cubes;
         }
     }
-    for (code, m) in codes.iter_mut().zip(&methods) {
+    for (code, m) in codes.iter_mut().zip(methods) {
         if *m == Some(Method::Planar) {
             planes += 1.0;
             *code = -planes;
@@ -530,7 +525,11 @@ impl ViewImages {
     /// are packed, then uploaded), with the counts of cube-mapped and planar
     /// objects.
     pub fn bytes_for(scene: &Scene) -> (u64, usize, usize) {
-        let methods = methods(scene);
+        Self::bytes_of(scene, &methods(scene))
+    }
+
+    /// `bytes_for`, given each object's method (`methods`).
+    pub fn bytes_of(scene: &Scene, methods: &[Option<Method>]) -> (u64, usize, usize) {
         let count = |m| methods.iter().filter(|x| **x == Some(m)).count();
         let (cubes, planes) = (count(Method::CubeMap), count(Method::Planar));
         let size = u64::from(scene.lighting.cube_map);

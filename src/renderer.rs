@@ -10,14 +10,13 @@ use bytemuck::{Pod, Zeroable};
 use glam::{DMat3, DMat4, DVec3};
 
 use crate::error::{Error, Result};
-use crate::light::LightKind;
 use crate::light::{GpuFrame, GpuLight};
 use crate::material::{GpuDraw, GpuMaterial};
 use crate::mesh::Mesh;
 use crate::optics::{ViewImages, ViewKind};
+use crate::plan::{Caster, CheckedCamera, FormatSupport, FramePlan, Limits, ObjectPlan};
 use crate::quantize;
 use crate::rendered::RenderedImage;
-use crate::scene::camera::Lens;
 use crate::scene::{ColorSpace, Interpolation, OutputFormat, Scene, SpecularModel, Surface};
 use crate::vk::conv::{self, decode, vk_format};
 use crate::vk::{self, Draw, FrameInput, Gpu, MessageLog, PipelineKey, Validation, Vertex};
@@ -71,13 +70,15 @@ pub struct Renderer {
     timings: Timings,
     /// What the last `quality = "auto"` shadow-map fit measured.
     shadow_fit: Option<ShadowFit>,
+    /// What a frame plan needs to know of the device.
+    limits: Limits,
 }
 
 /// How `quality = "auto"` chose a shadow map size by measuring
 /// (`Renderer::prepare`): each size tried, with the share of covered pixels
 /// on which the frame at that size and at twice it differ by more than the
 /// tolerance.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct ShadowFit {
     pub tried: Vec<(u32, f64)>,
     pub chosen: u32,
@@ -133,9 +134,7 @@ impl Timings {
     }
 }
 
-/// The most bytes a frame's reflection views may take (they are packed on
-/// the host, then uploaded): 1 GiB, 21 cube maps of 1024 texels.
-pub const MAX_VIEW_BYTES: u64 = 1 << 30;
+pub use crate::plan::MAX_VIEW_BYTES;
 
 /// The next `Renderer::id`.
 static NEXT_RENDERER: AtomicU64 = AtomicU64::new(0);
@@ -151,6 +150,7 @@ impl Renderer {
         let start = Instant::now();
         let device = vk::Device::new(instance, info)?;
         let gpu = Gpu::new(device, options.resolve)?;
+        let limits = limits_of(gpu.device());
         Ok(Renderer {
             gpu,
             log,
@@ -161,6 +161,7 @@ impl Renderer {
                 ..Timings::default()
             },
             shadow_fit: None,
+            limits,
         })
     }
 
@@ -183,6 +184,11 @@ impl Renderer {
         self.gpu.device().info()
     }
 
+    /// What a frame plan needs to know of this renderer's device.
+    pub fn limits(&self) -> &Limits {
+        &self.limits
+    }
+
     /// Makes an API mistake on purpose (for the tests of the validation net).
     #[doc(hidden)]
     #[cfg(feature = "fault-injection")]
@@ -192,121 +198,51 @@ impl Renderer {
 
     /// Renders `scene`, whose objects' meshes are `meshes` (from `mesh::build_all`).
     pub fn render(&mut self, scene: &Scene, meshes: &[Mesh]) -> Result<RenderedImage> {
-        self.render_frame(scene, meshes, false)
+        let plan = self.plan(scene, meshes)?;
+        self.render_plan(plan, meshes, false)
     }
 
     /// Like `render`, and also reads back the depth buffer (for coverage).
     pub fn render_with_depth(&mut self, scene: &Scene, meshes: &[Mesh]) -> Result<RenderedImage> {
-        self.render_frame(scene, meshes, true)
+        let plan = self.plan(scene, meshes)?;
+        self.render_plan(plan, meshes, true)
     }
 
-    fn render_frame(
+    /// Prepares a plan (`plan`) and reads it back (with depth, if asked).
+    pub fn render_plan(
         &mut self,
-        scene: &Scene,
+        plan: FramePlan,
         meshes: &[Mesh],
         read_depth: bool,
     ) -> Result<RenderedImage> {
-        let prepared = self.prepare(scene, meshes)?;
+        let prepared = self.prepare_plan(plan, meshes)?;
         self.read(&prepared, read_depth)
     }
 
-    /// The colour target for a scene, and whether it is the scene's own
-    /// format: that format where the device renders to it, else 16 bits a
-    /// channel, quantised on the host by the same rule. With multisampling,
-    /// coverage is read from the resolved alpha, so a format without a full
-    /// alpha channel (rgb565, rgb5a1) renders to the 16-bit target too.
-    fn target_for(&self, scene: &Scene) -> Result<(vk::Format, bool)> {
-        let (format, samples) = (scene.output.format, scene.output.samples);
-        let native = vk_format(format);
-        let has_alpha = matches!(format, OutputFormat::Rgba8 | OutputFormat::Rgba16);
-        let device = self.gpu.device();
-        // A backdrop is laid in on the host before the image is quantised:
-        // 16 bits a channel until then.
-        let on_device = device.supports_color_target(native)
-            && (samples == 1 || has_alpha)
-            && !scene.environment_background;
-        let target = if on_device {
-            native
-        } else {
-            vk::Format::R16G16B16A16_UNORM
-        };
-        if !device.supports_samples(target, samples) {
-            return Err(Error::Usage(format!(
-                "{}: samples = {samples}: this device cannot render {target:?} with {samples} samples a pixel; use fewer",
-                scene.path.display()
-            )));
-        }
-        Ok((target, on_device))
+    /// Plans `scene` for this device (`plan::plan`), its shadow maps sized
+    /// by measuring where `quality = "auto"` asks (`fit_shadow_map`).
+    pub fn plan(&mut self, scene: &Scene, meshes: &[Mesh]) -> Result<FramePlan> {
+        let plan = crate::plan::plan(scene, meshes, &self.limits)?;
+        self.settle(plan, meshes)
     }
 
-    /// Refuses a frame whose buffers and images would not fit in half the
-    /// device's local memory, before anything is allocated on it.
-    fn check_device_memory(&self, scene: &Scene, meshes: &[Mesh]) -> Result<()> {
-        let vertices: u64 = meshes.iter().map(|m| m.positions.len() as u64).sum();
-        let indices: u64 = meshes.iter().map(|m| m.indices.len() as u64).sum();
-        let geometry = vertices * std::mem::size_of::<Vertex>() as u64 + indices * 4;
-        // Colour (at most 8 bytes a texel) and depth (4), and their readbacks;
-        // with multisampling, the samples besides.
-        let pixels = u64::from(scene.output.width) * u64::from(scene.output.height);
-        let samples = u64::from(scene.output.samples);
-        let images = pixels * (2 + if samples > 1 { samples } else { 0 }) * (8 + 4);
-        let available = self.gpu.device().device_local_bytes() / 2;
-        let (views, cubes, planes) = ViewImages::bytes_for(scene);
-        let layers = self.gpu.device().max_image_layers();
-        if 6 * cubes as u32 > layers || 2 * planes as u32 > layers {
-            return Err(Error::Usage(format!(
-                "{}: {cubes} objects are cube-mapped (six layers each) and {planes} planar (two \
-                 each); this device's images hold {layers} layers, so at most {} and {}: let \
-                 fewer objects reflect or refract",
-                scene.path.display(),
-                layers / 6,
-                layers / 2
-            )));
+    /// `plan` for a scene to be seen from several cameras
+    /// (`plan::plan_views`, `set_view`).
+    pub fn plan_views(&mut self, scene: &Scene, meshes: &[Mesh]) -> Result<FramePlan> {
+        let plan = crate::plan::plan_views(scene, meshes, &self.limits)?;
+        self.settle(plan, meshes)
+    }
+
+    /// A plan whose shadow maps are to be fitted, planned again at the size
+    /// the fit measures; any other as it is.
+    fn settle(&mut self, plan: FramePlan, meshes: &[Mesh]) -> Result<FramePlan> {
+        if !plan.fit_shadow_map {
+            return Ok(plan);
         }
-        if views > available.min(MAX_VIEW_BYTES) {
-            return Err(Error::Usage(format!(
-                "{}: the reflection views need {} MiB ({cubes} cube-mapped object(s), 6 faces of \
-                 {2} x {2} each; {planes} planar one(s), 2 views of the image size each); the \
-                 budget is {3} MiB: lower [lighting] cube_map, or the image size",
-                scene.path.display(),
-                views >> 20,
-                scene.lighting.cube_map,
-                available.min(MAX_VIEW_BYTES) >> 20
-            )));
-        }
-        if geometry + images > available {
-            return Err(Error::input(
-                scene.output.size_at.clone(),
-                format!(
-                    "this frame needs {} MiB of device memory ({} MiB of geometry, {} MiB of images); \
-                     the budget is half the device's {} MiB",
-                    (geometry + images) >> 20,
-                    geometry >> 20,
-                    images >> 20,
-                    (available * 2) >> 20
-                ),
-            ));
-        }
-        // Shadow maps: a layer each, six for a point light's cube (and a
-        // wide spot's), as the plan lays them out.
-        if crate::shadows::needs_maps(scene) {
-            let layers = crate::shadows::plan(scene, meshes).layers.len() as u64;
-            let side = u64::from(scene.lighting.shadow_map);
-            let maps = layers * side * side * 4;
-            if geometry + images + maps > available {
-                return Err(Error::Usage(format!(
-                    "{}: the shadow maps need {} MiB ({layers} layer(s) of {side} x {side}) beside \
-                     {} MiB of geometry and images; the budget is half the device's {} MiB: lower \
-                     [lighting] shadow_map (with quality = \"auto\", raise the tolerance), or let \
-                     fewer lights cast shadows",
-                    scene.path.display(),
-                    maps >> 20,
-                    (geometry + images) >> 20,
-                    (available * 2) >> 20
-                )));
-            }
-        }
-        Ok(())
+        let size = self.fit_shadow_map(&plan, meshes)?;
+        let mut fitted = plan.with_shadow_map(size, meshes, &self.limits)?;
+        fitted.shadow_map_fitted = true;
+        Ok(fitted)
     }
 
     /// Refuses a frame another renderer prepared: its buffers and descriptor
@@ -387,42 +323,29 @@ impl Renderer {
     /// depend on the camera. The image from each camera is the same as a
     /// scene prepared for it alone would give.
     pub fn prepare_views(&mut self, scene: &Scene, meshes: &[Mesh]) -> Result<Prepared> {
-        let scene = for_views(scene);
-        if crate::optics::methods(&scene).contains(&Some(crate::optics::Method::Planar)) {
-            return Err(Error::Usage(format!(
-                "{}: a planar reflector's views follow the camera, so a scene with one cannot be \
-                 prepared once for several cameras: prepare it for each, or set [lighting] \
-                 reflection_method = \"cube-map\"",
-                scene.path.display()
-            )));
-        }
-        let mut p = self.prepare(&scene, meshes)?;
-        p.views = true;
-        Ok(p)
+        let plan = self.plan_views(scene, meshes)?;
+        self.prepare_plan(plan, meshes)
     }
 
-    /// Moves a scene made by `prepare_views` to `scene`'s camera (the same
-    /// scene otherwise: objects, meshes, lights, output): new matrices and
-    /// eye-space lights are written in place; nothing is uploaded again.
-    pub fn set_view(&mut self, p: &mut Prepared, scene: &Scene, meshes: &[Mesh]) -> Result<()> {
+    /// Moves a frame made by `prepare_views` to `camera` (checked by its
+    /// plan, `Prepared::plan`): the plan re-plans what depends on the
+    /// camera, and its matrices and eye-space lights are written in place;
+    /// nothing is uploaded again.
+    pub fn set_view(&mut self, p: &mut Prepared, camera: &CheckedCamera) -> Result<()> {
         self.check_owner(p)?;
-        assert!(p.views, "set_view needs a scene from prepare_views");
-        let mut scene = for_views(scene);
-        if let Some(size) = p.shadow_map {
-            scene = with_shadow_map(&scene, size);
-        }
-        crate::mesh::check_eye_reach(&scene, &p.boxes, "this view's camera")?;
+        p.plan.move_to(camera)?;
         // The backdrop follows the camera.
         if p.backdrop.is_some() {
-            p.backdrop = backdrop(&scene);
+            p.backdrop = backdrop(&p.plan.scene);
         }
-        let layout = self.layout(&scene, meshes, p.target, p.on_device, false);
+        let layout = self.layout(&p.plan, &p.spans, None);
+        let view = p.plan.scene.camera.view();
         self.gpu.set_view(
             &mut p.resident,
             bytemuck::bytes_of(&layout.frame),
             bytemuck::cast_slice(&layout.objects),
-            &crate::shadows::gpu_bytes(&layout.shadows, &scene.camera.view()),
-            &crate::optics::gpu_bytes(&scene, &scene.camera.view()),
+            &crate::shadows::gpu_bytes(&p.plan.shadows, &view),
+            &crate::optics::gpu_bytes(&p.plan.scene, &view),
             &layout.draws,
         )
     }
@@ -430,73 +353,34 @@ impl Renderer {
     /// Uploads a scene's meshes, matrices, lights and materials to the device
     /// and builds its pipelines, ready to be drawn any number of times.
     pub fn prepare(&mut self, scene: &Scene, meshes: &[Mesh]) -> Result<Prepared> {
-        assert_eq!(scene.objects.len(), meshes.len(), "one mesh per object");
-        let fitted;
-        let scene = if scene.lighting.shadow_map_auto && crate::shadows::needs_maps(scene) {
-            let size = self.fit_shadow_map(scene, meshes)?;
-            fitted = with_shadow_map(scene, size);
-            &fitted
-        } else {
-            scene
-        };
-        // With shadows, casters draw every face into the maps: none is left
-        // out on the host for the camera.
-        let unculled;
-        let scene = if crate::shadows::needs_maps(scene) && scene.lighting.cull_on_host {
-            unculled = Scene {
-                lighting: crate::scene::Lighting {
-                    cull_on_host: false,
-                    ..scene.lighting.clone()
-                },
-                ..scene.clone()
-            };
-            &unculled
-        } else {
-            scene
-        };
-        check_shadow_receivers(scene)?;
-        let boxes = crate::mesh::boxes(meshes);
-        crate::mesh::check_eye_reach(scene, &boxes, "the scene's camera")?;
-        crate::optics::check(scene)?;
-        let limit = self.gpu.device().max_image_side();
-        let environment = crate::optics::environment_texels(scene);
-        let (w, h, _) = environment;
-        if w > limit || h > limit {
-            return Err(Error::Usage(format!(
-                "{}: the environment image is {w}x{h}; this device's images are at most \
-                 {limit} a side: use a smaller image",
-                scene.path.display()
-            )));
-        }
-        let (width, height) = (scene.output.width, scene.output.height);
-        if width > limit || height > limit {
-            return Err(Error::input(
-                scene.output.size_at.clone(),
-                format!("image size {width}x{height} exceeds this device's limit of {limit} pixels a side"),
-            ));
-        }
-        self.check_device_memory(scene, meshes)?;
-        let (views, views_gpu_ms) = self.reflection_views(scene, meshes)?;
+        let plan = self.plan(scene, meshes)?;
+        self.prepare_plan(plan, meshes)
+    }
 
-        let format = scene.output.format;
-        let samples = scene.output.samples;
-        let (target, on_device) = self.target_for(scene)?;
-        let dither_on_host = scene.output.dither && !on_device;
+    /// Executes a plan: renders the reflection views it lists, lays out and
+    /// uploads what it draws, and builds its pipelines. Takes no decision.
+    pub fn prepare_plan(&mut self, mut plan: FramePlan, meshes: &[Mesh]) -> Result<Prepared> {
+        assert_eq!(plan.objects.len(), meshes.len(), "one mesh per object");
+        let views = std::mem::take(&mut plan.views);
+        let (images, views_gpu_ms) = self.reflection_views(&plan.scene, &views, meshes)?;
+        let scene = &plan.scene;
+        let (format, samples) = (scene.output.format, scene.output.samples);
+        let (width, height) = (scene.output.width, scene.output.height);
+        let target = vk_format(plan.target);
 
         let layout_start = Instant::now();
+        let (vertices, indices, spans, sphere) = geometry(&plan, meshes);
         let Layout {
-            vertices,
-            indices,
             objects,
             draws,
             frame,
-            shadows,
             shadow_draws,
-        } = self.layout(scene, meshes, target, on_device, true);
+        } = self.layout(&plan, &spans, sphere);
         let bg = quantize::encode(
             scene.output.background.clamp(DVec3::ZERO, DVec3::ONE),
             scene.output.color_space,
         );
+        let view = scene.camera.view();
         let input = FrameInput {
             width,
             height,
@@ -515,39 +399,37 @@ impl Renderer {
             frame: bytemuck::bytes_of(&frame),
             objects: bytemuck::cast_slice(&objects),
             draws: &draws,
-            shadows: &crate::shadows::gpu_bytes(&shadows, &scene.camera.view()),
-            traced: &crate::optics::gpu_bytes(scene, &scene.camera.view()),
-            environment,
+            shadows: &crate::shadows::gpu_bytes(&plan.shadows, &view),
+            traced: &crate::optics::gpu_bytes(scene, &view),
+            environment: crate::optics::environment_texels(scene),
             cube_faces: (
-                views.cube_size,
-                views.cube_size,
-                views.cube_layers,
-                bytemuck::cast_slice(&views.cube),
+                images.cube_size,
+                images.cube_size,
+                images.cube_layers,
+                bytemuck::cast_slice(&images.cube),
             ),
             planar_views: (
-                views.planar_size.0,
-                views.planar_size.1,
-                views.planar_layers,
-                bytemuck::cast_slice(&views.planar),
+                images.planar_size.0,
+                images.planar_size.1,
+                images.planar_layers,
+                bytemuck::cast_slice(&images.planar),
             ),
-            shadow_layers: shadows.layers.len() as u32,
-            shadow_size: shadows.size,
+            shadow_layers: plan.shadows.layers.len() as u32,
+            shadow_size: plan.shadows.size,
             shadow_draws: &shadow_draws,
         };
+        let resident = self.gpu.upload(&input)?;
+        // Laying out and uploading; `timings` takes the pipelines out.
+        self.timings.upload_ms += ms_since(layout_start);
         Ok(Prepared {
             renderer: self.id,
-            resident: {
-                let resident = self.gpu.upload(&input)?;
-                // Laying out and uploading; `timings` takes the pipelines out.
-                self.timings.upload_ms += ms_since(layout_start);
-                resident
-            },
+            resident,
             width,
             height,
             format,
             target,
             dither: scene.output.dither,
-            dither_on_host,
+            dither_on_host: scene.output.dither && !plan.on_device,
             alpha: scene.output.alpha,
             samples,
             background: [bg.x, bg.y, bg.z],
@@ -555,32 +437,38 @@ impl Renderer {
             triangles: meshes.iter().map(Mesh::triangle_count).sum(),
             triangles_sent: draws.iter().map(|d| d.index_count as usize).sum::<usize>() / 3,
             draws: draws.len(),
-            views: false,
-            on_device,
-            shadow_map: shadows.any().then_some(shadows.size),
             views_gpu_ms,
-            boxes,
+            plan,
+            spans,
         })
     }
 
     /// Renders the views a scene's cube-mapped and planar reflectors look
-    /// their rays up in (`optics::views`), each a frame of its own (a cube
-    /// map's six faces one prepared frame seen from six cameras). Returns
-    /// them packed, and their GPU time in ms.
-    fn reflection_views(&mut self, scene: &Scene, meshes: &[Mesh]) -> Result<(ViewImages, f64)> {
+    /// their rays up in (the plan's `views`), each a frame of its own (a
+    /// cube map's six faces one prepared frame seen from six cameras).
+    /// Returns them packed, and their GPU time in ms.
+    fn reflection_views(
+        &mut self,
+        scene: &Scene,
+        views: &[crate::optics::View],
+        meshes: &[Mesh],
+    ) -> Result<(ViewImages, f64)> {
         let mut images = ViewImages::new(scene);
         let mut gpu_ms = 0.0;
         let mut cube: Option<(Prepared, Vec<Mesh>)> = None;
-        for view in crate::optics::views(scene, meshes) {
+        for view in views {
             let image = match view.kind {
                 ViewKind::Face(face) => {
                     if face == 0 {
                         let m = view.meshes(meshes);
                         cube = Some((self.prepare_views(&view.scene, &m)?, m));
                     }
-                    let (prepared, m) = cube.as_mut().expect("face 0 comes first");
+                    let (prepared, _) = cube.as_mut().expect("face 0 comes first");
                     if face > 0 {
-                        self.set_view(prepared, &view.scene, m)?;
+                        let camera = prepared
+                            .plan
+                            .check_camera(&view.scene.camera, "this view's camera")?;
+                        self.set_view(prepared, &camera)?;
                     }
                     self.read(prepared, true)?
                 }
@@ -592,7 +480,7 @@ impl Renderer {
             let texels = image.rgba16.as_ref().ok_or_else(|| {
                 Error::Misuse("a reflection view must be read back with 16 bits a channel".into())
             })?;
-            images.store(&view, texels);
+            images.store(view, texels);
         }
         Ok((images, gpu_ms))
     }
@@ -605,14 +493,18 @@ impl Renderer {
     /// The smallest shadow map size (256..`shadows::AUTO_MAX_SIZE`, powers of
     /// two) whose error, estimated as twice what doubling the map changes in
     /// the frame, stays within `SHADOW_ERROR_SHARE` of the covered pixels at
-    /// the scene's tolerance. Renders the frame at each size tried.
-    fn fit_shadow_map(&mut self, scene: &Scene, meshes: &[Mesh]) -> Result<u32> {
-        let budget = scene.lighting.tolerance * 255.0;
+    /// the scene's tolerance. Renders the plan at each size tried.
+    fn fit_shadow_map(&mut self, plan: &FramePlan, meshes: &[Mesh]) -> Result<u32> {
+        let budget = plan.scene.lighting.tolerance * 255.0;
+        let at = |r: &mut Renderer, size: u32| -> Result<RenderedImage> {
+            let sized = plan.with_shadow_map(size, meshes, &r.limits)?;
+            r.render_plan(sized, meshes, true)
+        };
         let mut size = 256;
-        let mut coarse = self.render_with_depth(&with_shadow_map(scene, size), meshes)?;
+        let mut coarse = at(self, size)?;
         let mut tried = Vec::new();
         while size < crate::shadows::AUTO_MAX_SIZE {
-            let fine = self.render_with_depth(&with_shadow_map(scene, size * 2), meshes)?;
+            let fine = at(self, size * 2)?;
             let share = differing_share(&coarse, &fine, budget);
             tried.push((size, share));
             if 2.0 * share <= SHADOW_ERROR_SHARE {
@@ -627,158 +519,118 @@ impl Renderer {
         });
         Ok(size)
     }
-    /// Lays out a scene for the GPU: vertices and indices (with `geometry`;
-    /// without, only the draws' ranges, for a new camera on a prepared
-    /// scene), the objects' matrices, the draws and the frame's uniforms.
-    fn layout(
-        &self,
-        scene: &Scene,
-        meshes: &[Mesh],
-        target: vk::Format,
-        on_device: bool,
-        geometry: bool,
-    ) -> Layout {
-        let format = scene.output.format;
-        let samples = scene.output.samples;
-        let (width, height) = (scene.output.width, scene.output.height);
-        let mut vertices: Vec<Vertex> = Vec::new();
-        let mut indices: Vec<u32> = Vec::new();
-        let mut objects = Vec::with_capacity(meshes.len());
-        let mut draws = Vec::with_capacity(meshes.len());
-        let (mut index_base, mut vertex_base) = (0u32, 0i32);
 
-        let eye_lights = scene.eye_lights();
-        let shadows = if has_shadows(scene) {
-            crate::shadows::plan(scene, meshes)
-        } else {
-            crate::shadows::Plan::default()
-        };
+    /// Lays out a plan's draws for the GPU, its objects' geometry at
+    /// `ranges` (`geometry`) and the shadow sphere's at `sphere`: the
+    /// objects' matrices, the draws, the casters' draws into the shadow maps
+    /// and the frame's uniforms.
+    fn layout(&self, plan: &FramePlan, ranges: &[Span], sphere: Option<Span>) -> Layout {
+        let scene = &plan.scene;
+        let (width, height) = (scene.output.width, scene.output.height);
+        let mut objects = Vec::with_capacity(plan.objects.len());
+        let mut draws = Vec::with_capacity(plan.objects.len());
         let mut shadow_draws = Vec::new();
-        let by_rays = crate::shadows::by_rays(scene);
-        let shadowed = shadows.any();
-        let spec_ray_values = crate::shadows::spec_values(&shadows, &scene.camera.view());
-        let codes = crate::optics::codes(scene);
-        let precision = self.gpu.device().centre_sampled_precision();
-        for (index, (object, mesh)) in scene.objects.iter().zip(meshes).enumerate() {
-            // Counted, not measured: without `geometry` nothing is laid out.
-            let (first_index, base_vertex) = (index_base, vertex_base);
-            vertex_base += mesh.positions.len() as i32;
-            if geometry {
-                vertices.extend(vertices_of(mesh));
-            }
-            let transforms = scene.transforms(object);
-            let viewport = object.viewport_in(width, height);
-            let cull_back = crate::mesh::culls_back(object, mesh);
-            let mvp = &transforms.mvp;
-            let kept = kept_on_host(scene, object, mesh, mvp, viewport, cull_back, precision);
-            let index_count = kept.as_ref().map_or(mesh.indices.len(), Vec::len) as u32;
-            match kept {
-                Some(kept) => indices.extend(kept),
-                None if geometry => indices.extend_from_slice(&mesh.indices),
-                None => {}
-            }
-            index_base += index_count;
-            if object.cast_shadows && !by_rays[index] && object.surface == Surface::Mesh {
-                let range = (first_index, index_count, base_vertex);
-                shadow_draws.extend(mapped_caster(&shadows, object, mesh, index, range));
-            }
-            objects.push(GpuObject::new(&transforms));
-            let lights = object.light_range(scene.lights.len());
-            let kinds = &scene.lights[lights.clone()];
-            let general = !scene.lighting.specialize;
-            let optics = object.optical();
-            let draw = Draw {
-                key: PipelineKey {
-                    shading: object.shading,
-                    interpolation: match object.surface {
-                        Surface::RayCast => Interpolation::Perspective,
-                        Surface::Mesh => object.interpolation,
-                    },
-                    specular_phong: object.model == SpecularModel::Phong,
-                    local_viewer: scene.lighting.local_viewer,
-                    light_count: if general { 0 } else { lights.len() as u32 },
-                    cull_back,
-                    format: target,
-                    samples,
-                    encode_srgb: scene.output.color_space == ColorSpace::Srgb,
-                    dither: scene.output.dither && on_device,
-                    levels: format.levels(),
-                    general,
-                    any_positional: general
-                        || kinds
-                            .iter()
-                            .any(|l| !matches!(l.kind, LightKind::Directional { .. })),
-                    any_spot: general
-                        || kinds
-                            .iter()
-                            .any(|l| matches!(l.kind, LightKind::Spot { .. })),
-                    first_light: if general { 0 } else { lights.start as u32 },
-                    ray_cast: object.surface == Surface::RayCast,
-                    ray_cast_back: object.surface == Surface::RayCast
-                        && !crate::mesh::sphere_bound_within_depth_range(scene, object),
-                    constant_light: (!general
-                        && scene.lighting.constant_lights
-                        && lights.len() == 1)
-                        .then(|| constant_light(&eye_lights[lights.start])),
-                    floor: scene.lighting.floor,
-                    orthographic: matches!(scene.camera.lens, Lens::Orthographic { .. }),
-                    shadows: shadowed,
-                    shadow_pcf: scene.lighting.shadow_filter
-                        == crate::scene::schema::ShadowFilter::Pcf,
-                    shadow_maps: !shadows.layers.is_empty(),
-                    optics,
-                    optics_path: if optics {
-                        optics_path(general, codes[index])
-                    } else {
-                        vk::OpticsPath::Any
-                    },
-                    refracts: general || object.material.refract > 0.0,
-                    spec_rays: shadows.spec.len() as u32,
-                    spec_ray_values,
-                    shadow_shapes: crate::shadows::shape_bits(&shadows),
-                },
-                first_index,
-                index_count,
-                vertex_offset: base_vertex,
-                constants: draw_constants(object, index, &lights, shadowed, codes[index]),
-                viewport,
+        let frame_key = frame_key(plan, vk_format(plan.target));
+        for (index, ((p, object), span)) in plan
+            .objects
+            .iter()
+            .zip(&scene.objects)
+            .zip(ranges)
+            .enumerate()
+        {
+            objects.push(GpuObject::new(&plan.view.transforms[index]));
+            let caster = match (p.caster, sphere) {
+                (Caster::Map { layers }, _) => Some((*span, layers)),
+                (Caster::MappedSphere { layers }, Some(sphere)) => Some((sphere, layers)),
+                _ => None,
             };
-            // An unseen object (a reflector in its own cube map) only casts shadows.
-            if object.visible {
-                draws.push(draw);
+            if let Some((s, layers)) = caster {
+                shadow_draws.push(vk::ShadowDraw {
+                    first_index: s.first_index,
+                    index_count: s.index_count,
+                    vertex_offset: s.vertex_offset,
+                    object: index as u32,
+                    layers,
+                });
+            }
+            if p.visible {
+                draws.push(Draw {
+                    key: object_key(plan, index, &frame_key),
+                    first_index: span.first_index,
+                    index_count: span.index_count,
+                    vertex_offset: span.vertex_offset,
+                    constants: draw_constants(object, p, index),
+                    viewport: object.viewport_in(width, height),
+                });
             }
         }
-        if !shadows.layers.is_empty() && geometry {
-            let (first_index, vertex_offset) = (index_base, vertex_base);
-            shadow_draws.extend(ray_cast_casters(
-                scene,
-                &by_rays,
-                &shadows,
-                &mut vertices,
-                &mut indices,
-                first_index,
-                vertex_offset,
-            ));
-        }
-        let frame = GpuFrame::new(scene.lighting.global_ambient, &eye_lights);
+        // Mesh casters first, then the ray-cast spheres', as they were drawn.
+        shadow_draws.sort_by_key(|d| d.first_index == sphere.map_or(u32::MAX, |s| s.first_index));
+        let frame = GpuFrame::new(scene.lighting.global_ambient, &plan.view.eye_lights);
         Layout {
-            vertices,
-            indices,
             objects,
             draws,
             frame,
-            shadows,
             shadow_draws,
         }
     }
 }
 
-/// `scene` with shadow maps `size` texels a side, not fitted.
-fn with_shadow_map(scene: &Scene, size: u32) -> Scene {
-    let mut s = scene.clone();
-    s.lighting.shadow_map = size;
-    s.lighting.shadow_map_auto = false;
-    s
+/// An object's index range and vertex offset in the frame's buffers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Span {
+    first_index: u32,
+    index_count: u32,
+    vertex_offset: i32,
+}
+
+/// A plan's vertices and indices: each object's mesh (less the triangles
+/// the plan leaves out on the host for the camera), then, where a ray-cast
+/// sphere's shadow is mapped, the sphere mesh it casts with.
+fn geometry(plan: &FramePlan, meshes: &[Mesh]) -> (Vec<Vertex>, Vec<u32>, Vec<Span>, Option<Span>) {
+    let (width, height) = (plan.scene.output.width, plan.scene.output.height);
+    let (mut vertices, mut indices) = (Vec::new(), Vec::new());
+    let mut spans = Vec::with_capacity(meshes.len());
+    for (index, ((p, object), mesh)) in plan
+        .objects
+        .iter()
+        .zip(&plan.scene.objects)
+        .zip(meshes)
+        .enumerate()
+    {
+        let first_index = indices.len() as u32;
+        let vertex_offset = vertices.len() as i32;
+        vertices.extend(vertices_of(mesh));
+        match p.left_out {
+            Some(l) => {
+                let mvp = &plan.view.transforms[index].mvp;
+                let viewport = object.viewport_in(width, height);
+                indices.extend(crate::mesh::drawn(mesh, mvp, viewport, l));
+            }
+            None => indices.extend_from_slice(&mesh.indices),
+        }
+        spans.push(Span {
+            first_index,
+            index_count: indices.len() as u32 - first_index,
+            vertex_offset,
+        });
+    }
+    let casts_sphere = plan
+        .objects
+        .iter()
+        .any(|o| matches!(o.caster, Caster::MappedSphere { .. }));
+    let sphere = casts_sphere.then(|| {
+        let mesh = crate::mesh::shadow_sphere();
+        let span = Span {
+            first_index: indices.len() as u32,
+            index_count: mesh.indices.len() as u32,
+            vertex_offset: vertices.len() as i32,
+        };
+        vertices.extend(vertices_of(mesh));
+        indices.extend_from_slice(&mesh.indices);
+        span
+    });
+    (vertices, indices, spans, sphere)
 }
 
 /// The share of the pixels either image covers where `coarse` and `fine`
@@ -808,141 +660,123 @@ fn differing_share(coarse: &RenderedImage, fine: &RenderedImage, budget: f64) ->
     differ as f64 / total.max(1) as f64
 }
 
-/// A scene as `prepare_views` lays it out: nothing depends on the camera
-/// but the matrices and the eye-space lights.
-fn for_views(scene: &Scene) -> Scene {
-    let mut s = scene.clone();
-    s.lighting.cull_on_host = false;
-    s.lighting.constant_lights = false;
-    s
+/// The pipeline key's fields a frame sets alike for every draw.
+fn frame_key(plan: &FramePlan, target: vk::Format) -> PipelineKey {
+    let scene = &plan.scene;
+    let shadows = &plan.shadows;
+    PipelineKey {
+        shading: crate::scene::Shading::Phong,
+        interpolation: Interpolation::Perspective,
+        specular_phong: false,
+        local_viewer: scene.lighting.local_viewer,
+        light_count: 0,
+        cull_back: false,
+        format: target,
+        samples: scene.output.samples,
+        encode_srgb: scene.output.color_space == ColorSpace::Srgb,
+        dither: scene.output.dither && plan.on_device,
+        levels: scene.output.format.levels(),
+        general: true,
+        any_positional: true,
+        any_spot: true,
+        first_light: 0,
+        ray_cast: false,
+        ray_cast_back: false,
+        constant_light: None,
+        floor: scene.lighting.floor,
+        orthographic: crate::plan::orthographic(scene),
+        shadows: shadows.any(),
+        shadow_pcf: crate::plan::pcf(scene),
+        shadow_maps: !shadows.layers.is_empty(),
+        optics: false,
+        optics_path: vk::OpticsPath::Any,
+        refracts: true,
+        spec_rays: shadows.spec.len() as u32,
+        spec_ray_values: crate::shadows::spec_values(shadows, &scene.camera.view()),
+        shadow_shapes: crate::shadows::shape_bits(shadows),
+    }
 }
 
-/// Object `index`'s push constants: its material, lights (`lights` of the
-/// frame's), whether shadows fall on it, its reflect and refract shares,
-/// index of refraction and reflection method (`optics::codes`).
-fn draw_constants(
-    object: &crate::scene::Object,
-    index: usize,
-    lights: &std::ops::Range<usize>,
-    shadowed: bool,
-    code: f32,
-) -> GpuDraw {
+/// Object `index`'s pipeline key: the frame's, with its plan's decisions.
+fn object_key(plan: &FramePlan, index: usize, frame: &PipelineKey) -> PipelineKey {
+    let p = &plan.objects[index];
+    let general = !p.specialized;
+    let (any_positional, any_spot) = crate::plan::light_kinds(&plan.scene, &p.lights);
+    PipelineKey {
+        shading: p.shading,
+        interpolation: p.interpolation,
+        specular_phong: p.model == SpecularModel::Phong,
+        light_count: if general { 0 } else { p.lights.len() as u32 },
+        cull_back: p.cull_back,
+        general,
+        any_positional: general || any_positional,
+        any_spot: general || any_spot,
+        first_light: if general { 0 } else { p.lights.start as u32 },
+        ray_cast: p.surface == Surface::RayCast,
+        ray_cast_back: plan.view.ray_cast_back[index],
+        constant_light: p
+            .constant_light
+            .then(|| constant_light(&plan.view.eye_lights[p.lights.start])),
+        optics: p.optics.is_some(),
+        optics_path: if p.optics.is_some() {
+            optics_path(general, p.optics_code)
+        } else {
+            vk::OpticsPath::Any
+        },
+        refracts: p.refracts,
+        ..*frame
+    }
+}
+
+/// What a plan needs of `device`.
+fn limits_of(device: &vk::Device) -> Limits {
+    let formats = OutputFormat::ALL.map(|f| {
+        let format = vk_format(f);
+        FormatSupport {
+            renders: device.supports_color_target(format),
+            samples: [1, 2, 4, 8]
+                .into_iter()
+                .filter(|&n| device.supports_samples(format, n))
+                .fold(0, |mask, n| mask | n),
+        }
+    });
+    Limits {
+        max_image_side: device.max_image_side(),
+        max_image_layers: device.max_image_layers(),
+        device_local_bytes: device.device_local_bytes(),
+        centre_sampled_precision: device.centre_sampled_precision(),
+        formats,
+    }
+}
+
+/// Object `index`'s push constants: its material, lights, whether shadows
+/// fall on it, its reflect and refract shares, index of refraction and
+/// reflection method (`optics::codes`), as its plan says.
+fn draw_constants(object: &crate::scene::Object, p: &ObjectPlan, index: usize) -> GpuDraw {
     let [reflect, refract, ior, _] = GpuDraw::optics_of(&object.material);
     GpuDraw {
         material: GpuMaterial::from(&object.material),
         lights: [
-            lights.start as u32,
-            lights.len() as u32,
+            p.lights.start as u32,
+            p.lights.len() as u32,
             index as u32,
-            u32::from(object.receive_shadows && shadowed),
+            u32::from(p.receives_shadows),
         ],
-        optics: [reflect, refract, ior, code],
+        optics: [reflect, refract, ior, p.optics_code],
     }
 }
 
-/// What `Renderer::layout` makes of a scene for the GPU.
+/// What `Renderer::layout` makes of a plan for the GPU.
 struct Layout {
-    vertices: Vec<Vertex>,
-    indices: Vec<u32>,
     objects: Vec<GpuObject>,
     draws: Vec<Draw>,
     frame: GpuFrame,
-    shadows: crate::shadows::Plan,
     shadow_draws: Vec<vk::ShadowDraw>,
-}
-
-/// A ray-cast sphere whose shadow is mapped (`shadow_method = "map"`)
-/// casts the shadow of a fine sphere mesh, not of its 80-triangle bound:
-/// one such mesh, appended to the frame's vertices and
-/// indices (at `first_index` and `vertex_offset`) when some sphere casts.
-fn ray_cast_casters(
-    scene: &Scene,
-    by_rays: &[bool],
-    plan: &crate::shadows::Plan,
-    vertices: &mut Vec<Vertex>,
-    indices: &mut Vec<u32>,
-    first_index: u32,
-    vertex_offset: i32,
-) -> Vec<vk::ShadowDraw> {
-    let casters: Vec<u32> = scene
-        .objects
-        .iter()
-        .enumerate()
-        .filter(|(i, o)| o.cast_shadows && !by_rays[*i] && o.surface == Surface::RayCast)
-        .map(|(i, _)| i as u32)
-        .collect();
-    if casters.is_empty() {
-        return Vec::new();
-    }
-    let sphere = crate::mesh::shadow_sphere();
-    vertices.extend(vertices_of(&sphere));
-    indices.extend_from_slice(&sphere.indices);
-    casters
-        .into_iter()
-        .map(|object| {
-            let (centre, radius) = world_sphere(&scene.objects[object as usize], &sphere);
-            vk::ShadowDraw {
-                first_index,
-                index_count: sphere.indices.len() as u32,
-                vertex_offset,
-                object,
-                layers: crate::shadows::layers_seeing(plan, centre, radius),
-            }
-        })
-        .collect()
-}
-
-/// Object `index`'s draw (its first index, index count and vertex offset
-/// in `range`) into the shadow maps' layers that can see it, if the frame
-/// has maps.
-fn mapped_caster(
-    plan: &crate::shadows::Plan,
-    object: &crate::scene::Object,
-    mesh: &Mesh,
-    index: usize,
-    (first_index, index_count, vertex_offset): (u32, u32, i32),
-) -> Option<vk::ShadowDraw> {
-    if plan.layers.is_empty() {
-        return None;
-    }
-    let (centre, radius) = world_sphere(object, mesh);
-    Some(vk::ShadowDraw {
-        first_index,
-        index_count,
-        vertex_offset,
-        object: index as u32,
-        layers: crate::shadows::layers_seeing(plan, centre, radius),
-    })
-}
-
-/// The camera is fixed once prepared, so the triangles the GPU would draw
-/// nothing of (back faces it culls, and, single-sampled on a device that
-/// samples at the pixel's centre with `precision` sub-pixel bits, those that
-/// cover no centre) can be left out of the index buffer, their vertices
-/// unshaded: the object's triangles that are kept (under `mvp` into its
-/// `viewport`), or `None` where all are
-/// sent (a ray-cast sphere's proxy mesh, or host culling off).
-fn kept_on_host(
-    scene: &Scene,
-    object: &crate::scene::Object,
-    mesh: &Mesh,
-    mvp: &glam::DMat4,
-    viewport: [u32; 4],
-    cull_back: bool,
-    precision: Option<u32>,
-) -> Option<Vec<u32>> {
-    (object.surface == Surface::Mesh && scene.lighting.cull_on_host).then(|| {
-        let single = scene.output.samples == 1 && scene.lighting.coverless_on_host;
-        let left_out = crate::mesh::LeftOut {
-            back_faces: cull_back,
-            coverless: precision.filter(|_| single),
-        };
-        crate::mesh::drawn(mesh, mvp, viewport, left_out)
-    })
 }
 
 /// A mesh's vertices as the GPU takes them.
 fn vertices_of(mesh: &Mesh) -> impl Iterator<Item = Vertex> + '_ {
+    const _: () = assert!(std::mem::size_of::<Vertex>() as u64 == crate::mesh::GPU_VERTEX_BYTES);
     mesh.positions
         .iter()
         .zip(&mesh.normals)
@@ -950,52 +784,6 @@ fn vertices_of(mesh: &Mesh) -> impl Iterator<Item = Vertex> + '_ {
             position: p.as_vec3().to_array(),
             normal: n.as_vec3().to_array(),
         })
-}
-
-/// A sphere holding an object's mesh in world space (the centre of its
-/// box, the farthest vertex from it).
-fn world_sphere(object: &crate::scene::Object, mesh: &Mesh) -> (DVec3, f64) {
-    let world = || {
-        mesh.positions
-            .iter()
-            .map(|p| object.transform.transform_point3(*p))
-    };
-    let (lo, hi) = world().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), p| {
-        (lo.min(p), hi.max(p))
-    });
-    let centre = (lo + hi) / 2.0;
-    (
-        centre,
-        world().map(|p| p.distance(centre)).fold(0.0, f64::max),
-    )
-}
-
-/// Some light of the scene casts shadows.
-fn has_shadows(scene: &Scene) -> bool {
-    scene.lights.iter().any(|l| l.shadow)
-}
-
-/// An object lit per vertex (flat, Gouraud) carries the direct terms of at
-/// most four shadow-casting lights to its fragments (`glsl/interface.glsl`
-/// SHADOW_SLOTS); one that would receive the shadows of more is refused.
-fn check_shadow_receivers(scene: &Scene) -> Result<()> {
-    for (i, o) in scene.objects.iter().enumerate() {
-        let casting = scene.lights[o.light_range(scene.lights.len())]
-            .iter()
-            .filter(|l| l.shadow)
-            .count();
-        if o.receive_shadows && o.shading != crate::scene::Shading::Phong && casting > 4 {
-            return Err(Error::input(
-                o.at.clone(),
-                format!(
-                    "object {}: lit per vertex, it takes the shadows of at most 4 lights, not {casting}; \
-                     give it shading = \"phong\" or receive_shadows = false",
-                    i + 1
-                ),
-            ));
-        }
-    }
-    Ok(())
 }
 
 fn ms_since(start: Instant) -> f64 {
@@ -1049,17 +837,21 @@ pub struct Prepared {
     /// (`mesh::drawn`).
     pub triangles_sent: usize,
     pub draws: usize,
-    /// Made by `prepare_views`: `set_view` may move its camera.
-    views: bool,
-    /// The target is the scene's own format (no quantising on the host).
-    on_device: bool,
-    /// The shadow maps' size, where the scene has maps: `set_view` keeps it.
-    shadow_map: Option<u32>,
-    /// Each mesh's box (`mesh::boxes`), for `set_view`'s reach check.
-    boxes: Vec<Option<(DVec3, DVec3)>>,
     /// GPU time of the views cube maps and planar reflectors were rendered
     /// from, in ms (what a frame would add to redraw them).
     pub views_gpu_ms: f64,
+    /// The plan it executes (its views rendered and let go).
+    plan: FramePlan,
+    /// Each object's index range and vertex offset, for `set_view`.
+    spans: Vec<Span>,
+}
+
+impl Prepared {
+    /// The plan this frame executes: `check_camera` on it gives the cameras
+    /// `Renderer::set_view` takes.
+    pub fn plan(&self) -> &FramePlan {
+        &self.plan
+    }
 }
 
 /// `scene`'s backdrop as the target stores it: each pixel's environment,

@@ -245,13 +245,17 @@ fn depth_range(eye: DVec3, centre: DVec3, radius: f64) -> (f64, f64) {
 
 /// The layers of `scene`'s shadow-casting lights; `meshes` are its objects'.
 pub fn plan(scene: &Scene, meshes: &[Mesh]) -> Plan {
+    plan_with(scene, meshes, &by_rays(scene), needs_maps(scene))
+}
+
+/// `plan`, given which casters are ray-cast (`by_rays`) and whether the
+/// scene needs maps (`needs_maps`), as the frame plan has decided them.
+pub fn plan_with(scene: &Scene, meshes: &[Mesh], by_rays: &[bool], maps: bool) -> Plan {
     let bounds = crate::mesh::world_bounds(scene, meshes);
     let mut plan = Plan {
         size: scene.lighting.shadow_map,
         ..Plan::default()
     };
-    let by_rays = by_rays(scene);
-    let maps = needs_maps(scene);
     for (index, light) in scene.lights.iter().enumerate() {
         let first = plan.rays.len() as u32;
         if light.shadow {
@@ -424,48 +428,6 @@ fn ray_test(index: usize, object: &Object, kind: &LightKind) -> Option<RayTest> 
         radius,
         cone,
     })
-}
-
-/// What `--explain` says of each shadow-casting light: how its shadows
-/// are found (ray tests compiled in or read from uniforms, maps and their
-/// size and filter).
-pub fn explain(scene: &Scene, meshes: &[Mesh]) -> Vec<String> {
-    let plan = plan(scene, meshes);
-    let filter = match scene.lighting.shadow_filter {
-        crate::scene::schema::ShadowFilter::Pcf => "pcf",
-        crate::scene::schema::ShadowFilter::None => "none",
-    };
-    scene
-        .lights
-        .iter()
-        .enumerate()
-        .filter(|(_, l)| l.shadow)
-        .map(|(i, _)| {
-            let compiled = plan.spec.iter().filter(|r| r.light == i).count();
-            let read = plan.light_rays.get(i).map_or(0, |r| r.1);
-            let layers = plan.light_layers.get(i).map_or(0, |l| l.1);
-            let maps = if layers == 0 {
-                "no maps".to_string()
-            } else {
-                if scene.lighting.shadow_map_auto {
-                    format!(
-                        "{layers} map layer(s), filter {filter}, sized by quality = \"auto\" \
-                         when rendered (the smallest whose measured error is within the tolerance)"
-                    )
-                } else {
-                    format!(
-                        "{layers} map layer(s) of {} texels (shadow_map), filter {filter}",
-                        plan.size
-                    )
-                }
-            };
-            format!(
-                "light {}: method {}: {compiled} ray test(s) compiled in, {read} read from uniforms, {maps}",
-                i + 1,
-                scene.lighting.shadow_method.name()
-            )
-        })
-        .collect()
 }
 
 /// Most texels a side `quality = "auto"` gives a map (`Renderer::prepare`

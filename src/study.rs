@@ -441,9 +441,12 @@ impl Study<'_> {
         } else {
             (0, f64::NAN, f64::NAN, 0.0)
         };
-        let image = self.renderer.render_with_depth(scene, meshes)?;
+        // The point records what its plan decided and the GPU drew.
+        let plan = self.renderer.plan(scene, meshes)?;
+        let optics: Vec<_> = plan.objects.iter().map(|o| o.optics).collect();
+        let mapped = !plan.shadows.layers.is_empty();
+        let image = self.renderer.render_plan(plan, meshes, true)?;
         let m = compare::against(&image, reference, 2.0).0;
-        let optics = crate::optics::methods(scene);
         // The measured object: the reflector where one is, else the first.
         let measured = optics.iter().position(Option::is_some).unwrap_or(0);
         let o = &scene.objects[measured];
@@ -458,7 +461,6 @@ impl Study<'_> {
             Surface::Mesh => o.shading.name(),
         };
         let shadowed = scene.lights.iter().any(|l| l.shadow);
-        let mapped = shadowed && crate::shadows::needs_maps(scene);
         let shadow_method = match (shadowed, mapped) {
             (false, _) => "",
             (true, true) => "map",

@@ -1201,3 +1201,81 @@ fn counts_have_their_plurals() {
         "{err}"
     );
 }
+
+/// `--explain --json` prints the frame plan as one JSON line on stdout, and
+/// `--explain` the same plan as text on stderr: an object block each, the
+/// light's shadow method and the passes in order.
+#[test]
+fn explain_prints_the_frame_plan_as_text_and_as_json() {
+    let dir = temp_dir("explain");
+    let out = dir.join("out.png");
+    let args = |json: bool| {
+        let mut a = vec![
+            "render",
+            "scenes/mirror-floor.toml",
+            "-o",
+            out.to_str().unwrap(),
+            "--width",
+            "64",
+            "--height",
+            "48",
+            "--validation",
+            "--explain",
+        ];
+        if json {
+            a.push("--json");
+        }
+        a.into_iter().map(String::from).collect::<Vec<_>>()
+    };
+    let text_args = args(false);
+    let text_args: Vec<&str> = text_args.iter().map(String::as_str).collect();
+    let Some(o) = shadelab_gpu(&text_args) else {
+        return;
+    };
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    for expected in [
+        "plan: object 1 (a plane, 2 triangles)",
+        "plan:   reflection: planar (auto:",
+        "plan: object 2 (a torus",
+        "plan:   shadow: casts into the shadow maps",
+        "plan: light 1 (point): shadows by method auto",
+        "plan: passes: reflection views (0 cube face(s), 1 planar view(s)); then shadow maps (6 layer(s) of 2048 x 2048); then the scene (4 draw(s)",
+    ] {
+        assert!(stderr.contains(expected), "{expected:?} not in:\n{stderr}");
+    }
+    let json_args = args(true);
+    let json_args: Vec<&str> = json_args.iter().map(String::as_str).collect();
+    let o = shadelab(&json_args);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(stdout.lines().count(), 1, "one JSON line: {stdout}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(v["objects"].as_array().unwrap().len(), 4);
+    assert_eq!(
+        v["objects"][0]["reflection"]
+            .as_str()
+            .unwrap()
+            .split(' ')
+            .next(),
+        Some("planar")
+    );
+    assert_eq!(v["lights"][0]["shadows"]["map_layers"], 6);
+    let passes: Vec<&str> = v["passes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["pass"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        passes,
+        [
+            "reflection-views",
+            "shadow-maps",
+            "scene",
+            "backdrop",
+            "quantize"
+        ]
+    );
+    assert!(v["memory"]["shadow_maps"].as_u64().unwrap() == 6 * 2048 * 2048 * 4);
+}

@@ -622,7 +622,11 @@ fn a_prepared_scene_moved_to_new_cameras_renders_as_if_prepared_for_each() {
     for k in 0..5 {
         let mut view = scene.clone();
         view.camera.turn(72.0 * f64::from(k));
-        r.set_view(&mut prepared, &view, &meshes).unwrap();
+        let camera = prepared
+            .plan()
+            .check_camera(&view.camera, "the turned camera")
+            .unwrap();
+        r.set_view(&mut prepared, &camera).unwrap();
         let turned = r.read(&prepared, false).unwrap();
         let alone = r.render(&view, &meshes).unwrap();
         assert!(
@@ -689,4 +693,43 @@ fn the_environment_backdrop_matches_the_references() {
         let cpu = shadelab::reference::raster::render(&scene, &meshes);
         assert_eq!(cpu.image.rgba[..4], exact.image.rgba[..4]);
     }
+}
+
+/// What `--explain` reads from a plan is what the renderer drew from it:
+/// the scene pass's draws are the prepared frame's, and every bundled scene
+/// plans with no decision left to the GPU side (the draws and triangles
+/// match a `prepare` of the scene itself).
+#[test]
+fn the_plan_explained_is_the_frame_drawn() {
+    let Some(mut r) = renderer() else {
+        return;
+    };
+    for name in [
+        "mirror-floor",
+        "shadow-point",
+        "chrome-torus",
+        "several-lights",
+        "ray-cast",
+    ] {
+        let path = format!("scenes/{name}.toml");
+        let mut scene = shadelab::Scene::load(std::path::Path::new(&path)).unwrap();
+        scene.set_size(Some(64), Some(48)).unwrap();
+        shadelab::quality::resolve(&mut scene).unwrap();
+        let meshes = shadelab::mesh::build_all(&scene).unwrap();
+        let plan = r.plan(&scene, &meshes).unwrap();
+        let explained = plan.explain(&meshes);
+        let draws = explained.passes.iter().find_map(|p| match p {
+            shadelab::plan::Pass::Scene { draws, .. } => Some(*draws as usize),
+            _ => None,
+        });
+        let prepared = r.prepare_plan(plan, &meshes).unwrap();
+        assert_eq!(draws, Some(prepared.draws), "{name}");
+        let again = r.prepare(&scene, &meshes).unwrap();
+        assert_eq!(
+            (again.draws, again.triangles_sent),
+            (prepared.draws, prepared.triangles_sent),
+            "{name}"
+        );
+    }
+    assert!(r.finish().is_empty());
 }

@@ -253,8 +253,10 @@ fn top_level_uses() -> BTreeMap<String, BTreeMap<String, String>> {
 #[test]
 fn the_layers_hold() {
     let uses = top_level_uses();
-    let forbidden: [(&str, &[&str]); 5] = [
+    let forbidden: [(&str, &[&str]); 6] = [
         ("vk", &["scene", "renderer"]),
+        // The frame plan knows no Vulkan: the GPU side executes it.
+        ("plan", &["renderer", "vk", "shaders"]),
         ("output", &["scene", "renderer", "vk"]),
         ("quantize", &["scene", "renderer", "vk"]),
         ("rendered", &["scene", "renderer", "vk"]),

@@ -79,7 +79,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         scene.lighting.specialize = false;
     }
     let meshes = mesh::build_all(&scene)?;
-    args.overrides.explain_meshes(&scene, &meshes);
     if args.floor {
         let mut unlit = scene.clone();
         unlit.lighting.floor = true;
@@ -107,8 +106,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         return print_against_general(&path, &device, &both, &args);
     }
     let (device, b) = with_renderer_resolving(&args.device, resolve, |r| {
+        if args.overrides.explaining() {
+            let plan = r.plan(&scene, &meshes)?;
+            args.overrides.explain_plan(r, &plan, &meshes, args.json)?;
+        }
         let b = timed(r, &[(&scene, &meshes[..])], &args)?.remove(0);
-        args.overrides.explain_shadow_fit(r);
         Ok((r.device_info().name.clone(), b))
     })?;
     if args.json {

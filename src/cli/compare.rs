@@ -164,7 +164,6 @@ fn compare_scene(args: &Args, path: &Path) -> anyhow::Result<compare::Metrics> {
         super::check_not_an_input(d, &scene)?;
     }
     let meshes = mesh::build_all(&scene)?;
-    args.overrides.explain_meshes(&scene, &meshes);
     let against = args.against.unwrap_or(Against::Cpu);
     let ray_cast = scene.objects.iter().any(|o| o.surface == Surface::RayCast);
     if against == Against::Cpu && ray_cast {
@@ -180,9 +179,9 @@ fn compare_scene(args: &Args, path: &Path) -> anyhow::Result<compare::Metrics> {
         Against::Analytic => analytic::render(&scene)?,
     };
     let gpu = with_renderer(&args.device, |r| {
-        let image = r.render_with_depth(&scene, &meshes)?;
-        args.overrides.explain_shadow_fit(r);
-        Ok(image)
+        let plan = r.plan(&scene, &meshes)?;
+        args.overrides.explain_plan(r, &plan, &meshes, args.json)?;
+        Ok(r.render_plan(plan, &meshes, true)?)
     })?;
     let (metrics, mask) = compare::against(&gpu, &reference, args.threshold);
     if let Some(d) = &args.diff {

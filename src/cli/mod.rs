@@ -249,7 +249,9 @@ pub struct Overrides {
     /// against the analytic reference within T (a fraction, or N/255).
     #[arg(long, value_name = "T", value_parser = parse_tolerance)]
     tolerance: Option<f64>,
-    /// Print what quality = "auto" chose for each object, and why.
+    /// Print the frame's plan: what quality = "auto" chose for each object
+    /// and why, then each object's and light's methods, the passes and the
+    /// device memory, as the renderer executes them.
     #[arg(long)]
     explain: bool,
     /// Add a white directional light from the eye towards the target (the
@@ -383,12 +385,37 @@ impl Overrides {
         Ok(scene)
     }
 
-    /// With `--explain`: the shadow map sizes `quality = "auto"` measured, if
-    /// the renderer fitted one.
-    pub fn explain_shadow_fit(&self, renderer: &Renderer) {
-        let Some(fit) = renderer.shadow_fit().filter(|_| self.explain) else {
-            return;
-        };
+    /// `--explain` was given.
+    pub fn explaining(&self) -> bool {
+        self.explain
+    }
+
+    /// With `--explain`: the plan `renderer` made (`Renderer::plan`) and
+    /// will execute, one block per object and light, then its passes and
+    /// memory, on stderr; with `json`, as one JSON line on stdout. A fit of
+    /// the shadow maps' size (`quality = "auto"`) says what it measured.
+    pub fn explain_plan(
+        &self,
+        renderer: &Renderer,
+        plan: &shadelab::plan::FramePlan,
+        meshes: &[shadelab::mesh::Mesh],
+        json: bool,
+    ) -> anyhow::Result<()> {
+        if !self.explain {
+            return Ok(());
+        }
+        let explained = plan.explain(meshes);
+        let fit = renderer.shadow_fit().filter(|_| plan.shadow_map_fitted);
+        if json {
+            let mut v = serde_json::to_value(&explained)?;
+            v["shadow_fit"] = serde_json::to_value(fit)?;
+            outln!("{v}")?;
+            return Ok(());
+        }
+        for line in explained.to_string().lines() {
+            eprintln!("plan: {line}");
+        }
+        let Some(fit) = fit else { return Ok(()) };
         for (size, share) in &fit.tried {
             eprintln!(
                 "shadows: map {size} against {}: {:.3}% of covered pixels differ beyond the tolerance",
@@ -401,29 +428,7 @@ impl Overrides {
             fit.chosen,
             shadelab::renderer::SHADOW_ERROR_SHARE * 100.0
         );
-    }
-
-    /// With `--explain`: what `cull = "auto"` chose for each mesh file.
-    pub fn explain_meshes(&self, scene: &Scene, meshes: &[shadelab::mesh::Mesh]) {
-        if !self.explain {
-            return;
-        }
-        for line in shadelab::shadows::explain(scene, meshes) {
-            eprintln!("shadows: {line}");
-        }
-        for line in shadelab::optics::explain(scene) {
-            eprintln!("reflection: {line}");
-        }
-        for (i, (o, m)) in scene.objects.iter().zip(meshes).enumerate() {
-            if o.cull == shadelab::scene::Cull::Auto {
-                let why = if m.closed {
-                    "back faces culled: closed and wound outward once welded by position"
-                } else {
-                    "not culled: open, or not wound consistently outward"
-                };
-                eprintln!("cull: object {}: {why}", i + 1);
-            }
-        }
+        Ok(())
     }
 }
 

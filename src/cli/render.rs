@@ -29,6 +29,9 @@ pub struct Args {
     /// SCENE_{frame}.png].
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=100_000))]
     turntable: Option<u32>,
+    /// With --explain: the plan as one JSON line on stdout.
+    #[arg(long, requires = "explain")]
+    json: bool,
     #[command(flatten)]
     overrides: Overrides,
     #[command(flatten)]
@@ -64,11 +67,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let scene = args.overrides.load(&args.scene)?;
     super::check_not_an_input(&out, &scene)?;
     let meshes = mesh::build_all(&scene)?;
-    args.overrides.explain_meshes(&scene, &meshes);
     let image = with_renderer(&args.device, |r| {
-        let image = r.render(&scene, &meshes)?;
-        args.overrides.explain_shadow_fit(r);
-        Ok(image)
+        let plan = r.plan(&scene, &meshes)?;
+        args.overrides.explain_plan(r, &plan, &meshes, args.json)?;
+        Ok(r.render_plan(plan, &meshes, false)?)
     })?;
     let provenance = super::provenance(Some(&args.scene), scene.output.color_space);
     super::timed_write(&args.device, || {
@@ -105,43 +107,50 @@ fn turntable(args: &Args, frames: u32) -> anyhow::Result<()> {
         super::check_not_an_input(&path_of(k), &scene)?;
     }
     let meshes = mesh::build_all(&scene)?;
-    args.overrides.explain_meshes(&scene, &meshes);
-    // Every frame's camera is checked before any frame is drawn or written.
-    let boxes = mesh::boxes(&meshes);
-    let mut view = scene.clone();
-    for k in 0..frames {
-        view.camera = scene.camera;
-        view.camera.turn(360.0 * f64::from(k) / f64::from(frames));
-        mesh::check_eye_reach(&view, &boxes, &format!("turntable frame {k}'s camera"))?;
-    }
     let provenance = super::provenance(Some(&args.scene), scene.output.color_space);
+    let camera_of = |k: u32| {
+        let mut camera = scene.camera;
+        camera.turn(360.0 * f64::from(k) / f64::from(frames));
+        camera
+    };
     // Every frame of the turntable draws the scene again.
     super::with_renderer_resolving(&args.device, shadelab::ResolveMethod::Attachment, |r| {
         let log = r.log();
         let start = std::time::Instant::now();
-        // Planar reflections follow the camera: such a scene is prepared
-        // anew for each frame.
+        // Planar reflections follow the camera: such a scene is planned and
+        // prepared anew for each frame. Any other is prepared once, and each
+        // frame's camera moves it.
         let planar =
             shadelab::optics::methods(&scene).contains(&Some(shadelab::optics::Method::Planar));
+        let plan = if planar {
+            r.plan(&scene, &meshes)?
+        } else {
+            r.plan_views(&scene, &meshes)?
+        };
+        args.overrides.explain_plan(r, &plan, &meshes, args.json)?;
+        // Every frame's camera is checked before any frame is drawn or written.
+        let cameras = (0..frames)
+            .map(|k| plan.check_camera(&camera_of(k), &format!("turntable frame {k}'s camera")))
+            .collect::<shadelab::Result<Vec<_>>>()?;
         let mut prepared = if planar {
             None
         } else {
-            Some(r.prepare_views(&scene, &meshes)?)
+            Some(r.prepare_plan(plan, &meshes)?)
         };
-        args.overrides.explain_shadow_fit(r);
         let steps = super::Steps::new(frames as usize, "frames");
         let (mut rendering, mut writing) = (0.0, 0.0);
         let mut view = scene.clone();
-        for k in 0..frames {
+        for (k, camera) in (0..frames).zip(&cameras) {
             let t = std::time::Instant::now();
-            view.camera = scene.camera;
-            view.camera.turn(360.0 * f64::from(k) / f64::from(frames));
             let image = match prepared.as_mut() {
                 Some(p) => {
-                    r.set_view(p, &view, &meshes)?;
+                    r.set_view(p, camera)?;
                     r.read(p, false)?
                 }
-                None => r.render(&view, &meshes)?,
+                None => {
+                    view.camera = *camera.camera();
+                    r.render(&view, &meshes)?
+                }
             };
             super::check_log(&log)?;
             rendering += t.elapsed().as_secs_f64();

@@ -495,8 +495,18 @@ pub fn check_eye_reach(
     boxes: &[Option<(DVec3, DVec3)>],
     camera_is: &str,
 ) -> Result<()> {
-    scene.check_view_fits_f32(camera_is)?;
-    let view = scene.camera.view();
+    check_reach_from(scene, &scene.camera, boxes, camera_is)
+}
+
+/// `check_eye_reach` for `scene` seen from `camera`.
+pub fn check_reach_from(
+    scene: &Scene,
+    camera: &crate::scene::camera::Camera,
+    boxes: &[Option<(DVec3, DVec3)>],
+    camera_is: &str,
+) -> Result<()> {
+    scene.check_camera_fits_f32(camera, camera_is)?;
+    let view = camera.view();
     for (object, bounds) in scene.objects.iter().zip(boxes) {
         let Some((lo, hi)) = bounds else { continue };
         let model_view = view * object.transform;
@@ -538,15 +548,40 @@ pub fn fit_camera(scene: &mut Scene, meshes: &[Mesh]) {
 }
 
 /// The unit sphere a ray-cast sphere casts its shadow with: 256 segments,
-/// whose outline is within 1e-4 of the circle's.
-pub fn shadow_sphere() -> Mesh {
-    let g = primitives::sphere(256);
-    Mesh {
-        normals: g.file_normals.unwrap_or_default(),
-        positions: g.positions,
-        indices: g.indices,
-        closed: true,
-    }
+/// whose outline is within 1e-4 of the circle's (built once).
+pub fn shadow_sphere() -> &'static Mesh {
+    static SPHERE: std::sync::OnceLock<Mesh> = std::sync::OnceLock::new();
+    SPHERE.get_or_init(|| {
+        let g = primitives::sphere(256);
+        Mesh {
+            normals: g.file_normals.unwrap_or_default(),
+            positions: g.positions,
+            indices: g.indices,
+            closed: true,
+        }
+    })
+}
+
+/// Bytes of a vertex as the GPU takes it: a position and a normal, three
+/// 32-bit floats each.
+pub const GPU_VERTEX_BYTES: u64 = 24;
+
+/// A sphere holding an object's mesh, of object-space `bounds` (its box,
+/// `boxes`), in world space: about the box's centre, through its farthest
+/// corner. Constant time, whatever the mesh.
+pub fn world_sphere(object: &Object, bounds: Option<(DVec3, DVec3)>) -> (DVec3, f64) {
+    let Some((lo, hi)) = bounds else {
+        return (object.transform.transform_point3(DVec3::ZERO), 0.0);
+    };
+    let centre = object.transform.transform_point3((lo + hi) / 2.0);
+    let radius = (0..8)
+        .map(|k| {
+            let corner =
+                DVec3::select(glam::BVec3::new(k & 1 != 0, k & 2 != 0, k & 4 != 0), hi, lo);
+            object.transform.transform_point3(corner).distance(centre)
+        })
+        .fold(0.0, f64::max);
+    (centre, radius)
 }
 
 /// The circumradius of a ray-cast sphere's bounding polyhedron (unit sphere).

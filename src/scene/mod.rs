@@ -611,10 +611,15 @@ impl Scene {
     /// turntable moved it): the first light beyond `MAX_EYE_REACH` or whose
     /// values overflow the GPU's 32-bit floats, or object whose matrices do.
     pub fn check_view_fits_f32(&self, camera_is: &str) -> Result<()> {
+        self.check_camera_fits_f32(&self.camera, camera_is)
+    }
+
+    /// `check_view_fits_f32` for this scene seen from `camera`.
+    pub fn check_camera_fits_f32(&self, camera: &camera::Camera, camera_is: &str) -> Result<()> {
         for (k, light) in self.lights.iter().enumerate() {
-            let why = match light_beyond_reach(light, &self.camera) {
+            let why = match light_beyond_reach(light, camera) {
                 Some(d) => light_reach_message(d),
-                None if !light_fits_f32(light, &self.camera) => {
+                None if !light_fits_f32(light, camera) => {
                     "its values overflow the GPU's 32-bit floats".to_string()
                 }
                 None => continue,
@@ -625,11 +630,7 @@ impl Scene {
                 k + 1
             )));
         }
-        if let Some(o) = self
-            .objects
-            .iter()
-            .find(|o| !object_fits_f32(o, &self.camera))
-        {
+        if let Some(o) = self.objects.iter().find(|o| !object_fits_f32(o, camera)) {
             return Err(Error::input(
                 o.at.clone(),
                 format!("this object's matrices overflow or are singular seen from {camera_is}"),
