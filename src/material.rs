@@ -154,7 +154,7 @@ pub struct GpuDraw {
     /// x: the draw's first light in the frame's lights, y: its light count, z: its object.
     pub lights: [u32; 4],
     /// The material's reflect, refract and ior, and the object's reflection
-    /// method and views (`optics::codes`).
+    /// method and views (`optics::codes_of`).
     pub optics: [f32; 4],
 }
 

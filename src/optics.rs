@@ -16,7 +16,8 @@
 //!   and the scene rendered without it what its refracted rays see (a thin
 //!   sheet lets them through as they came).
 //!
-//! `Views` lists the views a scene needs; `Renderer::prepare` renders them
+//! `views_of` lists the views a scene needs (the frame plan keeps them);
+//! `Renderer::prepare_plan` renders them
 //! and `ViewImages` packs them for the GPU.
 
 use glam::{DMat4, DVec3};
@@ -249,15 +250,11 @@ impl View {
     }
 }
 
-/// The views a scene's cube-mapped and planar reflectors need, in the
-/// order `codes` numbers them: six faces per cube-mapped object, then a
-/// mirror and a through view per planar one (each only where its share is
-/// not zero; a skipped view's layer is left clear).
-pub fn views(scene: &Scene, meshes: &[Mesh]) -> Vec<View> {
-    views_of(scene, meshes, &methods(scene))
-}
-
-/// `views`, given each object's method (`methods`).
+/// The views a scene's cube-mapped and planar reflectors need, given each
+/// object's method (`methods`), in the order `codes_of` numbers them: six
+/// faces per cube-mapped object, then a mirror and a through view per
+/// planar one (each only where its share is not zero; a skipped view's
+/// layer is left clear).
 pub fn views_of(scene: &Scene, meshes: &[Mesh], methods: &[Option<Method>]) -> Vec<View> {
     let mut views = Vec::new();
     for (k, method) in methods.iter().enumerate() {
@@ -332,8 +329,8 @@ pub fn views_of(scene: &Scene, meshes: &[Mesh], methods: &[Option<Method>]) -> V
             ));
         }
     }
-    // Each view's layer, as `codes` numbers its object's.
-    let codes = codes(scene);
+    // Each view's layer, as `codes_of` numbers its object's.
+    let codes = codes_of(methods);
     for v in &mut views {
         let code = codes[v.object];
         v.layer = match v.kind {
@@ -482,12 +479,7 @@ fn reflection(point: DVec3, n: DVec3) -> [f64; 16] {
 /// Each object's entry in `GpuDraw::optics`'s w (`glsl/optics.glsl`):
 /// 0 ray-cast (or nothing), 1 + slot for the cube map of layers 6 slot ..,
 /// -(1 + slot) for the planar views of layers 2 slot (mirror) and 2 slot + 1
-/// (through).
-pub fn codes(scene: &Scene) -> Vec<f32> {
-    codes_of(&methods(scene))
-}
-
-/// `codes`, given each object's method (`methods`).
+/// (through), from each object's method (`methods`).
 pub fn codes_of(methods: &[Option<Method>]) -> Vec<f32> {
     let (mut cubes, mut planes) = (0.0, 0.0);
     let mut codes = vec![0.0; methods.len()];
@@ -524,10 +516,6 @@ impl ViewImages {
     /// Bytes the packed views of `scene` take (held on the host while they
     /// are packed, then uploaded), with the counts of cube-mapped and planar
     /// objects.
-    pub fn bytes_for(scene: &Scene) -> (u64, usize, usize) {
-        Self::bytes_of(scene, &methods(scene))
-    }
-
     /// `bytes_for`, given each object's method (`methods`).
     pub fn bytes_of(scene: &Scene, methods: &[Option<Method>]) -> (u64, usize, usize) {
         let count = |m| methods.iter().filter(|x| **x == Some(m)).count();
@@ -538,9 +526,10 @@ impl ViewImages {
         (bytes, cubes, planes)
     }
 
-    /// Room for the views `scene` needs, every layer clear.
-    pub fn new(scene: &Scene) -> ViewImages {
-        let (_, cubes, planes) = Self::bytes_for(scene);
+    /// Room for the views `scene` needs (its objects' `methods`), every
+    /// layer clear.
+    pub fn new(scene: &Scene, methods: &[Option<Method>]) -> ViewImages {
+        let (_, cubes, planes) = Self::bytes_of(scene, methods);
         let (cubes, planes) = (cubes as u32, planes as u32);
         let size = scene.lighting.cube_map;
         let (w, h) = (scene.output.width, scene.output.height);

@@ -7,15 +7,14 @@
 //! and the memory they take against the device's budget; it refuses a scene
 //! that cannot be drawn, with the error located where the scene says so.
 //! It knows no Vulkan: `Limits` is what it needs of a device, as plain
-//! numbers. `Renderer::prepare` executes a plan (uploads what it lists,
-//! records its passes) and takes no decision of its own.
+//! numbers. `Renderer::prepare_plan` executes a plan (renders the views it
+//! lists, uploads what it draws, records its passes).
 //!
 //! Levels of detail are chosen before meshes are built (`quality::resolve`
 //! writes them into the scene's objects); the plan records them.
 //!
 //! What depends on the camera (the matrices, the eye-space lights, whether
-//! a ray-cast sphere's bound crosses the depth range, compiled-in shadow
-//! rays) is kept apart in `ViewPlan`: `FramePlan::move_to` re-plans only
+//! a ray-cast sphere's bound crosses the depth range) is kept apart in `ViewPlan`: `FramePlan::move_to` re-plans only
 //! that, in time linear in the objects, for a turntable, `--watch` or a
 //! live window.
 
@@ -30,7 +29,7 @@ use crate::light::{EyeLight, LightKind};
 use crate::mesh::{LeftOut, Mesh};
 use crate::optics::{Method, View};
 use crate::scene::camera::{Camera, Lens, Transforms};
-use crate::scene::schema::{ReflectionMethod, ShadowFilter};
+use crate::scene::schema::ShadowFilter;
 use crate::scene::{Interpolation, OutputFormat, Scene, Shading, SpecularModel, Surface};
 use crate::shadows;
 
@@ -100,6 +99,10 @@ pub const HOST_TARGET: OutputFormat = OutputFormat::Rgba16;
 /// the host, then uploaded): 1 GiB, 21 cube maps of 1024 texels.
 pub const MAX_VIEW_BYTES: u64 = 1 << 30;
 
+/// The most triangles a frame's reflection views may draw together: four
+/// frames of the largest scene (`mesh::budget::MAX_TRIANGLES`).
+pub const MAX_VIEW_TRIANGLES: u64 = 4 * crate::mesh::budget::MAX_TRIANGLES;
+
 /// Every frame plan's number, so a camera checked for one plan is not used
 /// with another.
 static NEXT_PLAN: AtomicU64 = AtomicU64::new(1);
@@ -165,7 +168,7 @@ pub struct ObjectPlan {
     pub receives_shadows: bool,
     /// How its mirror and refracted rays find what they see.
     pub optics: Option<Method>,
-    /// Its entry in the draw's optics constants (`optics::codes`).
+    /// Its entry in the draw's optics constants (`optics::codes_of`).
     pub optics_code: f32,
     /// It refracts (its pipeline compiles the refracted ray in).
     pub refracts: bool,
@@ -284,7 +287,14 @@ pub fn plan(scene: &Scene, meshes: &[Mesh], limits: &Limits) -> Result<FramePlan
     } else {
         shadows::Plan::default()
     };
-    let memory = memory(&scene, meshes, &methods, &shadow_plan, limits)?;
+    // Maps still to be fitted are checked at the smallest size the fit
+    // tries; each size it tries is planned, and checked, again.
+    let fit_shadow_map = scene.lighting.shadow_map_auto && maps;
+    let mut checked = shadow_plan.clone();
+    if fit_shadow_map {
+        checked.size = checked.size.min(crate::shadows::AUTO_MIN_SIZE);
+    }
+    let memory = memory(&scene, meshes, &methods, &checked, limits)?;
     let (target, on_device) = target_for(&scene, limits)?;
     let codes = crate::optics::codes_of(&methods);
     let views = crate::optics::views_of(&scene, meshes, &methods);
@@ -302,7 +312,7 @@ pub fn plan(scene: &Scene, meshes: &[Mesh], limits: &Limits) -> Result<FramePlan
     let lights = light_plans(&scene, &shadow_plan);
     let mut plan = FramePlan {
         id: NEXT_PLAN.fetch_add(1, Ordering::Relaxed),
-        fit_shadow_map: scene.lighting.shadow_map_auto && maps,
+        fit_shadow_map,
         shadow_map_fitted: false,
         for_views: false,
         target,
@@ -330,7 +340,7 @@ pub fn plan_views(scene: &Scene, meshes: &[Mesh], limits: &Limits) -> Result<Fra
     let mut s = scene.clone();
     s.lighting.cull_on_host = false;
     s.lighting.constant_lights = false;
-    if crate::optics::methods(&s).contains(&Some(Method::Planar)) {
+    if follows_camera(&s) {
         return Err(Error::Usage(format!(
             "{}: a planar reflector's views follow the camera, so a scene with one cannot be \
              prepared once for several cameras: prepare it for each, or set [lighting] \
@@ -341,6 +351,12 @@ pub fn plan_views(scene: &Scene, meshes: &[Mesh], limits: &Limits) -> Result<Fra
     let mut plan = plan(&s, meshes, limits)?;
     plan.for_views = true;
     Ok(plan)
+}
+
+/// Whether a scene's views follow the camera (a planar reflector mirrors
+/// it), so that it is planned anew for each camera, never for several.
+pub fn follows_camera(scene: &Scene) -> bool {
+    crate::optics::methods(scene).contains(&Some(Method::Planar))
 }
 
 impl FramePlan {
@@ -398,8 +414,7 @@ impl FramePlan {
         explain::explain(self, meshes)
     }
 
-    /// Triangles in the draws' index ranges would be known only once the
-    /// host has culled: this counts every visible object's triangles.
+    /// The scene pass's draws: one for each visible object.
     pub fn draws(&self) -> usize {
         self.objects.iter().filter(|o| o.visible).count()
     }
@@ -531,7 +546,7 @@ fn passes(plan: &FramePlan) -> Vec<Pass> {
     if plan.scene.environment_background {
         passes.push(Pass::Backdrop);
     }
-    if !plan.on_device {
+    if plan.target != plan.scene.output.format {
         passes.push(Pass::Quantize {
             dither: plan.scene.output.dither,
         });
@@ -639,6 +654,19 @@ fn memory(
             layers / 2
         )));
     }
+    // Each view draws the scene again: their work grows with the reflectors
+    // times the scene, so it is bounded before any view is laid out.
+    let triangles: u64 = meshes.iter().map(|m| m.triangle_count() as u64).sum();
+    let view_count = 6 * cubes as u64 + 2 * planes as u64;
+    if view_count.saturating_mul(triangles) > MAX_VIEW_TRIANGLES {
+        return Err(Error::Usage(format!(
+            "{}: {cubes} cube-mapped object(s) (six views each) and {planes} planar one(s) (two \
+             each) would draw the scene's {triangles} triangles {view_count} times, beyond the \
+             {MAX_VIEW_TRIANGLES} triangles a frame's reflection views may draw: let fewer \
+             objects reflect or refract, or use fewer triangles",
+            scene.path.display()
+        )));
+    }
     if views > budget.min(MAX_VIEW_BYTES) {
         return Err(Error::Usage(format!(
             "{}: the reflection views need {} MiB ({cubes} cube-mapped object(s), 6 faces of \
@@ -709,9 +737,4 @@ pub fn orthographic(scene: &Scene) -> bool {
 /// The filter maps are read with.
 pub fn pcf(scene: &Scene) -> bool {
     scene.lighting.shadow_filter == ShadowFilter::Pcf
-}
-
-/// Reflection methods a user can ask for, by name (for `--explain`).
-pub fn asked(scene: &Scene) -> ReflectionMethod {
-    scene.lighting.reflection_method
 }

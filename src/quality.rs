@@ -209,7 +209,7 @@ pub fn resolve(scene: &mut Scene) -> crate::error::Result<Vec<Choice>> {
 /// With an object auto: shadow maps read with one comparison (the exact
 /// shadow is hard: PCF's softened edge is further from it, as the study's
 /// shadow sweep measures) and sized by measuring when prepared (the
-/// smallest whose error is within the tolerance: `Renderer::prepare`),
+/// smallest whose error is within the tolerance: `Renderer::plan`),
 /// where the scene gives neither itself.
 pub fn auto_shadows(lighting: &mut crate::scene::Lighting) {
     if !lighting.shadow_filter_given {

@@ -75,7 +75,7 @@ pub struct Renderer {
 }
 
 /// How `quality = "auto"` chose a shadow map size by measuring
-/// (`Renderer::prepare`): each size tried, with the share of covered pixels
+/// (`Renderer::plan`): each size tried, with the share of covered pixels
 /// on which the frame at that size and at twice it differ by more than the
 /// tolerance.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -133,8 +133,6 @@ impl Timings {
         ]
     }
 }
-
-pub use crate::plan::MAX_VIEW_BYTES;
 
 /// The next `Renderer::id`.
 static NEXT_RENDERER: AtomicU64 = AtomicU64::new(0);
@@ -361,8 +359,14 @@ impl Renderer {
     /// uploads what it draws, and builds its pipelines. Takes no decision.
     pub fn prepare_plan(&mut self, mut plan: FramePlan, meshes: &[Mesh]) -> Result<Prepared> {
         assert_eq!(plan.objects.len(), meshes.len(), "one mesh per object");
+        if plan.fit_shadow_map {
+            return Err(Error::Misuse(
+                "this plan's shadow maps are still to be fitted: plan it with Renderer::plan"
+                    .into(),
+            ));
+        }
         let views = std::mem::take(&mut plan.views);
-        let (images, views_gpu_ms) = self.reflection_views(&plan.scene, &views, meshes)?;
+        let (images, views_gpu_ms) = self.reflection_views(&plan, &views, meshes)?;
         let scene = &plan.scene;
         let (format, samples) = (scene.output.format, scene.output.samples);
         let (width, height) = (scene.output.width, scene.output.height);
@@ -449,11 +453,12 @@ impl Renderer {
     /// Returns them packed, and their GPU time in ms.
     fn reflection_views(
         &mut self,
-        scene: &Scene,
+        plan: &FramePlan,
         views: &[crate::optics::View],
         meshes: &[Mesh],
     ) -> Result<(ViewImages, f64)> {
-        let mut images = ViewImages::new(scene);
+        let methods: Vec<_> = plan.objects.iter().map(|o| o.optics).collect();
+        let mut images = ViewImages::new(&plan.scene, &methods);
         let mut gpu_ms = 0.0;
         let mut cube: Option<(Prepared, Vec<Mesh>)> = None;
         for view in views {
@@ -500,7 +505,7 @@ impl Renderer {
             let sized = plan.with_shadow_map(size, meshes, &r.limits)?;
             r.render_plan(sized, meshes, true)
         };
-        let mut size = 256;
+        let mut size = crate::shadows::AUTO_MIN_SIZE;
         let mut coarse = at(self, size)?;
         let mut tried = Vec::new();
         while size < crate::shadows::AUTO_MAX_SIZE {
@@ -751,7 +756,7 @@ fn limits_of(device: &vk::Device) -> Limits {
 
 /// Object `index`'s push constants: its material, lights, whether shadows
 /// fall on it, its reflect and refract shares, index of refraction and
-/// reflection method (`optics::codes`), as its plan says.
+/// reflection method (`optics::codes_of`), as its plan says.
 fn draw_constants(object: &crate::scene::Object, p: &ObjectPlan, index: usize) -> GpuDraw {
     let [reflect, refract, ior, _] = GpuDraw::optics_of(&object.material);
     GpuDraw {
@@ -892,7 +897,7 @@ fn lay_in(texels: &mut [u8], backdrop: &[[f32; 3]], coverage: &[f64], background
 }
 
 /// The optics path a reflecting or refracting draw's pipeline compiles in,
-/// from its `optics::codes` entry (0 ray-cast, positive a cube map,
+/// from its `optics::codes_of` entry (0 ray-cast, positive a cube map,
 /// negative planar views); the general pipeline keeps them all.
 fn optics_path(general: bool, code: f32) -> vk::OpticsPath {
     if general {
@@ -912,7 +917,7 @@ mod tests {
 
     #[test]
     fn each_optics_code_compiles_in_its_method_and_the_general_pipeline_all() {
-        // `optics::codes`: 0 ray-cast, 1 + n the n-th cube map, -(1 + n) the
+        // `optics::codes_of`: 0 ray-cast, 1 + n the n-th cube map, -(1 + n) the
         // n-th planar reflector.
         assert_eq!(optics_path(false, 0.0), vk::OpticsPath::RayCast);
         assert_eq!(optics_path(false, 1.0), vk::OpticsPath::CubeMap);

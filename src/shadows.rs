@@ -150,17 +150,6 @@ pub fn shape_bits(plan: &Plan) -> u32 {
         .fold(0, |bits, r| bits | 1 << (r.shape as u32))
 }
 
-/// Whether the scene needs shadow maps: some light casts shadows and some
-/// caster is not ray-cast.
-pub fn needs_maps(scene: &Scene) -> bool {
-    scene.lights.iter().any(|l| l.shadow)
-        && scene
-            .objects
-            .iter()
-            .zip(by_rays(scene))
-            .any(|(o, rays)| o.cast_shadows && !rays)
-}
-
 /// One light's test of one ray-cast caster, in world space.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RayTest {
@@ -243,13 +232,10 @@ fn depth_range(eye: DVec3, centre: DVec3, radius: f64) -> (f64, f64) {
     (near.max(far * 1e-4), far)
 }
 
-/// The layers of `scene`'s shadow-casting lights; `meshes` are its objects'.
-pub fn plan(scene: &Scene, meshes: &[Mesh]) -> Plan {
-    plan_with(scene, meshes, &by_rays(scene), needs_maps(scene))
-}
-
-/// `plan`, given which casters are ray-cast (`by_rays`) and whether the
-/// scene needs maps (`needs_maps`), as the frame plan has decided them.
+/// The layers of `scene`'s shadow-casting lights and the ray tests of its
+/// ray-cast casters; `meshes` are its objects'. The frame plan has decided
+/// which casters are ray-cast (`by_rays`) and whether the scene needs maps
+/// (`maps`: some light casts shadows and some caster is not ray-cast).
 pub fn plan_with(scene: &Scene, meshes: &[Mesh], by_rays: &[bool], maps: bool) -> Plan {
     let bounds = crate::mesh::world_bounds(scene, meshes);
     let mut plan = Plan {
@@ -430,10 +416,13 @@ fn ray_test(index: usize, object: &Object, kind: &LightKind) -> Option<RayTest> 
     })
 }
 
-/// Most texels a side `quality = "auto"` gives a map (`Renderer::prepare`
+/// Most texels a side `quality = "auto"` gives a map (`Renderer::plan`
 /// fits the size by measuring): a point light's six 4096-texel faces are
 /// 400 MB of depth.
 pub const AUTO_MAX_SIZE: u32 = 4096;
+
+/// The smallest size the fit tries.
+pub const AUTO_MIN_SIZE: u32 = 256;
 
 /// The layers (a bit each) whose view a sphere of world-space `centre` and
 /// `radius` may be seen in: a caster is drawn into those only.

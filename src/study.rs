@@ -445,6 +445,7 @@ impl Study<'_> {
         let plan = self.renderer.plan(scene, meshes)?;
         let optics: Vec<_> = plan.objects.iter().map(|o| o.optics).collect();
         let mapped = !plan.shadows.layers.is_empty();
+        let shadowed = plan.lights.iter().any(|l| l.casts);
         let image = self.renderer.render_plan(plan, meshes, true)?;
         let m = compare::against(&image, reference, 2.0).0;
         // The measured object: the reflector where one is, else the first.
@@ -460,7 +461,6 @@ impl Study<'_> {
             Surface::RayCast => Surface::RayCast.name(),
             Surface::Mesh => o.shading.name(),
         };
-        let shadowed = scene.lights.iter().any(|l| l.shadow);
         let shadow_method = match (shadowed, mapped) {
             (false, _) => "",
             (true, true) => "map",

@@ -105,18 +105,25 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         })?;
         return print_against_general(&path, &device, &both, &args);
     }
-    let (device, b) = with_renderer_resolving(&args.device, resolve, |r| {
-        if args.overrides.explaining() {
-            let plan = r.plan(&scene, &meshes)?;
-            args.overrides.explain_plan(r, &plan, &meshes, args.json)?;
-        }
+    let (device, b, explained) = with_renderer_resolving(&args.device, resolve, |r| {
+        // The plan explained is the scene's, planned as `timed` plans it.
+        let explained = match args.overrides.explaining() {
+            true => {
+                let plan = r.plan(&scene, &meshes)?;
+                args.overrides.explain_plan(r, &plan, &meshes, args.json)?
+            }
+            false => None,
+        };
         let b = timed(r, &[(&scene, &meshes[..])], &args)?.remove(0);
-        Ok((r.device_info().name.clone(), b))
+        Ok((r.device_info().name.clone(), b, explained))
     })?;
     if args.json {
         let mut v = serde_json::to_value(&b)?;
         v["scene"] = path.into();
         v["device"] = device.into();
+        if let Some(plan) = explained {
+            v["plan"] = plan;
+        }
         outln!("{v}")?;
         return Ok(());
     }

@@ -139,8 +139,10 @@ fn compare_images(args: &Args, a: &Path, b: &Path) -> anyhow::Result<compare::Me
         ))
         .into());
     }
+    // Two files compare in all four channels: an opaque image and a
+    // transparent one differ.
     let mask = compare::full_mask(&second);
-    let metrics = compare::compare(&first, &second, &mask, args.threshold);
+    let metrics = compare::compare_channels(&first, &second, &mask, args.threshold, 4);
     if let Some(d) = &args.diff {
         output::write_png(d, &compare::diff_image(&first, &second, &mask))?;
     }
@@ -178,10 +180,10 @@ fn compare_scene(args: &Args, path: &Path) -> anyhow::Result<compare::Metrics> {
         Against::Cpu => raster::render(&scene, &meshes),
         Against::Analytic => analytic::render(&scene)?,
     };
-    let gpu = with_renderer(&args.device, |r| {
+    let (gpu, explained) = with_renderer(&args.device, |r| {
         let plan = r.plan(&scene, &meshes)?;
-        args.overrides.explain_plan(r, &plan, &meshes, args.json)?;
-        Ok(r.render_plan(plan, &meshes, true)?)
+        let explained = args.overrides.explain_plan(r, &plan, &meshes, args.json)?;
+        Ok((r.render_plan(plan, &meshes, true)?, explained))
     })?;
     let (metrics, mask) = compare::against(&gpu, &reference, args.threshold);
     if let Some(d) = &args.diff {
@@ -192,6 +194,9 @@ fn compare_scene(args: &Args, path: &Path) -> anyhow::Result<compare::Metrics> {
         let mut v = serde_json::to_value(metrics)?;
         v["scene"] = path.display().to_string().into();
         v["against"] = against.into();
+        if let Some(plan) = explained {
+            v["plan"] = plan;
+        }
         outln!("{v}")?;
     } else {
         outln!("{} against {against}: {metrics}", path.display())?;

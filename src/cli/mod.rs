@@ -153,7 +153,7 @@ pub fn with_renderer_resolving<T>(
     let result = work(&mut renderer);
     if device.timings {
         for (what, ms) in renderer.timings().phases() {
-            eprintln!("timings: {what:<10} {ms:8.2} ms");
+            errln!("timings: {what:<10} {ms:8.2} ms");
         }
     }
     drop(renderer);
@@ -171,7 +171,7 @@ pub fn timed_write(
     let start = std::time::Instant::now();
     write()?;
     if device.timings {
-        eprintln!(
+        errln!(
             "timings: {:<10} {:8.2} ms",
             "image file",
             start.elapsed().as_secs_f64() * 1e3
@@ -184,7 +184,7 @@ pub fn timed_write(
 pub fn check_log(log: &MessageLog) -> anyhow::Result<()> {
     let messages = log.take();
     for m in &messages {
-        eprintln!("validation: {m}");
+        errln!("validation: {m}");
     }
     if !messages.is_empty() {
         anyhow::bail!(
@@ -376,10 +376,10 @@ impl Overrides {
         }
         if self.explain {
             if choices.is_empty() {
-                eprintln!("quality: no object is auto (set quality = \"auto\" or --tolerance)");
+                errln!("quality: no object is auto (set quality = \"auto\" or --tolerance)");
             }
             for c in &choices {
-                eprintln!("quality: {c}");
+                errln!("quality: {c}");
             }
         }
         Ok(scene)
@@ -392,43 +392,43 @@ impl Overrides {
 
     /// With `--explain`: the plan `renderer` made (`Renderer::plan`) and
     /// will execute, one block per object and light, then its passes and
-    /// memory, on stderr; with `json`, as one JSON line on stdout. A fit of
-    /// the shadow maps' size (`quality = "auto"`) says what it measured.
+    /// memory, on stderr; with `json`, nothing is printed and the plan is
+    /// returned as JSON, for the command's own JSON output. A fit of the
+    /// shadow maps' size (`quality = "auto"`) says what it measured.
     pub fn explain_plan(
         &self,
         renderer: &Renderer,
         plan: &shadelab::plan::FramePlan,
         meshes: &[shadelab::mesh::Mesh],
         json: bool,
-    ) -> anyhow::Result<()> {
+    ) -> anyhow::Result<Option<serde_json::Value>> {
         if !self.explain {
-            return Ok(());
+            return Ok(None);
         }
         let explained = plan.explain(meshes);
         let fit = renderer.shadow_fit().filter(|_| plan.shadow_map_fitted);
         if json {
             let mut v = serde_json::to_value(&explained)?;
             v["shadow_fit"] = serde_json::to_value(fit)?;
-            outln!("{v}")?;
-            return Ok(());
+            return Ok(Some(v));
         }
         for line in explained.to_string().lines() {
-            eprintln!("plan: {line}");
+            errln!("plan: {line}");
         }
-        let Some(fit) = fit else { return Ok(()) };
+        let Some(fit) = fit else { return Ok(None) };
         for (size, share) in &fit.tried {
-            eprintln!(
+            errln!(
                 "shadows: map {size} against {}: {:.3}% of covered pixels differ beyond the tolerance",
                 size * 2,
                 share * 100.0
             );
         }
-        eprintln!(
+        errln!(
             "shadows: maps of {} texels: the smallest whose estimated error (twice that) is within {}% of covered pixels",
             fit.chosen,
             shadelab::renderer::SHADOW_ERROR_SHARE * 100.0
         );
-        Ok(())
+        Ok(None)
     }
 }
 

@@ -69,7 +69,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let meshes = mesh::build_all(&scene)?;
     let image = with_renderer(&args.device, |r| {
         let plan = r.plan(&scene, &meshes)?;
-        args.overrides.explain_plan(r, &plan, &meshes, args.json)?;
+        if let Some(v) = args.overrides.explain_plan(r, &plan, &meshes, args.json)? {
+            outln!("{v}")?;
+        }
         Ok(r.render_plan(plan, &meshes, false)?)
     })?;
     let provenance = super::provenance(Some(&args.scene), scene.output.color_space);
@@ -120,14 +122,15 @@ fn turntable(args: &Args, frames: u32) -> anyhow::Result<()> {
         // Planar reflections follow the camera: such a scene is planned and
         // prepared anew for each frame. Any other is prepared once, and each
         // frame's camera moves it.
-        let planar =
-            shadelab::optics::methods(&scene).contains(&Some(shadelab::optics::Method::Planar));
+        let planar = shadelab::plan::follows_camera(&scene);
         let plan = if planar {
             r.plan(&scene, &meshes)?
         } else {
             r.plan_views(&scene, &meshes)?
         };
-        args.overrides.explain_plan(r, &plan, &meshes, args.json)?;
+        if let Some(v) = args.overrides.explain_plan(r, &plan, &meshes, args.json)? {
+            outln!("{v}")?;
+        }
         // Every frame's camera is checked before any frame is drawn or written.
         let cameras = (0..frames)
             .map(|k| plan.check_camera(&camera_of(k), &format!("turntable frame {k}'s camera")))
@@ -164,7 +167,7 @@ fn turntable(args: &Args, frames: u32) -> anyhow::Result<()> {
         let total = start.elapsed().as_secs_f64();
         let n = f64::from(frames);
         if !super::quiet() {
-            eprintln!(
+            errln!(
                 "turntable: {} in {total:.2} s, {:.1} frames/s \
                  (render and read back {:.1} ms a frame, PNG {:.1} ms)",
                 super::count(frames, "frame"),

@@ -65,10 +65,11 @@ fn closed_meshes_cull_back_faces_and_open_ones_do_not() {
         (p.objects[1].cull_back, p.objects[1].cull_auto),
         (false, None)
     );
-    let closed = meshes[2].closed;
+    // The icosahedron is closed and wound outward.
+    assert!(meshes[2].closed);
     assert_eq!(
         (p.objects[2].cull_back, p.objects[2].cull_auto),
-        (closed, Some(closed))
+        (true, Some(true))
     );
     // Single-sampled on a centre-sampled device: back faces and triangles
     // that cover no pixel centre are left out on the host.
@@ -167,6 +168,31 @@ fn auto_shadow_maps_are_fitted_and_an_overridden_size_is_not() {
     assert!(!sized.fit_shadow_map);
     assert_eq!(sized.shadows.size, 512);
     assert_eq!(sized.memory.shadow_maps, 6 * 512 * 512 * 4);
+    // Maps still to be fitted are checked at the fit's smallest size: a
+    // device with room for six 256-texel faces, not for six of 2048, plans
+    // the scene (and refuses it at 2048).
+    let mut small = Limits::lavapipe();
+    small.device_local_bytes = 16 << 20;
+    let p = plan(&s, &meshes, &small).unwrap();
+    assert_eq!(p.memory.shadow_maps, 6 * 256 * 256 * 4);
+    assert!(p.with_shadow_map(2048, &meshes, &small).is_err());
+}
+
+#[test]
+fn an_environment_backdrop_is_laid_in_on_the_host_before_quantising() {
+    let text = format!(
+        "{SMALL}[environment]\ncolor = [0.2, 0.3, 0.4]\nbackground = true\n[[light]]\n[[object]]\n"
+    );
+    let (p, _) = planned(&text);
+    assert_eq!((p.target, p.on_device), (HOST_TARGET, false));
+    assert_eq!(
+        &p.passes[p.passes.len() - 2..],
+        &[Pass::Backdrop, Pass::Quantize { dither: false }]
+    );
+    // At 16 bits a channel the host lays the backdrop in and quantises nothing.
+    let deep = text.replace("height = 48\n", "height = 48\nformat = \"rgba16\"\n");
+    let (p, _) = planned(&deep);
+    assert_eq!(p.passes.last(), Some(&Pass::Backdrop));
 }
 
 #[test]
@@ -265,23 +291,32 @@ fn an_object_lit_per_vertex_takes_at_most_four_shadows() {
 
 #[test]
 fn moving_the_camera_replans_what_depends_on_it_alone() {
+    // A ray-cast sphere 3.5 units from the eye, within the far plane at 6,
+    // until the camera turns to the other side of the target: 6.5 units
+    // off, its bound crosses the far plane and its back is found too.
     let text = format!(
-        "{SMALL}[[light]]\n[[object]]\nmesh = \"cube\"\n[[object]]\nmesh = \"sphere\"\n\
-         surface = \"ray-cast\"\ntranslate = [2, 0, 0]\n"
+        "{SMALL}[camera]\neye = [0, 0, 5]\nfar = 6\n[[light]]\n\
+         [[object]]\nmesh = \"cube\"\nscale = [0.2, 0.2, 0.2]\n\
+         [[object]]\nmesh = \"sphere\"\nsurface = \"ray-cast\"\ntranslate = [0, 0, 1.5]\n\
+         scale = [0.5, 0.5, 0.5]\n"
     );
     let s = scene(&text);
     let meshes = crate::mesh::build_all(&s).unwrap();
     let limits = Limits::lavapipe();
     let mut p = plan_views(&s, &meshes, &limits).unwrap();
+    assert_eq!(p.view.ray_cast_back, [false, false]);
     let before = p.clone();
     let mut moved = s.clone();
-    moved.camera.turn(90.0);
+    moved.camera.turn(180.0);
     let camera = p.check_camera(&moved.camera, "the turned camera").unwrap();
     p.move_to(&camera).unwrap();
     let fresh = plan_views(&moved, &meshes, &limits).unwrap();
     assert_eq!(p.view, fresh.view, "as if planned for the new camera");
-    assert_ne!(p.view, before.view);
-    assert_eq!(p.objects, before.objects, "nothing else is decided again");
+    assert_eq!(p.view.ray_cast_back, [false, true]);
+    assert_eq!(
+        p.objects, fresh.objects,
+        "the camera changes no other decision"
+    );
     assert_eq!(p.passes, before.passes);
 }
 

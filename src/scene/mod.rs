@@ -112,7 +112,7 @@ pub struct Lighting {
     pub reflection_method: schema::ReflectionMethod,
     /// Texels a side of each cube-map face (`CUBE_MAP_SIZES`).
     pub cube_map: u32,
-    /// `quality = "auto"` sizes the shadow maps (`crate::shadows::plan`):
+    /// `quality = "auto"` sizes the shadow maps (`Renderer::plan`):
     /// set where some object is auto and the scene does not give `shadow_map`.
     pub shadow_map_auto: bool,
     /// Whether the scene gives `shadow_map` and `shadow_filter` itself
@@ -504,7 +504,12 @@ impl Scene {
             let message = e.message().trim().lines().collect::<Vec<_>>().join("; ");
             Error::input(loc, message)
         })?;
-        Resolver { path, text }.scene(raw)
+        Resolver {
+            path,
+            text,
+            lines: crate::error::Lines::new(text),
+        }
+        .scene(raw)
     }
 
     /// `--tolerance T`: every object gets `quality = "auto"` with tolerance
@@ -715,6 +720,8 @@ impl Scene {
 struct Resolver<'a> {
     path: &'a Path,
     text: &'a str,
+    /// The text's line starts, found once: every object is located.
+    lines: crate::error::Lines,
 }
 
 /// The first span of a value the file gives (defaults have empty spans):
@@ -732,7 +739,7 @@ impl Resolver<'_> {
         if span.is_empty() {
             FileLoc::file(self.path)
         } else {
-            FileLoc::at_offset(self.path, self.text, span.start)
+            self.lines.at(self.path, self.text, span.start)
         }
     }
 
@@ -750,10 +757,7 @@ impl Resolver<'_> {
     }
 
     fn err(&self, span: Range<usize>, message: impl Into<String>) -> Error {
-        Error::input(
-            FileLoc::at_offset(self.path, self.text, span.start),
-            message,
-        )
+        Error::input(self.lines.at(self.path, self.text, span.start), message)
     }
 
     fn scene(&self, raw: RawScene) -> Result<Scene> {
