@@ -218,8 +218,24 @@ enum Mark {
     Exact,
 }
 
-/// Draws `points` as `spec` says into the PNG at `path`.
+/// Draws `points` as `spec` says into the PNG at `path` (atomically).
 pub fn draw(points: &[&Point], spec: &Spec, path: &Path) -> Result<()> {
+    crate::output::write_atomically(path, &draw_png(points, spec, path)?)
+}
+
+/// The PNG `draw` writes, drawn in memory (`path` names it in errors).
+pub fn draw_png(points: &[&Point], spec: &Spec, path: &Path) -> Result<Vec<u8>> {
+    let mut rgb = vec![255u8; SIZE.0 as usize * SIZE.1 as usize * 3];
+    draw_into(points, spec, path, &mut rgb)?;
+    let rgba = rgb
+        .chunks_exact(3)
+        .flat_map(|p| [p[0], p[1], p[2], 255])
+        .collect();
+    let image = crate::rendered::RenderedImage::from_rgba(SIZE.0, SIZE.1, rgba);
+    crate::output::encode_png(path, &image)
+}
+
+fn draw_into(points: &[&Point], spec: &Spec, path: &Path, rgb: &mut [u8]) -> Result<()> {
     register_font();
     let e = |x| plot_err(path, x);
     let mut names: Vec<String> = points.iter().map(|p| p.series()).collect();
@@ -256,7 +272,7 @@ pub fn draw(points: &[&Point], spec: &Spec, path: &Path) -> Result<()> {
         .clamp(120.0, 330.0) as u32
         + 80;
 
-    let root = Shaped(BitMapBackend::new(path, SIZE)).into_drawing_area();
+    let root = Shaped(BitMapBackend::with_buffer(rgb, SIZE)).into_drawing_area();
     root.fill(&WHITE).map_err(e)?;
     // The title at 24 px, smaller where it would not fit the width.
     let room = SIZE.0 as f32 - 40.0;
@@ -475,6 +491,8 @@ fn swept(points: &[&Point], of: impl Fn(&Point) -> u32) -> String {
 /// title, and the error its y axis plots (for the report's Pareto table).
 #[derive(Debug, Clone)]
 pub struct Chart {
+    /// The PNG, drawn in memory (`write_all` writes it).
+    pub png: Vec<u8>,
     pub file: &'static str,
     pub sweep: &'static str,
     pub scene: Option<&'static str>,
@@ -569,8 +587,9 @@ impl<'a> Charts<'a> {
             return Ok(());
         }
         let path = self.dir.join(file);
-        draw(points, &spec, &path)?;
+        let png = draw_png(points, &spec, &path)?;
         self.written.push(Chart {
+            png,
             file,
             sweep,
             scene,
@@ -586,8 +605,34 @@ impl<'a> Charts<'a> {
     }
 }
 
-/// Every chart of the study, into `dir`.
+/// The file names the study's charts may take in their folder (a sweep
+/// with no points has no chart).
+pub const FILES: [&str; 10] = [
+    "error_vs_time_sphere.png",
+    "error_vs_time_plane.png",
+    "error_vs_time_shadows.png",
+    "error_vs_time_reflections_sphere.png",
+    "error_vs_time_reflections_floor.png",
+    "parallax_cube_map.png",
+    "error_vs_time_mesh_lod.png",
+    "scaling_triangles.png",
+    "scaling_pixels.png",
+    "scaling_lights.png",
+];
+
+/// Every chart of the study, into `dir`: all written, or none.
 pub fn all(points: &[Point], dir: &Path) -> Result<Vec<Chart>> {
+    let charts = render_all(points, dir)?;
+    let files: Vec<(&Path, &[u8])> = charts
+        .iter()
+        .map(|c| (c.path.as_path(), c.png.as_slice()))
+        .collect();
+    crate::output::write_all_atomically(&files)?;
+    Ok(charts)
+}
+
+/// Every chart of the study, drawn in memory for `dir`.
+pub fn render_all(points: &[Point], dir: &Path) -> Result<Vec<Chart>> {
     let mut charts = Charts {
         dir,
         points,

@@ -146,19 +146,19 @@ pub fn parse_hex(s: &str) -> Result<DVec3, String> {
 }
 
 /// A colour written as one string: `#rrggbb`, `#rgb`, or one of the 148 CSS
-/// colour names (`tomato`, `rebeccapurple`; case and spaces ignored), from
-/// the csscolorparser crate's table.
+/// colour names (`tomato`, `rebeccapurple`; case ignored, and whitespace
+/// around it, not within it), from the csscolorparser crate's table.
 pub fn parse_string(s: &str) -> Result<DVec3, String> {
     let s = s.trim();
     if s.starts_with('#') {
         return parse_hex(s);
     }
-    let key: String = s
-        .chars()
-        .filter(|c| !c.is_whitespace())
-        .collect::<String>()
-        .to_ascii_lowercase();
-    match csscolorparser::NAMED_COLORS.get(key.as_str()) {
+    let key = s.to_ascii_lowercase();
+    let named = (!key.contains(char::is_whitespace))
+        .then(|| csscolorparser::NAMED_COLORS.get(key.as_str()))
+        .flatten();
+    let key: String = key.chars().filter(|c| !c.is_whitespace()).collect();
+    match named {
         Some(rgb) => Ok(DVec3::from_array(rgb.map(|b| f64::from(b) / 255.0))),
         None => {
             let nearest = csscolorparser::NAMED_COLORS
@@ -168,8 +168,14 @@ pub fn parse_string(s: &str) -> Result<DVec3, String> {
                 })
                 .filter(|n| strsim::jaro_winkler(&key, n) > 0.8);
             Err(match nearest {
-                Some(n) => format!("\"{s}\" is not a colour name; did you mean \"{n}\"?"),
-                None => format!("\"{s}\" is not a colour: give #rrggbb, #rgb or a CSS colour name"),
+                Some(n) => format!(
+                    "\"{}\" is not a colour name; did you mean \"{n}\"?",
+                    s.escape_debug()
+                ),
+                None => format!(
+                    "\"{}\" is not a colour: give #rrggbb, #rgb or a CSS colour name",
+                    s.escape_debug()
+                ),
             })
         }
     }
@@ -460,6 +466,16 @@ mod tests {
         fn hex_round_trips_bytes(r in 0u8.., g in 0u8.., b in 0u8..) {
             let hex = format!("#{r:02x}{g:02x}{b:02x}");
             prop_assert_eq!(to_hex(parse_hex(&hex).unwrap()), hex);
+        }
+    }
+
+    #[test]
+    fn a_name_is_whole_whatever_its_case_and_the_whitespace_around_it() {
+        let tomato = parse_string("tomato").unwrap();
+        assert_eq!(parse_string(" TOMATO\n").unwrap(), tomato);
+        for broken in ["to mato", "tom\tato", "tom\nato"] {
+            let e = parse_string(broken).unwrap_err();
+            assert!(e.contains("did you mean \"tomato\""), "{broken:?}: {e}");
         }
     }
 }

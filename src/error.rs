@@ -24,21 +24,60 @@ impl FileLoc {
         }
     }
 
-    /// The location of byte `offset` in `text`.
+    /// The location of byte `offset` in `text`. Counts the lines before
+    /// it: a reader that locates many offsets in one text takes `Lines`.
     pub fn at_offset(file: impl Into<PathBuf>, text: &str, offset: usize) -> Self {
-        let mut offset = offset.min(text.len());
-        while !text.is_char_boundary(offset) {
-            offset -= 1;
-        }
-        let before = &text[..offset];
-        let line = before.matches('\n').count() + 1;
+        let offset = char_start(text, offset);
+        let line_start = text[..offset].rfind('\n').map_or(0, |nl| nl + 1);
+        let line = text[..line_start].matches('\n').count() + 1;
+        Self::at_line(file, text, line, line_start, offset)
+    }
+
+    fn at_line(
+        file: impl Into<PathBuf>,
+        text: &str,
+        line: usize,
+        line_start: usize,
+        offset: usize,
+    ) -> Self {
         // Columns count characters, as editors show them, not bytes.
-        let line_start = before.rfind('\n').map_or(0, |nl| nl + 1);
-        let col = before[line_start..].chars().count() + 1;
+        let col = text[line_start..offset].chars().count() + 1;
         Self {
             file: file.into(),
             line_col: Some((line, col)),
         }
+    }
+}
+
+/// `offset` within `text`, moved back to a character's first byte.
+fn char_start(text: &str, offset: usize) -> usize {
+    let mut offset = offset.min(text.len());
+    while !text.is_char_boundary(offset) {
+        offset -= 1;
+    }
+    offset
+}
+
+/// Where each line of a text starts, found once: locating an offset is
+/// then a binary search and a count of the characters before it on its
+/// line, whatever the text's length.
+#[derive(Debug, Clone)]
+pub struct Lines {
+    starts: Vec<usize>,
+}
+
+impl Lines {
+    pub fn new(text: &str) -> Lines {
+        let mut starts = vec![0];
+        starts.extend(text.match_indices('\n').map(|(i, _)| i + 1));
+        Lines { starts }
+    }
+
+    /// The location of byte `offset` of `text` (the text this was made from).
+    pub fn at(&self, file: impl Into<PathBuf>, text: &str, offset: usize) -> FileLoc {
+        let offset = char_start(text, offset);
+        let line = self.starts.partition_point(|&s| s <= offset);
+        FileLoc::at_line(file, text, line, self.starts[line - 1], offset)
     }
 }
 
@@ -133,5 +172,18 @@ mod tests {
         let accented = "é = 1\nnom = \"ü\" x\n";
         let x = accented.find('x').unwrap();
         assert_eq!(FileLoc::at_offset("f", accented, x).line_col, Some((2, 11)));
+    }
+
+    #[test]
+    fn lines_locate_every_offset_as_counting_does() {
+        let text = "é = 1\n\nnom = \"ü\" x\nlast";
+        let lines = Lines::new(text);
+        for offset in 0..=text.len() + 2 {
+            assert_eq!(
+                lines.at("f", text, offset),
+                FileLoc::at_offset("f", text, offset),
+                "offset {offset}"
+            );
+        }
     }
 }

@@ -200,7 +200,7 @@ pub fn cell_scene(o: &Options, m: &Material, v: &Variant, size: u32) -> Result<S
     // The cell's values come from the options and the materials (checked
     // where they are read), so an error here names the options.
     let mut scene = Scene::parse(
-        Path::new("gallery options (--light-position, --light)"),
+        Path::new("the gallery's options"),
         &cell_scene_text(o, m, v, size),
     )?;
     scene.environment_image = o.environment.clone();
@@ -372,6 +372,10 @@ fn heading_lines(variants: &[Variant]) -> u32 {
         .unwrap_or(0)
 }
 
+/// The tallest grid the gallery lays out: the largest image lavapipe and
+/// most GPUs draw (a device with a smaller limit refuses it when planned).
+pub const MAX_GRID_SIDE: u32 = 16384;
+
 pub fn layout(o: &Options) -> Result<Layout> {
     if o.materials.is_empty() {
         return Err(Error::Usage(
@@ -401,6 +405,17 @@ pub fn layout(o: &Options) -> Result<Layout> {
         0
     };
     let margin = (o.width - block * blocks - gutter * (blocks - 1)) / 2;
+    // The image's height is known from the counts: refused before a cell
+    // is laid out.
+    let rows = (o.materials.len() as u64).div_ceil(u64::from(blocks));
+    let height = u64::from(heading) + rows * u64::from(cell + label);
+    if height > u64::from(MAX_GRID_SIDE) {
+        return Err(Error::Usage(format!(
+            "{} materials in rows of {blocks} make an image {height} pixels tall, beyond \
+             {MAX_GRID_SIDE}: give fewer materials, more --columns or a smaller --cell",
+            o.materials.len()
+        )));
+    }
     let mut cells = Vec::new();
     for (index, (name, _)) in o.materials.iter().enumerate() {
         let (row, col) = (index as u32 / blocks, index as u32 % blocks);

@@ -2,6 +2,16 @@
 //! module under `cli/`, and maps errors to exit codes (2 for bad input, 1
 //! for Vulkan and machine failures, 3 for a failed `compare --fail-over`).
 
+/// `eprintln!` that never panics: where stderr cannot be written (a full
+/// disk, a closed pipe) the message is lost, and the exit status still
+/// says what happened.
+macro_rules! errln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+
 mod cli;
 
 use std::process::ExitCode;
@@ -224,10 +234,10 @@ fn report(e: &anyhow::Error) -> ExitCode {
         }
     }
     if let Some(cli::GateFailed(why)) = e.downcast_ref() {
-        eprintln!("failed: {why}");
+        errln!("failed: {why}");
         return ExitCode::from(3);
     }
-    eprintln!("error: {}", cli::error_text(e));
+    errln!("error: {}", cli::error_text(e));
     let input = e.downcast_ref::<Error>().is_some_and(Error::is_input);
     ExitCode::from(if input { 2 } else { 1 })
 }

@@ -82,8 +82,16 @@ fn same_file(a: &Path, b: &Path) -> bool {
 }
 
 /// The folder `path` will be written in: it must exist, and a file can be
-/// created there (tried with a temporary file, removed again).
+/// created there (tried with a temporary file, removed again); and `path`
+/// must not be a folder, which the final rename could not replace (a run
+/// that writes several files would have replaced the others by then).
 pub fn check_writable(path: &Path) -> Result<()> {
+    if std::fs::symlink_metadata(path).is_ok_and(|m| m.is_dir()) {
+        return Err(Error::Usage(format!(
+            "{}: is a folder, not a file to write",
+            path.display()
+        )));
+    }
     let dir = folder_of(path);
     if !dir.is_dir() {
         return Err(Error::Usage(format!(

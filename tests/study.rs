@@ -381,6 +381,10 @@ fn the_docs_quote_the_committed_study() {
     let points = shadelab::study::csv::read(csv).unwrap();
     let dir = common::temp_dir("docs-study");
     let charts = shadelab::chart::all(&points, &dir).unwrap();
+    // Every chart is one of the names `study` checks before it measures.
+    for c in &charts {
+        assert!(shadelab::chart::FILES.contains(&c.file), "{}", c.file);
+    }
     let summary = shadelab::chart::report::markdown(&points, &charts);
     let committed = std::fs::read_to_string("docs/study/summary.md").unwrap();
     assert_eq!(

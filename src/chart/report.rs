@@ -477,9 +477,27 @@ pub fn markdown(points: &[Point], charts: &[Chart]) -> String {
 
 /// Writes `index.html` and `summary.md` into `dir`.
 pub fn write(dir: &Path, points: &[Point], charts: &[Chart]) -> Result<()> {
-    crate::output::write_atomically(&dir.join("index.html"), html(points, charts).as_bytes())?;
-    crate::output::write_atomically(&dir.join("summary.md"), markdown(points, charts).as_bytes())
+    let files = files(dir, points, charts);
+    let files: Vec<(&Path, &[u8])> = files
+        .iter()
+        .map(|(p, b)| (p.as_path(), b.as_slice()))
+        .collect();
+    crate::output::write_all_atomically(&files)
 }
+
+/// The report's files, `index.html` and `summary.md` in `dir`, in memory.
+pub fn files(dir: &Path, points: &[Point], charts: &[Chart]) -> Vec<(std::path::PathBuf, Vec<u8>)> {
+    vec![
+        (dir.join("index.html"), html(points, charts).into_bytes()),
+        (
+            dir.join("summary.md"),
+            markdown(points, charts).into_bytes(),
+        ),
+    ]
+}
+
+/// The report's file names.
+pub const FILES: [&str; 2] = ["index.html", "summary.md"];
 
 #[cfg(test)]
 mod tests {
@@ -504,6 +522,7 @@ mod tests {
     fn takeaways_quote_the_points() {
         let points = vec![shadow(256, 1.0, 0.4), shadow(4096, 3.0, 0.025)];
         let chart = Chart {
+            png: Vec::new(),
             file: "error_vs_time_shadows.png",
             sweep: "shadows",
             scene: None,

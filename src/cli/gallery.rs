@@ -250,6 +250,13 @@ fn check_cell_names(
     grid: &Path,
     inputs: &[&Path],
 ) -> anyhow::Result<()> {
+    if std::fs::metadata(dir).is_ok_and(|m| !m.is_dir()) {
+        return Err(Error::Usage(format!(
+            "--each {}: is a file, not a folder to write the cells in",
+            dir.display()
+        ))
+        .into());
+    }
     let mut seen = std::collections::HashMap::new();
     for (k, cell) in layout.cells.iter().enumerate() {
         let name = gallery::cell_file_name(cell);
@@ -272,6 +279,14 @@ fn check_cell_names(
             .into());
         }
         output::check_not_input(&path, inputs)?;
+        if std::fs::symlink_metadata(&path).is_ok_and(|m| m.is_dir()) {
+            return Err(Error::Usage(format!(
+                "--each: cell {} would be written to {}, which is a folder",
+                k + 1,
+                path.display()
+            ))
+            .into());
+        }
     }
     Ok(())
 }

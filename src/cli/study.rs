@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use shadelab::{chart, study};
+use shadelab::{chart, output, study};
 
 use super::{with_renderer_resolving, DeviceArgs, Steps};
 
@@ -29,16 +29,33 @@ pub struct Args {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let dir = study::output_dir(&args.output)?;
+    let csv = dir.join("study.csv");
+    // Every destination is checked before anything is measured.
+    let names = ["study.csv"]
+        .into_iter()
+        .chain(chart::FILES)
+        .chain(chart::report::FILES);
+    for name in names {
+        output::check_writable(&dir.join(name))?;
+    }
     let points = match &args.from {
         Some(csv) => study::csv::read(csv)?,
         None => measure(&args)?,
     };
-    let csv = dir.join("study.csv");
+    // All files or none, each through a temporary file renamed into place
+    // (so a planted link is replaced, never followed).
+    let charts = chart::render_all(&points, &dir)?;
+    let mut files: Vec<(PathBuf, Vec<u8>)> = Vec::new();
     if args.from.as_deref() != Some(csv.as_path()) {
-        study::csv::write(&points, &csv)?;
+        files.push((csv.clone(), study::csv::to_string(&points).into_bytes()));
     }
-    let charts = chart::all(&points, &dir)?;
-    chart::report::write(&dir, &points, &charts)?;
+    files.extend(charts.iter().map(|c| (c.path.clone(), c.png.clone())));
+    files.extend(chart::report::files(&dir, &points, &charts));
+    let files: Vec<(&std::path::Path, &[u8])> = files
+        .iter()
+        .map(|(p, b)| (p.as_path(), b.as_slice()))
+        .collect();
+    output::write_all_atomically(&files)?;
     outln!("{}: {}", chart::report::settings(&points), csv.display())?;
     for c in &charts {
         outln!("  {}", c.path.display())?;

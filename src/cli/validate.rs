@@ -128,13 +128,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let total = start.elapsed().as_secs_f64() * 1e3;
         let phases = timings.phases();
         for (what, ms) in phases {
-            eprintln!("timings: {what:<10} {ms:9.1} ms");
+            errln!("timings: {what:<10} {ms:9.1} ms");
         }
         let other = total - phases.iter().map(|(_, ms)| ms).sum::<f64>();
-        eprintln!("timings: {:<10} {other:9.1} ms", "other");
-        eprintln!("timings: {:<10} {total:9.1} ms", "total");
+        errln!("timings: {:<10} {other:9.1} ms", "other");
+        errln!("timings: {:<10} {total:9.1} ms", "total");
         if set_perf {
-            eprintln!(
+            errln!(
                 "timings: {perf_var}={perf_value} set (read by llvmpipe only: \
                  LLVM's optimisation passes skipped; set {perf_var} to choose)"
             );
@@ -175,7 +175,7 @@ fn print_summary(rows: &[Row]) -> anyhow::Result<()> {
             if validate::allowed_reason(m).is_some() {
                 allowed += 1;
             } else {
-                eprintln!("{} [{}]: {m}", row.scene, row.mode);
+                errln!("{} [{}]: {m}", row.scene, row.mode);
             }
         }
     }

@@ -7,9 +7,13 @@
 //! file renamed over the old) is seen like one that rewrites it in place.
 //! A half-written file is not rendered: after the last change a render
 //! waits until the files have been still for `QUIET`, and an image is
-//! written only if no input changed while it was being made.
+//! written only if no input changed while it was being made. Only changes
+//! to the inputs count: a viewer reading the output beside them, or other
+//! files changing in their folders, neither renders again nor holds a
+//! render off. A folder deleted and made again (a checkout, a build step)
+//! is watched again: every `POLL` each watched folder's identity is
+//! compared, and the inputs' sizes and times, so nothing is missed.
 
-use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 use std::time::{Duration, Instant, SystemTime};
@@ -21,6 +25,61 @@ use super::{DeviceArgs, Overrides};
 
 /// How long the inputs must be unchanged before a render.
 const QUIET: Duration = Duration::from_millis(150);
+
+/// How often the watched folders and the inputs are looked at again, for
+/// what the watcher cannot report (a folder made again after it was
+/// deleted, whose old watch is gone).
+const POLL: Duration = Duration::from_millis(500);
+
+/// A folder's identity (device and inode), `None` while it is missing.
+fn identity(folder: &Path) -> Option<(u64, u64)> {
+    use std::os::unix::fs::MetadataExt;
+    std::fs::metadata(folder).ok().map(|m| (m.dev(), m.ino()))
+}
+
+/// The folders the inputs are in, each watched while it exists.
+struct Folders {
+    watched: std::collections::HashMap<PathBuf, Option<(u64, u64)>>,
+}
+
+impl Folders {
+    /// Watches the folders of `inputs` not watched yet.
+    fn add(&mut self, watcher: &mut impl Watcher, inputs: &[PathBuf]) -> anyhow::Result<()> {
+        for p in inputs {
+            let folder = p.parent().unwrap_or(Path::new("/")).to_path_buf();
+            if let std::collections::hash_map::Entry::Vacant(slot) = self.watched.entry(folder) {
+                let id = identity(slot.key());
+                if id.is_some() {
+                    watcher.watch(slot.key(), notify::RecursiveMode::NonRecursive)?;
+                }
+                slot.insert(id);
+            }
+        }
+        Ok(())
+    }
+
+    /// Watches again each folder that was deleted and made again (or made
+    /// since it was missing); whether any was.
+    fn refresh(&mut self, watcher: &mut impl Watcher) -> bool {
+        let mut changed = false;
+        for (folder, id) in &mut self.watched {
+            let now = identity(folder);
+            if now != *id {
+                let _ = watcher.unwatch(folder);
+                if now.is_some()
+                    && watcher
+                        .watch(folder, notify::RecursiveMode::NonRecursive)
+                        .is_err()
+                {
+                    continue;
+                }
+                *id = now;
+                changed = true;
+            }
+        }
+        changed
+    }
+}
 
 /// Each input's size and modification time (`None`: missing), compared to
 /// see whether anything moved.
@@ -119,7 +178,9 @@ pub fn run(args: &Watch) -> anyhow::Result<()> {
         // The receiver outlives the watcher; a send cannot fail but at exit.
         let _ = tx.send(event);
     })?;
-    let mut folders: HashSet<PathBuf> = HashSet::new();
+    let mut folders = Folders {
+        watched: std::collections::HashMap::new(),
+    };
     let mut inputs: Vec<PathBuf> = vec![args.scene.to_path_buf()];
     let mut renders = 0u32;
     loop {
@@ -129,17 +190,12 @@ pub fn run(args: &Watch) -> anyhow::Result<()> {
         // Watch before reporting, and look again once watching: a change
         // made since the files were read would otherwise be missed.
         let wanted: Vec<PathBuf> = inputs.iter().map(|p| absolute(p)).collect();
-        for p in &wanted {
-            let folder = p.parent().unwrap_or(Path::new("/")).to_path_buf();
-            if folders.insert(folder.clone()) {
-                watcher.watch(&folder, notify::RecursiveMode::NonRecursive)?;
-            }
-        }
+        folders.add(&mut watcher, &wanted)?;
         let moved_since = stamps(&inputs) != seen;
         let moved_while = match &result {
             Outcome::Written(took) => {
                 super::flush_warnings();
-                eprintln!(
+                errln!(
                     "[{}] rendered {} in {} ms",
                     now(),
                     args.out.display(),
@@ -149,11 +205,11 @@ pub fn run(args: &Watch) -> anyhow::Result<()> {
             }
             Outcome::Failed(e) => {
                 super::drop_warnings();
-                eprintln!("[{}] error: {}", now(), super::error_text(e));
+                errln!("[{}] error: {}", now(), super::error_text(e));
                 false
             }
             Outcome::Moved => {
-                eprintln!(
+                errln!(
                     "[{}] an input changed while it was read; rendering again",
                     now()
                 );
@@ -164,20 +220,41 @@ pub fn run(args: &Watch) -> anyhow::Result<()> {
         if args.exit_after.is_some_and(|n| renders >= n) {
             return Ok(());
         }
+        let relevant = |event: &notify::Result<notify::Event>| {
+            event
+                .as_ref()
+                .is_ok_and(|e| changes(e) && e.paths.iter().any(|p| wanted.contains(p)))
+        };
         if !retry {
             // Wait for a change to one of the inputs.
+            let seen = stamps(&inputs);
             loop {
-                let event = rx.recv()?;
-                if event.is_ok_and(|e| changes(&e) && e.paths.iter().any(|p| wanted.contains(p))) {
-                    break;
+                match rx.recv_timeout(POLL) {
+                    Ok(event) if relevant(&event) => break,
+                    Ok(_) => {}
+                    Err(mpsc::RecvTimeoutError::Timeout) => {
+                        if folders.refresh(&mut watcher) || stamps(&inputs) != seen {
+                            break;
+                        }
+                    }
+                    Err(e) => return Err(e.into()),
                 }
             }
         }
-        // Then for the files to be still: no event for QUIET, and the same
-        // sizes and times on both sides of it.
+        // Then for the inputs to be still: no change to them for QUIET, and
+        // the same sizes and times on both sides of it.
         loop {
             let before = stamps(&inputs);
-            while rx.recv_timeout(QUIET).is_ok() {}
+            let mut quiet_from = Instant::now();
+            while let Some(left) = QUIET.checked_sub(quiet_from.elapsed()) {
+                match rx.recv_timeout(left) {
+                    Ok(event) if relevant(&event) => quiet_from = Instant::now(),
+                    Ok(_) => {}
+                    Err(mpsc::RecvTimeoutError::Timeout) => break,
+                    Err(e) => return Err(e.into()),
+                }
+            }
+            folders.refresh(&mut watcher);
             if stamps(&inputs) == before {
                 break;
             }

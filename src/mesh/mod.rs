@@ -507,6 +507,7 @@ pub fn check_reach_from(
 ) -> Result<()> {
     scene.check_camera_fits_f32(camera, camera_is)?;
     let view = camera.view();
+    let mut farthest = 0.0f64;
     for (object, bounds) in scene.objects.iter().zip(boxes) {
         let Some((lo, hi)) = bounds else { continue };
         let model_view = view * object.transform;
@@ -531,8 +532,69 @@ pub fn check_reach_from(
                 ),
             ));
         }
+        farthest = farthest.max(reach);
     }
-    Ok(())
+    check_pixel_resolvable(scene, camera, farthest, camera_is)
+}
+
+/// The finest pixel 32-bit floats draw right, as a share of the distances
+/// the GPU computes with: a point's eye-space coordinates are rounded to
+/// 2^-24 of their size, so a pixel must be at least 2^-20 of them for the
+/// rounding to stay within a sixteenth of a pixel.
+pub const FINEST_PIXEL: f64 = 1.0 / (1u64 << 20) as f64;
+
+/// Refuses a camera whose pixels are too fine for the GPU's floats (a
+/// perspective `fov_y` of 1e-8 degrees, an orthographic `height` of 1e-9):
+/// drawn, such a frame loses covered pixels to rounding, so it is refused
+/// rather than drawn wrong. `farthest` is the objects' farthest reach from
+/// the eye.
+fn check_pixel_resolvable(
+    scene: &Scene,
+    camera: &crate::scene::camera::Camera,
+    farthest: f64,
+    camera_is: &str,
+) -> Result<()> {
+    use crate::scene::camera::Lens;
+    // The finest pixels are those of the tallest viewport an object is
+    // drawn in (the gallery draws each cell in its own).
+    let (width, height) = (scene.output.width, scene.output.height);
+    let rows = scene
+        .objects
+        .iter()
+        .map(|o| o.viewport_in(width, height)[3])
+        .max()
+        .unwrap_or(height)
+        .max(1);
+    let rows = f64::from(rows);
+    let (pixel, of, fix) = match camera.lens {
+        // A pixel's angle: its footprint over the distance it is seen at.
+        Lens::Perspective { fov_y } => (
+            2.0 * (fov_y.to_radians() / 2.0).tan() / rows,
+            "of the distance it is seen at".to_string(),
+            format!(
+                "widen fov_y to at least {:.3} degrees",
+                2.0 * (FINEST_PIXEL * rows / 2.0).atan().to_degrees()
+            ),
+        ),
+        // A pixel's size against the objects' farthest reach from the eye.
+        Lens::Orthographic { height } if farthest > 0.0 => (
+            height / rows / farthest,
+            format!("of the objects' reach of {farthest:.3e} from the eye"),
+            format!(
+                "give the orthographic camera a height of at least {:.3e}",
+                FINEST_PIXEL * farthest * rows
+            ),
+        ),
+        Lens::Orthographic { .. } => return Ok(()),
+    };
+    if pixel >= FINEST_PIXEL {
+        return Ok(());
+    }
+    Err(Error::Usage(format!(
+        "{}: seen from {camera_is}, a pixel is {pixel:.2e} {of}; the GPU's 32-bit floats \
+         resolve no finer than {FINEST_PIXEL:.2e}, so the frame would lose pixels: {fix}",
+        scene.path.display()
+    )))
 }
 
 /// `[camera] fit` or `--fit`: the camera moved along and across its viewing

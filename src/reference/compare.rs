@@ -25,7 +25,8 @@ pub struct Metrics {
     pub p99: f64,
     /// Peak signal-to-noise ratio in dB (infinite, shown as null, for equal images).
     pub psnr: f64,
-    /// Mean FLIP error (0..1) over the compared pixels.
+    /// Mean FLIP error (0..1) over the compared pixels; NaN (null in JSON)
+    /// for images over `MAX_FLIP_PIXELS`.
     pub flip_mean: f64,
     pub pixels_compared: usize,
     /// Pixels inside an object of the reference (away from its silhouette)
@@ -38,14 +39,18 @@ impl std::fmt::Display for Metrics {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "max |d| {:.0}, over {}: {:.4}%, mean {:.3}, P99 {:.0}, PSNR {:.1} dB, FLIP {:.4}, {} pixels",
+            "max |d| {:.0}, over {}: {:.4}%, mean {:.3}, P99 {:.0}, PSNR {:.1} dB, FLIP {}, {} pixels",
             self.max_abs,
             self.threshold,
             self.frac_over * 100.0,
             self.mean_abs,
             self.p99,
             self.psnr,
-            self.flip_mean,
+            if self.flip_mean.is_nan() {
+                format!("n/a (over {MAX_FLIP_PIXELS} pixels)")
+            } else {
+                format!("{:.4}", self.flip_mean)
+            },
             self.pixels_compared
         )?;
         if self.pixels_missing > 0 {
@@ -120,38 +125,67 @@ fn rgb(image: &RenderedImage) -> Vec<u8> {
         .collect()
 }
 
-/// Compares `actual` with `expected` over `mask`; `threshold` is in 0..255 units.
+/// Most pixels FLIP is computed for: its filters hold several float planes
+/// a pixel, so past this (2048 x 2048) its time and memory dwarf the rest of
+/// a comparison, and `flip_mean` is NaN (shown as n/a, null in JSON).
+pub const MAX_FLIP_PIXELS: u64 = 1 << 22;
+
+/// Compares `actual` with `expected` over `mask` in R, G and B;
+/// `threshold` is in 0..255 units.
 pub fn compare(
     actual: &RenderedImage,
     expected: &RenderedImage,
     mask: &[bool],
     threshold: f64,
 ) -> Metrics {
+    compare_channels(actual, expected, mask, threshold, 3)
+}
+
+/// `compare` over the first `channels` channels of RGBA (4: alpha too, as
+/// two image files are compared). Time linear in the pixels, memory
+/// constant beside FLIP's: the per-pixel worst differences are integers
+/// 0..255, counted in a histogram for the P99.
+pub fn compare_channels(
+    actual: &RenderedImage,
+    expected: &RenderedImage,
+    mask: &[bool],
+    threshold: f64,
+    channels: usize,
+) -> Metrics {
     assert_eq!(
         (actual.width, actual.height),
         (expected.width, expected.height),
         "image sizes differ"
     );
-    let flip = nv_flip::flip(
-        nv_flip::FlipImageRgb8::with_data(expected.width, expected.height, &rgb(expected)),
-        nv_flip::FlipImageRgb8::with_data(actual.width, actual.height, &rgb(actual)),
-        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
-    )
-    .to_vec();
-    let mut per_pixel = Vec::new();
+    let pixels = u64::from(actual.width) * u64::from(actual.height);
+    let flip = (pixels <= MAX_FLIP_PIXELS).then(|| {
+        nv_flip::flip(
+            nv_flip::FlipImageRgb8::with_data(expected.width, expected.height, &rgb(expected)),
+            nv_flip::FlipImageRgb8::with_data(actual.width, actual.height, &rgb(actual)),
+            nv_flip::DEFAULT_PIXELS_PER_DEGREE,
+        )
+        .to_vec()
+    });
+    let mut histogram = [0u64; 256];
     let (mut sum, mut sum_sq, mut flip_sum) = (0.0, 0.0, 0.0);
     for (i, _) in mask.iter().enumerate().filter(|(_, m)| **m) {
-        let mut worst = 0.0f64;
-        for c in 0..3 {
-            let d = (f64::from(actual.rgba[i * 4 + c]) - f64::from(expected.rgba[i * 4 + c])).abs();
+        let (a, e) = (
+            &actual.rgba[i * 4..i * 4 + 4],
+            &expected.rgba[i * 4..i * 4 + 4],
+        );
+        let mut worst = 0u8;
+        for c in 0..channels {
+            let d = a[c].abs_diff(e[c]);
             worst = worst.max(d);
-            sum += d;
-            sum_sq += d * d;
+            sum += f64::from(d);
+            sum_sq += f64::from(d) * f64::from(d);
         }
-        per_pixel.push(worst);
-        flip_sum += f64::from(flip[i]);
+        histogram[usize::from(worst)] += 1;
+        if let Some(f) = &flip {
+            flip_sum += f64::from(f[i]);
+        }
     }
-    let n = per_pixel.len();
+    let n: u64 = histogram.iter().sum();
     if n == 0 {
         return Metrics {
             max_abs: 0.0,
@@ -165,21 +199,42 @@ pub fn compare(
             pixels_missing: 0,
         };
     }
-    per_pixel.sort_by(f64::total_cmp);
-    let mse = sum_sq / (3 * n) as f64;
+    // The smallest value at or under which 99% of the pixels lie.
+    let rank = ((n as f64 * 0.99).ceil() as u64).clamp(1, n);
+    let mut seen = 0;
+    let p99 = histogram
+        .iter()
+        .position(|&count| {
+            seen += count;
+            seen >= rank
+        })
+        .unwrap_or(255);
+    let max_abs = histogram.iter().rposition(|&c| c > 0).unwrap_or(0);
+    let over: u64 = histogram
+        .iter()
+        .enumerate()
+        .filter(|(d, _)| *d as f64 > threshold)
+        .map(|(_, c)| c)
+        .sum();
+    let samples = (channels as u64 * n) as f64;
+    let mse = sum_sq / samples;
     Metrics {
-        max_abs: per_pixel[n - 1],
-        frac_over: per_pixel.iter().filter(|d| **d > threshold).count() as f64 / n as f64,
+        max_abs: max_abs as f64,
+        frac_over: over as f64 / n as f64,
         threshold,
-        mean_abs: sum / (3 * n) as f64,
-        p99: per_pixel[((n as f64 * 0.99).ceil() as usize).clamp(1, n) - 1],
+        mean_abs: sum / samples,
+        p99: p99 as f64,
         psnr: if mse == 0.0 {
             f64::INFINITY
         } else {
             10.0 * (255.0 * 255.0 / mse).log10()
         },
-        flip_mean: flip_sum / n as f64,
-        pixels_compared: n,
+        flip_mean: if flip.is_some() {
+            flip_sum / n as f64
+        } else {
+            f64::NAN
+        },
+        pixels_compared: n as usize,
         pixels_missing: 0,
     }
 }
