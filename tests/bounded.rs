@@ -373,3 +373,33 @@ fn watch_follows_a_remade_folder_and_ignores_readers_of_its_output() {
     assert!(child.0.wait().unwrap().success());
     assert!(out.exists());
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+
+    /// A PNG with bytes changed and its end cut off is read or refused with
+    /// an error naming it: never a panic.
+    #[test]
+    fn a_damaged_png_is_read_or_refused(
+        changes in proptest::collection::vec((0usize..4096, proptest::prelude::any::<u8>()), 0..6),
+        keep in 0usize..4096,
+    ) {
+        let mut bytes = Vec::new();
+        let pixels: Vec<u8> = (0..16 * 16 * 4).map(|i| (i * 7 % 251) as u8).collect();
+        image::RgbaImage::from_raw(16, 16, pixels)
+            .unwrap()
+            .write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)
+            .unwrap();
+        for (at, value) in changes {
+            let n = bytes.len();
+            bytes[at % n] = value;
+        }
+        bytes.truncate(keep.max(1));
+        let dir = temp_dir("png-props");
+        let path = dir.join("damaged.png");
+        std::fs::write(&path, &bytes).unwrap();
+        if let Err(e) = shadelab::input::read_png(&path) {
+            proptest::prop_assert!(e.to_string().contains("damaged.png"), "{e}");
+        }
+    }
+}

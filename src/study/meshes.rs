@@ -97,14 +97,16 @@ const SKY: &[u8] = include_bytes!("../../scenes/sky.png");
 
 impl Files {
     pub(super) fn new() -> Result<Files> {
-        let dir = std::env::temp_dir().join(format!("shadelab-study-{}", std::process::id()));
-        std::fs::create_dir_all(&dir)
-            .map_err(|e| Error::Usage(format!("{}: {e}", dir.display())))?;
+        // A folder of its own, made new (never one planted before), and
+        // each file written through an exclusive temporary file.
+        let nanos = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.subsec_nanos());
+        let dir =
+            std::env::temp_dir().join(format!("shadelab-study-{}-{nanos:09}", std::process::id()));
+        std::fs::create_dir(&dir).map_err(|e| Error::Usage(format!("{}: {e}", dir.display())))?;
         let made = Files(dir);
-        let write = |path: PathBuf, bytes: &[u8]| {
-            std::fs::write(&path, bytes)
-                .map_err(|e| Error::Usage(format!("{}: {e}", path.display())))
-        };
+        let write = |path: PathBuf, bytes: &[u8]| crate::output::write_atomically(&path, bytes);
         for segments in [64, 256] {
             write(
                 made.obj(segments),
