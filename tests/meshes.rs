@@ -536,16 +536,20 @@ fn gltf_materials_map_by_the_documented_rule() {
     assert_eq!(scene.objects.len(), 2);
     let metal = scene.objects[0].material;
     let close = |a: DVec3, b: DVec3| (a - b).length() < 1e-6;
-    assert!(close(metal.diffuse, DVec3::ZERO));
-    assert!(close(metal.specular, DVec3::new(1.0, 0.8, 0.2)));
+    // Metallic 1, roughness 0.5: the highlight share is 1 - 0.75 x 0.5 =
+    // 0.625 of F0 = baseColor; the rest, 0.375 of it, is diffuse.
+    assert!(close(metal.diffuse, 0.375 * DVec3::new(1.0, 0.8, 0.2)));
+    assert!(close(metal.specular, 0.625 * DVec3::new(1.0, 0.8, 0.2)));
     assert!(close(metal.ambient, DVec3::new(0.3, 0.24, 0.06)));
     // roughness 0.5: a = 0.25, 2 / a^2 - 2 = 30.
     assert!((metal.shininess - 30.0).abs() < 1e-9);
     let plastic = scene.objects[1].material;
     assert!(close(plastic.diffuse, DVec3::new(0.2, 0.4, 0.6)));
-    assert!(close(plastic.specular, DVec3::splat(0.04)));
+    // Roughness 1: a quarter of F0 = 0.04 stays a highlight, of exponent 1
+    // (2 / 1 - 2 = 0, raised to the least exponent).
+    assert!(close(plastic.specular, DVec3::splat(0.01)));
     assert!(close(plastic.emission, DVec3::new(0.1, 0.0, 0.0)));
-    assert_eq!(plastic.shininess, 0.0);
+    assert_eq!(plastic.shininess, 1.0);
     assert!(
         scene
             .warnings
@@ -837,4 +841,63 @@ fn valid_but_unusual_obj_mtl_and_stl_forms_are_read() {
         e.contains("tail.stl:4:1: expected \"solid\" or the end of the file"),
         "{e}"
     );
+}
+
+/// glTF's default material is a rough metal (metallic 1, roughness 1):
+/// drawn, its faces and pixels are lit, not one colour (an exponent of 0
+/// gave every lit pixel the full specular colour). Rendered by the CPU
+/// reference, so no device is needed.
+#[test]
+fn a_rough_metal_box_and_sphere_are_shaded_not_one_colour() {
+    let dir = common::temp_dir("rough-metal");
+    for (name, (p, t)) in [("box", cube_mesh()), ("sphere", sphere(24, 12))] {
+        let (json, bin) = gltf_json(&p, &t, Some("m.bin"), Vec3::ZERO);
+        let json = json
+            .replace(r#""indices":1}"#, r#""indices":1,"material":0}"#)
+            .replace(
+                r#""buffers""#,
+                r#""materials":[{"pbrMetallicRoughness":{"baseColorFactor":[0.85,0.1,0.1,1]}}],"buffers""#,
+            );
+        write(&dir, "m.gltf", json);
+        write(&dir, "m.bin", bin);
+        let text = "[output]\nwidth = 64\nheight = 64\n[camera]\neye = [4, 3, 6]\n\
+                    [[light]]\nposition = [3, 5, 4]\n[[object]]\nmesh = \"m.gltf\"\nshading = \"phong\"\n";
+        let mut scene = Scene::parse(&dir.join("s.toml"), text).unwrap();
+        quality::resolve(&mut scene).unwrap();
+        let meshes = mesh::build_all(&scene).unwrap();
+        let image = shadelab::reference::raster::render(&scene, &meshes).image;
+        let covered: std::collections::BTreeSet<[u8; 3]> = image
+            .rgba
+            .chunks_exact(4)
+            .filter(|px| px[..3] != [0, 0, 0])
+            .map(|px| [px[0], px[1], px[2]])
+            .collect();
+        assert!(covered.len() > 8, "{name}: {} colours", covered.len());
+    }
+}
+
+/// A unit cube about the origin, wound outward.
+fn cube_mesh() -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    let p = (0..8)
+        .map(|k| {
+            Vec3::new(
+                [-1.0, 1.0][k & 1],
+                [-1.0, 1.0][k >> 1 & 1],
+                [-1.0, 1.0][k >> 2 & 1],
+            )
+        })
+        .collect();
+    let quads = [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ];
+    let t = quads
+        .iter()
+        .flat_map(|q: &[u32; 4]| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
+        .collect();
+    (p, t)
 }

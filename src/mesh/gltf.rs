@@ -4,14 +4,22 @@
 //! its material is the primitive's (`materials`). Point and line primitives
 //! draw no surface and are left out.
 //!
-//! glTF's metallic-roughness materials become the lecture's model so:
-//! - diffuse = baseColor x (1 - metallic): a metal has no diffuse term;
-//! - specular = 0.04 x (1 - metallic) + baseColor x metallic: the
-//!   reflectance at normal incidence of the metallic workflow;
+//! glTF's metallic-roughness materials become the lecture's model so, with
+//! F0 = 0.04 x (1 - metallic) + baseColor x metallic (the reflectance at
+//! normal incidence of the metallic workflow) and a highlight share
+//! s = 1 - 0.75 x roughness:
+//! - exponent = 2 / a^2 - 2 with a = roughness^2, the Blinn-Phong exponent
+//!   of the same highlight width, within 1 to 1000: never below 1, so even
+//!   the roughest surface keeps a highlight that fades with angle (an
+//!   exponent of 0 would light every pixel with the full specular colour);
+//! - specular = s x F0: the highlight of a rough surface spreads so wide
+//!   that little of it stays a highlight;
+//! - diffuse = baseColor x (1 - metallic) + (1 - s) x baseColor x metallic:
+//!   what a rough metal reflects away from the highlight, spread as a
+//!   diffuse term of its colour, so rough metals are mostly diffuse and
+//!   mirror-smooth ones (s = 1) have no diffuse term;
 //! - ambient = 0.3 x baseColor, about the ratio of the lecture's table
 //!   (ruby, emerald 0.28; gold 0.33);
-//! - exponent = 2 / a^2 - 2 with a = roughness^2, the Blinn-Phong exponent
-//!   of the same highlight width, at most 1000;
 //! - emission = emissiveFactor.
 //!
 //! Textures are not used; `materials` lists them in a warning.
@@ -27,6 +35,30 @@ use crate::material::Material;
 
 /// The most specular exponent a glTF roughness maps to.
 const MAX_EXPONENT: f64 = 1000.0;
+
+/// The least: a highlight that fades with angle, whatever the roughness.
+const MIN_EXPONENT: f64 = 1.0;
+
+/// The lecture's material for glTF's metallic-roughness factors (the
+/// module's documentation gives the rule).
+fn lecture_material(base: DVec3, metallic: f64, roughness: f64, emission: DVec3) -> Material {
+    let a = roughness * roughness;
+    let shininess = if a > 0.0 {
+        (2.0 / (a * a) - 2.0).clamp(MIN_EXPONENT, MAX_EXPONENT)
+    } else {
+        MAX_EXPONENT
+    };
+    let f0 = DVec3::splat(0.04 * (1.0 - metallic)) + base * metallic;
+    let share = 1.0 - 0.75 * roughness;
+    Material {
+        ambient: 0.3 * base,
+        diffuse: base * (1.0 - metallic) + base * (metallic * (1.0 - share)),
+        specular: f0 * share,
+        emission,
+        shininess,
+        ..Material::default()
+    }
+}
 
 /// A .glb's framing: the 12-byte header (magic, version 2, total length)
 /// and chunks that fit, the first JSON; the offset of the first fault.
@@ -628,12 +660,7 @@ pub fn materials(path: &Path) -> Result<FileMaterials> {
         let base = DVec3::new(r, g, b);
         let metallic = f64::from(pbr.metallic_factor()).clamp(0.0, 1.0);
         let roughness = f64::from(pbr.roughness_factor()).clamp(0.0, 1.0);
-        let a = roughness * roughness;
-        let exponent = if a > 0.0 {
-            (2.0 / (a * a) - 2.0).clamp(0.0, MAX_EXPONENT)
-        } else {
-            MAX_EXPONENT
-        };
+        let emission = DVec3::from(m.emissive_factor().map(f64::from));
         let index = m.index().unwrap_or(0);
         for (name, present) in [
             ("baseColorTexture", pbr.base_color_texture().is_some()),
@@ -653,14 +680,7 @@ pub fn materials(path: &Path) -> Result<FileMaterials> {
             name: m
                 .name()
                 .map_or_else(|| format!("material {index}"), str::to_string),
-            material: Material {
-                ambient: 0.3 * base,
-                diffuse: base * (1.0 - metallic),
-                specular: DVec3::splat(0.04 * (1.0 - metallic)) + base * metallic,
-                emission: DVec3::from(m.emissive_factor().map(f64::from)),
-                shininess: exponent,
-                ..Material::default()
-            },
+            material: lecture_material(base, metallic, roughness, emission),
             used: used[index + 1],
         });
     }
