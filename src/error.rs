@@ -58,26 +58,41 @@ fn char_start(text: &str, offset: usize) -> usize {
     offset
 }
 
-/// Where each line of a text starts, found once: locating an offset is
-/// then a binary search and a count of the characters before it on its
-/// line, whatever the text's length.
+/// Where each line of a text starts, and whether it is all ASCII, found
+/// once: locating an offset is then a binary search, and on an ASCII line
+/// its column is its distance from the line's start (on another, a count
+/// of the characters before it), whatever the text's length.
 #[derive(Debug, Clone)]
 pub struct Lines {
     starts: Vec<usize>,
+    ascii: Vec<bool>,
 }
 
 impl Lines {
     pub fn new(text: &str) -> Lines {
         let mut starts = vec![0];
         starts.extend(text.match_indices('\n').map(|(i, _)| i + 1));
-        Lines { starts }
+        let ends = starts.iter().skip(1).copied().chain([text.len()]);
+        let ascii = starts
+            .iter()
+            .zip(ends)
+            .map(|(&a, b)| text.as_bytes()[a..b].is_ascii())
+            .collect();
+        Lines { starts, ascii }
     }
 
     /// The location of byte `offset` of `text` (the text this was made from).
     pub fn at(&self, file: impl Into<PathBuf>, text: &str, offset: usize) -> FileLoc {
         let offset = char_start(text, offset);
         let line = self.starts.partition_point(|&s| s <= offset);
-        FileLoc::at_line(file, text, line, self.starts[line - 1], offset)
+        let start = self.starts[line - 1];
+        if self.ascii[line - 1] {
+            return FileLoc {
+                file: file.into(),
+                line_col: Some((line, offset - start + 1)),
+            };
+        }
+        FileLoc::at_line(file, text, line, start, offset)
     }
 }
 
@@ -176,7 +191,7 @@ mod tests {
 
     #[test]
     fn lines_locate_every_offset_as_counting_does() {
-        let text = "é = 1\n\nnom = \"ü\" x\nlast";
+        let text = "é = 1\n\nnom = \"ü\" x\nlast = 2\n";
         let lines = Lines::new(text);
         for offset in 0..=text.len() + 2 {
             assert_eq!(

@@ -99,9 +99,10 @@ pub const HOST_TARGET: OutputFormat = OutputFormat::Rgba16;
 /// the host, then uploaded): 1 GiB, 21 cube maps of 1024 texels.
 pub const MAX_VIEW_BYTES: u64 = 1 << 30;
 
-/// The most triangles a frame's reflection views may draw together: four
-/// frames of the largest scene (`mesh::budget::MAX_TRIANGLES`).
-pub const MAX_VIEW_TRIANGLES: u64 = 4 * crate::mesh::budget::MAX_TRIANGLES;
+/// The most triangles a frame's reflection views may draw together:
+/// sixteen frames of the largest scene (`mesh::budget::MAX_TRIANGLES`),
+/// about half a minute on lavapipe.
+pub const MAX_VIEW_TRIANGLES: u64 = 16 * crate::mesh::budget::MAX_TRIANGLES;
 
 /// Every frame plan's number, so a camera checked for one plan is not used
 /// with another.

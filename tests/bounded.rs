@@ -103,35 +103,60 @@ fn images_over_the_flip_limit_compare_without_flip() {
 }
 
 /// Parsing a scene of 2N objects takes about twice as long as one of N:
-/// each object's location is found without counting the file's lines
-/// from its start.
+/// each object's location is found without counting the file's lines (or
+/// one long line's characters) from its start, and its named material by
+/// hash. Three shapes of file: an object a table, all objects on one line,
+/// and each object naming a material of its own.
 #[test]
 fn a_scene_parses_in_time_linear_in_its_objects() {
-    let text = |n: usize| {
+    let tables = |n: usize| {
         let mut t = String::from("[[light]]\n");
         for k in 0..n {
             t += &format!("[[object]]\nmesh = \"cube\"\ntranslate = [{k}, 0, 0]\n");
         }
         t
     };
-    let (small, large) = (text(10_000), text(20_000));
-    let time = |t: &str| {
-        let start = Instant::now();
-        shadelab::Scene::parse(Path::new("many.toml"), t).unwrap();
-        start.elapsed().as_secs_f64()
+    let one_line = |n: usize| {
+        let objects: Vec<String> = (0..n)
+            .map(|k| format!("{{ mesh = \"cube\", translate = [{k}, 0, 0] }}"))
+            .collect();
+        format!("light = [{{}}]\nobject = [{}]\n", objects.join(", "))
     };
-    let (mut a, mut b) = (Vec::new(), Vec::new());
-    for _ in 0..5 {
-        a.push(time(&small));
-        b.push(time(&large));
+    let materials = |n: usize| {
+        let mut t = String::from("[[light]]\n");
+        for k in 0..n {
+            t += &format!("[materials.m{k}]\ndiffuse = [0.5, 0.5, 0.5]\n");
+        }
+        for k in 0..n {
+            t += &format!("[[object]]\nmesh = \"cube\"\nmaterial = \"m{k}\"\n");
+        }
+        t
+    };
+    let shapes: [(&str, &dyn Fn(usize) -> String); 3] = [
+        ("tables", &tables),
+        ("one line", &one_line),
+        ("named materials", &materials),
+    ];
+    for (what, text) in shapes {
+        let (small, large) = (text(8_000), text(16_000));
+        let time = |t: &str| {
+            let start = Instant::now();
+            shadelab::Scene::parse(Path::new("many.toml"), t).unwrap();
+            start.elapsed().as_secs_f64()
+        };
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        for _ in 0..5 {
+            a.push(time(&small));
+            b.push(time(&large));
+        }
+        a.sort_by(f64::total_cmp);
+        b.sort_by(f64::total_cmp);
+        let ratio = b[2] / a[2];
+        assert!(
+            ratio < 2.6,
+            "{what}: 16,000 objects took {ratio:.2}x the time of 8,000"
+        );
     }
-    a.sort_by(f64::total_cmp);
-    b.sort_by(f64::total_cmp);
-    let ratio = b[2] / a[2];
-    assert!(
-        ratio < 2.6,
-        "20,000 objects took {ratio:.2}x the time of 10,000"
-    );
 }
 
 #[test]
@@ -304,8 +329,9 @@ fn reflection_views_beyond_their_budget_are_refused_before_any_is_drawn() {
 }
 
 /// `render --watch` sees the scene again when its folder is deleted and
-/// made again, and a program that keeps reading the output beside it
-/// (an image viewer polling it) holds no render off.
+/// made again, and edits in the new folder after that; and a program that
+/// keeps reading the output beside the scene (an image viewer polling it)
+/// holds no render off.
 #[test]
 fn watch_follows_a_remade_folder_and_ignores_readers_of_its_output() {
     use std::io::BufRead;
@@ -325,8 +351,7 @@ fn watch_follows_a_remade_folder_and_ignores_readers_of_its_output() {
     let mut child = Child(
         Command::new(common::shadelab_exe())
             .current_dir(&dir)
-            .args(["render", "scene/s.toml", "-o", "scene/out.png"])
-            .args(["--watch", "--watch-exit-after", "3"])
+            .args(["render", "scene/s.toml", "-o", "scene/out.png", "--watch"])
             .stderr(Stdio::piped())
             .spawn()
             .unwrap(),
@@ -338,16 +363,27 @@ fn watch_follows_a_remade_folder_and_ignores_readers_of_its_output() {
             let _ = tx.send(line.unwrap());
         }
     });
-    let next = || {
-        rx.recv_timeout(std::time::Duration::from_secs(30))
-            .expect("a line from the watcher")
-    };
-    let first = next();
+    let first = rx
+        .recv_timeout(std::time::Duration::from_secs(30))
+        .expect("a line from the watcher");
     if !first.starts_with('[') && !common::require_gpu() {
         eprintln!("skipped: {first}");
         return;
     }
     assert!(first.contains("] rendered"), "{first}");
+    // The next render, past any error of a moment when the folder was gone.
+    let rendered = |what: &str| loop {
+        let line = rx
+            .recv_timeout(std::time::Duration::from_secs(30))
+            .unwrap_or_else(|_| panic!("no render after {what}"));
+        if line.contains("] rendered") {
+            break;
+        }
+        assert!(
+            line.contains("] error: ") || line.contains("changed while"),
+            "{line}"
+        );
+    };
     // A reader polling the output the whole time.
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     let reader = {
@@ -360,18 +396,18 @@ fn watch_follows_a_remade_folder_and_ignores_readers_of_its_output() {
         })
     };
     std::fs::write(folder.join("s.toml"), scene.replace("gold", "ruby")).unwrap();
-    let line = next();
-    assert!(line.contains("] rendered"), "{line}");
-    // The folder deleted and made again, the scene written anew in it.
-    stop.store(true, std::sync::atomic::Ordering::Relaxed);
-    reader.join().unwrap();
+    rendered("an edit, with the output read all along");
     std::fs::remove_dir_all(&folder).unwrap();
     std::fs::create_dir(&folder).unwrap();
     std::fs::write(folder.join("s.toml"), scene.replace("gold", "jade")).unwrap();
-    let line = next();
-    assert!(line.contains("] rendered"), "{line}");
-    assert!(child.0.wait().unwrap().success());
-    assert!(out.exists());
+    rendered("the folder made again");
+    let jade = std::fs::read(&out).unwrap();
+    // An edit in the new folder: seen by its new watch.
+    std::fs::write(folder.join("s.toml"), scene.replace("gold", "emerald")).unwrap();
+    rendered("an edit in the folder made again");
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    reader.join().unwrap();
+    assert!(std::fs::read(&out).unwrap() != jade, "emerald is not jade");
 }
 
 proptest::proptest! {

@@ -139,10 +139,10 @@ fn compare_images(args: &Args, a: &Path, b: &Path) -> anyhow::Result<compare::Me
         ))
         .into());
     }
-    // Two files compare in all four channels: an opaque image and a
-    // transparent one differ.
+    // Two files compare in alpha too: an opaque image and a transparent
+    // one differ.
     let mask = compare::full_mask(&second);
-    let metrics = compare::compare_channels(&first, &second, &mask, args.threshold, 4);
+    let metrics = compare::compare_channels(&first, &second, &mask, args.threshold, true);
     if let Some(d) = &args.diff {
         output::write_png(d, &compare::diff_image(&first, &second, &mask))?;
     }

@@ -28,6 +28,8 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    // A CSV to draw from is read before the folder is made.
+    let from = args.from.as_deref().map(study::csv::read).transpose()?;
     let dir = study::output_dir(&args.output)?;
     let csv = dir.join("study.csv");
     // Every destination is checked before anything is measured.
@@ -38,15 +40,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for name in names {
         output::check_writable(&dir.join(name))?;
     }
-    let points = match &args.from {
-        Some(csv) => study::csv::read(csv)?,
+    let points = match from {
+        Some(points) => points,
         None => measure(&args)?,
     };
     // All files or none, each through a temporary file renamed into place
     // (so a planted link is replaced, never followed).
     let charts = chart::render_all(&points, &dir)?;
     let mut files: Vec<(PathBuf, Vec<u8>)> = Vec::new();
-    if args.from.as_deref() != Some(csv.as_path()) {
+    if !args
+        .from
+        .as_deref()
+        .is_some_and(|f| output::same_destination(f, &csv))
+    {
         files.push((csv.clone(), study::csv::to_string(&points).into_bytes()));
     }
     files.extend(charts.iter().map(|c| (c.path.clone(), c.png.clone())));

@@ -227,15 +227,21 @@ pub fn run(args: &Watch) -> anyhow::Result<()> {
         };
         if !retry {
             // Wait for a change to one of the inputs.
+            // Events that are no change to an input (a viewer reading the
+            // output beside them) do not put the poll off: it runs every
+            // POLL whatever arrives.
             let seen = stamps(&inputs);
+            let mut poll_at = Instant::now() + POLL;
             loop {
-                match rx.recv_timeout(POLL) {
+                let left = poll_at.saturating_duration_since(Instant::now());
+                match rx.recv_timeout(left) {
                     Ok(event) if relevant(&event) => break,
-                    Ok(_) => {}
-                    Err(mpsc::RecvTimeoutError::Timeout) => {
+                    Ok(_) if Instant::now() < poll_at => {}
+                    Ok(_) | Err(mpsc::RecvTimeoutError::Timeout) => {
                         if folders.refresh(&mut watcher) || stamps(&inputs) != seen {
                             break;
                         }
+                        poll_at = Instant::now() + POLL;
                     }
                     Err(e) => return Err(e.into()),
                 }

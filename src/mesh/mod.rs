@@ -539,9 +539,9 @@ pub fn check_reach_from(
 
 /// The finest pixel 32-bit floats draw right, as a share of the distances
 /// the GPU computes with: a point's eye-space coordinates are rounded to
-/// 2^-24 of their size, so a pixel must be at least 2^-20 of them for the
-/// rounding to stay within a sixteenth of a pixel.
-pub const FINEST_PIXEL: f64 = 1.0 / (1u64 << 20) as f64;
+/// 2^-24 of their size, so a pixel must be at least 2^-23 of them for the
+/// rounding to stay within half a pixel.
+pub const FINEST_PIXEL: f64 = 1.0 / (1u64 << 23) as f64;
 
 /// Refuses a camera whose pixels are too fine for the GPU's floats (a
 /// perspective `fov_y` of 1e-8 degrees, an orthographic `height` of 1e-9):

@@ -138,19 +138,20 @@ pub fn compare(
     mask: &[bool],
     threshold: f64,
 ) -> Metrics {
-    compare_channels(actual, expected, mask, threshold, 3)
+    compare_channels(actual, expected, mask, threshold, false)
 }
 
-/// `compare` over the first `channels` channels of RGBA (4: alpha too, as
-/// two image files are compared). Time linear in the pixels, memory
-/// constant beside FLIP's: the per-pixel worst differences are integers
-/// 0..255, counted in a histogram for the P99.
+/// `compare`, with `alpha` the alpha channel's difference counted in each
+/// pixel's worst (max |d|, P99, the share over the threshold), as two image
+/// files are compared; the mean and PSNR stay R, G and B's. Time linear in
+/// the pixels, memory constant beside FLIP's: the per-pixel worst
+/// differences are integers 0..255, counted in a histogram for the P99.
 pub fn compare_channels(
     actual: &RenderedImage,
     expected: &RenderedImage,
     mask: &[bool],
     threshold: f64,
-    channels: usize,
+    alpha: bool,
 ) -> Metrics {
     assert_eq!(
         (actual.width, actual.height),
@@ -173,8 +174,8 @@ pub fn compare_channels(
             &actual.rgba[i * 4..i * 4 + 4],
             &expected.rgba[i * 4..i * 4 + 4],
         );
-        let mut worst = 0u8;
-        for c in 0..channels {
+        let mut worst = if alpha { a[3].abs_diff(e[3]) } else { 0 };
+        for c in 0..3 {
             let d = a[c].abs_diff(e[c]);
             worst = worst.max(d);
             sum += f64::from(d);
@@ -216,7 +217,7 @@ pub fn compare_channels(
         .filter(|(d, _)| *d as f64 > threshold)
         .map(|(_, c)| c)
         .sum();
-    let samples = (channels as u64 * n) as f64;
+    let samples = (3 * n) as f64;
     let mse = sum_sq / samples;
     Metrics {
         max_abs: max_abs as f64,

@@ -716,6 +716,14 @@ impl Scene {
     }
 }
 
+/// The scene's own materials, by canonical name, looked up by hash (the
+/// first of a name wins, as a search in order would find it).
+#[derive(Default)]
+struct Named {
+    list: Vec<(String, Material)>,
+    index: std::collections::HashMap<String, usize>,
+}
+
 /// Turns the raw schema into the model, reporting problems at their place in the file.
 struct Resolver<'a> {
     path: &'a Path,
@@ -842,9 +850,12 @@ impl Resolver<'_> {
             }
         }
 
-        let mut named = Vec::new();
+        let mut named = Named::default();
         for (name, m) in &raw.materials {
-            named.push((material::canonical_name(name), self.material(m.get_ref())?));
+            let name = material::canonical_name(name);
+            let index = named.list.len();
+            named.index.entry(name.clone()).or_insert(index);
+            named.list.push((name, self.material(m.get_ref())?));
         }
         let mut objects = Vec::new();
         for spanned_object in &raw.objects {
@@ -1181,7 +1192,7 @@ impl Resolver<'_> {
         &self,
         o: &schema::RawObject,
         lighting: &schema::RawLighting,
-        named: &[(String, Material)],
+        named: &Named,
     ) -> Result<Object> {
         let mesh = self.mesh_source(o)?;
         let subdivide = *o.subdivide.get_ref();
@@ -1212,12 +1223,13 @@ impl Resolver<'_> {
             MaterialRef::Inline(m) => self.material(m)?,
             MaterialRef::Name(name) => {
                 let wanted = material::canonical_name(name);
-                if let Some((_, m)) = named.iter().find(|(n, _)| *n == wanted) {
-                    *m
+                if let Some(&i) = named.index.get(&wanted) {
+                    named.list[i].1
                 } else if let Some(entry) = material::lookup(name) {
                     entry.material()
                 } else {
                     let candidates = named
+                        .list
                         .iter()
                         .map(|(n, _)| n.as_str())
                         .chain(material::TABLE.iter().map(|e| e.name));
