@@ -901,3 +901,43 @@ fn cube_mesh() -> (Vec<Vec3>, Vec<[u32; 3]>) {
         .collect();
     (p, t)
 }
+
+/// What glTF 2.0 allows is read, and what shadelab cannot read is named:
+/// an attribute whose name starts with `_` (an application's own) is
+/// ignored; a required extension and a glTF 1.0 file are refused by name,
+/// not through the error of the accessor or type they break.
+#[test]
+fn gltf_reads_application_attributes_and_names_what_it_refuses() {
+    let dir = common::temp_dir("gltf-names");
+    let (p, t) = sphere(8, 4);
+    let (json, bin) = gltf_json(&p, &t, Some("m.bin"), Vec3::ZERO);
+    write(&dir, "m.bin", bin);
+    let load = |name: &str, json: &str| {
+        write(&dir, name, json);
+        let text = format!("[[object]]\nmesh = \"{name}\"\n");
+        let mut scene = Scene::parse(&dir.join("s.toml"), &text)?;
+        quality::resolve(&mut scene)?;
+        mesh::build_all(&scene)
+    };
+    let own = json.replace(r#""POSITION":0"#, r#""POSITION":0,"_FEATURE_ID_0":0"#);
+    let meshes = load("own.gltf", &own).unwrap();
+    assert_eq!(meshes[0].triangle_count(), t.len());
+
+    let draco = json.replace(
+        r#""asset""#,
+        r#""extensionsUsed":["KHR_draco_mesh_compression"],"extensionsRequired":["KHR_draco_mesh_compression"],"asset""#,
+    );
+    let e = load("draco.gltf", &draco).unwrap_err().to_string();
+    assert!(
+        e.contains("draco.gltf")
+            && e.contains("requires the glTF extension(s) KHR_draco_mesh_compression"),
+        "{e}"
+    );
+
+    let old = r#"{"asset":{"version":"1.0"},"meshes":{"m":{"primitives":[]}},"scene":"s","scenes":{"s":{"nodes":[]}}}"#;
+    let e = load("old.gltf", old).unwrap_err().to_string();
+    assert!(
+        e.contains("old.gltf") && e.contains("glTF 1.0 is not read"),
+        "{e}"
+    );
+}

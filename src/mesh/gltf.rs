@@ -111,6 +111,29 @@ fn check_glb(bytes: &[u8]) -> std::result::Result<(), (usize, String)> {
     Ok(())
 }
 
+/// For a file the gltf crate cannot read: "glTF 1.0 is not read" where its
+/// `asset.version` says 1.x (its JSON differs from 2.0's in shape, so the
+/// crate's own error names a type, not the cause).
+fn older_version(path: &Path, bytes: &[u8], is_glb: bool) -> Option<Error> {
+    let json = if is_glb {
+        let len = u32::from_le_bytes(bytes.get(12..16)?.try_into().ok()?) as usize;
+        bytes.get(20..20 + len)?
+    } else {
+        bytes
+    };
+    let value: ::gltf::json::Value = ::gltf::json::deserialize::from_slice(json).ok()?;
+    let version = value.get("asset")?.get("version")?.as_str()?;
+    version.starts_with("1.").then(|| {
+        Error::input(
+            FileLoc::file(path),
+            format!(
+                "asset.version is \"{}\": glTF 1.0 is not read; convert the file to glTF 2.0",
+                version.escape_debug()
+            ),
+        )
+    })
+}
+
 fn open(path: &Path) -> Result<::gltf::Gltf> {
     let bytes = crate::input::read_bytes(path, "glTF mesh", crate::input::MAX_MESH_BYTES)?;
     // By content: a .glb holding JSON text is read as JSON.
@@ -123,8 +146,23 @@ fn open(path: &Path) -> Result<::gltf::Gltf> {
         check_glb(&bytes)
             .map_err(|(at, m)| Error::input(FileLoc::file(path), format!("byte {at}: {m}")))?;
     }
-    let gltf = ::gltf::Gltf::from_slice_without_validation(&bytes)
-        .map_err(|e| located(path, &bytes, e))?;
+    let gltf = ::gltf::Gltf::from_slice_without_validation(&bytes).map_err(|e| {
+        older_version(path, &bytes, is_glb).unwrap_or_else(|| located(path, &bytes, e))
+    })?;
+    // An extension the file requires changes what its data means: refused
+    // by name before any accessor is read (Draco, meshopt compression and
+    // quantized attributes among them).
+    let required: Vec<&str> = gltf.document.extensions_required().collect();
+    if !required.is_empty() {
+        return Err(Error::input(
+            FileLoc::file(path),
+            format!(
+                "the file requires the glTF extension(s) {} (extensionsRequired), which shadelab \
+                 does not read: export it without them",
+                required.join(", ")
+            ),
+        ));
+    }
     // gltf's own validation indexes some arrays before it checks the
     // index (an out-of-range POSITION accessor panics), and its readers
     // slice buffers by the file's ranges: both are checked first.
