@@ -15,6 +15,17 @@ pub const MAX_MESH_BYTES: u64 = 512 << 20;
 /// The largest material file (.toml or .mtl) read.
 pub const MAX_MATERIAL_BYTES: u64 = 16 << 20;
 
+/// Text without the UTF-8 byte-order mark some editors write first
+/// (Notepad, some exporters): it is no part of the first line.
+pub fn skip_bom(text: &str) -> &str {
+    text.strip_prefix('\u{feff}').unwrap_or(text)
+}
+
+/// `skip_bom` for bytes that may be text (a PLY header).
+pub fn skip_bom_bytes(bytes: &[u8]) -> &[u8] {
+    bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes)
+}
+
 /// Reads the UTF-8 text of `path`, a regular file of at most `limit` bytes;
 /// `what` ("scene", "OBJ mesh", ...) names it in messages.
 pub fn read_text(path: &Path, what: &str, limit: u64) -> Result<String> {

@@ -324,6 +324,7 @@ fn optics_key(
 /// MTL text with CR-only and CR LF line ends as LF, as editors show them.
 fn mtl_text(path: &Path) -> Result<String> {
     let text = crate::input::read_text(path, "material", crate::input::MAX_MATERIAL_BYTES)?;
+    let text = crate::input::skip_bom(&text);
     Ok(text.replace("\r\n", "\n").replace('\r', "\n"))
 }
 
@@ -418,6 +419,14 @@ mod tests {
         assert_eq!(m[0].1.shininess, 96.0);
         assert!((m[0].1.diffuse - DVec3::new(0.8, 0.1, 0.1)).length() < 1e-6);
         assert!((m[1].1.emission - DVec3::new(0.5, 0.4, 0.3)).length() < 1e-6);
+    }
+
+    #[test]
+    fn a_leading_byte_order_mark_is_skipped() {
+        let p = write("bom.mtl", "\u{feff}newmtl a\nKd 0.5 0.5 0.5\n");
+        let m = load(&p).unwrap();
+        assert_eq!(m[0].0, "a");
+        assert!((m[0].1.diffuse - DVec3::splat(0.5)).length() < 1e-6);
     }
 
     #[test]

@@ -16,11 +16,13 @@ use crate::material::Material;
 fn read(path: &Path) -> Result<String> {
     let text = crate::input::read_text(path, "OBJ mesh", crate::input::MAX_MESH_BYTES)?;
     // CR-only and CR LF line ends count as line ends, as editors show them.
+    let text = crate::input::skip_bom(&text);
     Ok(text.replace("\r\n", "\n").replace('\r', "\n"))
 }
 
 pub fn load(path: &Path) -> Result<Geometry> {
     let text = read(path)?;
+    check_triangle_budget(path, &text, super::budget::triangle_limit())?;
     let groups = groups(&text);
     let (_, slot_of) = resolve(path, &groups)?;
     let text = check(path, &text)?;
@@ -115,6 +117,8 @@ fn groups(text: &str) -> Groups {
         faces: Vec::new(),
     };
     let mut current = None;
+    // Each name's index in `names`: a file may have thousands of groups.
+    let mut index: std::collections::HashMap<&str, u32> = std::collections::HashMap::new();
     for line in text.lines() {
         let body = line.split('#').next().unwrap_or("").trim();
         let (keyword, rest) = body.split_once(char::is_whitespace).unwrap_or((body, ""));
@@ -126,13 +130,10 @@ fn groups(text: &str) -> Groups {
             // A library name may hold spaces.
             "mtllib" if !rest.is_empty() => g.libs.push(rest.to_string()),
             "usemtl" => {
-                current = Some(match g.names.iter().position(|n| n == rest) {
-                    Some(i) => i as u32,
-                    None => {
-                        g.names.push(rest.to_string());
-                        g.names.len() as u32 - 1
-                    }
-                });
+                current = Some(*index.entry(rest).or_insert_with(|| {
+                    g.names.push(rest.to_string());
+                    g.names.len() as u32 - 1
+                }));
             }
             _ => {}
         }
@@ -179,12 +180,18 @@ fn resolve(path: &Path, groups: &Groups) -> Result<(FileMaterials, Vec<u32>)> {
         );
         defined.extend(mtl.materials);
     }
+    // The first definition of a name is the one used.
+    let mut by_name: std::collections::HashMap<&str, &Material> =
+        std::collections::HashMap::with_capacity(defined.len());
+    for (n, m) in &defined {
+        by_name.entry(n.as_str()).or_insert(m);
+    }
     let mut missing = Vec::new();
     let slot_of = groups
         .names
         .iter()
-        .map(|name| match defined.iter().find(|(n, _)| n == name) {
-            Some((_, m)) => {
+        .map(|name| match by_name.get(name.as_str()) {
+            Some(&m) => {
                 out.parts.push(Part {
                     name: name.clone(),
                     material: *m,
@@ -219,8 +226,10 @@ pub fn libraries(path: &Path) -> Result<Vec<std::path::PathBuf>> {
 }
 
 /// The files `mtllib` statements name: `mtllib a.mtl b.mtl` names two,
-/// unless a file has the whole name (spaces and all).
+/// unless a file has the whole name (spaces and all). Each once, in order
+/// of first mention, so each is read once however often it is named.
 fn library_paths(dir: &Path, libs: &[String]) -> Vec<std::path::PathBuf> {
+    let mut seen = std::collections::HashSet::new();
     libs.iter()
         .flat_map(|lib| {
             if dir.join(lib).exists() {
@@ -229,13 +238,49 @@ fn library_paths(dir: &Path, libs: &[String]) -> Vec<std::path::PathBuf> {
                 lib.split_whitespace().map(|l| dir.join(l)).collect()
             }
         })
+        .filter(|p| seen.insert(p.clone()))
         .collect()
 }
 
 /// The materials an OBJ file's faces use, by its `mtllib` and `usemtl`.
 pub fn materials(path: &Path) -> Result<FileMaterials> {
     let text = read(path)?;
+    check_triangle_budget(path, &text, super::budget::triangle_limit())?;
     Ok(resolve(path, &groups(&text))?.0)
+}
+
+/// Counts the triangles the file's faces make (an n-gon makes n - 2) in
+/// one pass that keeps nothing, and refuses the file at the face that
+/// takes them past `limit`, before any face is parsed or stored.
+fn check_triangle_budget(path: &Path, text: &str, limit: u64) -> Result<()> {
+    let mut triangles = 0u64;
+    for (n, line) in text.lines().enumerate() {
+        let body = line.trim_start();
+        let Some(corners) = body.strip_prefix('f') else {
+            continue;
+        };
+        if !corners.starts_with(char::is_whitespace) {
+            continue; // `fo`, not a face
+        }
+        let corners = corners.split('#').next().unwrap_or("");
+        let count = corners.split_whitespace().count() as u64;
+        triangles += count.max(3) - 2;
+        if triangles > limit {
+            let column = line[..line.len() - body.len()].chars().count() + 1;
+            let at = FileLoc {
+                file: path.to_owned(),
+                line_col: Some((n + 1, column)),
+            };
+            return Err(Error::input(
+                at,
+                format!(
+                    "the faces up to this one make more than {limit} triangles, over the budget \
+                     a scene may build here"
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Checks every statement tobj will read, so each error has its line and
@@ -522,6 +567,48 @@ mod tests {
             let e = load(&p).unwrap_err().to_string();
             assert!(e.contains(&format!("{name}{expected}")), "{e}");
         }
+    }
+
+    /// A sweep found the mark read as part of the first `v`, which was
+    /// lost, and the face blamed for it.
+    #[test]
+    fn a_leading_byte_order_mark_is_skipped() {
+        let p = write("bom.obj", "\u{feff}v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+        let g = load(&p).unwrap();
+        assert_eq!((g.positions.len(), g.indices.len()), (3, 3));
+        let p = write("bom-late.obj", "\u{feff}v 0 0 0\nv 1 0 0\nf 1 2 3\n");
+        let e = load(&p).unwrap_err().to_string();
+        assert!(e.contains("bom-late.obj:3:7: face vertex index 3"), "{e}");
+    }
+
+    /// The triangle budget is checked by counting the faces' corners,
+    /// before a face is parsed: refused at the face that passes it.
+    #[test]
+    fn faces_over_the_budget_are_refused_at_the_face_that_passes_it() {
+        let text =
+            "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\nfo 1\n  f 1 2 3 4 # q\n\tf 1 2 3\n";
+        let p = write("budget.obj", text);
+        assert!(check_triangle_budget(&p, text, 5).is_ok());
+        let e = check_triangle_budget(&p, text, 4).unwrap_err().to_string();
+        assert!(
+            e.ends_with("budget.obj:8:2: the faces up to this one make more than 4 triangles, over the budget a scene may build here"),
+            "{e}"
+        );
+    }
+
+    /// `mtllib` naming one library many times (a sweep named a 1.1 MB one
+    /// 300 times) reads it once: one warning, one path.
+    #[test]
+    fn a_library_named_many_times_is_read_once() {
+        let lib = write("once.mtl", "newmtl a\nKd 0.5 0.5 0.5\nmap_Kd a.png\n");
+        let p = write(
+            "once.obj",
+            "mtllib once.mtl once.mtl\nmtllib once.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl a\nf 1 2 3\n",
+        );
+        assert_eq!(libraries(&p).unwrap(), [lib]);
+        let m = materials(&p).unwrap();
+        assert_eq!(m.warnings.len(), 1, "{:?}", m.warnings);
+        assert_eq!(m.parts.len(), 2);
     }
 
     #[test]

@@ -23,11 +23,22 @@ pub fn load(path: &Path) -> Result<Geometry> {
         .get(80..84)
         .map(|c| 84 + 50 * u64::from(u32::from_le_bytes([c[0], c[1], c[2], c[3]])));
     // A binary header may start with "solid" too; ASCII has no NUL bytes.
-    let start = bytes.trim_ascii_start();
+    let start = crate::input::skip_bom_bytes(&bytes).trim_ascii_start();
     let ascii_like = start.len() >= 5
         && start[..5].eq_ignore_ascii_case(b"solid")
         && !bytes[..bytes.len().min(512)].contains(&0);
     let g = if binary_size == Some(bytes.len() as u64) {
+        let limit = super::budget::triangle_limit();
+        let count = (bytes.len() as u64 - 84) / 50;
+        if count > limit {
+            return Err(Error::input(
+                FileLoc::file(path),
+                format!(
+                    "byte 80: the header counts {count} triangles, over the budget of {limit} \
+                     a scene may build here"
+                ),
+            ));
+        }
         binary(path, &bytes)?
     } else if ascii_like {
         let text = String::from_utf8(bytes).map_err(|e| {
@@ -38,7 +49,7 @@ pub fn load(path: &Path) -> Result<Geometry> {
                 "an ASCII STL file must be UTF-8 text",
             )
         })?;
-        ascii(path, &text)?
+        ascii(path, crate::input::skip_bom(&text))?
     } else {
         return Err(match binary_size {
             None => Error::input(
@@ -229,5 +240,24 @@ impl<'a> Words<'a> {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    use crate::testing::temp_file as write;
+
+    const FACET: &str =
+        "facet normal 0 0 1 outer loop vertex 0 0 0 vertex 1 0 0 vertex 0 1 0 endloop endfacet";
+
+    #[test]
+    fn a_leading_byte_order_mark_is_skipped() {
+        let p = write(
+            "bom.stl",
+            &format!("\u{feff}solid a\n{FACET}\nendsolid a\n"),
+        );
+        assert_eq!(load(&p).unwrap().indices.len(), 3);
     }
 }
