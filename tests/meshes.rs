@@ -769,6 +769,67 @@ fn gltf_instancing_over_the_budget_is_refused_before_building() {
     assert!(e.to_string().contains("triangles, over the budget"), "{e}");
 }
 
+/// A primitive's attributes must have POSITION's count (glTF 2.0 requires
+/// it): 300 nodes sharing a mesh whose NORMAL had 2,000,000 entries once
+/// aborted on a 12 GB allocation. And what every node places is bounded
+/// before any is read: 300 nodes of 100,000 vertices (and one triangle).
+#[test]
+fn gltf_attribute_counts_are_equal_and_bounded_over_instances() {
+    let dir = common::temp_dir("gltf-attributes");
+    let file = |name: &str, vertices: usize, normals: usize, nodes: usize| {
+        let mut bin = vec![0u8; 12 * vertices];
+        bin[12..16].copy_from_slice(&1f32.to_le_bytes());
+        bin[28..32].copy_from_slice(&1f32.to_le_bytes());
+        let indices = bin.len();
+        bin.extend([0u8, 1, 2, 0]);
+        let normal_at = bin.len();
+        for _ in 0..normals {
+            bin.extend([0f32, 0.0, 1.0].iter().flat_map(|v| v.to_le_bytes()));
+        }
+        write(&dir, &format!("{name}.bin"), &bin);
+        let nodes: Vec<String> = (0..nodes)
+            .map(|k| format!(r#"{{"mesh":0,"translation":[{k},0,0]}}"#))
+            .collect();
+        let roots: Vec<String> = (0..nodes.len()).map(|k| k.to_string()).collect();
+        let json = format!(
+            r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[{}]}}],"nodes":[{}],
+"meshes":[{{"primitives":[{{"attributes":{{"POSITION":0,"NORMAL":2}},"indices":1}}]}}],
+"accessors":[{{"bufferView":0,"componentType":5126,"count":{vertices},"type":"VEC3","min":[0,0,0],"max":[1,1,0]}},
+{{"bufferView":1,"componentType":5121,"count":3,"type":"SCALAR"}},
+{{"bufferView":2,"componentType":5126,"count":{normals},"type":"VEC3"}}],
+"bufferViews":[{{"buffer":0,"byteOffset":0,"byteLength":{indices}}},{{"buffer":0,"byteOffset":{indices},"byteLength":3}},
+{{"buffer":0,"byteOffset":{normal_at},"byteLength":{}}}],
+"buffers":[{{"byteLength":{},"uri":"{name}.bin"}}]}}"#,
+            roots.join(","),
+            nodes.join(","),
+            12 * normals,
+            bin.len()
+        );
+        write(&dir, &format!("{name}.gltf"), json);
+        let text = format!("[[object]]\nmesh = \"{name}.gltf\"\n");
+        let scene = Scene::parse(&dir.join("s.toml"), &text).unwrap();
+        mesh::build_all(&scene)
+    };
+    let good = file("good", 3, 3, 2).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(good[0].triangle_count(), 2);
+    for (name, vertices, normals, nodes, expected) in [
+        (
+            "longer",
+            3,
+            4,
+            1,
+            "longer.gltf: invalid glTF: meshes[0].primitives[0].attributes.NORMAL has 4 entries, \
+             its POSITION 3: a primitive's attributes must have equal counts",
+        ),
+        ("shorter", 4, 3, 1, "attributes.NORMAL has 3 entries, its POSITION 4"),
+        ("placed", 100_000, 100_000, 300, "vertices, over the budget"),
+    ] {
+        let e = file(name, vertices, normals, nodes).unwrap_err();
+        assert!(e.is_input(), "{e}");
+        assert!(e.to_string().contains(expected), "{name}: {e}");
+    }
+}
+
 /// OBJ, MTL and STL forms the sweep found refused or misread: line
 /// statements among faces, a tab after `usemtl`, two libraries on one
 /// `mtllib`, a one-number colour, keywords in capitals, two solids.

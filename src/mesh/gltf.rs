@@ -156,6 +156,7 @@ fn check_ranges(root: &::gltf::json::Root) -> std::result::Result<(), String> {
                     readable(&what, a.value(), &[Type::Vec3], &[ComponentType::F32])?;
                 }
             }
+            equal_counts(root, &at, p)?;
             if let Some(i) = &p.indices {
                 let what = format!("{at}.indices");
                 within(what.clone(), i.value(), root.accessors.len())?;
@@ -253,6 +254,79 @@ fn check_ranges(root: &::gltf::json::Root) -> std::result::Result<(), String> {
                 view.byte_length.0
             ));
         }
+    }
+    Ok(())
+}
+
+/// A primitive's attributes all have POSITION's count, as glTF 2.0
+/// requires (3.7.2.1: "All attribute accessors for a given primitive MUST
+/// have the same count"): a longer NORMAL would be read past its vertices,
+/// once for every node that places the mesh. (The accessors exist.)
+fn equal_counts(
+    root: &::gltf::json::Root,
+    at: &str,
+    p: &::gltf::json::mesh::Primitive,
+) -> std::result::Result<(), String> {
+    use ::gltf::json::validation::Checked::Valid;
+    let count = |a: &::gltf::json::Index<::gltf::json::Accessor>| root.accessors[a.value()].count.0;
+    let position = p
+        .attributes
+        .iter()
+        .find(|(s, _)| matches!(s, Valid(::gltf::Semantic::Positions)))
+        .map(|(_, a)| count(a));
+    let Some(position) = position else {
+        return Ok(()); // reported when the primitive is read
+    };
+    for (semantic, a) in &p.attributes {
+        if count(a) != position {
+            let name = match semantic {
+                Valid(s) => s.to_string(),
+                _ => "an attribute".into(),
+            };
+            return Err(format!(
+                "{at}.attributes.{name} has {} entries, its POSITION {position}: a primitive's \
+                 attributes must have equal counts",
+                count(a)
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Bounds what the scene's nodes place, over every instance, before any is
+/// read: the vertices of the attributes read (POSITION, NORMAL; three a
+/// triangle of the budget) and the triangles.
+fn check_placed_counts(
+    path: &Path,
+    placed: &[(::gltf::Node<'_>, DMat4)],
+    triangle_limit: u64,
+) -> Result<()> {
+    let vertex_limit = 3 * triangle_limit;
+    let (mut vertices, mut triangles) = (0u64, 0u64);
+    for (node, _) in placed {
+        let Some(mesh) = node.mesh() else { continue };
+        for primitive in mesh.primitives().filter(|p| is_triangles(p.mode())) {
+            let count = |s: ::gltf::Semantic| primitive.get(&s).map_or(0, |a| a.count());
+            let read = count(::gltf::Semantic::Positions).max(count(::gltf::Semantic::Normals));
+            let corners = match primitive.indices() {
+                Some(a) => a.count(),
+                None => count(::gltf::Semantic::Positions),
+            };
+            vertices = vertices.saturating_add(read as u64);
+            triangles = triangles.saturating_add(triangle_count(primitive.mode(), corners) as u64);
+        }
+    }
+    let over = |what: &str, most: u64| {
+        Error::input(
+            FileLoc::file(path),
+            format!("the scene's nodes place more than {most} {what}, over the budget"),
+        )
+    };
+    if vertices > vertex_limit {
+        return Err(over("vertices", vertex_limit));
+    }
+    if triangles > triangle_limit {
+        return Err(over("triangles", triangle_limit));
     }
     Ok(())
 }
@@ -434,12 +508,12 @@ pub fn load(path: &Path) -> Result<Geometry> {
     // Instancing can multiply a small file's vertices and triangles: bound
     // both before they are made (the scene budget's triangles, and three
     // vertices a triangle).
-    let triangle_limit = super::budget::triangle_limit();
-    let limit = 3 * triangle_limit;
+    let placed = placed_nodes(&gltf.document);
+    check_placed_counts(path, &placed, super::budget::triangle_limit())?;
     let mut g = Geometry::default();
     let mut normals = Vec::new();
     let mut all_normals = true;
-    for (node, world) in placed_nodes(&gltf.document) {
+    for (node, world) in placed {
         let Some(mesh) = node.mesh() else { continue };
         let normal_matrix = DMat3::from_mat4(world).inverse().transpose();
         let mirrored = DMat3::from_mat4(world).determinant() < 0.0;
@@ -449,30 +523,6 @@ pub fn load(path: &Path) -> Result<Geometry> {
             }
             let at = format!("mesh {} primitive {k}", mesh.index());
             let reader = primitive.reader(|b| buffers.get(b.index()).map(|d| &d[..]));
-            if let Some(a) = primitive.get(&::gltf::Semantic::Positions) {
-                if (g.positions.len() + a.count()) as u64 > limit {
-                    return Err(Error::input(
-                        FileLoc::file(path),
-                        format!(
-                            "the scene's nodes place more than {limit} vertices, over the budget"
-                        ),
-                    ));
-                }
-            }
-            let corners = match primitive.indices() {
-                Some(a) => a.count(),
-                None => primitive
-                    .get(&::gltf::Semantic::Positions)
-                    .map_or(0, |a| a.count()),
-            };
-            if (g.parts.len() + triangle_count(primitive.mode(), corners)) as u64 > triangle_limit {
-                return Err(Error::input(
-                    FileLoc::file(path),
-                    format!(
-                        "the scene's nodes place more than {triangle_limit} triangles, over the budget"
-                    ),
-                ));
-            }
             let positions: Vec<DVec3> = reader
                 .read_positions()
                 .ok_or_else(|| Error::input(FileLoc::file(path), format!("{at} has no POSITION")))?
