@@ -35,6 +35,9 @@ fn simplified(mesh: &Mesh, target: usize) -> (Vec<u32>, f64) {
 /// vertices with their normals. The vertex buffer is unchanged
 /// (vertex-cache ordering drops the unused vertices).
 pub fn simplify(mesh: &Mesh, target: usize) -> Mesh {
+    if crowded(mesh) {
+        return mesh.clone();
+    }
     let (indices, _) = simplified(mesh, target);
     let closed = crate::mesh::closed::closed_and_outward(&mesh.positions, &indices);
     Mesh {
@@ -68,10 +71,32 @@ pub struct Levels {
     pub levels: Vec<Level>,
 }
 
+/// The most triangles one vertex may have for a mesh to be simplified:
+/// the simplifier's time grows with the square of a vertex's valence (an
+/// n-gon fanned from one corner), so such a mesh keeps its full level
+/// only. Ordinary meshes are far below it.
+pub const MAX_SIMPLIFY_VALENCE: usize = 1024;
+
+/// Whether some vertex of `mesh` has more than `MAX_SIMPLIFY_VALENCE` triangles.
+fn crowded(mesh: &Mesh) -> bool {
+    let mut valence = vec![0u32; mesh.positions.len()];
+    mesh.indices.iter().any(|&i| {
+        let v = &mut valence[i as usize];
+        *v += 1;
+        *v as usize > MAX_SIMPLIFY_VALENCE
+    })
+}
+
 pub fn levels(full: &Mesh, divisors: &[usize]) -> Levels {
     let full_triangles = full.triangle_count();
     let mut levels = Vec::new();
     let mut previous = usize::MAX;
+    // A crowded mesh is not simplified: its full level only.
+    let divisors = if crowded(full) {
+        &divisors[..divisors.len().min(1)]
+    } else {
+        divisors
+    };
     for &divisor in divisors {
         let target = (divisor > 1).then_some(full_triangles / divisor);
         let (indices, shift) = match target {

@@ -418,7 +418,7 @@ pub fn order_for_vertex_cache(mesh: &mut Mesh) {
     if n == 0 || mesh.indices.is_empty() {
         return;
     }
-    mesh.indices = meshopt::optimize_vertex_cache(&mesh.indices, n);
+    mesh.indices = cache_order(&mesh.indices, n);
     // remap[old] = new, in the order of first use, or u32::MAX for a vertex
     // no triangle uses. (What meshopt_optimizeVertexFetchRemap computes;
     // the meshopt crate's wrapper truncates its result to the used count,
@@ -444,6 +444,59 @@ pub fn order_for_vertex_cache(mesh: &mut Mesh) {
     }
     mesh.positions = positions;
     mesh.normals = normals;
+}
+
+/// The most triangles one vertex may have for the vertex-cache optimiser:
+/// it rescores every triangle of a vertex in the cache each time one is
+/// emitted, so its time grows with the square of a vertex's valence (a
+/// 250,000-corner OBJ face, fanned, ran past 120 s). Ordinary meshes stay
+/// far below it (a UV sphere's pole has one triangle a segment).
+pub const MAX_CACHE_VALENCE: usize = 256;
+
+/// meshoptimizer's vertex-cache order of `indices` (of `n` vertices). A
+/// vertex with more than `MAX_CACHE_VALENCE` triangles is given to the
+/// optimiser as several, each with at most that many (the same position:
+/// the order is only a little less than ideal for it), and its triangles
+/// keep the vertex itself, so time stays linear and the triangles are the
+/// same.
+fn cache_order(indices: &[u32], n: usize) -> Vec<u32> {
+    let mut valence = vec![0u32; n];
+    for &i in indices {
+        valence[i as usize] += 1;
+    }
+    if valence.iter().all(|&v| v as usize <= MAX_CACHE_VALENCE) {
+        return meshopt::optimize_vertex_cache(indices, n);
+    }
+    // The optimiser's vertices: a crowded vertex's first MAX_CACHE_VALENCE
+    // corners keep its number, each later run of as many a new one;
+    // `original` maps the new numbers back.
+    let mut seen = vec![0u32; n];
+    let mut current = vec![u32::MAX; n];
+    let mut original: Vec<u32> = Vec::new();
+    let split: Vec<u32> = indices
+        .iter()
+        .map(|&i| {
+            let v = i as usize;
+            let k = seen[v] as usize;
+            seen[v] += 1;
+            if k < MAX_CACHE_VALENCE {
+                return i;
+            }
+            if k.is_multiple_of(MAX_CACHE_VALENCE) {
+                current[v] = (n + original.len()) as u32;
+                original.push(i);
+            }
+            current[v]
+        })
+        .collect();
+    let ordered = meshopt::optimize_vertex_cache(&split, n + original.len());
+    ordered
+        .into_iter()
+        .map(|i| match (i as usize).checked_sub(n) {
+            Some(extra) => original[extra],
+            None => i,
+        })
+        .collect()
 }
 
 /// Margin `fit_camera` leaves around the objects: a tenth of the frame's

@@ -398,3 +398,60 @@ fn flat_shading_draws_the_chosen_level() {
         assert!((n - face).length() < 1e-9, "the face's own normal");
     }
 }
+
+/// Triangles as sets of corners, each rotated to start at its least, sorted.
+fn triangle_set(indices: &[u32]) -> Vec<[u32; 3]> {
+    let mut set: Vec<[u32; 3]> = indices
+        .chunks_exact(3)
+        .map(|t| {
+            let k = (0..3).min_by_key(|&k| t[k]).unwrap();
+            [t[k], t[(k + 1) % 3], t[(k + 2) % 3]]
+        })
+        .collect();
+    set.sort_unstable();
+    set
+}
+
+/// A fan's hub has a triangle a corner: the vertex-cache optimiser, whose
+/// time grows with the square of that, is given the hub as several
+/// vertices; the triangles (and their winding) are the file's.
+#[test]
+fn vertex_cache_order_of_a_crowded_vertex_keeps_the_triangles() {
+    let corners = 3 * MAX_CACHE_VALENCE + 7;
+    let indices: Vec<u32> = (1..corners as u32 - 1)
+        .flat_map(|k| [0, k, k + 1])
+        .collect();
+    let ordered = cache_order(&indices, corners);
+    assert_eq!(triangle_set(&ordered), triangle_set(&indices));
+    // Below the bound, meshoptimizer's order itself.
+    let sphere = primitives::sphere(64);
+    assert_eq!(
+        cache_order(&sphere.indices, sphere.positions.len()),
+        meshopt::optimize_vertex_cache(&sphere.indices, sphere.positions.len())
+    );
+}
+
+/// A mesh with a vertex of more triangles than the simplifier can take in
+/// linear time keeps its full level only.
+#[test]
+fn a_crowded_mesh_is_not_simplified() {
+    let corners = lod::MAX_SIMPLIFY_VALENCE + 10;
+    let positions: Vec<DVec3> = (0..corners)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / corners as f64;
+            DVec3::new(a.cos(), a.sin(), 0.0)
+        })
+        .collect();
+    let indices: Vec<u32> = (1..corners as u32 - 1)
+        .flat_map(|k| [0, k, k + 1])
+        .collect();
+    let mesh = Mesh {
+        normals: vec![DVec3::Z; corners],
+        positions,
+        indices,
+        closed: false,
+    };
+    let levels = lod::levels(&mesh, &[1, 2, 4]);
+    assert_eq!(levels.levels.len(), 1);
+    assert_eq!(lod::simplify(&mesh, 10), mesh);
+}
