@@ -225,7 +225,7 @@ pub fn auto_shadows(lighting: &mut crate::scene::Lighting) {
 pub fn apply(scene: &mut Scene, tolerance: f64, all: bool) -> Vec<Choice> {
     let budget = tolerance * 255.0;
     let mut choices = Vec::new();
-    let mut levels = LevelCache::new();
+    let mut levels = LevelCache::default();
     for i in 0..scene.objects.len() {
         if !(all || scene.objects[i].auto_quality) {
             continue;
@@ -374,8 +374,13 @@ const LEVEL_MAX_SHIFT_PX: f64 = 0.5;
 const LEVEL_DIVISORS: [usize; 8] = [1, 2, 4, 8, 16, 32, 64, 128];
 
 /// Each mesh's levels (`mesh::lod::levels`), by `mesh::build_key`; `None`
-/// where the mesh cannot be built.
-type LevelCache = std::collections::HashMap<String, Option<std::rc::Rc<mesh::lod::Levels>>>;
+/// where the mesh cannot be built. The meshes are built with one cache, so
+/// a file of many material parts is read and prepared once, not once a part.
+#[derive(Default)]
+struct LevelCache {
+    levels: std::collections::HashMap<String, Option<std::rc::Rc<mesh::lod::Levels>>>,
+    meshes: mesh::BuildCache,
+}
 
 /// `mesh::lod::sphere_turn_p99` of each calibrated sphere, computed once.
 fn calibration_turns() -> &'static [f64; CALIBRATION_SEGMENTS.len()] {
@@ -400,10 +405,12 @@ fn choose_level(scene: &Scene, i: usize, budget: f64, cache: &mut LevelCache) ->
     smooth.shading = Shading::Phong;
     smooth.simplify = None;
     let key = mesh::build_key(&smooth)?;
+    let meshes = &mut cache.meshes;
     let levels = cache
+        .levels
         .entry(key)
         .or_insert_with(|| {
-            mesh::build(&smooth)
+            mesh::build_cached(&smooth, meshes)
                 .ok()
                 .map(|full| std::rc::Rc::new(mesh::lod::levels(&full, &LEVEL_DIVISORS)))
         })

@@ -125,16 +125,35 @@ pub fn inputs(scene: &Scene) -> Vec<std::path::PathBuf> {
 
 /// Builds the mesh an object draws, in object space, within the work budget.
 pub fn build(object: &Object) -> Result<Mesh> {
-    build_within(object, 0, budget::triangle_limit(), &mut ObjCache::new())
+    build_cached(object, &mut BuildCache::default())
+}
+
+/// `build`, reading each mesh file and preparing each of its meshes once
+/// for every object built with the same `cache` (the quality pass judges
+/// each part of a file of thousands of `usemtl` groups).
+pub fn build_cached(object: &Object, cache: &mut BuildCache) -> Result<Mesh> {
+    build_within(object, 0, budget::triangle_limit(), cache)
 }
 
 /// Mesh files read once per scene, however many objects use them: the
-/// geometry and whether it is closed and wound outward.
-type ObjCache = HashMap<std::path::PathBuf, (Geometry, bool)>;
+/// geometry and whether it is closed and wound outward; and each file's
+/// mesh as its objects prepare it (`prepare_key`), split by material part.
+#[derive(Default)]
+pub struct BuildCache {
+    files: HashMap<std::path::PathBuf, (Geometry, bool)>,
+    prepared: HashMap<String, Prepared>,
+}
+
+/// A file's mesh, welded, subdivided and given normals (zero ones when
+/// flat faces are made later): whole, and each material slot's part.
+struct Prepared {
+    whole: Mesh,
+    parts: Vec<Mesh>,
+}
 
 /// Builds an object's mesh when `used` triangles of the scene's `limit`
 /// are already built; the count is checked before anything is allocated.
-fn build_within(object: &Object, used: u64, limit: u64, objs: &mut ObjCache) -> Result<Mesh> {
+fn build_within(object: &Object, used: u64, limit: u64, cache: &mut BuildCache) -> Result<Mesh> {
     if let Some(t) = budget::source_triangles(object) {
         budget::check(object, budget::subdivided(t, object.subdivide), used, limit)?;
     }
@@ -147,35 +166,84 @@ fn build_within(object: &Object, used: u64, limit: u64, objs: &mut ObjCache) -> 
             closed: true,
         });
     }
-    let mut geometry = match &object.mesh {
+    let geometry = match &object.mesh {
         MeshSource::Sphere { segments } => primitives::sphere(*segments),
         MeshSource::Cube => primitives::cube(),
         MeshSource::Plane { subdivisions } => primitives::plane(*subdivisions),
         MeshSource::Torus { segments } => primitives::torus(*segments),
-        MeshSource::File { path, .. } => {
-            if !objs.contains_key(path) {
+        MeshSource::File { path, part, .. } => {
+            if !cache.files.contains_key(path) {
                 let g = load_file(path)?;
                 let closed = closed::closed_and_outward(&g.positions, &g.indices);
-                objs.insert(path.clone(), (g, closed));
+                cache.files.insert(path.clone(), (g, closed));
             }
-            let (g, _) = &objs[path];
+            let (g, closed) = &cache.files[path];
             let t = (g.indices.len() / 3) as u64;
             budget::check(object, budget::subdivided(t, object.subdivide), used, limit)?;
-            g.clone()
+            let key = prepare_key(object);
+            if !cache.prepared.contains_key(&key) {
+                // A part of a closed file is drawn with the rest of it (its
+                // objects share the transform), so its back faces are
+                // hidden as well.
+                let whole = prepare(object, g.clone(), *closed)?;
+                let parts = split_parts(&whole.0, &whole.1);
+                let prepared = Prepared {
+                    whole: whole.0,
+                    parts,
+                };
+                cache.prepared.insert(key.clone(), prepared);
+            }
+            let prepared = &cache.prepared[&key];
+            let mesh = match part {
+                None => prepared.whole.clone(),
+                Some(p) => prepared.parts.get(*p as usize).cloned().unwrap_or(Mesh {
+                    closed: prepared.whole.closed,
+                    ..Mesh::default()
+                }),
+            };
+            return Ok(finish(object, mesh));
         }
     };
-    // Subdivision splits faces and keeps edges shared, so it keeps this.
     let closed = match &object.mesh {
-        // A part of a closed file is drawn with the rest of it (its objects
-        // share the transform), so its back faces are hidden as well.
-        MeshSource::File { path, .. } => objs[path].1,
         // Known, and tested in `closed`: no need to weld them again.
         MeshSource::Sphere { .. } | MeshSource::Cube | MeshSource::Torus { .. } => true,
-        MeshSource::Plane { .. } => false,
+        _ => false,
     };
-    // A mesh file without normals of its own is welded (unless `weld =
-    // false`), so faces that share a corner by position share its normal:
-    // a teapot's patch seams do not crease.
+    let (mesh, _) = prepare(object, geometry, closed)?;
+    Ok(finish(object, mesh))
+}
+
+/// What makes two objects' prepared meshes the same (`prepare`): a file's
+/// whole mesh, before its part is chosen and simplified.
+fn prepare_key(o: &Object) -> String {
+    let path = match &o.mesh {
+        MeshSource::File { path, .. } => path.display().to_string(),
+        _ => String::new(),
+    };
+    format!(
+        "{path}|{}|{:?}|{:?}|{:?}|{}",
+        o.subdivide,
+        o.normals,
+        o.weld,
+        o.weld_tolerance.to_bits(),
+        makes_flat_faces(o)
+    )
+}
+
+/// Flat shading lights each face with its own normal: the provoking
+/// (first) vertex of every triangle must carry it, so faces share no vertex.
+fn makes_flat_faces(o: &Object) -> bool {
+    o.shading == Shading::Flat || o.normals == Some(Normals::Flat)
+}
+
+/// An object's whole mesh before its part is chosen: welded (a file
+/// without normals of its own, unless `weld = false`), subdivided, with
+/// its normals (zero ones where flat faces are made later, from the part
+/// and level chosen); and each triangle's material slot.
+fn prepare(object: &Object, mut geometry: Geometry, closed: bool) -> Result<(Mesh, Vec<u32>)> {
+    // Faces that share a corner by position share its normal: a teapot's
+    // patch seams do not crease. Subdivision splits faces and keeps edges
+    // shared, so it keeps `closed`.
     let is_file = matches!(object.mesh, MeshSource::File { .. });
     if is_file
         && object.normals != Some(Normals::File)
@@ -191,93 +259,98 @@ fn build_within(object: &Object, used: u64, limit: u64, objs: &mut ObjCache) -> 
         None if geometry.file_normals.is_some() && is_file => Normals::File,
         None => Normals::Smooth,
     };
-    // Flat shading lights each face with its own normal: the provoking
-    // (first) vertex of every triangle must carry it, so faces share no vertex.
-    let part = match object.mesh {
-        MeshSource::File { part, .. } => part,
-        _ => None,
-    };
-    if object.shading == Shading::Flat || normals == Normals::Flat {
-        // The part, and the level `quality = "auto"` chose, before the faces
-        // are split: split faces share no vertex for the simplifier to merge.
-        let vertices = geometry.positions.len();
-        let mut faces = select_part(
-            Mesh {
-                positions: geometry.positions,
-                normals: vec![DVec3::ZERO; vertices],
-                indices: geometry.indices,
-                closed,
-            },
-            &geometry.parts,
-            part,
-        );
-        if let Some(target) = object.simplify.filter(|&t| t < faces.triangle_count()) {
-            faces = lod::simplify(&faces, target);
+    let normals = if makes_flat_faces(object) {
+        vec![DVec3::ZERO; geometry.positions.len()]
+    } else {
+        match (normals, geometry.file_normals.take()) {
+            (Normals::File, Some(n)) => n,
+            (Normals::File, None) => {
+                return Err(crate::error::Error::input(
+                    object.at.clone(),
+                    format!(
+                        "normals = \"file\", but {} has no normals of its own (give vn lines, or normals = \"smooth\")",
+                        object.mesh.describe()
+                    ),
+                ))
+            }
+            // Normals come from the whole file, so parts meet without a crease.
+            _ => smooth_normals(&geometry.positions, &geometry.indices),
         }
-        let split = flat(&Geometry {
-            positions: faces.positions,
-            indices: faces.indices,
-            file_normals: None,
-            parts: Vec::new(),
-        });
-        return Ok(Mesh {
-            closed: faces.closed,
-            ..split
-        });
-    }
-    let normals = match (normals, geometry.file_normals.take()) {
-        (Normals::File, Some(n)) => n,
-        (Normals::File, None) => {
-            return Err(crate::error::Error::input(
-                object.at.clone(),
-                format!(
-                    "normals = \"file\", but {} has no normals of its own (give vn lines, or normals = \"smooth\")",
-                    object.mesh.describe()
-                ),
-            ))
-        }
-        _ => smooth_normals(&geometry.positions, &geometry.indices),
     };
-    // Normals come from the whole file, so parts meet without a crease.
-    let mesh = select_part(
-        Mesh {
-            positions: geometry.positions,
-            normals,
-            indices: geometry.indices,
-            closed,
-        },
-        &geometry.parts,
-        part,
-    );
-    // The level `quality = "auto"` chose: the full mesh's normals at the
-    // vertices kept, so shading is as close to the full mesh's as it can be.
-    Ok(match object.simplify {
-        Some(target) if target < mesh.triangle_count() => lod::simplify(&mesh, target),
-        _ => mesh,
-    })
+    let mesh = Mesh {
+        positions: geometry.positions,
+        normals,
+        indices: geometry.indices,
+        closed,
+    };
+    Ok((mesh, geometry.parts))
 }
 
-/// The triangles of material slot `part` (all of them for `None`), with
-/// only the vertices they use.
-fn select_part(mesh: Mesh, parts: &[u32], part: Option<u32>) -> Mesh {
-    let Some(part) = part else { return mesh };
-    let slot = |t: usize| parts.get(t).copied().unwrap_or(0);
-    let mut out = Mesh {
-        closed: mesh.closed,
-        ..Mesh::default()
+/// A part's mesh as the object draws it: the level `quality = "auto"`
+/// chose (the full mesh's normals at the vertices kept, so shading is as
+/// close to the full mesh's as it can be), then, for flat shading, split
+/// into faces of their own (after simplifying: split faces share no vertex
+/// for the simplifier to merge).
+fn finish(object: &Object, mesh: Mesh) -> Mesh {
+    let mesh = match object.simplify {
+        Some(target) if target < mesh.triangle_count() => lod::simplify(&mesh, target),
+        _ => mesh,
     };
-    let mut remap = vec![u32::MAX; mesh.positions.len()];
-    for (t, tri) in mesh.triangles().enumerate() {
-        if slot(t) != part {
-            continue;
-        }
+    if !makes_flat_faces(object) {
+        return mesh;
+    }
+    let split = flat(&Geometry {
+        positions: mesh.positions,
+        indices: mesh.indices,
+        file_normals: None,
+        parts: Vec::new(),
+    });
+    Mesh {
+        closed: mesh.closed,
+        ..split
+    }
+}
+
+/// Each material slot's triangles of `mesh` (`parts` gives each
+/// triangle's slot; none: all slot 0), with only the vertices they use, in
+/// one pass for all of them.
+fn split_parts(mesh: &Mesh, parts: &[u32]) -> Vec<Mesh> {
+    let slot = |t: usize| parts.get(t).copied().unwrap_or(0) as usize;
+    let slots = parts.iter().max().map_or(1, |&m| m as usize + 1);
+    let mut out: Vec<Mesh> = (0..slots)
+        .map(|_| Mesh {
+            closed: mesh.closed,
+            ..Mesh::default()
+        })
+        .collect();
+    // The triangles slot by slot, each slot's in file order (a counting
+    // sort), so a vertex's number in the part being made is its last.
+    let mut starts = vec![0usize; slots + 1];
+    for t in 0..mesh.triangle_count() {
+        starts[slot(t) + 1] += 1;
+    }
+    for s in 0..slots {
+        starts[s + 1] += starts[s];
+    }
+    let mut order = vec![0u32; mesh.triangle_count()];
+    for t in 0..mesh.triangle_count() {
+        let s = slot(t);
+        order[starts[s]] = t as u32;
+        starts[s] += 1;
+    }
+    let mut last: Vec<(u32, u32)> = vec![(u32::MAX, 0); mesh.positions.len()];
+    for t in order {
+        let t = t as usize;
+        let tri = [0, 1, 2].map(|k| mesh.indices[3 * t + k] as usize);
+        let s = slot(t);
+        let part = &mut out[s];
         for v in tri {
-            if remap[v] == u32::MAX {
-                remap[v] = out.positions.len() as u32;
-                out.positions.push(mesh.positions[v]);
-                out.normals.push(mesh.normals[v]);
+            if last[v].0 != s as u32 {
+                last[v] = (s as u32, part.positions.len() as u32);
+                part.positions.push(mesh.positions[v]);
+                part.normals.push(mesh.normals[v]);
             }
-            out.indices.push(remap[v]);
+            part.indices.push(last[v].1);
         }
     }
     out
@@ -685,7 +758,7 @@ pub fn build_all_as(scene: &Scene, order: Order) -> Result<Vec<Mesh>> {
     }
     let mut used = 0;
     let mut meshes: Vec<Mesh> = Vec::with_capacity(scene.objects.len());
-    let mut objs = ObjCache::new();
+    let mut cache = BuildCache::default();
     // A mesh file drawn by several objects the same way is built (and
     // simplified, and ordered) once; each object still counts its triangles.
     // (the first object's mesh, the file's own triangles, for the budget)
@@ -699,13 +772,13 @@ pub fn build_all_as(scene: &Scene, order: Order) -> Result<Vec<Mesh>> {
             meshes.push(mesh);
             continue;
         }
-        let mut mesh = build_within(o, used, limit, &mut objs)?;
+        let mut mesh = build_within(o, used, limit, &mut cache)?;
         if order == Order::VertexCache {
             order_for_vertex_cache(&mut mesh);
         }
         used += mesh.triangle_count() as u64;
         if let (Some(k), MeshSource::File { path, .. }) = (key, &o.mesh) {
-            let source = (objs[path].0.indices.len() / 3) as u64;
+            let source = (cache.files[path].0.indices.len() / 3) as u64;
             built.insert(k, (meshes.len(), source));
         }
         meshes.push(mesh);

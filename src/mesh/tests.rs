@@ -455,3 +455,26 @@ fn a_crowded_mesh_is_not_simplified() {
     assert_eq!(levels.levels.len(), 1);
     assert_eq!(lod::simplify(&mesh, 10), mesh);
 }
+
+/// A file's parts are made in one pass: each with the triangles of its
+/// slot in file order and only the vertices they use, each once, however
+/// the slots alternate.
+#[test]
+fn parts_are_split_in_one_pass_with_their_own_vertices() {
+    let positions: Vec<DVec3> = (0..5).map(|k| DVec3::splat(k as f64)).collect();
+    let mesh = Mesh {
+        normals: positions.clone(),
+        positions,
+        indices: vec![0, 1, 2, 0, 2, 3, 0, 3, 4, 2, 1, 0],
+        closed: true,
+    };
+    let parts = split_parts(&mesh, &[1, 2, 1, 1]);
+    assert_eq!(parts.len(), 3);
+    assert!(parts[0].indices.is_empty());
+    assert_eq!(parts[1].indices, [0, 1, 2, 0, 3, 4, 2, 1, 0]);
+    assert_eq!(parts[1].positions.len(), 5);
+    assert_eq!(parts[1].positions[3], DVec3::splat(3.0));
+    assert_eq!(parts[2].indices, [0, 1, 2]);
+    assert_eq!(parts[2].positions, [0.0, 2.0, 3.0].map(DVec3::splat));
+    assert!(parts.iter().all(|p| p.closed && p.normals == p.positions));
+}
