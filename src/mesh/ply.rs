@@ -33,27 +33,7 @@ pub fn load(path: &Path) -> Result<Geometry> {
     // at an error is where the error is.
     let mut reader = Reader::new(Cursor::new(bytes));
     let fail = |reader: &Reader<Cursor<&[u8]>>, binary: bool, e: &dyn std::fmt::Display| {
-        // ply-rs-bw's messages add the offending line on later lines.
-        let message = e.to_string();
-        let message = message.lines().next().unwrap_or("").trim().to_string();
-        let message = message
-            .split_once(": ")
-            .filter(|(head, _)| head.starts_with("Line "))
-            .map_or(message.clone(), |(_, rest)| rest.to_string());
-        if binary {
-            Error::input(
-                FileLoc::file(path),
-                format!("byte {}: {message}", reader.get_ref().position()),
-            )
-        } else {
-            Error::input(
-                FileLoc {
-                    file: path.to_owned(),
-                    line_col: Some((reader.line().max(1), 1)),
-                },
-                message,
-            )
-        }
+        parse_error(path, reader, binary, e)
     };
     let header = Parser::<Skip>::new()
         .read_header(&mut reader)
@@ -175,6 +155,35 @@ pub fn load(path: &Path) -> Result<Geometry> {
     }
     g.file_normals = normals;
     Ok(g)
+}
+
+/// A ply-rs-bw error where the reader stopped: its byte offset (binary)
+/// or line (ASCII).
+fn parse_error(
+    path: &Path,
+    reader: &Reader<Cursor<&[u8]>>,
+    binary: bool,
+    e: &dyn std::fmt::Display,
+) -> Error {
+    // ply-rs-bw's messages add the offending line on later lines.
+    let message = e.to_string();
+    let message = message.lines().next().unwrap_or("").trim().to_string();
+    let message = message
+        .split_once(": ")
+        .filter(|(head, _)| head.starts_with("Line "))
+        .map_or(message.clone(), |(_, rest)| rest.to_string());
+    if binary {
+        Error::input(
+            FileLoc::file(path),
+            format!("byte {}: {message}", reader.get_ref().position()),
+        )
+    } else {
+        let loc = FileLoc {
+            file: path.to_owned(),
+            line_col: Some((reader.line().max(1), 1)),
+        };
+        Error::input(loc, message)
+    }
 }
 
 /// The header line that declares `def` (`element NAME COUNT`).
