@@ -19,7 +19,7 @@ fn simplified(mesh: &Mesh, target: usize) -> (Vec<u32>, f64) {
         .collect();
     let mut error = 0.0f32;
     let indices = meshopt::simplify_decoder(
-        &mesh.indices,
+        &shared_corners(mesh),
         &positions,
         target * 3,
         f32::MAX,
@@ -29,6 +29,29 @@ fn simplified(mesh: &Mesh, target: usize) -> (Vec<u32>, f64) {
         Some(&mut error),
     );
     (indices, f64::from(error))
+}
+
+/// `mesh`'s indices with each vertex replaced by the first of those with
+/// its position and normal: the same triangles, drawn the same, but joined
+/// where an exporter duplicated vertices (a UV sphere's seam and poles, for
+/// its texture coordinates). The simplifier then sees one surface, not
+/// pieces whose borders it must keep apart (collapsing each side of a seam
+/// on its own opened the mesh, and it lost back-face culling).
+fn shared_corners(mesh: &Mesh) -> Vec<u32> {
+    let key = |v: usize| {
+        // +0.0 and -0.0 are one value.
+        let (p, n) = (
+            mesh.positions[v] + DVec3::ZERO,
+            mesh.normals[v] + DVec3::ZERO,
+        );
+        [p.x, p.y, p.z, n.x, n.y, n.z].map(f64::to_bits)
+    };
+    let mut first: std::collections::HashMap<[u64; 6], u32> =
+        std::collections::HashMap::with_capacity(mesh.positions.len());
+    let remap: Vec<u32> = (0..mesh.positions.len())
+        .map(|v| *first.entry(key(v)).or_insert(v as u32))
+        .collect();
+    mesh.indices.iter().map(|&i| remap[i as usize]).collect()
 }
 
 /// `mesh` simplified towards `target` triangles, keeping a subset of its
@@ -63,7 +86,9 @@ pub struct Level {
 
 /// A mesh's levels: the full mesh, then simplified towards its triangles
 /// divided by each of `divisors` (after the first, 1), until the simplifier
-/// can go no further; with the full mesh's triangles and bound radius.
+/// can go no further, less any level not closed where the full mesh is
+/// (or closed where it is not); with the full mesh's triangles and bound
+/// radius.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Levels {
     pub full_triangles: usize,
@@ -108,6 +133,14 @@ pub fn levels(full: &Mesh, divisors: &[usize]) -> Levels {
             break; // the simplifier can go no further
         }
         previous = triangles;
+        // A level must keep the culling its mesh had (`cull = "auto"`): one
+        // the simplifier opened would draw back faces, and cost more than
+        // the full mesh it stands for.
+        if target.is_some()
+            && crate::mesh::closed::closed_and_outward(&full.positions, &indices) != full.closed
+        {
+            continue;
+        }
         levels.push(Level {
             target,
             triangles,

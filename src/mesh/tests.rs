@@ -478,3 +478,28 @@ fn parts_are_split_in_one_pass_with_their_own_vertices() {
     assert_eq!(parts[2].positions, [0.0, 2.0, 3.0].map(DVec3::splat));
     assert!(parts.iter().all(|p| p.closed && p.normals == p.positions));
 }
+
+/// An exported UV sphere duplicates its seam and pole vertices (closed by
+/// position only): each level `quality = "auto"` may choose is closed too,
+/// so it keeps back-face culling (a sweep found the 4,064-triangle level of
+/// 256 segments open, its frame slower than the full mesh's).
+#[test]
+fn every_level_of_an_exported_sphere_keeps_it_closed() {
+    let path = crate::testing::temp_file("levels-uv256.obj", &exported_uv_sphere(256));
+    let object = crate::scene::Scene::parse(
+        &path.with_file_name("levels.toml"),
+        "[[object]]\nmesh = \"levels-uv256.obj\"\n",
+    )
+    .unwrap()
+    .objects
+    .remove(0);
+    let full = build(&object).unwrap();
+    assert!(full.closed);
+    let levels = lod::levels(&full, &[1, 2, 4, 8, 16, 32, 64, 128]);
+    assert!(levels.levels.len() >= 6, "{levels:?}");
+    for level in &levels.levels[1..] {
+        let simplified = lod::simplify(&full, level.target.unwrap());
+        assert_eq!(simplified.triangle_count(), level.triangles);
+        assert!(simplified.closed, "{} triangles", level.triangles);
+    }
+}
