@@ -109,23 +109,25 @@ fn check_mtl(path: &Path, text: &str, above_one: AboveOne) -> Result<CheckedMtl>
         }
     };
     let mut clean = String::with_capacity(text.len());
-    let mut offset = 0;
     let mut in_material = false;
     let mut optics = MtlOptics::default();
-    for line in text.split_inclusive('\n') {
-        let start = offset;
-        offset += line.len();
+    for (n, line) in text.split_inclusive('\n').enumerate() {
         let body = line.split('#').next().unwrap_or("");
         let mut words = body.split_whitespace();
         let Some(keyword) = words.next() else {
             continue;
         };
+        // A word's place from its own line (every `Ni`, and every colour
+        // read as 1, keeps one: counting lines from the file's start for
+        // each made a library of many materials quadratic).
         let at = |word: &str| {
-            FileLoc::at_offset(
-                path,
-                text,
-                start + (word.as_ptr() as usize - line.as_ptr() as usize),
-            )
+            let column = line[..word.as_ptr() as usize - line.as_ptr() as usize]
+                .chars()
+                .count();
+            FileLoc {
+                file: path.to_owned(),
+                line_col: Some((n + 1, column + 1)),
+            }
         };
         let args: Vec<&str> = words.collect();
         if matches!(keyword, "d" | "Tr" | "Ni" | "illum") {
