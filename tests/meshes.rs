@@ -5,6 +5,8 @@
 //! primitives); bad files are located.
 
 mod common;
+#[path = "meshes/readers.rs"]
+mod readers;
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -821,7 +823,13 @@ fn gltf_attribute_counts_are_equal_and_bounded_over_instances() {
             "longer.gltf: invalid glTF: meshes[0].primitives[0].attributes.NORMAL has 4 entries, \
              its POSITION 3: a primitive's attributes must have equal counts",
         ),
-        ("shorter", 4, 3, 1, "attributes.NORMAL has 3 entries, its POSITION 4"),
+        (
+            "shorter",
+            4,
+            3,
+            1,
+            "attributes.NORMAL has 3 entries, its POSITION 4",
+        ),
         ("placed", 100_000, 100_000, 300, "vertices, over the budget"),
     ] {
         let e = file(name, vertices, normals, nodes).unwrap_err();
