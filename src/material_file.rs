@@ -109,23 +109,25 @@ fn check_mtl(path: &Path, text: &str, above_one: AboveOne) -> Result<CheckedMtl>
         }
     };
     let mut clean = String::with_capacity(text.len());
-    let mut offset = 0;
     let mut in_material = false;
     let mut optics = MtlOptics::default();
-    for line in text.split_inclusive('\n') {
-        let start = offset;
-        offset += line.len();
+    for (n, line) in text.split_inclusive('\n').enumerate() {
         let body = line.split('#').next().unwrap_or("");
         let mut words = body.split_whitespace();
         let Some(keyword) = words.next() else {
             continue;
         };
+        // A word's place from its own line (every `Ni`, and every colour
+        // read as 1, keeps one: counting lines from the file's start for
+        // each made a library of many materials quadratic).
         let at = |word: &str| {
-            FileLoc::at_offset(
-                path,
-                text,
-                start + (word.as_ptr() as usize - line.as_ptr() as usize),
-            )
+            let column = line[..word.as_ptr() as usize - line.as_ptr() as usize]
+                .chars()
+                .count();
+            FileLoc {
+                file: path.to_owned(),
+                line_col: Some((n + 1, column + 1)),
+            }
         };
         let args: Vec<&str> = words.collect();
         if matches!(keyword, "d" | "Tr" | "Ni" | "illum") {
@@ -324,6 +326,7 @@ fn optics_key(
 /// MTL text with CR-only and CR LF line ends as LF, as editors show them.
 fn mtl_text(path: &Path) -> Result<String> {
     let text = crate::input::read_text(path, "material", crate::input::MAX_MATERIAL_BYTES)?;
+    let text = crate::input::skip_bom(&text);
     Ok(text.replace("\r\n", "\n").replace('\r', "\n"))
 }
 
@@ -418,6 +421,14 @@ mod tests {
         assert_eq!(m[0].1.shininess, 96.0);
         assert!((m[0].1.diffuse - DVec3::new(0.8, 0.1, 0.1)).length() < 1e-6);
         assert!((m[1].1.emission - DVec3::new(0.5, 0.4, 0.3)).length() < 1e-6);
+    }
+
+    #[test]
+    fn a_leading_byte_order_mark_is_skipped() {
+        let p = write("bom.mtl", "\u{feff}newmtl a\nKd 0.5 0.5 0.5\n");
+        let m = load(&p).unwrap();
+        assert_eq!(m[0].0, "a");
+        assert!((m[0].1.diffuse - DVec3::splat(0.5)).length() < 1e-6);
     }
 
     #[test]

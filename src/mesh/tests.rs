@@ -398,3 +398,108 @@ fn flat_shading_draws_the_chosen_level() {
         assert!((n - face).length() < 1e-9, "the face's own normal");
     }
 }
+
+/// Triangles as sets of corners, each rotated to start at its least, sorted.
+fn triangle_set(indices: &[u32]) -> Vec<[u32; 3]> {
+    let mut set: Vec<[u32; 3]> = indices
+        .chunks_exact(3)
+        .map(|t| {
+            let k = (0..3).min_by_key(|&k| t[k]).unwrap();
+            [t[k], t[(k + 1) % 3], t[(k + 2) % 3]]
+        })
+        .collect();
+    set.sort_unstable();
+    set
+}
+
+/// A fan's hub has a triangle a corner: the vertex-cache optimiser, whose
+/// time grows with the square of that, is given the hub as several
+/// vertices; the triangles (and their winding) are the file's.
+#[test]
+fn vertex_cache_order_of_a_crowded_vertex_keeps_the_triangles() {
+    let corners = 3 * MAX_CACHE_VALENCE + 7;
+    let indices: Vec<u32> = (1..corners as u32 - 1)
+        .flat_map(|k| [0, k, k + 1])
+        .collect();
+    let ordered = cache_order(&indices, corners);
+    assert_eq!(triangle_set(&ordered), triangle_set(&indices));
+    // Below the bound, meshoptimizer's order itself.
+    let sphere = primitives::sphere(64);
+    assert_eq!(
+        cache_order(&sphere.indices, sphere.positions.len()),
+        meshopt::optimize_vertex_cache(&sphere.indices, sphere.positions.len())
+    );
+}
+
+/// A mesh with a vertex of more triangles than the simplifier can take in
+/// linear time keeps its full level only.
+#[test]
+fn a_crowded_mesh_is_not_simplified() {
+    let corners = lod::MAX_SIMPLIFY_VALENCE + 10;
+    let positions: Vec<DVec3> = (0..corners)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / corners as f64;
+            DVec3::new(a.cos(), a.sin(), 0.0)
+        })
+        .collect();
+    let indices: Vec<u32> = (1..corners as u32 - 1)
+        .flat_map(|k| [0, k, k + 1])
+        .collect();
+    let mesh = Mesh {
+        normals: vec![DVec3::Z; corners],
+        positions,
+        indices,
+        closed: false,
+    };
+    let levels = lod::levels(&mesh, &[1, 2, 4]);
+    assert_eq!(levels.levels.len(), 1);
+    assert_eq!(lod::simplify(&mesh, 10), mesh);
+}
+
+/// A file's parts are made in one pass: each with the triangles of its
+/// slot in file order and only the vertices they use, each once, however
+/// the slots alternate.
+#[test]
+fn parts_are_split_in_one_pass_with_their_own_vertices() {
+    let positions: Vec<DVec3> = (0..5).map(|k| DVec3::splat(k as f64)).collect();
+    let mesh = Mesh {
+        normals: positions.clone(),
+        positions,
+        indices: vec![0, 1, 2, 0, 2, 3, 0, 3, 4, 2, 1, 0],
+        closed: true,
+    };
+    let parts = split_parts(&mesh, &[1, 2, 1, 1]);
+    assert_eq!(parts.len(), 3);
+    assert!(parts[0].indices.is_empty());
+    assert_eq!(parts[1].indices, [0, 1, 2, 0, 3, 4, 2, 1, 0]);
+    assert_eq!(parts[1].positions.len(), 5);
+    assert_eq!(parts[1].positions[3], DVec3::splat(3.0));
+    assert_eq!(parts[2].indices, [0, 1, 2]);
+    assert_eq!(parts[2].positions, [0.0, 2.0, 3.0].map(DVec3::splat));
+    assert!(parts.iter().all(|p| p.closed && p.normals == p.positions));
+}
+
+/// An exported UV sphere duplicates its seam and pole vertices (closed by
+/// position only): each level `quality = "auto"` may choose is closed too,
+/// so it keeps back-face culling (a sweep found the 4,064-triangle level of
+/// 256 segments open, its frame slower than the full mesh's).
+#[test]
+fn every_level_of_an_exported_sphere_keeps_it_closed() {
+    let path = crate::testing::temp_file("levels-uv256.obj", &exported_uv_sphere(256));
+    let object = crate::scene::Scene::parse(
+        &path.with_file_name("levels.toml"),
+        "[[object]]\nmesh = \"levels-uv256.obj\"\n",
+    )
+    .unwrap()
+    .objects
+    .remove(0);
+    let full = build(&object).unwrap();
+    assert!(full.closed);
+    let levels = lod::levels(&full, &[1, 2, 4, 8, 16, 32, 64, 128]);
+    assert!(levels.levels.len() >= 6, "{levels:?}");
+    for level in &levels.levels[1..] {
+        let simplified = lod::simplify(&full, level.target.unwrap());
+        assert_eq!(simplified.triangle_count(), level.triangles);
+        assert!(simplified.closed, "{} triangles", level.triangles);
+    }
+}
