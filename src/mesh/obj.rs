@@ -108,6 +108,8 @@ struct Groups {
     /// Each face: the index in `names` of the `usemtl` before it (`None`
     /// before any), and its corner count.
     faces: Vec<(Option<u32>, u32)>,
+    /// `l` (polyline) and `p` (point) statements: no surface, not drawn.
+    not_surfaces: usize,
 }
 
 fn groups(text: &str) -> Groups {
@@ -115,6 +117,7 @@ fn groups(text: &str) -> Groups {
         libs: Vec::new(),
         names: Vec::new(),
         faces: Vec::new(),
+        not_surfaces: 0,
     };
     let mut current = None;
     // Each name's index in `names`: a file may have thousands of groups.
@@ -129,6 +132,7 @@ fn groups(text: &str) -> Groups {
                 .push((current, rest.split_whitespace().count() as u32)),
             // A library name may hold spaces.
             "mtllib" if !rest.is_empty() => g.libs.push(rest.to_string()),
+            "l" | "p" => g.not_surfaces += 1,
             "usemtl" => {
                 current = Some(*index.entry(rest).or_insert_with(|| {
                     g.names.push(rest.to_string());
@@ -153,6 +157,13 @@ fn resolve(path: &Path, groups: &Groups) -> Result<(FileMaterials, Vec<u32>)> {
         }],
         warnings: Vec::new(),
     };
+    if groups.not_surfaces > 0 {
+        out.warnings.push(format!(
+            "{}: {} line or point statement(s) (l, p) not drawn (they have no surface to light)",
+            path.display(),
+            groups.not_surfaces
+        ));
+    }
     let mut defined: Vec<(String, Material)> = Vec::new();
     for lib_path in library_paths(dir, &groups.libs) {
         if !lib_path.is_file() {
@@ -300,8 +311,10 @@ fn check(path: &Path, text: &str) -> Result<String> {
         let mut words = body.split_whitespace();
         let keyword = words.next();
         // Materials are read by `groups`, not by tobj: their statements are
-        // left out of what it reads (a blank line keeps the numbering).
-        if matches!(keyword, Some("mtllib" | "usemtl")) {
+        // left out of what it reads (a blank line keeps the numbering); so
+        // are polylines and points, which tobj would make faces of (an `l`
+        // of three or more vertices is a polygon to it).
+        if matches!(keyword, Some("mtllib" | "usemtl" | "l" | "p")) {
             clean.push('\n');
         } else {
             clean.push_str(body.trim_end_matches('\n'));
@@ -482,6 +495,27 @@ mod tests {
         assert_eq!(g.indices.len(), 6);
         let n = g.file_normals.unwrap();
         assert!(n.iter().all(|n| *n == DVec3::Z));
+    }
+
+    /// Polylines (`l`, of any length) and points (`p`) have no surface:
+    /// left out with a warning, the faces drawn (assimp's testmixed.obj
+    /// was refused: tobj made a polygon of its `l 1 2 3`).
+    #[test]
+    fn polylines_and_points_are_left_out_with_a_warning() {
+        let p = write(
+            "mixed.obj",
+            "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nl 1 2 3\nl 1 2\np 4\nf 1 2 3\n",
+        );
+        let g = load(&p).unwrap();
+        assert_eq!(g.indices, [0, 1, 2]);
+        let m = materials(&p).unwrap();
+        assert!(
+            m.warnings.iter().any(|w| w.ends_with(
+                "3 line or point statement(s) (l, p) not drawn (they have no surface to light)"
+            )),
+            "{:?}",
+            m.warnings
+        );
     }
 
     #[test]

@@ -25,10 +25,36 @@ use crate::error::{Error, FileLoc, Result};
 /// The names a face's list of vertices goes by, preferred first.
 const FACE_LISTS: [&str; 2] = ["vertex_indices", "vertex_index"];
 
+/// A file whose header ends its lines with CR alone (old Mac tools write
+/// them), with each lone CR made a line feed: in the header, and in an ASCII
+/// file's body too (a binary body is left as it is). The same length, so
+/// every offset keeps its place. `None` where there is no lone CR.
+fn cr_line_ends(bytes: &[u8]) -> Option<Vec<u8>> {
+    let lone = |b: &[u8], i: usize| b[i] == b'\r' && b.get(i + 1) != Some(&b'\n');
+    let end = bytes
+        .windows(10)
+        .position(|w| w == b"end_header")
+        .map_or(bytes.len(), |at| (at + 11).min(bytes.len()));
+    if !(0..end).any(|i| lone(bytes, i)) {
+        return None;
+    }
+    let ascii = bytes[..end].windows(12).any(|w| w == b"format ascii");
+    let upto = if ascii { bytes.len() } else { end };
+    let mut out = bytes.to_vec();
+    for i in 0..upto {
+        if lone(bytes, i) {
+            out[i] = b'\n';
+        }
+    }
+    Some(out)
+}
+
 pub fn load(path: &Path) -> Result<Geometry> {
     let bytes = crate::input::read_bytes(path, "PLY mesh", crate::input::MAX_MESH_BYTES)?;
     // The header is text: a byte-order mark before it is no part of it.
     let bytes = crate::input::skip_bom_bytes(&bytes);
+    let mended = cr_line_ends(bytes);
+    let bytes = mended.as_deref().unwrap_or(bytes);
     // A cursor reads no further ahead than the parser asks, so its position
     // at an error is where the error is.
     let mut reader = Reader::new(Cursor::new(bytes));
@@ -512,6 +538,34 @@ mod tests {
         let p = write(name, "");
         std::fs::write(&p, bytes).unwrap();
         p
+    }
+
+    /// Lines ended by CR alone are lines, in an ASCII file's header and
+    /// body and in a binary file's header, as with LF and CR LF.
+    #[test]
+    fn cr_only_line_ends_are_read() {
+        let header = |format: &str| {
+            format!(
+                "ply\rformat {format} 1.0\relement vertex 3\rproperty float x\rproperty float y\r\
+                 property float z\relement face 1\rproperty list uchar int vertex_indices\rend_header\r"
+            )
+        };
+        let ascii = format!("{}0 0 0\r1 0 0\r0 1 0\r3 0 1 2\r", header("ascii"));
+        let g = load(&write_bytes("cr.ply", ascii.as_bytes())).unwrap();
+        assert_eq!((g.positions.len(), g.indices.len()), (3, 3));
+        let mut binary = header("binary_little_endian").into_bytes();
+        for v in [[0f32, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]] {
+            for c in v {
+                binary.extend(c.to_le_bytes());
+            }
+        }
+        binary.push(3);
+        for i in [0i32, 1, 2] {
+            binary.extend(i.to_le_bytes());
+        }
+        let g = load(&write_bytes("cr-binary.ply", &binary)).unwrap();
+        assert_eq!(g.positions[1], DVec3::X);
+        assert_eq!(g.indices.len(), 3);
     }
 
     /// A sweep's 75-byte file: an element of no properties, 10^11 of
