@@ -40,12 +40,15 @@ fn cr_line_ends(bytes: &[u8]) -> Option<Vec<u8>> {
     }
     let ascii = bytes[..end].windows(12).any(|w| w == b"format ascii");
     let upto = if ascii { bytes.len() } else { end };
-    let mut out = bytes.to_vec();
-    for i in 0..upto {
-        if lone(bytes, i) {
-            out[i] = b'\n';
-        }
-    }
+    let out = (0..bytes.len())
+        .map(|i| {
+            if i < upto && lone(bytes, i) {
+                b'\n'
+            } else {
+                bytes[i]
+            }
+        })
+        .collect();
     Some(out)
 }
 
