@@ -995,7 +995,6 @@ fn turntable_writes_numbered_frames() {
 /// rename, as editors save.
 #[test]
 fn watch_renders_again_on_every_change_and_keeps_the_last_good_image() {
-    use std::io::BufRead;
     let dir = temp_dir("watch");
     std::fs::write(dir.join("m.mtl"), "newmtl paint\nKd 0.8 0.1 0.1\n").unwrap();
     std::fs::write(
@@ -1008,38 +1007,20 @@ fn watch_renders_again_on_every_change_and_keeps_the_last_good_image() {
     let scene_path = dir.join("s.toml");
     std::fs::write(&scene_path, scene).unwrap();
     let out = dir.join("out.png");
-    /// Killed if the test fails before it exits.
-    struct Watcher(std::process::Child);
-    impl Drop for Watcher {
-        fn drop(&mut self) {
-            let _ = self.0.kill();
-            let _ = self.0.wait();
-        }
-    }
-    let mut child = Watcher(
-        Command::new(common::shadelab_exe())
-            .args([
-                "render",
-                scene_path.to_str().unwrap(),
-                "-o",
-                out.to_str().unwrap(),
-            ])
-            .args(["--watch", "--watch-exit-after", "4", "--validation"])
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .unwrap(),
+    let mut child = common::Spawned::new(
+        &[
+            "render",
+            scene_path.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--watch",
+            "--watch-exit-after",
+            "4",
+            "--validation",
+        ],
+        None,
     );
-    let (tx, rx) = std::sync::mpsc::channel();
-    let stderr = child.0.stderr.take().unwrap();
-    std::thread::spawn(move || {
-        for line in std::io::BufReader::new(stderr).lines() {
-            let _ = tx.send(line.unwrap());
-        }
-    });
-    let next = || {
-        rx.recv_timeout(std::time::Duration::from_secs(30))
-            .expect("a line from the watcher")
-    };
+    let next = || child.next_line();
     let first = next();
     // No device: the renderer's error, before any watcher line.
     if !first.starts_with('[') && !common::require_gpu() {
@@ -1073,7 +1054,7 @@ fn watch_renders_again_on_every_change_and_keeps_the_last_good_image() {
     std::fs::rename(&temp, &scene_path).unwrap();
     let line = next();
     assert!(line.contains("] rendered"), "{line}");
-    assert!(child.0.wait().unwrap().success());
+    assert!(child.child.wait().unwrap().success());
     let image = image::open(&out).unwrap();
     assert_eq!((image.width(), image.height()), (32, 24));
 }

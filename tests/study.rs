@@ -131,18 +131,8 @@ fn study_writes_its_csv_charts_and_report() {
         .iter()
         .filter(|p| p.sweep == "calibration")
         .all(|p| p.frames == 0 && p.gpu_ms.is_nan()));
-    for chart in [
-        "error_vs_time_sphere.png",
-        "error_vs_time_plane.png",
-        "error_vs_time_shadows.png",
-        "error_vs_time_reflections_sphere.png",
-        "error_vs_time_reflections_floor.png",
-        "parallax_cube_map.png",
-        "scaling_triangles.png",
-        "scaling_pixels.png",
-        "scaling_lights.png",
-        "error_vs_time_mesh_lod.png",
-    ] {
+    // Every chart the study may write, written: the quick study has every sweep.
+    for chart in shadelab::chart::FILES {
         let img = image::open(dir.join(chart)).unwrap_or_else(|e| panic!("{chart}: {e}"));
         assert_eq!((img.width(), img.height()), shadelab::chart::SIZE);
     }

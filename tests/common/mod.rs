@@ -257,3 +257,46 @@ pub fn assert_close(
     }
     m
 }
+
+/// A `shadelab` process a test talks to as it runs (`render --watch`):
+/// its stderr's lines arrive on a channel, and it is killed if the test
+/// ends before it does.
+pub struct Spawned {
+    pub child: std::process::Child,
+    lines: std::sync::mpsc::Receiver<String>,
+}
+
+impl Spawned {
+    /// Starts `shadelab` with `args` in `dir` (the current folder where `None`).
+    pub fn new(args: &[&str], dir: Option<&Path>) -> Spawned {
+        use std::io::BufRead;
+        let mut command = std::process::Command::new(shadelab_exe());
+        command.args(args).stderr(std::process::Stdio::piped());
+        if let Some(dir) = dir {
+            command.current_dir(dir);
+        }
+        let mut child = command.spawn().unwrap();
+        let stderr = child.stderr.take().unwrap();
+        let (tx, lines) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            for line in std::io::BufReader::new(stderr).lines() {
+                let _ = tx.send(line.unwrap());
+            }
+        });
+        Spawned { child, lines }
+    }
+
+    /// The next line of its stderr, within 30 s.
+    pub fn next_line(&self) -> String {
+        self.lines
+            .recv_timeout(std::time::Duration::from_secs(30))
+            .expect("a line from shadelab")
+    }
+}
+
+impl Drop for Spawned {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
