@@ -85,3 +85,29 @@ layout(location = 13) smooth IO vec3 v_eye_normal;
 #endif
 layout(location = 12) smooth IO vec3 v_eye;
 #endif
+
+// Texture maps and vertex colours (TEXTURED, VERTEX_COLORS in
+// lighting.glsl): the texture coordinate, perspective-correct (screen-
+// linear with INTERP_SCREEN, as every attribute then is); a Phong
+// fragment's vertex colour, interpolated like its normal; and a per-vertex
+// draw's terms a texel does not modulate (emission and specular), apart
+// from v_color's (and, where shadows fall, from the shadowed lights').
+// Locations 1-5 are the Phong and ray-cast variants' only otherwise.
+// A ray-cast sphere has none of these.
+#if !defined(RAY_CAST)
+layout(location = 14) smooth IO vec2 v_uv;
+#endif
+#if defined(SHADING_PHONG) && !defined(RAY_CAST)
+layout(location = 15) INTERP IO vec3 v_vertex_color;
+#elif defined(SHADING_PHONG)
+#elif defined(SHADING_FLAT)
+layout(location = 1) flat IO vec3 v_rest;
+#else
+layout(location = 1) INTERP IO vec3 v_rest;
+#endif
+#if defined(SHADOWED)
+layout(location = 2) SHADOWED_IO IO vec3 v_rest_shadowed0;
+layout(location = 3) SHADOWED_IO IO vec3 v_rest_shadowed1;
+layout(location = 4) SHADOWED_IO IO vec3 v_rest_shadowed2;
+layout(location = 5) SHADOWED_IO IO vec3 v_rest_shadowed3;
+#endif

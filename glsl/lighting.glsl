@@ -135,18 +135,32 @@ Material draw_material() {
 #endif
 }
 
+// A texture map modulates the material's ambient and diffuse colours
+// (OpenGL's GL_MODULATE with a separate specular colour: emission and
+// specular are added after), and vertex colours replace them (the draw's
+// ambient and diffuse are then white, and the colour multiplies what they
+// light, glColorMaterial(GL_AMBIENT_AND_DIFFUSE)). Either way the sum is
+// kept APART: what the texel or colour multiplies, and the rest.
+layout(constant_id = 46) const bool TEXTURED = false;
+layout(constant_id = 47) const bool VERTEX_COLORS = false;
+const bool APART = TEXTURED || VERTEX_COLORS;
+
 // The formula's sum, unclamped, at eye-space point P with unit (or zero)
 // normal N. With `split` (a per-vertex draw that shadows fall on), the direct
 // terms of the first four shadow-casting lights go to `parts` (a column
-// each) instead, for
-// the fragment to scale by their visibility; else a Phong fragment looks its
-// shadows up here.
-vec3 light_sum(vec3 P, vec3 N, bool split, out mat4x3 parts) {
+// each) instead, for the fragment to scale by their visibility; else a
+// Phong fragment looks its shadows up here. With APART, the result and
+// `parts` hold the ambient and diffuse terms only, and `rest` and
+// `rest_parts` the emission and specular ones.
+vec3 light_sum_apart(vec3 P, vec3 N, bool split, out mat4x3 parts, out vec3 rest,
+                     out mat4x3 rest_parts) {
     parts = mat4x3(0.0);
+    rest_parts = mat4x3(0.0);
     int slot = 0;
     vec3 V = LOCAL_VIEWER ? safe_normalize(-P) : vec3(0.0, 0.0, 1.0);
     Material m = draw_material();
-    vec3 color = m.base;
+    vec3 color = APART ? frame.global_ambient.rgb * m.ambient : m.base;
+    rest = APART ? draw.emission.rgb : vec3(0.0);
     int count = GENERAL ? int(draw.lights.y) : LIGHT_COUNT;
     for (int i = 0; i < count; ++i) {
         Light light;
@@ -175,32 +189,60 @@ vec3 light_sum(vec3 P, vec3 N, bool split, out mat4x3 parts) {
         }
         float n_dot_l = dot(N, L);
         vec3 term = (!CONST_LIGHT || LIGHT_AMBIENT) ? light.ambient.rgb * m.ambient : vec3(0.0);
+        vec3 rest_term = vec3(0.0);
         int index = GENERAL ? int(draw.lights.x) + i : FIRST_LIGHT + i;
         bool shadowed = SHADOWS && draw.lights.w != 0u && light_casts_shadows(index);
         if (split && shadowed && slot < 4) {
             // Its direct terms, for the fragment to scale by its visibility.
             if (n_dot_l > 0.0) {
                 float s = SPECULAR_PHONG ? dot(reflect(-L, N), V) : dot(N, safe_normalize(L + V));
-                vec3 direct = n_dot_l * light.diffuse.rgb * m.diffuse
-                    + spec_pow(s, m.exponent) * light.specular.rgb * m.specular;
-                parts[slot] = (att * spot) * direct;
+                vec3 diffuse = n_dot_l * light.diffuse.rgb * m.diffuse;
+                vec3 specular = spec_pow(s, m.exponent) * light.specular.rgb * m.specular;
+                if (APART) {
+                    parts[slot] = (att * spot) * diffuse;
+                    rest_parts[slot] = (att * spot) * specular;
+                } else {
+                    parts[slot] = (att * spot) * (diffuse + specular);
+                }
             }
             ++slot;
         } else if (n_dot_l > 0.0) {
             float s = SPECULAR_PHONG ? dot(reflect(-L, N), V) : dot(N, safe_normalize(L + V));
             vec3 diffuse = n_dot_l * light.diffuse.rgb * m.diffuse;
             vec3 specular = spec_pow(s, m.exponent) * light.specular.rgb * m.specular;
+            float seen = 1.0;
             if (shadowed && !split) {
                 // In shadow, the light's diffuse and specular terms are dropped.
-                term += shadow_visibility(index, light.position, P, N, L, int(draw.lights.z)) * (diffuse + specular);
+                seen = shadow_visibility(index, light.position, P, N, L, int(draw.lights.z));
+            }
+            if (APART) {
+                term += seen * diffuse;
+                rest_term = seen * specular;
+            } else if (shadowed && !split) {
+                term += seen * (diffuse + specular);
             } else {
                 term += diffuse;
                 term += specular;
             }
         }
         color += (att * spot) * term;
+        if (APART) {
+            rest += (att * spot) * rest_term;
+        }
     }
     return color;
+}
+
+// `light_sum_apart` summed whole.
+vec3 light_sum(vec3 P, vec3 N, bool split, out mat4x3 parts) {
+    vec3 rest;
+    mat4x3 rest_parts;
+    vec3 c = light_sum_apart(P, N, split, parts, rest, rest_parts);
+    if (APART) {
+        parts += rest_parts;
+        c += rest;
+    }
+    return c;
 }
 
 // P: eye-space position; N: eye-space unit normal (or zero).
@@ -210,9 +252,12 @@ vec3 light_model(vec3 P, vec3 N) {
 }
 
 // The visibility-scaled direct terms a per-vertex draw's fragment adds
-// (`light_sum` with `split`), at eye-space point P with unit normal N.
-vec3 shadowed_terms(vec3 P, vec3 N, mat4x3 parts) {
+// (`light_sum_apart` with `split`), at eye-space point P with unit normal
+// N: of `parts`, and with APART of `rest_parts` into `rest`, each light's
+// visibility found once.
+vec3 shadowed_terms_apart(vec3 P, vec3 N, mat4x3 parts, mat4x3 rest_parts, out vec3 rest) {
     vec3 sum = vec3(0.0);
+    rest = vec3(0.0);
     int slot = 0;
     int count = GENERAL ? int(draw.lights.y) : LIGHT_COUNT;
     for (int i = 0; i < count && slot < 4; ++i) {
@@ -227,7 +272,11 @@ vec3 shadowed_terms(vec3 P, vec3 N, mat4x3 parts) {
             light = frame.lights[index];
         }
         vec3 L = light.position.w == 0.0 ? light.position.xyz : safe_normalize(light.position.xyz - P);
-        sum += shadow_visibility(index, light.position, P, N, L, int(draw.lights.z)) * parts[slot];
+        float seen = shadow_visibility(index, light.position, P, N, L, int(draw.lights.z));
+        sum += seen * parts[slot];
+        if (APART) {
+            rest += seen * rest_parts[slot];
+        }
         ++slot;
     }
     return sum;

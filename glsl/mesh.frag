@@ -9,6 +9,22 @@ layout(location = 0) out vec4 out_color;
 #include "objects.glsl"
 #include "optics.glsl"
 
+#if !defined(RAY_CAST)
+// The draw's texture map (set 1; a white texel for a draw without one).
+layout(set = 1, binding = 0) uniform sampler2D material_texture;
+
+// The texel at the fragment (white without a texture): sampled with
+// implicit derivatives, so in uniform control flow, at the top of main.
+vec3 texel() {
+#if defined(INTERP_SCREEN) && !defined(SHADING_FLAT)
+    vec2 uv = v_uv / v_w;
+#else
+    vec2 uv = v_uv;
+#endif
+    return TEXTURED ? texture(material_texture, uv).rgb : vec3(1.0);
+}
+#endif
+
 // The unit ray from the eye to eye-space point P.
 vec3 view_ray(vec3 P) {
     return ORTHOGRAPHIC ? vec3(0.0, 0.0, -1.0) : normalize(P);
@@ -63,26 +79,53 @@ void main() {
 }
 #else
 void main() {
+    vec3 t = texel();
 #if defined(SHADING_PHONG)
     // Interpolated normals are renormalised before lighting (Phong shading).
     vec3 P = SCREEN_LINEAR(v_position);
     vec3 N = safe_normalize(SCREEN_LINEAR(v_normal));
-    out_color = vec4(finish(with_optics(light_model(P, N), P, N, view_ray(P))), 1.0);
+    vec3 lit;
+    if (APART) {
+        mat4x3 unused;
+        vec3 rest;
+        mat4x3 rest_unused;
+        vec3 c = light_sum_apart(P, N, false, unused, rest, rest_unused);
+        vec3 k = VERTEX_COLORS ? SCREEN_LINEAR(v_vertex_color) : vec3(1.0);
+        lit = clamp(c * k * t + rest, 0.0, 1.0);
+    } else {
+        lit = light_model(P, N);
+    }
+    out_color = vec4(finish(with_optics(lit, P, N, view_ray(P))), 1.0);
 #elif defined(SHADOWED)
     // Lit per vertex (flat or Gouraud), shadowed here.
     vec3 c = SCREEN_LINEAR(v_color);
+    vec3 rest = TEXTURED ? SCREEN_LINEAR(v_rest) : vec3(0.0);
     if (draw.lights.w != 0u) {
         mat4x3 parts = mat4x3(SCREEN_LINEAR(v_shadowed0), SCREEN_LINEAR(v_shadowed1),
                               SCREEN_LINEAR(v_shadowed2), SCREEN_LINEAR(v_shadowed3));
-        c += shadowed_terms(v_eye, safe_normalize(v_eye_normal), parts);
+        mat4x3 rest_parts = TEXTURED
+            ? mat4x3(SCREEN_LINEAR(v_rest_shadowed0), SCREEN_LINEAR(v_rest_shadowed1),
+                     SCREEN_LINEAR(v_rest_shadowed2), SCREEN_LINEAR(v_rest_shadowed3))
+            : mat4x3(0.0);
+        vec3 rest_seen;
+        c += shadowed_terms_apart(v_eye, safe_normalize(v_eye_normal), parts, rest_parts, rest_seen);
+        rest += rest_seen;
+    }
+    if (TEXTURED) {
+        c = c * t + rest;
     }
     // Lit per vertex; reflected and refracted rays traced per fragment.
     vec3 N = safe_normalize(v_eye_normal);
     out_color = vec4(finish(with_optics(clamp(c, 0.0, 1.0), v_eye, N, view_ray(v_eye))), 1.0);
 #elif defined(SHADING_GOURAUD)
-    out_color = vec4(finish(SCREEN_LINEAR(v_color)), 1.0);
+    vec3 c = SCREEN_LINEAR(v_color);
+    if (TEXTURED) {
+        c = clamp(c * t + SCREEN_LINEAR(v_rest), 0.0, 1.0);
+    }
+    out_color = vec4(finish(c), 1.0);
 #else
-    out_color = vec4(finish(v_color), 1.0);
+    vec3 c = TEXTURED ? clamp(v_color * t + v_rest, 0.0, 1.0) : v_color;
+    out_color = vec4(finish(c), 1.0);
 #endif
 }
 #endif

@@ -10,6 +10,8 @@
 
 layout(location = 0) in vec3 in_position;
 layout(location = 1) in vec3 in_normal;
+layout(location = 2) in vec2 in_uv;
+layout(location = 3) in vec4 in_color; // RGB, 8-bit UNORM
 
 #include "objects.glsl"
 
@@ -27,7 +29,15 @@ void main() {
 #else
     float w = 1.0;
 #endif
+#if defined(INTERP_SCREEN) && !defined(SHADING_FLAT) && !defined(RAY_CAST)
+    v_uv = TEXTURED ? in_uv * w : vec2(0.0);
+#elif !defined(RAY_CAST)
+    v_uv = TEXTURED ? in_uv : vec2(0.0);
+#endif
 #if defined(SHADING_PHONG)
+#if !defined(RAY_CAST)
+    v_vertex_color = VERTEX_COLORS ? in_color.rgb * w : vec3(0.0);
+#endif
     Material m = draw_material();
     v_base = m.base;
     v_ambient = m.ambient;
@@ -55,16 +65,53 @@ void main() {
     // compiler could not see that the per-vertex shadow lookup is then never
     // taken, and kept it: 55 of this stage's 76 KB of SPIR-V.
     mat4x3 parts;
-    v_color = light_sum(P, N, true, parts) * w;
+    vec3 rest;
+    mat4x3 rest_parts;
+    vec3 c = light_sum_apart(P, N, true, parts, rest, rest_parts);
+    if (APART) {
+        // The vertex colour multiplies what it replaces, here; the texel,
+        // per fragment.
+        vec3 k = VERTEX_COLORS ? in_color.rgb : vec3(1.0);
+        c *= k;
+        parts = mat4x3(parts[0] * k, parts[1] * k, parts[2] * k, parts[3] * k);
+        if (!TEXTURED) {
+            c += rest;
+            parts += rest_parts;
+        }
+    }
+    v_color = c * w;
     v_shadowed0 = parts[0] * w;
     v_shadowed1 = parts[1] * w;
     v_shadowed2 = parts[2] * w;
     v_shadowed3 = parts[3] * w;
+    v_rest = TEXTURED ? rest * w : vec3(0.0);
+    v_rest_shadowed0 = TEXTURED ? rest_parts[0] * w : vec3(0.0);
+    v_rest_shadowed1 = TEXTURED ? rest_parts[1] * w : vec3(0.0);
+    v_rest_shadowed2 = TEXTURED ? rest_parts[2] * w : vec3(0.0);
+    v_rest_shadowed3 = TEXTURED ? rest_parts[3] * w : vec3(0.0);
     v_eye = P;
     v_eye_normal = N;
-#elif defined(SHADING_GOURAUD)
-    v_color = light_model(P, N) * w;
 #else
-    v_color = light_model(P, N); // flat: not interpolated
+    // Flat and Gouraud: with a texture, each sum clamped as OpenGL clamps
+    // its primary and secondary colours; the fragment adds them.
+    vec3 c;
+    if (APART) {
+        mat4x3 unused;
+        vec3 rest;
+        mat4x3 rest_unused;
+        c = light_sum_apart(P, N, false, unused, rest, rest_unused);
+        c *= VERTEX_COLORS ? in_color.rgb : vec3(1.0);
+        if (TEXTURED) {
+            c = clamp(c, 0.0, 1.0);
+            rest = clamp(rest, 0.0, 1.0);
+        } else {
+            c = clamp(c + rest, 0.0, 1.0);
+        }
+        v_rest = TEXTURED ? rest * w : vec3(0.0);
+    } else {
+        c = light_model(P, N);
+        v_rest = vec3(0.0);
+    }
+    v_color = c * w; // flat: w is 1, and nothing is interpolated
 #endif
 }

@@ -105,11 +105,48 @@ pub const MAX_PNG_PIXELS: u64 = 16384 * 16384;
 /// decoded, so a small file claiming a huge image is refused rather than
 /// allocated.
 pub fn read_png(path: &Path) -> Result<crate::RenderedImage> {
-    let bytes = read_bytes(path, "image", MAX_IMAGE_BYTES)?;
-    let bad =
-        |e: image::ImageError| Error::Usage(format!("{}: not a readable PNG: {e}", path.display()));
-    let mut reader =
-        image::ImageReader::with_format(std::io::Cursor::new(bytes), image::ImageFormat::Png);
+    read_as(path, Some(image::ImageFormat::Png))
+}
+
+/// A PNG or JPEG file (by its content), as `read_png` reads a PNG: what
+/// texture maps are stored as.
+pub fn read_image(path: &Path) -> Result<crate::RenderedImage> {
+    read_as(path, None)
+}
+
+/// An image of `format`, or (`None`) a PNG or JPEG as its first bytes say.
+fn read_as(path: &Path, format: Option<image::ImageFormat>) -> Result<crate::RenderedImage> {
+    decode_image(path, read_bytes(path, "image", MAX_IMAGE_BYTES)?, format)
+}
+
+/// `bytes` (of `path`, or held in it) decoded as `read_as` reads a file.
+pub fn decode_image(
+    path: &Path,
+    bytes: Vec<u8>,
+    format: Option<image::ImageFormat>,
+) -> Result<crate::RenderedImage> {
+    let what = if format.is_some() {
+        "PNG"
+    } else {
+        "PNG or JPEG"
+    };
+    let bad = |e: image::ImageError| {
+        Error::Usage(format!("{}: not a readable {what}: {e}", path.display()))
+    };
+    let format = match format {
+        Some(f) => f,
+        None => match image::guess_format(&bytes) {
+            Ok(f @ (image::ImageFormat::Png | image::ImageFormat::Jpeg)) => f,
+            Ok(f) => {
+                return Err(Error::Usage(format!(
+                    "{}: a {f:?} image; textures are read from PNG and JPEG files",
+                    path.display()
+                )))
+            }
+            Err(e) => return Err(bad(e)),
+        },
+    };
+    let mut reader = image::ImageReader::with_format(std::io::Cursor::new(bytes), format);
     let mut limits = image::Limits::default();
     limits.max_image_width = Some(65536);
     limits.max_image_height = Some(65536);

@@ -52,6 +52,7 @@ pub mod shadows;
 pub mod study;
 #[cfg(feature = "cli")]
 pub mod text;
+pub mod texture;
 pub mod validate;
 #[allow(unsafe_code)]
 mod vk;

@@ -28,7 +28,13 @@ pub fn load_warning(path: &Path) -> Result<(Materials, Option<String>)> {
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("mtl"));
     if is_mtl {
-        let mtl = load_mtl(path, AboveOne::Refuse)?;
+        let mut mtl = load_mtl(path, AboveOne::Refuse)?;
+        // Named materials are colours only: a texture map applies where
+        // an OBJ file's own library gives it.
+        if !mtl.textures.is_empty() {
+            mtl.ignored
+                .push("map_Kd (textures apply to an OBJ file's own materials)".into());
+        }
         let warning = unused_warning(path, &mtl.ignored);
         return Ok((mtl.materials, warning));
     }
@@ -39,7 +45,7 @@ pub fn load_warning(path: &Path) -> Result<(Materials, Option<String>)> {
 pub fn unused_warning(path: &Path, ignored: &[String]) -> Option<String> {
     (!ignored.is_empty()).then(|| {
         format!(
-            "{}: not used by shadelab (it reads Ka, Kd, Ks, Ke, Ns, d, Tr, Ni, illum): {}",
+            "{}: not used by shadelab (it reads Ka, Kd, Ks, Ke, Ns, d, Tr, Ni, illum, map_Kd, map_Ka): {}",
             path.display(),
             ignored.join(", ")
         )
@@ -111,6 +117,8 @@ fn check_mtl(path: &Path, text: &str, above_one: AboveOne) -> Result<CheckedMtl>
     let mut clean = String::with_capacity(text.len());
     let mut in_material = false;
     let mut optics = MtlOptics::default();
+    let mut textures: Vec<(String, MtlTexture)> = Vec::new();
+    let mut current: Option<String> = None;
     for (n, line) in text.split_inclusive('\n').enumerate() {
         let body = line.split('#').next().unwrap_or("");
         let mut words = body.split_whitespace();
@@ -151,6 +159,17 @@ fn check_mtl(path: &Path, text: &str, above_one: AboveOne) -> Result<CheckedMtl>
             }
             continue;
         }
+        if matches!(keyword, "map_Kd" | "map_Ka") && in_material {
+            let name = current.clone().unwrap_or_default();
+            let (texture, unread) = texture_statement(&args, at(keyword));
+            for option in unread {
+                ignore(format!("{keyword} {option}"));
+            }
+            if let Some(t) = texture {
+                record_texture(&mut textures, name, keyword, t);
+            }
+            continue;
+        }
         let colour = matches!(keyword, "Ka" | "Kd" | "Ks" | "Ke");
         if colour && matches!(args.first(), Some(&"spectral" | &"xyz")) {
             ignore(format!("{keyword} {}", args[0]));
@@ -187,6 +206,7 @@ fn check_mtl(path: &Path, text: &str, above_one: AboveOne) -> Result<CheckedMtl>
                 }
                 std::mem::take(&mut optics).check()?;
                 in_material = true;
+                current = Some(args.join(" "));
             }
             "Ka" | "Kd" | "Ks" | "Ke" | "Ns" => {
                 if !in_material {
@@ -195,44 +215,7 @@ fn check_mtl(path: &Path, text: &str, above_one: AboveOne) -> Result<CheckedMtl>
                         format!("{keyword} before any newmtl"),
                     ));
                 }
-                let ok = if keyword == "Ns" {
-                    args.len() == 1
-                } else {
-                    args.len() == 1 || args.len() == 3
-                };
-                if !ok {
-                    return Err(Error::input(
-                        at(keyword),
-                        format!(
-                            "{keyword} takes {} number(s), found {}",
-                            if keyword == "Ns" { "1" } else { "3 (or 1)" },
-                            args.len()
-                        ),
-                    ));
-                }
-                for a in &args {
-                    match a.parse::<f64>() {
-                        Ok(v) if colour && v > 1.0 && above_one == AboveOne::Refuse => {
-                            return Err(Error::input(
-                                at(a),
-                                format!("{keyword}: {a} is above 1 (colours are 0 to 1)"),
-                            ))
-                        }
-                        Ok(v) if v >= 0.0 && crate::scene::schema::fits_f32(v) => {}
-                        Ok(v) if v >= 0.0 => {
-                            return Err(Error::input(
-                                at(a),
-                                format!("{keyword}: {a} overflows the GPU's 32-bit floats"),
-                            ))
-                        }
-                        _ => {
-                            return Err(Error::input(
-                                at(a),
-                                format!("{keyword}: \"{a}\" is not a non-negative number"),
-                            ))
-                        }
-                    }
-                }
+                check_numbers(keyword, &args, above_one, &at)?;
             }
             _ => unreachable!("only newmtl, the colours and Ns get here"),
         }
@@ -242,7 +225,122 @@ fn check_mtl(path: &Path, text: &str, above_one: AboveOne) -> Result<CheckedMtl>
         clean,
         ignored,
         clamped,
+        textures,
     })
+}
+
+/// A colour statement's numbers (three, or one grey) or `Ns`'s one: each
+/// non-negative, finite in 32 bits and, for a colour, at most 1 where
+/// `above_one` refuses more.
+fn check_numbers(
+    keyword: &str,
+    args: &[&str],
+    above_one: AboveOne,
+    at: &dyn Fn(&str) -> FileLoc,
+) -> Result<()> {
+    let colour = keyword != "Ns";
+    let ok = if keyword == "Ns" {
+        args.len() == 1
+    } else {
+        args.len() == 1 || args.len() == 3
+    };
+    if !ok {
+        return Err(Error::input(
+            at(keyword),
+            format!(
+                "{keyword} takes {} number(s), found {}",
+                if keyword == "Ns" { "1" } else { "3 (or 1)" },
+                args.len()
+            ),
+        ));
+    }
+    for a in args {
+        match a.parse::<f64>() {
+            Ok(v) if colour && v > 1.0 && above_one == AboveOne::Refuse => {
+                return Err(Error::input(
+                    at(a),
+                    format!("{keyword}: {a} is above 1 (colours are 0 to 1)"),
+                ))
+            }
+            Ok(v) if v >= 0.0 && crate::scene::schema::fits_f32(v) => {}
+            Ok(v) if v >= 0.0 => {
+                return Err(Error::input(
+                    at(a),
+                    format!("{keyword}: {a} overflows the GPU's 32-bit floats"),
+                ))
+            }
+            _ => {
+                return Err(Error::input(
+                    at(a),
+                    format!("{keyword}: \"{a}\" is not a non-negative number"),
+                ))
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Material `name`'s texture from a `keyword` statement: the diffuse map,
+/// or the ambient one where it has none.
+fn record_texture(
+    textures: &mut Vec<(String, MtlTexture)>,
+    name: String,
+    keyword: &str,
+    t: MtlTexture,
+) {
+    match textures.iter().position(|(n, _)| *n == name) {
+        None => textures.push((name, t)),
+        Some(i) if keyword == "map_Kd" => textures[i].1 = t,
+        Some(_) => {}
+    }
+}
+
+/// A material's texture map statement (`map_Kd`), as read.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MtlTexture {
+    /// The image file, relative to the MTL file's folder.
+    pub file: String,
+    /// `-clamp on`: coordinates outside 0..1 read the edge.
+    pub clamp: bool,
+    /// Where the statement is.
+    pub at: FileLoc,
+}
+
+/// `map_Kd [options] file`: the file (the words after the options) and
+/// `-clamp`; the other options (scale, offset, bump multiplier, ...) are
+/// returned, unread.
+fn texture_statement(args: &[&str], at: FileLoc) -> (Option<MtlTexture>, Vec<String>) {
+    let mut clamp = false;
+    let mut unread: Vec<String> = Vec::new();
+    let mut i = 0;
+    while let Some(option) = args.get(i).filter(|a| a.starts_with('-')) {
+        i += 1;
+        // What follows each option: up to three numbers (-s, -o, -t), two
+        // (-mm), or one word.
+        let (least, most) = match *option {
+            "-s" | "-o" | "-t" => (1, 3),
+            "-mm" => (2, 2),
+            _ => (1, 1),
+        };
+        let mut taken = 0;
+        while taken < most && i + 1 < args.len() {
+            let word = args[i];
+            if taken >= least && word.parse::<f64>().is_err() {
+                break;
+            }
+            if *option == "-clamp" {
+                clamp = word == "on";
+            }
+            i += 1;
+            taken += 1;
+        }
+        if *option != "-clamp" && !unread.iter().any(|u| u == option) {
+            unread.push(option.to_string());
+        }
+    }
+    let file = args[i.min(args.len())..].join(" ");
+    let texture = (!file.is_empty()).then_some(MtlTexture { file, clamp, at });
+    (texture, unread)
 }
 
 /// What `check_mtl` makes of an MTL file.
@@ -253,6 +351,8 @@ struct CheckedMtl {
     ignored: Vec<String>,
     /// Each colour read as 1, at its place (`AboveOne::Clamp`).
     clamped: Vec<String>,
+    /// Each material's texture map, by name.
+    textures: Vec<(String, MtlTexture)>,
 }
 
 /// What an MTL colour above 1 (shadelab's colours are 0 to 1) gets.
@@ -337,6 +437,8 @@ pub struct Mtl {
     pub ignored: Vec<String>,
     /// Each colour above 1 read as 1 (`AboveOne::Clamp`), at its place.
     pub clamped: Vec<String>,
+    /// Each material's texture map (`map_Kd`, else `map_Ka`), by name.
+    pub textures: Vec<(String, MtlTexture)>,
 }
 
 /// Reads an MTL file (`Mtl`).
@@ -346,6 +448,7 @@ pub fn load_mtl(path: &Path, above_one: AboveOne) -> Result<Mtl> {
         materials: parse_mtl(path, &checked.clean)?,
         ignored: checked.ignored,
         clamped: checked.clamped,
+        textures: checked.textures,
     })
 }
 

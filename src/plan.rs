@@ -140,6 +140,8 @@ pub struct FramePlan {
     pub boxes: Vec<Option<(DVec3, DVec3)>>,
     /// What depends on the camera.
     pub view: ViewPlan,
+    /// The texture maps objects are drawn with, each once.
+    pub textures: Vec<crate::texture::Texture>,
 }
 
 /// How one object is drawn.
@@ -175,6 +177,10 @@ pub struct ObjectPlan {
     pub refracts: bool,
     /// It is drawn (a reflector unseen in its own cube map only casts shadows).
     pub visible: bool,
+    /// Its texture map: which of `FramePlan::textures`.
+    pub texture: Option<u32>,
+    /// Its mesh's vertex colours replace its ambient and diffuse.
+    pub vertex_colors: bool,
 }
 
 /// How an object casts its shadow.
@@ -276,6 +282,7 @@ pub fn plan(scene: &Scene, meshes: &[Mesh], limits: &Limits) -> Result<FramePlan
     if maps {
         scene.lighting.cull_on_host = false;
     }
+    let (textures, chosen) = textures_of(&mut scene, meshes);
     let scene = scene;
     check_shadow_receivers(&scene)?;
     let boxes = crate::mesh::boxes(meshes);
@@ -295,7 +302,7 @@ pub fn plan(scene: &Scene, meshes: &[Mesh], limits: &Limits) -> Result<FramePlan
     if fit_shadow_map {
         checked.size = checked.size.min(crate::shadows::AUTO_MIN_SIZE);
     }
-    let memory = memory(&scene, meshes, &methods, &checked, limits)?;
+    let memory = memory(&scene, meshes, &methods, &checked, &textures, limits)?;
     let (target, on_device) = target_for(&scene, limits)?;
     let codes = crate::optics::codes_of(&methods);
     let views = crate::optics::views_of(&scene, meshes, &methods);
@@ -307,7 +314,10 @@ pub fn plan(scene: &Scene, meshes: &[Mesh], limits: &Limits) -> Result<FramePlan
                 optics: methods[i],
                 code: codes[i],
             };
-            object_plan(&scene, meshes, &boxes, i, decided, &shadow_plan, limits)
+            ObjectPlan {
+                texture: chosen[i],
+                ..object_plan(&scene, meshes, &boxes, i, decided, &shadow_plan, limits)
+            }
         })
         .collect();
     let lights = light_plans(&scene, &shadow_plan);
@@ -327,6 +337,7 @@ pub fn plan(scene: &Scene, meshes: &[Mesh], limits: &Limits) -> Result<FramePlan
         boxes,
         view,
         scene,
+        textures,
     };
     plan.passes = passes(&plan);
     Ok(plan)
@@ -489,7 +500,49 @@ fn object_plan(
         optics_code: decided.code,
         refracts: !specialized || object.material.refract > 0.0,
         visible: object.visible,
+        // Set by `plan`, which numbers the frame's textures.
+        texture: None,
+        vertex_colors: object.vertex_colors && !mesh.colors.is_empty(),
     }
+}
+
+/// The frame's textures, each once, and which each object is drawn with:
+/// an object whose mesh has no texture coordinates draws without its own
+/// (said in the scene's warnings).
+fn textures_of(
+    scene: &mut Scene,
+    meshes: &[Mesh],
+) -> (Vec<crate::texture::Texture>, Vec<Option<u32>>) {
+    let mut textures: Vec<crate::texture::Texture> = Vec::new();
+    let mut warnings = Vec::new();
+    let chosen = scene
+        .objects
+        .iter()
+        .zip(meshes)
+        .map(|(o, mesh)| {
+            let t = o.texture.as_ref()?;
+            if mesh.uvs.is_empty() {
+                warnings.push(format!(
+                    "{}: {} has no texture coordinates; drawn without its texture {}",
+                    o.at,
+                    o.mesh.describe(),
+                    t.source
+                ));
+                return None;
+            }
+            let at = textures.iter().position(|k| k == t).unwrap_or_else(|| {
+                textures.push(t.clone());
+                textures.len() - 1
+            });
+            Some(at as u32)
+        })
+        .collect();
+    for w in warnings {
+        if !scene.warnings.contains(&w) {
+            scene.warnings.push(w);
+        }
+    }
+    (textures, chosen)
 }
 
 /// Each light's shadow method, from the shadow plan.
@@ -632,11 +685,17 @@ fn memory(
     meshes: &[Mesh],
     methods: &[Option<Method>],
     shadow_plan: &shadows::Plan,
+    textures: &[crate::texture::Texture],
     limits: &Limits,
 ) -> Result<Memory> {
     let vertices: u64 = meshes.iter().map(|m| m.positions.len() as u64).sum();
     let indices: u64 = meshes.iter().map(|m| m.indices.len() as u64).sum();
-    let geometry = vertices * crate::mesh::GPU_VERTEX_BYTES + indices * 4;
+    // Texture maps count with the geometry: both are the scene's content.
+    let texels: u64 = textures
+        .iter()
+        .map(crate::texture::Texture::device_bytes)
+        .sum();
+    let geometry = vertices * crate::mesh::GPU_VERTEX_BYTES + indices * 4 + texels;
     // Colour (at most 8 bytes a texel) and depth (4), and their readbacks;
     // with multisampling, the samples besides.
     let pixels = u64::from(scene.output.width) * u64::from(scene.output.height);

@@ -274,7 +274,8 @@ fn choose(scene: &Scene, i: usize, budget: f64, levels: &mut LevelCache) -> Choi
                     None => per_method.push(format!("{} cannot meet it", shading.name())),
                 }
             }
-            if mesh::sphere_bound_within_depth_range(scene, o) {
+            // A ray-cast sphere has no texture coordinates.
+            if mesh::sphere_bound_within_depth_range(scene, o) && o.texture.is_none() {
                 let cost = mesh::sphere_bound_triangles() * TRIANGLE_MS
                     + pixels * pixel_ms(Shading::Phong) * RAY_CAST_PIXEL_FACTOR;
                 per_method.push(format!("ray-cast is exact ({cost:.2} ms)"));

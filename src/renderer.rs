@@ -385,6 +385,24 @@ impl Renderer {
             scene.output.color_space,
         );
         let view = scene.camera.view();
+        // Colour textures are decoded from sRGB where lighting is linear
+        // light (`crate::texture`).
+        let srgb = scene.output.color_space == ColorSpace::Srgb;
+        let mips: Vec<crate::texture::Mips> = plan
+            .textures
+            .iter()
+            .map(|t| crate::texture::Mips::build(t, srgb))
+            .collect();
+        let material_textures: Vec<vk::MaterialTextureData> = plan
+            .textures
+            .iter()
+            .zip(&mips)
+            .map(|(t, m)| vk::MaterialTextureData {
+                levels: &m.levels,
+                srgb,
+                sampler: t.sampler,
+            })
+            .collect();
         let input = FrameInput {
             width,
             height,
@@ -421,6 +439,7 @@ impl Renderer {
             shadow_layers: plan.shadows.layers.len() as u32,
             shadow_size: plan.shadows.size,
             shadow_draws: &shadow_draws,
+            material_textures: &material_textures,
         };
         let resident = self.gpu.upload(&input)?;
         // Laying out and uploading; `timings` takes the pipelines out.
@@ -566,6 +585,7 @@ impl Renderer {
                     vertex_offset: span.vertex_offset,
                     constants: draw_constants(object, p, index),
                     viewport: object.viewport_in(width, height),
+                    texture: p.texture.map_or(0, |t| t + 1),
                 });
             }
         }
@@ -699,6 +719,8 @@ fn frame_key(plan: &FramePlan, target: vk::Format) -> PipelineKey {
         spec_rays: shadows.spec.len() as u32,
         spec_ray_values: crate::shadows::spec_values(shadows, &scene.camera.view()),
         shadow_shapes: crate::shadows::shape_bits(shadows),
+        textured: false,
+        vertex_colors: false,
     }
 }
 
@@ -729,6 +751,8 @@ fn object_key(plan: &FramePlan, index: usize, frame: &PipelineKey) -> PipelineKe
             vk::OpticsPath::Any
         },
         refracts: p.refracts,
+        textured: p.texture.is_some(),
+        vertex_colors: p.vertex_colors,
         ..*frame
     }
 }
@@ -759,8 +783,14 @@ fn limits_of(device: &vk::Device) -> Limits {
 /// reflection method (`optics::codes_of`), as its plan says.
 fn draw_constants(object: &crate::scene::Object, p: &ObjectPlan, index: usize) -> GpuDraw {
     let [reflect, refract, ior, _] = GpuDraw::optics_of(&object.material);
+    let mut material = object.material;
+    if p.vertex_colors {
+        // The vertex colour is the ambient and diffuse: the shaders
+        // multiply these by it (`glsl/lighting.glsl` modulation).
+        (material.ambient, material.diffuse) = (DVec3::ONE, DVec3::ONE);
+    }
     GpuDraw {
-        material: GpuMaterial::from(&object.material),
+        material: GpuMaterial::from(&material),
         lights: [
             p.lights.start as u32,
             p.lights.len() as u32,
@@ -785,9 +815,18 @@ fn vertices_of(mesh: &Mesh) -> impl Iterator<Item = Vertex> + '_ {
     mesh.positions
         .iter()
         .zip(&mesh.normals)
-        .map(|(p, n)| Vertex {
-            position: p.as_vec3().to_array(),
-            normal: n.as_vec3().to_array(),
+        .enumerate()
+        .map(|(v, (p, n))| {
+            let uv = mesh.uvs.get(v).copied().unwrap_or_default();
+            let c = mesh.colors.get(v).copied().unwrap_or(DVec3::ONE);
+            // The mesh's colours are quantised already: this is exact.
+            let byte = |x: f64| (x.clamp(0.0, 1.0) * 255.0).round() as u8;
+            Vertex {
+                position: p.as_vec3().to_array(),
+                normal: n.as_vec3().to_array(),
+                uv: uv.as_vec2().to_array(),
+                color: [byte(c.x), byte(c.y), byte(c.z), 255],
+            }
         })
 }
 

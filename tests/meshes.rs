@@ -446,12 +446,16 @@ fn obj_usemtl_groups_take_their_mtl_materials() {
     assert_eq!(meshes[1].triangle_count(), 2);
     // The red quad's vertices only: x <= 1.
     assert!(meshes[0].positions.iter().all(|p| p.x <= 1.0));
-    assert_eq!(
-        scene.warnings,
-        [format!(
-            "{}: not used by shadelab (it reads Ka, Kd, Ks, Ke, Ns, d, Tr, Ni, illum): map_Kd",
-            dir.join("two.mtl").display()
-        )]
+    // Its map_Kd names a file that is not there: drawn untextured, said.
+    assert_eq!(scene.warnings.len(), 1, "{:?}", scene.warnings);
+    assert!(
+        scene.warnings[0].starts_with(&format!(
+            "{}: material \"red\": ",
+            dir.join("two.obj").display()
+        )) && scene.warnings[0].contains("red.png")
+            && scene.warnings[0].ends_with("; drawn without its texture"),
+        "{:?}",
+        scene.warnings
     );
 
     let text = "[[object]]\nmesh = \"two.obj\"\nmaterial = \"jade\"\n";
@@ -556,7 +560,7 @@ fn gltf_materials_map_by_the_documented_rule() {
         scene
             .warnings
             .iter()
-            .any(|w| w.ends_with("not used (shadelab has no textures): baseColorTexture")),
+            .any(|w| w.contains("none.png") && w.ends_with("drawn without its texture")),
         "{:?}",
         scene.warnings
     );
@@ -708,7 +712,7 @@ fn hostile_gltf_files_are_input_errors() {
                 views,
                 data,
             ),
-            "has no buffer view or is sparse",
+            "accessors[0].bufferView: Missing data",
         ),
         (
             "dev-zero.gltf",

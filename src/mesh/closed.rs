@@ -54,7 +54,9 @@ mod tests {
         for g in [
             primitives::sphere(16),
             primitives::cube(),
-            primitives::torus(12),
+            primitives::torus(12, false),
+            primitives::torus(12, true),
+            primitives::textured_sphere(16),
         ] {
             assert!(closed_and_outward(&g.positions, &g.indices));
         }

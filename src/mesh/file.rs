@@ -12,6 +12,8 @@ pub struct Part {
     pub material: Material,
     /// Some face of the file uses it.
     pub used: bool,
+    /// Its texture map, not yet read (`mesh::split_by_file_material` reads it).
+    pub texture: Option<crate::texture::TextureRef>,
 }
 
 /// A mesh file's materials: slot 0 is faces with none (or one the file

@@ -1,8 +1,11 @@
 //! glTF 2.0 meshes (`.gltf` with external or embedded buffers, `.glb`),
-//! through the gltf crate: every triangle primitive of every mesh a node of
-//! the default scene (or the first) places, in that node's world transform;
-//! its material is the primitive's (`materials`). Point and line primitives
-//! draw no surface and are left out.
+//! through the gltf crate's document: every triangle primitive of every
+//! mesh a node of the default scene (or the first) places, in that node's
+//! world transform, or a skinned mesh in its joints' rest pose; its
+//! material is the primitive's (`materials`). Attributes are read by
+//! `accessor` (quantized and sparse ones too), with morph targets at their
+//! default weights. Point and line primitives draw no surface and are
+//! left out.
 //!
 //! glTF's metallic-roughness materials become the lecture's model so, with
 //! F0 = 0.04 x (1 - metallic) + baseColor x metallic (the reflectance at
@@ -22,16 +25,23 @@
 //!   (ruby, emerald 0.28; gold 0.33);
 //! - emission = emissiveFactor.
 //!
-//! Textures are not used; `materials` lists them in a warning.
+//! The base colour texture is the material's texture map (`crate::texture`,
+//! with the file's sampler), read with the texture coordinates it names;
+//! COLOR_0 gives vertex colours. The other textures (metallic-roughness,
+//! normal, occlusion, emissive) are not used; `materials` lists them in a
+//! warning.
 
 use std::path::Path;
 
 use glam::{DMat3, DMat4, DVec3};
 
+mod accessor;
+
 use super::file::{FileMaterials, Part};
 use super::Geometry;
 use crate::error::{Error, FileLoc, Result};
 use crate::material::Material;
+use crate::texture::{Filter, Sampler, Source, TextureRef, Wrap};
 
 /// The most specular exponent a glTF roughness maps to.
 const MAX_EXPONENT: f64 = 1000.0;
@@ -146,13 +156,32 @@ fn open(path: &Path) -> Result<::gltf::Gltf> {
         check_glb(&bytes)
             .map_err(|(at, m)| Error::input(FileLoc::file(path), format!("byte {at}: {m}")))?;
     }
-    let gltf = ::gltf::Gltf::from_slice_without_validation(&bytes).map_err(|e| {
-        older_version(path, &bytes, is_glb).unwrap_or_else(|| located(path, &bytes, e))
-    })?;
+    let gltf = match ::gltf::Gltf::from_slice_without_validation(&bytes) {
+        Ok(gltf) => gltf,
+        // A scene may leave out its nodes (glTF 2.0 makes `nodes` optional;
+        // the gltf crate requires it): read as an empty scene.
+        Err(::gltf::Error::Deserialize(e))
+            if e.to_string().starts_with("missing field `nodes`") =>
+        {
+            with_scene_nodes(&bytes, is_glb)
+                .ok_or_else(|| located(path, &bytes, ::gltf::Error::Deserialize(e)))?
+        }
+        Err(e) => {
+            return Err(
+                older_version(path, &bytes, is_glb).unwrap_or_else(|| located(path, &bytes, e))
+            )
+        }
+    };
     // An extension the file requires changes what its data means: refused
     // by name before any accessor is read (Draco, meshopt compression and
     // quantized attributes among them).
-    let required: Vec<&str> = gltf.document.extensions_required().collect();
+    // KHR_mesh_quantization only widens the attributes' component types,
+    // which `accessor` reads.
+    let required: Vec<&str> = gltf
+        .document
+        .extensions_required()
+        .filter(|e| *e != "KHR_mesh_quantization")
+        .collect();
     if !required.is_empty() {
         return Err(Error::input(
             FileLoc::file(path),
@@ -174,7 +203,14 @@ fn open(path: &Path) -> Result<::gltf::Gltf> {
         root,
         root,
         ::gltf::json::Path::new,
-        &mut |p, e| errors.push((p(), e)),
+        &mut |p, e| {
+            // The one extension a file may require (the others are refused
+            // above), which the gltf crate does not know.
+            let path = p();
+            if !path.as_str().starts_with("extensionsRequired") {
+                errors.push((path, e));
+            }
+        },
     );
     if !errors.is_empty() {
         return Err(located(path, &bytes, ::gltf::Error::Validation(errors)));
@@ -182,16 +218,36 @@ fn open(path: &Path) -> Result<::gltf::Gltf> {
     Ok(gltf)
 }
 
+/// The file's glTF with `"nodes": []` given to each scene without it
+/// (`None` if it still does not read).
+fn with_scene_nodes(bytes: &[u8], is_glb: bool) -> Option<::gltf::Gltf> {
+    let (json, blob) = if is_glb {
+        let glb = ::gltf::Glb::from_slice(bytes).ok()?;
+        (
+            glb.json.into_owned(),
+            glb.bin.map(std::borrow::Cow::into_owned),
+        )
+    } else {
+        (bytes.to_vec(), None)
+    };
+    let mut value: ::gltf::json::Value = ::gltf::json::deserialize::from_slice(&json).ok()?;
+    for scene in value.get_mut("scenes")?.as_array_mut()? {
+        if let Some(scene) = scene.as_object_mut() {
+            scene
+                .entry("nodes")
+                .or_insert_with(|| ::gltf::json::Value::Array(Vec::new()));
+        }
+    }
+    let root: ::gltf::json::Root = ::gltf::json::deserialize::from_value(value).ok()?;
+    Some(::gltf::Gltf {
+        document: ::gltf::Document::from_json_without_validation(root),
+        blob,
+    })
+}
+
 /// Every index the readers follow names an element that exists, and every
 /// accessor lies within its buffer view, every view within its buffer.
 fn check_ranges(root: &::gltf::json::Root) -> std::result::Result<(), String> {
-    let within = |what: String, index: usize, len: usize| {
-        if index < len {
-            Ok(())
-        } else {
-            Err(format!("{what} names {index}, but there are {len}"))
-        }
-    };
     use ::gltf::json::accessor::{ComponentType, Type};
     use ::gltf::json::validation::Checked::Valid;
     // What the reader reads: the accessor must hold it in a buffer view.
@@ -222,8 +278,15 @@ fn check_ranges(root: &::gltf::json::Root) -> std::result::Result<(), String> {
                 };
                 let what = format!("{at}.attributes.{name}");
                 within(what.clone(), a.value(), root.accessors.len())?;
-                if matches!(name.as_str(), "POSITION" | "NORMAL") {
-                    readable(&what, a.value(), &[Type::Vec3], &[ComponentType::F32])?;
+                attribute_readable(root, &what, &name, a.value())?;
+            }
+            for (t, target) in p.targets.iter().flatten().enumerate() {
+                for (name, a) in [("POSITION", &target.positions), ("NORMAL", &target.normals)] {
+                    if let Some(a) = a {
+                        let what = format!("{at}.targets[{t}].{name}");
+                        within(what.clone(), a.value(), root.accessors.len())?;
+                        attribute_readable(root, &what, "target", a.value())?;
+                    }
                 }
             }
             equal_counts(root, &at, p)?;
@@ -273,6 +336,7 @@ fn check_ranges(root: &::gltf::json::Root) -> std::result::Result<(), String> {
     if let Some(s) = &root.scene {
         within("scene".into(), s.value(), root.scenes.len())?;
     }
+    check_skins(root)?;
     for (v, view) in root.buffer_views.iter().enumerate() {
         let b = view.buffer.value();
         within(format!("bufferViews[{v}].buffer"), b, root.buffers.len())?;
@@ -328,6 +392,67 @@ fn check_ranges(root: &::gltf::json::Root) -> std::result::Result<(), String> {
     Ok(())
 }
 
+/// `index` names one of the `len` elements `what` may name.
+fn within(what: String, index: usize, len: usize) -> std::result::Result<(), String> {
+    if index < len {
+        Ok(())
+    } else {
+        Err(format!("{what} names {index}, but there are {len}"))
+    }
+}
+
+/// Every skin's joints are nodes and its inverse bind matrices MAT4 of
+/// FLOAT, and every node's skin exists.
+fn check_skins(root: &::gltf::json::Root) -> std::result::Result<(), String> {
+    use ::gltf::json::accessor::{ComponentType, Type};
+    for (k, skin) in root.skins.iter().enumerate() {
+        for j in &skin.joints {
+            within(format!("skins[{k}].joints"), j.value(), root.nodes.len())?;
+        }
+        if let Some(m) = &skin.inverse_bind_matrices {
+            let what = format!("skins[{k}].inverseBindMatrices");
+            within(what.clone(), m.value(), root.accessors.len())?;
+            if !accessor::is(root, m.value(), &[Type::Mat4], &[ComponentType::F32]) {
+                return Err(format!("{what} is not MAT4 of FLOAT"));
+            }
+            accessor::check(root, m.value())?;
+        }
+    }
+    for (n, node) in root.nodes.iter().enumerate() {
+        if let Some(s) = &node.skin {
+            within(format!("nodes[{n}].skin"), s.value(), root.skins.len())?;
+        }
+    }
+    Ok(())
+}
+
+/// An attribute (or a morph target's) of a type shadelab reads, as glTF
+/// 2.0 and KHR_mesh_quantization allow them, its sparse storage in range.
+/// Attributes shadelab does not use are not checked.
+fn attribute_readable(
+    root: &::gltf::json::Root,
+    what: &str,
+    name: &str,
+    a: usize,
+) -> std::result::Result<(), String> {
+    use ::gltf::json::accessor::{ComponentType as C, Type as T};
+    let (types, components): (&[T], &[C]) = match name {
+        "POSITION" | "target" => (&[T::Vec3], &[C::F32, C::I8, C::U8, C::I16, C::U16]),
+        "NORMAL" => (&[T::Vec3], &[C::F32, C::I8, C::I16]),
+        n if n.starts_with("TEXCOORD_") => (&[T::Vec2], &[C::F32, C::I8, C::U8, C::I16, C::U16]),
+        "COLOR_0" => (&[T::Vec3, T::Vec4], &[C::F32, C::U8, C::U16]),
+        "JOINTS_0" => (&[T::Vec4], &[C::U8, C::U16]),
+        "WEIGHTS_0" => (&[T::Vec4], &[C::F32, C::U8, C::U16]),
+        _ => return Ok(()),
+    };
+    if !accessor::is(root, a, types, components) {
+        return Err(format!(
+            "{what} is accessors[{a}], of the wrong type (expected {types:?} of {components:?})"
+        ));
+    }
+    accessor::check(root, a)
+}
+
 /// A primitive's attributes all have POSITION's count, as glTF 2.0
 /// requires (3.7.2.1: "All attribute accessors for a given primitive MUST
 /// have the same count"): a longer NORMAL would be read past its vertices,
@@ -347,6 +472,17 @@ fn equal_counts(
     let Some(position) = position else {
         return Ok(()); // reported when the primitive is read
     };
+    for (t, target) in p.targets.iter().flatten().enumerate() {
+        for a in [&target.positions, &target.normals].into_iter().flatten() {
+            if count(a) != position {
+                return Err(format!(
+                    "{at}.targets[{t}] has an accessor of {} entries, its POSITION {position}: \
+                     a morph target's attributes must have the mesh's count",
+                    count(a)
+                ));
+            }
+        }
+    }
     for (semantic, a) in &p.attributes {
         if count(a) != position {
             let name = match semantic {
@@ -580,59 +716,77 @@ pub fn load(path: &Path) -> Result<Geometry> {
     // vertices a triangle).
     let placed = placed_nodes(&gltf.document);
     check_placed_counts(path, &placed, super::budget::triangle_limit())?;
+    let worlds = node_worlds(&gltf.document);
     let mut g = Geometry::default();
     let mut normals = Vec::new();
     let mut all_normals = true;
+    // Texture coordinates and colours where any primitive has them (0, 0
+    // and white at the vertices of those without).
+    let (mut uvs, mut colors) = (Vec::new(), Vec::new());
+    let (mut any_uvs, mut any_colors) = (false, false);
     for (node, world) in placed {
         let Some(mesh) = node.mesh() else { continue };
-        let normal_matrix = DMat3::from_mat4(world).inverse().transpose();
-        let mirrored = DMat3::from_mat4(world).determinant() < 0.0;
         for (k, primitive) in mesh.primitives().enumerate() {
             if !is_triangles(primitive.mode()) {
                 continue;
             }
             let at = format!("mesh {} primitive {k}", mesh.index());
-            let reader = primitive.reader(|b| buffers.get(b.index()).map(|d| &d[..]));
-            let positions: Vec<DVec3> = reader
-                .read_positions()
-                .ok_or_else(|| Error::input(FileLoc::file(path), format!("{at} has no POSITION")))?
-                .map(|p| world.transform_point3(DVec3::from(p.map(f64::from))))
-                .collect();
-            if let Some(p) = positions
+            let fail = |m: String| Error::input(FileLoc::file(path), format!("{at}{m}"));
+            let v = vertices(
+                &gltf.document,
+                &buffers,
+                &primitive,
+                (&node, world),
+                &worlds,
+            )
+            .map_err(|m| fail(format!(" {m}")))?;
+            if let Some(p) = v
+                .positions
                 .iter()
                 .find(|p| !p.is_finite() || p.abs().max_element() > f64::from(f32::MAX))
             {
-                return Err(Error::input(
-                    FileLoc::file(path),
-                    format!("{at}: vertex {p} is not finite in the GPU's 32-bit floats"),
-                ));
+                return Err(fail(format!(
+                    ": vertex {p} is not finite in the GPU's 32-bit floats"
+                )));
             }
-            let n = positions.len() as u32;
+            if let Some(t) = v
+                .uvs
+                .iter()
+                .flatten()
+                .find(|t| !t.is_finite() || t.abs().max_element() > f64::from(f32::MAX))
+            {
+                return Err(fail(format!(
+                    ": texture coordinate {t} is not finite in the GPU's 32-bit floats"
+                )));
+            }
+            let n = v.positions.len() as u32;
+            let reader = primitive.reader(|b| buffers.get(b.index()).map(|d| &d[..]));
             let list: Vec<u32> = match reader.read_indices() {
                 Some(i) => i.into_u32().collect(),
                 None => (0..n).collect(),
             };
             if let Some(i) = list.iter().find(|&&i| i >= n) {
-                return Err(Error::input(
-                    FileLoc::file(path),
-                    format!("{at}: index {i} is out of range: {n} vertices"),
-                ));
+                return Err(fail(format!(": index {i} is out of range: {n} vertices")));
             }
             let triangles = triangulate(primitive.mode(), &list);
             let slot = primitive.material().index().map_or(0, |m| m as u32 + 1);
             let base = g.positions.len() as u32;
             for t in triangles {
-                let t = if mirrored { [t[0], t[2], t[1]] } else { t };
+                let t = if v.mirrored { [t[0], t[2], t[1]] } else { t };
                 g.indices.extend(t.map(|i| base + i));
                 g.parts.push(slot);
             }
-            match reader.read_normals() {
-                Some(ns) if all_normals => normals.extend(ns.map(|v| {
-                    super::normalize_or_zero(normal_matrix * DVec3::from(v.map(f64::from)))
-                })),
+            match v.normals {
+                Some(ns) if all_normals => normals.extend(ns),
                 _ => all_normals = false,
             }
-            g.positions.extend(positions);
+            any_uvs |= v.uvs.is_some();
+            uvs.resize(g.positions.len(), glam::DVec2::ZERO);
+            uvs.extend(v.uvs.unwrap_or_default());
+            any_colors |= v.colors.is_some();
+            colors.resize(g.positions.len(), DVec3::ONE);
+            colors.extend(v.colors.unwrap_or_default());
+            g.positions.extend(v.positions);
         }
     }
     if g.indices.is_empty() {
@@ -642,7 +796,188 @@ pub fn load(path: &Path) -> Result<Geometry> {
         ));
     }
     g.file_normals = (all_normals && normals.len() == g.positions.len()).then_some(normals);
+    if any_uvs {
+        uvs.resize(g.positions.len(), glam::DVec2::ZERO);
+        g.uvs = uvs;
+    }
+    if any_colors {
+        colors.resize(g.positions.len(), DVec3::ONE);
+        g.colors = colors;
+    }
     Ok(g)
+}
+
+/// One primitive's vertices as a node places them, in world space.
+struct Vertices {
+    positions: Vec<DVec3>,
+    normals: Option<Vec<DVec3>>,
+    uvs: Option<Vec<glam::DVec2>>,
+    colors: Option<Vec<DVec3>>,
+    /// Its world transform mirrors: triangles are rewound.
+    mirrored: bool,
+}
+
+/// Every node's world transform (a node in no scene too: a skin's joints
+/// may be anywhere in the forest `check_ranges` made sure of).
+fn node_worlds(document: &::gltf::Document) -> Vec<DMat4> {
+    let local = |n: &::gltf::Node| {
+        DMat4::from_cols_array_2d(&n.transform().matrix().map(|c| c.map(f64::from)))
+    };
+    let mut worlds = vec![DMat4::IDENTITY; document.nodes().len()];
+    let mut parent = vec![None; worlds.len()];
+    for n in document.nodes() {
+        for c in n.children() {
+            parent[c.index()] = Some(n.index());
+        }
+    }
+    let nodes: Vec<::gltf::Node> = document.nodes().collect();
+    for n in &nodes {
+        // Up the tree to the root (a forest: no cycle).
+        let mut m = local(n);
+        let mut at = parent[n.index()];
+        while let Some(p) = at {
+            m = local(&nodes[p]) * m;
+            at = parent[p];
+        }
+        worlds[n.index()] = m;
+    }
+    worlds
+}
+
+/// A primitive's vertices: its attributes read (any component type glTF
+/// and KHR_mesh_quantization allow, sparse or not), its morph targets
+/// added at their default weights, and then placed by its node: a skinned
+/// mesh by its joints in their rest pose (each joint's world transform
+/// times its inverse bind matrix, blended by the vertex's weights), any
+/// other by the node's world transform.
+fn vertices(
+    document: &::gltf::Document,
+    buffers: &[Vec<u8>],
+    primitive: &::gltf::Primitive,
+    (node, world): (&::gltf::Node, DMat4),
+    worlds: &[DMat4],
+) -> std::result::Result<Vertices, String> {
+    use ::gltf::Semantic;
+    let root = document.as_json();
+    let attribute = |s: Semantic| {
+        primitive
+            .get(&s)
+            .map(|a| accessor::read(root, buffers, a.index()))
+    };
+    let position = attribute(Semantic::Positions).ok_or("has no POSITION")?;
+    let mut positions: Vec<DVec3> = (0..position.len())
+        .map(|i| DVec3::from(position.get::<3>(i)))
+        .collect();
+    let mut normals: Option<Vec<DVec3>> = attribute(Semantic::Normals)
+        .map(|n| (0..n.len()).map(|i| DVec3::from(n.get::<3>(i))).collect());
+    // Morph targets at the node's weights, or the mesh's (none: 0).
+    let weights = node
+        .weights()
+        .or_else(|| node.mesh().and_then(|m| m.weights()))
+        .unwrap_or(&[]);
+    for (target, &w) in primitive.morph_targets().zip(weights) {
+        let w = f64::from(w);
+        if let Some(a) = target.positions() {
+            let d = accessor::read(root, buffers, a.index());
+            for (i, p) in positions.iter_mut().enumerate() {
+                *p += w * DVec3::from(d.get::<3>(i));
+            }
+        }
+        if let (Some(a), Some(ns)) = (target.normals(), normals.as_mut()) {
+            let d = accessor::read(root, buffers, a.index());
+            for (i, n) in ns.iter_mut().enumerate() {
+                *n += w * DVec3::from(d.get::<3>(i));
+            }
+        }
+    }
+    // The set the base colour texture reads (glTF's t grows down the
+    // image, as Vulkan's does).
+    let set = primitive
+        .material()
+        .pbr_metallic_roughness()
+        .base_color_texture()
+        .map_or(0, |t| t.tex_coord());
+    let uvs = attribute(Semantic::TexCoords(set)).map(|t| {
+        (0..t.len())
+            .map(|i| glam::DVec2::from(t.get::<2>(i)))
+            .collect()
+    });
+    let colors = attribute(Semantic::Colors(0)).map(|c| {
+        (0..c.len())
+            .map(|i| super::quantize_color(DVec3::from(c.get::<3>(i))))
+            .collect()
+    });
+    // Each vertex's transform: the node's, or its joints' blend.
+    let skin = node.skin();
+    let joints = attribute(Semantic::Joints(0));
+    let weights = attribute(Semantic::Weights(0));
+    let skinned = match (&skin, &joints, &weights) {
+        (Some(skin), Some(j), Some(w)) => {
+            let matrices = joint_matrices(root, buffers, skin, worlds)?;
+            Some(
+                (0..positions.len())
+                    .map(|i| {
+                        let (j, w) = (j.get::<4>(i), w.get::<4>(i));
+                        (0..4).fold(DMat4::ZERO, |m, k| {
+                            let joint = matrices
+                                .get(j[k] as usize)
+                                .copied()
+                                .unwrap_or(DMat4::IDENTITY);
+                            m + joint * w[k]
+                        })
+                    })
+                    .collect::<Vec<_>>(),
+            )
+        }
+        _ => None,
+    };
+    let transform = |i: usize| skinned.as_ref().map_or(world, |m| m[i]);
+    for (i, p) in positions.iter_mut().enumerate() {
+        *p = transform(i).transform_point3(*p);
+    }
+    if let Some(ns) = normals.as_mut() {
+        for (i, n) in ns.iter_mut().enumerate() {
+            let normal_matrix = DMat3::from_mat4(transform(i)).inverse().transpose();
+            *n = super::normalize_or_zero(normal_matrix.mul_vec3(*n));
+        }
+    }
+    Ok(Vertices {
+        positions,
+        normals,
+        uvs,
+        colors,
+        mirrored: DMat3::from_mat4(world).determinant() < 0.0 && skinned.is_none(),
+    })
+}
+
+/// A skin's joint matrices in its rest pose: each joint's world transform
+/// times its inverse bind matrix (identity where the skin gives none).
+fn joint_matrices(
+    root: &::gltf::json::Root,
+    buffers: &[Vec<u8>],
+    skin: &::gltf::Skin,
+    worlds: &[DMat4],
+) -> std::result::Result<Vec<DMat4>, String> {
+    // Only the joints' matrices are read, however many the accessor has.
+    let inverse = skin
+        .inverse_bind_matrices()
+        .map(|a| accessor::read_first(root, buffers, a.index(), skin.joints().len()));
+    skin.joints()
+        .enumerate()
+        .map(|(k, joint)| {
+            let ibm = match &inverse {
+                Some(m) if k < m.len() => DMat4::from_cols_array(&m.get::<16>(k)),
+                Some(_) => {
+                    return Err(format!(
+                        "uses skins[{}], whose inverseBindMatrices has fewer than its joints",
+                        skin.index()
+                    ))
+                }
+                None => DMat4::IDENTITY,
+            };
+            Ok(worlds[joint.index()] * ibm)
+        })
+        .collect()
 }
 
 /// A material's factors are within 0 to 1, as glTF defines them (so no
@@ -739,6 +1074,7 @@ pub fn materials(path: &Path) -> Result<FileMaterials> {
         name: "(no material)".into(),
         material: Material::default(),
         used: used[0],
+        texture: None,
     }];
     let mut textures = std::collections::BTreeSet::new();
     for m in gltf.document.materials() {
@@ -751,7 +1087,6 @@ pub fn materials(path: &Path) -> Result<FileMaterials> {
         let emission = DVec3::from(m.emissive_factor().map(f64::from));
         let index = m.index().unwrap_or(0);
         for (name, present) in [
-            ("baseColorTexture", pbr.base_color_texture().is_some()),
             (
                 "metallicRoughnessTexture",
                 pbr.metallic_roughness_texture().is_some(),
@@ -770,9 +1105,24 @@ pub fn materials(path: &Path) -> Result<FileMaterials> {
                 .map_or_else(|| format!("material {index}"), str::to_string),
             material: lecture_material(base, metallic, roughness, emission),
             used: used[index + 1],
+            texture: pbr
+                .base_color_texture()
+                .map(|info| texture_ref(path, &info.texture()))
+                .transpose()?,
         });
     }
     let mut warnings = Vec::new();
+    let (skins, animations) = (
+        gltf.document.skins().len(),
+        gltf.document.animations().len(),
+    );
+    if skins > 0 || animations > 0 {
+        warnings.push(format!(
+            "{}: {skins} skin(s) drawn in their rest pose, {animations} animation(s) not played \
+             (shadelab draws one still frame)",
+            path.display()
+        ));
+    }
     if not_surfaces > 0 {
         warnings.push(format!(
             "{}: {not_surfaces} point or line primitive(s) not drawn (they have no surface to light)",
@@ -781,10 +1131,91 @@ pub fn materials(path: &Path) -> Result<FileMaterials> {
     }
     if !textures.is_empty() {
         warnings.push(format!(
-            "{}: not used (shadelab has no textures): {}",
+            "{}: not used (shadelab maps the base colour texture only): {}",
             path.display(),
             textures.into_iter().collect::<Vec<_>>().join(", ")
         ));
     }
     Ok(FileMaterials { parts, warnings })
+}
+
+/// A texture's image and sampler: a file beside the glTF's (a relative
+/// URI), or an image inside it (a buffer view, or a data: URI).
+fn texture_ref(path: &Path, t: &::gltf::Texture) -> Result<TextureRef> {
+    use ::gltf::texture::{MagFilter, MinFilter, WrappingMode};
+    let image = t.source();
+    let source = match image.source() {
+        ::gltf::image::Source::Uri { uri, .. } if !uri.starts_with("data:") => {
+            match buffer_source(path, Some(uri))? {
+                BufferSource::File(file) => Source::File(file),
+                _ => unreachable!("a URI that is not data: names a file"),
+            }
+        }
+        _ => Source::Embedded {
+            file: path.to_owned(),
+            image: image.index(),
+        },
+    };
+    let s = t.sampler();
+    let wrap = |w: WrappingMode| match w {
+        WrappingMode::ClampToEdge => Wrap::Clamp,
+        WrappingMode::MirroredRepeat => Wrap::Mirror,
+        WrappingMode::Repeat => Wrap::Repeat,
+    };
+    let filter = |linear: bool| {
+        if linear {
+            Filter::Linear
+        } else {
+            Filter::Nearest
+        }
+    };
+    let default = Sampler::default();
+    let (min, mip) = match s.min_filter() {
+        None => (default.min, default.mip),
+        Some(MinFilter::Nearest) => (Filter::Nearest, None),
+        Some(MinFilter::Linear) => (Filter::Linear, None),
+        Some(MinFilter::NearestMipmapNearest) => (Filter::Nearest, Some(Filter::Nearest)),
+        Some(MinFilter::LinearMipmapNearest) => (Filter::Linear, Some(Filter::Nearest)),
+        Some(MinFilter::NearestMipmapLinear) => (Filter::Nearest, Some(Filter::Linear)),
+        Some(MinFilter::LinearMipmapLinear) => (Filter::Linear, Some(Filter::Linear)),
+    };
+    Ok(TextureRef {
+        source,
+        sampler: Sampler {
+            wrap: [wrap(s.wrap_s()), wrap(s.wrap_t())],
+            mag: s
+                .mag_filter()
+                .map_or(default.mag, |m| filter(m == MagFilter::Linear)),
+            min,
+            mip,
+        },
+    })
+}
+
+/// The bytes of image `index` inside the glTF file at `path` (a buffer
+/// view's, or a data: URI's).
+pub fn image_bytes(path: &Path, index: usize) -> Result<Vec<u8>> {
+    use base64::Engine as _;
+    let gltf = open(path)?;
+    let fail = |m: String| Error::input(FileLoc::file(path), m);
+    let image = gltf
+        .document
+        .images()
+        .nth(index)
+        .ok_or_else(|| fail(format!("there is no images[{index}]")))?;
+    match image.source() {
+        ::gltf::image::Source::View { view, .. } => {
+            let buffers = buffers(path, &gltf)?;
+            let bytes = &buffers[view.buffer().index()];
+            Ok(bytes[view.offset()..view.offset() + view.length()].to_vec())
+        }
+        ::gltf::image::Source::Uri { uri, .. } => {
+            let (_, encoded) = uri
+                .split_once(";base64,")
+                .ok_or_else(|| fail(format!("images[{index}]: a data: URI must be base64")))?;
+            base64::engine::general_purpose::STANDARD
+                .decode(encoded)
+                .map_err(|e| fail(format!("images[{index}]: bad base64: {e}")))
+        }
+    }
 }

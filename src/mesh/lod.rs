@@ -38,15 +38,19 @@ fn simplified(mesh: &Mesh, target: usize) -> (Vec<u32>, f64) {
 /// pieces whose borders it must keep apart (collapsing each side of a seam
 /// on its own opened the mesh, and it lost back-face culling).
 fn shared_corners(mesh: &Mesh) -> Vec<u32> {
+    // A texture's seam keeps its sides apart: their texture coordinates
+    // (or colours) differ, so the same corner is drawn differently.
     let key = |v: usize| {
         // +0.0 and -0.0 are one value.
         let (p, n) = (
             mesh.positions[v] + DVec3::ZERO,
             mesh.normals[v] + DVec3::ZERO,
         );
-        [p.x, p.y, p.z, n.x, n.y, n.z].map(f64::to_bits)
+        let uv = mesh.uvs.get(v).copied().unwrap_or_default();
+        let c = mesh.colors.get(v).copied().unwrap_or_default();
+        [p.x, p.y, p.z, n.x, n.y, n.z, uv.x, uv.y, c.x, c.y, c.z].map(f64::to_bits)
     };
-    let mut first: std::collections::HashMap<[u64; 6], u32> =
+    let mut first: std::collections::HashMap<[u64; 11], u32> =
         std::collections::HashMap::with_capacity(mesh.positions.len());
     let remap: Vec<u32> = (0..mesh.positions.len())
         .map(|v| *first.entry(key(v)).or_insert(v as u32))
@@ -68,6 +72,8 @@ pub fn simplify(mesh: &Mesh, target: usize) -> Mesh {
         normals: mesh.normals.clone(),
         indices,
         closed,
+        uvs: mesh.uvs.clone(),
+        colors: mesh.colors.clone(),
     }
 }
 

@@ -17,7 +17,7 @@ mod stl;
 
 use std::collections::HashMap;
 
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 
 use crate::error::{Error, Result};
 pub use facing::{drawn, LeftOut};
@@ -33,6 +33,12 @@ pub struct Mesh {
     pub positions: Vec<DVec3>,
     pub normals: Vec<DVec3>,
     pub indices: Vec<u32>,
+    /// Texture coordinates, one per vertex (empty: none), with v down the
+    /// image as Vulkan samples it.
+    pub uvs: Vec<DVec2>,
+    /// Vertex colours in 0..1, one per vertex (empty: none), quantised to
+    /// the 8 bits a channel the GPU receives them in.
+    pub colors: Vec<DVec3>,
     /// Closed and wound outward once welded by position (`closed`): back
     /// faces can never be seen, so `cull = "auto"` culls them.
     pub closed: bool,
@@ -58,6 +64,45 @@ pub struct Geometry {
     /// Each triangle's material slot in its file (`file::materials`);
     /// empty when every triangle is slot 0.
     pub parts: Vec<u32>,
+    /// As `Mesh::uvs` and `Mesh::colors`: one per position, or empty.
+    pub uvs: Vec<DVec2>,
+    pub colors: Vec<DVec3>,
+}
+
+/// A vertex colour as the GPU receives it (8-bit UNORM): the mesh holds
+/// the same value, so the CPU reference lights with it too.
+/// (NaN reads as 0.)
+pub fn quantize_color(c: DVec3) -> DVec3 {
+    let q = |v: f64| {
+        if v.is_nan() {
+            0.0
+        } else {
+            (v.clamp(0.0, 1.0) * 255.0).round() / 255.0
+        }
+    };
+    DVec3::new(q(c.x), q(c.y), q(c.z))
+}
+
+/// Copies vertex `v`'s texture coordinate and colour, where `from` has
+/// them, onto the ends of `uvs` and `colors`.
+fn push_attributes(
+    (uvs, colors): (&mut Vec<DVec2>, &mut Vec<DVec3>),
+    (from_uvs, from_colors): (&[DVec2], &[DVec3]),
+    v: usize,
+) {
+    if let Some(&uv) = from_uvs.get(v) {
+        uvs.push(uv);
+    }
+    if let Some(&c) = from_colors.get(v) {
+        colors.push(c);
+    }
+}
+
+impl Geometry {
+    /// Whether its vertices carry texture coordinates or colours.
+    pub fn has_attributes(&self) -> bool {
+        !self.uvs.is_empty() || !self.colors.is_empty()
+    }
 }
 
 impl Mesh {
@@ -102,6 +147,13 @@ pub fn inputs(scene: &Scene) -> Vec<std::path::PathBuf> {
         out.push(image.path.clone());
     }
     for o in &scene.objects {
+        if let Some(crate::texture::Source::File(p)) = o.texture.as_ref().map(|t| &t.source) {
+            if !out.contains(p) {
+                out.push(p.clone());
+            }
+        }
+    }
+    for o in &scene.objects {
         let MeshSource::File { path, format, .. } = &o.mesh else {
             continue;
         };
@@ -114,7 +166,20 @@ pub fn inputs(scene: &Scene) -> Vec<std::path::PathBuf> {
             MeshFormat::Gltf => gltf::buffer_files(path),
             MeshFormat::Ply | MeshFormat::Stl => Ok(Vec::new()),
         };
-        for p in more.unwrap_or_default() {
+        // The texture maps its materials name, in their own files.
+        let textures = file_materials(path).map_or_else(
+            |_| Vec::new(),
+            |m| {
+                m.parts
+                    .into_iter()
+                    .filter_map(|p| match p.texture?.source {
+                        crate::texture::Source::File(f) => Some(f),
+                        crate::texture::Source::Embedded { .. } => None,
+                    })
+                    .collect()
+            },
+        );
+        for p in more.unwrap_or_default().into_iter().chain(textures) {
             if !out.contains(&p) {
                 out.push(p);
             }
@@ -164,13 +229,17 @@ fn build_within(object: &Object, used: u64, limit: u64, cache: &mut BuildCache) 
             positions: g.positions,
             indices: g.indices,
             closed: true,
+            ..Mesh::default()
         });
     }
+    // A texture needs seams: a sphere's and a torus's are doubled for it.
+    let textured = object.texture.is_some();
     let geometry = match &object.mesh {
+        MeshSource::Sphere { segments } if textured => primitives::textured_sphere(*segments),
         MeshSource::Sphere { segments } => primitives::sphere(*segments),
         MeshSource::Cube => primitives::cube(),
         MeshSource::Plane { subdivisions } => primitives::plane(*subdivisions),
-        MeshSource::Torus { segments } => primitives::torus(*segments),
+        MeshSource::Torus { segments } => primitives::torus(*segments, textured),
         MeshSource::File { path, part, .. } => {
             if !cache.files.contains_key(path) {
                 let g = load_file(path)?;
@@ -245,10 +314,10 @@ fn prepare(object: &Object, mut geometry: Geometry, closed: bool) -> Result<(Mes
     // patch seams do not crease. Subdivision splits faces and keeps edges
     // shared, so it keeps `closed`.
     let is_file = matches!(object.mesh, MeshSource::File { .. });
-    if is_file
+    let welds = is_file
         && object.normals != Some(Normals::File)
-        && object.weld.unwrap_or(geometry.file_normals.is_none())
-    {
+        && object.weld.unwrap_or(geometry.file_normals.is_none());
+    if welds {
         geometry = weld(geometry, object.weld_tolerance);
     }
     for _ in 0..object.subdivide {
@@ -273,7 +342,15 @@ fn prepare(object: &Object, mut geometry: Geometry, closed: bool) -> Result<(Mes
                     ),
                 ))
             }
-            // Normals come from the whole file, so parts meet without a crease.
+            // Normals come from the whole file, so parts meet without a
+            // crease; and, where texture coordinates or colours keep a
+            // welded corner's vertices apart, from the corner's faces.
+            // (A cube's faces meet at creases: its corners stay apart.)
+            _ if (welds || (!is_file && object.mesh != MeshSource::Cube))
+                && geometry.has_attributes() =>
+            {
+                smooth_normals_by_position(&geometry.positions, &geometry.indices)
+            }
             _ => smooth_normals(&geometry.positions, &geometry.indices),
         }
     };
@@ -282,6 +359,8 @@ fn prepare(object: &Object, mut geometry: Geometry, closed: bool) -> Result<(Mes
         normals,
         indices: geometry.indices,
         closed,
+        uvs: geometry.uvs,
+        colors: geometry.colors,
     };
     Ok((mesh, geometry.parts))
 }
@@ -302,8 +381,9 @@ fn finish(object: &Object, mesh: Mesh) -> Mesh {
     let split = flat(&Geometry {
         positions: mesh.positions,
         indices: mesh.indices,
-        file_normals: None,
-        parts: Vec::new(),
+        uvs: mesh.uvs,
+        colors: mesh.colors,
+        ..Geometry::default()
     });
     Mesh {
         closed: mesh.closed,
@@ -349,6 +429,11 @@ fn split_parts(mesh: &Mesh, parts: &[u32]) -> Vec<Mesh> {
                 last[v] = (s as u32, part.positions.len() as u32);
                 part.positions.push(mesh.positions[v]);
                 part.normals.push(mesh.normals[v]);
+                push_attributes(
+                    (&mut part.uvs, &mut part.colors),
+                    (&mesh.uvs, &mesh.colors),
+                    v,
+                );
             }
             part.indices.push(last[v].1);
         }
@@ -362,6 +447,8 @@ fn split_parts(mesh: &Mesh, parts: &[u32]) -> Vec<Mesh> {
 /// warnings go to `scene.warnings`, once per file.
 pub fn split_by_file_material(scene: &mut Scene) -> Result<()> {
     let mut read: HashMap<std::path::PathBuf, file::FileMaterials> = HashMap::new();
+    let mut images: HashMap<crate::texture::Source, Option<std::sync::Arc<crate::texture::Image>>> =
+        HashMap::new();
     let mut objects = Vec::with_capacity(scene.objects.len());
     for o in std::mem::take(&mut scene.objects) {
         let MeshSource::File {
@@ -400,6 +487,31 @@ pub fn split_by_file_material(scene: &mut Scene) -> Result<()> {
                     ));
                     (material.reflect, material.refract) = (0.0, 0.0);
                 }
+                // The scene's `texture`, where it names one, over the file's.
+                let texture = match (&o.texture, &p.texture) {
+                    (Some(t), _) => Some(t.clone()),
+                    (None, Some(r)) => {
+                        let image = images.entry(r.source.clone()).or_insert_with(|| {
+                            match read_texture_image(&r.source) {
+                                Ok(image) => Some(std::sync::Arc::new(image)),
+                                Err(e) => {
+                                    scene.warnings.push(format!(
+                                        "{}: material \"{}\": {e}; drawn without its texture",
+                                        path.display(),
+                                        p.name
+                                    ));
+                                    None
+                                }
+                            }
+                        });
+                        image.clone().map(|image| crate::texture::Texture {
+                            source: r.source.clone(),
+                            sampler: r.sampler,
+                            image,
+                        })
+                    }
+                    (None, None) => None,
+                };
                 objects.push(Object {
                     mesh: MeshSource::File {
                         path: path.clone(),
@@ -407,6 +519,7 @@ pub fn split_by_file_material(scene: &mut Scene) -> Result<()> {
                         part: Some(slot as u32),
                     },
                     material,
+                    texture,
                     ..o.clone()
                 });
             }
@@ -416,10 +529,23 @@ pub fn split_by_file_material(scene: &mut Scene) -> Result<()> {
     Ok(())
 }
 
+/// A texture's image, from its own file or from inside a glTF file.
+fn read_texture_image(source: &crate::texture::Source) -> Result<crate::texture::Image> {
+    match source {
+        crate::texture::Source::File(p) => crate::texture::Image::read(p),
+        crate::texture::Source::Embedded { file, image } => {
+            let bytes = gltf::image_bytes(file, *image)?;
+            crate::texture::Image::decode(file, bytes)
+        }
+    }
+}
+
 /// Merges vertices whose positions are within `tolerance` of each other's
 /// (0: identical positions; otherwise those in one cell of a grid of that
 /// pitch), keeping the first of each group; the file's normals, if any,
 /// are dropped, since merged corners have no one normal of their own.
+/// Vertices of one position with different texture coordinates or colours
+/// (a texture's seam) stay apart, at the group's one position.
 pub fn weld(g: Geometry, tolerance: f64) -> Geometry {
     let key = |p: DVec3| -> [i64; 3] {
         let cell = (p / tolerance).round();
@@ -433,24 +559,46 @@ pub fn weld(g: Geometry, tolerance: f64) -> Geometry {
             (p + DVec3::ZERO).to_array().map(|v| v.to_bits() as i64)
         }
     };
-    let mut first: HashMap<[i64; 3], u32> = HashMap::with_capacity(g.positions.len());
-    let mut positions = Vec::with_capacity(g.positions.len());
-    let remap: Vec<u32> = g
+    // Each vertex's position group, numbered by first appearance.
+    let mut group_of: HashMap<[i64; 3], u32> = HashMap::with_capacity(g.positions.len());
+    let mut group_position = Vec::new();
+    let groups: Vec<u32> = g
         .positions
         .iter()
         .map(|&p| {
-            *first.entry(key(p)).or_insert_with(|| {
-                positions.push(p);
-                positions.len() as u32 - 1
+            *group_of.entry(key(p)).or_insert_with(|| {
+                group_position.push(p);
+                group_position.len() as u32 - 1
             })
         })
         .collect();
-    Geometry {
-        positions,
-        indices: g.indices.iter().map(|&i| remap[i as usize]).collect(),
-        file_normals: None,
-        parts: g.parts,
-    }
+    let bits = |v: usize| {
+        let uv = g
+            .uvs
+            .get(v)
+            .map_or([0; 2], |t| t.to_array().map(f64::to_bits));
+        let c = g
+            .colors
+            .get(v)
+            .map_or([0; 3], |c| c.to_array().map(f64::to_bits));
+        [uv[0], uv[1], c[0], c[1], c[2]]
+    };
+    let mut first: HashMap<(u32, [u64; 5]), u32> = HashMap::with_capacity(g.positions.len());
+    let mut out = Geometry {
+        parts: g.parts.clone(),
+        ..Geometry::default()
+    };
+    let remap: Vec<u32> = (0..g.positions.len())
+        .map(|v| {
+            *first.entry((groups[v], bits(v))).or_insert_with(|| {
+                out.positions.push(group_position[groups[v] as usize]);
+                push_attributes((&mut out.uvs, &mut out.colors), (&g.uvs, &g.colors), v);
+                out.positions.len() as u32 - 1
+            })
+        })
+        .collect();
+    out.indices = g.indices.iter().map(|&i| remap[i as usize]).collect();
+    out
 }
 
 /// What makes two objects' meshes the same, for a mesh file (a file is
@@ -506,10 +654,18 @@ pub fn order_for_vertex_cache(mesh: &mut Mesh) {
     }
     let mut positions = vec![DVec3::ZERO; used];
     let mut normals = vec![DVec3::ZERO; used];
+    let mut uvs = vec![DVec2::ZERO; if mesh.uvs.is_empty() { 0 } else { used }];
+    let mut colors = vec![DVec3::ZERO; if mesh.colors.is_empty() { 0 } else { used }];
     for (old, &new) in remap.iter().enumerate() {
         if new != u32::MAX {
             positions[new as usize] = mesh.positions[old];
             normals[new as usize] = mesh.normals[old];
+            if let Some(uv) = uvs.get_mut(new as usize) {
+                *uv = mesh.uvs[old];
+            }
+            if let Some(c) = colors.get_mut(new as usize) {
+                *c = mesh.colors[old];
+            }
         }
     }
     for i in &mut mesh.indices {
@@ -517,6 +673,8 @@ pub fn order_for_vertex_cache(mesh: &mut Mesh) {
     }
     mesh.positions = positions;
     mesh.normals = normals;
+    mesh.uvs = uvs;
+    mesh.colors = colors;
 }
 
 /// The most triangles one vertex may have for the vertex-cache optimiser:
@@ -746,13 +904,14 @@ pub fn shadow_sphere() -> &'static Mesh {
             positions: g.positions,
             indices: g.indices,
             closed: true,
+            ..Mesh::default()
         }
     })
 }
 
 /// Bytes of a vertex as the GPU takes it: a position and a normal, three
-/// 32-bit floats each.
-pub const GPU_VERTEX_BYTES: u64 = 24;
+/// 32-bit floats each; a texture coordinate, two; an 8-bit RGBA colour.
+pub const GPU_VERTEX_BYTES: u64 = 36;
 
 /// A sphere holding an object's mesh, of object-space `bounds` (its box,
 /// `boxes`), in world space: about the box's centre, through its farthest
@@ -880,16 +1039,40 @@ pub fn smooth_normals(positions: &[DVec3], indices: &[u32]) -> Vec<DVec3> {
     sums.into_iter().map(normalize_or_zero).collect()
 }
 
-/// Every triangle gets three vertices of its own carrying its unit face normal.
+/// `smooth_normals` over the faces that share each position: vertices that
+/// share a position but not their texture coordinates or colours (a
+/// texture's seam) get one normal, so the seam does not crease.
+pub fn smooth_normals_by_position(positions: &[DVec3], indices: &[u32]) -> Vec<DVec3> {
+    let mut first: HashMap<[u64; 3], u32> = HashMap::with_capacity(positions.len());
+    let group: Vec<u32> = positions
+        .iter()
+        .enumerate()
+        .map(|(v, p)| {
+            let bits = (*p + DVec3::ZERO).to_array().map(f64::to_bits);
+            *first.entry(bits).or_insert(v as u32)
+        })
+        .collect();
+    let shared: Vec<u32> = indices.iter().map(|&i| group[i as usize]).collect();
+    let normals = smooth_normals(positions, &shared);
+    group.iter().map(|&g| normals[g as usize]).collect()
+}
+
+/// Every triangle gets three vertices of its own carrying its unit face
+/// normal (and each corner's texture coordinate and colour).
 pub fn flat(g: &Geometry) -> Mesh {
     let mut mesh = Mesh::default();
     for t in g.indices.chunks_exact(3) {
         let p = [0, 1, 2].map(|k| g.positions[t[k] as usize]);
         let n = normalize_or_zero(face_normal(p[0], p[1], p[2]));
-        for q in p {
+        for (k, q) in p.into_iter().enumerate() {
             mesh.indices.push(mesh.positions.len() as u32);
             mesh.positions.push(q);
             mesh.normals.push(n);
+            push_attributes(
+                (&mut mesh.uvs, &mut mesh.colors),
+                (&g.uvs, &g.colors),
+                t[k] as usize,
+            );
         }
     }
     mesh
@@ -906,6 +1089,8 @@ pub fn subdivide(g: &Geometry) -> Geometry {
         file_normals: g.file_normals.clone(),
         // Each triangle's four are its material's.
         parts: g.parts.iter().flat_map(|&p| [p; 4]).collect(),
+        uvs: g.uvs.clone(),
+        colors: g.colors.clone(),
     };
     let mut midpoints: HashMap<(u32, u32), u32> = HashMap::new();
     let mut midpoint = |a: u32, b: u32, out: &mut Geometry| -> u32 {
@@ -916,6 +1101,14 @@ pub fn subdivide(g: &Geometry) -> Geometry {
             if let Some(n) = &mut out.file_normals {
                 let m = normalize_or_zero(n[a as usize] + n[b as usize]);
                 n.push(m);
+            }
+            if !out.uvs.is_empty() {
+                let m = (out.uvs[a as usize] + out.uvs[b as usize]) * 0.5;
+                out.uvs.push(m);
+            }
+            if !out.colors.is_empty() {
+                let m = quantize_color((out.colors[a as usize] + out.colors[b as usize]) * 0.5);
+                out.colors.push(m);
             }
             (out.positions.len() - 1) as u32
         })

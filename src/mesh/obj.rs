@@ -6,6 +6,8 @@
 
 use std::path::Path;
 
+use crate::texture::{Sampler, Source, TextureRef, Wrap};
+
 use glam::DVec3;
 
 use super::file::{FileMaterials, Part};
@@ -42,9 +44,35 @@ pub fn load(path: &Path) -> Result<Geometry> {
     let mut g = Geometry::default();
     let mut normals = Vec::new();
     let mut all_have_normals = true;
+    // Texture coordinates and colours where any model has them (0, 0 and
+    // white at the vertices of those that have none).
+    let any_uvs = models.iter().any(|m| !m.mesh.texcoords.is_empty());
+    let any_colors = models.iter().any(|m| !m.mesh.vertex_color.is_empty());
     for model in &models {
         let m = &model.mesh;
         let base = g.positions.len() as u32;
+        let count = m.positions.len() / 3;
+        if any_uvs {
+            // OBJ's v grows up the image; Vulkan's t grows down it.
+            let uvs = m.texcoords.chunks_exact(2);
+            let read = uvs.map(|t| glam::DVec2::new(f64::from(t[0]), 1.0 - f64::from(t[1])));
+            let read: Vec<_> = read.collect();
+            if read.len() == count {
+                g.uvs.extend(read);
+            } else {
+                g.uvs.resize(g.uvs.len() + count, glam::DVec2::ZERO);
+            }
+        }
+        if any_colors {
+            if m.vertex_color.len() == m.positions.len() {
+                g.colors.extend(m.vertex_color.chunks_exact(3).map(|c| {
+                    let c = DVec3::new(f64::from(c[0]), f64::from(c[1]), f64::from(c[2]));
+                    super::quantize_color(c)
+                }));
+            } else {
+                g.colors.resize(g.colors.len() + count, DVec3::ONE);
+            }
+        }
         g.positions.extend(
             m.positions
                 .chunks_exact(3)
@@ -70,6 +98,16 @@ pub fn load(path: &Path) -> Result<Geometry> {
         return Err(Error::input(
             FileLoc::file(path),
             format!("OBJ vertex {p} is not finite"),
+        ));
+    }
+    if let Some(t) = g
+        .uvs
+        .iter()
+        .find(|t| !t.is_finite() || t.abs().max_element() > f64::from(f32::MAX))
+    {
+        return Err(Error::input(
+            FileLoc::file(path),
+            format!("OBJ texture coordinate {t} is not finite in the GPU's 32-bit floats"),
         ));
     }
     g.file_normals = all_have_normals.then_some(normals);
@@ -154,6 +192,7 @@ fn resolve(path: &Path, groups: &Groups) -> Result<(FileMaterials, Vec<u32>)> {
             name: "(no material)".into(),
             material: Material::default(),
             used: false,
+            texture: None,
         }],
         warnings: Vec::new(),
     };
@@ -165,6 +204,9 @@ fn resolve(path: &Path, groups: &Groups) -> Result<(FileMaterials, Vec<u32>)> {
         ));
     }
     let mut defined: Vec<(String, Material)> = Vec::new();
+    // The first library's texture for a name, as its first definition is used.
+    let mut textures: std::collections::HashMap<String, TextureRef> =
+        std::collections::HashMap::new();
     for lib_path in library_paths(dir, &groups.libs) {
         if !lib_path.is_file() {
             let why = if lib_path.exists() {
@@ -190,6 +232,17 @@ fn resolve(path: &Path, groups: &Groups) -> Result<(FileMaterials, Vec<u32>)> {
                 .map(|c| format!("{c} (shadelab's colours are 0 to 1)")),
         );
         defined.extend(mtl.materials);
+        let lib_dir = lib_path.parent().unwrap_or(Path::new(""));
+        for (name, t) in mtl.textures {
+            let wrap = if t.clamp { Wrap::Clamp } else { Wrap::Repeat };
+            textures.entry(name).or_insert(TextureRef {
+                source: Source::File(lib_dir.join(&t.file)),
+                sampler: Sampler {
+                    wrap: [wrap; 2],
+                    ..Sampler::default()
+                },
+            });
+        }
     }
     // The first definition of a name is the one used.
     let mut by_name: std::collections::HashMap<&str, &Material> =
@@ -207,6 +260,7 @@ fn resolve(path: &Path, groups: &Groups) -> Result<(FileMaterials, Vec<u32>)> {
                     name: name.clone(),
                     material: *m,
                     used: false,
+                    texture: textures.get(name.as_str()).cloned(),
                 });
                 out.parts.len() as u32 - 1
             }
@@ -634,7 +688,7 @@ mod tests {
     /// 300 times) reads it once: one warning, one path.
     #[test]
     fn a_library_named_many_times_is_read_once() {
-        let lib = write("once.mtl", "newmtl a\nKd 0.5 0.5 0.5\nmap_Kd a.png\n");
+        let lib = write("once.mtl", "newmtl a\nKd 0.5 0.5 0.5\nbump a.png\n");
         let p = write(
             "once.obj",
             "mtllib once.mtl once.mtl\nmtllib once.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl a\nf 1 2 3\n",

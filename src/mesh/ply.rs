@@ -112,9 +112,9 @@ pub fn load(path: &Path) -> Result<Geometry> {
                 let vertices = Parser::<PlyVertex>::new()
                     .read_payload_for_element(&mut reader, def, &header)
                     .map_err(|e| fail(&reader, binary, &e))?;
-                let has_normals = ["nx", "ny", "nz"]
-                    .iter()
-                    .all(|n| def.properties.contains_key(*n));
+                let has_normals = has_properties(def, 3, 3);
+                let (has_uvs, has_colors) =
+                    (has_properties(def, UV, 2), has_properties(def, RGB, 3));
                 let mut n = Vec::with_capacity(if has_normals { vertices.len() } else { 0 });
                 g.positions.reserve_exact(vertices.len());
                 for (i, v) in vertices.iter().enumerate() {
@@ -131,7 +131,23 @@ pub fn load(path: &Path) -> Result<Geometry> {
                     }
                     g.positions.push(p);
                     if has_normals {
-                        n.push(super::normalize_or_zero(DVec3::from_slice(&v.values[3..])));
+                        n.push(super::normalize_or_zero(DVec3::from_slice(&v.values[3..6])));
+                    }
+                    if has_uvs {
+                        // PLY's v grows up the image (as OBJ's); Vulkan's down it.
+                        let (u, t) = (v.values[UV], 1.0 - v.values[UV + 1]);
+                        if !(crate::scene::schema::fits_f32(u) && crate::scene::schema::fits_f32(t))
+                        {
+                            return Err(located(
+                                at,
+                                format!("vertex {i}: texture coordinate ({u}, {t}) is not finite in the GPU's 32-bit floats"),
+                            ));
+                        }
+                        g.uvs.push(glam::DVec2::new(u, t));
+                    }
+                    if has_colors {
+                        g.colors
+                            .push(super::quantize_color(DVec3::from_slice(&v.values[RGB..])));
                     }
                 }
                 normals = has_normals.then_some(n);
@@ -434,26 +450,62 @@ fn list_bytes(p: &Property) -> usize {
     }
 }
 
-/// A vertex record: x, y, z, nx, ny, nz (0 where absent), and the bytes
-/// its list properties took (for the next record's offset).
+/// A vertex record: x, y, z, nx, ny, nz, the texture coordinate u, v and
+/// the colour r, g, b in 0..1 (0 where absent), and the bytes its list
+/// properties took (for the next record's offset).
 struct PlyVertex {
-    values: [f64; 6],
+    values: [f64; 11],
     list_bytes: u32,
+}
+
+/// Each of `PlyVertex::values`' names (the texture coordinate's and the
+/// colour's as exporters spell them).
+const VERTEX_PROPERTIES: [&[&str]; 11] = [
+    &["x"],
+    &["y"],
+    &["z"],
+    &["nx"],
+    &["ny"],
+    &["nz"],
+    &["u", "s", "texture_u", "texture_s"],
+    &["v", "t", "texture_v", "texture_t"],
+    &["red", "diffuse_red"],
+    &["green", "diffuse_green"],
+    &["blue", "diffuse_blue"],
+];
+
+/// Where a vertex's texture coordinate and colour are in `values`.
+const UV: usize = 6;
+const RGB: usize = 8;
+
+/// Whether `def` has the properties of `values[first..first + n]`.
+fn has_properties(def: &ElementDef, first: usize, n: usize) -> bool {
+    VERTEX_PROPERTIES[first..first + n]
+        .iter()
+        .all(|names| names.iter().any(|n| def.properties.contains_key(*n)))
 }
 
 impl PropertyAccess for PlyVertex {
     fn new() -> Self {
         PlyVertex {
-            values: [0.0; 6],
+            values: [0.0; 11],
             list_bytes: 0,
         }
     }
 
     fn set_property(&mut self, name: &str, p: Property) -> ply_rs_bw::ply::PropertyAccessResult {
-        let slot = ["x", "y", "z", "nx", "ny", "nz"]
+        let slot = VERTEX_PROPERTIES
             .iter()
-            .position(|n| *n == name);
+            .position(|names| names.contains(&name));
         match slot {
+            // Colours as integers are 0..255 (16-bit ones 0..65535).
+            Some(k) if k >= RGB => {
+                self.values[k] = match p {
+                    Property::UShort(v) => f64::from(v) / 65535.0,
+                    Property::Float(_) | Property::Double(_) => scalar(&p),
+                    _ => scalar(&p) / 255.0,
+                }
+            }
             Some(k) => self.values[k] = scalar(&p),
             None => self.list_bytes = self.list_bytes.saturating_add(list_bytes(&p) as u32),
         }

@@ -6,7 +6,7 @@
 
 use std::f64::consts::{PI, TAU};
 
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 
 use super::Geometry;
 
@@ -51,8 +51,52 @@ pub fn sphere(segments: u32) -> Geometry {
         positions,
         indices,
         file_normals: Some(normals),
-        parts: Vec::new(),
+        ..Geometry::default()
     }
+}
+
+/// `sphere` with texture coordinates: longitude as u (0 to 1 around Y from
+/// +X, as `phi` turns), latitude as v (0 at the north pole), so the seam
+/// column and each pole's corners are vertices of their own, at the same
+/// positions (`smooth_normals_by_position` keeps them uncreased). The same
+/// triangles as `sphere`.
+pub fn textured_sphere(segments: u32) -> Geometry {
+    let slices = segments.max(3);
+    let stacks = (segments / 2).max(2);
+    let plain = sphere(segments);
+    let mut g = Geometry::default();
+    let at = |j: u32, i: u32| j * (slices + 1) + i;
+    for j in 0..=stacks {
+        for i in 0..=slices {
+            let p = match j {
+                0 => DVec3::Y,
+                j if j == stacks => -DVec3::Y,
+                j => plain.positions[(1 + (j - 1) * slices + i % slices) as usize],
+            };
+            g.positions.push(p);
+            // A pole's corner sits mid-slice, where its triangle's texels are.
+            let u = match j {
+                0 => f64::from(i) + 0.5,
+                j if j == stacks => f64::from(i) + 0.5,
+                _ => f64::from(i),
+            } / f64::from(slices);
+            g.uvs.push(DVec2::new(u, f64::from(j) / f64::from(stacks)));
+        }
+    }
+    for i in 0..slices {
+        g.indices
+            .extend_from_slice(&[at(0, i), at(1, i), at(1, i + 1)]);
+        g.indices
+            .extend_from_slice(&[at(stacks, i), at(stacks - 1, i + 1), at(stacks - 1, i)]);
+    }
+    for j in 1..stacks - 1 {
+        for i in 0..slices {
+            let (a, b, c, d) = (at(j, i), at(j, i + 1), at(j + 1, i), at(j + 1, i + 1));
+            g.indices.extend_from_slice(&[a, c, d, a, d, b]);
+        }
+    }
+    g.file_normals = Some(g.positions.clone());
+    g
 }
 
 /// The bounding polyhedron of a ray-cast unit sphere: an icosahedron split once
@@ -90,8 +134,7 @@ pub fn sphere_bound() -> (Geometry, f64) {
     let mut g = super::subdivide(&Geometry {
         positions,
         indices,
-        file_normals: None,
-        parts: Vec::new(),
+        ..Geometry::default()
     });
     for p in &mut g.positions {
         *p = p.normalize();
@@ -117,7 +160,6 @@ pub fn sphere_bound() -> (Geometry, f64) {
 pub fn cube() -> Geometry {
     let mut g = Geometry {
         file_normals: Some(Vec::new()),
-        parts: Vec::new(),
         ..Default::default()
     };
     for axis in 0..3 {
@@ -132,6 +174,8 @@ pub fn cube() -> Geometry {
             for (su, sv) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
                 g.positions.push(n + u * su + v * sv);
                 g.file_normals.as_mut().unwrap().push(n);
+                // Each face shows the whole texture, upright along +v.
+                g.uvs.push(DVec2::new((su + 1.0) / 2.0, (1.0 - sv) / 2.0));
             }
             g.indices
                 .extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
@@ -159,33 +203,51 @@ pub fn plane(subdivisions: u32) -> Geometry {
         }
     }
     let normals = vec![DVec3::Y; positions.len()];
+    // u along +X, v along +Z: seen from above with -Z up, the texture is upright.
+    let uvs = positions
+        .iter()
+        .map(|p| DVec2::new((p.x + 1.0) / 2.0, (p.z + 1.0) / 2.0))
+        .collect();
     Geometry {
         positions,
         indices,
         file_normals: Some(normals),
-        parts: Vec::new(),
+        uvs,
+        ..Geometry::default()
     }
 }
 
 /// A torus about Y: major radius 1, minor radius 0.4; `segments` around the
 /// ring, `segments / 2` around the tube.
-pub fn torus(segments: u32) -> Geometry {
+///
+/// `textured`: with texture coordinates, u around the ring and v around
+/// the tube, each seam's vertices doubled (at the same positions).
+pub fn torus(segments: u32, textured: bool) -> Geometry {
     let (major, minor) = (1.0, 0.4);
     let ring = segments.max(3);
     let tube = (segments / 2).max(3);
+    let seam = u32::from(textured);
     let mut positions = Vec::new();
     let mut normals = Vec::new();
-    for i in 0..ring {
-        let phi = TAU * f64::from(i) / f64::from(ring);
+    let mut uvs = Vec::new();
+    for i in 0..ring + seam {
+        let phi = TAU * f64::from(i % ring) / f64::from(ring);
         let radial = DVec3::new(phi.cos(), 0.0, -phi.sin());
-        for j in 0..tube {
-            let theta = TAU * f64::from(j) / f64::from(tube);
+        for j in 0..tube + seam {
+            let theta = TAU * f64::from(j % tube) / f64::from(tube);
             let n = radial * theta.cos() + DVec3::Y * theta.sin();
             positions.push(radial * major + n * minor);
             normals.push(n);
+            if textured {
+                uvs.push(DVec2::new(
+                    f64::from(i) / f64::from(ring),
+                    f64::from(j) / f64::from(tube),
+                ));
+            }
         }
     }
-    let at = |i: u32, j: u32| (i % ring) * tube + j % tube;
+    let (rows, columns) = (ring + seam, tube + seam);
+    let at = |i: u32, j: u32| (i % rows) * columns + j % columns;
     let mut indices = Vec::new();
     for i in 0..ring {
         for j in 0..tube {
@@ -197,6 +259,7 @@ pub fn torus(segments: u32) -> Geometry {
         positions,
         indices,
         file_normals: Some(normals),
-        parts: Vec::new(),
+        uvs,
+        ..Geometry::default()
     }
 }

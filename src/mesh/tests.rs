@@ -24,7 +24,7 @@ fn primitives_wind_counter_clockwise_from_outside() {
         assert!(face_normal(p[0], p[1], p[2]).y > 0.0);
     }
     // The torus is not convex: compare with its exact normals instead.
-    let torus = primitives::torus(12);
+    let torus = primitives::torus(12, false);
     let normals = torus.file_normals.as_ref().unwrap();
     for t in torus.indices.chunks_exact(3) {
         let p = [0, 1, 2].map(|k| torus.positions[t[k] as usize]);
@@ -156,6 +156,7 @@ fn vertex_cache_order_keeps_the_triangles_and_reuses_vertices() {
         positions: g.positions.clone(),
         indices: g.indices.clone(),
         closed: true,
+        ..Mesh::default()
     };
     let triangles = |m: &Mesh| {
         let mut t: Vec<[[u64; 3]; 3]> = m
@@ -350,6 +351,7 @@ fn vertex_cache_order_drops_unused_vertices() {
             .copied()
             .collect(),
         closed: false,
+        ..Mesh::default()
     };
     let before: Vec<[DVec3; 3]> = mesh
         .triangles()
@@ -450,6 +452,7 @@ fn a_crowded_mesh_is_not_simplified() {
         positions,
         indices,
         closed: false,
+        ..Mesh::default()
     };
     let levels = lod::levels(&mesh, &[1, 2, 4]);
     assert_eq!(levels.levels.len(), 1);
@@ -467,6 +470,7 @@ fn parts_are_split_in_one_pass_with_their_own_vertices() {
         positions,
         indices: vec![0, 1, 2, 0, 2, 3, 0, 3, 4, 2, 1, 0],
         closed: true,
+        ..Mesh::default()
     };
     let parts = split_parts(&mesh, &[1, 2, 1, 1]);
     assert_eq!(parts.len(), 3);

@@ -46,6 +46,10 @@ pub struct ObjectBlock {
     pub casts_shadow: String,
     pub receives_shadows: bool,
     pub reflection: Option<String>,
+    /// Its texture map and sampler, as the GPU is given them.
+    pub texture: Option<String>,
+    /// Its vertex colours replace its ambient and diffuse.
+    pub vertex_colors: bool,
     pub visible: bool,
 }
 
@@ -119,6 +123,23 @@ pub(super) fn explain(plan: &FramePlan, meshes: &[Mesh]) -> Explained {
             reflection: p
                 .optics
                 .map(|m| format!("{} ({})", m.name(), crate::optics::why(scene, m))),
+            texture: p.texture.map(|t| {
+                let t = &plan.textures[t as usize];
+                let s = &t.sampler;
+                format!(
+                    "{} ({} x {}, {} mip level(s); wrap {} x {}, mag {}, min {}, between levels {})",
+                    t.source,
+                    t.image.width,
+                    t.image.height,
+                    crate::texture::level_sizes(t.image.width, t.image.height, s.mip.is_some()).count(),
+                    s.wrap[0].name(),
+                    s.wrap[1].name(),
+                    s.mag.name(),
+                    s.min.name(),
+                    s.mip.map_or("none", |m| m.name()),
+                )
+            }),
+            vertex_colors: p.vertex_colors,
             visible: p.visible,
         })
         .collect();
@@ -217,6 +238,12 @@ impl fmt::Display for Explained {
             writeln!(f, "  shadow: casts {}; {receives}", o.casts_shadow)?;
             if let Some(r) = &o.reflection {
                 writeln!(f, "  reflection: {r}")?;
+            }
+            if let Some(t) = &o.texture {
+                writeln!(f, "  texture: {t}")?;
+            }
+            if o.vertex_colors {
+                writeln!(f, "  vertex colours: replace the ambient and diffuse")?;
             }
         }
         for l in &self.lights {

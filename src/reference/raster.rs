@@ -5,11 +5,20 @@
 //! counter-clockwise front face, and sampled at pixel centres with a top-left
 //! fill rule; attributes are interpolated perspective-correctly (or linearly
 //! in screen space), depth-tested with LESS, and lit by the same formula.
+//!
+//! Texture maps and vertex colours are applied as their definitions say,
+//! not as the shaders factor them: a Phong fragment is lit with the
+//! material whose ambient and diffuse are the vertex colour (where it
+//! replaces them) times the texel; a per-vertex draw is lit at its
+//! vertices twice, once with only the ambient and diffuse (the primary
+//! colour) and once with only the emission and specular (the secondary),
+//! each clamped, and the fragment adds texel x primary to the secondary.
 
-use glam::{DVec3, DVec4};
+use glam::{DVec2, DVec3, DVec4};
 
 use super::lighting::{safe_normalize, shade_lit, shade_parts, Direct, LightModel};
 use super::Reference;
+use crate::material::Material;
 use crate::mesh::Mesh;
 use crate::scene::{Interpolation, Scene, Shading};
 
@@ -19,8 +28,14 @@ use crate::scene::{Interpolation, Scene, Shading};
 /// lights' direct terms, 2 the eye-space position, 4..8 those direct terms
 /// (`glsl/interface.glsl` SHADOWED; an exact ray needs no normal); for a
 /// per-vertex draw that reflects or refracts, 2 the eye-space position and
-/// 3 the normal, where its rays start.
-const ATTRS: usize = 8;
+/// 3 the normal, where its rays start. Textures and vertex colours: `UV`
+/// the texture coordinate (x, y), `COLOR` a Phong draw's vertex colour; a
+/// textured per-vertex draw's secondary colour at `REST`, and its shadowed
+/// lights' secondary terms from `REST + 1`.
+const ATTRS: usize = 15;
+const UV: usize = 8;
+const COLOR: usize = 9;
+const REST: usize = 10;
 
 /// A vertex in clip space with what the fragment stage interpolates.
 #[derive(Debug, Clone, Copy)]
@@ -69,8 +84,14 @@ struct Fragments<'a> {
     object: i32,
     /// x, y, width, height in pixels; also the scissor.
     viewport: [f64; 4],
-    /// Phong shading lights each fragment.
-    light: &'a dyn Fn(DVec3, DVec3) -> DVec3,
+    /// Phong shading lights each fragment, with the ambient and diffuse
+    /// colours given.
+    light: &'a dyn Fn(DVec3, DVec3, [DVec3; 2]) -> DVec3,
+    /// A Phong fragment's ambient and diffuse: the material's, or (with
+    /// vertex colours) `None`, the interpolated colour's.
+    material: Option<[DVec3; 2]>,
+    /// The texture map it is drawn with, and its sampler.
+    texture: Option<(&'a crate::texture::Mips, crate::texture::Sampler)>,
     /// A per-vertex draw that shadows fall on: the direct terms set apart
     /// (attributes 4..8), each scaled by its light's visibility at the
     /// fragment's eye-space point and normal.
@@ -170,22 +191,39 @@ fn rasterise(target: &mut Target, v: [&ClipVertex; 3], provoking: &ClipVertex, f
                 vv[0].attrs[k] * b[0] + vv[1].attrs[k] * b[1] + vv[2].attrs[k] * b[2]
             };
             let attr = |k: usize| with(b, k);
+            let texel = f
+                .texture
+                .map_or(DVec3::ONE, |t| texel_at(t, f, &s, &vv, area, [px, py]));
+            let textured = f.texture.is_some();
             let mut color = match f.shading {
+                Shading::Flat if textured => (provoking.attrs[0] * texel + provoking.attrs[REST])
+                    .clamp(DVec3::ZERO, DVec3::ONE),
                 Shading::Flat => provoking.attrs[0],
+                Shading::Gouraud if textured && f.shadowed.is_none() => {
+                    (attr(0) * texel + attr(REST)).clamp(DVec3::ZERO, DVec3::ONE)
+                }
                 Shading::Gouraud => attr(0),
-                Shading::Phong => (f.light)(attr(0), safe_normalize(attr(1))),
+                Shading::Phong => {
+                    let [a, d] = f.material.unwrap_or_else(|| [attr(COLOR); 2]);
+                    (f.light)(attr(0), safe_normalize(attr(1)), [a * texel, d * texel])
+                }
             };
             if let Some(shadowed) = f.shadowed {
                 // The lookup point is perspective-correct, as the GPU's is.
                 let q = [l[0] * s[0][3], l[1] * s[1][3], l[2] * s[2][3]];
                 let sum = q[0] + q[1] + q[2];
                 let eye = with(q.map(|qk| qk / sum), 2);
-                let parts = if f.shading == Shading::Flat {
-                    std::array::from_fn(|k| provoking.attrs[4 + k])
+                let flat = f.shading == Shading::Flat;
+                let at = |k: usize| if flat { provoking.attrs[k] } else { attr(k) };
+                let parts = std::array::from_fn(|k| at(4 + k));
+                if textured {
+                    let rest_parts = std::array::from_fn(|k| at(REST + 1 + k));
+                    let primary = at(0) + shadowed(eye, &parts);
+                    let secondary = at(REST) + shadowed(eye, &rest_parts);
+                    color = (primary * texel + secondary).clamp(DVec3::ZERO, DVec3::ONE);
                 } else {
-                    std::array::from_fn(|k| attr(4 + k))
-                };
-                color = (color + shadowed(eye, &parts)).clamp(DVec3::ZERO, DVec3::ONE);
+                    color = (at(0) + shadowed(eye, &parts)).clamp(DVec3::ZERO, DVec3::ONE);
+                }
             }
             if let Some(optics) = f.optics {
                 // Per-vertex draws start their rays at the perspective-correct
@@ -205,6 +243,135 @@ fn rasterise(target: &mut Target, v: [&ClipVertex; 3], provoking: &ClipVertex, f
             target.object[i] = f.object;
         }
     }
+}
+
+/// What the vertex stage of one object needs.
+struct VertexStage<'a> {
+    model: &'a LightModel,
+    object: &'a crate::scene::Object,
+    transforms: &'a crate::scene::camera::Transforms,
+    /// Whether a light reaches an eye-space point (its shadow rays).
+    lit: &'a dyn Fn(DVec3, &crate::light::EyeLight) -> bool,
+    /// Per-vertex with shadows falling on it: shadow-casting lights' terms apart.
+    split: bool,
+    textured: bool,
+    colored: bool,
+}
+
+impl VertexStage<'_> {
+    /// Vertex `v` of `mesh` in clip space, with what its fragments
+    /// interpolate (`ATTRS`).
+    fn vertex(&self, mesh: &Mesh, v: usize) -> ClipVertex {
+        let (o, model, t) = (self.object, self.model, self.transforms);
+        let (p, n) = (mesh.positions[v], mesh.normals[v]);
+        let eye = t.model_view.transform_point3(p);
+        let normal = safe_normalize(t.normal * n);
+        let mut attrs = [DVec3::ZERO; ATTRS];
+        // The vertex's material: its colour, where it replaces the ambient
+        // and diffuse.
+        let mut m = o.material;
+        if self.colored {
+            (m.ambient, m.diffuse) = (mesh.colors[v], mesh.colors[v]);
+            attrs[COLOR] = mesh.colors[v];
+        }
+        if let Some(uv) = mesh.uvs.get(v) {
+            attrs[UV] = DVec3::new(uv.x, uv.y, 0.0);
+        }
+        // A textured per-vertex draw's two colours: the primary (ambient
+        // and diffuse only) and the secondary (emission and specular only).
+        let primary = Material {
+            specular: DVec3::ZERO,
+            emission: DVec3::ZERO,
+            ..m
+        };
+        let secondary = Material {
+            ambient: DVec3::ZERO,
+            diffuse: DVec3::ZERO,
+            ..m
+        };
+        let apart = |l: &crate::light::EyeLight| {
+            if l.shadow {
+                Direct::Apart
+            } else {
+                Direct::Keep
+            }
+        };
+        let lit_with =
+            |m: &Material| shade_lit(model, m, o.model, eye, normal, &|l| (self.lit)(eye, l));
+        if o.shading == Shading::Phong {
+            attrs[0] = eye;
+            attrs[1] = normal;
+        } else if self.split && self.textured {
+            let (base, parts) = shade_parts(model, &primary, o.model, eye, normal, &apart);
+            let (rest, rest_parts) = shade_parts(model, &secondary, o.model, eye, normal, &apart);
+            attrs[0] = base;
+            attrs[4..8].copy_from_slice(&parts);
+            attrs[REST] = rest;
+            attrs[REST + 1..].copy_from_slice(&rest_parts);
+        } else if self.split {
+            let (base, parts) = shade_parts(model, &m, o.model, eye, normal, &apart);
+            attrs[0] = base;
+            attrs[4..8].copy_from_slice(&parts);
+        } else if self.textured {
+            attrs[0] = lit_with(&primary);
+            attrs[REST] = lit_with(&secondary);
+        } else {
+            attrs[0] = lit_with(&m);
+        }
+        if o.shading != Shading::Phong {
+            attrs[2] = eye;
+            attrs[3] = normal;
+        }
+        ClipVertex {
+            clip: t.mvp * p.extend(1.0),
+            attrs,
+        }
+    }
+}
+
+/// The texel at pixel centre `p` of the triangle of screen vertices `s`
+/// (with positive `area`) and clip vertices `v`. The level of detail comes
+/// from the coordinate's differences across the pixel's 2 x 2 quad, from
+/// its top-left pixel right and down (Vulkan's coarse derivatives, the
+/// triangle's planes extended past it as a quad's helper pixels are).
+fn texel_at(
+    (mips, sampler): (&crate::texture::Mips, crate::texture::Sampler),
+    f: &Fragments,
+    s: &[[f64; 4]; 3],
+    v: &[&ClipVertex; 3],
+    area: f64,
+    [px, py]: [f64; 2],
+) -> DVec3 {
+    let edge = |a: &[f64; 4], b: &[f64; 4], x: f64, y: f64| {
+        (b[0] - a[0]) * (y - a[1]) - (b[1] - a[1]) * (x - a[0])
+    };
+    let uv_at = |x: f64, y: f64| {
+        let e = [
+            edge(&s[1], &s[2], x, y),
+            edge(&s[2], &s[0], x, y),
+            edge(&s[0], &s[1], x, y),
+        ];
+        let l = e.map(|ek| ek / area);
+        // Flat shading interpolates the coordinate perspective-correctly
+        // whatever `interpolation` says (it interpolates nothing else).
+        let b = match (f.interpolation, f.shading) {
+            (Interpolation::Screen, Shading::Gouraud | Shading::Phong) => l,
+            _ => {
+                let q = [l[0] * s[0][3], l[1] * s[1][3], l[2] * s[2][3]];
+                let sum = q[0] + q[1] + q[2];
+                q.map(|qk| qk / sum)
+            }
+        };
+        let uv = v[0].attrs[UV] * b[0] + v[1].attrs[UV] * b[1] + v[2].attrs[UV] * b[2];
+        DVec2::new(uv.x, uv.y)
+    };
+    let uv = uv_at(px, py);
+    // The quad's top-left pixel centre.
+    let (qx, qy) = (px - (px - 0.5) % 2.0, py - (py - 0.5) % 2.0);
+    let q = uv_at(qx, qy);
+    let dx = uv_at(qx + 1.0, qy) - q;
+    let dy = uv_at(qx, qy + 1.0) - q;
+    mips.sample(&sampler, uv, dx, dy)
 }
 
 /// Renders `scene` on the CPU; `meshes` are its objects' meshes (`mesh::build_all`).
@@ -245,8 +412,17 @@ pub fn render(scene: &Scene, meshes: &[Mesh]) -> Reference {
                     .as_ref()
                     .is_some_and(|occ| occ.block(p, l, 1e-9 * (1.0 + p.length())))
         };
-        let light =
-            |p: DVec3, n: DVec3| shade_lit(&model, &o.material, o.model, p, n, &|l| lit(p, l));
+        // Lit with the ambient and diffuse colours given.
+        let light = |p: DVec3, n: DVec3, [ambient, diffuse]: [DVec3; 2]| {
+            let m = Material {
+                ambient,
+                diffuse,
+                ..o.material
+            };
+            shade_lit(&model, &m, o.model, p, n, &|l| lit(p, l))
+        };
+        let textured = o.texture.is_some() && !mesh.uvs.is_empty();
+        let colored = o.vertex_colors && !mesh.colors.is_empty();
         // Lit per vertex with shadows falling on it: the shadow-casting
         // lights' direct terms (four at most) apart, for the fragments.
         let split = occluders.is_some() && o.receive_shadows && o.shading != Shading::Phong;
@@ -264,44 +440,23 @@ pub fn render(scene: &Scene, meshes: &[Mesh]) -> Reference {
             Some(t) => t.color(index, p, n, lit),
             None => lit,
         };
-        // The vertex stage.
-        let vertices: Vec<ClipVertex> = mesh
-            .positions
-            .iter()
-            .zip(&mesh.normals)
-            .map(|(p, n)| {
-                let eye = t.model_view.transform_point3(*p);
-                let normal = safe_normalize(t.normal * *n);
-                let mut attrs = [DVec3::ZERO; ATTRS];
-                if o.shading == Shading::Phong {
-                    attrs[0] = eye;
-                    attrs[1] = normal;
-                } else if split {
-                    let apart = |l: &crate::light::EyeLight| {
-                        if l.shadow {
-                            Direct::Apart
-                        } else {
-                            Direct::Keep
-                        }
-                    };
-                    let (base, parts) =
-                        shade_parts(&model, &o.material, o.model, eye, normal, &apart);
-                    attrs[0] = base;
-                    attrs[2] = eye;
-                    attrs[4..].copy_from_slice(&parts);
-                } else {
-                    attrs[0] = light(eye, normal);
-                }
-                if o.shading != Shading::Phong {
-                    attrs[2] = eye;
-                    attrs[3] = normal;
-                }
-                ClipVertex {
-                    clip: t.mvp * p.extend(1.0),
-                    attrs,
-                }
-            })
+        let stage = VertexStage {
+            model: &model,
+            object: o,
+            transforms: &t,
+            lit: &lit,
+            split,
+            textured,
+            colored,
+        };
+        let vertices: Vec<ClipVertex> = (0..mesh.positions.len())
+            .map(|v| stage.vertex(mesh, v))
             .collect();
+        let mips = textured.then(|| {
+            let texture = o.texture.as_ref().unwrap();
+            let srgb = scene.output.color_space == crate::scene::ColorSpace::Srgb;
+            (crate::texture::Mips::build(texture, srgb), texture.sampler)
+        });
         let fragments = Fragments {
             shading: o.shading,
             interpolation: o.interpolation,
@@ -311,6 +466,8 @@ pub fn render(scene: &Scene, meshes: &[Mesh]) -> Reference {
                 .viewport_in(scene.output.width, scene.output.height)
                 .map(f64::from),
             light: &light,
+            material: (!colored).then_some([o.material.ambient, o.material.diffuse]),
+            texture: mips.as_ref().map(|(m, s)| (m, *s)),
             shadowed: split.then_some(&shadowed as ShadowedTerms),
             optics: traced
                 .as_ref()

@@ -332,6 +332,12 @@ pub struct Object {
     /// Where the object is in the scene file (its `[[object]]` table), for
     /// errors found after parsing: its mesh, its budget.
     pub at: FileLoc,
+    /// Its texture map (`crate::texture`): the scene's `texture`, or its
+    /// mesh file's material's.
+    pub texture: Option<crate::texture::Texture>,
+    /// Its mesh's vertex colours, where it has them, replace the
+    /// material's ambient and diffuse (`glColorMaterial(GL_AMBIENT_AND_DIFFUSE)`).
+    pub vertex_colors: bool,
 }
 
 impl Object {
@@ -984,6 +990,28 @@ impl Resolver<'_> {
             .map_err(|e| self.err(name.span(), format!("environment image: {e}")))
     }
 
+    /// An object's `texture`: a PNG or JPEG relative to the scene's folder,
+    /// read whole (errors at the key), sampled as `texture_wrap` and
+    /// `texture_filter` say (repeating and trilinear by default).
+    fn texture(
+        &self,
+        name: &toml::Spanned<String>,
+        o: &schema::RawObject,
+    ) -> Result<crate::texture::Texture> {
+        use crate::texture::Sampler;
+        let dir = self.path.parent().unwrap_or(Path::new(""));
+        let wrap = o.texture_wrap.unwrap_or_default();
+        let filter = o.texture_filter.unwrap_or_default();
+        let sampler = Sampler {
+            wrap: [wrap; 2],
+            mag: filter,
+            min: filter,
+            mip: Some(filter),
+        };
+        crate::texture::Texture::read(&dir.join(name.get_ref()), sampler)
+            .map_err(|e| self.err(name.span(), format!("texture: {e}")))
+    }
+
     fn samples(&self, v: &toml::Spanned<u32>) -> Result<u32> {
         let n = *v.get_ref();
         check_samples(n).map_err(|e| self.err(v.span(), e))
@@ -1265,6 +1293,12 @@ impl Resolver<'_> {
                             "a ray-cast sphere is lit per fragment: its shading is phong",
                         ));
                     }
+                    if o.texture.is_some() {
+                        return Err(self.err(
+                            s.span(),
+                            "a ray-cast sphere has no texture coordinates: draw a textured sphere with surface = \"mesh\"",
+                        ));
+                    }
                 }
                 surface
             }
@@ -1274,7 +1308,13 @@ impl Resolver<'_> {
             mesh,
             MeshSource::Sphere { .. } | MeshSource::Cube | MeshSource::Torus { .. }
         );
+        let texture = match &o.texture {
+            None => None,
+            Some(name) => Some(self.texture(name, o)?),
+        };
         Ok(Object {
+            texture,
+            vertex_colors: o.vertex_colors,
             visible: true,
             mesh,
             subdivide,

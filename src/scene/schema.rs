@@ -448,6 +448,14 @@ pub struct RawObject {
     pub scale: Spanned<Vec3>,
     pub cast_shadows: bool,
     pub receive_shadows: bool,
+    /// A texture map (PNG or JPEG, relative to the scene's folder) that
+    /// modulates the material's ambient and diffuse colours.
+    pub texture: Option<Spanned<String>>,
+    pub texture_wrap: Option<crate::texture::Wrap>,
+    /// Magnification and minification, and between mip levels.
+    pub texture_filter: Option<crate::texture::Filter>,
+    /// A mesh file's vertex colours replace its ambient and diffuse.
+    pub vertex_colors: bool,
 }
 
 impl Default for RawObject {
@@ -473,6 +481,10 @@ impl Default for RawObject {
             scale: spanned(n3(1.0, 1.0, 1.0)),
             cast_shadows: true,
             receive_shadows: true,
+            texture: None,
+            texture_wrap: None,
+            texture_filter: None,
+            vertex_colors: true,
         }
     }
 }

@@ -40,12 +40,14 @@ pub struct Gpu {
     pub(crate) pipeline_ms: f64,
     pipeline_layout: PipelineLayout,
     set_layout: DescriptorSetLayout,
+    /// Set 1: a draw's material texture.
+    texture_layout: DescriptorSetLayout,
     pub(crate) device: Arc<Device>,
 }
 
 impl Gpu {
     pub fn new(device: Arc<Device>, resolve: ResolveMethod) -> Result<Gpu> {
-        let (set_layout, pipeline_layout) = pipeline::layouts(&device)?;
+        let (set_layout, texture_layout, pipeline_layout) = pipeline::layouts(&device)?;
         Ok(Gpu {
             pipelines: HashMap::new(),
             shadow: None,
@@ -55,6 +57,7 @@ impl Gpu {
             pipeline_ms: 0.0,
             pipeline_layout,
             set_layout,
+            texture_layout,
             device,
         })
     }
@@ -150,7 +153,7 @@ impl Gpu {
         upload::upload(
             &self.device,
             &self.commands,
-            &self.set_layout,
+            [&self.set_layout, &self.texture_layout],
             shadow_pass,
             input,
         )
@@ -371,7 +374,20 @@ impl Gpu {
             d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, layout, 0, &sets, &[]);
             let mut bound = None;
             let mut bound_viewport = None;
+            let mut bound_texture = None;
             for draw in &r.draws {
+                if bound_texture != Some(draw.texture) {
+                    let set = [r.material_textures.sets[draw.texture as usize]];
+                    d.cmd_bind_descriptor_sets(
+                        cmd,
+                        vk::PipelineBindPoint::GRAPHICS,
+                        layout,
+                        1,
+                        &set,
+                        &[],
+                    );
+                    bound_texture = Some(draw.texture);
+                }
                 if bound_viewport != Some(draw.viewport) {
                     let (viewport, scissor) = viewport_and_scissor(draw.viewport);
                     d.cmd_set_viewport(cmd, 0, &[viewport]);

@@ -278,6 +278,19 @@ impl LayeredImage {
         usage: vk::ImageUsageFlags,
         aspect: vk::ImageAspectFlags,
     ) -> Result<LayeredImage> {
+        Self::with_levels(device, name, format, (extent, 1), layers, usage, aspect)
+    }
+
+    /// `new` with `levels` mip levels, every view seeing them all.
+    pub fn with_levels(
+        device: &Arc<Device>,
+        name: &str,
+        format: vk::Format,
+        (extent, levels): (vk::Extent2D, u32),
+        layers: u32,
+        usage: vk::ImageUsageFlags,
+        aspect: vk::ImageAspectFlags,
+    ) -> Result<LayeredImage> {
         let info = vk::ImageCreateInfo::default()
             .image_type(vk::ImageType::TYPE_2D)
             .format(format)
@@ -286,7 +299,7 @@ impl LayeredImage {
                 height: extent.height,
                 depth: 1,
             })
-            .mip_levels(1)
+            .mip_levels(levels)
             .array_layers(layers)
             .samples(vk::SampleCountFlags::TYPE_1)
             .tiling(vk::ImageTiling::OPTIMAL)
@@ -311,6 +324,7 @@ impl LayeredImage {
                 .subresource_range(vk::ImageSubresourceRange {
                     base_array_layer,
                     layer_count,
+                    level_count: levels,
                     ..subresource_range(aspect)
                 });
             // SAFETY: the image is bound and the range within its layers.

@@ -41,4 +41,5 @@ pub(crate) use frame::Gpu;
 pub use instance::{keep_large_allocations, Instance, Message, MessageLog, Severity, Validation};
 pub use pipeline::ResolveMethod;
 pub(crate) use pipeline::{ConstantLight, OpticsPath, PipelineKey, Vertex};
+pub(crate) use texture::MaterialTextureData;
 pub(crate) use upload::{Draw, FrameInput, Resident, ShadowDraw};

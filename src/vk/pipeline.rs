@@ -70,6 +70,10 @@ pub struct PipelineKey {
     /// SPEC_RAYS): how many, and their constants 100.. in order.
     pub spec_rays: u32,
     pub spec_ray_values: [u32; crate::shadows::SPEC_RAY_VALUES],
+    /// A texture modulates the material's ambient and diffuse (set 1).
+    pub textured: bool,
+    /// Vertex colours replace the material's ambient and diffuse.
+    pub vertex_colors: bool,
 }
 
 /// How a reflecting or refracting draw's rays find what they see, as the
@@ -325,7 +329,11 @@ pub const SET_0: [(u32, vk::DescriptorType, vk::ShaderStageFlags); 8] = {
 /// binding 5 the environment image, 6 the cube-map faces (bilinear), 7 the
 /// planar reflectors' views (2D arrays, `vk::texture`).
 /// Push constants: `GpuDraw`.
-pub fn layouts(device: &Arc<Device>) -> Result<(DescriptorSetLayout, PipelineLayout)> {
+/// Set 1, bound per draw: binding 0 the draw's material texture
+/// (`vk::texture::MaterialTextures`).
+pub fn layouts(
+    device: &Arc<Device>,
+) -> Result<(DescriptorSetLayout, DescriptorSetLayout, PipelineLayout)> {
     let bindings = SET_0.map(|(binding, ty, stages)| {
         vk::DescriptorSetLayoutBinding::default()
             .binding(binding)
@@ -338,19 +346,33 @@ pub fn layouts(device: &Arc<Device>) -> Result<(DescriptorSetLayout, PipelineLay
     let raw = unsafe { device.raw.create_descriptor_set_layout(&info, None) }
         .check("vkCreateDescriptorSetLayout")?;
     let set_layout = DescriptorSetLayout::from_raw(device, raw);
+    let texture_binding = [vk::DescriptorSetLayoutBinding::default()
+        .binding(0)
+        .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+        .descriptor_count(1)
+        .stage_flags(vk::ShaderStageFlags::FRAGMENT)];
+    let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&texture_binding);
+    // SAFETY: the create info points only at locals.
+    let raw = unsafe { device.raw.create_descriptor_set_layout(&info, None) }
+        .check("vkCreateDescriptorSetLayout")?;
+    let texture_layout = DescriptorSetLayout::from_raw(device, raw);
     let push = [vk::PushConstantRange {
         stage_flags: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
         offset: 0,
         size: std::mem::size_of::<GpuDraw>() as u32,
     }];
-    let set_layouts = [set_layout.raw];
+    let set_layouts = [set_layout.raw, texture_layout.raw];
     let info = vk::PipelineLayoutCreateInfo::default()
         .set_layouts(&set_layouts)
         .push_constant_ranges(&push);
-    // SAFETY: the set layout is live.
+    // SAFETY: the set layouts are live.
     let raw = unsafe { device.raw.create_pipeline_layout(&info, None) }
         .check("vkCreatePipelineLayout")?;
-    Ok((set_layout, PipelineLayout::from_raw(device, raw)))
+    Ok((
+        set_layout,
+        texture_layout,
+        PipelineLayout::from_raw(device, raw),
+    ))
 }
 
 /// One vertex as `renderer` uploads it and `glsl/mesh.vert` reads it.
@@ -359,11 +381,14 @@ pub fn layouts(device: &Arc<Device>) -> Result<(DescriptorSetLayout, PipelineLay
 pub struct Vertex {
     pub position: [f32; 3],
     pub normal: [f32; 3],
+    pub uv: [f32; 2],
+    /// RGB and an unused alpha, 8-bit UNORM.
+    pub color: [u8; 4],
 }
 
 impl Vertex {
     /// (location, the GLSL input's name, format, offset) of each field.
-    pub const FIELDS: [(u32, &'static str, vk::Format, usize); 2] = [
+    pub const FIELDS: [(u32, &'static str, vk::Format, usize); 4] = [
         (
             0,
             "in_position",
@@ -376,9 +401,21 @@ impl Vertex {
             vk::Format::R32G32B32_SFLOAT,
             std::mem::offset_of!(Vertex, normal),
         ),
+        (
+            2,
+            "in_uv",
+            vk::Format::R32G32_SFLOAT,
+            std::mem::offset_of!(Vertex, uv),
+        ),
+        (
+            3,
+            "in_color",
+            vk::Format::R8G8B8A8_UNORM,
+            std::mem::offset_of!(Vertex, color),
+        ),
     ];
 
-    fn attributes() -> [vk::VertexInputAttributeDescription; 2] {
+    fn attributes() -> [vk::VertexInputAttributeDescription; 4] {
         Self::FIELDS.map(
             |(location, _, format, offset)| vk::VertexInputAttributeDescription {
                 location,
@@ -426,11 +463,13 @@ pub struct SpecConstants {
     pub spec_rays: u32,
     pub optics_path: u32,
     pub refracts: u32,
+    pub textured: u32,
+    pub vertex_colors: u32,
 }
 
 impl SpecConstants {
     /// (constant_id, the GLSL constant's name and type, offset) of each field.
-    pub const FIELDS: [(u32, &'static str, &'static str, usize); 46] = {
+    pub const FIELDS: [(u32, &'static str, &'static str, usize); 48] = {
         use std::mem::offset_of;
         [
             (0, "LIGHT_COUNT", "int", offset_of!(Self, light_count)),
@@ -489,6 +528,8 @@ impl SpecConstants {
             (43, "SPEC_RAYS", "int", offset_of!(Self, spec_rays)),
             (44, "OPTICS_PATH", "int", offset_of!(Self, optics_path)),
             (45, "REFRACTS", "bool", offset_of!(Self, refracts)),
+            (46, "TEXTURED", "bool", offset_of!(Self, textured)),
+            (47, "VERTEX_COLORS", "bool", offset_of!(Self, vertex_colors)),
         ]
     };
 
@@ -522,10 +563,12 @@ impl SpecConstants {
             spec_rays: key.spec_rays,
             optics_path: key.optics_path as u32,
             refracts: key.refracts.into(),
+            textured: key.textured.into(),
+            vertex_colors: key.vertex_colors.into(),
         }
     }
 
-    fn map_entries() -> [vk::SpecializationMapEntry; 46] {
+    fn map_entries() -> [vk::SpecializationMapEntry; 48] {
         Self::FIELDS.map(|(constant_id, _, _, offset)| vk::SpecializationMapEntry {
             constant_id,
             offset: offset as u32,
@@ -597,9 +640,10 @@ pub fn graphics_pipeline(
         input_rate: vk::VertexInputRate::VERTEX,
     }];
     let attributes = Vertex::attributes();
-    // A ray-cast sphere finds its normals per pixel, and the cost floor needs
-    // none: their shaders read positions only.
-    let used = if key.ray_cast || key.floor { 1 } else { 2 };
+    // A ray-cast sphere finds its normals per pixel (and has no texture
+    // coordinates or colours), and the cost floor needs none: their
+    // shaders read positions only.
+    let used = if key.ray_cast || key.floor { 1 } else { 4 };
     let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
         .vertex_binding_descriptions(&bindings)
         .vertex_attribute_descriptions(&attributes[..used]);
@@ -833,13 +877,19 @@ mod tests {
         let ours: Vec<(u32, String, String)> = Vertex::FIELDS
             .iter()
             .map(|(location, name, format, _)| {
-                assert_eq!(*format, vk::Format::R32G32B32_SFLOAT);
-                (*location, "vec3".to_owned(), (*name).to_owned())
+                let ty = match *format {
+                    vk::Format::R32G32B32_SFLOAT => "vec3",
+                    vk::Format::R32G32_SFLOAT => "vec2",
+                    // Normalised: the shader reads floats.
+                    vk::Format::R8G8B8A8_UNORM => "vec4",
+                    f => panic!("{f:?}"),
+                };
+                (*location, ty.to_owned(), (*name).to_owned())
             })
             .collect();
         assert_eq!(ours, inputs);
-        assert_eq!(std::mem::size_of::<Vertex>(), 24);
-        assert_eq!(Vertex::FIELDS[1].3, 12);
+        assert_eq!(std::mem::size_of::<Vertex>(), 36);
+        assert_eq!(Vertex::FIELDS.map(|f| f.3), [0, 12, 24, 32]);
     }
 
     #[test]
@@ -858,7 +908,7 @@ mod tests {
                 "constant {id} is 4 bytes after the one before"
             );
         }
-        assert_eq!(std::mem::size_of::<SpecConstants>(), 46 * 4);
+        assert_eq!(std::mem::size_of::<SpecConstants>(), 48 * 4);
     }
 
     #[test]

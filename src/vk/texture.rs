@@ -113,3 +113,224 @@ impl Texture {
         Ok(Texture { image, sampler })
     }
 }
+
+/// A material texture as the frame uploads it: its mip levels (RGBA8,
+/// `crate::texture::Mips`), decoded from sRGB when read or not, and its
+/// sampler.
+pub struct MaterialTextureData<'a> {
+    pub levels: &'a [crate::texture::Level],
+    pub srgb: bool,
+    pub sampler: crate::texture::Sampler,
+}
+
+/// The textures a frame's draws modulate their materials with, each bound
+/// alone as set 1 (binding 0); set 0 of them is a white 1 x 1 stand-in for
+/// draws without one (`upload::Draw::texture`).
+pub struct MaterialTextures {
+    pub(crate) sets: Vec<vk::DescriptorSet>,
+    _textures: Vec<Texture>,
+    /// Owns `sets`.
+    _pool: super::objects::DescriptorPool,
+}
+
+fn filter(f: crate::texture::Filter) -> vk::Filter {
+    match f {
+        crate::texture::Filter::Nearest => vk::Filter::NEAREST,
+        crate::texture::Filter::Linear => vk::Filter::LINEAR,
+    }
+}
+
+fn address(w: crate::texture::Wrap) -> vk::SamplerAddressMode {
+    match w {
+        crate::texture::Wrap::Repeat => vk::SamplerAddressMode::REPEAT,
+        crate::texture::Wrap::Clamp => vk::SamplerAddressMode::CLAMP_TO_EDGE,
+        crate::texture::Wrap::Mirror => vk::SamplerAddressMode::MIRRORED_REPEAT,
+    }
+}
+
+impl MaterialTextures {
+    pub fn new(
+        device: &Arc<Device>,
+        commands: &Commands,
+        layout: &super::objects::DescriptorSetLayout,
+        data: &[MaterialTextureData],
+    ) -> Result<MaterialTextures> {
+        let white = [crate::texture::Level {
+            width: 1,
+            height: 1,
+            rgba: vec![255; 4],
+        }];
+        let stand_in = MaterialTextureData {
+            levels: &white,
+            srgb: false,
+            sampler: crate::texture::Sampler::default(),
+        };
+        let mut textures = vec![material_texture(device, commands, &stand_in)?];
+        for d in data {
+            textures.push(material_texture(device, commands, d)?);
+        }
+        let count = textures.len() as u32;
+        let sizes = [vk::DescriptorPoolSize {
+            ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+            descriptor_count: count,
+        }];
+        let info = vk::DescriptorPoolCreateInfo::default()
+            .max_sets(count)
+            .pool_sizes(&sizes);
+        let d = &device.raw;
+        // SAFETY: a valid create info on a live device.
+        let pool = super::objects::DescriptorPool::from_raw(
+            device,
+            unsafe { d.create_descriptor_pool(&info, None) }.check("vkCreateDescriptorPool")?,
+        );
+        let layouts = vec![layout.raw; textures.len()];
+        let alloc = vk::DescriptorSetAllocateInfo::default()
+            .descriptor_pool(pool.raw)
+            .set_layouts(&layouts);
+        // SAFETY: the pool has room for exactly these sets.
+        let sets =
+            unsafe { d.allocate_descriptor_sets(&alloc) }.check("vkAllocateDescriptorSets")?;
+        let infos: Vec<[vk::DescriptorImageInfo; 1]> = textures
+            .iter()
+            .map(|t| {
+                [vk::DescriptorImageInfo {
+                    sampler: t.sampler.raw,
+                    image_view: t.image.layer_views[0],
+                    image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                }]
+            })
+            .collect();
+        let writes: Vec<vk::WriteDescriptorSet> = sets
+            .iter()
+            .zip(&infos)
+            .map(|(&set, info)| {
+                vk::WriteDescriptorSet::default()
+                    .dst_set(set)
+                    .dst_binding(0)
+                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                    .image_info(info)
+            })
+            .collect();
+        // SAFETY: the sets, views and samplers are live and not in use.
+        unsafe { d.update_descriptor_sets(&writes, &[]) };
+        Ok(MaterialTextures {
+            sets,
+            _textures: textures,
+            _pool: pool,
+        })
+    }
+}
+
+/// One material texture: every level through one staging buffer, then its
+/// sampler (the file's wrap and filters, levels as built).
+fn material_texture(
+    device: &Arc<Device>,
+    commands: &Commands,
+    data: &MaterialTextureData,
+) -> Result<Texture> {
+    let format = if data.srgb {
+        vk::Format::R8G8B8A8_SRGB
+    } else {
+        vk::Format::R8G8B8A8_UNORM
+    };
+    let levels = data.levels.len() as u32;
+    let top = &data.levels[0];
+    let image = LayeredImage::with_levels(
+        device,
+        "material texture",
+        format,
+        (
+            vk::Extent2D {
+                width: top.width,
+                height: top.height,
+            },
+            levels,
+        ),
+        1,
+        vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+        vk::ImageAspectFlags::COLOR,
+    )?;
+    let bytes: Vec<u8> = data
+        .levels
+        .iter()
+        .flat_map(|l| l.rgba.iter().copied())
+        .collect();
+    let staging = Buffer::with_data(
+        device,
+        "material texture",
+        &bytes,
+        vk::BufferUsageFlags::TRANSFER_SRC,
+    )?;
+    let mut offset = 0u64;
+    let regions: Vec<vk::BufferImageCopy> = data
+        .levels
+        .iter()
+        .enumerate()
+        .map(|(k, l)| {
+            let region = vk::BufferImageCopy::default()
+                .buffer_offset(offset)
+                .image_subresource(vk::ImageSubresourceLayers {
+                    aspect_mask: vk::ImageAspectFlags::COLOR,
+                    mip_level: k as u32,
+                    base_array_layer: 0,
+                    layer_count: 1,
+                })
+                .image_extent(vk::Extent3D {
+                    width: l.width,
+                    height: l.height,
+                    depth: 1,
+                });
+            offset += l.rgba.len() as u64;
+            region
+        })
+        .collect();
+    let range = vk::ImageSubresourceRange {
+        aspect_mask: vk::ImageAspectFlags::COLOR,
+        base_mip_level: 0,
+        level_count: levels,
+        base_array_layer: 0,
+        layer_count: 1,
+    };
+    commands.write_then_sample(
+        image.raw,
+        range,
+        vk::PipelineStageFlags::FRAGMENT_SHADER,
+        |cmd| {
+            // SAFETY: the staging buffer holds every level, tightly packed, at
+            // the regions' offsets; the image is in the layout the copy names.
+            unsafe {
+                device.raw.cmd_copy_buffer_to_image(
+                    cmd,
+                    staging.raw,
+                    image.raw,
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    &regions,
+                );
+            }
+        },
+    )?;
+    let s = &data.sampler;
+    let mip = s.mip.unwrap_or(crate::texture::Filter::Nearest);
+    let info = vk::SamplerCreateInfo::default()
+        .mag_filter(filter(s.mag))
+        .min_filter(filter(s.min))
+        .mipmap_mode(match mip {
+            crate::texture::Filter::Nearest => vk::SamplerMipmapMode::NEAREST,
+            crate::texture::Filter::Linear => vk::SamplerMipmapMode::LINEAR,
+        })
+        .address_mode_u(address(s.wrap[0]))
+        .address_mode_v(address(s.wrap[1]))
+        .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+        .min_lod(0.0)
+        .max_lod(if s.mip.is_some() {
+            (levels - 1) as f32
+        } else {
+            0.0
+        });
+    // SAFETY: a valid create info on a live device.
+    let sampler = Sampler::from_raw(
+        device,
+        unsafe { device.raw.create_sampler(&info, None) }.check("vkCreateSampler")?,
+    );
+    Ok(Texture { image, sampler })
+}

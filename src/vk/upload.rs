@@ -14,7 +14,7 @@ use super::memory::{Buffer, MemoryLocation};
 use super::objects::{DescriptorPool, DescriptorSetLayout};
 use super::pipeline::PipelineKey;
 use super::shadow::ShadowMaps;
-use super::texture::{Texture, TextureData};
+use super::texture::{MaterialTextureData, MaterialTextures, Texture, TextureData};
 use crate::error::{Result, VkCheck};
 use crate::material::GpuDraw;
 
@@ -43,6 +43,8 @@ pub struct Resident {
     /// The environment image, the cube-map faces and the planar views
     /// (bound in `set`, kept alive here).
     _textures: [Texture; 3],
+    /// The draws' material textures, a set each (`Draw::texture`).
+    pub(crate) material_textures: MaterialTextures,
     pub(crate) shadow_maps: ShadowMaps,
     /// What the shadow pass draws into every layer.
     pub(crate) shadow_draws: Vec<ShadowDraw>,
@@ -227,6 +229,8 @@ pub struct Draw {
     pub constants: GpuDraw,
     /// The viewport (and scissor) x, y, width, height in pixels.
     pub viewport: [u32; 4],
+    /// Its material texture: 0 none (white), k the frame's texture k - 1.
+    pub texture: u32,
 }
 
 /// What a frame draws, already laid out for the GPU.
@@ -259,6 +263,8 @@ pub struct FrameInput<'a> {
     pub shadow_layers: u32,
     pub shadow_size: u32,
     pub shadow_draws: &'a [ShadowDraw],
+    /// The material textures draws name (`Draw::texture` k is entry k - 1).
+    pub material_textures: &'a [MaterialTextureData<'a>],
 }
 
 /// The frame's sampled images: the environment (nearest), the cube-map
@@ -311,7 +317,7 @@ fn textures(device: &Arc<Device>, commands: &Commands, input: &FrameInput) -> Re
 pub(crate) fn upload(
     device: &Arc<Device>,
     commands: &Commands,
-    set_layout: &DescriptorSetLayout,
+    [set_layout, texture_layout]: [&DescriptorSetLayout; 2],
     shadow_pass: vk::RenderPass,
     input: &FrameInput,
 ) -> Result<Resident> {
@@ -354,6 +360,8 @@ pub(crate) fn upload(
         vk::BufferUsageFlags::UNIFORM_BUFFER,
     )?;
     let textures = textures(device, commands, input)?;
+    let material_textures =
+        MaterialTextures::new(device, commands, texture_layout, input.material_textures)?;
     let shadow_maps = ShadowMaps::new(
         device,
         commands,
@@ -420,6 +428,7 @@ pub(crate) fn upload(
         shadows,
         traced,
         _textures: textures,
+        material_textures,
         shadow_maps,
         shadow_draws: input.shadow_draws.to_vec(),
     })
