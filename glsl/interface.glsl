@@ -87,27 +87,30 @@ layout(location = 12) smooth IO vec3 v_eye;
 #endif
 
 // Texture maps and vertex colours (TEXTURED, VERTEX_COLORS in
-// lighting.glsl): the texture coordinate, perspective-correct (screen-
-// linear with INTERP_SCREEN, as every attribute then is); a Phong
-// fragment's vertex colour, interpolated like its normal; and a per-vertex
-// draw's terms a texel does not modulate (emission and specular), apart
-// from v_color's (and, where shadows fall, from the shadowed lights').
-// Locations 1-5 are the Phong and ray-cast variants' only otherwise.
-// A ray-cast sphere has none of these.
-#if !defined(RAY_CAST)
-layout(location = 14) smooth IO vec2 v_uv;
-#endif
-#if defined(SHADING_PHONG) && !defined(RAY_CAST)
-layout(location = 15) INTERP IO vec3 v_vertex_color;
-#elif defined(SHADING_PHONG)
-#elif defined(SHADING_FLAT)
-layout(location = 1) flat IO vec3 v_rest;
+// lighting.glsl), in the MAPPED variants: the texture coordinate,
+// perspective-correct (screen-linear with INTERP_SCREEN, as every
+// attribute then is); a Phong fragment's vertex colour, interpolated like
+// its normal; and a per-vertex draw's terms a texel does not modulate
+// (emission and specular), apart from v_color's (and, where shadows fall,
+// from the shadowed lights'). Locations 1-5 are the Phong and ray-cast
+// variants' only otherwise. The other variants have plain variables of
+// the same names, which nothing reads: the compiler drops them.
+#if defined(MAPPED) && !defined(RAY_CAST)
+#define MAPPED_IO(loc, interpolation) layout(location = loc) interpolation IO
 #else
-layout(location = 1) INTERP IO vec3 v_rest;
+#define MAPPED_IO(loc, interpolation)
+#endif
+MAPPED_IO(14, smooth) vec2 v_uv;
+#if defined(SHADING_PHONG)
+MAPPED_IO(15, INTERP) vec3 v_vertex_color;
+#elif defined(SHADING_FLAT)
+MAPPED_IO(1, flat) vec3 v_rest;
+#else
+MAPPED_IO(1, INTERP) vec3 v_rest;
 #endif
 #if defined(SHADOWED)
-layout(location = 2) SHADOWED_IO IO vec3 v_rest_shadowed0;
-layout(location = 3) SHADOWED_IO IO vec3 v_rest_shadowed1;
-layout(location = 4) SHADOWED_IO IO vec3 v_rest_shadowed2;
-layout(location = 5) SHADOWED_IO IO vec3 v_rest_shadowed3;
+MAPPED_IO(2, SHADOWED_IO) vec3 v_rest_shadowed0;
+MAPPED_IO(3, SHADOWED_IO) vec3 v_rest_shadowed1;
+MAPPED_IO(4, SHADOWED_IO) vec3 v_rest_shadowed2;
+MAPPED_IO(5, SHADOWED_IO) vec3 v_rest_shadowed3;
 #endif

@@ -141,8 +141,15 @@ Material draw_material() {
 // ambient and diffuse are then white, and the colour multiplies what they
 // light, glColorMaterial(GL_AMBIENT_AND_DIFFUSE)). Either way the sum is
 // kept APART: what the texel or colour multiplies, and the rest.
+// Only the MAPPED variants (build.rs) have their code: the others, as
+// without ADVANCED, give a driver nothing to parse and optimise away.
+#if defined(MAPPED)
 layout(constant_id = 46) const bool TEXTURED = false;
 layout(constant_id = 47) const bool VERTEX_COLORS = false;
+#else
+const bool TEXTURED = false;
+const bool VERTEX_COLORS = false;
+#endif
 const bool APART = TEXTURED || VERTEX_COLORS;
 
 // The formula's sum, unclamped, at eye-space point P with unit (or zero)

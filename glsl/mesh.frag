@@ -9,21 +9,25 @@ layout(location = 0) out vec4 out_color;
 #include "objects.glsl"
 #include "optics.glsl"
 
-#if !defined(RAY_CAST)
+#if defined(MAPPED) && !defined(RAY_CAST)
 // The draw's texture map (set 1; a white texel for a draw without one).
 layout(set = 1, binding = 0) uniform sampler2D material_texture;
+#endif
 
 // The texel at the fragment (white without a texture): sampled with
 // implicit derivatives, so in uniform control flow, at the top of main.
 vec3 texel() {
+#if defined(MAPPED) && !defined(RAY_CAST)
 #if defined(INTERP_SCREEN) && !defined(SHADING_FLAT)
     vec2 uv = v_uv / v_w;
 #else
     vec2 uv = v_uv;
 #endif
     return TEXTURED ? texture(material_texture, uv).rgb : vec3(1.0);
-}
+#else
+    return vec3(1.0);
 #endif
+}
 
 // The unit ray from the eye to eye-space point P.
 vec3 view_ray(vec3 P) {

@@ -10,8 +10,13 @@
 
 layout(location = 0) in vec3 in_position;
 layout(location = 1) in vec3 in_normal;
+#if defined(MAPPED)
 layout(location = 2) in vec2 in_uv;
 layout(location = 3) in vec4 in_color; // RGB, 8-bit UNORM
+#else
+const vec2 in_uv = vec2(0.0);
+const vec4 in_color = vec4(1.0);
+#endif
 
 #include "objects.glsl"
 
@@ -29,15 +34,13 @@ void main() {
 #else
     float w = 1.0;
 #endif
-#if defined(INTERP_SCREEN) && !defined(SHADING_FLAT) && !defined(RAY_CAST)
+#if defined(INTERP_SCREEN) && !defined(SHADING_FLAT)
     v_uv = TEXTURED ? in_uv * w : vec2(0.0);
-#elif !defined(RAY_CAST)
+#else
     v_uv = TEXTURED ? in_uv : vec2(0.0);
 #endif
 #if defined(SHADING_PHONG)
-#if !defined(RAY_CAST)
     v_vertex_color = VERTEX_COLORS ? in_color.rgb * w : vec3(0.0);
-#endif
     Material m = draw_material();
     v_base = m.base;
     v_ambient = m.ambient;

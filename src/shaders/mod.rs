@@ -52,22 +52,24 @@ fn shading_macro(shading: Shading) -> &'static str {
 /// `advanced`: shadows fall on the draw or it traces rays (reflection,
 /// refraction); a flat or Gouraud draw then carries its fragment's point
 /// and normal (the SHADOWED variants). `traced`: it traces rays.
+/// `mapped`: a texture map or vertex colours colour it (never a ray-cast
+/// sphere).
 pub fn mesh(
     shading: Shading,
     interpolation: Interpolation,
     ray_cast: Option<bool>,
-    advanced: bool,
-    traced: bool,
+    (advanced, traced): (bool, bool),
+    mapped: bool,
 ) -> (&'static [u8], &'static [u8]) {
-    MESH_SPIRV[variant(shading, interpolation, ray_cast, advanced, traced)]
+    MESH_SPIRV[variant(shading, interpolation, ray_cast, (advanced, traced), mapped)]
 }
 
 fn variant(
     shading: Shading,
     interpolation: Interpolation,
     ray_cast: Option<bool>,
-    advanced: bool,
-    traced: bool,
+    (advanced, traced): (bool, bool),
+    mapped: bool,
 ) -> usize {
     let advanced = advanced || traced;
     let screen = interpolation == Interpolation::Screen;
@@ -83,9 +85,10 @@ fn variant(
                 && v.shadowed == shadowed
                 && v.advanced == advanced
                 && v.traced == traced
+                && v.mapped == mapped
         })
         .unwrap_or_else(|| {
-            panic!("no shader variant for {shading:?} {interpolation:?}, ray cast {ray_cast:?}, advanced {advanced}, traced {traced}")
+            panic!("no shader variant for {shading:?} {interpolation:?}, ray cast {ray_cast:?}, advanced {advanced}, traced {traced}, mapped {mapped}")
         })
 }
 
@@ -99,7 +102,10 @@ mod tests {
         for shading in Shading::ALL {
             for interpolation in [Interpolation::Perspective, Interpolation::Screen] {
                 for (advanced, traced) in [(false, false), (true, false), (true, true)] {
-                    used[variant(shading, interpolation, None, advanced, traced)] = true;
+                    for mapped in [false, true] {
+                        used[variant(shading, interpolation, None, (advanced, traced), mapped)] =
+                            true;
+                    }
                 }
             }
         }
@@ -109,8 +115,8 @@ mod tests {
                     Shading::Phong,
                     Interpolation::Perspective,
                     Some(back),
-                    advanced,
-                    traced,
+                    (advanced, traced),
+                    false,
                 )] = true;
             }
         }

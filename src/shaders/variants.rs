@@ -25,6 +25,11 @@ pub struct MeshVariant {
     pub advanced: bool,
     /// TRACED: reflection and refraction compiled in too (with ADVANCED).
     pub traced: bool,
+    /// MAPPED: texture maps and vertex colours compiled in (not for
+    /// ray-cast spheres, which have neither): without it a pipeline of
+    /// neither parses none of their code (on lavapipe the pipelines of
+    /// several-lights.toml took 9.9 ms with it, against 6.7 without).
+    pub mapped: bool,
 }
 
 impl MeshVariant {
@@ -49,33 +54,54 @@ impl MeshVariant {
         if self.traced {
             m.push("TRACED");
         }
+        if self.mapped {
+            m.push("MAPPED");
+        }
         m
     }
 }
 
 pub const MESH_VARIANTS: &[MeshVariant] = &[
-    MeshVariant { name: "flat", shading: "SHADING_FLAT", screen: false, ray_cast: false, back: false, shadowed: false, advanced: false, traced: false },
-    MeshVariant { name: "gouraud", shading: "SHADING_GOURAUD", screen: false, ray_cast: false, back: false, shadowed: false, advanced: false, traced: false },
-    MeshVariant { name: "flat_screen", shading: "SHADING_FLAT", screen: true, ray_cast: false, back: false, shadowed: false, advanced: false, traced: false },
-    MeshVariant { name: "gouraud_screen", shading: "SHADING_GOURAUD", screen: true, ray_cast: false, back: false, shadowed: false, advanced: false, traced: false },
-    MeshVariant { name: "phong", shading: "SHADING_PHONG", screen: false, ray_cast: false, back: false, shadowed: false, advanced: false, traced: false },
-    MeshVariant { name: "phong_screen", shading: "SHADING_PHONG", screen: true, ray_cast: false, back: false, shadowed: false, advanced: false, traced: false },
-    MeshVariant { name: "phong_ray_cast", shading: "SHADING_PHONG", screen: false, ray_cast: true, back: false, shadowed: false, advanced: false, traced: false },
-    MeshVariant { name: "phong_ray_cast_back", shading: "SHADING_PHONG", screen: false, ray_cast: true, back: true, shadowed: false, advanced: false, traced: false },
-    MeshVariant { name: "phong_advanced", shading: "SHADING_PHONG", screen: false, ray_cast: false, back: false, shadowed: false, advanced: true, traced: false },
-    MeshVariant { name: "phong_screen_advanced", shading: "SHADING_PHONG", screen: true, ray_cast: false, back: false, shadowed: false, advanced: true, traced: false },
-    MeshVariant { name: "phong_ray_cast_advanced", shading: "SHADING_PHONG", screen: false, ray_cast: true, back: false, shadowed: false, advanced: true, traced: false },
-    MeshVariant { name: "phong_ray_cast_back_advanced", shading: "SHADING_PHONG", screen: false, ray_cast: true, back: true, shadowed: false, advanced: true, traced: false },
-    MeshVariant { name: "phong_traced", shading: "SHADING_PHONG", screen: false, ray_cast: false, back: false, shadowed: false, advanced: true, traced: true },
-    MeshVariant { name: "phong_screen_traced", shading: "SHADING_PHONG", screen: true, ray_cast: false, back: false, shadowed: false, advanced: true, traced: true },
-    MeshVariant { name: "phong_ray_cast_traced", shading: "SHADING_PHONG", screen: false, ray_cast: true, back: false, shadowed: false, advanced: true, traced: true },
-    MeshVariant { name: "phong_ray_cast_back_traced", shading: "SHADING_PHONG", screen: false, ray_cast: true, back: true, shadowed: false, advanced: true, traced: true },
-    MeshVariant { name: "flat_shadowed", shading: "SHADING_FLAT", screen: false, ray_cast: false, back: false, shadowed: true, advanced: true, traced: false },
-    MeshVariant { name: "gouraud_shadowed", shading: "SHADING_GOURAUD", screen: false, ray_cast: false, back: false, shadowed: true, advanced: true, traced: false },
-    MeshVariant { name: "flat_screen_shadowed", shading: "SHADING_FLAT", screen: true, ray_cast: false, back: false, shadowed: true, advanced: true, traced: false },
-    MeshVariant { name: "gouraud_screen_shadowed", shading: "SHADING_GOURAUD", screen: true, ray_cast: false, back: false, shadowed: true, advanced: true, traced: false },
-    MeshVariant { name: "flat_shadowed_traced", shading: "SHADING_FLAT", screen: false, ray_cast: false, back: false, shadowed: true, advanced: true, traced: true },
-    MeshVariant { name: "gouraud_shadowed_traced", shading: "SHADING_GOURAUD", screen: false, ray_cast: false, back: false, shadowed: true, advanced: true, traced: true },
-    MeshVariant { name: "flat_screen_shadowed_traced", shading: "SHADING_FLAT", screen: true, ray_cast: false, back: false, shadowed: true, advanced: true, traced: true },
-    MeshVariant { name: "gouraud_screen_shadowed_traced", shading: "SHADING_GOURAUD", screen: true, ray_cast: false, back: false, shadowed: true, advanced: true, traced: true },
+    MeshVariant { name: "flat", shading: "SHADING_FLAT", screen: false, ray_cast: false, back: false, shadowed: false, advanced: false, traced: false, mapped: false },
+    MeshVariant { name: "gouraud", shading: "SHADING_GOURAUD", screen: false, ray_cast: false, back: false, shadowed: false, advanced: false, traced: false, mapped: false },
+    MeshVariant { name: "flat_screen", shading: "SHADING_FLAT", screen: true, ray_cast: false, back: false, shadowed: false, advanced: false, traced: false, mapped: false },
+    MeshVariant { name: "gouraud_screen", shading: "SHADING_GOURAUD", screen: true, ray_cast: false, back: false, shadowed: false, advanced: false, traced: false, mapped: false },
+    MeshVariant { name: "phong", shading: "SHADING_PHONG", screen: false, ray_cast: false, back: false, shadowed: false, advanced: false, traced: false, mapped: false },
+    MeshVariant { name: "phong_screen", shading: "SHADING_PHONG", screen: true, ray_cast: false, back: false, shadowed: false, advanced: false, traced: false, mapped: false },
+    MeshVariant { name: "phong_ray_cast", shading: "SHADING_PHONG", screen: false, ray_cast: true, back: false, shadowed: false, advanced: false, traced: false, mapped: false },
+    MeshVariant { name: "phong_ray_cast_back", shading: "SHADING_PHONG", screen: false, ray_cast: true, back: true, shadowed: false, advanced: false, traced: false, mapped: false },
+    MeshVariant { name: "phong_advanced", shading: "SHADING_PHONG", screen: false, ray_cast: false, back: false, shadowed: false, advanced: true, traced: false, mapped: false },
+    MeshVariant { name: "phong_screen_advanced", shading: "SHADING_PHONG", screen: true, ray_cast: false, back: false, shadowed: false, advanced: true, traced: false, mapped: false },
+    MeshVariant { name: "phong_ray_cast_advanced", shading: "SHADING_PHONG", screen: false, ray_cast: true, back: false, shadowed: false, advanced: true, traced: false, mapped: false },
+    MeshVariant { name: "phong_ray_cast_back_advanced", shading: "SHADING_PHONG", screen: false, ray_cast: true, back: true, shadowed: false, advanced: true, traced: false, mapped: false },
+    MeshVariant { name: "phong_traced", shading: "SHADING_PHONG", screen: false, ray_cast: false, back: false, shadowed: false, advanced: true, traced: true, mapped: false },
+    MeshVariant { name: "phong_screen_traced", shading: "SHADING_PHONG", screen: true, ray_cast: false, back: false, shadowed: false, advanced: true, traced: true, mapped: false },
+    MeshVariant { name: "phong_ray_cast_traced", shading: "SHADING_PHONG", screen: false, ray_cast: true, back: false, shadowed: false, advanced: true, traced: true, mapped: false },
+    MeshVariant { name: "phong_ray_cast_back_traced", shading: "SHADING_PHONG", screen: false, ray_cast: true, back: true, shadowed: false, advanced: true, traced: true, mapped: false },
+    MeshVariant { name: "flat_shadowed", shading: "SHADING_FLAT", screen: false, ray_cast: false, back: false, shadowed: true, advanced: true, traced: false, mapped: false },
+    MeshVariant { name: "gouraud_shadowed", shading: "SHADING_GOURAUD", screen: false, ray_cast: false, back: false, shadowed: true, advanced: true, traced: false, mapped: false },
+    MeshVariant { name: "flat_screen_shadowed", shading: "SHADING_FLAT", screen: true, ray_cast: false, back: false, shadowed: true, advanced: true, traced: false, mapped: false },
+    MeshVariant { name: "gouraud_screen_shadowed", shading: "SHADING_GOURAUD", screen: true, ray_cast: false, back: false, shadowed: true, advanced: true, traced: false, mapped: false },
+    MeshVariant { name: "flat_shadowed_traced", shading: "SHADING_FLAT", screen: false, ray_cast: false, back: false, shadowed: true, advanced: true, traced: true, mapped: false },
+    MeshVariant { name: "gouraud_shadowed_traced", shading: "SHADING_GOURAUD", screen: false, ray_cast: false, back: false, shadowed: true, advanced: true, traced: true, mapped: false },
+    MeshVariant { name: "flat_screen_shadowed_traced", shading: "SHADING_FLAT", screen: true, ray_cast: false, back: false, shadowed: true, advanced: true, traced: true, mapped: false },
+    MeshVariant { name: "gouraud_screen_shadowed_traced", shading: "SHADING_GOURAUD", screen: true, ray_cast: false, back: false, shadowed: true, advanced: true, traced: true, mapped: false },
+    MeshVariant { name: "flat_mapped", shading: "SHADING_FLAT", screen: false, ray_cast: false, back: false, shadowed: false, advanced: false, traced: false, mapped: true },
+    MeshVariant { name: "gouraud_mapped", shading: "SHADING_GOURAUD", screen: false, ray_cast: false, back: false, shadowed: false, advanced: false, traced: false, mapped: true },
+    MeshVariant { name: "flat_screen_mapped", shading: "SHADING_FLAT", screen: true, ray_cast: false, back: false, shadowed: false, advanced: false, traced: false, mapped: true },
+    MeshVariant { name: "gouraud_screen_mapped", shading: "SHADING_GOURAUD", screen: true, ray_cast: false, back: false, shadowed: false, advanced: false, traced: false, mapped: true },
+    MeshVariant { name: "phong_mapped", shading: "SHADING_PHONG", screen: false, ray_cast: false, back: false, shadowed: false, advanced: false, traced: false, mapped: true },
+    MeshVariant { name: "phong_screen_mapped", shading: "SHADING_PHONG", screen: true, ray_cast: false, back: false, shadowed: false, advanced: false, traced: false, mapped: true },
+    MeshVariant { name: "phong_advanced_mapped", shading: "SHADING_PHONG", screen: false, ray_cast: false, back: false, shadowed: false, advanced: true, traced: false, mapped: true },
+    MeshVariant { name: "phong_screen_advanced_mapped", shading: "SHADING_PHONG", screen: true, ray_cast: false, back: false, shadowed: false, advanced: true, traced: false, mapped: true },
+    MeshVariant { name: "phong_traced_mapped", shading: "SHADING_PHONG", screen: false, ray_cast: false, back: false, shadowed: false, advanced: true, traced: true, mapped: true },
+    MeshVariant { name: "phong_screen_traced_mapped", shading: "SHADING_PHONG", screen: true, ray_cast: false, back: false, shadowed: false, advanced: true, traced: true, mapped: true },
+    MeshVariant { name: "flat_shadowed_mapped", shading: "SHADING_FLAT", screen: false, ray_cast: false, back: false, shadowed: true, advanced: true, traced: false, mapped: true },
+    MeshVariant { name: "gouraud_shadowed_mapped", shading: "SHADING_GOURAUD", screen: false, ray_cast: false, back: false, shadowed: true, advanced: true, traced: false, mapped: true },
+    MeshVariant { name: "flat_screen_shadowed_mapped", shading: "SHADING_FLAT", screen: true, ray_cast: false, back: false, shadowed: true, advanced: true, traced: false, mapped: true },
+    MeshVariant { name: "gouraud_screen_shadowed_mapped", shading: "SHADING_GOURAUD", screen: true, ray_cast: false, back: false, shadowed: true, advanced: true, traced: false, mapped: true },
+    MeshVariant { name: "flat_shadowed_traced_mapped", shading: "SHADING_FLAT", screen: false, ray_cast: false, back: false, shadowed: true, advanced: true, traced: true, mapped: true },
+    MeshVariant { name: "gouraud_shadowed_traced_mapped", shading: "SHADING_GOURAUD", screen: false, ray_cast: false, back: false, shadowed: true, advanced: true, traced: true, mapped: true },
+    MeshVariant { name: "flat_screen_shadowed_traced_mapped", shading: "SHADING_FLAT", screen: true, ray_cast: false, back: false, shadowed: true, advanced: true, traced: true, mapped: true },
+    MeshVariant { name: "gouraud_screen_shadowed_traced_mapped", shading: "SHADING_GOURAUD", screen: true, ray_cast: false, back: false, shadowed: true, advanced: true, traced: true, mapped: true },
 ];

@@ -590,8 +590,8 @@ pub fn graphics_pipeline(
             key.shading,
             key.interpolation,
             Some(key.ray_cast_back),
-            key.shadows || key.optics,
-            key.optics,
+            (key.shadows || key.optics, key.optics),
+            false,
         )
     } else {
         // Flat and Gouraud draws that shadows fall on or that trace rays
@@ -600,8 +600,8 @@ pub fn graphics_pipeline(
             key.shading,
             key.interpolation,
             None,
-            key.shadows || key.optics,
-            key.optics,
+            (key.shadows || key.optics, key.optics),
+            key.textured || key.vertex_colors,
         )
     };
     let vert = ShaderModule::new(device, vert_spv)?;
@@ -640,10 +640,16 @@ pub fn graphics_pipeline(
         input_rate: vk::VertexInputRate::VERTEX,
     }];
     let attributes = Vertex::attributes();
-    // A ray-cast sphere finds its normals per pixel (and has no texture
-    // coordinates or colours), and the cost floor needs none: their
-    // shaders read positions only.
-    let used = if key.ray_cast || key.floor { 1 } else { 4 };
+    // A ray-cast sphere finds its normals per pixel, and the cost floor needs
+    // none: their shaders read positions only. Texture coordinates and
+    // colours are read by the MAPPED variants only.
+    let used = if key.ray_cast || key.floor {
+        1
+    } else if key.textured || key.vertex_colors {
+        4
+    } else {
+        2
+    };
     let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
         .vertex_binding_descriptions(&bindings)
         .vertex_attribute_descriptions(&attributes[..used]);

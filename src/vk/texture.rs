@@ -130,7 +130,7 @@ pub struct MaterialTextures {
     pub(crate) sets: Vec<vk::DescriptorSet>,
     _textures: Vec<Texture>,
     /// Owns `sets`.
-    _pool: super::objects::DescriptorPool,
+    _pool: Option<super::objects::DescriptorPool>,
 }
 
 fn filter(f: crate::texture::Filter) -> vk::Filter {
@@ -149,6 +149,16 @@ fn address(w: crate::texture::Wrap) -> vk::SamplerAddressMode {
 }
 
 impl MaterialTextures {
+    /// None at all, for a frame whose draws have neither textures nor
+    /// vertex colours (their shaders have no set 1 to bind).
+    pub fn none() -> MaterialTextures {
+        MaterialTextures {
+            sets: Vec::new(),
+            _textures: Vec::new(),
+            _pool: None,
+        }
+    }
+
     pub fn new(
         device: &Arc<Device>,
         commands: &Commands,
@@ -216,7 +226,7 @@ impl MaterialTextures {
         Ok(MaterialTextures {
             sets,
             _textures: textures,
-            _pool: pool,
+            _pool: Some(pool),
         })
     }
 }

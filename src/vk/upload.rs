@@ -360,8 +360,16 @@ pub(crate) fn upload(
         vk::BufferUsageFlags::UNIFORM_BUFFER,
     )?;
     let textures = textures(device, commands, input)?;
-    let material_textures =
-        MaterialTextures::new(device, commands, texture_layout, input.material_textures)?;
+    // Set 1 is read by the draws with textures or vertex colours only.
+    let mapped = input
+        .draws
+        .iter()
+        .any(|d| d.key.textured || d.key.vertex_colors);
+    let material_textures = if mapped {
+        MaterialTextures::new(device, commands, texture_layout, input.material_textures)?
+    } else {
+        MaterialTextures::none()
+    };
     let shadow_maps = ShadowMaps::new(
         device,
         commands,
