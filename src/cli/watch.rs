@@ -144,7 +144,15 @@ fn render_once(
     let inputs = mesh::inputs(&scene);
     // (a file first read just now is stamped after the scene was: a
     // change in between is seen when the render compares again below)
-    let before = stamps(&inputs);
+    let mut before = stamps(&inputs);
+    // The scene file was read before that: its stamp from before it was
+    // read, so an edit made while it was parsed is seen as a change.
+    if let (Some(i), Some(j)) = (
+        inputs.iter().position(|p| p == args.scene),
+        fallback.iter().position(|p| p == args.scene),
+    ) {
+        before[i] = early[j];
+    }
     let result = (|| {
         super::check_not_an_input(args.out, &scene)?;
         let meshes = mesh::build_all(&scene)?;
@@ -229,8 +237,9 @@ pub fn run(args: &Watch) -> anyhow::Result<()> {
             // Wait for a change to one of the inputs.
             // Events that are no change to an input (a viewer reading the
             // output beside them) do not put the poll off: it runs every
-            // POLL whatever arrives.
-            let seen = stamps(&inputs);
+            // POLL whatever arrives. The poll compares with the inputs as
+            // they were read for the render: an edit made since (before a
+            // new folder's watch was set up, so with no event) is seen.
             let mut poll_at = Instant::now() + POLL;
             loop {
                 let left = poll_at.saturating_duration_since(Instant::now());
