@@ -135,30 +135,38 @@ Material draw_material() {
 #endif
 }
 
-// A texture map modulates the material's ambient and diffuse colours
-// (OpenGL's GL_MODULATE with a separate specular colour: emission and
-// specular are added after), and vertex colours replace them (the draw's
-// ambient and diffuse are then white, and the colour multiplies what they
-// light, glColorMaterial(GL_AMBIENT_AND_DIFFUSE)). Either way the sum is
-// kept APART: what the texel or colour multiplies, and the rest.
+// Texture maps modulate the material's terms (OpenGL's GL_MODULATE with a
+// separate specular colour, a map for each term): the diffuse map its
+// ambient and diffuse colours, the specular map its specular colour, the
+// emission map its emission. Vertex colours replace the ambient and
+// diffuse (the draw's ambient and diffuse are then white, and the colour
+// multiplies what they light, glColorMaterial(GL_AMBIENT_AND_DIFFUSE)).
+// Either way the sum is kept APART: the ambient and diffuse terms, the
+// specular ones, and the emission (the fragment adds draw.emission).
 // Only the MAPPED variants (build.rs) have their code: the others, as
 // without ADVANCED, give a driver nothing to parse and optimise away.
 #if defined(MAPPED)
-layout(constant_id = 46) const bool TEXTURED = false;
+layout(constant_id = 46) const bool TEXTURED = false; // a diffuse map
 layout(constant_id = 47) const bool VERTEX_COLORS = false;
+layout(constant_id = 48) const bool SPECULAR_MAPPED = false;
+layout(constant_id = 49) const bool EMISSION_MAPPED = false;
 #else
 const bool TEXTURED = false;
 const bool VERTEX_COLORS = false;
+const bool SPECULAR_MAPPED = false;
+const bool EMISSION_MAPPED = false;
 #endif
-const bool APART = TEXTURED || VERTEX_COLORS;
+// Some map: the fragment combines the terms.
+const bool ANY_MAP = TEXTURED || SPECULAR_MAPPED || EMISSION_MAPPED;
+const bool APART = ANY_MAP || VERTEX_COLORS;
 
 // The formula's sum, unclamped, at eye-space point P with unit (or zero)
 // normal N. With `split` (a per-vertex draw that shadows fall on), the direct
 // terms of the first four shadow-casting lights go to `parts` (a column
 // each) instead, for the fragment to scale by their visibility; else a
 // Phong fragment looks its shadows up here. With APART, the result and
-// `parts` hold the ambient and diffuse terms only, and `rest` and
-// `rest_parts` the emission and specular ones.
+// `parts` hold the ambient and diffuse terms only, `rest` and `rest_parts`
+// the specular ones, and the emission is in neither.
 vec3 light_sum_apart(vec3 P, vec3 N, bool split, out mat4x3 parts, out vec3 rest,
                      out mat4x3 rest_parts) {
     parts = mat4x3(0.0);
@@ -167,7 +175,7 @@ vec3 light_sum_apart(vec3 P, vec3 N, bool split, out mat4x3 parts, out vec3 rest
     vec3 V = LOCAL_VIEWER ? safe_normalize(-P) : vec3(0.0, 0.0, 1.0);
     Material m = draw_material();
     vec3 color = APART ? frame.global_ambient.rgb * m.ambient : m.base;
-    rest = APART ? draw.emission.rgb : vec3(0.0);
+    rest = vec3(0.0);
     int count = GENERAL ? int(draw.lights.y) : LIGHT_COUNT;
     for (int i = 0; i < count; ++i) {
         Light light;
@@ -247,7 +255,7 @@ vec3 light_sum(vec3 P, vec3 N, bool split, out mat4x3 parts) {
     vec3 c = light_sum_apart(P, N, split, parts, rest, rest_parts);
     if (APART) {
         parts += rest_parts;
-        c += rest;
+        c += rest + draw.emission.rgb;
     }
     return c;
 }

@@ -10,23 +10,46 @@ layout(location = 0) out vec4 out_color;
 #include "optics.glsl"
 
 #if defined(MAPPED) && !defined(RAY_CAST)
-// The draw's texture map (set 1; a white texel for a draw without one).
-layout(set = 1, binding = 0) uniform sampler2D material_texture;
+// The draw's texture maps (set 1; a white texel for a map it has not).
+layout(set = 1, binding = 0) uniform sampler2D diffuse_map;
+layout(set = 1, binding = 1) uniform sampler2D specular_map;
+layout(set = 1, binding = 2) uniform sampler2D emission_map;
 #endif
 
-// The texel at the fragment (white without a texture): sampled with
+// The maps' texels at the fragment (white without a map): sampled with
 // implicit derivatives, so in uniform control flow, at the top of main.
-vec3 texel() {
+struct Texels {
+    vec3 diffuse;
+    vec3 specular;
+    vec3 emission;
+};
+
+Texels texels() {
+    Texels t = Texels(vec3(1.0), vec3(1.0), vec3(1.0));
 #if defined(MAPPED) && !defined(RAY_CAST)
 #if defined(INTERP_SCREEN) && !defined(SHADING_FLAT)
     vec2 uv = v_uv / v_w;
 #else
     vec2 uv = v_uv;
 #endif
-    return TEXTURED ? texture(material_texture, uv).rgb : vec3(1.0);
-#else
-    return vec3(1.0);
+    if (TEXTURED) {
+        t.diffuse = texture(diffuse_map, uv).rgb;
+    }
+    if (SPECULAR_MAPPED) {
+        t.specular = texture(specular_map, uv).rgb;
+    }
+    if (EMISSION_MAPPED) {
+        t.emission = texture(emission_map, uv).rgb;
+    }
 #endif
+    return t;
+}
+
+// A draw with maps: its ambient and diffuse terms (`primary`), specular
+// terms (`secondary`) and emission, each times its map's texel.
+vec3 mapped(vec3 primary, vec3 secondary, Texels t) {
+    vec3 c = primary * t.diffuse + secondary * t.specular + draw.emission.rgb * t.emission;
+    return clamp(c, 0.0, 1.0);
 }
 
 // The unit ray from the eye to eye-space point P.
@@ -83,7 +106,7 @@ void main() {
 }
 #else
 void main() {
-    vec3 t = texel();
+    Texels t = texels();
 #if defined(SHADING_PHONG)
     // Interpolated normals are renormalised before lighting (Phong shading).
     vec3 P = SCREEN_LINEAR(v_position);
@@ -95,7 +118,7 @@ void main() {
         mat4x3 rest_unused;
         vec3 c = light_sum_apart(P, N, false, unused, rest, rest_unused);
         vec3 k = VERTEX_COLORS ? SCREEN_LINEAR(v_vertex_color) : vec3(1.0);
-        lit = clamp(c * k * t + rest, 0.0, 1.0);
+        lit = mapped(c * k, rest, t);
     } else {
         lit = light_model(P, N);
     }
@@ -103,11 +126,11 @@ void main() {
 #elif defined(SHADOWED)
     // Lit per vertex (flat or Gouraud), shadowed here.
     vec3 c = SCREEN_LINEAR(v_color);
-    vec3 rest = TEXTURED ? SCREEN_LINEAR(v_rest) : vec3(0.0);
+    vec3 rest = ANY_MAP ? SCREEN_LINEAR(v_rest) : vec3(0.0);
     if (draw.lights.w != 0u) {
         mat4x3 parts = mat4x3(SCREEN_LINEAR(v_shadowed0), SCREEN_LINEAR(v_shadowed1),
                               SCREEN_LINEAR(v_shadowed2), SCREEN_LINEAR(v_shadowed3));
-        mat4x3 rest_parts = TEXTURED
+        mat4x3 rest_parts = ANY_MAP
             ? mat4x3(SCREEN_LINEAR(v_rest_shadowed0), SCREEN_LINEAR(v_rest_shadowed1),
                      SCREEN_LINEAR(v_rest_shadowed2), SCREEN_LINEAR(v_rest_shadowed3))
             : mat4x3(0.0);
@@ -115,20 +138,18 @@ void main() {
         c += shadowed_terms_apart(v_eye, safe_normalize(v_eye_normal), parts, rest_parts, rest_seen);
         rest += rest_seen;
     }
-    if (TEXTURED) {
-        c = c * t + rest;
-    }
+    c = ANY_MAP ? mapped(c, rest, t) : clamp(c, 0.0, 1.0);
     // Lit per vertex; reflected and refracted rays traced per fragment.
     vec3 N = safe_normalize(v_eye_normal);
-    out_color = vec4(finish(with_optics(clamp(c, 0.0, 1.0), v_eye, N, view_ray(v_eye))), 1.0);
+    out_color = vec4(finish(with_optics(c, v_eye, N, view_ray(v_eye))), 1.0);
 #elif defined(SHADING_GOURAUD)
     vec3 c = SCREEN_LINEAR(v_color);
-    if (TEXTURED) {
-        c = clamp(c * t + SCREEN_LINEAR(v_rest), 0.0, 1.0);
+    if (ANY_MAP) {
+        c = mapped(c, SCREEN_LINEAR(v_rest), t);
     }
     out_color = vec4(finish(c), 1.0);
 #else
-    vec3 c = TEXTURED ? clamp(v_color * t + v_rest, 0.0, 1.0) : v_color;
+    vec3 c = ANY_MAP ? mapped(v_color, v_rest, t) : v_color;
     out_color = vec4(finish(c), 1.0);
 #endif
 }

@@ -35,9 +35,9 @@ void main() {
     float w = 1.0;
 #endif
 #if defined(INTERP_SCREEN) && !defined(SHADING_FLAT)
-    v_uv = TEXTURED ? in_uv * w : vec2(0.0);
+    v_uv = ANY_MAP ? in_uv * w : vec2(0.0);
 #else
-    v_uv = TEXTURED ? in_uv : vec2(0.0);
+    v_uv = ANY_MAP ? in_uv : vec2(0.0);
 #endif
 #if defined(SHADING_PHONG)
     v_vertex_color = VERTEX_COLORS ? in_color.rgb * w : vec3(0.0);
@@ -72,13 +72,13 @@ void main() {
     mat4x3 rest_parts;
     vec3 c = light_sum_apart(P, N, true, parts, rest, rest_parts);
     if (APART) {
-        // The vertex colour multiplies what it replaces, here; the texel,
-        // per fragment.
+        // The vertex colour multiplies what it replaces, here; the
+        // texels, per fragment.
         vec3 k = VERTEX_COLORS ? in_color.rgb : vec3(1.0);
         c *= k;
         parts = mat4x3(parts[0] * k, parts[1] * k, parts[2] * k, parts[3] * k);
-        if (!TEXTURED) {
-            c += rest;
+        if (!ANY_MAP) {
+            c += rest + draw.emission.rgb;
             parts += rest_parts;
         }
     }
@@ -87,16 +87,17 @@ void main() {
     v_shadowed1 = parts[1] * w;
     v_shadowed2 = parts[2] * w;
     v_shadowed3 = parts[3] * w;
-    v_rest = TEXTURED ? rest * w : vec3(0.0);
-    v_rest_shadowed0 = TEXTURED ? rest_parts[0] * w : vec3(0.0);
-    v_rest_shadowed1 = TEXTURED ? rest_parts[1] * w : vec3(0.0);
-    v_rest_shadowed2 = TEXTURED ? rest_parts[2] * w : vec3(0.0);
-    v_rest_shadowed3 = TEXTURED ? rest_parts[3] * w : vec3(0.0);
+    v_rest = ANY_MAP ? rest * w : vec3(0.0);
+    v_rest_shadowed0 = ANY_MAP ? rest_parts[0] * w : vec3(0.0);
+    v_rest_shadowed1 = ANY_MAP ? rest_parts[1] * w : vec3(0.0);
+    v_rest_shadowed2 = ANY_MAP ? rest_parts[2] * w : vec3(0.0);
+    v_rest_shadowed3 = ANY_MAP ? rest_parts[3] * w : vec3(0.0);
     v_eye = P;
     v_eye_normal = N;
 #else
-    // Flat and Gouraud: with a texture, each sum clamped as OpenGL clamps
-    // its primary and secondary colours; the fragment adds them.
+    // Flat and Gouraud: with maps, the ambient and diffuse sum and the
+    // specular one each clamped, as OpenGL clamps its primary and secondary
+    // colours; the fragment modulates and adds them, and the emission.
     vec3 c;
     if (APART) {
         mat4x3 unused;
@@ -104,13 +105,13 @@ void main() {
         mat4x3 rest_unused;
         c = light_sum_apart(P, N, false, unused, rest, rest_unused);
         c *= VERTEX_COLORS ? in_color.rgb : vec3(1.0);
-        if (TEXTURED) {
+        if (ANY_MAP) {
             c = clamp(c, 0.0, 1.0);
             rest = clamp(rest, 0.0, 1.0);
         } else {
-            c = clamp(c + rest, 0.0, 1.0);
+            c = clamp(c + rest + draw.emission.rgb, 0.0, 1.0);
         }
-        v_rest = TEXTURED ? rest * w : vec3(0.0);
+        v_rest = ANY_MAP ? rest * w : vec3(0.0);
     } else {
         c = light_model(P, N);
         v_rest = vec3(0.0);

@@ -117,7 +117,7 @@ fn check_mtl(path: &Path, text: &str, above_one: AboveOne) -> Result<CheckedMtl>
     let mut clean = String::with_capacity(text.len());
     let mut in_material = false;
     let mut optics = MtlOptics::default();
-    let mut textures: Vec<(String, MtlTexture)> = Vec::new();
+    let mut textures: Vec<(String, MapKind, MtlTexture)> = Vec::new();
     let mut current: Option<String> = None;
     for (n, line) in text.split_inclusive('\n').enumerate() {
         let body = line.split('#').next().unwrap_or("");
@@ -159,7 +159,7 @@ fn check_mtl(path: &Path, text: &str, above_one: AboveOne) -> Result<CheckedMtl>
             }
             continue;
         }
-        if matches!(keyword, "map_Kd" | "map_Ka") && in_material {
+        if matches!(keyword, "map_Kd" | "map_Ka" | "map_Ks" | "map_Ke") && in_material {
             let name = current.clone().unwrap_or_default();
             let (texture, unread) = texture_statement(&args, at(keyword));
             for option in unread {
@@ -280,19 +280,37 @@ fn check_numbers(
     Ok(())
 }
 
-/// Material `name`'s texture from a `keyword` statement: the diffuse map,
-/// or the ambient one where it has none.
+/// Material `name`'s texture from a `keyword` statement: the diffuse map
+/// (`map_Kd`, or `map_Ka` where it has none), the specular (`map_Ks`) or
+/// the emission map (`map_Ke`).
 fn record_texture(
-    textures: &mut Vec<(String, MtlTexture)>,
+    textures: &mut Vec<(String, MapKind, MtlTexture)>,
     name: String,
     keyword: &str,
     t: MtlTexture,
 ) {
-    match textures.iter().position(|(n, _)| *n == name) {
-        None => textures.push((name, t)),
-        Some(i) if keyword == "map_Kd" => textures[i].1 = t,
+    let kind = match keyword {
+        "map_Ks" => MapKind::Specular,
+        "map_Ke" => MapKind::Emission,
+        _ => MapKind::Diffuse,
+    };
+    match textures
+        .iter()
+        .position(|(n, k, _)| *n == name && *k == kind)
+    {
+        None => textures.push((name, kind, t)),
+        Some(i) if keyword != "map_Ka" => textures[i].2 = t,
         Some(_) => {}
     }
+}
+
+/// Which term a texture map modulates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum MapKind {
+    /// Ambient and diffuse.
+    Diffuse,
+    Specular,
+    Emission,
 }
 
 /// A material's texture map statement (`map_Kd`), as read.
@@ -351,8 +369,8 @@ struct CheckedMtl {
     ignored: Vec<String>,
     /// Each colour read as 1, at its place (`AboveOne::Clamp`).
     clamped: Vec<String>,
-    /// Each material's texture map, by name.
-    textures: Vec<(String, MtlTexture)>,
+    /// Each material's texture maps, by name and kind.
+    textures: Vec<(String, MapKind, MtlTexture)>,
 }
 
 /// What an MTL colour above 1 (shadelab's colours are 0 to 1) gets.
@@ -437,8 +455,9 @@ pub struct Mtl {
     pub ignored: Vec<String>,
     /// Each colour above 1 read as 1 (`AboveOne::Clamp`), at its place.
     pub clamped: Vec<String>,
-    /// Each material's texture map (`map_Kd`, else `map_Ka`), by name.
-    pub textures: Vec<(String, MtlTexture)>,
+    /// Each material's texture maps (`map_Kd`, else `map_Ka`; `map_Ks`,
+    /// `map_Ke`), by name and kind.
+    pub textures: Vec<(String, MapKind, MtlTexture)>,
 }
 
 /// Reads an MTL file (`Mtl`).

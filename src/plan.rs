@@ -177,8 +177,8 @@ pub struct ObjectPlan {
     pub refracts: bool,
     /// It is drawn (a reflector unseen in its own cube map only casts shadows).
     pub visible: bool,
-    /// Its texture map: which of `FramePlan::textures`.
-    pub texture: Option<u32>,
+    /// Its diffuse, specular and emission maps: which of `FramePlan::textures`.
+    pub textures: [Option<u32>; 3],
     /// Its mesh's vertex colours replace its ambient and diffuse.
     pub vertex_colors: bool,
 }
@@ -315,7 +315,7 @@ pub fn plan(scene: &Scene, meshes: &[Mesh], limits: &Limits) -> Result<FramePlan
                 code: codes[i],
             };
             ObjectPlan {
-                texture: chosen[i],
+                textures: chosen[i],
                 ..object_plan(&scene, meshes, &boxes, i, decided, &shadow_plan, limits)
             }
         })
@@ -501,18 +501,19 @@ fn object_plan(
         refracts: !specialized || object.material.refract > 0.0,
         visible: object.visible,
         // Set by `plan`, which numbers the frame's textures.
-        texture: None,
+        textures: [None; 3],
         vertex_colors: object.vertex_colors && !mesh.colors.is_empty(),
     }
 }
 
-/// The frame's textures, each once, and which each object is drawn with:
-/// an object whose mesh has no texture coordinates draws without its own
-/// (said in the scene's warnings).
+/// The frame's texture maps, each once, and each object's diffuse,
+/// specular and emission maps among them: an object whose mesh has no
+/// texture coordinates draws without its maps (said in the scene's
+/// warnings).
 fn textures_of(
     scene: &mut Scene,
     meshes: &[Mesh],
-) -> (Vec<crate::texture::Texture>, Vec<Option<u32>>) {
+) -> (Vec<crate::texture::Texture>, Vec<[Option<u32>; 3]>) {
     let mut textures: Vec<crate::texture::Texture> = Vec::new();
     let mut warnings = Vec::new();
     let chosen = scene
@@ -520,21 +521,24 @@ fn textures_of(
         .iter()
         .zip(meshes)
         .map(|(o, mesh)| {
-            let t = o.texture.as_ref()?;
-            if mesh.uvs.is_empty() {
-                warnings.push(format!(
-                    "{}: {} has no texture coordinates; drawn without its texture {}",
-                    o.at,
-                    o.mesh.describe(),
-                    t.source
-                ));
-                return None;
-            }
-            let at = textures.iter().position(|k| k == t).unwrap_or_else(|| {
-                textures.push(t.clone());
-                textures.len() - 1
-            });
-            Some(at as u32)
+            let maps = [&o.texture, &o.specular_texture, &o.emission_texture];
+            maps.map(|t| {
+                let t = t.as_ref()?;
+                if mesh.uvs.is_empty() {
+                    warnings.push(format!(
+                        "{}: {} has no texture coordinates; drawn without its texture {}",
+                        o.at,
+                        o.mesh.describe(),
+                        t.source
+                    ));
+                    return None;
+                }
+                let at = textures.iter().position(|k| k == t).unwrap_or_else(|| {
+                    textures.push(t.clone());
+                    textures.len() - 1
+                });
+                Some(at as u32)
+            })
         })
         .collect();
     for w in warnings {

@@ -440,6 +440,7 @@ impl Renderer {
             shadow_size: plan.shadows.size,
             shadow_draws: &shadow_draws,
             material_textures: &material_textures,
+            material_sets: &material_sets(&plan),
         };
         let resident = self.gpu.upload(&input)?;
         // Laying out and uploading; `timings` takes the pipelines out.
@@ -585,7 +586,10 @@ impl Renderer {
                     vertex_offset: span.vertex_offset,
                     constants: draw_constants(object, p, index),
                     viewport: object.viewport_in(width, height),
-                    texture: p.texture.map_or(0, |t| t + 1),
+                    texture: material_sets(plan)
+                        .iter()
+                        .position(|m| *m == p.textures.map(|t| t.map(|t| t as usize)))
+                        .unwrap_or(0) as u32,
                 });
             }
         }
@@ -721,6 +725,8 @@ fn frame_key(plan: &FramePlan, target: vk::Format) -> PipelineKey {
         shadow_shapes: crate::shadows::shape_bits(shadows),
         textured: false,
         vertex_colors: false,
+        specular_mapped: false,
+        emission_mapped: false,
     }
 }
 
@@ -751,8 +757,10 @@ fn object_key(plan: &FramePlan, index: usize, frame: &PipelineKey) -> PipelineKe
             vk::OpticsPath::Any
         },
         refracts: p.refracts,
-        textured: p.texture.is_some(),
+        textured: p.textures[0].is_some(),
         vertex_colors: p.vertex_colors,
+        specular_mapped: p.textures[1].is_some(),
+        emission_mapped: p.textures[2].is_some(),
         ..*frame
     }
 }
@@ -799,6 +807,20 @@ fn draw_constants(object: &crate::scene::Object, p: &ObjectPlan, index: usize) -
         ],
         optics: [reflect, refract, ior, p.optics_code],
     }
+}
+
+/// The sets of texture maps a plan's objects are drawn with, each once
+/// (each map's index in `FramePlan::textures`), the first none at all
+/// (what a draw with vertex colours only binds).
+fn material_sets(plan: &FramePlan) -> Vec<[Option<usize>; 3]> {
+    let mut sets = vec![[None; 3]];
+    for p in &plan.objects {
+        let m = p.textures.map(|t| t.map(|t| t as usize));
+        if !sets.contains(&m) {
+            sets.push(m);
+        }
+    }
+    sets
 }
 
 /// What `Renderer::layout` makes of a plan for the GPU.

@@ -357,16 +357,28 @@ fn obj_map_kd_and_gltf_base_colour_textures_are_read_with_their_samplers() {
         b64(&image),
         b64(&bin)
     );
-    write(&dir, "quad.gltf", json);
+    write(&dir, "quad.gltf", &json);
+    // Its emissive texture instead, on a black base colour: the emission
+    // alone, emissiveFactor x texel.
+    let emissive = json.replace(
+        r#"{"pbrMetallicRoughness":{"baseColorFactor":[1,1,1,1],"baseColorTexture":{"index":0},"metallicFactor":0}}"#,
+        r#"{"pbrMetallicRoughness":{"baseColorFactor":[0,0,0,1],"metallicFactor":0},"emissiveFactor":[1,0.5,1],"emissiveTexture":{"index":0}}"#,
+    );
+    assert_ne!(emissive, json);
+    write(&dir, "emissive.gltf", emissive);
     let mut r = common::renderer();
-    for file in ["quad.obj", "quad.gltf"] {
+    for file in ["quad.obj", "quad.gltf", "emissive.gltf"] {
         let text = format!("{TOP_DOWN}[[object]]\nmesh = \"{file}\"\ncull = \"none\"\n");
         let scene = scene(&dir, &text);
-        let t = scene.objects[0]
-            .texture
-            .as_ref()
-            .unwrap_or_else(|| panic!("{file}: no texture"));
-        if file == "quad.gltf" {
+        let o = &scene.objects[0];
+        let t = if file == "emissive.gltf" {
+            assert!(o.texture.is_none());
+            o.emission_texture.as_ref()
+        } else {
+            o.texture.as_ref()
+        };
+        let t = t.unwrap_or_else(|| panic!("{file}: no texture"));
+        if file != "quad.obj" {
             assert_eq!(t.sampler.mag, shadelab::texture::Filter::Nearest);
             assert_eq!(t.sampler.wrap, [shadelab::texture::Wrap::Clamp; 2]);
         } else {
@@ -376,15 +388,87 @@ fn obj_map_kd_and_gltf_base_colour_textures_are_read_with_their_samplers() {
         let reference = raster::render(&scene, &meshes);
         // Each quarter's pixel nearest the edge is its texel alone (the
         // clamped neighbour is itself), times the material's ambient (MTL
-        // Ka 1; glTF's 0.3 x base colour).
-        let ambient = if file == "quad.obj" { 1.0 } else { 0.3 };
+        // Ka 1; glTF's 0.3 x base colour), or its emission.
+        let factor = match file {
+            "quad.obj" => [1.0; 3],
+            "quad.gltf" => [0.3; 3],
+            _ => [1.0, 0.5, 1.0],
+        };
         for (x, y, texel) in [(15, 15, 0), (48, 15, 1), (15, 48, 2), (48, 48, 3)] {
-            let expected = QUAD[texel].map(|c| f64::from(c) / 255.0 * ambient);
+            let expected: [f64; 3] =
+                std::array::from_fn(|c| f64::from(QUAD[texel][c]) / 255.0 * factor[c]);
             common::assert_rgb(&reference.image, x, y, expected, 1.0);
         }
         if let Some(r) = r.as_mut() {
             let gpu = r.render_with_depth(&scene, &meshes).unwrap();
             common::assert_close(file, &gpu, &reference, 1.0, 0.0);
+        }
+    }
+}
+
+/// An OBJ quad facing +Y, its vt (0, 0) at the -X +Z corner, with the
+/// material `mtl` of `name.mtl`.
+fn obj_quad(dir: &Path, name: &str, mtl: &str) {
+    write(
+        dir,
+        &format!("{name}.obj"),
+        format!(
+            "mtllib {name}.mtl\nv -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\nvt 0 1\nvt 1 1\nvt 1 0\nvt 0 0\n\
+             usemtl m\nf 1/1 4/4 3/3 2/2\n"
+        ),
+    );
+    write(dir, &format!("{name}.mtl"), format!("newmtl m\n{mtl}"));
+}
+
+#[test]
+fn specular_and_emission_maps_modulate_only_their_terms() {
+    let dir = common::temp_dir("tex-terms");
+    png(&dir.join("quad.png"), 2, 2, |x, y| {
+        QUAD[(y * 2 + x) as usize]
+    });
+    // The emission map: Ke x texel, whatever the lights.
+    obj_quad(
+        &dir,
+        "emit",
+        "Ka 0 0 0\nKd 0 0 0\nKe 1 1 1\nmap_Ke -clamp on quad.png\n",
+    );
+    // The specular map under a light straight above (N.H = 1 with the
+    // viewer straight above too): Ks x the light's specular x texel; the
+    // diffuse stays untextured grey.
+    obj_quad(
+        &dir,
+        "spec",
+        "Ka 0 0 0\nKd 0.2 0.2 0.2\nKs 0.8 0.8 0.8\nNs 10\nmap_Ks -clamp on quad.png\n",
+    );
+    let light = "[[light]]\ntype = \"directional\"\nto_light = [0, 1, 0]\n";
+    let mut r = common::renderer();
+    for (file, expected) in [
+        ("emit.obj", [1.0, 0.0, 0.0, 1.0]),
+        ("spec.obj", [0.8, 0.2, 0.0, 1.0]),
+    ] {
+        for shading in ["flat", "gouraud", "phong"] {
+            let text = format!(
+                "{TOP_DOWN}[lighting]\nlocal_viewer = false\n{light}[[object]]\nmesh = \"{file}\"\nshading = \"{shading}\"\n"
+            )
+            .replace("[lighting]\nglobal_ambient = [1, 1, 1]\n", "");
+            let scene = scene(&dir, &text);
+            let o = &scene.objects[0];
+            assert!(o.texture.is_none(), "{file}: only its own map");
+            let meshes = mesh::build_all(&scene).unwrap();
+            let reference = raster::render(&scene, &meshes);
+            // Red texel top-left: emission (1, 0, 0); the specular map adds
+            // 0.8 x (1, 0, 0) to the diffuse 0.2 grey.
+            let [spec, diffuse, _, _] = expected;
+            let want = if file == "emit.obj" {
+                [1.0, 0.0, 0.0]
+            } else {
+                [diffuse + spec, diffuse, diffuse]
+            };
+            common::assert_rgb(&reference.image, 15, 15, want, 1.0);
+            if let Some(r) = r.as_mut() {
+                let gpu = r.render_with_depth(&scene, &meshes).unwrap();
+                common::assert_close(&format!("{file} {shading}"), &gpu, &reference, 1.0, 0.0);
+            }
         }
     }
 }
@@ -444,7 +528,7 @@ fn missing_and_bad_textures_are_located_or_warned() {
     );
     let meshes = mesh::build_all(&s).unwrap();
     let plan = shadelab::plan::plan(&s, &meshes, &shadelab::plan::Limits::lavapipe()).unwrap();
-    assert_eq!(plan.objects[0].texture, None);
+    assert_eq!(plan.objects[0].textures, [None; 3]);
     assert!(
         plan.scene
             .warnings

@@ -12,8 +12,11 @@ pub struct Part {
     pub material: Material,
     /// Some face of the file uses it.
     pub used: bool,
-    /// Its texture map, not yet read (`mesh::split_by_file_material` reads it).
+    /// Its texture maps, not yet read (`mesh::split_by_file_material`
+    /// reads them): the diffuse map, and the specular and emission maps.
     pub texture: Option<crate::texture::TextureRef>,
+    pub specular_texture: Option<crate::texture::TextureRef>,
+    pub emission_texture: Option<crate::texture::TextureRef>,
 }
 
 /// A mesh file's materials: slot 0 is faces with none (or one the file

@@ -25,11 +25,11 @@
 //!   (ruby, emerald 0.28; gold 0.33);
 //! - emission = emissiveFactor.
 //!
-//! The base colour texture is the material's texture map (`crate::texture`,
-//! with the file's sampler), read with the texture coordinates it names;
+//! The base colour texture is the material's diffuse map (`crate::texture`,
+//! with the file's sampler), read with the texture coordinates it names,
+//! and the emissive texture its emission map where it reads the same;
 //! COLOR_0 gives vertex colours. The other textures (metallic-roughness,
-//! normal, occlusion, emissive) are not used; `materials` lists them in a
-//! warning.
+//! normal, occlusion) are not used; `materials` lists them in a warning.
 
 use std::path::Path;
 
@@ -1075,6 +1075,8 @@ pub fn materials(path: &Path) -> Result<FileMaterials> {
         material: Material::default(),
         used: used[0],
         texture: None,
+        specular_texture: None,
+        emission_texture: None,
     }];
     let mut textures = std::collections::BTreeSet::new();
     for m in gltf.document.materials() {
@@ -1086,6 +1088,7 @@ pub fn materials(path: &Path) -> Result<FileMaterials> {
         let roughness = f64::from(pbr.roughness_factor()).clamp(0.0, 1.0);
         let emission = DVec3::from(m.emissive_factor().map(f64::from));
         let index = m.index().unwrap_or(0);
+        let base_set = Some(pbr.base_color_texture().map_or(0, |t| t.tex_coord()));
         for (name, present) in [
             (
                 "metallicRoughnessTexture",
@@ -1093,7 +1096,12 @@ pub fn materials(path: &Path) -> Result<FileMaterials> {
             ),
             ("normalTexture", m.normal_texture().is_some()),
             ("occlusionTexture", m.occlusion_texture().is_some()),
-            ("emissiveTexture", m.emissive_texture().is_some()),
+            // Read with the base colour's coordinates only.
+            (
+                "emissiveTexture (its own texCoord)",
+                m.emissive_texture()
+                    .is_some_and(|t| Some(t.tex_coord()) != base_set),
+            ),
         ] {
             if present {
                 textures.insert(name);
@@ -1107,6 +1115,12 @@ pub fn materials(path: &Path) -> Result<FileMaterials> {
             used: used[index + 1],
             texture: pbr
                 .base_color_texture()
+                .map(|info| texture_ref(path, &info.texture()))
+                .transpose()?,
+            specular_texture: None,
+            emission_texture: m
+                .emissive_texture()
+                .filter(|t| Some(t.tex_coord()) == base_set)
                 .map(|info| texture_ref(path, &info.texture()))
                 .transpose()?,
         });

@@ -147,9 +147,11 @@ pub fn inputs(scene: &Scene) -> Vec<std::path::PathBuf> {
         out.push(image.path.clone());
     }
     for o in &scene.objects {
-        if let Some(crate::texture::Source::File(p)) = o.texture.as_ref().map(|t| &t.source) {
-            if !out.contains(p) {
-                out.push(p.clone());
+        for t in [&o.texture, &o.specular_texture, &o.emission_texture] {
+            if let Some(crate::texture::Source::File(p)) = t.as_ref().map(|t| &t.source) {
+                if !out.contains(p) {
+                    out.push(p.clone());
+                }
             }
         }
     }
@@ -487,12 +489,13 @@ pub fn split_by_file_material(scene: &mut Scene) -> Result<()> {
                     ));
                     (material.reflect, material.refract) = (0.0, 0.0);
                 }
-                // The scene's `texture`, where it names one, over the file's.
-                let texture = match (&o.texture, &p.texture) {
-                    (Some(t), _) => Some(t.clone()),
-                    (None, Some(r)) => {
-                        let image = images.entry(r.source.clone()).or_insert_with(|| {
-                            match read_texture_image(&r.source) {
+                // Each map read once per file (a missing one said, once).
+                let mut load = |r: &Option<crate::texture::TextureRef>| {
+                    let r = r.as_ref()?;
+                    let image =
+                        images
+                            .entry(r.source.clone())
+                            .or_insert_with(|| match read_texture_image(&r.source) {
                                 Ok(image) => Some(std::sync::Arc::new(image)),
                                 Err(e) => {
                                     scene.warnings.push(format!(
@@ -502,16 +505,17 @@ pub fn split_by_file_material(scene: &mut Scene) -> Result<()> {
                                     ));
                                     None
                                 }
-                            }
-                        });
-                        image.clone().map(|image| crate::texture::Texture {
-                            source: r.source.clone(),
-                            sampler: r.sampler,
-                            image,
-                        })
-                    }
-                    (None, None) => None,
+                            });
+                    image.clone().map(|image| crate::texture::Texture {
+                        source: r.source.clone(),
+                        sampler: r.sampler,
+                        image,
+                    })
                 };
+                // The scene's `texture`, where it names one, over the file's.
+                let texture = o.texture.clone().or_else(|| load(&p.texture));
+                let specular_texture = load(&p.specular_texture);
+                let emission_texture = load(&p.emission_texture);
                 objects.push(Object {
                     mesh: MeshSource::File {
                         path: path.clone(),
@@ -520,6 +524,8 @@ pub fn split_by_file_material(scene: &mut Scene) -> Result<()> {
                     },
                     material,
                     texture,
+                    specular_texture,
+                    emission_texture,
                     ..o.clone()
                 });
             }

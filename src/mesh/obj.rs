@@ -6,6 +6,7 @@
 
 use std::path::Path;
 
+use crate::material_file::MapKind;
 use crate::texture::{Sampler, Source, TextureRef, Wrap};
 
 use glam::DVec3;
@@ -193,6 +194,8 @@ fn resolve(path: &Path, groups: &Groups) -> Result<(FileMaterials, Vec<u32>)> {
             material: Material::default(),
             used: false,
             texture: None,
+            specular_texture: None,
+            emission_texture: None,
         }],
         warnings: Vec::new(),
     };
@@ -205,7 +208,7 @@ fn resolve(path: &Path, groups: &Groups) -> Result<(FileMaterials, Vec<u32>)> {
     }
     let mut defined: Vec<(String, Material)> = Vec::new();
     // The first library's texture for a name, as its first definition is used.
-    let mut textures: std::collections::HashMap<String, TextureRef> =
+    let mut textures: std::collections::HashMap<(String, MapKind), TextureRef> =
         std::collections::HashMap::new();
     for lib_path in library_paths(dir, &groups.libs) {
         if !lib_path.is_file() {
@@ -233,9 +236,9 @@ fn resolve(path: &Path, groups: &Groups) -> Result<(FileMaterials, Vec<u32>)> {
         );
         defined.extend(mtl.materials);
         let lib_dir = lib_path.parent().unwrap_or(Path::new(""));
-        for (name, t) in mtl.textures {
+        for (name, kind, t) in mtl.textures {
             let wrap = if t.clamp { Wrap::Clamp } else { Wrap::Repeat };
-            textures.entry(name).or_insert(TextureRef {
+            textures.entry((name, kind)).or_insert(TextureRef {
                 source: Source::File(lib_dir.join(&t.file)),
                 sampler: Sampler {
                     wrap: [wrap; 2],
@@ -260,7 +263,9 @@ fn resolve(path: &Path, groups: &Groups) -> Result<(FileMaterials, Vec<u32>)> {
                     name: name.clone(),
                     material: *m,
                     used: false,
-                    texture: textures.get(name.as_str()).cloned(),
+                    texture: textures.get(&(name.clone(), MapKind::Diffuse)).cloned(),
+                    specular_texture: textures.get(&(name.clone(), MapKind::Specular)).cloned(),
+                    emission_texture: textures.get(&(name.clone(), MapKind::Emission)).cloned(),
                 });
                 out.parts.len() as u32 - 1
             }

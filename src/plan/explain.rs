@@ -46,8 +46,9 @@ pub struct ObjectBlock {
     pub casts_shadow: String,
     pub receives_shadows: bool,
     pub reflection: Option<String>,
-    /// Its texture map and sampler, as the GPU is given them.
-    pub texture: Option<String>,
+    /// Its texture maps (diffuse, specular, emission) and their samplers,
+    /// as the GPU is given them.
+    pub textures: Vec<String>,
     /// Its vertex colours replace its ambient and diffuse.
     pub vertex_colors: bool,
     pub visible: bool,
@@ -123,11 +124,16 @@ pub(super) fn explain(plan: &FramePlan, meshes: &[Mesh]) -> Explained {
             reflection: p
                 .optics
                 .map(|m| format!("{} ({})", m.name(), crate::optics::why(scene, m))),
-            texture: p.texture.map(|t| {
+            textures: p
+                .textures
+                .iter()
+                .zip(["diffuse", "specular", "emission"])
+                .filter_map(|(t, kind)| Some((kind, (*t)?)))
+                .map(|(kind, t)| {
                 let t = &plan.textures[t as usize];
                 let s = &t.sampler;
                 format!(
-                    "{} ({} x {}, {} mip level(s); wrap {} x {}, mag {}, min {}, between levels {})",
+                    "{kind} {} ({} x {}, {} mip level(s); wrap {} x {}, mag {}, min {}, between levels {})",
                     t.source,
                     t.image.width,
                     t.image.height,
@@ -138,7 +144,8 @@ pub(super) fn explain(plan: &FramePlan, meshes: &[Mesh]) -> Explained {
                     s.min.name(),
                     s.mip.map_or("none", |m| m.name()),
                 )
-            }),
+            })
+            .collect(),
             vertex_colors: p.vertex_colors,
             visible: p.visible,
         })
@@ -239,7 +246,7 @@ impl fmt::Display for Explained {
             if let Some(r) = &o.reflection {
                 writeln!(f, "  reflection: {r}")?;
             }
-            if let Some(t) = &o.texture {
+            for t in &o.textures {
                 writeln!(f, "  texture: {t}")?;
             }
             if o.vertex_colors {

@@ -84,14 +84,19 @@ struct Fragments<'a> {
     object: i32,
     /// x, y, width, height in pixels; also the scissor.
     viewport: [f64; 4],
-    /// Phong shading lights each fragment, with the ambient and diffuse
-    /// colours given.
-    light: &'a dyn Fn(DVec3, DVec3, [DVec3; 2]) -> DVec3,
-    /// A Phong fragment's ambient and diffuse: the material's, or (with
-    /// vertex colours) `None`, the interpolated colour's.
-    material: Option<[DVec3; 2]>,
-    /// The texture map it is drawn with, and its sampler.
-    texture: Option<(&'a crate::texture::Mips, crate::texture::Sampler)>,
+    /// Phong shading lights each fragment, with the ambient, diffuse,
+    /// specular and emission colours given.
+    light: &'a dyn Fn(DVec3, DVec3, [DVec3; 4]) -> DVec3,
+    /// A Phong fragment's ambient, diffuse and specular: the material's,
+    /// or (with vertex colours) `None`, the interpolated colour's and the
+    /// material's specular.
+    material: Option<[DVec3; 3]>,
+    specular: DVec3,
+    /// The texture maps it is drawn with (diffuse, specular, emission),
+    /// and their samplers.
+    maps: [Option<(&'a crate::texture::Mips, crate::texture::Sampler)>; 3],
+    /// Its material's emission, which the emission map modulates.
+    emission: DVec3,
     /// A per-vertex draw that shadows fall on: the direct terms set apart
     /// (attributes 4..8), each scaled by its light's visibility at the
     /// fragment's eye-space point and normal.
@@ -191,21 +196,29 @@ fn rasterise(target: &mut Target, v: [&ClipVertex; 3], provoking: &ClipVertex, f
                 vv[0].attrs[k] * b[0] + vv[1].attrs[k] * b[1] + vv[2].attrs[k] * b[2]
             };
             let attr = |k: usize| with(b, k);
-            let texel = f
-                .texture
-                .map_or(DVec3::ONE, |t| texel_at(t, f, &s, &vv, area, [px, py]));
-            let textured = f.texture.is_some();
+            let [td, ts, te] = f
+                .maps
+                .map(|m| m.map_or(DVec3::ONE, |t| texel_at(t, f, &s, &vv, area, [px, py])));
+            let textured = f.maps.iter().any(Option::is_some);
+            // A per-vertex draw with maps: primary x diffuse texel, secondary x
+            // specular texel, and the emission x its texel.
+            let combine = |primary: DVec3, secondary: DVec3| {
+                (primary * td + secondary * ts + f.emission * te).clamp(DVec3::ZERO, DVec3::ONE)
+            };
             let mut color = match f.shading {
-                Shading::Flat if textured => (provoking.attrs[0] * texel + provoking.attrs[REST])
-                    .clamp(DVec3::ZERO, DVec3::ONE),
+                Shading::Flat if textured => combine(provoking.attrs[0], provoking.attrs[REST]),
                 Shading::Flat => provoking.attrs[0],
                 Shading::Gouraud if textured && f.shadowed.is_none() => {
-                    (attr(0) * texel + attr(REST)).clamp(DVec3::ZERO, DVec3::ONE)
+                    combine(attr(0), attr(REST))
                 }
                 Shading::Gouraud => attr(0),
                 Shading::Phong => {
-                    let [a, d] = f.material.unwrap_or_else(|| [attr(COLOR); 2]);
-                    (f.light)(attr(0), safe_normalize(attr(1)), [a * texel, d * texel])
+                    let [a, d, sp] = f.material.unwrap_or_else(|| {
+                        let c = attr(COLOR);
+                        [c, c, f.specular]
+                    });
+                    let terms = [a * td, d * td, sp * ts, f.emission * te];
+                    (f.light)(attr(0), safe_normalize(attr(1)), terms)
                 }
             };
             if let Some(shadowed) = f.shadowed {
@@ -220,7 +233,7 @@ fn rasterise(target: &mut Target, v: [&ClipVertex; 3], provoking: &ClipVertex, f
                     let rest_parts = std::array::from_fn(|k| at(REST + 1 + k));
                     let primary = at(0) + shadowed(eye, &parts);
                     let secondary = at(REST) + shadowed(eye, &rest_parts);
-                    color = (primary * texel + secondary).clamp(DVec3::ZERO, DVec3::ONE);
+                    color = combine(primary, secondary);
                 } else {
                     color = (at(0) + shadowed(eye, &parts)).clamp(DVec3::ZERO, DVec3::ONE);
                 }
@@ -277,8 +290,9 @@ impl VertexStage<'_> {
         if let Some(uv) = mesh.uvs.get(v) {
             attrs[UV] = DVec3::new(uv.x, uv.y, 0.0);
         }
-        // A textured per-vertex draw's two colours: the primary (ambient
-        // and diffuse only) and the secondary (emission and specular only).
+        // A per-vertex draw with maps: its primary colour (ambient and
+        // diffuse only) and secondary (specular only); the fragment adds
+        // the emission.
         let primary = Material {
             specular: DVec3::ZERO,
             emission: DVec3::ZERO,
@@ -287,6 +301,7 @@ impl VertexStage<'_> {
         let secondary = Material {
             ambient: DVec3::ZERO,
             diffuse: DVec3::ZERO,
+            emission: DVec3::ZERO,
             ..m
         };
         let apart = |l: &crate::light::EyeLight| {
@@ -412,16 +427,19 @@ pub fn render(scene: &Scene, meshes: &[Mesh]) -> Reference {
                     .as_ref()
                     .is_some_and(|occ| occ.block(p, l, 1e-9 * (1.0 + p.length())))
         };
-        // Lit with the ambient and diffuse colours given.
-        let light = |p: DVec3, n: DVec3, [ambient, diffuse]: [DVec3; 2]| {
+        // Lit with the ambient, diffuse, specular and emission colours given.
+        let light = |p: DVec3, n: DVec3, [ambient, diffuse, specular, emission]: [DVec3; 4]| {
             let m = Material {
                 ambient,
                 diffuse,
+                specular,
+                emission,
                 ..o.material
             };
             shade_lit(&model, &m, o.model, p, n, &|l| lit(p, l))
         };
-        let textured = o.texture.is_some() && !mesh.uvs.is_empty();
+        let maps = [&o.texture, &o.specular_texture, &o.emission_texture];
+        let textured = !mesh.uvs.is_empty() && maps.iter().any(|t| t.is_some());
         let colored = o.vertex_colors && !mesh.colors.is_empty();
         // Lit per vertex with shadows falling on it: the shadow-casting
         // lights' direct terms (four at most) apart, for the fragments.
@@ -452,10 +470,10 @@ pub fn render(scene: &Scene, meshes: &[Mesh]) -> Reference {
         let vertices: Vec<ClipVertex> = (0..mesh.positions.len())
             .map(|v| stage.vertex(mesh, v))
             .collect();
-        let mips = textured.then(|| {
-            let texture = o.texture.as_ref().unwrap();
-            let srgb = scene.output.color_space == crate::scene::ColorSpace::Srgb;
-            (crate::texture::Mips::build(texture, srgb), texture.sampler)
+        let srgb = scene.output.color_space == crate::scene::ColorSpace::Srgb;
+        let mips = maps.map(|t| {
+            let t = t.as_ref().filter(|_| textured)?;
+            Some((crate::texture::Mips::build(t, srgb), t.sampler))
         });
         let fragments = Fragments {
             shading: o.shading,
@@ -466,8 +484,14 @@ pub fn render(scene: &Scene, meshes: &[Mesh]) -> Reference {
                 .viewport_in(scene.output.width, scene.output.height)
                 .map(f64::from),
             light: &light,
-            material: (!colored).then_some([o.material.ambient, o.material.diffuse]),
-            texture: mips.as_ref().map(|(m, s)| (m, *s)),
+            material: (!colored).then_some([
+                o.material.ambient,
+                o.material.diffuse,
+                o.material.specular,
+            ]),
+            specular: o.material.specular,
+            maps: std::array::from_fn(|k| mips[k].as_ref().map(|(m, s)| (m, *s))),
+            emission: o.material.emission,
             shadowed: split.then_some(&shadowed as ShadowedTerms),
             optics: traced
                 .as_ref()

@@ -333,8 +333,11 @@ pub struct Object {
     /// errors found after parsing: its mesh, its budget.
     pub at: FileLoc,
     /// Its texture map (`crate::texture`): the scene's `texture`, or its
-    /// mesh file's material's.
+    /// mesh file's material's; and the file's material's specular and
+    /// emission maps.
     pub texture: Option<crate::texture::Texture>,
+    pub specular_texture: Option<crate::texture::Texture>,
+    pub emission_texture: Option<crate::texture::Texture>,
     /// Its mesh's vertex colours, where it has them, replace the
     /// material's ambient and diffuse (`glColorMaterial(GL_AMBIENT_AND_DIFFUSE)`).
     pub vertex_colors: bool,
@@ -1314,6 +1317,8 @@ impl Resolver<'_> {
         };
         Ok(Object {
             texture,
+            specular_texture: None,
+            emission_texture: None,
             vertex_colors: o.vertex_colors,
             visible: true,
             mesh,

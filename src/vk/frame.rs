@@ -376,7 +376,7 @@ impl Gpu {
             let mut bound_viewport = None;
             let mut bound_texture = None;
             for draw in &r.draws {
-                let mapped = draw.key.textured || draw.key.vertex_colors;
+                let mapped = draw.key.mapped();
                 if mapped && bound_texture != Some(draw.texture) {
                     let set = [r.material_textures.sets[draw.texture as usize]];
                     d.cmd_bind_descriptor_sets(

@@ -70,10 +70,22 @@ pub struct PipelineKey {
     /// SPEC_RAYS): how many, and their constants 100.. in order.
     pub spec_rays: u32,
     pub spec_ray_values: [u32; crate::shadows::SPEC_RAY_VALUES],
-    /// A texture modulates the material's ambient and diffuse (set 1).
+    /// A diffuse map modulates the material's ambient and diffuse (set 1).
     pub textured: bool,
     /// Vertex colours replace the material's ambient and diffuse.
     pub vertex_colors: bool,
+    /// A specular map modulates its specular colour, an emission map its
+    /// emission (set 1).
+    pub specular_mapped: bool,
+    pub emission_mapped: bool,
+}
+
+impl PipelineKey {
+    /// Texture maps or vertex colours colour the draw: its shaders are the
+    /// MAPPED variants, which read set 1 and every vertex attribute.
+    pub fn mapped(&self) -> bool {
+        self.textured || self.vertex_colors || self.specular_mapped || self.emission_mapped
+    }
 }
 
 /// How a reflecting or refracting draw's rays find what they see, as the
@@ -329,8 +341,8 @@ pub const SET_0: [(u32, vk::DescriptorType, vk::ShaderStageFlags); 8] = {
 /// binding 5 the environment image, 6 the cube-map faces (bilinear), 7 the
 /// planar reflectors' views (2D arrays, `vk::texture`).
 /// Push constants: `GpuDraw`.
-/// Set 1, bound per draw: binding 0 the draw's material texture
-/// (`vk::texture::MaterialTextures`).
+/// Set 1, bound per draw: bindings 0, 1 and 2 the draw's diffuse, specular
+/// and emission maps (`vk::texture::MaterialTextures`).
 pub fn layouts(
     device: &Arc<Device>,
 ) -> Result<(DescriptorSetLayout, DescriptorSetLayout, PipelineLayout)> {
@@ -346,11 +358,13 @@ pub fn layouts(
     let raw = unsafe { device.raw.create_descriptor_set_layout(&info, None) }
         .check("vkCreateDescriptorSetLayout")?;
     let set_layout = DescriptorSetLayout::from_raw(device, raw);
-    let texture_binding = [vk::DescriptorSetLayoutBinding::default()
-        .binding(0)
-        .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-        .descriptor_count(1)
-        .stage_flags(vk::ShaderStageFlags::FRAGMENT)];
+    let texture_binding = [0, 1, 2].map(|binding| {
+        vk::DescriptorSetLayoutBinding::default()
+            .binding(binding)
+            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+            .descriptor_count(1)
+            .stage_flags(vk::ShaderStageFlags::FRAGMENT)
+    });
     let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&texture_binding);
     // SAFETY: the create info points only at locals.
     let raw = unsafe { device.raw.create_descriptor_set_layout(&info, None) }
@@ -465,11 +479,13 @@ pub struct SpecConstants {
     pub refracts: u32,
     pub textured: u32,
     pub vertex_colors: u32,
+    pub specular_mapped: u32,
+    pub emission_mapped: u32,
 }
 
 impl SpecConstants {
     /// (constant_id, the GLSL constant's name and type, offset) of each field.
-    pub const FIELDS: [(u32, &'static str, &'static str, usize); 48] = {
+    pub const FIELDS: [(u32, &'static str, &'static str, usize); 50] = {
         use std::mem::offset_of;
         [
             (0, "LIGHT_COUNT", "int", offset_of!(Self, light_count)),
@@ -530,6 +546,18 @@ impl SpecConstants {
             (45, "REFRACTS", "bool", offset_of!(Self, refracts)),
             (46, "TEXTURED", "bool", offset_of!(Self, textured)),
             (47, "VERTEX_COLORS", "bool", offset_of!(Self, vertex_colors)),
+            (
+                48,
+                "SPECULAR_MAPPED",
+                "bool",
+                offset_of!(Self, specular_mapped),
+            ),
+            (
+                49,
+                "EMISSION_MAPPED",
+                "bool",
+                offset_of!(Self, emission_mapped),
+            ),
         ]
     };
 
@@ -565,10 +593,12 @@ impl SpecConstants {
             refracts: key.refracts.into(),
             textured: key.textured.into(),
             vertex_colors: key.vertex_colors.into(),
+            specular_mapped: key.specular_mapped.into(),
+            emission_mapped: key.emission_mapped.into(),
         }
     }
 
-    fn map_entries() -> [vk::SpecializationMapEntry; 48] {
+    fn map_entries() -> [vk::SpecializationMapEntry; 50] {
         Self::FIELDS.map(|(constant_id, _, _, offset)| vk::SpecializationMapEntry {
             constant_id,
             offset: offset as u32,
@@ -601,7 +631,7 @@ pub fn graphics_pipeline(
             key.interpolation,
             None,
             (key.shadows || key.optics, key.optics),
-            key.textured || key.vertex_colors,
+            key.mapped(),
         )
     };
     let vert = ShaderModule::new(device, vert_spv)?;
@@ -645,7 +675,7 @@ pub fn graphics_pipeline(
     // colours are read by the MAPPED variants only.
     let used = if key.ray_cast || key.floor {
         1
-    } else if key.textured || key.vertex_colors {
+    } else if key.mapped() {
         4
     } else {
         2
@@ -914,7 +944,7 @@ mod tests {
                 "constant {id} is 4 bytes after the one before"
             );
         }
-        assert_eq!(std::mem::size_of::<SpecConstants>(), 48 * 4);
+        assert_eq!(std::mem::size_of::<SpecConstants>(), 50 * 4);
     }
 
     #[test]

@@ -123,9 +123,10 @@ pub struct MaterialTextureData<'a> {
     pub sampler: crate::texture::Sampler,
 }
 
-/// The textures a frame's draws modulate their materials with, each bound
-/// alone as set 1 (binding 0); set 0 of them is a white 1 x 1 stand-in for
-/// draws without one (`upload::Draw::texture`).
+/// The texture maps a frame's draws modulate their materials with: each
+/// image once, and a set 1 for each combination draws use (its diffuse,
+/// specular and emission maps at bindings 0, 1 and 2; a white 1 x 1
+/// stand-in where a draw has no map of the kind).
 pub struct MaterialTextures {
     pub(crate) sets: Vec<vk::DescriptorSet>,
     _textures: Vec<Texture>,
@@ -159,11 +160,14 @@ impl MaterialTextures {
         }
     }
 
+    /// The images of `data`, and a set for each of `sets` (each map's
+    /// entry in `data`, or none).
     pub fn new(
         device: &Arc<Device>,
         commands: &Commands,
         layout: &super::objects::DescriptorSetLayout,
         data: &[MaterialTextureData],
+        sets: &[[Option<usize>; 3]],
     ) -> Result<MaterialTextures> {
         let white = [crate::texture::Level {
             width: 1,
@@ -179,10 +183,10 @@ impl MaterialTextures {
         for d in data {
             textures.push(material_texture(device, commands, d)?);
         }
-        let count = textures.len() as u32;
+        let count = sets.len().max(1) as u32;
         let sizes = [vk::DescriptorPoolSize {
             ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-            descriptor_count: count,
+            descriptor_count: 3 * count,
         }];
         let info = vk::DescriptorPoolCreateInfo::default()
             .max_sets(count)
@@ -193,16 +197,22 @@ impl MaterialTextures {
             device,
             unsafe { d.create_descriptor_pool(&info, None) }.check("vkCreateDescriptorPool")?,
         );
-        let layouts = vec![layout.raw; textures.len()];
+        let layouts = vec![layout.raw; sets.len()];
         let alloc = vk::DescriptorSetAllocateInfo::default()
             .descriptor_pool(pool.raw)
             .set_layouts(&layouts);
-        // SAFETY: the pool has room for exactly these sets.
-        let sets =
-            unsafe { d.allocate_descriptor_sets(&alloc) }.check("vkAllocateDescriptorSets")?;
-        let infos: Vec<[vk::DescriptorImageInfo; 1]> = textures
+        let raw_sets = if sets.is_empty() {
+            Vec::new()
+        } else {
+            // SAFETY: the pool has room for exactly these sets.
+            unsafe { d.allocate_descriptor_sets(&alloc) }.check("vkAllocateDescriptorSets")?
+        };
+        // Each set's three maps: the image's texture, or the stand-in (0).
+        let infos: Vec<[vk::DescriptorImageInfo; 1]> = sets
             .iter()
-            .map(|t| {
+            .flatten()
+            .map(|m| {
+                let t = &textures[m.map_or(0, |i| i + 1)];
                 [vk::DescriptorImageInfo {
                     sampler: t.sampler.raw,
                     image_view: t.image.layer_views[0],
@@ -210,13 +220,13 @@ impl MaterialTextures {
                 }]
             })
             .collect();
-        let writes: Vec<vk::WriteDescriptorSet> = sets
+        let writes: Vec<vk::WriteDescriptorSet> = infos
             .iter()
-            .zip(&infos)
-            .map(|(&set, info)| {
+            .enumerate()
+            .map(|(k, info)| {
                 vk::WriteDescriptorSet::default()
-                    .dst_set(set)
-                    .dst_binding(0)
+                    .dst_set(raw_sets[k / 3])
+                    .dst_binding((k % 3) as u32)
                     .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
                     .image_info(info)
             })
@@ -224,7 +234,7 @@ impl MaterialTextures {
         // SAFETY: the sets, views and samplers are live and not in use.
         unsafe { d.update_descriptor_sets(&writes, &[]) };
         Ok(MaterialTextures {
-            sets,
+            sets: raw_sets,
             _textures: textures,
             _pool: Some(pool),
         })

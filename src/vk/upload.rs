@@ -229,7 +229,8 @@ pub struct Draw {
     pub constants: GpuDraw,
     /// The viewport (and scissor) x, y, width, height in pixels.
     pub viewport: [u32; 4],
-    /// Its material texture: 0 none (white), k the frame's texture k - 1.
+    /// Its set of texture maps (`FrameInput::material_sets`), where its
+    /// key is `mapped`.
     pub texture: u32,
 }
 
@@ -263,8 +264,10 @@ pub struct FrameInput<'a> {
     pub shadow_layers: u32,
     pub shadow_size: u32,
     pub shadow_draws: &'a [ShadowDraw],
-    /// The material textures draws name (`Draw::texture` k is entry k - 1).
+    /// The texture maps' images, and each set of maps draws use (its
+    /// diffuse, specular and emission maps' entries in the images).
     pub material_textures: &'a [MaterialTextureData<'a>],
+    pub material_sets: &'a [[Option<usize>; 3]],
 }
 
 /// The frame's sampled images: the environment (nearest), the cube-map
@@ -361,12 +364,15 @@ pub(crate) fn upload(
     )?;
     let textures = textures(device, commands, input)?;
     // Set 1 is read by the draws with textures or vertex colours only.
-    let mapped = input
-        .draws
-        .iter()
-        .any(|d| d.key.textured || d.key.vertex_colors);
+    let mapped = input.draws.iter().any(|d| d.key.mapped());
     let material_textures = if mapped {
-        MaterialTextures::new(device, commands, texture_layout, input.material_textures)?
+        MaterialTextures::new(
+            device,
+            commands,
+            texture_layout,
+            input.material_textures,
+            input.material_sets,
+        )?
     } else {
         MaterialTextures::none()
     };
