@@ -306,6 +306,32 @@ fn vertex_colours_replace_ambient_and_diffuse_in_every_format() {
 }
 
 #[test]
+fn obj_colours_on_some_vertices_only_leave_the_others_white() {
+    let dir = common::temp_dir("tex-some-colours");
+    write(
+        &dir,
+        "p.obj",
+        "v 0 0 0 1 0 0\nv 2 0 0 2\nv 0 1 0 0 0 1\nf 1 2 3\n",
+    );
+    let s = scene(&dir, "[[object]]\nmesh = \"p.obj\"\nweld = false\n");
+    let m = &mesh::build_all(&s).unwrap()[0];
+    let corners: Vec<(glam::DVec3, glam::DVec3)> = m
+        .indices
+        .iter()
+        .map(|&i| (m.positions[i as usize], m.colors[i as usize]))
+        .collect();
+    // The second vertex: white, at (2, 0, 0) / w = (1, 0, 0).
+    let expected = [
+        ([0.0, 0.0, 0.0], [1.0, 0.0, 0.0]),
+        ([1.0, 0.0, 0.0], [1.0, 1.0, 1.0]),
+        ([0.0, 1.0, 0.0], [0.0, 0.0, 1.0]),
+    ];
+    for ((p, c), (ep, ec)) in corners.iter().zip(expected) {
+        assert_eq!((p.to_array(), c.to_array()), (ep, ec), "{corners:?}");
+    }
+}
+
+#[test]
 fn obj_map_kd_and_gltf_base_colour_textures_are_read_with_their_samplers() {
     let dir = common::temp_dir("tex-files");
     png(&dir.join("quad.png"), 2, 2, |x, y| {

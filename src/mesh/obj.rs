@@ -362,6 +362,10 @@ fn check(path: &Path, text: &str) -> Result<String> {
     let mut counts = [0i64; 3]; // v, vt, vn
     let mut clean = String::with_capacity(text.len());
     let mut offset = 0;
+    // Vertices without a colour (where `clean` has each line), and whether
+    // some vertex has one.
+    let mut uncoloured: Vec<std::ops::Range<usize>> = Vec::new();
+    let mut coloured = false;
     for line in text.split_inclusive('\n') {
         let start = offset;
         offset += line.len();
@@ -447,9 +451,49 @@ fn check(path: &Path, text: &str) -> Result<String> {
                 ));
             }
         }
+        if keyword == "v" {
+            if args.len() == 6 {
+                coloured = true;
+            } else {
+                let end = clean.len();
+                uncoloured.push(end - body.trim_end_matches('\n').len() - 1..end);
+            }
+        }
         counts[slot] += 1;
     }
-    Ok(clean)
+    Ok(if coloured && !uncoloured.is_empty() {
+        with_white(&clean, &uncoloured)
+    } else {
+        clean
+    })
+}
+
+/// `clean` with each of the `v` lines at `lines` given the colour white:
+/// a file whose vertices have colours on some lines only (tobj refuses
+/// it) has its other vertices white. A `v x y z w` is written as x / w,
+/// y / w, z / w first.
+fn with_white(clean: &str, lines: &[std::ops::Range<usize>]) -> String {
+    let mut out = String::with_capacity(clean.len() + 8 * lines.len());
+    let mut from = 0;
+    for line in lines {
+        out.push_str(&clean[from..line.start]);
+        let args: Vec<f64> = clean[line.clone()]
+            .split_whitespace()
+            .skip(1)
+            .map(|a| a.parse().unwrap_or(0.0))
+            .collect();
+        let w = args.get(3).copied().unwrap_or(1.0);
+        // (`check` has made sure each quotient is finite.)
+        out.push_str(&format!(
+            "v {} {} {} 1 1 1\n",
+            args[0] as f32 / w as f32,
+            args[1] as f32 / w as f32,
+            args[2] as f32 / w as f32
+        ));
+        from = line.end;
+    }
+    out.push_str(&clean[from..]);
+    out
 }
 
 /// Checks one `f` statement's corners against what is defined so far.
