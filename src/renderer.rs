@@ -401,6 +401,7 @@ impl Renderer {
                 levels: &m.levels,
                 srgb,
                 sampler: t.sampler,
+                anisotropy: scene.lighting.anisotropy as f32,
             })
             .collect();
         let input = FrameInput {

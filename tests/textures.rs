@@ -209,6 +209,42 @@ fn textured_scenes_match_the_cpu_reference_in_every_shading() {
     assert!(m.max_abs <= 4.0, "srgb: {m}");
 }
 
+/// `anisotropy` reaches the sampler: a floor at a grazing angle changes
+/// where it recedes (lavapipe filters anisotropically), under validation.
+#[test]
+fn anisotropic_filtering_changes_the_receding_floor() {
+    let dir = common::temp_dir("tex-aniso");
+    png(&dir.join("checker.png"), 64, 64, |x, y| {
+        if (x / 4 + y / 4) % 2 == 1 {
+            [0; 3]
+        } else {
+            [255; 3]
+        }
+    });
+    let Some(mut r) = common::renderer() else {
+        return;
+    };
+    // Unlit but for the global ambient; the horizon is near row 27.
+    let mut image = |anisotropy: u32| {
+        let text = format!(
+            "[output]\nwidth = 128\nheight = 64\n[camera]\neye = [0, 0.3, 3]\ntarget = [0, 0, 0]\n\
+             [lighting]\nglobal_ambient = [1, 1, 1]\nanisotropy = {anisotropy}\n\
+             [[object]]\nmesh = \"plane\"\nscale = [4, 1, 4]\ntexture = \"checker.png\"\n{UNLIT}"
+        );
+        r.render_scene(&scene(&dir, &text))
+    };
+    let (plain, sharp) = (image(1), image(16));
+    let differ = |rows: std::ops::Range<u32>| {
+        rows.flat_map(|y| (0..128).map(move |x| (x, y)))
+            .filter(|&(x, y)| plain.pixel(x, y)[..3] != sharp.pixel(x, y)[..3])
+            .count()
+    };
+    // Above the horizon nothing is drawn; below it (minified, at a grazing
+    // angle) the two filters part.
+    assert_eq!(differ(0..26), 0);
+    assert!(differ(28..40) > 100, "{} far pixels differ", differ(28..40));
+}
+
 #[test]
 fn a_textured_sphere_has_no_crease_at_its_seam() {
     let dir = common::temp_dir("tex-seam");

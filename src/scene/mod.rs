@@ -112,6 +112,9 @@ pub struct Lighting {
     pub reflection_method: schema::ReflectionMethod,
     /// Texels a side of each cube-map face (`CUBE_MAP_SIZES`).
     pub cube_map: u32,
+    /// Texture maps' anisotropic filtering: at most this many samples
+    /// along a pixel's footprint (1: none), where the device filters so.
+    pub anisotropy: u32,
     /// `quality = "auto"` sizes the shadow maps (`Renderer::plan`):
     /// set where some object is auto and the scene does not give `shadow_map`.
     pub shadow_map_auto: bool,
@@ -831,6 +834,16 @@ impl Resolver<'_> {
             shadow_method: *raw.lighting.shadow_method.get_ref(),
             reflection_method: *raw.lighting.reflection_method.get_ref(),
             cube_map: self.texels(&raw.lighting.cube_map, "cube_map", CUBE_MAP_SIZES)?,
+            anisotropy: {
+                let a = *raw.lighting.anisotropy.get_ref();
+                if !(1..=16).contains(&a) {
+                    return Err(self.err(
+                        raw.lighting.anisotropy.span(),
+                        format!("anisotropy must be 1 to 16, found {a}"),
+                    ));
+                }
+                a
+            },
             shadow_map_auto: false,
             shadow_map_given: !raw.lighting.shadow_map.span().is_empty(),
             shadow_filter_given: raw.lighting.shadow_filter.is_some(),

@@ -221,6 +221,9 @@ pub struct RawLighting {
     pub reflection_method: Spanned<ReflectionMethod>,
     /// Texels a side of each face of a reflector's cube map.
     pub cube_map: Spanned<u32>,
+    /// The most texels texture maps are filtered across anisotropically
+    /// (1: isotropic, as the CPU reference filters).
+    pub anisotropy: Spanned<u32>,
 }
 
 /// How reflected and refracted rays find what they see (`crate::optics`):
@@ -340,6 +343,7 @@ impl Default for RawLighting {
             shadow_method: spanned(ShadowMethod::Auto),
             reflection_method: spanned(ReflectionMethod::Auto),
             cube_map: spanned(256),
+            anisotropy: spanned(1),
         }
     }
 }

@@ -228,6 +228,9 @@ pub struct Device {
     pub(crate) info: DeviceInfo,
     pub(crate) queue: vk::Queue,
     pub(crate) limits: vk::PhysicalDeviceLimits,
+    /// The most samples a sampler may take anisotropically (1: the device
+    /// does not filter so, or it was not enabled).
+    pub(crate) max_anisotropy: f32,
     pub(crate) allocator: ManuallyDrop<Mutex<Allocator>>,
     pub(crate) instance: Arc<Instance>,
 }
@@ -238,7 +241,14 @@ impl Device {
         let queues = [vk::DeviceQueueCreateInfo::default()
             .queue_family_index(info.queue_family)
             .queue_priorities(&priorities)];
-        let info_create = vk::DeviceCreateInfo::default().queue_create_infos(&queues);
+        // Anisotropic filtering where the device has it (an optional feature).
+        // SAFETY: a plain query.
+        let supported = unsafe { instance.raw.get_physical_device_features(info.raw) };
+        let features = vk::PhysicalDeviceFeatures::default()
+            .sampler_anisotropy(supported.sampler_anisotropy == vk::TRUE);
+        let info_create = vk::DeviceCreateInfo::default()
+            .queue_create_infos(&queues)
+            .enabled_features(&features);
         // SAFETY: the physical device belongs to `instance`; the create info
         // points only at locals.
         let raw = unsafe { instance.raw.create_device(info.raw, &info_create, None) }
@@ -265,11 +275,17 @@ impl Device {
                 )));
             }
         };
+        let max_anisotropy = if supported.sampler_anisotropy == vk::TRUE {
+            limits.max_sampler_anisotropy.max(1.0)
+        } else {
+            1.0
+        };
         Ok(Arc::new(Device {
             raw,
             info,
             queue,
             limits,
+            max_anisotropy,
             allocator: ManuallyDrop::new(Mutex::new(allocator)),
             instance,
         }))

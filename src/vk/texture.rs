@@ -121,6 +121,8 @@ pub struct MaterialTextureData<'a> {
     pub levels: &'a [crate::texture::Level],
     pub srgb: bool,
     pub sampler: crate::texture::Sampler,
+    /// The most anisotropic samples (1: isotropic), within the device's.
+    pub anisotropy: f32,
 }
 
 /// The texture maps a frame's draws modulate their materials with: each
@@ -178,6 +180,7 @@ impl MaterialTextures {
             levels: &white,
             srgb: false,
             sampler: crate::texture::Sampler::default(),
+            anisotropy: 1.0,
         };
         let mut textures = vec![material_texture(device, commands, &stand_in)?];
         for d in data {
@@ -347,6 +350,14 @@ fn material_texture(
         } else {
             0.0
         });
+    // Anisotropic where asked and the device filters so (its feature was
+    // enabled with the device), within its limit.
+    let anisotropy = data.anisotropy.min(device.max_anisotropy);
+    let info = if anisotropy > 1.0 {
+        info.anisotropy_enable(true).max_anisotropy(anisotropy)
+    } else {
+        info
+    };
     // SAFETY: a valid create info on a live device.
     let sampler = Sampler::from_raw(
         device,
