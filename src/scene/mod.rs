@@ -834,16 +834,7 @@ impl Resolver<'_> {
             shadow_method: *raw.lighting.shadow_method.get_ref(),
             reflection_method: *raw.lighting.reflection_method.get_ref(),
             cube_map: self.texels(&raw.lighting.cube_map, "cube_map", CUBE_MAP_SIZES)?,
-            anisotropy: {
-                let a = *raw.lighting.anisotropy.get_ref();
-                if !(1..=16).contains(&a) {
-                    return Err(self.err(
-                        raw.lighting.anisotropy.span(),
-                        format!("anisotropy must be 1 to 16, found {a}"),
-                    ));
-                }
-                a
-            },
+            anisotropy: self.anisotropy(&raw.lighting.anisotropy)?,
             shadow_map_auto: false,
             shadow_map_given: !raw.lighting.shadow_map.span().is_empty(),
             shadow_filter_given: raw.lighting.shadow_filter.is_some(),
@@ -1026,6 +1017,15 @@ impl Resolver<'_> {
         };
         crate::texture::Texture::read(&dir.join(name.get_ref()), sampler)
             .map_err(|e| self.err(name.span(), format!("texture: {e}")))
+    }
+
+    /// `[lighting] anisotropy`: 1 (isotropic) to 16 samples.
+    fn anisotropy(&self, v: &toml::Spanned<u32>) -> Result<u32> {
+        let a = *v.get_ref();
+        if !(1..=16).contains(&a) {
+            return Err(self.err(v.span(), format!("anisotropy must be 1 to 16, found {a}")));
+        }
+        Ok(a)
     }
 
     fn samples(&self, v: &toml::Spanned<u32>) -> Result<u32> {
