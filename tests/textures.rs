@@ -629,3 +629,45 @@ fn missing_and_bad_textures_are_located_or_warned() {
     );
     assert_eq!(std::fs::read(dir.join("t.png")).unwrap(), before);
 }
+
+/// `render --watch` watches a scene's texture images as it watches the
+/// scene: a new image is rendered again, and the output changes.
+#[test]
+fn watch_renders_again_when_a_texture_changes() {
+    let dir = common::temp_dir("tex-watch");
+    png(&dir.join("t.png"), 2, 2, |_, _| [200, 0, 0]);
+    let text = format!(
+        "{TOP_DOWN}[[object]]\nmesh = \"plane\"\ntexture = \"t.png\"\ntexture_filter = \"nearest\"\n{UNLIT}"
+    );
+    write(&dir, "s.toml", text);
+    let watcher = common::Spawned::new(
+        &[
+            "render",
+            "s.toml",
+            "-o",
+            "out.png",
+            "--watch",
+            "--watch-exit-after",
+            "2",
+            "--validation",
+        ],
+        Some(&dir),
+    );
+    let first = watcher.next_line();
+    if !first.starts_with('[') && !common::require_gpu() {
+        eprintln!("skipped: {first}");
+        return;
+    }
+    assert!(first.contains("] rendered"), "{first}");
+    let red = std::fs::read(dir.join("out.png")).unwrap();
+    // A new image in the texture's place (written beside it, then renamed
+    // over it, as editors save).
+    png(&dir.join("new.png"), 2, 2, |_, _| [0, 0, 200]);
+    std::fs::rename(dir.join("new.png"), dir.join("t.png")).unwrap();
+    let second = watcher.next_line();
+    assert!(second.contains("] rendered"), "{second}");
+    let blue = std::fs::read(dir.join("out.png")).unwrap();
+    assert_ne!(red, blue, "the output follows the texture");
+    let image = shadelab::input::read_png(&dir.join("out.png")).unwrap();
+    common::assert_rgb(&image, 32, 32, [0.0, 0.0, 200.0 / 255.0], 0.0);
+}
