@@ -557,6 +557,8 @@ impl Renderer {
         let mut draws = Vec::with_capacity(plan.objects.len());
         let mut shadow_draws = Vec::new();
         let frame_key = frame_key(plan, vk_format(plan.target));
+        // Each draw's set of texture maps, numbered as they are uploaded.
+        let sets = material_sets(plan);
         for (index, ((p, object), span)) in plan
             .objects
             .iter()
@@ -587,7 +589,7 @@ impl Renderer {
                     vertex_offset: span.vertex_offset,
                     constants: draw_constants(object, p, index),
                     viewport: object.viewport_in(width, height),
-                    texture: material_sets(plan)
+                    texture: sets
                         .iter()
                         .position(|m| *m == p.textures.map(|t| t.map(|t| t as usize)))
                         .unwrap_or(0) as u32,

@@ -79,24 +79,7 @@ impl Texture {
                 height,
                 depth: 1,
             });
-        commands.write_then_sample(
-            image.raw,
-            range,
-            vk::PipelineStageFlags::FRAGMENT_SHADER,
-            |cmd| {
-                // SAFETY: the staging buffer is live and holds every texel of
-                // every layer; the image is in the layout the copy names.
-                unsafe {
-                    device.raw.cmd_copy_buffer_to_image(
-                        cmd,
-                        staging.raw,
-                        image.raw,
-                        vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                        &[region],
-                    );
-                }
-            },
-        )?;
+        copy_then_sample(device, commands, (&staging, &image), range, &[region])?;
         let info = vk::SamplerCreateInfo::default()
             .mag_filter(data.filter)
             .min_filter(data.filter)
@@ -112,6 +95,36 @@ impl Texture {
         );
         Ok(Texture { image, sampler })
     }
+}
+
+/// Copies `regions` of `staging` into `image` (`range` of it), then makes
+/// them visible to fragment shaders, waiting for the copy.
+fn copy_then_sample(
+    device: &Arc<Device>,
+    commands: &Commands,
+    (staging, image): (&Buffer, &LayeredImage),
+    range: vk::ImageSubresourceRange,
+    regions: &[vk::BufferImageCopy],
+) -> Result<()> {
+    commands.write_then_sample(
+        image.raw,
+        range,
+        vk::PipelineStageFlags::FRAGMENT_SHADER,
+        |cmd| {
+            // SAFETY: the callers' staging buffers hold every texel the
+            // regions name, at their offsets; the image is in the layout
+            // the copy names.
+            unsafe {
+                device.raw.cmd_copy_buffer_to_image(
+                    cmd,
+                    staging.raw,
+                    image.raw,
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    regions,
+                );
+            }
+        },
+    )
 }
 
 /// A material texture as the frame uploads it: its mip levels (RGBA8,
@@ -314,24 +327,7 @@ fn material_texture(
         base_array_layer: 0,
         layer_count: 1,
     };
-    commands.write_then_sample(
-        image.raw,
-        range,
-        vk::PipelineStageFlags::FRAGMENT_SHADER,
-        |cmd| {
-            // SAFETY: the staging buffer holds every level, tightly packed, at
-            // the regions' offsets; the image is in the layout the copy names.
-            unsafe {
-                device.raw.cmd_copy_buffer_to_image(
-                    cmd,
-                    staging.raw,
-                    image.raw,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    &regions,
-                );
-            }
-        },
-    )?;
+    copy_then_sample(device, commands, (&staging, &image), range, &regions)?;
     let s = &data.sampler;
     let mip = s.mip.unwrap_or(crate::texture::Filter::Nearest);
     let info = vk::SamplerCreateInfo::default()
