@@ -71,6 +71,8 @@ pub use vk::{
 pub use error::{Error, Result};
 pub use rendered::RenderedImage;
 pub use renderer::{Renderer, RendererOptions};
+/// Presentation to a window (`Renderer::for_window`).
+pub use vk::present::{PresentMode, Presented, Presenter, FRAMES_IN_FLIGHT};
 pub use scene::Scene;
 
 /// Every Vulkan device with why any cannot be used, and the index of the one

@@ -39,6 +39,9 @@ struct Cli {
 enum Command {
     /// Render a scene file to a PNG.
     Render(cli::render::Args),
+    /// Open a window on a scene: orbit, pan and zoom with the mouse, switch
+    /// methods with keys; the scene and its files are reloaded on change.
+    View(cli::view::Args),
     /// Render a scene on the GPU and with a reference (or read two PNGs), and print how far apart they are.
     Compare(cli::compare::Args),
     /// Render the lecture's materials as a labelled grid of lit spheres.
@@ -81,6 +84,7 @@ fn main() -> ExitCode {
     cli::set_quiet(cli.quiet);
     let result = match cli.command {
         Command::Render(args) => cli::render::run(args),
+        Command::View(args) => cli::view::run(args),
         Command::Compare(args) => cli::compare::run(args),
         Command::Gallery(args) => cli::gallery::run(args),
         Command::Color(args) => cli::color::run(args),

@@ -141,12 +141,20 @@ impl Renderer {
     pub fn new(options: &RendererOptions) -> Result<Renderer> {
         let start = Instant::now();
         let instance = vk::Instance::new(options.validation)?;
-        let log = instance.log();
         let devices = vk::enumerate(&instance)?;
         let info = vk::choose(&devices, options.device.as_deref())?;
         let instance_ms = ms_since(start);
+        Self::on_device(vk::Device::new(instance, info)?, options, instance_ms)
+    }
+
+    /// A renderer on a logical device made by `new` or `for_window`.
+    fn on_device(
+        device: Arc<vk::Device>,
+        options: &RendererOptions,
+        instance_ms: f64,
+    ) -> Result<Renderer> {
         let start = Instant::now();
-        let device = vk::Device::new(instance, info)?;
+        let log = device.instance.log();
         let gpu = Gpu::new(device, options.resolve)?;
         let limits = limits_of(gpu.device());
         Ok(Renderer {
@@ -161,6 +169,42 @@ impl Renderer {
             shadow_fit: None,
             limits,
         })
+    }
+
+    /// A renderer whose device can present to `window`, and a presenter
+    /// with a swapchain of `size` pixels on it. The instance gets the
+    /// window system's surface extensions and the device `VK_KHR_swapchain`;
+    /// a device whose graphics queue cannot present to the window is passed
+    /// over, with that reason. The presenter must be dropped before the
+    /// window (it holds the window's surface).
+    pub fn for_window(
+        options: &RendererOptions,
+        window: &(impl raw_window_handle::HasDisplayHandle + raw_window_handle::HasWindowHandle),
+        size: (u32, u32),
+        mode: vk::present::PresentMode,
+    ) -> Result<(Renderer, vk::present::Presenter)> {
+        let handle_error = |e: raw_window_handle::HandleError| {
+            Error::NoDevice(format!("the window has no handle for Vulkan: {e}"))
+        };
+        let display = window.display_handle().map_err(handle_error)?.as_raw();
+        let raw_window = window.window_handle().map_err(handle_error)?.as_raw();
+        let start = Instant::now();
+        let extensions = vk::present::surface_extensions(display)?;
+        let instance = vk::Instance::with_extensions(options.validation, &extensions)?;
+        let surface = vk::present::Surface::new(&instance, display, raw_window)?;
+        let mut devices = vk::enumerate(&instance)?;
+        for d in &mut devices {
+            if let Some(why) = surface.unsuitable(d) {
+                d.unsuitable.push(why);
+            }
+        }
+        let info = vk::choose(&devices, options.device.as_deref())?;
+        let instance_ms = ms_since(start);
+        let swapchain = [ash::khr::swapchain::NAME.as_ptr()];
+        let device = vk::Device::with_extensions(instance, info, &swapchain)?;
+        let renderer = Self::on_device(device, options, instance_ms)?;
+        let presenter = vk::present::Presenter::new(renderer.gpu.device(), surface, size, mode)?;
+        Ok((renderer, presenter))
     }
 
     /// Where this renderer's host time has gone so far.

@@ -20,6 +20,7 @@ pub mod materials;
 pub mod render;
 pub mod study;
 pub mod validate;
+pub mod view;
 pub mod watch;
 
 use std::fmt;
@@ -342,6 +343,14 @@ impl Overrides {
 
     /// Loads a scene, applies the overrides, then runs the quality pass.
     pub fn load(&self, path: &Path) -> shadelab::Result<Scene> {
+        let mut scene = self.load_unresolved(path)?;
+        self.resolve(&mut scene)?;
+        Ok(scene)
+    }
+
+    /// `load` without the quality pass, which depends on the camera: for
+    /// `view`, which moves it (`resolve` then runs for each camera).
+    pub fn load_unresolved(&self, path: &Path) -> shadelab::Result<Scene> {
         let mut scene = Scene::load(path)?;
         scene.set_size(self.width, self.height)?;
         if let Some(s) = self.shading {
@@ -370,7 +379,13 @@ impl Overrides {
         if self.headlight {
             scene.add_headlight()?;
         }
-        let choices = shadelab::quality::resolve(&mut scene)?;
+        Ok(scene)
+    }
+
+    /// The quality pass (`quality::resolve`) for the scene's camera, with
+    /// its warnings printed, and its choices with `--explain`.
+    pub fn resolve(&self, scene: &mut Scene) -> shadelab::Result<()> {
+        let choices = shadelab::quality::resolve(scene)?;
         for w in &scene.warnings {
             warn(w);
         }
@@ -382,7 +397,7 @@ impl Overrides {
                 errln!("quality: {c}");
             }
         }
-        Ok(scene)
+        Ok(())
     }
 
     /// `--explain` was given.

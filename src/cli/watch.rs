@@ -24,12 +24,12 @@ use shadelab::{mesh, output, Renderer};
 use super::{DeviceArgs, Overrides};
 
 /// How long the inputs must be unchanged before a render.
-const QUIET: Duration = Duration::from_millis(150);
+pub(super) const QUIET: Duration = Duration::from_millis(150);
 
 /// How often the watched folders and the inputs are looked at again, for
 /// what the watcher cannot report (a folder made again after it was
 /// deleted, whose old watch is gone).
-const POLL: Duration = Duration::from_millis(500);
+pub(super) const POLL: Duration = Duration::from_millis(500);
 
 /// A folder's identity (device and inode), `None` while it is missing.
 fn identity(folder: &Path) -> Option<(u64, u64)> {
@@ -38,13 +38,13 @@ fn identity(folder: &Path) -> Option<(u64, u64)> {
 }
 
 /// The folders the inputs are in, each watched while it exists.
-struct Folders {
-    watched: std::collections::HashMap<PathBuf, Option<(u64, u64)>>,
+pub(super) struct Folders {
+    pub(super) watched: std::collections::HashMap<PathBuf, Option<(u64, u64)>>,
 }
 
 impl Folders {
     /// Watches the folders of `inputs` not watched yet.
-    fn add(&mut self, watcher: &mut impl Watcher, inputs: &[PathBuf]) -> anyhow::Result<()> {
+    pub(super) fn add(&mut self, watcher: &mut impl Watcher, inputs: &[PathBuf]) -> anyhow::Result<()> {
         for p in inputs {
             let folder = p.parent().unwrap_or(Path::new("/")).to_path_buf();
             if let std::collections::hash_map::Entry::Vacant(slot) = self.watched.entry(folder) {
@@ -60,7 +60,7 @@ impl Folders {
 
     /// Watches again each folder that was deleted and made again (or made
     /// since it was missing); whether any was.
-    fn refresh(&mut self, watcher: &mut impl Watcher) -> bool {
+    pub(super) fn refresh(&mut self, watcher: &mut impl Watcher) -> bool {
         let mut changed = false;
         for (folder, id) in &mut self.watched {
             let now = identity(folder);
@@ -83,9 +83,9 @@ impl Folders {
 
 /// Each input's size and modification time (`None`: missing), compared to
 /// see whether anything moved.
-type Stamps = Vec<Option<(u64, SystemTime)>>;
+pub(super) type Stamps = Vec<Option<(u64, SystemTime)>>;
 
-fn stamps(inputs: &[PathBuf]) -> Stamps {
+pub(super) fn stamps(inputs: &[PathBuf]) -> Stamps {
     inputs
         .iter()
         .map(|p| {
@@ -170,12 +170,12 @@ fn render_once(
 }
 
 /// Whether an event is a change (reading a file is an event too).
-fn changes(e: &notify::Event) -> bool {
+pub(super) fn changes(e: &notify::Event) -> bool {
     !matches!(e.kind, notify::EventKind::Access(_))
 }
 
 /// The absolute form of a path, as the watcher reports it.
-fn absolute(p: &Path) -> PathBuf {
+pub(super) fn absolute(p: &Path) -> PathBuf {
     std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf())
 }
 

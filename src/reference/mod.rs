@@ -64,3 +64,30 @@ impl Reference {
         Reference { image, object }
     }
 }
+
+/// The visible object whose surface is nearest the eye at the centre of
+/// pixel (`x`, `y`) of `scene`'s image (`output`'s size, rows from the
+/// top), by an exact ray against every object's triangles: what a viewer's
+/// cursor points at.
+pub fn object_at(scene: &crate::Scene, meshes: &[crate::mesh::Mesh], x: f64, y: f64) -> Option<usize> {
+    let (w, h) = (
+        f64::from(scene.output.width),
+        f64::from(scene.output.height),
+    );
+    if !(0.0..w).contains(&x) || !(0.0..h).contains(&y) {
+        return None;
+    }
+    // The pixel's centre in Vulkan's clip space (Y down), unprojected onto
+    // the near and far planes in eye space.
+    let ndc = glam::DVec2::new((x.floor() + 0.5) / w * 2.0 - 1.0, (y.floor() + 0.5) / h * 2.0 - 1.0);
+    let inverse = scene.camera.projection().inverse();
+    let at = |z: f64| {
+        let p = inverse * glam::DVec4::new(ndc.x, ndc.y, z, 1.0);
+        p.truncate() / p.w
+    };
+    let (near, far) = (at(0.0), at(1.0));
+    let occluders = occluders::Occluders::all(scene, meshes);
+    occluders
+        .nearest(near, far - near, 0.0, &|i| scene.objects[i].visible)
+        .map(|hit| hit.object)
+}

@@ -237,6 +237,16 @@ pub struct Device {
 
 impl Device {
     pub fn new(instance: Arc<Instance>, info: DeviceInfo) -> Result<Arc<Device>> {
+        Self::with_extensions(instance, info, &[])
+    }
+
+    /// `new` with device extensions enabled: `VK_KHR_swapchain` for a
+    /// window (`present`), which headless devices leave out.
+    pub fn with_extensions(
+        instance: Arc<Instance>,
+        info: DeviceInfo,
+        extensions: &[*const std::ffi::c_char],
+    ) -> Result<Arc<Device>> {
         let priorities = [1.0];
         let queues = [vk::DeviceQueueCreateInfo::default()
             .queue_family_index(info.queue_family)
@@ -248,6 +258,7 @@ impl Device {
             .sampler_anisotropy(supported.sampler_anisotropy == vk::TRUE);
         let info_create = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queues)
+            .enabled_extension_names(extensions)
             .enabled_features(&features);
         // SAFETY: the physical device belongs to `instance`; the create info
         // points only at locals.

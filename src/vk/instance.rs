@@ -104,7 +104,7 @@ impl MessageLog {
 
 pub struct Instance {
     /// Keeps the loader library loaded while the instance lives.
-    _entry: ash::Entry,
+    pub(crate) entry: ash::Entry,
     pub(crate) raw: ash::Instance,
     debug: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
     log: Arc<MessageLog>,
@@ -140,6 +140,16 @@ pub fn keep_large_allocations() {
 
 impl Instance {
     pub fn new(validation: Validation) -> Result<Arc<Instance>> {
+        Self::with_extensions(validation, &[])
+    }
+
+    /// `new` with more instance extensions enabled: a window's surface
+    /// extensions (`present::surface_extensions`), which headless
+    /// instances leave out.
+    pub fn with_extensions(
+        validation: Validation,
+        wanted: &[*const std::ffi::c_char],
+    ) -> Result<Arc<Instance>> {
         // SAFETY: loading the system Vulkan loader runs its initialisers; the
         // library is kept loaded by `entry` for as long as the instance lives.
         let entry = unsafe { ash::Entry::load() }.map_err(|e| {
@@ -149,7 +159,7 @@ impl Instance {
         })?;
 
         let mut layers = Vec::new();
-        let mut extensions = Vec::new();
+        let mut extensions = wanted.to_vec();
         if validation.enabled {
             // SAFETY: a plain query with no external pointers.
             let available = unsafe { entry.enumerate_instance_layer_properties() }
@@ -231,7 +241,7 @@ impl Instance {
             None
         };
         Ok(Arc::new(Instance {
-            _entry: entry,
+            entry,
             raw,
             debug,
             log,

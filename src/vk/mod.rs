@@ -14,7 +14,8 @@
 //! - `target`: render targets and readback; `resolve`: the multisample
 //!   resolve, a subpass of the main render pass;
 //! - `conv`: format conversion and texel decoding;
-//! - `frame`: the recording of one frame.
+//! - `frame`: the recording of one frame;
+//! - `present`: a window's surface and swapchain (`shadelab view`).
 
 mod command;
 pub(crate) mod conv;
@@ -26,6 +27,7 @@ mod instance;
 mod memory;
 mod objects;
 mod pipeline;
+pub mod present;
 mod resolve;
 mod shadow;
 mod target;

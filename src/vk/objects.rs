@@ -57,6 +57,7 @@ device_object!(
     destroy_command_pool
 );
 device_object!(Fence, vk::Fence, destroy_fence);
+device_object!(Semaphore, vk::Semaphore, destroy_semaphore);
 device_object!(Sampler, vk::Sampler, destroy_sampler);
 device_object!(QueryPool, vk::QueryPool, destroy_query_pool);
 
@@ -116,6 +117,29 @@ impl Fence {
         }
         .check("vkCreateFence")?;
         Ok(Fence::from_raw(device, raw))
+    }
+}
+
+impl Fence {
+    /// A fence made signalled: the first wait on it returns at once.
+    pub fn signalled(device: &Arc<Device>) -> Result<Fence> {
+        let info = vk::FenceCreateInfo::default().flags(vk::FenceCreateFlags::SIGNALED);
+        // SAFETY: a valid create info on a live device.
+        let raw = unsafe { device.raw.create_fence(&info, None) }.check("vkCreateFence")?;
+        Ok(Fence::from_raw(device, raw))
+    }
+}
+
+impl Semaphore {
+    pub fn new(device: &Arc<Device>) -> Result<Semaphore> {
+        // SAFETY: a default create info on a live device.
+        let raw = unsafe {
+            device
+                .raw
+                .create_semaphore(&vk::SemaphoreCreateInfo::default(), None)
+        }
+        .check("vkCreateSemaphore")?;
+        Ok(Semaphore::from_raw(device, raw))
     }
 }
 

@@ -1,0 +1,618 @@
+//! `shadelab view`: a window on a scene, drawn by the same renderer,
+//! shaders and scene options as `render`, and presented through a
+//! swapchain (`shadelab::Presenter`).
+//!
+//! Each frame is drawn and read back as `render` draws it, then copied to
+//! the window, so the window shows the PNG's pixels. A frame is drawn only
+//! when something changed: the camera, an option, the window's size, or a
+//! file the scene reads (watched as `render --watch` watches them). An edit
+//! that breaks the scene keeps the last good frame and shows the error in
+//! the title and on stderr.
+//!
+//! - `navigate`: what the mouse does to the camera;
+//! - `scene`: the scene as the viewer's keys change it, and its frames;
+//! - `script`: `--script FILE`, events for tests.
+
+mod navigate;
+mod scene;
+mod script;
+
+use std::collections::VecDeque;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use shadelab::{MessageLog, PresentMode, Presented, Presenter, Renderer};
+use winit::application::ApplicationHandler;
+use winit::dpi::PhysicalSize;
+use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
+use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop, EventLoopProxy};
+use winit::keyboard::{Key, NamedKey};
+use winit::window::{Window, WindowId};
+
+use super::watch::{self, Folders, Stamps};
+use super::{DeviceArgs, Overrides};
+use scene::Viewed;
+use script::Step;
+
+#[derive(clap::Args)]
+#[command(after_help = KEYS_HELP)]
+pub struct Args {
+    /// The scene file, as `render` takes it.
+    scene: PathBuf,
+    /// How frames wait for the display: fifo (one a refresh, never
+    /// tearing; every surface has it), fifo-relaxed, mailbox or immediate
+    /// (where the surface offers them).
+    #[arg(long, value_enum, default_value = "fifo")]
+    present_mode: PresentModeArg,
+    /// Run the events in FILE (orbit, pan, zoom, point, key, resize,
+    /// reload, grab, quit; one a line) in place of the mouse and keys, each
+    /// once the frame before it is on the screen: for tests.
+    #[arg(long, value_name = "FILE")]
+    script: Option<PathBuf>,
+    #[command(flatten)]
+    overrides: Overrides,
+    #[command(flatten)]
+    device: DeviceArgs,
+}
+
+const KEYS_HELP: &str = "\
+Mouse: drag to orbit, shift-drag or middle-drag to pan, wheel to zoom.
+Keys:  1 2 3  flat, Gouraud, Phong shading     b  Phong / Blinn-Phong specular
+       m      samples 1, 2, 4, 8               h  shadows on / off
+       e      reflection and refraction on / off
+       n p    the next / previous of the lecture's materials for the object
+              under the cursor
+       i      print each object's methods (as --explain does)
+       s      write the view as the PNG `render` gives, and print that command
+       f      fit the scene in view            r  back to the scene's camera
+       q Esc  quit";
+
+#[derive(clap::ValueEnum, Clone, Copy)]
+enum PresentModeArg {
+    Fifo,
+    FifoRelaxed,
+    Mailbox,
+    Immediate,
+}
+
+impl PresentModeArg {
+    fn mode(self) -> PresentMode {
+        match self {
+            PresentModeArg::Fifo => PresentMode::Fifo,
+            PresentModeArg::FifoRelaxed => PresentMode::FifoRelaxed,
+            PresentModeArg::Mailbox => PresentMode::Mailbox,
+            PresentModeArg::Immediate => PresentMode::Immediate,
+        }
+    }
+}
+
+/// What wakes the event loop from outside: a watched folder changed.
+#[derive(Debug, Clone, Copy)]
+enum Wake {
+    Changed,
+}
+
+/// How long a script's `resize` may wait for the window to take its size.
+const RESIZE_WAIT: Duration = Duration::from_secs(10);
+
+/// How long a script's `wait-reload` may wait for a change to be seen.
+const RELOAD_WAIT: Duration = Duration::from_secs(20);
+
+/// The window and what draws into it. Fields drop in order: the presenter
+/// (which holds the window's surface) before the window.
+struct Gpu {
+    presenter: Presenter,
+    renderer: Renderer,
+    log: Arc<MessageLog>,
+    window: Window,
+}
+
+/// The file watch: the folders the inputs are in, and the inputs' stamps
+/// as they were read.
+struct Watch {
+    watcher: notify::RecommendedWatcher,
+    folders: Folders,
+    inputs: Vec<PathBuf>,
+    seen: Stamps,
+    /// A change was reported: reload once the inputs are still.
+    due: Option<Instant>,
+    poll_at: Instant,
+}
+
+struct App<'a> {
+    args: &'a Args,
+    viewed: Viewed,
+    gpu: Option<Gpu>,
+    watch: Option<Watch>,
+    proxy: EventLoopProxy<Wake>,
+    script: Option<VecDeque<Step>>,
+    /// A script's `resize` waits for this size to be on the screen.
+    awaiting: Option<((u32, u32), Instant)>,
+    /// A script's `wait-reload` waits for more reloads than this.
+    awaiting_reload: Option<(u32, Instant)>,
+    /// A script's `grab`: the next frame presented goes to this file.
+    grab: Option<PathBuf>,
+    /// Something changed: draw a frame.
+    dirty: bool,
+    /// Where the cursor is, and the drag under way (its button, last point).
+    cursor: (f64, f64),
+    drag: Option<(MouseButton, (f64, f64))>,
+    shift: bool,
+    /// Validation messages printed so far.
+    messages: usize,
+    failure: Option<anyhow::Error>,
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let script = args.script.as_deref().map(script::read).transpose()?;
+    // A bad scene is an input error before any window opens.
+    let viewed = Viewed::load(&args.scene, &args.overrides)?;
+    let no_display = || {
+        shadelab::Error::NoDevice(format!(
+            "`shadelab view` needs a display, and neither DISPLAY nor WAYLAND_DISPLAY is set; \
+             render the scene to a file instead: shadelab render {} -o out.png",
+            args.scene.display()
+        ))
+    };
+    let set = |v: &str| std::env::var_os(v).is_some_and(|s| !s.is_empty());
+    if !set("DISPLAY") && !set("WAYLAND_DISPLAY") {
+        return Err(no_display().into());
+    }
+    let event_loop = EventLoop::<Wake>::with_user_event().build().map_err(|e| {
+        shadelab::Error::NoDevice(format!(
+            "cannot open the display ({e}); render the scene to a file instead: \
+             shadelab render {} -o out.png",
+            args.scene.display()
+        ))
+    })?;
+    event_loop.set_control_flow(ControlFlow::Wait);
+    let mut app = App {
+        args: &args,
+        viewed,
+        gpu: None,
+        watch: None,
+        proxy: event_loop.create_proxy(),
+        script: script.map(VecDeque::from),
+        awaiting: None,
+        awaiting_reload: None,
+        grab: None,
+        dirty: true,
+        cursor: (0.0, 0.0),
+        drag: None,
+        shift: false,
+        messages: 0,
+        failure: None,
+    };
+    event_loop.run_app(&mut app)?;
+    app.finish()
+}
+
+impl App<'_> {
+    /// Opens the window, the renderer and the swapchain, and starts the
+    /// file watch.
+    fn open(&mut self, el: &ActiveEventLoop) -> anyhow::Result<()> {
+        let (w, h) = self.viewed.output_size();
+        let attributes = Window::default_attributes()
+            .with_title(self.title(None))
+            .with_inner_size(PhysicalSize::new(w, h));
+        let window = el.create_window(attributes)?;
+        let size = window.inner_size();
+        let options = self.args.device.options(shadelab::ResolveMethod::Attachment);
+        let (renderer, presenter) = Renderer::for_window(
+            &options,
+            &window,
+            (size.width, size.height),
+            self.args.present_mode.mode(),
+        )?;
+        if !super::quiet() {
+            errln!(
+                "view: {} on {}, {} in {} mode",
+                self.args.scene.display(),
+                renderer.device_info().name,
+                presenter.format_name(),
+                presenter.mode().name()
+            );
+        }
+        let log = renderer.log();
+        self.gpu = Some(Gpu {
+            presenter,
+            renderer,
+            log,
+            window,
+        });
+        self.start_watch()?;
+        Ok(())
+    }
+
+    fn start_watch(&mut self) -> anyhow::Result<()> {
+        let proxy = self.proxy.clone();
+        let watcher = notify::recommended_watcher(move |event: notify::Result<notify::Event>| {
+            if event.is_ok_and(|e| watch::changes(&e)) {
+                // The loop outlives the watcher; a send fails only at exit.
+                let _ = proxy.send_event(Wake::Changed);
+            }
+        })?;
+        self.watch = Some(Watch {
+            watcher,
+            folders: Folders {
+                watched: std::collections::HashMap::new(),
+            },
+            inputs: Vec::new(),
+            seen: Vec::new(),
+            due: None,
+            poll_at: Instant::now() + watch::POLL,
+        });
+        self.watch_inputs()
+    }
+
+    /// Watches what the scene now reads.
+    fn watch_inputs(&mut self) -> anyhow::Result<()> {
+        let Some(w) = self.watch.as_mut() else {
+            return Ok(());
+        };
+        w.inputs = self.viewed.inputs();
+        w.seen = self.viewed.stamps().to_vec();
+        let wanted: Vec<PathBuf> = w.inputs.iter().map(|p| watch::absolute(p)).collect();
+        w.folders.add(&mut w.watcher, &wanted)?;
+        Ok(())
+    }
+
+    fn title(&self, frame_ms: Option<f64>) -> String {
+        let name = self
+            .args
+            .scene
+            .file_name()
+            .map_or_else(|| self.args.scene.display().to_string(), |n| n.to_string_lossy().into_owned());
+        match (self.viewed.error(), frame_ms) {
+            (Some(e), _) => format!("shadelab - {name} - error: {e}"),
+            (None, Some(ms)) => format!("shadelab - {name} - {ms:.1} ms"),
+            (None, None) => format!("shadelab - {name}"),
+        }
+    }
+
+    /// Draws a frame if anything changed and shows it; with a script's
+    /// `grab` pending, shows the last frame again and writes it.
+    fn redraw(&mut self) -> anyhow::Result<()> {
+        let Some(gpu) = self.gpu.as_mut() else {
+            return Ok(());
+        };
+        if gpu.presenter.is_stale() {
+            let size = gpu.window.inner_size();
+            gpu.presenter.resize((size.width, size.height))?;
+            self.dirty = true;
+        }
+        let size = gpu.presenter.extent();
+        if size.0 == 0 || size.1 == 0 {
+            // Minimised: nothing to draw until the window has an area again.
+            return Ok(());
+        }
+        let start = Instant::now();
+        let drawn = self.dirty && self.viewed.draw(&mut gpu.renderer, size);
+        self.dirty = false;
+        let Some(image) = self.viewed.shown() else {
+            self.report()?;
+            return Ok(());
+        };
+        let grab = self.grab.is_some();
+        let (presented, grabbed) =
+            gpu.presenter
+                .present(&image.rgba, (image.width, image.height), grab)?;
+        if presented == Presented::Stale {
+            // Made again at the next redraw, which this asks for.
+            self.dirty = true;
+            gpu.window.request_redraw();
+        } else if let (Some(path), Some(bytes)) = (self.grab.take(), grabbed) {
+            let (w, h) = gpu.presenter.extent();
+            image::save_buffer(&path, &bytes, w, h, image::ExtendedColorType::Rgba8)
+                .map_err(|e| anyhow::anyhow!("{}: cannot write the grab: {e}", path.display()))?;
+        }
+        let ms = drawn.then(|| start.elapsed().as_secs_f64() * 1e3);
+        if let Some(ms) = ms {
+            let title = self.title(Some(ms));
+            self.gpu.as_ref().expect("open").window.set_title(&title);
+        } else if self.viewed.error().is_some() {
+            let title = self.title(None);
+            self.gpu.as_ref().expect("open").window.set_title(&title);
+        }
+        self.report()
+    }
+
+    /// Prints the validation messages that came since the last report.
+    fn report(&mut self) -> anyhow::Result<()> {
+        if let Some(gpu) = &self.gpu {
+            for m in gpu.log.take() {
+                errln!("validation: {m}");
+                self.messages += 1;
+            }
+        }
+        Ok(())
+    }
+
+    /// Asks for a frame.
+    fn changed(&mut self) {
+        self.dirty = true;
+        if let Some(gpu) = &self.gpu {
+            gpu.window.request_redraw();
+        }
+    }
+
+    /// What a key does; whether the viewer should quit.
+    fn press(&mut self, key: &str) -> anyhow::Result<bool> {
+        let renderer = self.gpu.as_mut().map(|g| &mut g.renderer);
+        match key {
+            "q" | "Escape" => return Ok(true),
+            "i" => {
+                if let Some(r) = renderer {
+                    self.viewed.explain(r);
+                }
+            }
+            "s" => {
+                if let Some(r) = renderer {
+                    self.viewed.screenshot(r)?;
+                }
+                self.report()?;
+            }
+            "n" | "p" => {
+                let step = if key == "n" { 1 } else { -1 };
+                if self.viewed.next_material(self.cursor, step) {
+                    self.changed();
+                }
+            }
+            other => {
+                if self.viewed.key(other) {
+                    self.changed();
+                }
+            }
+        }
+        Ok(false)
+    }
+
+    /// Runs the script's next step, if it has one and the last is done.
+    fn step_script(&mut self, el: &ActiveEventLoop) -> anyhow::Result<()> {
+        if self.dirty || self.grab.is_some() {
+            return Ok(());
+        }
+        if let Some((want, since)) = self.awaiting {
+            let shown = self.gpu.as_ref().map(|g| g.presenter.extent());
+            if shown == Some(want) && self.viewed.shown_size() == Some(want) {
+                self.awaiting = None;
+            } else if since.elapsed() > RESIZE_WAIT {
+                anyhow::bail!(
+                    "script: the window did not take the size {}x{} within {} s",
+                    want.0,
+                    want.1,
+                    RESIZE_WAIT.as_secs()
+                );
+            } else {
+                el.set_control_flow(ControlFlow::WaitUntil(Instant::now() + Duration::from_millis(20)));
+                return Ok(());
+            }
+        }
+        if let Some((count, since)) = self.awaiting_reload {
+            if self.viewed.reloads() > count {
+                self.awaiting_reload = None;
+            } else if since.elapsed() > RELOAD_WAIT {
+                anyhow::bail!(
+                    "script: no change to the scene's files was seen within {} s",
+                    RELOAD_WAIT.as_secs()
+                );
+            } else {
+                return Ok(());
+            }
+        }
+        let Some(step) = self.script.as_mut().and_then(VecDeque::pop_front) else {
+            return Ok(());
+        };
+        let height = self.viewed.shown_size().map_or(1, |s| s.1);
+        match step {
+            Step::Orbit(az, el) => self.viewed.move_camera(|c| navigate::orbit(c, az, el)),
+            Step::Pan(dx, dy) => self.viewed.move_camera(|c| navigate::pan(c, dx, dy, height)),
+            Step::Zoom(n) => self.viewed.move_camera(|c| navigate::zoom(c, n)),
+            Step::Point(x, y) => self.cursor = (x, y),
+            Step::Key(k) => {
+                if self.press(&k)? {
+                    el.exit();
+                }
+            }
+            Step::Resize(w, h) => {
+                if let Some(gpu) = &self.gpu {
+                    let _ = gpu.window.request_inner_size(PhysicalSize::new(w, h));
+                }
+                self.awaiting = Some(((w, h), Instant::now()));
+            }
+            Step::Reload => {
+                self.viewed.reload(&self.args.scene, &self.args.overrides);
+                self.watch_inputs()?;
+            }
+            Step::WaitReload => {
+                self.awaiting_reload = Some((self.viewed.reloads(), Instant::now()));
+            }
+            Step::Grab(path) => self.grab = Some(path),
+            Step::Quit => el.exit(),
+        }
+        self.changed();
+        Ok(())
+    }
+
+    /// Reloads once a reported change has settled, and polls the inputs
+    /// for what the watcher cannot report (a folder made again).
+    fn poll_files(&mut self) -> anyhow::Result<()> {
+        let Some(w) = self.watch.as_mut() else {
+            return Ok(());
+        };
+        let now = Instant::now();
+        let mut reload = false;
+        if now >= w.poll_at {
+            w.poll_at = now + watch::POLL;
+            if w.folders.refresh(&mut w.watcher) || watch::stamps(&w.inputs) != w.seen {
+                w.due.get_or_insert(now + watch::QUIET);
+            }
+        }
+        if w.due.is_some_and(|due| now >= due) {
+            w.due = None;
+            reload = watch::stamps(&w.inputs) != w.seen;
+        }
+        if reload {
+            self.viewed.reload(&self.args.scene, &self.args.overrides);
+            self.watch_inputs()?;
+            self.changed();
+        }
+        Ok(())
+    }
+
+    /// When the loop should wake next, with nothing else to do.
+    fn next_wake(&self) -> ControlFlow {
+        match &self.watch {
+            Some(w) => {
+                let at = w.due.map_or(w.poll_at, |d| d.min(w.poll_at));
+                ControlFlow::WaitUntil(at)
+            }
+            None => ControlFlow::Wait,
+        }
+    }
+
+    fn fail(&mut self, el: &ActiveEventLoop, e: anyhow::Error) {
+        if self.failure.is_none() {
+            self.failure = Some(e);
+        }
+        el.exit();
+    }
+
+    /// After the loop: the window and device gone, the status.
+    fn finish(mut self) -> anyhow::Result<()> {
+        let log = self.gpu.as_ref().map(|g| g.log.clone());
+        self.gpu = None;
+        if let Some(log) = log {
+            for m in log.take() {
+                errln!("validation: {m}");
+                self.messages += 1;
+            }
+        }
+        if let Some(e) = self.failure.take() {
+            return Err(e);
+        }
+        if self.messages > 0 {
+            anyhow::bail!("{}", super::count(self.messages as u64, "validation message"));
+        }
+        Ok(())
+    }
+
+    /// Mouse movement: orbit or pan while a button is held.
+    fn cursor_moved(&mut self, x: f64, y: f64) {
+        self.cursor = (x, y);
+        let Some((button, last)) = self.drag else {
+            return;
+        };
+        let (dx, dy) = (x - last.0, y - last.1);
+        self.drag = Some((button, (x, y)));
+        let height = self.viewed.shown_size().map_or(1, |s| s.1);
+        let pan = button == MouseButton::Middle || self.shift;
+        self.viewed.move_camera(|c| {
+            if pan {
+                navigate::pan(c, dx, dy, height)
+            } else {
+                navigate::orbit(
+                    c,
+                    -dx * navigate::DEGREES_PER_PIXEL,
+                    dy * navigate::DEGREES_PER_PIXEL,
+                )
+            }
+        });
+        self.changed();
+    }
+}
+
+/// A key's name as the script and `press` know it.
+fn key_name(key: &Key) -> Option<String> {
+    match key {
+        Key::Named(NamedKey::Escape) => Some("Escape".into()),
+        Key::Character(c) => Some(c.to_lowercase()),
+        _ => None,
+    }
+}
+
+impl ApplicationHandler<Wake> for App<'_> {
+    fn resumed(&mut self, el: &ActiveEventLoop) {
+        if self.gpu.is_none() {
+            if let Err(e) = self.open(el) {
+                self.fail(el, e);
+                return;
+            }
+            self.changed();
+        }
+    }
+
+    fn user_event(&mut self, _el: &ActiveEventLoop, Wake::Changed: Wake) {
+        if let Some(w) = self.watch.as_mut() {
+            // Wait for the files to be still (`QUIET`) before reading them.
+            w.due = Some(Instant::now() + watch::QUIET);
+        }
+    }
+
+    fn window_event(&mut self, el: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        let result = match event {
+            WindowEvent::CloseRequested => {
+                el.exit();
+                Ok(())
+            }
+            WindowEvent::Resized(_) => {
+                if let Some(gpu) = self.gpu.as_mut() {
+                    let size = gpu.window.inner_size();
+                    let r = gpu.presenter.resize((size.width, size.height));
+                    self.changed();
+                    r.map_err(Into::into)
+                } else {
+                    Ok(())
+                }
+            }
+            WindowEvent::RedrawRequested => self.redraw(),
+            WindowEvent::ModifiersChanged(m) => {
+                self.shift = m.state().shift_key();
+                Ok(())
+            }
+            WindowEvent::KeyboardInput { event, .. } if event.state == ElementState::Pressed => {
+                match key_name(&event.logical_key) {
+                    Some(k) => match self.press(&k) {
+                        Ok(true) => {
+                            el.exit();
+                            Ok(())
+                        }
+                        Ok(false) => Ok(()),
+                        Err(e) => Err(e),
+                    },
+                    None => Ok(()),
+                }
+            }
+            WindowEvent::CursorMoved { position, .. } => {
+                self.cursor_moved(position.x, position.y);
+                Ok(())
+            }
+            WindowEvent::MouseInput { state, button, .. } => {
+                self.drag = (state == ElementState::Pressed).then_some((button, self.cursor));
+                Ok(())
+            }
+            WindowEvent::MouseWheel { delta, .. } => {
+                let steps = match delta {
+                    MouseScrollDelta::LineDelta(_, y) => f64::from(y),
+                    MouseScrollDelta::PixelDelta(p) => p.y / 40.0,
+                };
+                self.viewed.move_camera(|c| navigate::zoom(c, steps));
+                self.changed();
+                Ok(())
+            }
+            _ => Ok(()),
+        };
+        if let Err(e) = result {
+            self.fail(el, e);
+        }
+    }
+
+    fn about_to_wait(&mut self, el: &ActiveEventLoop) {
+        el.set_control_flow(self.next_wake());
+        let result = self.poll_files().and_then(|()| self.step_script(el));
+        if let Err(e) = result {
+            self.fail(el, e);
+        }
+    }
+}
