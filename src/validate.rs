@@ -57,7 +57,8 @@ pub struct Row {
 }
 
 impl Row {
-    fn new(scene: &Path, mode: &str, ms: f64, messages: Vec<Message>) -> Row {
+    /// The row of `messages` from one run of `scene` in `mode`.
+    pub fn new(scene: &Path, mode: &str, ms: f64, messages: Vec<Message>) -> Row {
         let mut row = Row {
             scene: scene.display().to_string(),
             mode: mode.to_owned(),
@@ -84,7 +85,7 @@ impl Row {
     }
 
     /// A scene that could not be validated, and why.
-    fn failed(scene: &Path, error: &Error) -> Row {
+    pub fn failed(scene: &Path, error: &dyn std::fmt::Display) -> Row {
         Row {
             error: Some(error.to_string()),
             ..Row::new(scene, "-", 0.0, Vec::new())

@@ -217,7 +217,7 @@ fn inject_fault(_: &mut Renderer) -> anyhow::Result<()> {
 }
 
 /// Changes to a loaded scene.
-#[derive(clap::Args)]
+#[derive(clap::Args, Default)]
 pub struct Overrides {
     /// Override the image width in pixels.
     #[arg(long)]

@@ -103,25 +103,28 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             return;
         }
         // The bar steps aside while a row prints, so it never draws over one.
-        write_error = progress
-            .suspend(|| match &row.error {
-                Some(e) => outln!("{:<width$} {:<9} error: {e}", row.scene, row.mode),
-                None => outln!(
-                    "{:<width$} {:<9} {:>6} {:>8} {:>11} {:>9.1}",
-                    row.scene,
-                    row.mode,
-                    row.errors,
-                    row.warnings,
-                    row.performance_warnings,
-                    row.ms
-                ),
-            })
-            .err();
+        write_error = progress.suspend(|| print_row(row, width)).err();
     })?;
     progress.finish();
     if let Some(e) = write_error {
         return Err(e.into());
     }
+    let mut rows = rows;
+    let presentation = match presentation(&paths, validation, args.device.clone()) {
+        Ok(row) => {
+            if !json {
+                print_row(&row, width)?;
+            }
+            rows.push(row);
+            "ran".to_owned()
+        }
+        Err(skipped) => {
+            if !json {
+                errln!("presentation: skipped: {skipped}");
+            }
+            format!("skipped: {skipped}")
+        }
+    };
     if args.timings {
         // Summed over the scenes' renderers; "other" is the rest of the wall
         // time (loading scenes, building meshes, teardown).
@@ -147,6 +150,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "gpu_assisted": args.gpu_assisted,
             "synchronization": true,
             "clean": clean,
+            "presentation": presentation,
             "rows": rows,
         });
         outln!("{}", serde_json::to_string_pretty(&out)?)?;
@@ -168,6 +172,54 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 }
 
 /// Every message not allowed (docs/validation.md), then the counts.
+/// One row of the table.
+fn print_row(row: &Row, width: usize) -> Result<(), super::StdoutError> {
+    match &row.error {
+        Some(e) => outln!("{:<width$} {:<9} error: {e}", row.scene, row.mode),
+        None => outln!(
+            "{:<width$} {:<9} {:>6} {:>8} {:>11} {:>9.1}",
+            row.scene,
+            row.mode,
+            row.errors,
+            row.warnings,
+            row.performance_warnings,
+            row.ms
+        ),
+    }
+}
+
+/// The presentation path: the first scene in a window, through a swapchain
+/// (`view::validate_presentation`), as a row of its own (mode `present`);
+/// or why it was skipped (no display).
+fn presentation(
+    paths: &[PathBuf],
+    validation: Validation,
+    device: Option<String>,
+) -> Result<Row, String> {
+    let Some(scene) = paths.first() else {
+        return Err("no scene".into());
+    };
+    if !super::view::has_display() {
+        return Err(
+            "no display (DISPLAY and WAYLAND_DISPLAY are unset); the swapchain is validated \
+             where one is, such as under Xvfb"
+                .into(),
+        );
+    }
+    let start = std::time::Instant::now();
+    Ok(
+        match super::view::validate_presentation(scene, validation, device) {
+            Ok(messages) => Row::new(
+                scene,
+                "present",
+                start.elapsed().as_secs_f64() * 1e3,
+                messages,
+            ),
+            Err(e) => Row::failed(scene, &super::error_text(&e)),
+        },
+    )
+}
+
 fn print_summary(rows: &[Row]) -> anyhow::Result<()> {
     let mut allowed = 0;
     for row in rows {

@@ -120,8 +120,19 @@ struct Watch {
     poll_at: Instant,
 }
 
+/// What a viewer is asked: the scene, its options, the device's, and a
+/// script in place of a person.
+struct Asked<'a> {
+    scene: &'a std::path::Path,
+    overrides: &'a Overrides,
+    options: shadelab::RendererOptions,
+    mode: PresentMode,
+    /// Print each validation message as it comes (else only collect it).
+    print_messages: bool,
+}
+
 struct App<'a> {
-    args: &'a Args,
+    args: Asked<'a>,
     viewed: Viewed,
     gpu: Option<Gpu>,
     watch: Option<Watch>,
@@ -139,36 +150,87 @@ struct App<'a> {
     cursor: (f64, f64),
     drag: Option<(MouseButton, (f64, f64))>,
     shift: bool,
-    /// Validation messages printed so far.
-    messages: usize,
+    /// The validation messages so far.
+    messages: Vec<shadelab::Message>,
     failure: Option<anyhow::Error>,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let script = args.script.as_deref().map(script::read).transpose()?;
-    // A bad scene is an input error before any window opens.
-    let viewed = Viewed::load(&args.scene, &args.overrides)?;
-    let no_display = || {
-        shadelab::Error::NoDevice(format!(
-            "`shadelab view` needs a display, and neither DISPLAY nor WAYLAND_DISPLAY is set; \
-             render the scene to a file instead: shadelab render {} -o out.png",
-            args.scene.display()
-        ))
+    let asked = Asked {
+        scene: &args.scene,
+        overrides: &args.overrides,
+        options: args.device.options(shadelab::ResolveMethod::Attachment),
+        mode: args.present_mode.mode(),
+        print_messages: true,
     };
+    let messages = view(asked, script)?;
+    if !messages.is_empty() {
+        anyhow::bail!("{}", super::count(messages.len() as u64, "validation message"));
+    }
+    Ok(())
+}
+
+/// Whether a display is named (DISPLAY or WAYLAND_DISPLAY): where none is,
+/// no window can open.
+pub fn has_display() -> bool {
     let set = |v: &str| std::env::var_os(v).is_some_and(|s| !s.is_empty());
-    if !set("DISPLAY") && !set("WAYLAND_DISPLAY") {
-        return Err(no_display().into());
+    set("DISPLAY") || set("WAYLAND_DISPLAY")
+}
+
+/// `shadelab validate`'s presentation run: `scene` in a window under
+/// `validation`, through a few frames, an orbit, a resize and a reload.
+/// Returns the validation messages.
+pub fn validate_presentation(
+    scene: &std::path::Path,
+    validation: shadelab::Validation,
+    device: Option<String>,
+) -> anyhow::Result<Vec<shadelab::Message>> {
+    let overrides = Overrides::default();
+    let asked = Asked {
+        scene,
+        overrides: &overrides,
+        options: shadelab::RendererOptions {
+            validation,
+            device,
+            resolve: shadelab::ResolveMethod::Attachment,
+        },
+        mode: PresentMode::Fifo,
+        print_messages: false,
+    };
+    let probe = Viewed::load(scene, &overrides)?;
+    let (w, h) = probe.output_size();
+    let script = vec![
+        Step::Orbit(30.0, 10.0),
+        Step::Resize((w / 2).max(1), (h / 2).max(1)),
+        Step::Reload,
+        Step::Zoom(1.0),
+        Step::Quit,
+    ];
+    view(asked, Some(script))
+}
+
+/// Opens the viewer and runs it until it is closed (or its script quits);
+/// the validation messages it received.
+fn view(args: Asked, script: Option<Vec<Step>>) -> anyhow::Result<Vec<shadelab::Message>> {
+    // A bad scene is an input error before any window opens.
+    let viewed = Viewed::load(args.scene, args.overrides)?;
+    let elsewhere = format!(
+        "render the scene to a file instead: shadelab render {} -o out.png",
+        args.scene.display()
+    );
+    if !has_display() {
+        return Err(shadelab::Error::NoDevice(format!(
+            "`shadelab view` needs a display, and neither DISPLAY nor WAYLAND_DISPLAY is set; {elsewhere}"
+        ))
+        .into());
     }
     let event_loop = EventLoop::<Wake>::with_user_event().build().map_err(|e| {
-        shadelab::Error::NoDevice(format!(
-            "cannot open the display ({e}); render the scene to a file instead: \
-             shadelab render {} -o out.png",
-            args.scene.display()
-        ))
+        shadelab::Error::NoDevice(format!("cannot open the display ({e}); {elsewhere}"))
     })?;
     event_loop.set_control_flow(ControlFlow::Wait);
     let mut app = App {
-        args: &args,
+        args,
         viewed,
         gpu: None,
         watch: None,
@@ -181,7 +243,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         cursor: (0.0, 0.0),
         drag: None,
         shift: false,
-        messages: 0,
+        messages: Vec::new(),
         failure: None,
     };
     event_loop.run_app(&mut app)?;
@@ -198,14 +260,13 @@ impl App<'_> {
             .with_inner_size(PhysicalSize::new(w, h));
         let window = el.create_window(attributes)?;
         let size = window.inner_size();
-        let options = self.args.device.options(shadelab::ResolveMethod::Attachment);
         let (renderer, presenter) = Renderer::for_window(
-            &options,
+            &self.args.options,
             &window,
             (size.width, size.height),
-            self.args.present_mode.mode(),
+            self.args.mode,
         )?;
-        if !super::quiet() {
+        if !super::quiet() && self.args.print_messages {
             errln!(
                 "view: {} on {}, {} in {} mode",
                 self.args.scene.display(),
@@ -322,8 +383,10 @@ impl App<'_> {
     fn report(&mut self) -> anyhow::Result<()> {
         if let Some(gpu) = &self.gpu {
             for m in gpu.log.take() {
-                errln!("validation: {m}");
-                self.messages += 1;
+                if self.args.print_messages {
+                    errln!("validation: {m}");
+                }
+                self.messages.push(m);
             }
         }
         Ok(())
@@ -422,7 +485,7 @@ impl App<'_> {
                 self.awaiting = Some(((w, h), Instant::now()));
             }
             Step::Reload => {
-                self.viewed.reload(&self.args.scene, &self.args.overrides);
+                self.viewed.reload(self.args.scene, self.args.overrides);
                 self.watch_inputs()?;
             }
             Step::WaitReload => {
@@ -454,7 +517,7 @@ impl App<'_> {
             reload = watch::stamps(&w.inputs) != w.seen;
         }
         if reload {
-            self.viewed.reload(&self.args.scene, &self.args.overrides);
+            self.viewed.reload(self.args.scene, self.args.overrides);
             self.watch_inputs()?;
             self.changed();
         }
@@ -479,23 +542,22 @@ impl App<'_> {
         el.exit();
     }
 
-    /// After the loop: the window and device gone, the status.
-    fn finish(mut self) -> anyhow::Result<()> {
+    /// After the loop: the window and device gone, the messages.
+    fn finish(mut self) -> anyhow::Result<Vec<shadelab::Message>> {
         let log = self.gpu.as_ref().map(|g| g.log.clone());
         self.gpu = None;
         if let Some(log) = log {
             for m in log.take() {
-                errln!("validation: {m}");
-                self.messages += 1;
+                if self.args.print_messages {
+                    errln!("validation: {m}");
+                }
+                self.messages.push(m);
             }
         }
-        if let Some(e) = self.failure.take() {
-            return Err(e);
+        match self.failure.take() {
+            Some(e) => Err(e),
+            None => Ok(self.messages),
         }
-        if self.messages > 0 {
-            anyhow::bail!("{}", super::count(self.messages as u64, "validation message"));
-        }
-        Ok(())
     }
 
     /// Mouse movement: orbit or pan while a button is held.
