@@ -71,9 +71,9 @@ pub use vk::{
 pub use error::{Error, Result};
 pub use rendered::RenderedImage;
 pub use renderer::{Renderer, RendererOptions};
+pub use scene::Scene;
 /// Presentation to a window (`Renderer::for_window`).
 pub use vk::present::{PresentMode, Presented, Presenter, FRAMES_IN_FLIGHT};
-pub use scene::Scene;
 
 /// Every Vulkan device with why any cannot be used, and the index of the one
 /// a renderer would choose (`None`: none is suitable).

@@ -44,7 +44,11 @@ pub(super) struct Folders {
 
 impl Folders {
     /// Watches the folders of `inputs` not watched yet.
-    pub(super) fn add(&mut self, watcher: &mut impl Watcher, inputs: &[PathBuf]) -> anyhow::Result<()> {
+    pub(super) fn add(
+        &mut self,
+        watcher: &mut impl Watcher,
+        inputs: &[PathBuf],
+    ) -> anyhow::Result<()> {
         for p in inputs {
             let folder = p.parent().unwrap_or(Path::new("/")).to_path_buf();
             if let std::collections::hash_map::Entry::Vacant(slot) = self.watched.entry(folder) {

@@ -69,7 +69,12 @@ impl Reference {
 /// pixel (`x`, `y`) of `scene`'s image (`output`'s size, rows from the
 /// top), by an exact ray against every object's triangles: what a viewer's
 /// cursor points at.
-pub fn object_at(scene: &crate::Scene, meshes: &[crate::mesh::Mesh], x: f64, y: f64) -> Option<usize> {
+pub fn object_at(
+    scene: &crate::Scene,
+    meshes: &[crate::mesh::Mesh],
+    x: f64,
+    y: f64,
+) -> Option<usize> {
     let (w, h) = (
         f64::from(scene.output.width),
         f64::from(scene.output.height),
@@ -79,7 +84,10 @@ pub fn object_at(scene: &crate::Scene, meshes: &[crate::mesh::Mesh], x: f64, y: 
     }
     // The pixel's centre in Vulkan's clip space (Y down), unprojected onto
     // the near and far planes in eye space.
-    let ndc = glam::DVec2::new((x.floor() + 0.5) / w * 2.0 - 1.0, (y.floor() + 0.5) / h * 2.0 - 1.0);
+    let ndc = glam::DVec2::new(
+        (x.floor() + 0.5) / w * 2.0 - 1.0,
+        (y.floor() + 0.5) / h * 2.0 - 1.0,
+    );
     let inverse = scene.camera.projection().inverse();
     let at = |z: f64| {
         let p = inverse * glam::DVec4::new(ndc.x, ndc.y, z, 1.0);

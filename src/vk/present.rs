@@ -479,7 +479,10 @@ impl Presenter {
         // signalled for the next wait; the command buffer was recorded
         // above and its staging buffer lives in the slot until the fence.
         unsafe {
-            self.device.raw.reset_fences(&[done]).check("vkResetFences")?;
+            self.device
+                .raw
+                .reset_fences(&[done])
+                .check("vkResetFences")?;
             self.device
                 .raw
                 .queue_submit(self.device.queue, &[submit], done)
@@ -528,7 +531,12 @@ impl Presenter {
 
     /// Writes `rgba` into the slot's staging buffer in the swapchain's
     /// byte order, opaque, cropped to the swapchain's size.
-    fn fill_staging(&mut self, slot: usize, rgba: &[u8], (width, height): (u32, u32)) -> Result<()> {
+    fn fill_staging(
+        &mut self,
+        slot: usize,
+        rgba: &[u8],
+        (width, height): (u32, u32),
+    ) -> Result<()> {
         let size = self.staging_size();
         let s = &mut self.slots[slot];
         if s.staging.as_ref().is_none_or(|b| b.size != size) {

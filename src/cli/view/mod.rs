@@ -129,6 +129,8 @@ struct Asked<'a> {
     mode: PresentMode,
     /// Print each validation message as it comes (else only collect it).
     print_messages: bool,
+    /// `--timings`: at the end, the frames' median times.
+    timings: bool,
 }
 
 struct App<'a> {
@@ -152,6 +154,8 @@ struct App<'a> {
     shift: bool,
     /// The validation messages so far.
     messages: Vec<shadelab::Message>,
+    /// Each frame drawn: ms to draw and read it back, ms to present it.
+    frame_ms: Vec<(f64, f64)>,
     failure: Option<anyhow::Error>,
 }
 
@@ -163,10 +167,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         options: args.device.options(shadelab::ResolveMethod::Attachment),
         mode: args.present_mode.mode(),
         print_messages: true,
+        timings: args.device.timings,
     };
     let messages = view(asked, script)?;
     if !messages.is_empty() {
-        anyhow::bail!("{}", super::count(messages.len() as u64, "validation message"));
+        anyhow::bail!(
+            "{}",
+            super::count(messages.len() as u64, "validation message")
+        );
     }
     Ok(())
 }
@@ -197,6 +205,7 @@ pub fn validate_presentation(
         },
         mode: PresentMode::Fifo,
         print_messages: false,
+        timings: false,
     };
     let probe = Viewed::load(scene, &overrides)?;
     let (w, h) = probe.output_size();
@@ -244,6 +253,7 @@ fn view(args: Asked, script: Option<Vec<Step>>) -> anyhow::Result<Vec<shadelab::
         drag: None,
         shift: false,
         messages: Vec::new(),
+        frame_ms: Vec::new(),
         failure: None,
     };
     event_loop.run_app(&mut app)?;
@@ -320,11 +330,10 @@ impl App<'_> {
     }
 
     fn title(&self, frame_ms: Option<f64>) -> String {
-        let name = self
-            .args
-            .scene
-            .file_name()
-            .map_or_else(|| self.args.scene.display().to_string(), |n| n.to_string_lossy().into_owned());
+        let name = self.args.scene.file_name().map_or_else(
+            || self.args.scene.display().to_string(),
+            |n| n.to_string_lossy().into_owned(),
+        );
         match (self.viewed.error(), frame_ms) {
             (Some(e), _) => format!("shadelab - {name} - error: {e}"),
             (None, Some(ms)) => format!("shadelab - {name} - {ms:.1} ms"),
@@ -355,6 +364,7 @@ impl App<'_> {
             self.report()?;
             return Ok(());
         };
+        let drawn_ms = start.elapsed().as_secs_f64() * 1e3;
         let grab = self.grab.is_some();
         let (presented, grabbed) =
             gpu.presenter
@@ -369,6 +379,9 @@ impl App<'_> {
                 .map_err(|e| anyhow::anyhow!("{}: cannot write the grab: {e}", path.display()))?;
         }
         let ms = drawn.then(|| start.elapsed().as_secs_f64() * 1e3);
+        if let Some(ms) = ms {
+            self.frame_ms.push((drawn_ms, ms - drawn_ms));
+        }
         if let Some(ms) = ms {
             let title = self.title(Some(ms));
             self.gpu.as_ref().expect("open").window.set_title(&title);
@@ -448,7 +461,9 @@ impl App<'_> {
                     RESIZE_WAIT.as_secs()
                 );
             } else {
-                el.set_control_flow(ControlFlow::WaitUntil(Instant::now() + Duration::from_millis(20)));
+                el.set_control_flow(ControlFlow::WaitUntil(
+                    Instant::now() + Duration::from_millis(20),
+                ));
                 return Ok(());
             }
         }
@@ -470,7 +485,9 @@ impl App<'_> {
         let height = self.viewed.shown_size().map_or(1, |s| s.1);
         match step {
             Step::Orbit(az, el) => self.viewed.move_camera(|c| navigate::orbit(c, az, el)),
-            Step::Pan(dx, dy) => self.viewed.move_camera(|c| navigate::pan(c, dx, dy, height)),
+            Step::Pan(dx, dy) => self
+                .viewed
+                .move_camera(|c| navigate::pan(c, dx, dy, height)),
             Step::Zoom(n) => self.viewed.move_camera(|c| navigate::zoom(c, n)),
             Step::Point(x, y) => self.cursor = (x, y),
             Step::Key(k) => {
@@ -553,6 +570,18 @@ impl App<'_> {
                 }
                 self.messages.push(m);
             }
+        }
+        if self.args.timings && !self.frame_ms.is_empty() {
+            let median = |mut v: Vec<f64>| {
+                v.sort_by(f64::total_cmp);
+                v[v.len() / 2]
+            };
+            errln!(
+                "timings: {} drawn; median {:.2} ms to draw and read back, {:.2} ms to present",
+                super::count(self.frame_ms.len() as u64, "frame"),
+                median(self.frame_ms.iter().map(|f| f.0).collect()),
+                median(self.frame_ms.iter().map(|f| f.1).collect())
+            );
         }
         match self.failure.take() {
             Some(e) => Err(e),

@@ -91,7 +91,11 @@ mod tests {
     #[test]
     fn orbit_keeps_the_distance_and_stops_short_of_the_pole() {
         let c = orbit(&camera(), 90.0, 0.0);
-        assert!((c.eye - DVec3::new(5.0, 0.0, 0.0)).length() < 1e-12, "{:?}", c.eye);
+        assert!(
+            (c.eye - DVec3::new(5.0, 0.0, 0.0)).length() < 1e-12,
+            "{:?}",
+            c.eye
+        );
         let c = orbit(&camera(), 0.0, 200.0);
         assert!(((c.eye - c.target).length() - 5.0).abs() < 1e-12);
         let (_, el) = c.angles();
@@ -102,7 +106,11 @@ mod tests {
     fn pan_moves_a_pixel_of_the_target_plane_per_pixel() {
         // fov 90 at distance 5: the view is 10 units high, 100 pixels.
         let c = pan(&camera(), 10.0, 0.0, 100);
-        assert!((c.eye - DVec3::new(-1.0, 0.0, 5.0)).length() < 1e-12, "{:?}", c.eye);
+        assert!(
+            (c.eye - DVec3::new(-1.0, 0.0, 5.0)).length() < 1e-12,
+            "{:?}",
+            c.eye
+        );
         assert!((c.target - DVec3::new(-1.0, 0.0, 0.0)).length() < 1e-12);
         let c = pan(&camera(), 0.0, 10.0, 100);
         assert!((c.target - DVec3::new(0.0, 1.0, 0.0)).length() < 1e-12);

@@ -233,7 +233,11 @@ impl Viewed {
     }
 
     /// Plans and prepares the scene anew, and draws it.
-    fn prepare(&mut self, renderer: &mut Renderer, size: (u32, u32)) -> anyhow::Result<RenderedImage> {
+    fn prepare(
+        &mut self,
+        renderer: &mut Renderer,
+        size: (u32, u32),
+    ) -> anyhow::Result<RenderedImage> {
         let scene = self.scene_at(size)?;
         let meshes = mesh::build_all(&scene)?;
         let (prepared, image) = if shadelab::plan::follows_camera(&scene) {
@@ -404,11 +408,7 @@ impl Viewed {
         let Some(frame) = &self.frame else { return };
         let explained = match &frame.prepared {
             Some(p) => p.plan().explain(&frame.meshes),
-            None => match shadelab::plan::plan(
-                &frame.scene,
-                &frame.meshes,
-                renderer.limits(),
-            ) {
+            None => match shadelab::plan::plan(&frame.scene, &frame.meshes, renderer.limits()) {
                 Ok(plan) => plan.explain(&frame.meshes),
                 Err(e) => {
                     errln!("plan: {e}");
@@ -467,7 +467,10 @@ impl Viewed {
             words.push(format!("--shading={}", s.name().to_lowercase()));
         }
         if let Some(m) = ch.model {
-            words.push(format!("--model={}", m.name().to_lowercase().replace(' ', "-")));
+            words.push(format!(
+                "--model={}",
+                m.name().to_lowercase().replace(' ', "-")
+            ));
         }
         if let Some(n) = ch.samples {
             words.push(format!("--samples={n}"));
@@ -475,7 +478,9 @@ impl Viewed {
         words.push(format!("-o {}", quote(&out.display().to_string())));
         let mut line = words.join(" ");
         if ch.no_shadows || ch.no_optics || !ch.materials.is_empty() {
-            line.push_str("  # and the view's shadows, optics and materials, which render has no options for");
+            line.push_str(
+                "  # and the view's shadows, optics and materials, which render has no options for",
+            );
         }
         line
     }
@@ -508,22 +513,47 @@ fn free_name(scene: &Path) -> PathBuf {
 /// camera's options are left out: the command gives the view's own.
 fn render_options() -> Vec<String> {
     let argv: Vec<String> = std::env::args().collect();
-    let start = argv.iter().position(|a| a == "view").map_or(argv.len(), |i| i + 1);
+    let start = argv
+        .iter()
+        .position(|a| a == "view")
+        .map_or(argv.len(), |i| i + 1);
     let view_only = ["--script", "--present-mode", "--validation", "--timings"];
-    let camera = ["--eye", "--target", "--up", "--fov", "--azimuth", "--elevation", "--fit"];
-    let flags = ["--validation", "--timings", "--fit", "--dither", "--explain", "--headlight", "-q", "--quiet"];
+    let camera = [
+        "--eye",
+        "--target",
+        "--up",
+        "--fov",
+        "--azimuth",
+        "--elevation",
+        "--fit",
+    ];
+    let flags = [
+        "--validation",
+        "--timings",
+        "--fit",
+        "--dither",
+        "--explain",
+        "--headlight",
+        "-q",
+        "--quiet",
+    ];
     let mut out = Vec::new();
     let mut words = argv[start..].iter();
     let mut scene_seen = false;
     while let Some(w) = words.next() {
         let name = w.split('=').next().unwrap_or(w);
         let takes_value = name.starts_with('-') && !flags.contains(&name) && !w.contains('=');
-        let value = if takes_value { words.next().cloned() } else { None };
+        let value = if takes_value {
+            words.next().cloned()
+        } else {
+            None
+        };
         if !name.starts_with('-') && !scene_seen {
             scene_seen = true;
             continue;
         }
-        if view_only.contains(&name) || camera.contains(&name) || name == "-q" || name == "--quiet" {
+        if view_only.contains(&name) || camera.contains(&name) || name == "-q" || name == "--quiet"
+        {
             continue;
         }
         out.push(quote(w));

@@ -68,16 +68,19 @@ pub fn read(path: &Path) -> shadelab::Result<Vec<Step>> {
 
 /// One line's step from its verb and arguments (each with its column);
 /// on failure, the offset at fault (the verb's when `None`) and why.
-fn parse(
-    verb: &str,
-    args: &[(usize, &str)],
-    path: &Path,
-) -> Result<Step, (Option<usize>, String)> {
+fn parse(verb: &str, args: &[(usize, &str)], path: &Path) -> Result<Step, (Option<usize>, String)> {
     let want = |n: usize| {
         if args.len() == n {
             Ok(())
         } else {
-            Err((None, format!("`{verb}` takes {n} argument{}, found {}", if n == 1 { "" } else { "s" }, args.len())))
+            Err((
+                None,
+                format!(
+                    "`{verb}` takes {n} argument{}, found {}",
+                    if n == 1 { "" } else { "s" },
+                    args.len()
+                ),
+            ))
         }
     };
     let number = |i: usize| -> Result<f64, (Option<usize>, String)> {
@@ -178,7 +181,10 @@ mod tests {
 
     #[test]
     fn steps_are_read_with_comments_and_blank_lines() {
-        let steps = read_text("# a test\norbit 30 -10\n\nzoom 2 # nearer\nkey Escape\nresize 64 48\nquit\n").unwrap();
+        let steps = read_text(
+            "# a test\norbit 30 -10\n\nzoom 2 # nearer\nkey Escape\nresize 64 48\nquit\n",
+        )
+        .unwrap();
         assert_eq!(
             steps,
             vec![
@@ -193,7 +199,9 @@ mod tests {
 
     #[test]
     fn a_bad_line_is_located() {
-        let e = read_text("orbit 30 10\n  zoom far\n").unwrap_err().to_string();
+        let e = read_text("orbit 30 10\n  zoom far\n")
+            .unwrap_err()
+            .to_string();
         assert!(e.ends_with(":2:8: expected a number, found `far`"), "{e}");
         let e = read_text("spin 3\n").unwrap_err().to_string();
         assert!(e.contains(":1:1: unknown step `spin`"), "{e}");
