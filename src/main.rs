@@ -208,6 +208,9 @@ Render a scene.
 \fBshadelab render model.obj.toml --fit --headlight --azimuth 30 -o model.png\fR
 Frame a model, light it from the eye, and look from 30 degrees around.
 .TP
+\fBshadelab view scenes/several-lights.toml\fR
+A window on a scene: drag to orbit, wheel to zoom, keys to switch methods (\fBshadelab view --help\fR lists them).
+.TP
 \fBshadelab compare scenes/mirror.toml --against analytic\fR
 Measure the GPU's image against the exact one.
 .TP

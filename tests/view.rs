@@ -401,6 +401,54 @@ fn the_viewer_shows_what_render_writes_through_resize_reload_and_edits() {
     );
 }
 
+/// `validate` runs the presentation path where a display exists: a row of
+/// its own with no message; and says it skipped it where none does.
+#[test]
+fn validate_checks_presentation_where_a_display_exists() {
+    let dir = temp_dir("validate");
+    let Some(x) = Xvfb::start(&dir, 1) else {
+        return;
+    };
+    std::fs::write(dir.join("scene.toml"), SCENE).unwrap();
+    let run = |display: Option<&str>| {
+        let mut c = Command::new(shadelab_exe());
+        c.args(["validate", "scene.toml", "--json"])
+            .current_dir(&dir)
+            .env_remove("WAYLAND_DISPLAY");
+        match display {
+            Some(d) => c.env("DISPLAY", d),
+            None => c.env_remove("DISPLAY"),
+        };
+        let o = c.output().unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert!(o.status.success(), "{stderr}");
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        v
+    };
+    let shown = run(Some(&x.display));
+    assert_eq!(shown["presentation"], "ran", "{shown}");
+    let rows = shown["rows"].as_array().unwrap();
+    let present = rows
+        .iter()
+        .find(|r| r["mode"] == "present")
+        .expect("a present row");
+    assert_eq!(present["errors"], 0, "{present}");
+    assert_eq!(present["warnings"], 0, "{present}");
+    assert!(present["error"].is_null(), "{present}");
+    let headless = run(None);
+    assert!(
+        headless["presentation"]
+            .as_str()
+            .is_some_and(|s| s.starts_with("skipped: no display")),
+        "{headless}"
+    );
+    assert!(headless["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|r| r["mode"] != "present"));
+}
+
 /// Without a display, `view` says so, suggests `render`, and exits 1.
 #[test]
 fn view_without_a_display_exits_1_and_suggests_render() {
