@@ -176,12 +176,14 @@ impl Renderer {
     /// window system's surface extensions and the device `VK_KHR_swapchain`;
     /// a device whose graphics queue cannot present to the window is passed
     /// over, with that reason. The presenter must be dropped before the
-    /// window (it holds the window's surface).
+    /// window (it holds the window's surface). `grabbable`: its images can
+    /// be read back as presented (`Presenter::present`'s grab, for tests).
     pub fn for_window(
         options: &RendererOptions,
         window: &(impl raw_window_handle::HasDisplayHandle + raw_window_handle::HasWindowHandle),
         size: (u32, u32),
         mode: vk::present::PresentMode,
+        grabbable: bool,
     ) -> Result<(Renderer, vk::present::Presenter)> {
         let handle_error = |e: raw_window_handle::HandleError| {
             Error::NoDevice(format!("the window has no handle for Vulkan: {e}"))
@@ -203,7 +205,8 @@ impl Renderer {
         let swapchain = [ash::khr::swapchain::NAME.as_ptr()];
         let device = vk::Device::with_extensions(instance, info, &swapchain)?;
         let renderer = Self::on_device(device, options, instance_ms)?;
-        let presenter = vk::present::Presenter::new(renderer.gpu.device(), surface, size, mode)?;
+        let presenter =
+            vk::present::Presenter::new(renderer.gpu.device(), surface, size, mode, grabbable)?;
         Ok((renderer, presenter))
     }
 

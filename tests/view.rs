@@ -220,6 +220,73 @@ fn shadelab_in(dir: &Path, args: &[String]) {
     );
 }
 
+/// Starts `view scene.toml --validation` with `args`, in `dir`, on
+/// `display`; its stderr arrives whole on the channel when it exits.
+fn spawn_view(dir: &Path, display: &str, args: &[&str]) -> (Child, mpsc::Receiver<String>) {
+    let mut viewer = Command::new(shadelab_exe())
+        .args(["view", "scene.toml", "--validation"])
+        .args(args)
+        .current_dir(dir)
+        .env("DISPLAY", display)
+        .env_remove("WAYLAND_DISPLAY")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let (tx, lines) = mpsc::channel();
+    let mut stderr = viewer.stderr.take().unwrap();
+    std::thread::spawn(move || {
+        let mut all = String::new();
+        let _ = stderr.read_to_string(&mut all);
+        let _ = tx.send(all);
+    });
+    (viewer, lines)
+}
+
+/// The screenshot (`scene-view-1.png`) is what its printed command renders
+/// (of the scene as it was when the key was pressed: `original.toml`), at
+/// the scene's `[output]` size, from a camera the script moved away from
+/// the first frame's.
+fn check_screenshot(dir: &Path, stdout: &str, first: &[[u8; 3]]) {
+    let command = stdout
+        .lines()
+        .find(|l| l.starts_with("shadelab render "))
+        .unwrap_or_else(|| panic!("no render command on stdout: {stdout}"));
+    let mut args: Vec<String> = command
+        .split_whitespace()
+        .skip(1)
+        .map(str::to_owned)
+        .collect();
+    for a in &mut args {
+        if a == "scene.toml" {
+            *a = "original.toml".into();
+        } else if a == "scene-view-1.png" {
+            *a = "again.png".into();
+        }
+    }
+    assert!(args.iter().any(|a| a.starts_with("--eye=")), "{command}");
+    assert!(
+        args.iter().any(|a| a == "--shading=phong"),
+        "key 3 is on the line: {command}"
+    );
+    shadelab_in(dir, &args);
+    let (sw, sh, shot) = rgb(&dir.join("scene-view-1.png"));
+    let (_, _, again) = rgb(&dir.join("again.png"));
+    assert_eq!(
+        (sw, sh),
+        (96, 72),
+        "the screenshot has the scene's [output] size"
+    );
+    assert!(
+        max_difference(&shot, &again) <= 1,
+        "the screenshot is what `{command}` writes"
+    );
+    assert!(
+        max_difference(&shot, first) > 8,
+        "the orbit moved the camera"
+    );
+}
+
 /// The scripted viewer: its first frame is `render`'s image and what the X
 /// server shows; through an orbit, a key, a resize and a reload it stays
 /// free of validation messages; `s` writes the image its printed `render`
@@ -252,29 +319,7 @@ fn the_viewer_shows_what_render_writes_through_resize_reload_and_edits() {
          quit\n",
     )
     .unwrap();
-    let mut viewer = Command::new(shadelab_exe())
-        .args([
-            "view",
-            "scene.toml",
-            "--validation",
-            "--script",
-            "script.txt",
-        ])
-        .current_dir(&dir)
-        .env("DISPLAY", &x.display)
-        .env_remove("WAYLAND_DISPLAY")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    // Stderr as it comes, so the broken edit's report can be waited for.
-    let (tx, lines) = mpsc::channel();
-    let mut stderr = viewer.stderr.take().unwrap();
-    std::thread::spawn(move || {
-        let mut all = String::new();
-        let _ = stderr.read_to_string(&mut all);
-        let _ = tx.send(all);
-    });
+    let (mut viewer, lines) = spawn_view(&dir, &x.display, &["--script", "script.txt"]);
 
     // The window's first frame, as presented and as the X server shows it.
     wait_for(&dir.join("first.png"), &mut viewer);
@@ -349,45 +394,7 @@ fn the_viewer_shows_what_render_writes_through_resize_reload_and_edits() {
         "the window shows render's pixels"
     );
 
-    // The screenshot is what its printed command renders (of the scene as
-    // it was when the key was pressed).
-    let command = stdout
-        .lines()
-        .find(|l| l.starts_with("shadelab render "))
-        .unwrap_or_else(|| panic!("no render command on stdout: {stdout}"));
-    let mut args: Vec<String> = command
-        .split_whitespace()
-        .skip(1)
-        .map(str::to_owned)
-        .collect();
-    for a in &mut args {
-        if a == "scene.toml" {
-            *a = "original.toml".into();
-        } else if a == "scene-view-1.png" {
-            *a = "again.png".into();
-        }
-    }
-    assert!(args.iter().any(|a| a.starts_with("--eye=")), "{command}");
-    assert!(
-        args.iter().any(|a| a == "--shading=phong"),
-        "key 3 is on the line: {command}"
-    );
-    shadelab_in(&dir, &args);
-    let (sw, sh, shot) = rgb(&dir.join("scene-view-1.png"));
-    let (_, _, again) = rgb(&dir.join("again.png"));
-    assert_eq!(
-        (sw, sh),
-        (96, 72),
-        "the screenshot has the scene's [output] size"
-    );
-    assert!(
-        max_difference(&shot, &again) <= 1,
-        "the screenshot is what `{command}` writes"
-    );
-    assert!(
-        max_difference(&shot[..], &first[..]) > 8,
-        "the orbit moved the camera"
-    );
+    check_screenshot(&dir, &stdout, &first);
 
     // The mended scene's background.
     let (_, _, mended) = rgb(&dir.join("mended.png"));
@@ -447,6 +454,132 @@ fn validate_checks_presentation_where_a_display_exists() {
         .unwrap()
         .iter()
         .all(|r| r["mode"] != "present"));
+}
+
+/// A mistake in the presentation path (a copy into the swapchain image
+/// with no barrier out of UNDEFINED) is reported by the layers and fails
+/// the viewer: the net covers presentation.
+#[test]
+fn a_presentation_mistake_fails_the_viewer() {
+    let dir = temp_dir("present-fault");
+    let Some(x) = Xvfb::start(&dir, 2) else {
+        return;
+    };
+    std::fs::write(dir.join("scene.toml"), SCENE).unwrap();
+    std::fs::write(dir.join("script.txt"), "quit\n").unwrap();
+    let o = Command::new(shadelab_exe())
+        .args([
+            "view",
+            "scene.toml",
+            "--validation",
+            "--script",
+            "script.txt",
+        ])
+        .current_dir(&dir)
+        .env("DISPLAY", &x.display)
+        .env_remove("WAYLAND_DISPLAY")
+        .env("SHADELAB_INJECT_FAULT", "present-untransitioned")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("validation: [Error]") && stderr.contains("VK_IMAGE_LAYOUT_UNDEFINED"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("validation message"), "{stderr}");
+}
+
+/// The mouse and keys as the X server delivers them (xdotool's XTEST
+/// events, as a person's): a drag orbits, `3` switches to Phong shading,
+/// `s` prints the `render` command of the moved view, `q` quits with 0.
+#[test]
+fn mouse_and_keys_reach_the_viewer() {
+    let dir = temp_dir("input");
+    let Some(x) = Xvfb::start(&dir, 3) else {
+        return;
+    };
+    let has_xdotool = std::env::split_paths(&std::env::var_os("PATH").unwrap_or_default())
+        .any(|d| d.join("xdotool").is_file());
+    if !has_xdotool {
+        assert!(
+            !require_display(),
+            "SHADELAB_REQUIRE_GPU=1 but xdotool is not on PATH: run .ci/install-deps"
+        );
+        eprintln!("skipped: no xdotool (Debian: apt-get install xdotool)");
+        return;
+    }
+    std::fs::write(dir.join("scene.toml"), SCENE).unwrap();
+    let (mut viewer, lines) = spawn_view(&dir, &x.display, &[]);
+    let xdotool = |args: &[&str]| {
+        let o = Command::new("xdotool")
+            .args(args)
+            .env("DISPLAY", &x.display)
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "xdotool {args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        String::from_utf8_lossy(&o.stdout).trim().to_owned()
+    };
+    // Until the window is mapped; with no window manager, the keyboard's
+    // focus is given to it by hand; then a moment for its first frame.
+    let window = xdotool(&[
+        "search",
+        "--sync",
+        "--onlyvisible",
+        "--name",
+        "^shadelab - scene.toml",
+    ]);
+    xdotool(&["windowfocus", "--sync", &window]);
+    std::thread::sleep(Duration::from_millis(500));
+    xdotool(&[
+        "mousemove",
+        "48",
+        "36",
+        "mousedown",
+        "1",
+        "mousemove",
+        "78",
+        "36",
+        "mouseup",
+        "1",
+    ]);
+    xdotool(&["key", "3"]);
+    xdotool(&["key", "s"]);
+    xdotool(&["key", "q"]);
+    let start = Instant::now();
+    while viewer.try_wait().unwrap().is_none() {
+        if start.elapsed() > Duration::from_secs(60) {
+            let _ = viewer.kill();
+            panic!("the viewer did not quit on q");
+        }
+        std::thread::sleep(Duration::from_millis(25));
+    }
+    let status = viewer.wait().unwrap();
+    let mut stdout = String::new();
+    viewer
+        .stdout
+        .take()
+        .unwrap()
+        .read_to_string(&mut stdout)
+        .unwrap();
+    let stderr = lines.recv_timeout(Duration::from_secs(30)).unwrap();
+    assert!(status.success(), "{stderr}");
+    assert!(!stderr.contains("validation:"), "{stderr}");
+    assert!(stderr.contains("view: phong shading"), "{stderr}");
+    let command = stdout
+        .lines()
+        .find(|l| l.starts_with("shadelab render "))
+        .unwrap_or_else(|| panic!("no render command: {stdout} {stderr}"));
+    assert!(command.contains("--shading=phong"), "{command}");
+    assert!(
+        !command.contains("--eye=0,1.5,4 "),
+        "the drag moved the eye: {command}"
+    );
+    assert!(dir.join("scene-view-1.png").is_file());
 }
 
 /// Without a display, `view` says so, suggests `render`, and exits 1.

@@ -197,24 +197,44 @@ pub fn check_log(log: &MessageLog) -> anyhow::Result<()> {
 }
 
 /// `SHADELAB_INJECT_FAULT=wrong-image-layout` makes a deliberate API mistake
-/// in every renderer, so the tests can see each command report it. Only in
-/// builds with the `fault-injection` feature (the test builds).
+/// in every renderer (and `present-untransitioned` in the viewer's
+/// presenter), so the tests can see each command report it. Only in builds
+/// with the `fault-injection` feature (the test builds).
 #[cfg(feature = "fault-injection")]
-fn inject_fault(renderer: &mut Renderer) -> anyhow::Result<()> {
+fn injected_fault() -> Option<shadelab::Fault> {
     use shadelab::Fault;
-    let fault = match std::env::var("SHADELAB_INJECT_FAULT").as_deref() {
+    Some(match std::env::var("SHADELAB_INJECT_FAULT").as_deref() {
         Ok("wrong-image-layout") => Fault::WrongImageLayout,
         Ok("unsynchronized-writes") => Fault::UnsynchronizedWrites,
         Ok("leak-buffer") => Fault::LeakBuffer,
-        _ => return Ok(()),
-    };
-    Ok(renderer.inject_fault(fault)?)
+        Ok("present-untransitioned") => Fault::PresentUntransitioned,
+        _ => return None,
+    })
+}
+
+#[cfg(feature = "fault-injection")]
+fn inject_fault(renderer: &mut Renderer) -> anyhow::Result<()> {
+    match injected_fault() {
+        Some(fault) => Ok(renderer.inject_fault(fault)?),
+        None => Ok(()),
+    }
 }
 
 #[cfg(not(feature = "fault-injection"))]
 fn inject_fault(_: &mut Renderer) -> anyhow::Result<()> {
     Ok(())
 }
+
+/// The viewer's share of `SHADELAB_INJECT_FAULT`: its presenter's faults.
+#[cfg(feature = "fault-injection")]
+fn inject_present_fault(presenter: &mut shadelab::Presenter) {
+    if let Some(fault) = injected_fault() {
+        presenter.inject_fault(fault);
+    }
+}
+
+#[cfg(not(feature = "fault-injection"))]
+fn inject_present_fault(_: &mut shadelab::Presenter) {}
 
 /// Changes to a loaded scene.
 #[derive(clap::Args, Default)]

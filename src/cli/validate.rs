@@ -110,7 +110,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         return Err(e.into());
     }
     let mut rows = rows;
-    let presentation = match presentation(&paths, validation, args.device.clone()) {
+    let presentation = match presentation(&paths, &rows, validation, args.device.clone()) {
         Ok(row) => {
             if !json {
                 print_row(&row, width)?;
@@ -157,6 +157,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     } else {
         print_summary(&rows)?;
     }
+    // A window that could not be opened or presented to is the machine's
+    // failure, not the scene's (exit 1).
+    if let Some(e) = rows
+        .iter()
+        .filter(|r| r.mode == "present")
+        .find_map(|r| r.error.as_ref())
+    {
+        anyhow::bail!("the presentation path could not be validated: {e}");
+    }
     let failed = rows.iter().filter(|r| r.error.is_some()).count();
     if failed > 0 {
         return Err(Error::Usage(format!(
@@ -171,7 +180,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Every message not allowed (docs/validation.md), then the counts.
 /// One row of the table.
 fn print_row(row: &Row, width: usize) -> Result<(), super::StdoutError> {
     match &row.error {
@@ -188,16 +196,23 @@ fn print_row(row: &Row, width: usize) -> Result<(), super::StdoutError> {
     }
 }
 
-/// The presentation path: the first scene in a window, through a swapchain
-/// (`view::validate_presentation`), as a row of its own (mode `present`);
-/// or why it was skipped (no display).
+/// The presentation path: the first scene that could be validated, in a
+/// window, through a swapchain (`view::validate_presentation`), as a row of
+/// its own (mode `present`); or why it was skipped (no display).
 fn presentation(
     paths: &[PathBuf],
+    rows: &[Row],
     validation: Validation,
     device: Option<String>,
 ) -> Result<Row, String> {
-    let Some(scene) = paths.first() else {
-        return Err("no scene".into());
+    let readable = |p: &PathBuf| {
+        let name = p.display().to_string();
+        rows.iter()
+            .filter(|r| r.scene == name)
+            .all(|r| r.error.is_none())
+    };
+    let Some(scene) = paths.iter().find(|p| readable(p)) else {
+        return Err("no scene could be validated".into());
     };
     if !super::view::has_display() {
         return Err(
@@ -220,6 +235,7 @@ fn presentation(
     )
 }
 
+/// Every message not allowed (docs/validation.md), then the counts.
 fn print_summary(rows: &[Row]) -> anyhow::Result<()> {
     let mut allowed = 0;
     for row in rows {

@@ -19,6 +19,10 @@ pub enum Fault {
     UnsynchronizedWrites,
     /// Create a buffer and never destroy it (reported when the device is destroyed).
     LeakBuffer,
+    /// Copy each frame into the acquired swapchain image with no barrier
+    /// out of its UNDEFINED layout (core validation; `Presenter` only: a
+    /// renderer has nothing to do for it).
+    PresentUntransitioned,
 }
 
 impl Gpu {
@@ -27,6 +31,7 @@ impl Gpu {
         let device = self.device.clone();
         let d = &device.raw;
         match fault {
+            Fault::PresentUntransitioned => Ok(()),
             Fault::LeakBuffer => {
                 let info = vk::BufferCreateInfo::default()
                     .size(256)
@@ -89,6 +94,17 @@ impl Gpu {
                     }
                 })
             }
+        }
+    }
+}
+
+impl super::present::Presenter {
+    /// Makes `fault` in every frame presented from now on, where it is a
+    /// presentation fault (the others are the renderer's).
+    #[doc(hidden)]
+    pub fn inject_fault(&mut self, fault: Fault) {
+        if fault == Fault::PresentUntransitioned {
+            self.untransitioned = true;
         }
     }
 }

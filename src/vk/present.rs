@@ -165,7 +165,14 @@ pub enum Presented {
     /// Nothing was shown: the swapchain no longer matches the window (or
     /// the window has no area). Call `resize` and draw again.
     Stale,
+    /// Nothing was shown: no image was free within `ACQUIRE_TIMEOUT_NS`
+    /// (a hidden window under FIFO, say). Try again later.
+    NotReady,
 }
+
+/// How long `present` waits for a swapchain image: one second, so that a
+/// window the compositor does not show cannot hold the event loop.
+pub const ACQUIRE_TIMEOUT_NS: u64 = 1_000_000_000;
 
 /// One frame in flight's own objects.
 struct Slot {
@@ -194,6 +201,11 @@ pub struct Presenter {
     mode: PresentMode,
     /// The swapchain must be made again before the next frame.
     stale: bool,
+    /// The images can be read back (`present`'s `grab`).
+    grabbable: bool,
+    /// `Fault::PresentUntransitioned`: copy with no layout transition (for
+    /// the tests of the validation net).
+    pub(crate) untransitioned: bool,
     surface: Surface,
     device: Arc<Device>,
 }
@@ -211,12 +223,14 @@ fn copyable(format: vk::Format) -> Option<bool> {
 impl Presenter {
     /// A swapchain on `surface` for a window of `size` pixels, presenting
     /// in `mode` (FIFO is always there; another must be offered by the
-    /// surface, or the error lists those that are).
+    /// surface, or the error lists those that are); `grabbable`, its
+    /// images can be read back as presented (for tests).
     pub fn new(
         device: &Arc<Device>,
         surface: Surface,
         size: (u32, u32),
         mode: PresentMode,
+        grabbable: bool,
     ) -> Result<Presenter> {
         // SAFETY: plain queries on the device's physical device and surface.
         let (formats, modes) = unsafe {
@@ -278,6 +292,8 @@ impl Presenter {
             extent: vk::Extent2D::default(),
             mode,
             stale: true,
+            grabbable,
+            untransitioned: false,
             surface,
             device: device.clone(),
         };
@@ -310,6 +326,9 @@ impl Presenter {
     /// surface's own extent where it has one). A window with no area
     /// leaves no swapchain: `extent` is zero until the next resize.
     pub fn resize(&mut self, size: (u32, u32)) -> Result<()> {
+        // Stale until a swapchain is made whole: a failure below leaves
+        // nothing to present to.
+        self.stale = true;
         self.wait_idle()?;
         // SAFETY: a plain query on the device's physical device and surface.
         let caps = unsafe {
@@ -333,10 +352,14 @@ impl Presenter {
         if extent.width == 0 || extent.height == 0 {
             self.destroy_swapchain();
             self.extent = vk::Extent2D::default();
-            self.stale = true;
             return Ok(());
         }
-        let needed = vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::TRANSFER_SRC;
+        // Reading an image back (`grab`) needs it as a copy's source too.
+        let needed = if self.grabbable {
+            vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::TRANSFER_SRC
+        } else {
+            vk::ImageUsageFlags::TRANSFER_DST
+        };
         if !caps.supported_usage_flags.contains(needed) {
             return Err(Error::NoDevice(
                 "the window's swapchain images cannot be copied to and from; \
@@ -370,13 +393,15 @@ impl Presenter {
             .pre_transform(caps.current_transform)
             .composite_alpha(composite)
             .present_mode(self.mode.raw())
-            .clipped(true)
+            // A grab reads every pixel, covered by another window or not.
+            .clipped(!self.grabbable)
             .old_swapchain(old);
         // SAFETY: the surface is live and supported by this device (checked
         // when the device was chosen); the old swapchain is idle (waited
         // above) and is retired by this call, then destroyed.
         let made = unsafe { self.loader.create_swapchain(&info, None) };
         self.destroy_swapchain();
+        self.extent = vk::Extent2D::default();
         self.swapchain = made.check("vkCreateSwapchainKHR")?;
         // SAFETY: the swapchain was just made from this device.
         self.images = unsafe { self.loader.get_swapchain_images(self.swapchain) }
@@ -411,8 +436,9 @@ impl Presenter {
 
     /// Shows `rgba` (`width` x `height` RGBA8 pixels, rows top to bottom, as
     /// `RenderedImage::rgba`) in the window, at its top left; what it does
-    /// not cover is black. With `grab`, also returns the swapchain image as
-    /// it was presented, as RGBA8 (for the tests).
+    /// not cover is black. With `grab` (a presenter made `grabbable`), also
+    /// returns the swapchain image as it was presented, as RGBA8 (for the
+    /// tests).
     pub fn present(
         &mut self,
         rgba: &[u8],
@@ -420,6 +446,11 @@ impl Presenter {
         grab: bool,
     ) -> Result<(Presented, Option<Vec<u8>>)> {
         assert_eq!(rgba.len(), width as usize * height as usize * 4, "RGBA8");
+        if grab && !self.grabbable {
+            return Err(Error::Misuse(
+                "this presenter was not made grabbable; its images cannot be read back".into(),
+            ));
+        }
         if self.stale || self.extent.width == 0 {
             return Ok((Presented::Stale, None));
         }
@@ -433,7 +464,7 @@ impl Presenter {
         let acquired = unsafe {
             self.loader.acquire_next_image(
                 self.swapchain,
-                u64::MAX,
+                ACQUIRE_TIMEOUT_NS,
                 self.slots[slot].acquired.raw,
                 vk::Fence::null(),
             )
@@ -444,6 +475,11 @@ impl Presenter {
                 self.stale = true;
                 return Ok((Presented::Stale, None));
             }
+            // No image free in time (a hidden window under FIFO, say): the
+            // semaphore was not signalled, and the caller tries again.
+            Err(vk::Result::TIMEOUT | vk::Result::NOT_READY) => {
+                return Ok((Presented::NotReady, None))
+            }
             Err(result) => {
                 return Err(Error::Vulkan {
                     call: "vkAcquireNextImageKHR",
@@ -451,7 +487,33 @@ impl Presenter {
                 })
             }
         };
-        self.fill_staging(slot, rgba, (width, height))?;
+        match self.copy_and_present(slot, index, rgba, (width, height), grab) {
+            Ok((presented, grabbed)) => {
+                if suboptimal {
+                    self.stale = true;
+                }
+                Ok((presented, grabbed))
+            }
+            Err(e) => {
+                // Whatever the slot's semaphore and fence hold now, they
+                // are not used again, and the swapchain is made anew.
+                self.abandon(slot);
+                Err(e)
+            }
+        }
+    }
+
+    /// The part of `present` after image `index` was acquired: the copy
+    /// into it, submitted, and its present.
+    fn copy_and_present(
+        &mut self,
+        slot: usize,
+        index: u32,
+        rgba: &[u8],
+        size: (u32, u32),
+        grab: bool,
+    ) -> Result<(Presented, Option<Vec<u8>>)> {
+        self.fill_staging(slot, rgba, size)?;
         let grabbed = grab
             .then(|| {
                 Buffer::new(
@@ -465,6 +527,7 @@ impl Presenter {
             .transpose()?;
         self.record(slot, index as usize, grabbed.as_ref())?;
         let s = &self.slots[slot];
+        let done = s.done.raw;
         let waits = [s.acquired.raw];
         let stages = [vk::PipelineStageFlags::TRANSFER];
         let cmds = [s.cmd];
@@ -474,10 +537,11 @@ impl Presenter {
             .wait_dst_stage_mask(&stages)
             .command_buffers(&cmds)
             .signal_semaphores(&signals);
-        // SAFETY: the fence is signalled (waited above) and is reset only
-        // now that an image was acquired, so a failed acquire leaves it
-        // signalled for the next wait; the command buffer was recorded
-        // above and its staging buffer lives in the slot until the fence.
+        // SAFETY: the fence is signalled (waited on in `present`) and is
+        // reset only now that an image was acquired, so a failed acquire
+        // leaves it signalled for the next wait (a failed submit is
+        // `abandon`ed); the command buffer was recorded above and its
+        // staging buffer lives in the slot until the fence.
         unsafe {
             self.device
                 .raw
@@ -494,13 +558,13 @@ impl Presenter {
             .wait_semaphores(&signals)
             .swapchains(&swapchains)
             .image_indices(&indices);
-        // SAFETY: the image was acquired above and its copy submitted,
-        // signalling the semaphore present waits on.
+        // SAFETY: the image was acquired in `present` and its copy
+        // submitted, signalling the semaphore present waits on.
         let shown = unsafe { self.loader.queue_present(self.device.queue, &present) };
         self.next = (slot + 1) % self.slots.len();
         match shown {
-            Ok(false) if !suboptimal => {}
-            Ok(_) | Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => self.stale = true,
+            Ok(false) => {}
+            Ok(true) | Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => self.stale = true,
             Err(result) => {
                 return Err(Error::Vulkan {
                     call: "vkQueuePresentKHR",
@@ -522,6 +586,22 @@ impl Presenter {
             None => None,
         };
         Ok((Presented::Shown, grabbed))
+    }
+
+    /// After a failure between acquire and present: waits until the device
+    /// is idle (nothing of the slot's is pending), gives the slot a new
+    /// semaphore and a signalled fence (the old ones may be left signalled,
+    /// or never to be), and marks the swapchain to be made again.
+    fn abandon(&mut self, slot: usize) {
+        let _ = self.wait_idle();
+        self.stale = true;
+        if let (Ok(acquired), Ok(done)) =
+            (Semaphore::new(&self.device), Fence::signalled(&self.device))
+        {
+            let s = &mut self.slots[slot];
+            s.acquired = acquired;
+            s.done = done;
+        }
     }
 
     /// Bytes in a whole swapchain image.
@@ -621,15 +701,17 @@ impl Presenter {
                 vk::AccessFlags::empty(),
                 vk::AccessFlags::TRANSFER_WRITE,
             );
-            d.cmd_pipeline_barrier(
-                s.cmd,
-                transfer,
-                transfer,
-                vk::DependencyFlags::empty(),
-                &[],
-                &[],
-                &[to_dst],
-            );
+            if !self.untransitioned {
+                d.cmd_pipeline_barrier(
+                    s.cmd,
+                    transfer,
+                    transfer,
+                    vk::DependencyFlags::empty(),
+                    &[],
+                    &[],
+                    &[to_dst],
+                );
+            }
             d.cmd_copy_buffer_to_image(
                 s.cmd,
                 staging,

@@ -148,6 +148,8 @@ struct App<'a> {
     grab: Option<PathBuf>,
     /// Something changed: draw a frame.
     dirty: bool,
+    /// The window is hidden (`WindowEvent::Occluded`): nothing is drawn.
+    occluded: bool,
     /// Where the cursor is, and the drag under way (its button, last point).
     cursor: (f64, f64),
     drag: Option<(MouseButton, (f64, f64))>,
@@ -249,6 +251,7 @@ fn view(args: Asked, script: Option<Vec<Step>>) -> anyhow::Result<Vec<shadelab::
         awaiting_reload: None,
         grab: None,
         dirty: true,
+        occluded: false,
         cursor: (0.0, 0.0),
         drag: None,
         shift: false,
@@ -270,12 +273,15 @@ impl App<'_> {
             .with_inner_size(PhysicalSize::new(w, h));
         let window = el.create_window(attributes)?;
         let size = window.inner_size();
-        let (renderer, presenter) = Renderer::for_window(
+        let (mut renderer, mut presenter) = Renderer::for_window(
             &self.args.options,
             &window,
             (size.width, size.height),
             self.args.mode,
+            self.script.is_some(),
         )?;
+        super::inject_fault(&mut renderer)?;
+        super::inject_present_fault(&mut presenter);
         if !super::quiet() && self.args.print_messages {
             errln!(
                 "view: {} on {}, {} in {} mode",
@@ -317,7 +323,8 @@ impl App<'_> {
         self.watch_inputs()
     }
 
-    /// Watches what the scene now reads.
+    /// Watches what the scene now reads. A folder that cannot be watched
+    /// is a warning: the poll still sees its files change.
     fn watch_inputs(&mut self) -> anyhow::Result<()> {
         let Some(w) = self.watch.as_mut() else {
             return Ok(());
@@ -325,7 +332,11 @@ impl App<'_> {
         w.inputs = self.viewed.inputs();
         w.seen = self.viewed.stamps().to_vec();
         let wanted: Vec<PathBuf> = w.inputs.iter().map(|p| watch::absolute(p)).collect();
-        w.folders.add(&mut w.watcher, &wanted)?;
+        if let Err(e) = w.folders.add(&mut w.watcher, &wanted) {
+            super::warn(&format!(
+                "cannot watch the scene's folders ({e}); polling them"
+            ));
+        }
         Ok(())
     }
 
@@ -353,15 +364,26 @@ impl App<'_> {
             self.dirty = true;
         }
         let size = gpu.presenter.extent();
-        if size.0 == 0 || size.1 == 0 {
-            // Minimised: nothing to draw until the window has an area again.
+        if size.0 == 0 || size.1 == 0 || self.occluded {
+            // Minimised or hidden: nothing to draw until it is shown again.
+            if self.grab.is_some() {
+                anyhow::bail!("script: grab: the window is minimised or hidden");
+            }
             return Ok(());
         }
         let start = Instant::now();
         let drawn = self.dirty && self.viewed.draw(&mut gpu.renderer, size);
         self.dirty = false;
         let Some(image) = self.viewed.shown() else {
+            let title = self.title(None);
+            self.gpu.as_ref().expect("open").window.set_title(&title);
             self.report()?;
+            if self.grab.is_some() {
+                anyhow::bail!(
+                    "script: grab: no frame was drawn ({})",
+                    self.viewed.error().unwrap_or("no error")
+                );
+            }
             return Ok(());
         };
         let drawn_ms = start.elapsed().as_secs_f64() * 1e3;
@@ -369,11 +391,13 @@ impl App<'_> {
         let (presented, grabbed) =
             gpu.presenter
                 .present(&image.rgba, (image.width, image.height), grab)?;
-        if presented == Presented::Stale {
-            // Made again at the next redraw, which this asks for.
+        if presented != Presented::Shown || gpu.presenter.is_stale() {
+            // Made again (or tried again) at the next redraw, which this asks
+            // for: the frame drawn is kept, and presented then.
             self.dirty = true;
             gpu.window.request_redraw();
-        } else if let (Some(path), Some(bytes)) = (self.grab.take(), grabbed) {
+        }
+        if let (Some(path), Some(bytes)) = (self.grab.take_if(|_| grabbed.is_some()), grabbed) {
             let (w, h) = gpu.presenter.extent();
             image::save_buffer(&path, &bytes, w, h, image::ExtendedColorType::Rgba8)
                 .map_err(|e| anyhow::anyhow!("{}: cannot write the grab: {e}", path.display()))?;
@@ -425,7 +449,12 @@ impl App<'_> {
             }
             "s" => {
                 if let Some(r) = renderer {
-                    self.viewed.screenshot(r)?;
+                    // A failure (a folder that cannot be written, say) is
+                    // shown, and the viewer goes on.
+                    if let Err(e) = self.viewed.screenshot(r) {
+                        self.viewed.set_error(super::error_text(&e));
+                        self.changed();
+                    }
                 }
                 self.report()?;
             }
@@ -531,7 +560,9 @@ impl App<'_> {
         }
         if w.due.is_some_and(|due| now >= due) {
             w.due = None;
-            reload = watch::stamps(&w.inputs) != w.seen;
+            // A scene that failed to load may name files not watched yet
+            // (a texture still to be made): any change reads it again.
+            reload = watch::stamps(&w.inputs) != w.seen || self.viewed.load_failed();
         }
         if reload {
             self.viewed.reload(self.args.scene, self.args.overrides);
@@ -658,6 +689,13 @@ impl ApplicationHandler<Wake> for App<'_> {
                 }
             }
             WindowEvent::RedrawRequested => self.redraw(),
+            WindowEvent::Occluded(hidden) => {
+                self.occluded = hidden;
+                if !hidden {
+                    self.changed();
+                }
+                Ok(())
+            }
             WindowEvent::ModifiersChanged(m) => {
                 self.shift = m.state().shift_key();
                 Ok(())

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use shadelab::material::TABLE;
 use shadelab::renderer::Prepared;
-use shadelab::scene::camera::Camera;
+use shadelab::scene::camera::{Camera, Lens};
 use shadelab::scene::{Shading, SpecularModel};
 use shadelab::{mesh, output, RenderedImage, Renderer, Scene};
 
@@ -79,6 +79,9 @@ pub struct Viewed {
     /// The inputs' stamps from before the last good load.
     stamps: Stamps,
     changes: Changes,
+    /// The changes of the last good frame: a change that cannot be drawn
+    /// is taken back.
+    good_changes: Changes,
     camera: Camera,
     frame: Option<Frame>,
     shown: Option<RenderedImage>,
@@ -86,9 +89,13 @@ pub struct Viewed {
     replan: bool,
     /// The camera moved since the last frame.
     moved: bool,
+    /// Why the scene as it is on disk does not load (kept until it does).
+    load_error: Option<String>,
+    /// Why the last frame, key or screenshot failed (until a frame is drawn).
     error: Option<String>,
-    /// The view's `render` options, for the command a screenshot prints.
-    render_options: Vec<String>,
+    /// The view's `render` options, for the command a screenshot prints:
+    /// each option's name and words.
+    render_options: Vec<(String, Vec<String>)>,
     reloads: u32,
 }
 
@@ -106,10 +113,12 @@ impl Viewed {
             base,
             stamps,
             changes: Changes::default(),
+            good_changes: Changes::default(),
             frame: None,
             shown: None,
             replan: true,
             moved: false,
+            load_error: None,
             error: None,
             render_options: render_options(),
             reloads: 0,
@@ -131,8 +140,14 @@ impl Viewed {
         &self.stamps
     }
 
+    /// What is wrong now: the scene on disk, else the last frame or key.
     pub fn error(&self) -> Option<&str> {
-        self.error.as_deref()
+        self.load_error.as_deref().or(self.error.as_deref())
+    }
+
+    /// The scene as it is on disk does not load.
+    pub fn load_failed(&self) -> bool {
+        self.load_error.is_some()
     }
 
     /// The last good frame.
@@ -156,12 +171,15 @@ impl Viewed {
                 self.stamps = fresh_stamps(&scene, early);
                 self.base = scene;
                 self.replan = true;
+                self.load_error = None;
                 self.error = None;
             }
             Err(e) => {
                 // Not read again until it changes again.
                 self.stamps = fresh_stamps(&self.base, early);
-                self.set_error(e.to_string());
+                let text = e.to_string();
+                errln!("error: {}", super::super::one_line(&text));
+                self.load_error = Some(text);
             }
         }
         self.reloads += 1;
@@ -172,7 +190,8 @@ impl Viewed {
         self.reloads
     }
 
-    fn set_error(&mut self, text: String) {
+    /// Shows a failure (title and stderr) until the next frame is drawn.
+    pub fn set_error(&mut self, text: String) {
         errln!("error: {}", super::super::one_line(&text));
         self.error = Some(text);
     }
@@ -216,6 +235,7 @@ impl Viewed {
                 if let Some(f) = &self.frame {
                     self.camera = f.scene.camera;
                 }
+                self.good_changes = self.changes.clone();
                 self.error = None;
                 true
             }
@@ -223,10 +243,11 @@ impl Viewed {
                 self.set_error(super::super::error_text(&e));
                 self.replan = false;
                 self.moved = false;
-                // Back to the camera of the last good frame.
+                // Back to the camera and changes of the last good frame.
                 if let Some(f) = &self.frame {
                     self.camera = f.scene.camera;
                 }
+                self.changes = self.good_changes.clone();
                 false
             }
         }
@@ -453,16 +474,27 @@ impl Viewed {
             "render".to_owned(),
             quote(&self.path.display().to_string()),
         ];
-        words.extend(self.render_options.iter().cloned());
+        let ch = &self.changes;
+        // The view's own values replace the options it was given.
+        let replaced = |name: &str| match name {
+            "--shading" => ch.shading.is_some(),
+            "--model" => ch.model.is_some(),
+            "--samples" => ch.samples.is_some(),
+            _ => false,
+        };
+        for (name, option) in &self.render_options {
+            if !replaced(name) {
+                words.extend(option.iter().cloned());
+            }
+        }
         words.extend([
             format!("--eye={}", v(c.eye)),
             format!("--target={}", v(c.target)),
             format!("--up={}", v(c.up)),
         ]);
-        if let shadelab::scene::camera::Lens::Perspective { fov_y } = c.lens {
+        if let Lens::Perspective { fov_y } = c.lens {
             words.push(format!("--fov={fov_y}"));
         }
-        let ch = &self.changes;
         if let Some(s) = ch.shading {
             words.push(format!("--shading={}", s.name().to_lowercase()));
         }
@@ -477,10 +509,24 @@ impl Viewed {
         }
         words.push(format!("-o {}", quote(&out.display().to_string())));
         let mut line = words.join(" ");
+        let mut unsaid = Vec::new();
+        if let (Lens::Orthographic { height }, Lens::Orthographic { height: was }) =
+            (c.lens, self.base.camera.lens)
+        {
+            if height != was {
+                unsaid.push(format!(
+                    "the orthographic view height {height} ([camera] height)"
+                ));
+            }
+        }
         if ch.no_shadows || ch.no_optics || !ch.materials.is_empty() {
-            line.push_str(
-                "  # and the view's shadows, optics and materials, which render has no options for",
-            );
+            unsaid.push("the view's shadows, optics and materials".to_owned());
+        }
+        if !unsaid.is_empty() {
+            line.push_str(&format!(
+                "  # and {}, which render has no options for",
+                unsaid.join(" and ")
+            ));
         }
         line
     }
@@ -509,16 +555,20 @@ fn free_name(scene: &Path) -> PathBuf {
 }
 
 /// The options `view` was given that `render` takes too (the scene
-/// overrides and device choice), for the command a screenshot prints. The
-/// camera's options are left out: the command gives the view's own.
-fn render_options() -> Vec<String> {
+/// overrides and device choice), each with its name, for the command a
+/// screenshot prints. The scene is left out (the command gives it), and so
+/// are the camera's options: the command gives the view's own.
+fn render_options() -> Vec<(String, Vec<String>)> {
     let argv: Vec<String> = std::env::args().collect();
     let start = argv
         .iter()
         .position(|a| a == "view")
         .map_or(argv.len(), |i| i + 1);
-    let view_only = ["--script", "--present-mode", "--validation", "--timings"];
-    let camera = [
+    let left_out = [
+        "--script",
+        "--present-mode",
+        "--validation",
+        "--timings",
         "--eye",
         "--target",
         "--up",
@@ -526,6 +576,8 @@ fn render_options() -> Vec<String> {
         "--azimuth",
         "--elevation",
         "--fit",
+        "-q",
+        "--quiet",
     ];
     let flags = [
         "--validation",
@@ -539,26 +591,18 @@ fn render_options() -> Vec<String> {
     ];
     let mut out = Vec::new();
     let mut words = argv[start..].iter();
-    let mut scene_seen = false;
     while let Some(w) = words.next() {
-        let name = w.split('=').next().unwrap_or(w);
-        let takes_value = name.starts_with('-') && !flags.contains(&name) && !w.contains('=');
-        let value = if takes_value {
-            words.next().cloned()
-        } else {
-            None
-        };
-        if !name.starts_with('-') && !scene_seen {
-            scene_seen = true;
+        let name = w.split('=').next().unwrap_or(w).to_owned();
+        if !name.starts_with('-') {
             continue;
         }
-        if view_only.contains(&name) || camera.contains(&name) || name == "-q" || name == "--quiet"
-        {
-            continue;
+        let takes_value = !flags.contains(&name.as_str()) && !w.contains('=');
+        let mut option = vec![quote(w)];
+        if takes_value {
+            option.extend(words.next().map(|v| quote(v)));
         }
-        out.push(quote(w));
-        if let Some(v) = value {
-            out.push(quote(&v));
+        if !left_out.contains(&name.as_str()) {
+            out.push((name, option));
         }
     }
     out
