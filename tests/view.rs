@@ -68,9 +68,7 @@ impl Xvfb {
     /// `None` (skipped, with a note) where Xvfb is not installed and the
     /// tests do not require everything `.ci/install-deps` installs.
     fn start(dir: &Path, offset: u32) -> Option<Xvfb> {
-        let found = std::env::split_paths(&std::env::var_os("PATH").unwrap_or_default())
-            .any(|d| d.join("Xvfb").is_file());
-        if !found {
+        if !on_path("Xvfb") {
             assert!(
                 !require_display(),
                 "SHADELAB_REQUIRE_GPU=1 but Xvfb is not on PATH: run .ci/install-deps \
@@ -149,6 +147,75 @@ impl Drop for Xvfb {
         let _ = self.child.kill();
         let _ = self.child.wait();
     }
+}
+
+/// A Wayland compositor of the test's own: Weston's headless backend,
+/// its socket in a runtime folder of the test's own.
+struct Weston {
+    child: Child,
+    runtime: PathBuf,
+    socket: String,
+}
+
+impl Weston {
+    /// `None` (skipped, with a note) where Weston is not installed and the
+    /// tests do not require everything `.ci/install-deps` installs.
+    fn start(dir: &Path) -> Option<Weston> {
+        if !on_path("weston") {
+            assert!(
+                !require_display(),
+                "SHADELAB_REQUIRE_GPU=1 but weston is not on PATH: run .ci/install-deps \
+                 (SHADELAB_REQUIRE_DISPLAY=0 skips the viewer's tests)"
+            );
+            eprintln!("skipped: no weston (Debian: apt-get install weston)");
+            return None;
+        }
+        let runtime = dir.join("runtime");
+        std::fs::create_dir_all(&runtime).unwrap();
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&runtime, std::fs::Permissions::from_mode(0o700)).unwrap();
+        let socket = "shadelab-test".to_owned();
+        let child = Command::new("weston")
+            .args([
+                "--backend=headless-backend.so",
+                "--no-config",
+                "--idle-time=0",
+            ])
+            .arg(format!("--socket={socket}"))
+            .env("XDG_RUNTIME_DIR", &runtime)
+            .env_remove("DISPLAY")
+            .env_remove("WAYLAND_DISPLAY")
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("start weston");
+        let start = Instant::now();
+        while !runtime.join(&socket).exists() {
+            assert!(
+                start.elapsed() < Duration::from_secs(20),
+                "weston did not start"
+            );
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        Some(Weston {
+            child,
+            runtime,
+            socket,
+        })
+    }
+}
+
+impl Drop for Weston {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// Whether `program` is on PATH.
+fn on_path(program: &str) -> bool {
+    std::env::split_paths(&std::env::var_os("PATH").unwrap_or_default())
+        .any(|d| d.join(program).is_file())
 }
 
 /// A PNG's size and RGB pixels.
@@ -499,9 +566,7 @@ fn mouse_and_keys_reach_the_viewer() {
     let Some(x) = Xvfb::start(&dir, 3) else {
         return;
     };
-    let has_xdotool = std::env::split_paths(&std::env::var_os("PATH").unwrap_or_default())
-        .any(|d| d.join("xdotool").is_file());
-    if !has_xdotool {
+    if !on_path("xdotool") {
         assert!(
             !require_display(),
             "SHADELAB_REQUIRE_GPU=1 but xdotool is not on PATH: run .ci/install-deps"
@@ -580,6 +645,62 @@ fn mouse_and_keys_reach_the_viewer() {
         "the drag moved the eye: {command}"
     );
     assert!(dir.join("scene-view-1.png").is_file());
+}
+
+/// On Wayland (Weston, headless), as on X11: the first frame is `render`'s
+/// image, a resize takes, a reload draws again, with no validation
+/// message, and the viewer exits 0.
+#[test]
+fn the_viewer_on_wayland_shows_what_render_writes() {
+    let dir = temp_dir("wayland");
+    let Some(weston) = Weston::start(&dir) else {
+        return;
+    };
+    std::fs::write(dir.join("scene.toml"), SCENE).unwrap();
+    std::fs::write(
+        dir.join("script.txt"),
+        "grab first.png\norbit 20 5\nresize 64 48\ngrab resized.png\nreload\nquit\n",
+    )
+    .unwrap();
+    let o = Command::new(shadelab_exe())
+        .args([
+            "view",
+            "scene.toml",
+            "--validation",
+            "--script",
+            "script.txt",
+        ])
+        .current_dir(&dir)
+        .env_remove("DISPLAY")
+        .env("XDG_RUNTIME_DIR", &weston.runtime)
+        .env("WAYLAND_DISPLAY", &weston.socket)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    assert!(!stderr.contains("validation:"), "{stderr}");
+    shadelab_in(
+        &dir,
+        &[
+            "render".into(),
+            "scene.toml".into(),
+            "-o".into(),
+            "rendered.png".into(),
+        ],
+    );
+    let (fw, fh, first) = rgb(&dir.join("first.png"));
+    let (rw, rh, rendered) = rgb(&dir.join("rendered.png"));
+    assert_eq!(
+        (fw, fh),
+        (rw, rh),
+        "the window opens at the scene's [output] size"
+    );
+    assert!(
+        max_difference(&first, &rendered) <= 1,
+        "the window shows render's pixels"
+    );
+    let (w, h, _) = rgb(&dir.join("resized.png"));
+    assert_eq!((w, h), (64, 48), "the window took the script's size");
 }
 
 /// Without a display, `view` says so, suggests `render`, and exits 1.

@@ -525,8 +525,11 @@ impl App<'_> {
                 }
             }
             Step::Resize(w, h) => {
-                if let Some(gpu) = &self.gpu {
-                    let _ = gpu.window.request_inner_size(PhysicalSize::new(w, h));
+                if let Some(gpu) = self.gpu.as_mut() {
+                    // Applied at once (Wayland) there is no `Resized` event.
+                    if let Some(size) = gpu.window.request_inner_size(PhysicalSize::new(w, h)) {
+                        gpu.presenter.resize((size.width, size.height))?;
+                    }
                 }
                 self.awaiting = Some(((w, h), Instant::now()));
             }
