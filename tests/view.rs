@@ -67,7 +67,7 @@ struct Xvfb {
 impl Xvfb {
     /// `None` (skipped, with a note) where Xvfb is not installed and the
     /// tests do not require everything `.ci/install-deps` installs.
-    fn start(dir: &Path, offset: u32) -> Option<Xvfb> {
+    fn start(dir: &Path) -> Option<Xvfb> {
         if !on_path("Xvfb") {
             assert!(
                 !require_display(),
@@ -77,11 +77,12 @@ impl Xvfb {
             eprintln!("skipped: no Xvfb (Debian: apt-get install xvfb)");
             return None;
         }
-        let number = 200 + std::process::id() % 500 * 4 + offset;
-        let display = format!(":{number}");
-        let child = Command::new("Xvfb")
+        // `-displayfd 1`: Xvfb chooses a free display and writes its number
+        // on stdout once it accepts connections.
+        let mut child = Command::new("Xvfb")
             .args([
-                &display,
+                "-displayfd",
+                "1",
                 "-screen",
                 "0",
                 "320x240x24",
@@ -90,19 +91,25 @@ impl Xvfb {
                 "-fbdir",
             ])
             .arg(dir)
-            .stdout(Stdio::null())
+            .stdout(Stdio::piped())
             .stderr(Stdio::null())
             .spawn()
             .expect("start Xvfb");
-        let socket = PathBuf::from(format!("/tmp/.X11-unix/X{number}"));
-        let start = Instant::now();
-        while !socket.exists() {
-            assert!(
-                start.elapsed() < Duration::from_secs(20),
-                "Xvfb did not start on {display}"
-            );
-            std::thread::sleep(Duration::from_millis(50));
-        }
+        let stdout = child.stdout.take().unwrap();
+        let (tx, rx) = mpsc::channel();
+        std::thread::spawn(move || {
+            let mut line = String::new();
+            let _ = std::io::BufRead::read_line(&mut std::io::BufReader::new(stdout), &mut line);
+            let _ = tx.send(line);
+        });
+        let line = rx
+            .recv_timeout(Duration::from_secs(30))
+            .expect("Xvfb did not start within 30 s");
+        let number: u32 = line
+            .trim()
+            .parse()
+            .unwrap_or_else(|_| panic!("Xvfb did not start (it printed {line:?})"));
+        let display = format!(":{number}");
         Some(Xvfb {
             child,
             display,
@@ -144,8 +151,59 @@ impl Xvfb {
 
 impl Drop for Xvfb {
     fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
+        stop(&mut self.child);
+    }
+}
+
+/// Stops a server as its own exit would (SIGTERM: it removes its socket and
+/// lock file), killing it if it has not gone within 5 s.
+fn stop(child: &mut Child) {
+    let _ = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status();
+    let start = Instant::now();
+    while child.try_wait().ok().flatten().is_none() {
+        if start.elapsed() > Duration::from_secs(5) {
+            let _ = child.kill();
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let _ = child.wait();
+}
+
+/// Runs `command` to its end, within `LIMIT` (killed and failed after).
+fn output_within(command: &mut Command) -> std::process::Output {
+    const LIMIT: Duration = Duration::from_secs(120);
+    let mut child = command
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let read = |mut r: Box<dyn Read + Send>| {
+        std::thread::spawn(move || {
+            let mut bytes = Vec::new();
+            let _ = r.read_to_end(&mut bytes);
+            bytes
+        })
+    };
+    let out = read(Box::new(child.stdout.take().unwrap()));
+    let err = read(Box::new(child.stderr.take().unwrap()));
+    let start = Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if start.elapsed() > LIMIT {
+            let _ = child.kill();
+            panic!("{command:?} did not finish within {} s", LIMIT.as_secs());
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    std::process::Output {
+        status,
+        stdout: out.join().unwrap(),
+        stderr: err.join().unwrap(),
     }
 }
 
@@ -207,8 +265,7 @@ impl Weston {
 
 impl Drop for Weston {
     fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
+        stop(&mut self.child);
     }
 }
 
@@ -362,7 +419,7 @@ fn check_screenshot(dir: &Path, stdout: &str, first: &[[u8; 3]]) {
 #[test]
 fn the_viewer_shows_what_render_writes_through_resize_reload_and_edits() {
     let dir = temp_dir("viewer");
-    let Some(x) = Xvfb::start(&dir, 0) else {
+    let Some(x) = Xvfb::start(&dir) else {
         return;
     };
     let scene = dir.join("scene.toml");
@@ -480,7 +537,7 @@ fn the_viewer_shows_what_render_writes_through_resize_reload_and_edits() {
 #[test]
 fn validate_checks_presentation_where_a_display_exists() {
     let dir = temp_dir("validate");
-    let Some(x) = Xvfb::start(&dir, 1) else {
+    let Some(x) = Xvfb::start(&dir) else {
         return;
     };
     std::fs::write(dir.join("scene.toml"), SCENE).unwrap();
@@ -493,7 +550,7 @@ fn validate_checks_presentation_where_a_display_exists() {
             Some(d) => c.env("DISPLAY", d),
             None => c.env_remove("DISPLAY"),
         };
-        let o = c.output().unwrap();
+        let o = output_within(&mut c);
         let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
         assert!(o.status.success(), "{stderr}");
         let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
@@ -521,6 +578,21 @@ fn validate_checks_presentation_where_a_display_exists() {
         .unwrap()
         .iter()
         .all(|r| r["mode"] != "present"));
+    // A display named but not there: the machine's failure (exit 1), not
+    // the scene's.
+    let o = output_within(
+        Command::new(shadelab_exe())
+            .args(["validate", "scene.toml"])
+            .current_dir(&dir)
+            .env("DISPLAY", ":4999")
+            .env_remove("WAYLAND_DISPLAY"),
+    );
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("the presentation path could not be validated"),
+        "{stderr}"
+    );
 }
 
 /// A mistake in the presentation path (a copy into the swapchain image
@@ -529,25 +601,25 @@ fn validate_checks_presentation_where_a_display_exists() {
 #[test]
 fn a_presentation_mistake_fails_the_viewer() {
     let dir = temp_dir("present-fault");
-    let Some(x) = Xvfb::start(&dir, 2) else {
+    let Some(x) = Xvfb::start(&dir) else {
         return;
     };
     std::fs::write(dir.join("scene.toml"), SCENE).unwrap();
     std::fs::write(dir.join("script.txt"), "quit\n").unwrap();
-    let o = Command::new(shadelab_exe())
-        .args([
-            "view",
-            "scene.toml",
-            "--validation",
-            "--script",
-            "script.txt",
-        ])
-        .current_dir(&dir)
-        .env("DISPLAY", &x.display)
-        .env_remove("WAYLAND_DISPLAY")
-        .env("SHADELAB_INJECT_FAULT", "present-untransitioned")
-        .output()
-        .unwrap();
+    let o = output_within(
+        Command::new(shadelab_exe())
+            .args([
+                "view",
+                "scene.toml",
+                "--validation",
+                "--script",
+                "script.txt",
+            ])
+            .current_dir(&dir)
+            .env("DISPLAY", &x.display)
+            .env_remove("WAYLAND_DISPLAY")
+            .env("SHADELAB_INJECT_FAULT", "present-untransitioned"),
+    );
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{stderr}");
     assert!(
@@ -563,7 +635,7 @@ fn a_presentation_mistake_fails_the_viewer() {
 #[test]
 fn mouse_and_keys_reach_the_viewer() {
     let dir = temp_dir("input");
-    let Some(x) = Xvfb::start(&dir, 3) else {
+    let Some(x) = Xvfb::start(&dir) else {
         return;
     };
     if !on_path("xdotool") {
@@ -577,11 +649,11 @@ fn mouse_and_keys_reach_the_viewer() {
     std::fs::write(dir.join("scene.toml"), SCENE).unwrap();
     let (mut viewer, lines) = spawn_view(&dir, &x.display, &[]);
     let xdotool = |args: &[&str]| {
-        let o = Command::new("xdotool")
-            .args(args)
-            .env("DISPLAY", &x.display)
-            .output()
-            .unwrap();
+        let o = output_within(
+            Command::new("xdotool")
+                .args(args)
+                .env("DISPLAY", &x.display),
+        );
         assert!(
             o.status.success(),
             "xdotool {args:?}: {}",
@@ -662,20 +734,20 @@ fn the_viewer_on_wayland_shows_what_render_writes() {
         "grab first.png\norbit 20 5\nresize 64 48\ngrab resized.png\nreload\nquit\n",
     )
     .unwrap();
-    let o = Command::new(shadelab_exe())
-        .args([
-            "view",
-            "scene.toml",
-            "--validation",
-            "--script",
-            "script.txt",
-        ])
-        .current_dir(&dir)
-        .env_remove("DISPLAY")
-        .env("XDG_RUNTIME_DIR", &weston.runtime)
-        .env("WAYLAND_DISPLAY", &weston.socket)
-        .output()
-        .unwrap();
+    let o = output_within(
+        Command::new(shadelab_exe())
+            .args([
+                "view",
+                "scene.toml",
+                "--validation",
+                "--script",
+                "script.txt",
+            ])
+            .current_dir(&dir)
+            .env_remove("DISPLAY")
+            .env("XDG_RUNTIME_DIR", &weston.runtime)
+            .env("WAYLAND_DISPLAY", &weston.socket),
+    );
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{stderr}");
     assert!(!stderr.contains("validation:"), "{stderr}");

@@ -115,8 +115,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             if !json {
                 print_row(&row, width)?;
             }
+            let ran = match &row.error {
+                Some(e) => format!("failed: {e}"),
+                None => "ran".to_owned(),
+            };
             rows.push(row);
-            "ran".to_owned()
+            ran
         }
         Err(skipped) => {
             if !json {
@@ -230,7 +234,10 @@ fn presentation(
                 start.elapsed().as_secs_f64() * 1e3,
                 messages,
             ),
-            Err(e) => Row::failed(scene, &super::error_text(&e)),
+            Err(e) => Row {
+                mode: "present".into(),
+                ..Row::failed(scene, &super::error_text(&e))
+            },
         },
     )
 }

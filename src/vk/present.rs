@@ -337,17 +337,20 @@ impl Presenter {
                 .get_physical_device_surface_capabilities(self.device.info.raw, self.surface.raw)
         }
         .check("vkGetPhysicalDeviceSurfaceCapabilitiesKHR")?;
-        let extent = if caps.current_extent.width != u32::MAX {
-            caps.current_extent
+        // The surface's own extent where it has one (X11), else the
+        // window's (Wayland); within the images' limits either way.
+        let wanted = if caps.current_extent.width != u32::MAX {
+            (caps.current_extent.width, caps.current_extent.height)
         } else {
-            vk::Extent2D {
-                width: size
-                    .0
-                    .clamp(caps.min_image_extent.width, caps.max_image_extent.width),
-                height: size
-                    .1
-                    .clamp(caps.min_image_extent.height, caps.max_image_extent.height),
-            }
+            size
+        };
+        let extent = vk::Extent2D {
+            width: wanted
+                .0
+                .clamp(caps.min_image_extent.width, caps.max_image_extent.width),
+            height: wanted
+                .1
+                .clamp(caps.min_image_extent.height, caps.max_image_extent.height),
         };
         if extent.width == 0 || extent.height == 0 {
             self.destroy_swapchain();
@@ -562,17 +565,33 @@ impl Presenter {
         // submitted, signalling the semaphore present waits on.
         let shown = unsafe { self.loader.queue_present(self.device.queue, &present) };
         self.next = (slot + 1) % self.slots.len();
-        match shown {
-            Ok(false) => {}
-            Ok(true) | Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => self.stale = true,
+        let presented = match shown {
+            Ok(false) => Presented::Shown,
+            // Shown, but the swapchain should be made again for the next.
+            Ok(true) => {
+                self.stale = true;
+                Presented::Shown
+            }
+            Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => {
+                self.stale = true;
+                Presented::Stale
+            }
             Err(result) => {
                 return Err(Error::Vulkan {
                     call: "vkQueuePresentKHR",
                     result,
                 })
             }
-        }
+        };
         let grabbed = match grabbed {
+            // A frame never shown is not grabbed (its copy is waited for
+            // before the buffer goes).
+            Some(_) if presented != Presented::Shown => {
+                // SAFETY: the fence belongs to this device.
+                unsafe { self.device.raw.wait_for_fences(&[done], true, u64::MAX) }
+                    .check("vkWaitForFences")?;
+                None
+            }
             Some(mut buffer) => {
                 // SAFETY: the fence belongs to this device.
                 unsafe { self.device.raw.wait_for_fences(&[done], true, u64::MAX) }
@@ -585,7 +604,7 @@ impl Presenter {
             }
             None => None,
         };
-        Ok((Presented::Shown, grabbed))
+        Ok((presented, grabbed))
     }
 
     /// After a failure between acquire and present: waits until the device

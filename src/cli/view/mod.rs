@@ -88,16 +88,26 @@ impl PresentModeArg {
 }
 
 /// What wakes the event loop from outside: a watched folder changed.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 enum Wake {
-    Changed,
+    /// These paths changed.
+    Changed(Vec<PathBuf>),
 }
+
+/// The largest first window, a side: the scene's `[output]` size is
+/// clamped to it (X11 cannot make a window of 65536 pixels a side).
+const MAX_WINDOW_SIDE: u32 = 16384;
 
 /// How long a script's `resize` may wait for the window to take its size.
 const RESIZE_WAIT: Duration = Duration::from_secs(10);
 
 /// How long a script's `wait-reload` may wait for a change to be seen.
 const RELOAD_WAIT: Duration = Duration::from_secs(20);
+
+/// How long any other script step may take to reach the screen (a hidden
+/// window, or a swapchain that never gives an image, fails the script
+/// rather than hanging it).
+const STEP_WAIT: Duration = Duration::from_secs(60);
 
 /// The window and what draws into it. Fields drop in order: the presenter
 /// (which holds the window's surface) before the window.
@@ -114,6 +124,8 @@ struct Watch {
     watcher: notify::RecommendedWatcher,
     folders: Folders,
     inputs: Vec<PathBuf>,
+    /// The inputs as the watcher names them (absolute).
+    wanted: Vec<PathBuf>,
     seen: Stamps,
     /// A change was reported: reload once the inputs are still.
     due: Option<Instant>,
@@ -131,6 +143,9 @@ struct Asked<'a> {
     print_messages: bool,
     /// `--timings`: at the end, the frames' median times.
     timings: bool,
+    /// A script's resize the window does not take fails it (else it is
+    /// noted, and the script goes on).
+    strict_resize: bool,
 }
 
 struct App<'a> {
@@ -146,6 +161,11 @@ struct App<'a> {
     awaiting_reload: Option<(u32, Instant)>,
     /// A script's `grab`: the next frame presented goes to this file.
     grab: Option<PathBuf>,
+    /// When the script's step under way began (each has `STEP_WAIT`), and
+    /// the reload count then (what a `wait-reload` after it counts from).
+    step_began: Option<(Instant, u32)>,
+    /// The files the viewer wrote (grabs, screenshots): no reason to reload.
+    written: std::collections::HashSet<PathBuf>,
     /// Something changed: draw a frame.
     dirty: bool,
     /// The window is hidden (`WindowEvent::Occluded`): nothing is drawn.
@@ -170,6 +190,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         mode: args.present_mode.mode(),
         print_messages: true,
         timings: args.device.timings,
+        strict_resize: true,
     };
     let messages = view(asked, script)?;
     if !messages.is_empty() {
@@ -208,6 +229,7 @@ pub fn validate_presentation(
         mode: PresentMode::Fifo,
         print_messages: false,
         timings: false,
+        strict_resize: false,
     };
     let probe = Viewed::load(scene, &overrides)?;
     let (w, h) = probe.output_size();
@@ -250,6 +272,8 @@ fn view(args: Asked, script: Option<Vec<Step>>) -> anyhow::Result<Vec<shadelab::
         awaiting: None,
         awaiting_reload: None,
         grab: None,
+        step_began: None,
+        written: std::collections::HashSet::new(),
         dirty: true,
         occluded: false,
         cursor: (0.0, 0.0),
@@ -267,7 +291,10 @@ impl App<'_> {
     /// Opens the window, the renderer and the swapchain, and starts the
     /// file watch.
     fn open(&mut self, el: &ActiveEventLoop) -> anyhow::Result<()> {
+        // The scene's size, within what a window may be (X11: 16 bits a
+        // side); the frame follows the window.
         let (w, h) = self.viewed.output_size();
+        let (w, h) = (w.min(MAX_WINDOW_SIDE), h.min(MAX_WINDOW_SIDE));
         let attributes = Window::default_attributes()
             .with_title(self.title(None))
             .with_inner_size(PhysicalSize::new(w, h));
@@ -278,7 +305,9 @@ impl App<'_> {
             &window,
             (size.width, size.height),
             self.args.mode,
-            self.script.is_some(),
+            self.script
+                .as_ref()
+                .is_some_and(|s| s.iter().any(|step| matches!(step, Step::Grab(_)))),
         )?;
         super::inject_fault(&mut renderer)?;
         super::inject_present_fault(&mut presenter);
@@ -305,9 +334,11 @@ impl App<'_> {
     fn start_watch(&mut self) -> anyhow::Result<()> {
         let proxy = self.proxy.clone();
         let watcher = notify::recommended_watcher(move |event: notify::Result<notify::Event>| {
-            if event.is_ok_and(|e| watch::changes(&e)) {
-                // The loop outlives the watcher; a send fails only at exit.
-                let _ = proxy.send_event(Wake::Changed);
+            if let Ok(e) = event {
+                if watch::changes(&e) {
+                    // The loop outlives the watcher; a send fails only at exit.
+                    let _ = proxy.send_event(Wake::Changed(e.paths));
+                }
             }
         })?;
         self.watch = Some(Watch {
@@ -316,6 +347,7 @@ impl App<'_> {
                 watched: std::collections::HashMap::new(),
             },
             inputs: Vec::new(),
+            wanted: Vec::new(),
             seen: Vec::new(),
             due: None,
             poll_at: Instant::now() + watch::POLL,
@@ -331,8 +363,8 @@ impl App<'_> {
         };
         w.inputs = self.viewed.inputs();
         w.seen = self.viewed.stamps().to_vec();
-        let wanted: Vec<PathBuf> = w.inputs.iter().map(|p| watch::absolute(p)).collect();
-        if let Err(e) = w.folders.add(&mut w.watcher, &wanted) {
+        w.wanted = w.inputs.iter().map(|p| watch::absolute(p)).collect();
+        if let Err(e) = w.folders.add(&mut w.watcher, &w.wanted) {
             super::warn(&format!(
                 "cannot watch the scene's folders ({e}); polling them"
             ));
@@ -391,9 +423,11 @@ impl App<'_> {
         let (presented, grabbed) =
             gpu.presenter
                 .present(&image.rgba, (image.width, image.height), grab)?;
-        if presented != Presented::Shown || gpu.presenter.is_stale() {
+        if presented != Presented::Shown {
             // Made again (or tried again) at the next redraw, which this asks
-            // for: the frame drawn is kept, and presented then.
+            // for: the frame drawn is kept, and presented then. (A frame
+            // shown on a suboptimal swapchain asks for nothing: the
+            // swapchain is made again before the next frame.)
             self.dirty = true;
             gpu.window.request_redraw();
         }
@@ -401,6 +435,7 @@ impl App<'_> {
             let (w, h) = gpu.presenter.extent();
             image::save_buffer(&path, &bytes, w, h, image::ExtendedColorType::Rgba8)
                 .map_err(|e| anyhow::anyhow!("{}: cannot write the grab: {e}", path.display()))?;
+            self.written.insert(watch::absolute(&path));
         }
         let ms = drawn.then(|| start.elapsed().as_secs_f64() * 1e3);
         if let Some(ms) = ms {
@@ -451,9 +486,14 @@ impl App<'_> {
                 if let Some(r) = renderer {
                     // A failure (a folder that cannot be written, say) is
                     // shown, and the viewer goes on.
-                    if let Err(e) = self.viewed.screenshot(r) {
-                        self.viewed.set_error(super::error_text(&e));
-                        self.changed();
+                    match self.viewed.screenshot(r) {
+                        Ok(path) => {
+                            self.written.insert(watch::absolute(&path));
+                        }
+                        Err(e) => {
+                            self.viewed.set_error(super::error_text(&e));
+                            self.changed();
+                        }
                     }
                 }
                 self.report()?;
@@ -475,6 +515,16 @@ impl App<'_> {
 
     /// Runs the script's next step, if it has one and the last is done.
     fn step_script(&mut self, el: &ActiveEventLoop) -> anyhow::Result<()> {
+        let waiting_for_reload = self.awaiting_reload.is_some();
+        if let Some((began, _)) = self.step_began {
+            if !waiting_for_reload && began.elapsed() > STEP_WAIT {
+                anyhow::bail!(
+                    "script: a step did not reach the screen within {} s \
+                     (is the window hidden, or does the swapchain give no image?)",
+                    STEP_WAIT.as_secs()
+                );
+            }
+        }
         if self.dirty || self.grab.is_some() {
             return Ok(());
         }
@@ -483,12 +533,18 @@ impl App<'_> {
             if shown == Some(want) && self.viewed.shown_size() == Some(want) {
                 self.awaiting = None;
             } else if since.elapsed() > RESIZE_WAIT {
-                anyhow::bail!(
-                    "script: the window did not take the size {}x{} within {} s",
+                let refused = format!(
+                    "the window did not take the size {}x{} within {} s",
                     want.0,
                     want.1,
                     RESIZE_WAIT.as_secs()
                 );
+                if self.args.strict_resize {
+                    anyhow::bail!("script: {refused}");
+                }
+                // `validate`: a window manager may keep a window's size.
+                errln!("presentation: {refused} (a window manager's choice); going on");
+                self.awaiting = None;
             } else {
                 el.set_control_flow(ControlFlow::WaitUntil(
                     Instant::now() + Duration::from_millis(20),
@@ -509,8 +565,15 @@ impl App<'_> {
             }
         }
         let Some(step) = self.script.as_mut().and_then(VecDeque::pop_front) else {
+            self.step_began = None;
             return Ok(());
         };
+        // A `wait-reload` counts from when the step before it began: a
+        // change made in answer to that step may be seen before this one.
+        let counted_from = self
+            .step_began
+            .map_or(self.viewed.reloads(), |(_, reloads)| reloads);
+        self.step_began = Some((Instant::now(), self.viewed.reloads()));
         let height = self.viewed.shown_size().map_or(1, |s| s.1);
         match step {
             Step::Orbit(az, el) => self.viewed.move_camera(|c| navigate::orbit(c, az, el)),
@@ -538,7 +601,7 @@ impl App<'_> {
                 self.watch_inputs()?;
             }
             Step::WaitReload => {
-                self.awaiting_reload = Some((self.viewed.reloads(), Instant::now()));
+                self.awaiting_reload = Some((counted_from, Instant::now()));
             }
             Step::Grab(path) => self.grab = Some(path),
             Step::Quit => el.exit(),
@@ -564,7 +627,8 @@ impl App<'_> {
         if w.due.is_some_and(|due| now >= due) {
             w.due = None;
             // A scene that failed to load may name files not watched yet
-            // (a texture still to be made): any change reads it again.
+            // (a texture still to be made): a change beside it reads it
+            // again (`user_event` says which changes count).
             reload = watch::stamps(&w.inputs) != w.seen || self.viewed.load_failed();
         }
         if reload {
@@ -668,8 +732,18 @@ impl ApplicationHandler<Wake> for App<'_> {
         }
     }
 
-    fn user_event(&mut self, _el: &ActiveEventLoop, Wake::Changed: Wake) {
-        if let Some(w) = self.watch.as_mut() {
+    fn user_event(&mut self, _el: &ActiveEventLoop, Wake::Changed(paths): Wake) {
+        let load_failed = self.viewed.load_failed();
+        let Some(w) = self.watch.as_mut() else {
+            return;
+        };
+        // A change to an input; or, while the scene does not load (and may
+        // name files not watched yet), to anything in the watched folders
+        // but what the viewer wrote itself.
+        let relevant = paths
+            .iter()
+            .any(|p| w.wanted.contains(p) || (load_failed && !self.written.contains(p)));
+        if relevant {
             // Wait for the files to be still (`QUIET`) before reading them.
             w.due = Some(Instant::now() + watch::QUIET);
         }

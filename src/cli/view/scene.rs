@@ -97,6 +97,9 @@ pub struct Viewed {
     /// each option's name and words.
     render_options: Vec<(String, Vec<String>)>,
     reloads: u32,
+    /// `reloads` when the frame was last prepared: fewer than `reloads`,
+    /// the scene on disk is not yet what the frame shows.
+    frame_reloads: u32,
 }
 
 impl Viewed {
@@ -122,6 +125,7 @@ impl Viewed {
             error: None,
             render_options: render_options(),
             reloads: 0,
+            frame_reloads: 0,
         })
     }
 
@@ -222,7 +226,8 @@ impl Viewed {
         if !(self.replan || self.moved || !same_size || self.shown.is_none()) {
             return false;
         }
-        let result = if self.replan || !same_size {
+        let preparing = self.replan || !same_size;
+        let result = if preparing {
             self.prepare(renderer, size)
         } else {
             self.move_frame(renderer)
@@ -236,18 +241,30 @@ impl Viewed {
                     self.camera = f.scene.camera;
                 }
                 self.good_changes = self.changes.clone();
+                if preparing {
+                    self.frame_reloads = self.reloads;
+                }
                 self.error = None;
                 true
             }
             Err(e) => {
                 self.set_error(super::super::error_text(&e));
-                self.replan = false;
                 self.moved = false;
-                // Back to the camera and changes of the last good frame.
+                // Back to the camera of the last good frame.
                 if let Some(f) = &self.frame {
                     self.camera = f.scene.camera;
                 }
-                self.changes = self.good_changes.clone();
+                if preparing && self.reloads != self.frame_reloads {
+                    // The scene as reloaded cannot be drawn: every frame
+                    // tries it again (a camera move does not go back to the
+                    // old scene), until an edit mends it.
+                    self.replan = true;
+                } else {
+                    // A key's change cannot be drawn: taken back, and the
+                    // frame of the last good changes stays.
+                    self.changes = self.good_changes.clone();
+                    self.replan = false;
+                }
                 false
             }
         }
@@ -445,7 +462,8 @@ impl Viewed {
     /// Writes the current view into the current folder as the PNG `render`
     /// writes for its camera (the scene's `[output]` size), and prints the
     /// command that does.
-    pub fn screenshot(&mut self, renderer: &mut Renderer) -> anyhow::Result<()> {
+    /// Returns the file written.
+    pub fn screenshot(&mut self, renderer: &mut Renderer) -> anyhow::Result<PathBuf> {
         let mut scene = self.base.clone();
         self.changes.apply(&mut scene);
         scene.camera = Camera {
@@ -462,7 +480,7 @@ impl Viewed {
         let provenance = super::super::provenance(Some(&self.path), scene.output.color_space);
         output::write_png_with(&out, &image, &provenance)?;
         outln!("{}", self.render_command(&out))?;
-        Ok(())
+        Ok(out)
     }
 
     /// The `render` command that writes the current view to `out`.
