@@ -5,7 +5,7 @@
 mod common;
 
 use std::path::Path;
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::time::Instant;
 
 use common::{shadelab, shadelab_gpu, temp_dir};
@@ -37,7 +37,7 @@ fn write_png(path: &Path, width: u32, height: u32, rgba: [u8; 4]) {
 
 #[test]
 fn a_full_stderr_loses_the_message_not_the_exit_status() {
-    let o = Command::new(common::shadelab_exe())
+    let o = common::shadelab_command()
         .args(["render", "missing.toml"])
         .stderr(std::fs::File::create("/dev/full").unwrap())
         .stdout(Stdio::null())

@@ -6,7 +6,6 @@
 mod common;
 
 use std::path::Path;
-use std::process::Command;
 
 use common::{shadelab, shadelab_gpu};
 
@@ -204,7 +203,7 @@ fn a_size_beyond_the_device_limit() {
         "scene.toml:2:9: width must be between 1 and 65536",
     );
     // Within it but beyond lavapipe's 16384 (and most GPUs' 32768): the device says no.
-    if Command::new(common::shadelab_exe())
+    if common::shadelab_command()
         .arg("devices")
         .output()
         .is_ok_and(|o| o.status.success())
@@ -223,7 +222,7 @@ fn no_vulkan_driver_exits_1_and_says_what_to_install() {
     let dir = temp_dir("no-driver");
     std::fs::write(dir.join("scene.toml"), "[output]\nwidth = 8\nheight = 8\n").unwrap();
     let out = dir.join("out.png");
-    let o = Command::new(common::shadelab_exe())
+    let o = common::shadelab_command()
         .args([
             "render",
             dir.join("scene.toml").to_str().unwrap(),
@@ -507,7 +506,7 @@ fn timings_report_every_phase() {
 
 /// Runs the binary in `dir`.
 fn shadelab_in(dir: &Path, args: &[&str]) -> std::process::Output {
-    Command::new(common::shadelab_exe())
+    common::shadelab_command()
         .args(args)
         .current_dir(dir)
         .output()

@@ -48,7 +48,7 @@ fn counts_out_of_range_are_refused_at_parse_time() {
 
 /// Runs `args` with a time limit: a hang is a failure, not a stuck test.
 fn run_with_deadline(args: &[&str], limit: Duration) -> std::process::Output {
-    let mut child = Command::new(common::shadelab_exe())
+    let mut child = common::shadelab_command()
         .args(args)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -317,7 +317,7 @@ fn errors_say_the_os_error_once_and_stay_on_one_line() {
     );
 
     // `render --watch` says the OS error once too.
-    let mut child = Command::new(common::shadelab_exe())
+    let mut child = common::shadelab_command()
         .args(["render", "--watch", "no-such-scene.toml", "-o", "x.png"])
         .stderr(Stdio::piped())
         .spawn()
@@ -355,7 +355,7 @@ fn an_unknown_device_is_one_line_listing_the_devices() {
 
 #[test]
 fn a_closed_pipe_ends_quietly_and_a_full_disk_is_an_error() {
-    let mut child = Command::new(common::shadelab_exe())
+    let mut child = common::shadelab_command()
         .arg("materials")
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -371,7 +371,7 @@ fn a_closed_pipe_ends_quietly_and_a_full_disk_is_an_error() {
     let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") else {
         return;
     };
-    let o = Command::new(common::shadelab_exe())
+    let o = common::shadelab_command()
         .arg("materials")
         .stdout(full)
         .output()

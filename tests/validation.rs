@@ -7,7 +7,6 @@
 mod common;
 
 use std::path::Path;
-use std::process::Command;
 
 use shadelab::{Fault, Message, Severity, Validation};
 
@@ -101,7 +100,7 @@ fn objects_leaked_at_device_destruction_are_reported() {
 fn a_missing_validation_layer_says_what_to_install() {
     let dir = common::temp_dir("no-layers");
     let out = dir.join("out.png");
-    let o = Command::new(common::shadelab_exe())
+    let o = common::shadelab_command()
         .args([
             "render",
             "scenes/ambient-only.toml",
@@ -194,7 +193,7 @@ fn validate_exits_zero_and_prints_json_when_clean() {
 #[test]
 fn validate_skips_llvms_passes_only_where_the_user_did_not_choose() {
     let run = |perf: Option<&str>| {
-        let mut command = Command::new(common::shadelab_exe());
+        let mut command = common::shadelab_command();
         command.args(["validate", "scenes/flat-gouraud-phong.toml", "--timings"]);
         match perf {
             Some(value) => command.env("GALLIVM_PERF", value),
@@ -225,7 +224,7 @@ fn validate_skips_llvms_passes_only_where_the_user_did_not_choose() {
 fn validate_rejects_a_bad_scene_with_status_2() {
     let dir = common::temp_dir("validate-bad");
     std::fs::write(dir.join("bad.toml"), "[[object]]\nmaterial = \"rubyy\"\n").unwrap();
-    let o = Command::new(common::shadelab_exe())
+    let o = common::shadelab_command()
         .arg("validate")
         .arg(&dir)
         .output()
@@ -285,7 +284,7 @@ fn every_rendering_command_reports_validation_messages() {
             if validation {
                 all.push("--validation");
             }
-            Command::new(common::shadelab_exe())
+            common::shadelab_command()
                 .args(&all)
                 .env("SHADELAB_INJECT_FAULT", "wrong-image-layout")
                 .output()

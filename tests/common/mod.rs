@@ -81,9 +81,19 @@ pub fn kept_dir(name: &str) -> PathBuf {
     base.join(name)
 }
 
+/// A command running the `shadelab` binary, with no display named: what
+/// the tests check (`validate` adds its presentation row where a display
+/// exists) is the same on a desktop as in CI. The viewer's tests name
+/// their own.
+pub fn shadelab_command() -> std::process::Command {
+    let mut command = std::process::Command::new(shadelab_exe());
+    command.env_remove("DISPLAY").env_remove("WAYLAND_DISPLAY");
+    command
+}
+
 /// Runs the `shadelab` binary.
 pub fn shadelab(args: &[&str]) -> std::process::Output {
-    std::process::Command::new(shadelab_exe())
+    shadelab_command()
         .args(args)
         .output()
         .expect("run shadelab")
@@ -270,7 +280,7 @@ impl Spawned {
     /// Starts `shadelab` with `args` in `dir` (the current folder where `None`).
     pub fn new(args: &[&str], dir: Option<&Path>) -> Spawned {
         use std::io::BufRead;
-        let mut command = std::process::Command::new(shadelab_exe());
+        let mut command = shadelab_command();
         command.args(args).stderr(std::process::Stdio::piped());
         if let Some(dir) = dir {
             command.current_dir(dir);
