@@ -68,13 +68,7 @@ impl Xvfb {
     /// `None` (skipped, with a note) where Xvfb is not installed and the
     /// tests do not require everything `.ci/install-deps` installs.
     fn start(dir: &Path) -> Option<Xvfb> {
-        if !on_path("Xvfb") {
-            assert!(
-                !require_display(),
-                "SHADELAB_REQUIRE_GPU=1 but Xvfb is not on PATH: run .ci/install-deps \
-                 (SHADELAB_REQUIRE_DISPLAY=0 skips the viewer's tests)"
-            );
-            eprintln!("skipped: no Xvfb (Debian: apt-get install xvfb)");
+        if !installed("Xvfb", "xvfb") {
             return None;
         }
         // `-displayfd 1`: Xvfb chooses a free display and writes its number
@@ -219,13 +213,7 @@ impl Weston {
     /// `None` (skipped, with a note) where Weston is not installed and the
     /// tests do not require everything `.ci/install-deps` installs.
     fn start(dir: &Path) -> Option<Weston> {
-        if !on_path("weston") {
-            assert!(
-                !require_display(),
-                "SHADELAB_REQUIRE_GPU=1 but weston is not on PATH: run .ci/install-deps \
-                 (SHADELAB_REQUIRE_DISPLAY=0 skips the viewer's tests)"
-            );
-            eprintln!("skipped: no weston (Debian: apt-get install weston)");
+        if !installed("weston", "weston") {
             return None;
         }
         let runtime = dir.join("runtime");
@@ -267,6 +255,22 @@ impl Drop for Weston {
     fn drop(&mut self) {
         stop(&mut self.child);
     }
+}
+
+/// Whether `program` (Debian's `package`) is on PATH. Where it is not and
+/// the tests do not require everything `.ci/install-deps` installs, the
+/// test is skipped with a note; where they do, it fails.
+fn installed(program: &str, package: &str) -> bool {
+    if on_path(program) {
+        return true;
+    }
+    assert!(
+        !require_display(),
+        "SHADELAB_REQUIRE_GPU=1 but {program} is not on PATH: run .ci/install-deps \
+         (SHADELAB_REQUIRE_DISPLAY=0 skips the viewer's tests)"
+    );
+    eprintln!("skipped: no {program} (Debian: apt-get install {package})");
+    false
 }
 
 /// Whether `program` is on PATH.
@@ -638,12 +642,7 @@ fn mouse_and_keys_reach_the_viewer() {
     let Some(x) = Xvfb::start(&dir) else {
         return;
     };
-    if !on_path("xdotool") {
-        assert!(
-            !require_display(),
-            "SHADELAB_REQUIRE_GPU=1 but xdotool is not on PATH: run .ci/install-deps"
-        );
-        eprintln!("skipped: no xdotool (Debian: apt-get install xdotool)");
+    if !installed("xdotool", "xdotool") {
         return;
     }
     std::fs::write(dir.join("scene.toml"), SCENE).unwrap();

@@ -109,21 +109,16 @@ impl CommandPool {
 
 impl Fence {
     pub fn new(device: &Arc<Device>) -> Result<Fence> {
-        // SAFETY: a default create info on a live device.
-        let raw = unsafe {
-            device
-                .raw
-                .create_fence(&vk::FenceCreateInfo::default(), None)
-        }
-        .check("vkCreateFence")?;
-        Ok(Fence::from_raw(device, raw))
+        Self::with_flags(device, vk::FenceCreateFlags::empty())
     }
-}
 
-impl Fence {
     /// A fence made signalled: the first wait on it returns at once.
     pub fn signalled(device: &Arc<Device>) -> Result<Fence> {
-        let info = vk::FenceCreateInfo::default().flags(vk::FenceCreateFlags::SIGNALED);
+        Self::with_flags(device, vk::FenceCreateFlags::SIGNALED)
+    }
+
+    fn with_flags(device: &Arc<Device>, flags: vk::FenceCreateFlags) -> Result<Fence> {
+        let info = vk::FenceCreateInfo::default().flags(flags);
         // SAFETY: a valid create info on a live device.
         let raw = unsafe { device.raw.create_fence(&info, None) }.check("vkCreateFence")?;
         Ok(Fence::from_raw(device, raw))

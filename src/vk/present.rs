@@ -23,6 +23,7 @@ use std::sync::Arc;
 use ash::vk;
 use raw_window_handle::{RawDisplayHandle, RawWindowHandle};
 
+use super::command::image_barrier;
 use super::device::{Device, DeviceInfo};
 use super::instance::Instance;
 use super::memory::{Buffer, MemoryLocation};
@@ -113,6 +114,7 @@ impl Drop for Surface {
 
 /// How frames wait for the display (`--present-mode`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum PresentMode {
     /// One frame a refresh, in order; every surface has it.
     #[default]
@@ -583,24 +585,20 @@ impl Presenter {
                 })
             }
         };
+        // A grab is read once its copy is done; a frame never shown is not
+        // grabbed.
         let grabbed = match grabbed {
-            // A frame never shown is not grabbed (its copy is waited for
-            // before the buffer goes).
-            Some(_) if presented != Presented::Shown => {
-                // SAFETY: the fence belongs to this device.
-                unsafe { self.device.raw.wait_for_fences(&[done], true, u64::MAX) }
-                    .check("vkWaitForFences")?;
-                None
-            }
             Some(mut buffer) => {
                 // SAFETY: the fence belongs to this device.
                 unsafe { self.device.raw.wait_for_fences(&[done], true, u64::MAX) }
                     .check("vkWaitForFences")?;
-                let mut bytes = buffer.mapped_mut().to_vec();
-                if copyable(self.format.format) == Some(true) {
-                    swap_red_blue(&mut bytes);
-                }
-                Some(bytes)
+                (presented == Presented::Shown).then(|| {
+                    let mut bytes = buffer.mapped_mut().to_vec();
+                    if copyable(self.format.format) == Some(true) {
+                        swap_red_blue(&mut bytes);
+                    }
+                    bytes
+                })
             }
             None => None,
         };
@@ -678,17 +676,7 @@ impl Presenter {
             .aspect_mask(vk::ImageAspectFlags::COLOR)
             .level_count(1)
             .layer_count(1);
-        let barrier = |from, to, src: vk::AccessFlags, dst: vk::AccessFlags| {
-            vk::ImageMemoryBarrier::default()
-                .old_layout(from)
-                .new_layout(to)
-                .src_access_mask(src)
-                .dst_access_mask(dst)
-                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                .image(image)
-                .subresource_range(whole)
-        };
+        let barrier = |from, to| super::command::layout_barrier(image, whole, from, to);
         let region = vk::BufferImageCopy::default()
             .image_subresource(
                 vk::ImageSubresourceLayers::default()
@@ -715,21 +703,14 @@ impl Presenter {
             )
             .check("vkBeginCommandBuffer")?;
             let to_dst = barrier(
-                vk::ImageLayout::UNDEFINED,
-                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                vk::AccessFlags::empty(),
-                vk::AccessFlags::TRANSFER_WRITE,
+                (vk::ImageLayout::UNDEFINED, vk::AccessFlags::empty()),
+                (
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    vk::AccessFlags::TRANSFER_WRITE,
+                ),
             );
             if !self.untransitioned {
-                d.cmd_pipeline_barrier(
-                    s.cmd,
-                    transfer,
-                    transfer,
-                    vk::DependencyFlags::empty(),
-                    &[],
-                    &[],
-                    &[to_dst],
-                );
+                image_barrier(d, s.cmd, (transfer, transfer), to_dst);
             }
             d.cmd_copy_buffer_to_image(
                 s.cmd,
@@ -738,24 +719,16 @@ impl Presenter {
                 vk::ImageLayout::TRANSFER_DST_OPTIMAL,
                 &[region],
             );
-            let mut layout = vk::ImageLayout::TRANSFER_DST_OPTIMAL;
-            let mut written = vk::AccessFlags::TRANSFER_WRITE;
+            let mut now = (
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                vk::AccessFlags::TRANSFER_WRITE,
+            );
             if let Some(grab) = grab {
-                let to_src = barrier(
-                    layout,
+                let to_src = (
                     vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                    written,
                     vk::AccessFlags::TRANSFER_READ,
                 );
-                d.cmd_pipeline_barrier(
-                    s.cmd,
-                    transfer,
-                    transfer,
-                    vk::DependencyFlags::empty(),
-                    &[],
-                    &[],
-                    &[to_src],
-                );
+                image_barrier(d, s.cmd, (transfer, transfer), barrier(now, to_src));
                 d.cmd_copy_image_to_buffer(
                     s.cmd,
                     image,
@@ -764,26 +737,20 @@ impl Presenter {
                     &[region],
                 );
                 super::command::transfer_to_host(d, s.cmd, grab.raw);
-                layout = vk::ImageLayout::TRANSFER_SRC_OPTIMAL;
-                written = vk::AccessFlags::empty();
+                now = (
+                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                    vk::AccessFlags::empty(),
+                );
             }
             // Present waits on the semaphore the submission signals, which
             // makes the copy's writes available to it; the barrier only
             // moves the layout.
-            let to_present = barrier(
-                layout,
-                vk::ImageLayout::PRESENT_SRC_KHR,
-                written,
-                vk::AccessFlags::empty(),
-            );
-            d.cmd_pipeline_barrier(
+            let to_present = (vk::ImageLayout::PRESENT_SRC_KHR, vk::AccessFlags::empty());
+            image_barrier(
+                d,
                 s.cmd,
-                transfer,
-                vk::PipelineStageFlags::BOTTOM_OF_PIPE,
-                vk::DependencyFlags::empty(),
-                &[],
-                &[],
-                &[to_present],
+                (transfer, vk::PipelineStageFlags::BOTTOM_OF_PIPE),
+                barrier(now, to_present),
             );
             d.end_command_buffer(s.cmd).check("vkEndCommandBuffer")?;
         }

@@ -44,7 +44,7 @@ pub struct Args {
     /// tearing; every surface has it), fifo-relaxed, mailbox or immediate
     /// (where the surface offers them).
     #[arg(long, value_enum, default_value = "fifo")]
-    present_mode: PresentModeArg,
+    present_mode: PresentMode,
     /// Run the events in FILE (orbit, pan, zoom, point, key, resize,
     /// reload, grab, quit; one a line) in place of the mouse and keys, each
     /// once the frame before it is on the screen: for tests.
@@ -67,25 +67,6 @@ Keys:  1 2 3  flat, Gouraud, Phong shading     b  Phong / Blinn-Phong specular
        s      write the view as the PNG `render` gives, and print that command
        f      fit the scene in view            r  back to the scene's camera
        q Esc  quit";
-
-#[derive(clap::ValueEnum, Clone, Copy)]
-enum PresentModeArg {
-    Fifo,
-    FifoRelaxed,
-    Mailbox,
-    Immediate,
-}
-
-impl PresentModeArg {
-    fn mode(self) -> PresentMode {
-        match self {
-            PresentModeArg::Fifo => PresentMode::Fifo,
-            PresentModeArg::FifoRelaxed => PresentMode::FifoRelaxed,
-            PresentModeArg::Mailbox => PresentMode::Mailbox,
-            PresentModeArg::Immediate => PresentMode::Immediate,
-        }
-    }
-}
 
 /// What wakes the event loop from outside: a watched folder changed.
 #[derive(Debug, Clone)]
@@ -187,12 +168,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         scene: &args.scene,
         overrides: &args.overrides,
         options: args.device.options(shadelab::ResolveMethod::Attachment),
-        mode: args.present_mode.mode(),
+        mode: args.present_mode,
         print_messages: true,
         timings: args.device.timings,
         strict_resize: true,
     };
-    let messages = view(asked, script)?;
+    // A bad scene is an input error before any window opens.
+    let viewed = Viewed::load(&args.scene, &args.overrides)?;
+    let messages = view(asked, viewed, script)?;
     if !messages.is_empty() {
         anyhow::bail!(
             "{}",
@@ -231,8 +214,8 @@ pub fn validate_presentation(
         timings: false,
         strict_resize: false,
     };
-    let probe = Viewed::load(scene, &overrides)?;
-    let (w, h) = probe.output_size();
+    let viewed = Viewed::load(scene, &overrides)?;
+    let (w, h) = viewed.output_size();
     let script = vec![
         Step::Orbit(30.0, 10.0),
         Step::Resize((w / 2).max(1), (h / 2).max(1)),
@@ -240,14 +223,17 @@ pub fn validate_presentation(
         Step::Zoom(1.0),
         Step::Quit,
     ];
-    view(asked, Some(script))
+    view(asked, viewed, Some(script))
 }
 
-/// Opens the viewer and runs it until it is closed (or its script quits);
-/// the validation messages it received.
-fn view(args: Asked, script: Option<Vec<Step>>) -> anyhow::Result<Vec<shadelab::Message>> {
-    // A bad scene is an input error before any window opens.
-    let viewed = Viewed::load(args.scene, args.overrides)?;
+/// Opens the viewer on `viewed` (the scene `args` names, loaded) and runs
+/// it until it is closed (or its script quits); the validation messages it
+/// received.
+fn view(
+    args: Asked,
+    viewed: Viewed,
+    script: Option<Vec<Step>>,
+) -> anyhow::Result<Vec<shadelab::Message>> {
     let elsewhere = format!(
         "render the scene to a file instead: shadelab render {} -o out.png",
         args.scene.display()

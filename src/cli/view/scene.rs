@@ -208,11 +208,17 @@ impl Viewed {
 
     /// The base scene with the keys' changes and the current camera, at
     /// `size`, through the quality pass for that camera.
-    fn scene_at(&self, size: (u32, u32)) -> shadelab::Result<Scene> {
+    /// (`None`: at the scene's `[output]` size, as `render` draws it.)
+    fn scene_at(&self, size: Option<(u32, u32)>) -> shadelab::Result<Scene> {
         let mut scene = self.base.clone();
         self.changes.apply(&mut scene);
-        scene.camera = self.camera;
-        scene.set_size(Some(size.0), Some(size.1))?;
+        scene.camera = Camera {
+            aspect: scene.camera.aspect,
+            ..self.camera
+        };
+        if let Some((w, h)) = size {
+            scene.set_size(Some(w), Some(h))?;
+        }
         scene.warnings.clear();
         shadelab::quality::resolve(&mut scene)?;
         Ok(scene)
@@ -276,7 +282,7 @@ impl Viewed {
         renderer: &mut Renderer,
         size: (u32, u32),
     ) -> anyhow::Result<RenderedImage> {
-        let scene = self.scene_at(size)?;
+        let scene = self.scene_at(Some(size))?;
         let meshes = mesh::build_all(&scene)?;
         let (prepared, image) = if shadelab::plan::follows_camera(&scene) {
             (None, renderer.render(&scene, &meshes)?)
@@ -464,14 +470,7 @@ impl Viewed {
     /// command that does.
     /// Returns the file written.
     pub fn screenshot(&mut self, renderer: &mut Renderer) -> anyhow::Result<PathBuf> {
-        let mut scene = self.base.clone();
-        self.changes.apply(&mut scene);
-        scene.camera = Camera {
-            aspect: scene.camera.aspect,
-            ..self.camera
-        };
-        scene.warnings.clear();
-        shadelab::quality::resolve(&mut scene)?;
+        let scene = self.scene_at(None)?;
         let out = free_name(&self.path);
         output::check_png_path(&out, &[&self.path])?;
         super::super::check_not_an_input(&out, &scene)?;
